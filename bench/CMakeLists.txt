@@ -1,0 +1,6 @@
+file(GLOB PRIVAUCTION_BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
+foreach(bench_source ${PRIVAUCTION_BENCHES})
+  get_filename_component(bench_name ${bench_source} NAME_WE)
+  add_executable(${bench_name} ${bench_source})
+  target_link_libraries(${bench_name} PRIVATE privauction_core benchmark::benchmark)
+endforeach()

@@ -1,0 +1,36 @@
+// Argmax / argmin with the top two values, over many shared vectors at once, as tournament
+// trees: each level compares neighbouring nodes of every vector in one batched comparison and
+// merges them with one or two batched multiplication rounds. Ties go to the lowest index.
+//
+// Result per vector: the best value, the second best (the best of the others; a vector of length
+// 1 gets the sentinel -2^(ell-1) for max, 2^(ell-1) - 1 for min), the one-hot position of the
+// best, and its index as a shared integer. Nothing is opened except the statistically masked
+// values inside comparisons. Rounds: 2 to prepare all masks, then per level
+// (1 + ceil(log2 ell)) comparison rounds + 1 (the first level) or + 2 (later levels).
+#pragma once
+
+#include <vector>
+
+#include "privauction/comparison.h"
+#include "privauction/engine.h"
+
+namespace privauction {
+
+struct ArgBest {
+  Fp best;
+  Fp second;
+  Shares onehot;  // one share per position; exactly one position holds 1
+  Fp index;       // sum_j j * onehot[j]
+};
+
+enum class Extremum { kMax, kMin };
+
+// Every vector must be nonempty with values in the signed ell-bit range.
+Result<std::vector<ArgBest>> ArgBestTopTwo(Engine& e, const std::vector<Shares>& vectors,
+                                           Extremum kind, const ComparisonParams& params);
+
+// Convenience wrappers returning only the best values.
+Result<Shares> MaxOf(Engine& e, const std::vector<Shares>& vectors, const ComparisonParams& p);
+Result<Shares> MinOf(Engine& e, const std::vector<Shares>& vectors, const ComparisonParams& p);
+
+}  // namespace privauction

@@ -1,0 +1,31 @@
+// Linear operations on shares (local, no communication) and the one-round products built on
+// Engine::Mul / Engine::Reshare: oblivious select and inner products.
+//
+// Adding a public constant to a Shamir sharing adds it to every share (the constant polynomial);
+// multiplying by a public constant scales every share. Secure against t < N/2 passive
+// corruptions like the Engine they run on.
+#pragma once
+
+#include <vector>
+
+#include "privauction/engine.h"
+#include "privauction/field.h"
+
+namespace privauction {
+
+Shares AddShares(const Field& f, const Shares& a, const Shares& b);
+Shares SubShares(const Field& f, const Shares& a, const Shares& b);
+Shares NegShares(const Field& f, const Shares& a);
+Shares AddPublic(const Field& f, const Shares& a, Fp c);
+Shares MulPublic(const Field& f, const Shares& a, Fp c);
+// c - a for a public c (e.g. 1 - [bit]).
+Shares PublicMinus(const Field& f, Fp c, const Shares& a);
+
+// [cond ? x : y] = [cond] * ([x] - [y]) + [y], for bit-valued cond. One round.
+Result<Shares> Select(Engine& e, const Shares& cond, const Shares& x, const Shares& y);
+
+// [sum_k a[i][k] * b[i][k]] for every i: local products summed, then one reshare per inner
+// product. One round, whatever the lengths.
+Result<Shares> InnerProducts(Engine& e, const std::vector<Shares>& a, const std::vector<Shares>& b);
+
+}  // namespace privauction

@@ -1,0 +1,148 @@
+// Engine: one party's view of an MPC session over Shamir shares.
+//
+// Secure against t < N/2 passive (semi-honest) corruptions, assuming authenticated and
+// confidential links (the Transport). Every method that communicates is one round: it sends to
+// the peers it must, then receives from them, under the session's receive deadline. All
+// parties must call the same sequence of methods with the same sizes (the protocols in
+// protocols.h are data-oblivious, so they do).
+//
+// Failure: a timeout, a malformed frame, an inconsistent opening or a lost link ends the
+// session with one agreed abort. The detecting party broadcasts an abort frame; every party
+// then collects the abort frames for a short grace period and reports the least (step, culprit,
+// cause) it has seen, so all parties that hear each other report the same Status::Aborted. After
+// an abort every method returns that same status.
+//
+// Accounting: rounds, messages and bytes are counted per party; every reveal (Open, OpenTo) is
+// logged by label, receiver and count, never by value. Masked openings inside comparisons
+// (OpenMasked) are not reveals: they are statistically independent of the inputs.
+//
+// Thread affinity: an Engine is used by one thread at a time.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "privauction/field.h"
+#include "privauction/prss.h"
+#include "privauction/random.h"
+#include "privauction/shamir.h"
+#include "privauction/status.h"
+#include "privauction/transport.h"
+
+namespace privauction {
+
+using Shares = std::vector<Fp>;
+
+enum class RandomnessMode {
+  kAuto,         // PRSS while each party holds at most prss_max_keys keys, else interactive
+  kPrss,         // pseudo-random secret sharing: no communication per random value
+  kInteractive,  // t + 1 parties each share a random value, summed: one round per batch
+};
+
+struct EngineOptions {
+  uint64_t session = 1;
+  std::chrono::milliseconds receive_timeout{10000};
+  std::chrono::milliseconds abort_grace{200};
+  RandomnessMode randomness = RandomnessMode::kAuto;
+  // Largest C(N - 1, t) for which kAuto uses PRSS; chosen from bench/prss_bench (see README).
+  uint64_t prss_max_keys = 70;
+  // Check every opening against all N shares (detects corrupted shares when N > t + 1).
+  bool check_openings = true;
+};
+
+struct EngineStats {
+  uint64_t rounds = 0;
+  uint64_t messages_sent = 0;
+  uint64_t bytes_sent = 0;
+  uint64_t messages_received = 0;
+  uint64_t bytes_received = 0;
+  uint64_t random_elements = 0;
+};
+
+struct RevealRecord {
+  std::string label;
+  int to = -1;  // -1: to all parties
+  uint64_t count = 0;
+};
+
+class Engine {
+ public:
+  Engine(const Shamir& shamir, Transport& transport, Prg& rng, EngineOptions options);
+  Engine(const Engine&) = delete;
+  Engine& operator=(const Engine&) = delete;
+  ~Engine();
+
+  const Field& field() const { return shamir_.field(); }
+  const Shamir& shamir() const { return shamir_; }
+  int self() const { return transport_.self(); }
+  int parties() const { return shamir_.parties(); }
+  int threshold() const { return shamir_.threshold(); }
+  uint64_t session() const { return options_.session; }
+  bool uses_prss() const { return use_prss_; }
+
+  // Session set-up: agrees the PRSS keys over the transport (one round; none when randomness
+  // is interactive). Must be called once, by every party, before anything else.
+  Status Setup();
+
+  // Every party secret-shares its own private values in one round. counts[i] is how many values
+  // party i inputs (public); `mine` holds counts[self()] values. Returns the shares of party i's
+  // values at index i.
+  Result<std::vector<Shares>> Input(const std::vector<size_t>& counts, const std::vector<Fp>& mine);
+
+  // [a_k * b_k] for all k: local products and one degree-reduction round.
+  Result<Shares> Mul(const Shares& a, const Shares& b);
+  // Degree reduction of local degree-2t values (products, or sums of products such as inner
+  // products): one round, one reshare per value.
+  Result<Shares> Reshare(const Shares& local_products);
+
+  // Reveal to every party (logged as a reveal under `label`).
+  Result<std::vector<Fp>> Open(const Shares& a, std::string_view label);
+  // Reveal to one party only (logged); every other party gets an empty vector.
+  Result<std::vector<Fp>> OpenTo(int receiver, const Shares& a, std::string_view label);
+  // Open a statistically masked value inside a protocol (not a reveal, not logged).
+  Result<std::vector<Fp>> OpenMasked(const Shares& a);
+
+  // Shares of `count` uniformly random field elements (PRSS: no communication; interactive:
+  // one round).
+  Result<Shares> Random(size_t count);
+
+  // Confirmation round that ends the session on every party; frees parked frames.
+  Status Finish();
+
+  const EngineStats& stats() const { return stats_; }
+  const std::vector<RevealRecord>& reveals() const { return reveals_; }
+  // The sticky abort, if the session has aborted.
+  const std::optional<Status>& aborted() const { return aborted_; }
+
+ private:
+  // One round: send out[j] to every j in send_to, receive `expected[j]` elements from every j in
+  // recv_from. result[j] holds what j sent (result[self] = out[self]).
+  Result<std::vector<std::vector<Fp>>> Exchange(const std::vector<std::vector<Fp>>& out,
+                                                PartySet send_to, PartySet recv_from,
+                                                const std::vector<size_t>& expected);
+  Result<std::vector<Bytes>> ExchangeBytes(std::vector<Bytes> out, PartySet send_to,
+                                           PartySet recv_from);
+  Result<std::vector<Fp>> Reconstruct(const std::vector<std::vector<Fp>>& from_all, size_t count);
+  // Turns a failure into the session's agreed abort (see the header comment).
+  Status Fail(const Status& local, int culprit);
+  Status SetupPrss();
+
+  const Shamir& shamir_;
+  Transport& transport_;
+  Prg& rng_;
+  EngineOptions options_;
+  bool use_prss_ = false;
+  bool setup_done_ = false;
+  std::optional<Prss> prss_;
+  uint64_t prss_counter_ = 0;
+  uint64_t step_ = 0;
+  EngineStats stats_;
+  std::vector<RevealRecord> reveals_;
+  std::optional<Status> aborted_;
+};
+
+}  // namespace privauction

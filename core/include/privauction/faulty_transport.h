@@ -1,0 +1,54 @@
+// FaultyTransport: wraps a Transport and misbehaves on purpose, for fault tests (after
+// LevelDB's EnvWrapper). Faults apply to this party's outgoing data frames; everything else is
+// passed through. Thread-compatible like the wrapped transport.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+
+#include "privauction/transport.h"
+
+namespace privauction {
+
+struct FaultPlan {
+  static constexpr uint64_t kNever = std::numeric_limits<uint64_t>::max();
+  // Drop every outgoing data frame with step >= drop_from_step (to the parties in drop_to).
+  uint64_t drop_from_step = kNever;
+  uint64_t drop_to = ~uint64_t{0};  // bitmask of receivers
+  // Corrupt (truncate by one byte and flip the count) outgoing data frames at this step.
+  uint64_t corrupt_at_step = kNever;
+  // Behave like a crashed process once dropping starts: send no abort frames either.
+  bool silent = false;
+};
+
+class FaultyTransport final : public Transport {
+ public:
+  FaultyTransport(Transport& inner, FaultPlan plan) : inner_(inner), plan_(plan) {}
+
+  int self() const override { return inner_.self(); }
+  int parties() const override { return inner_.parties(); }
+  Status Send(int to, uint64_t session, uint64_t step, Bytes payload) override;
+  Result<Bytes> Receive(int from, uint64_t session, uint64_t step,
+                        Clock::time_point deadline) override {
+    return inner_.Receive(from, session, step, deadline);
+  }
+  void SendAbort(uint64_t session, const Bytes& encoded) override {
+    if (!plan_.silent) inner_.SendAbort(session, encoded);
+  }
+  std::vector<std::pair<int, Bytes>> CollectAborts(uint64_t session,
+                                                   Clock::time_point until) override {
+    return inner_.CollectAborts(session, until);
+  }
+  void EndSession(uint64_t session) override { inner_.EndSession(session); }
+
+  uint64_t dropped() const { return dropped_; }
+  uint64_t corrupted() const { return corrupted_; }
+
+ private:
+  Transport& inner_;
+  FaultPlan plan_;
+  uint64_t dropped_ = 0;
+  uint64_t corrupted_ = 0;
+};
+
+}  // namespace privauction

@@ -1,0 +1,64 @@
+// LocalCluster: N parties in one process, one thread each, over an InMemoryNetwork, for tests,
+// benchmarks and privauction-sim. Each party gets its own Prg (seeded from the run's seed and
+// its index, or from the system CSPRNG), its own Engine, and runs the same body.
+//
+// Not for production: every party lives in one address space.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <vector>
+
+#include "privauction/engine.h"
+#include "privauction/faulty_transport.h"
+#include "privauction/field.h"
+#include "privauction/status.h"
+
+namespace privauction {
+
+struct ClusterOptions {
+  int parties = 3;
+  int threshold = -1;      // -1: floor((parties - 1) / 2)
+  bool allow_t0 = false;   // tests only
+  uint64_t seed = 1;       // per-party Prg = Prg::FromSeed(seed, party)
+  bool system_randomness = false;  // seed the parties' Prgs from RAND_bytes instead
+  EngineOptions engine;
+  std::vector<FaultPlan> faults;  // per party; empty: no faults
+};
+
+// What a party's body may record about itself.
+class PartyContext {
+ public:
+  explicit PartyContext(Engine& e) : engine_(e) {}
+  // Mark the start and end of the measured operation (stats and wall time between the marks).
+  void BeginOp();
+  void EndOp();
+  Engine& engine() { return engine_; }
+
+  EngineStats op_stats;
+  double op_ms = 0;
+
+ private:
+  Engine& engine_;
+  EngineStats start_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
+struct PartyOutcome {
+  Status status;             // of the body (or of Setup / Finish)
+  EngineStats op_stats;      // between BeginOp and EndOp
+  EngineStats total_stats;   // the whole session
+  double op_ms = 0;
+  double total_ms = 0;
+  std::vector<RevealRecord> reveals;
+  bool uses_prss = false;
+};
+
+using PartyBody = std::function<Status(PartyContext&)>;
+
+// Runs Setup, the body and Finish on every party; returns one outcome per party. Errors only for
+// bad options (e.g. t = 0 without allow_t0); protocol failures are in the outcomes.
+Result<std::vector<PartyOutcome>> RunLocalCluster(const Field& field, const ClusterOptions& options,
+                                                  const PartyBody& body);
+
+}  // namespace privauction

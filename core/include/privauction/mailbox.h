@@ -1,0 +1,51 @@
+// Mailbox: the parking lot behind a Transport. Frames are delivered by the network side (any
+// thread) and taken by the receiving party (one thread), keyed by (session, step, from); abort
+// frames are kept per session. Shared by InMemoryTransport and the daemon's TLS transport.
+// Thread-safe.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+#include "privauction/transport.h"
+
+namespace privauction {
+
+class Mailbox {
+ public:
+  explicit Mailbox(int parties) : parties_(parties), lost_(parties, false) {}
+
+  // Park a frame. Frames of sessions already ended are dropped. A second data frame with the
+  // same key replaces nothing: it is dropped and counted as a duplicate.
+  void Deliver(Frame frame);
+  // Mark the link to `peer` lost (or back): receivers waiting on it return Unavailable.
+  void SetLinkLost(int peer, bool lost);
+
+  // See Transport::Receive.
+  Result<Bytes> Take(int from, uint64_t session, uint64_t step, Clock::time_point deadline);
+  // See Transport::CollectAborts.
+  std::vector<std::pair<int, Bytes>> CollectAborts(uint64_t session, int self,
+                                                   Clock::time_point until);
+  void EndSession(uint64_t session);
+
+  uint64_t duplicates() const;
+  size_t parked() const;
+
+ private:
+  using Key = std::tuple<uint64_t, uint64_t, int>;  // session, step, from
+  int parties_;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::map<Key, Bytes> data_;
+  std::map<uint64_t, std::vector<std::pair<int, Bytes>>> aborts_;
+  std::vector<uint64_t> ended_;  // recently ended sessions (bounded)
+  std::vector<bool> lost_;
+  uint64_t duplicates_ = 0;
+};
+
+}  // namespace privauction

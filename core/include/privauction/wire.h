@@ -1,0 +1,36 @@
+// Encoding of the core's frame payloads (see doc/wire-format.md).
+//
+//   elements := count:u32le  element{count}      element := byte_width() bytes, little-endian, < p
+//   abort    := version:u8(=1) step:u64le culprit:i32le cause:u8
+//
+// Decoders check every length and range and return DataLoss on anything malformed; they never
+// echo payload bytes in their messages.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "privauction/field.h"
+#include "privauction/status.h"
+#include "privauction/transport.h"
+
+namespace privauction {
+
+Bytes EncodeElements(const Field& f, const Fp* data, size_t count);
+inline Bytes EncodeElements(const Field& f, const std::vector<Fp>& v) {
+  return EncodeElements(f, v.data(), v.size());
+}
+// Decodes exactly `expected` elements (a count mismatch is DataLoss).
+Result<std::vector<Fp>> DecodeElements(const Field& f, const Bytes& payload, size_t expected);
+
+Bytes EncodeAbort(const AbortInfo& info);
+// The session is not on the wire inside the payload (the frame carries it); it is filled in.
+Result<AbortInfo> DecodeAbort(const Bytes& payload, uint64_t session = 0);
+
+// Little-endian helpers shared by encoders.
+void PutU32(Bytes& out, uint32_t v);
+void PutU64(Bytes& out, uint64_t v);
+uint32_t GetU32(const uint8_t* p);
+uint64_t GetU64(const uint8_t* p);
+
+}  // namespace privauction

@@ -1,0 +1,174 @@
+#include "privauction/argmax.h"
+
+#include <algorithm>
+
+#include "privauction/arith.h"
+
+namespace privauction {
+
+namespace {
+
+struct Node {
+  Fp best;
+  Fp second;
+  Shares onehot;  // over the positions the node covers, in order
+  bool leaf;
+};
+
+// How many nodes remain after one level: pairs merge, an odd last node passes through.
+size_t NextWidth(size_t w) { return (w + 1) / 2; }
+
+}  // namespace
+
+Result<std::vector<ArgBest>> ArgBestTopTwo(Engine& e, const std::vector<Shares>& vectors,
+                                           Extremum kind, const ComparisonParams& params) {
+  const Field& f = e.field();
+  PA_RETURN_IF_ERROR(CheckComparisonParams(f, params));
+  for (const Shares& v : vectors) {
+    if (v.empty()) return Status::InvalidArgument("argmax of an empty vector");
+  }
+  const bool is_max = kind == Extremum::kMax;
+  const i128 half = static_cast<i128>(1) << (params.ell - 1);
+  const Fp sentinel = is_max ? f.FromI128(-half) : f.FromI128(half - 1);
+  const int bits = params.ell + 1;  // differences of two ell-bit values
+
+  // Count the comparisons of every level in advance, so all masks come from one batch.
+  size_t comparisons = 0;
+  for (const Shares& v : vectors) {
+    for (size_t w = v.size(), level = 0; w > 1; w = NextWidth(w), ++level) {
+      comparisons += (w / 2) * (level == 0 ? 1 : 3);
+    }
+  }
+  PA_ASSIGN_OR_RETURN(MaskBatch batch, PrepareLtzMasks(e, comparisons, bits, params.kappa));
+  MaskPool masks(std::move(batch));
+
+  std::vector<std::vector<Node>> nodes(vectors.size());
+  for (size_t i = 0; i < vectors.size(); ++i) {
+    for (const Fp& x : vectors[i]) nodes[i].push_back(Node{x, sentinel, Shares{f.One()}, true});
+  }
+  // [x beats-or-ties y] from a node on the left, x, against one on the right, y:
+  // max: x >= y = 1 - [x < y];  min: x <= y = 1 - [y < x].
+  auto diff_for = [&](Fp x, Fp y) { return is_max ? f.Sub(x, y) : f.Sub(y, x); };
+
+  while (true) {
+    bool any = false;
+    for (const auto& v : nodes) any = any || v.size() > 1;
+    if (!any) break;
+
+    // 1. Comparisons of this level, for every vector: c = [A.best wins], and for merges of
+    //    inner nodes d1 = [A.second wins over B.best], d2 = [A.best wins over B.second].
+    Shares diffs;
+    for (const auto& v : nodes) {
+      for (size_t j = 0; j + 1 < v.size(); j += 2) {
+        const Node& a = v[j];
+        const Node& b = v[j + 1];
+        diffs.push_back(diff_for(a.best, b.best));
+        if (!(a.leaf && b.leaf)) {
+          diffs.push_back(diff_for(a.second, b.best));
+          diffs.push_back(diff_for(a.best, b.second));
+        }
+      }
+    }
+    // Leaf pairs need one comparison, the others three; the mask count above assumed leaves
+    // exactly at level 0, which holds because every node is a leaf there and none later.
+    PA_ASSIGN_OR_RETURN(Shares lt, LessThanZero(e, diffs, bits, masks));
+    Shares wins = PublicMinus(f, f.One(), lt);
+
+    // 2. First multiplication round: best, one-hot, and c * d1, c * d2.
+    Shares lhs, rhs;
+    size_t w = 0;
+    for (const auto& v : nodes) {
+      for (size_t j = 0; j + 1 < v.size(); j += 2) {
+        const Node& a = v[j];
+        const Node& b = v[j + 1];
+        const Fp c = wins[w];
+        lhs.push_back(c);
+        rhs.push_back(f.Sub(a.best, b.best));
+        for (const Fp& o : a.onehot) { lhs.push_back(c); rhs.push_back(o); }
+        for (const Fp& o : b.onehot) { lhs.push_back(c); rhs.push_back(o); }
+        if (!(a.leaf && b.leaf)) {
+          lhs.push_back(c); rhs.push_back(wins[w + 1]);
+          lhs.push_back(c); rhs.push_back(wins[w + 2]);
+          w += 3;
+        } else {
+          w += 1;
+        }
+      }
+    }
+    PA_ASSIGN_OR_RETURN(Shares prod, e.Mul(lhs, rhs));
+
+    // 3. Second multiplication round (inner merges only): the runner-up,
+    //    second = cd1*A.s + (c - cd1)*B.b + (d2 - cd2)*A.b + (1 - c - d2 + cd2)*B.s,
+    //    one inner product of length 4 per merge.
+    std::vector<std::vector<Node>> next(nodes.size());
+    std::vector<Shares> ip_a, ip_b;
+    std::vector<std::pair<size_t, size_t>> ip_target;  // (vector, node) awaiting its runner-up
+    size_t p = 0;
+    w = 0;
+    for (size_t i = 0; i < nodes.size(); ++i) {
+      const auto& v = nodes[i];
+      for (size_t j = 0; j + 1 < v.size(); j += 2) {
+        const Node& a = v[j];
+        const Node& b = v[j + 1];
+        const Fp c = wins[w];
+        Node merged;
+        merged.leaf = false;
+        merged.best = f.Add(prod[p++], b.best);
+        for (size_t q = 0; q < a.onehot.size(); ++q) merged.onehot.push_back(prod[p++]);
+        for (const Fp& o : b.onehot) merged.onehot.push_back(f.Sub(o, prod[p++]));
+        if (a.leaf && b.leaf) {
+          // second = the loser = A + B - best (linear).
+          merged.second = f.Sub(f.Add(a.best, b.best), merged.best);
+          w += 1;
+        } else {
+          const Fp d2 = wins[w + 2];
+          const Fp cd1 = prod[p++], cd2 = prod[p++];
+          ip_a.push_back({cd1, f.Sub(c, cd1), f.Sub(d2, cd2),
+                          f.Add(f.Sub(f.Sub(f.One(), c), d2), cd2)});
+          ip_b.push_back({a.second, b.best, a.best, b.second});
+          ip_target.emplace_back(i, next[i].size());
+          w += 3;
+        }
+        next[i].push_back(std::move(merged));
+      }
+      if (v.size() % 2 == 1) next[i].push_back(v.back());
+    }
+    if (!ip_a.empty()) {
+      PA_ASSIGN_OR_RETURN(Shares seconds, InnerProducts(e, ip_a, ip_b));
+      for (size_t k = 0; k < seconds.size(); ++k) {
+        next[ip_target[k].first][ip_target[k].second].second = seconds[k];
+      }
+    }
+    nodes = std::move(next);
+  }
+
+  std::vector<ArgBest> out(vectors.size());
+  for (size_t i = 0; i < vectors.size(); ++i) {
+    Node& root = nodes[i][0];
+    out[i].best = root.best;
+    out[i].second = root.second;
+    Fp index = f.Zero();
+    for (size_t j = 0; j < root.onehot.size(); ++j) {
+      index = f.Add(index, f.Mul(f.FromInt(static_cast<int64_t>(j)), root.onehot[j]));
+    }
+    out[i].index = index;
+    out[i].onehot = std::move(root.onehot);
+  }
+  return out;
+}
+
+Result<Shares> MaxOf(Engine& e, const std::vector<Shares>& vectors, const ComparisonParams& p) {
+  PA_ASSIGN_OR_RETURN(auto r, ArgBestTopTwo(e, vectors, Extremum::kMax, p));
+  Shares out;
+  for (const auto& a : r) out.push_back(a.best);
+  return out;
+}
+
+Result<Shares> MinOf(Engine& e, const std::vector<Shares>& vectors, const ComparisonParams& p) {
+  PA_ASSIGN_OR_RETURN(auto r, ArgBestTopTwo(e, vectors, Extremum::kMin, p));
+  Shares out;
+  for (const auto& a : r) out.push_back(a.best);
+  return out;
+}
+
+}  // namespace privauction

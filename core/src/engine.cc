@@ -1,0 +1,335 @@
+#include "privauction/engine.h"
+
+#include <algorithm>
+#include <bit>
+#include <map>
+#include <tuple>
+
+#include "privauction/wire.h"
+
+namespace privauction {
+
+namespace {
+
+PartySet Bit(int i) { return PartySet{1} << i; }
+
+PartySet FirstParties(int k) { return AllParties(k); }
+
+// The order in which competing aborts are resolved: the earliest step wins, then the culprit.
+bool AbortBefore(const AbortInfo& a, const AbortInfo& b) {
+  return std::make_tuple(a.step, a.culprit, static_cast<int>(a.cause)) <
+         std::make_tuple(b.step, b.culprit, static_cast<int>(b.cause));
+}
+
+}  // namespace
+
+Engine::Engine(const Shamir& shamir, Transport& transport, Prg& rng, EngineOptions options)
+    : shamir_(shamir), transport_(transport), rng_(rng), options_(options) {
+  const int n = shamir_.parties(), t = shamir_.threshold();
+  switch (options_.randomness) {
+    case RandomnessMode::kPrss: use_prss_ = true; break;
+    case RandomnessMode::kInteractive: use_prss_ = false; break;
+    case RandomnessMode::kAuto:
+      use_prss_ = Prss::CoalitionCount(n - 1, t) <= options_.prss_max_keys;
+      break;
+  }
+}
+
+Engine::~Engine() = default;
+
+Status Engine::Fail(const Status& local, int culprit) {
+  if (aborted_) return *aborted_;
+  AbortInfo mine;
+  if (local.abort_info()) {
+    mine = *local.abort_info();  // another party's abort, adopted
+  } else {
+    mine.session = options_.session;
+    mine.step = step_;
+    mine.culprit = culprit;
+    mine.cause = local.code();
+  }
+  // Every aborting party announces its view, so that peers' collection can end early.
+  transport_.SendAbort(options_.session, EncodeAbort(mine));
+  AbortInfo agreed = mine;
+  const auto until = Clock::now() + options_.abort_grace;
+  for (const auto& [sender, payload] : transport_.CollectAborts(options_.session, until)) {
+    Result<AbortInfo> other = DecodeAbort(payload, options_.session);
+    AbortInfo o = other.ok() ? *other
+                             : AbortInfo{options_.session, step_, sender, StatusCode::kDataLoss};
+    if (AbortBefore(o, agreed)) agreed = o;
+  }
+  transport_.EndSession(options_.session);
+  aborted_ = Status::Aborted(agreed);
+  return *aborted_;
+}
+
+Result<std::vector<Bytes>> Engine::ExchangeBytes(std::vector<Bytes> out, PartySet send_to,
+                                                 PartySet recv_from) {
+  if (aborted_) return *aborted_;
+  const int n = parties(), me = self();
+  ++step_;
+  ++stats_.rounds;
+  for (int j = 0; j < n; ++j) {
+    if (j == me || !(send_to & Bit(j))) continue;
+    stats_.bytes_sent += out[j].size();
+    ++stats_.messages_sent;
+    Status s = transport_.Send(j, options_.session, step_, std::move(out[j]));
+    if (!s.ok()) return Fail(s, j);
+  }
+  std::vector<Bytes> in(n);
+  const auto deadline = Clock::now() + options_.receive_timeout;
+  for (int j = 0; j < n; ++j) {
+    if (j == me || !(recv_from & Bit(j))) continue;
+    Result<Bytes> r = transport_.Receive(j, options_.session, step_, deadline);
+    if (!r.ok()) return Fail(r.status(), j);
+    stats_.bytes_received += r->size();
+    ++stats_.messages_received;
+    in[j] = std::move(r).value();
+  }
+  return in;
+}
+
+Result<std::vector<std::vector<Fp>>> Engine::Exchange(const std::vector<std::vector<Fp>>& out,
+                                                      PartySet send_to, PartySet recv_from,
+                                                      const std::vector<size_t>& expected) {
+  const int n = parties(), me = self();
+  std::vector<Bytes> encoded(n);
+  for (int j = 0; j < n; ++j) {
+    if (j != me && (send_to & Bit(j))) encoded[j] = EncodeElements(field(), out[j]);
+  }
+  PA_ASSIGN_OR_RETURN(std::vector<Bytes> in, ExchangeBytes(std::move(encoded), send_to, recv_from));
+  std::vector<std::vector<Fp>> result(n);
+  for (int j = 0; j < n; ++j) {
+    if (j == me) {
+      result[j] = out[j];
+    } else if (recv_from & Bit(j)) {
+      Result<std::vector<Fp>> d = DecodeElements(field(), in[j], expected[j]);
+      if (!d.ok()) return Fail(d.status(), j);
+      result[j] = std::move(d).value();
+    }
+  }
+  return result;
+}
+
+Status Engine::Setup() {
+  if (setup_done_) return Status::FailedPrecondition("engine set-up already done");
+  setup_done_ = true;
+  if (!use_prss_) return Status::Ok();
+  return SetupPrss();
+}
+
+// PRSS key agreement: for every coalition T, the lowest-indexed party outside T draws r_T and
+// sends it to the other parties outside T. One round; keys never leave the links.
+Status Engine::SetupPrss() {
+  const int n = parties(), t = threshold(), me = self();
+  const std::vector<PartySet> coalitions = Prss::Coalitions(n, t);
+  std::map<PartySet, Prg::Seed> keys;
+  std::vector<Bytes> out(n);
+  std::vector<size_t> expected_from(n, 0);
+  for (PartySet T : coalitions) {
+    if (T & Bit(me)) continue;
+    const PartySet holders = AllParties(n) & ~T;
+    const int dealer = std::countr_zero(holders);
+    if (dealer == me) {
+      Prg::Seed key = rng_.NextKey();
+      keys[T] = key;
+      for (int j : Members(holders)) {
+        if (j == me) continue;
+        PutU64(out[j], T);
+        out[j].insert(out[j].end(), key.begin(), key.end());
+      }
+      SecureWipe(key.data(), key.size());
+    } else {
+      ++expected_from[dealer];
+    }
+  }
+  const PartySet others = AllParties(n) & ~Bit(me);
+  auto in = ExchangeBytes(std::move(out), others, others);
+  for (auto& b : out) SecureWipe(b.data(), b.size());
+  if (!in.ok()) return in.status();
+  for (int j = 0; j < n; ++j) {
+    if (j == me) continue;
+    Bytes& b = (*in)[j];
+    if (b.size() != expected_from[j] * 24) {
+      return Fail(Status::DataLoss("PRSS key frame of wrong length"), j);
+    }
+    for (size_t k = 0; k < expected_from[j]; ++k) {
+      const PartySet T = GetU64(b.data() + 24 * k);
+      const PartySet holders = AllParties(n) & ~T;
+      const bool valid = std::popcount(T) == t && (T & AllParties(n)) == T && !(T & Bit(me)) &&
+                         std::countr_zero(holders) == j && keys.count(T) == 0;
+      if (!valid) return Fail(Status::DataLoss("PRSS key frame names a wrong subset"), j);
+      std::copy(b.begin() + 24 * k + 8, b.begin() + 24 * k + 24, keys[T].begin());
+    }
+    SecureWipe(b.data(), b.size());
+  }
+  Result<Prss> prss = Prss::Create(shamir_, me, std::move(keys));
+  for (auto& [T, key] : keys) SecureWipe(key.data(), key.size());
+  if (!prss.ok()) return Fail(prss.status(), -1);
+  prss_.emplace(std::move(prss).value());
+  return Status::Ok();
+}
+
+Result<std::vector<Shares>> Engine::Input(const std::vector<size_t>& counts,
+                                          const std::vector<Fp>& mine) {
+  const int n = parties(), me = self();
+  if (static_cast<int>(counts.size()) != n || mine.size() != counts[me]) {
+    return Status::InvalidArgument("input counts do not match the party list");
+  }
+  std::vector<std::vector<Fp>> out(n, std::vector<Fp>(mine.size()));
+  std::vector<Fp> shares(n);
+  for (size_t k = 0; k < mine.size(); ++k) {
+    shamir_.Share(mine[k], rng_, shares.data());
+    for (int j = 0; j < n; ++j) out[j][k] = shares[j];
+  }
+  PartySet senders = 0;
+  for (int j = 0; j < n; ++j) {
+    if (counts[j] > 0) senders |= Bit(j);
+  }
+  const PartySet send_to = counts[me] > 0 ? AllParties(n) : 0;
+  auto in = Exchange(out, send_to, senders, counts);
+  if (!in.ok()) return in.status();
+  std::vector<Shares> result(n);
+  for (int j = 0; j < n; ++j) {
+    if (j == me) {
+      result[j] = out[me];
+    } else if (counts[j] > 0) {
+      result[j] = std::move((*in)[j]);
+    }
+  }
+  return result;
+}
+
+Result<Shares> Engine::Reshare(const Shares& local) {
+  const int n = parties(), t = threshold(), me = self();
+  const int resharers = 2 * t + 1;  // any 2t + 1 points determine a degree-2t polynomial
+  const PartySet from = FirstParties(resharers);
+  std::vector<std::vector<Fp>> out(n);
+  if (me < resharers) {
+    for (auto& v : out) v.resize(local.size());
+    std::vector<Fp> shares(n);
+    for (size_t k = 0; k < local.size(); ++k) {
+      shamir_.Share(local[k], rng_, shares.data());
+      for (int j = 0; j < n; ++j) out[j][k] = shares[j];
+    }
+  }
+  auto in = Exchange(out, me < resharers ? AllParties(n) : 0, from,
+                     std::vector<size_t>(n, local.size()));
+  if (!in.ok()) return in.status();
+  const auto weights = shamir_.LagrangeAtZero(from);
+  const Field& f = field();
+  Shares result(local.size(), f.Zero());
+  for (int j = 0; j < resharers; ++j) {
+    const Fp w = (*weights)[j];
+    const auto& v = (*in)[j];
+    for (size_t k = 0; k < local.size(); ++k) result[k] = f.Add(result[k], f.Mul(w, v[k]));
+  }
+  return result;
+}
+
+Result<Shares> Engine::Mul(const Shares& a, const Shares& b) {
+  if (a.size() != b.size()) return Status::InvalidArgument("Mul: operand sizes differ");
+  const Field& f = field();
+  Shares prod(a.size());
+  for (size_t k = 0; k < a.size(); ++k) prod[k] = f.Mul(a[k], b[k]);
+  return Reshare(prod);
+}
+
+Result<std::vector<Fp>> Engine::Reconstruct(const std::vector<std::vector<Fp>>& from_all,
+                                            size_t count) {
+  const int t = threshold(), n = parties();
+  const Field& f = field();
+  const auto weights = shamir_.LagrangeAtZero(FirstParties(t + 1));
+  std::vector<Fp> values(count, f.Zero());
+  for (int j = 0; j <= t; ++j) {
+    const Fp w = (*weights)[j];
+    for (size_t k = 0; k < count; ++k) values[k] = f.Add(values[k], f.Mul(w, from_all[j][k]));
+  }
+  if (options_.check_openings && n > t + 1) {
+    const auto& ext = shamir_.ExtrapolationMatrix();
+    for (int i = t + 1; i < n; ++i) {
+      const auto& row = ext[i - (t + 1)];
+      for (size_t k = 0; k < count; ++k) {
+        Fp predicted = f.Zero();
+        for (int j = 0; j <= t; ++j) predicted = f.Add(predicted, f.Mul(row[j], from_all[j][k]));
+        if (!(predicted == from_all[i][k])) {
+          return Fail(Status::DataLoss("opened shares are inconsistent"), -1);
+        }
+      }
+    }
+  }
+  return values;
+}
+
+Result<std::vector<Fp>> Engine::OpenMasked(const Shares& a) {
+  const int n = parties();
+  std::vector<std::vector<Fp>> out(n, a);
+  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, AllParties(n), AllParties(n),
+                                        std::vector<size_t>(n, a.size())));
+  return Reconstruct(in, a.size());
+}
+
+Result<std::vector<Fp>> Engine::Open(const Shares& a, std::string_view label) {
+  PA_ASSIGN_OR_RETURN(std::vector<Fp> v, OpenMasked(a));
+  reveals_.push_back(RevealRecord{std::string(label), -1, a.size()});
+  return v;
+}
+
+Result<std::vector<Fp>> Engine::OpenTo(int receiver, const Shares& a, std::string_view label) {
+  const int n = parties(), me = self();
+  if (receiver < 0 || receiver >= n) return Status::InvalidArgument("OpenTo: no such party");
+  std::vector<std::vector<Fp>> out(n);
+  out[receiver] = a;
+  out[me] = a;
+  const PartySet send_to = me == receiver ? 0 : Bit(receiver);
+  const PartySet recv_from = me == receiver ? AllParties(n) : 0;
+  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, send_to, recv_from, std::vector<size_t>(n, a.size())));
+  reveals_.push_back(RevealRecord{std::string(label), receiver, a.size()});
+  if (me != receiver) return std::vector<Fp>{};
+  return Reconstruct(in, a.size());
+}
+
+Result<Shares> Engine::Random(size_t count) {
+  if (aborted_) return *aborted_;
+  if (!setup_done_) return Status::FailedPrecondition("Random before Setup");
+  stats_.random_elements += count;
+  if (use_prss_) {
+    Shares out(count);
+    prss_->RandomShares(prss_counter_, count, out.data());
+    prss_counter_ += Prss::RandomCounters(count);
+    return out;
+  }
+  // Interactive: parties 0..t each share `count` random values; the sum is random as long as
+  // one of them is honest.
+  const int n = parties(), t = threshold(), me = self();
+  const PartySet contributors = FirstParties(t + 1);
+  std::vector<std::vector<Fp>> out(n);
+  if (me <= t) {
+    for (auto& v : out) v.resize(count);
+    std::vector<Fp> shares(n);
+    for (size_t k = 0; k < count; ++k) {
+      shamir_.Share(rng_.RandomElement(field()), rng_, shares.data());
+      for (int j = 0; j < n; ++j) out[j][k] = shares[j];
+    }
+  }
+  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, me <= t ? AllParties(n) : 0, contributors,
+                                        std::vector<size_t>(n, count)));
+  const Field& f = field();
+  Shares result(count, f.Zero());
+  for (int j = 0; j <= t; ++j) {
+    for (size_t k = 0; k < count; ++k) result[k] = f.Add(result[k], in[j][k]);
+  }
+  return result;
+}
+
+Status Engine::Finish() {
+  if (aborted_) return *aborted_;
+  const int n = parties();
+  auto in = Exchange(std::vector<std::vector<Fp>>(n), AllParties(n), AllParties(n),
+                     std::vector<size_t>(n, 0));
+  if (!in.ok()) return in.status();
+  transport_.EndSession(options_.session);
+  return Status::Ok();
+}
+
+}  // namespace privauction

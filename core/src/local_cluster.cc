@@ -1,0 +1,88 @@
+#include "privauction/local_cluster.h"
+
+#include <memory>
+#include <optional>
+#include <thread>
+
+#include "privauction/in_memory_transport.h"
+#include "privauction/random.h"
+#include "privauction/shamir.h"
+
+namespace privauction {
+
+namespace {
+
+EngineStats Delta(const EngineStats& a, const EngineStats& b) {
+  return EngineStats{a.rounds - b.rounds,
+                     a.messages_sent - b.messages_sent,
+                     a.bytes_sent - b.bytes_sent,
+                     a.messages_received - b.messages_received,
+                     a.bytes_received - b.bytes_received,
+                     a.random_elements - b.random_elements};
+}
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+void PartyContext::BeginOp() {
+  start_ = engine_.stats();
+  t0_ = std::chrono::steady_clock::now();
+}
+
+void PartyContext::EndOp() {
+  op_ms = MsSince(t0_);
+  op_stats = Delta(engine_.stats(), start_);
+}
+
+Result<std::vector<PartyOutcome>> RunLocalCluster(const Field& field, const ClusterOptions& options,
+                                                  const PartyBody& body) {
+  const int n = options.parties;
+  const int t = options.threshold >= 0 ? options.threshold : (n - 1) / 2;
+  PA_ASSIGN_OR_RETURN(Shamir shamir, Shamir::Create(field, n, t, options.allow_t0));
+  if (!options.faults.empty() && static_cast<int>(options.faults.size()) != n) {
+    return Status::InvalidArgument("fault plans must be given for every party or none");
+  }
+  std::vector<Prg> rngs;
+  for (int i = 0; i < n; ++i) {
+    if (options.system_randomness) {
+      PA_ASSIGN_OR_RETURN(Prg g, Prg::FromSystem());
+      rngs.push_back(std::move(g));
+    } else {
+      rngs.push_back(Prg::FromSeed(options.seed, static_cast<uint64_t>(i)));
+    }
+  }
+  InMemoryNetwork net(n);
+  std::vector<std::unique_ptr<FaultyTransport>> faulty(n);
+  std::vector<PartyOutcome> outcomes(n);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < n; ++i) {
+    Transport* tr = &net.endpoint(i);
+    if (!options.faults.empty()) {
+      faulty[i] = std::make_unique<FaultyTransport>(*tr, options.faults[i]);
+      tr = faulty[i].get();
+    }
+    threads.emplace_back([&, i, tr] {
+      const auto t0 = std::chrono::steady_clock::now();
+      Engine engine(shamir, *tr, rngs[i], options.engine);
+      PartyOutcome& out = outcomes[i];
+      PartyContext ctx(engine);
+      Status s = engine.Setup();
+      if (s.ok()) s = body(ctx);
+      if (s.ok()) s = engine.Finish();
+      out.status = s;
+      out.op_stats = ctx.op_stats;
+      out.op_ms = ctx.op_ms;
+      out.total_stats = engine.stats();
+      out.total_ms = MsSince(t0);
+      out.reveals = engine.reveals();
+      out.uses_prss = engine.uses_prss();
+    });
+  }
+  for (auto& th : threads) th.join();
+  return outcomes;
+}
+
+}  // namespace privauction

@@ -1,0 +1,111 @@
+#include "privauction/mailbox.h"
+
+#include <algorithm>
+
+#include "privauction/wire.h"
+
+namespace privauction {
+
+namespace {
+constexpr size_t kEndedSessionsKept = 64;
+}
+
+void Mailbox::Deliver(Frame frame) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (std::find(ended_.begin(), ended_.end(), frame.session) != ended_.end()) return;
+    if (frame.type == FrameType::kAbort) {
+      aborts_[frame.session].emplace_back(frame.from, std::move(frame.payload));
+    } else {
+      auto [it, inserted] =
+          data_.try_emplace(Key{frame.session, frame.step, frame.from}, std::move(frame.payload));
+      if (!inserted) {
+        ++duplicates_;
+        return;
+      }
+    }
+  }
+  cv_.notify_all();
+}
+
+void Mailbox::SetLinkLost(int peer, bool lost) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (peer >= 0 && peer < parties_) lost_[peer] = lost;
+  }
+  cv_.notify_all();
+}
+
+Result<Bytes> Mailbox::Take(int from, uint64_t session, uint64_t step,
+                            Clock::time_point deadline) {
+  std::unique_lock<std::mutex> lock(mu_);
+  const Key key{session, step, from};
+  while (true) {
+    auto ab = aborts_.find(session);
+    if (ab != aborts_.end() && !ab->second.empty()) {
+      const auto& [sender, payload] = ab->second.front();
+      Result<AbortInfo> info = DecodeAbort(payload, session);
+      if (!info.ok()) {
+        return Status::Aborted(AbortInfo{session, step, sender, StatusCode::kDataLoss});
+      }
+      return Status::Aborted(*info);
+    }
+    auto it = data_.find(key);
+    if (it != data_.end()) {
+      Bytes out = std::move(it->second);
+      data_.erase(it);
+      return out;
+    }
+    if (from >= 0 && from < parties_ && lost_[from]) {
+      return Status::Unavailable("link to party " + std::to_string(from) + " lost");
+    }
+    if (Clock::now() >= deadline) {
+      return Status::DeadlineExceeded("no frame from party " + std::to_string(from) +
+                                      " for step " + std::to_string(step));
+    }
+    cv_.wait_until(lock, deadline);
+  }
+}
+
+std::vector<std::pair<int, Bytes>> Mailbox::CollectAborts(uint64_t session, int self,
+                                                          Clock::time_point until) {
+  std::unique_lock<std::mutex> lock(mu_);
+  auto complete = [&] {
+    auto it = aborts_.find(session);
+    if (it == aborts_.end()) return false;
+    std::vector<bool> seen(parties_, false);
+    for (const auto& [sender, payload] : it->second) {
+      if (sender >= 0 && sender < parties_) seen[sender] = true;
+    }
+    for (int p = 0; p < parties_; ++p) {
+      if (p != self && !seen[p] && !lost_[p]) return false;
+    }
+    return true;
+  };
+  cv_.wait_until(lock, until, complete);
+  auto it = aborts_.find(session);
+  if (it == aborts_.end()) return {};
+  return it->second;
+}
+
+void Mailbox::EndSession(uint64_t session) {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (auto it = data_.lower_bound(Key{session, 0, -1}); it != data_.end() && std::get<0>(it->first) == session;) {
+    it = data_.erase(it);
+  }
+  aborts_.erase(session);
+  ended_.push_back(session);
+  if (ended_.size() > kEndedSessionsKept) ended_.erase(ended_.begin());
+}
+
+uint64_t Mailbox::duplicates() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return duplicates_;
+}
+
+size_t Mailbox::parked() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return data_.size();
+}
+
+}  // namespace privauction

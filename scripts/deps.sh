@@ -1,0 +1,23 @@
+# Shared by scripts/*: install the Debian packages a build needs, only when some are missing.
+# Usage: . scripts/deps.sh; ensure_packages pkg...
+ensure_packages() {
+  local missing=()
+  local p
+  for p in "$@"; do
+    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+      missing+=("$p")
+    fi
+  done
+  if [ "${#missing[@]}" -eq 0 ]; then
+    return 0
+  fi
+  echo "installing: ${missing[*]}"
+  local sudo=""
+  if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y --no-install-recommends "${missing[@]}"
+}
+
+# What the core, the simulator and the tests need.
+BUILD_PACKAGES=(build-essential cmake ninja-build pkgconf libgmp-dev libssl-dev
+  nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev python3)

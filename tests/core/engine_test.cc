@@ -1,0 +1,234 @@
+// The engine over the in-memory transport: rounds and reveals accounting, private outputs,
+// parked early frames, deadlines, and agreed aborts under dropped and corrupted frames.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "privauction/comparison.h"
+#include "privauction/in_memory_transport.h"
+#include "privauction/local_cluster.h"
+#include "privauction/mailbox.h"
+#include "privauction/wire.h"
+
+namespace privauction {
+namespace {
+
+using namespace std::chrono_literals;
+const Field kField = Field::Mersenne127();
+
+TEST(Mailbox, ParksEarlyFramesAndHonoursDeadline) {
+  Mailbox box(3);
+  box.Deliver(Frame{FrameType::kData, 9, 5, 1, Bytes{1, 2, 3}});
+  box.Deliver(Frame{FrameType::kData, 9, 5, 1, Bytes{7}});  // duplicate key: dropped
+  EXPECT_EQ(box.duplicates(), 1u);
+  auto early = box.Take(1, 9, 5, Clock::now() + 10ms);
+  ASSERT_TRUE(early.ok());
+  EXPECT_EQ(*early, (Bytes{1, 2, 3}));
+  const auto t0 = Clock::now();
+  auto late = box.Take(2, 9, 6, Clock::now() + 50ms);
+  EXPECT_EQ(late.status().code(), StatusCode::kDeadlineExceeded);
+  EXPECT_GE(Clock::now() - t0, 50ms);
+}
+
+TEST(Mailbox, AbortFrameWakesAWaitingReceiver) {
+  Mailbox box(3);
+  std::thread sender([&] {
+    std::this_thread::sleep_for(20ms);
+    box.Deliver(Frame{FrameType::kAbort, 4, 0, 2,
+                      EncodeAbort(AbortInfo{4, 11, 2, StatusCode::kDeadlineExceeded})});
+  });
+  const auto t0 = Clock::now();
+  auto r = box.Take(1, 4, 12, Clock::now() + 5s);
+  sender.join();
+  ASSERT_EQ(r.status().code(), StatusCode::kAborted);
+  EXPECT_EQ(r.status().abort_info()->step, 11u);
+  EXPECT_EQ(r.status().abort_info()->culprit, 2);
+  EXPECT_LT(Clock::now() - t0, 2s);
+}
+
+TEST(Mailbox, EndedSessionDropsLateFrames) {
+  Mailbox box(2);
+  box.Deliver(Frame{FrameType::kData, 1, 1, 1, Bytes{1}});
+  box.EndSession(1);
+  EXPECT_EQ(box.parked(), 0u);
+  box.Deliver(Frame{FrameType::kData, 1, 2, 1, Bytes{1}});
+  EXPECT_EQ(box.parked(), 0u);
+}
+
+TEST(Wire, ElementsRoundTripAndRejectMalformed) {
+  std::vector<Fp> v = {kField.FromInt(-1), kField.FromInt(0), kField.FromInt(42)};
+  Bytes b = EncodeElements(kField, v);
+  auto back = DecodeElements(kField, b, 3);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(*back, v);
+  EXPECT_EQ(DecodeElements(kField, b, 2).status().code(), StatusCode::kDataLoss);
+  Bytes short_b(b.begin(), b.end() - 1);
+  EXPECT_EQ(DecodeElements(kField, short_b, 3).status().code(), StatusCode::kDataLoss);
+  Bytes big = b;
+  for (int i = 4; i < 4 + 16; ++i) big[i] = 0xff;  // 2^128 - 1 >= p
+  EXPECT_EQ(DecodeElements(kField, big, 3).status().code(), StatusCode::kDataLoss);
+  EXPECT_EQ(DecodeElements(kField, Bytes{1, 0}, 0).status().code(), StatusCode::kDataLoss);
+  auto ab = DecodeAbort(EncodeAbort(AbortInfo{0, 77, 3, StatusCode::kDataLoss}), 5);
+  ASSERT_TRUE(ab.ok());
+  EXPECT_EQ(*ab, (AbortInfo{5, 77, 3, StatusCode::kDataLoss}));
+  EXPECT_FALSE(DecodeAbort(Bytes{1, 2, 3}).ok());
+}
+
+TEST(Engine, OpenToRevealsOnlyToTheReceiverAndIsLogged) {
+  ClusterOptions o;
+  o.parties = 5;
+  std::vector<std::vector<Fp>> got(5);
+  auto r = RunLocalCluster(kField, o, [&](PartyContext& ctx) -> Status {
+    Engine& e = ctx.engine();
+    std::vector<size_t> counts(5, 1);
+    PA_ASSIGN_OR_RETURN(auto in, e.Input(counts, {kField.FromInt(100 + e.self())}));
+    // Party i learns party (i + 1)'s input only.
+    for (int to = 0; to < 5; ++to) {
+      PA_ASSIGN_OR_RETURN(auto v, e.OpenTo(to, in[(to + 1) % 5], "neighbour"));
+      if (e.self() == to) got[to] = v;
+      else if (!v.empty()) return Status::Internal("non-receiver got a value");
+    }
+    return Status::Ok();
+  });
+  ASSERT_TRUE(r.ok());
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_TRUE((*r)[i].status.ok()) << (*r)[i].status.ToString();
+    ASSERT_EQ(got[i].size(), 1u);
+    EXPECT_EQ(kField.ToSigned(got[i][0]), 100 + (i + 1) % 5);
+    const auto& rev = (*r)[i].reveals;
+    ASSERT_EQ(rev.size(), 5u);
+    for (int to = 0; to < 5; ++to) {
+      EXPECT_EQ(rev[to].label, "neighbour");
+      EXPECT_EQ(rev[to].to, to);
+      EXPECT_EQ(rev[to].count, 1u);
+    }
+  }
+}
+
+TEST(Engine, InputChecksCounts) {
+  ClusterOptions o;
+  o.parties = 3;
+  auto r = RunLocalCluster(kField, o, [&](PartyContext& ctx) -> Status {
+    auto in = ctx.engine().Input({1, 1}, {kField.One()});
+    return in.ok() ? Status::Internal("accepted") : Status::Ok();
+  });
+  ASSERT_TRUE(r.ok());
+  for (const auto& out : *r) EXPECT_TRUE(out.status.ok());
+}
+
+TEST(Engine, RefusesThresholdZeroUnlessAllowed) {
+  ClusterOptions o;
+  o.parties = 2;
+  auto r = RunLocalCluster(kField, o, [](PartyContext&) { return Status::Ok(); });
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+  o.allow_t0 = true;
+  EXPECT_TRUE(RunLocalCluster(kField, o, [](PartyContext&) { return Status::Ok(); }).ok());
+}
+
+TEST(Engine, PrssAndInteractiveGiveConsistentRandomness) {
+  for (RandomnessMode mode : {RandomnessMode::kPrss, RandomnessMode::kInteractive}) {
+    ClusterOptions o;
+    o.parties = 7;
+    o.engine.randomness = mode;
+    std::vector<std::vector<Fp>> opened(7);
+    auto r = RunLocalCluster(kField, o, [&](PartyContext& ctx) -> Status {
+      PA_ASSIGN_OR_RETURN(Shares s, ctx.engine().Random(64));
+      PA_ASSIGN_OR_RETURN(opened[ctx.engine().self()], ctx.engine().Open(s, "random"));
+      return Status::Ok();
+    });
+    ASSERT_TRUE(r.ok());
+    for (int i = 0; i < 7; ++i) {
+      ASSERT_TRUE((*r)[i].status.ok()) << (*r)[i].status.ToString();
+      EXPECT_EQ(opened[i], opened[0]);  // opening checks all 7 shares lie on one polynomial
+      EXPECT_EQ((*r)[i].uses_prss, mode == RandomnessMode::kPrss);
+    }
+    // Distinct values (64 random 127-bit elements collide with negligible probability).
+    auto v = opened[0];
+    std::sort(v.begin(), v.end(), [](Fp a, Fp b) { return a.v < b.v; });
+    EXPECT_EQ(std::adjacent_find(v.begin(), v.end()), v.end());
+  }
+}
+
+// A comparison batch where one party misbehaves from some step on; every party must return the
+// same abort, well within a bounded time.
+std::vector<PartyOutcome> RunWithFault(int n, int bad, FaultPlan plan) {
+  ClusterOptions o;
+  o.parties = n;
+  o.engine.receive_timeout = 300ms;
+  o.engine.abort_grace = 100ms;
+  o.faults.assign(n, FaultPlan{});
+  o.faults[bad] = plan;
+  auto r = RunLocalCluster(kField, o, [&](PartyContext& ctx) -> Status {
+    Engine& e = ctx.engine();
+    std::vector<size_t> counts(n, 0);
+    counts[0] = 20;
+    std::vector<Fp> mine;
+    if (e.self() == 0) for (int k = 0; k < 20; ++k) mine.push_back(kField.FromInt(k - 10));
+    PA_ASSIGN_OR_RETURN(auto in, e.Input(counts, mine));
+    Shares a(in[0].begin(), in[0].begin() + 10), b(in[0].begin() + 10, in[0].end());
+    PA_ASSIGN_OR_RETURN(Shares lt, LessThan(e, a, b, ComparisonParams{}));
+    PA_ASSIGN_OR_RETURN(auto v, e.Open(lt, "result"));
+    return Status::Ok();
+  });
+  EXPECT_TRUE(r.ok());
+  return *r;
+}
+
+void ExpectSameAbort(const std::vector<PartyOutcome>& outs, int culprit, StatusCode cause) {
+  ASSERT_FALSE(outs.empty());
+  for (const auto& o : outs) {
+    ASSERT_EQ(o.status.code(), StatusCode::kAborted) << o.status.ToString();
+    EXPECT_EQ(o.status.message(), outs[0].status.message());
+    EXPECT_EQ(*o.status.abort_info(), *outs[0].status.abort_info());
+  }
+  EXPECT_EQ(outs[0].status.abort_info()->culprit, culprit);
+  EXPECT_EQ(outs[0].status.abort_info()->cause, cause);
+}
+
+TEST(EngineFaults, DroppedFramesEndInOneAgreedAbort) {
+  for (int n : {3, 5}) {
+    for (uint64_t step : {3u, 4u, 7u, 10u}) {  // steps where the faulty party sends (2 = input, party 0 only)
+      FaultPlan plan;
+      plan.drop_from_step = step;
+      plan.silent = true;  // like a crashed process
+      const auto t0 = Clock::now();
+      auto outs = RunWithFault(n, n - 1, plan);
+      EXPECT_LT(Clock::now() - t0, 5s);
+      ExpectSameAbort(outs, n - 1, StatusCode::kDeadlineExceeded);
+      EXPECT_EQ(outs[0].status.abort_info()->step, step);
+    }
+  }
+}
+
+TEST(EngineFaults, FramesDroppedToOnePeerOnly) {
+  FaultPlan plan;
+  plan.drop_from_step = 5;
+  plan.drop_to = 1u << 0;  // only party 0 misses party 2's frames
+  auto outs = RunWithFault(3, 2, plan);
+  ExpectSameAbort(outs, 2, StatusCode::kDeadlineExceeded);
+}
+
+TEST(EngineFaults, CorruptedFrameEndsInOneAgreedAbort) {
+  for (uint64_t step : {3u, 4u, 6u, 9u}) {
+    FaultPlan plan;
+    plan.corrupt_at_step = step;
+    auto outs = RunWithFault(5, 1, plan);
+    ExpectSameAbort(outs, 1, StatusCode::kDataLoss);
+    EXPECT_EQ(outs[0].status.abort_info()->step, step);
+  }
+}
+
+TEST(EngineFaults, AbortMessagesNameNoSecrets) {
+  FaultPlan plan;
+  plan.corrupt_at_step = 3;
+  auto outs = RunWithFault(3, 0, plan);
+  for (const auto& o : outs) {
+    // Only ids and steps: "session 1 aborted at step 3: malformed frame from party 0".
+    EXPECT_EQ(o.status.message(), "session 1 aborted at step 3: malformed frame from party 0");
+  }
+}
+
+}  // namespace
+}  // namespace privauction

@@ -1,0 +1,1 @@
+# scenario tests of privauction-sim: added below
