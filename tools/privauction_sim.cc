@@ -6,6 +6,8 @@
 //                       [--randomness auto|prss|interactive] [--prime P] --json
 //
 // Exit codes: 0 success, 1 the run failed (or reported mismatches), 2 bad arguments.
+#include <malloc.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -40,6 +42,10 @@ bool ParseU64(const std::string& s, uint64_t* out) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Protocol rounds allocate and free multi-megabyte share vectors; keep them on the heap
+  // instead of mapping fresh (page-faulting) memory every round.
+  mallopt(M_MMAP_THRESHOLD, 512 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty()) return Usage("missing command");
   if (args[0] == "--help" || args[0] == "-h") {

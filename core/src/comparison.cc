@@ -25,16 +25,18 @@ Status CheckComparisonParams(const Field& f, const ComparisonParams& params) {
   return f.CheckComparisonParams(params.ell, params.kappa);
 }
 
-Result<Shares> RandomBits(Engine& e, size_t count) {
+namespace {
+
+// Turns shares of uniformly random field elements into shares of random bits by the square
+// trick: open u = r^2 and set b = (r * u^((p-3)/4) + 1) / 2, as r * u^((p-3)/4) = +-1 with
+// probability 1/2 each. Two rounds. The (probability 1/p) case r = 0 is redone with fresh r.
+Result<Shares> BitsFromRandom(Engine& e, Shares r) {
   const Field& f = e.field();
-  // (p - 3) / 4: u^((p-3)/4) = +-u^(-1/2) for a nonzero square u, as p = 3 mod 4.
-  const u128 exponent = (f.modulus() - 3) / 4;
   const Fp inv2 = f.Inv(f.FromInt(2));
-  Shares bits(count);
-  std::vector<size_t> todo(count);
-  for (size_t k = 0; k < count; ++k) todo[k] = k;
-  while (!todo.empty()) {  // a retry happens only when r = 0, with probability 1/p
-    PA_ASSIGN_OR_RETURN(Shares r, e.Random(todo.size()));
+  Shares bits(r.size());
+  std::vector<size_t> todo(r.size());
+  for (size_t k = 0; k < r.size(); ++k) todo[k] = k;
+  while (true) {
     PA_ASSIGN_OR_RETURN(Shares sq, e.Mul(r, r));
     PA_ASSIGN_OR_RETURN(std::vector<Fp> u, e.OpenMasked(sq));
     std::vector<size_t> again;
@@ -43,37 +45,55 @@ Result<Shares> RandomBits(Engine& e, size_t count) {
         again.push_back(todo[k]);
         continue;
       }
-      const Fp y = f.Pow(u[k], exponent);  // r * y = +-1, each with probability 1/2
-      bits[todo[k]] = f.Mul(f.Add(f.Mul(r[k], y), f.One()), inv2);
+      bits[todo[k]] = f.Mul(f.Add(f.Mul(r[k], f.PowP34(u[k])), f.One()), inv2);
     }
+    if (again.empty()) break;
     todo = std::move(again);
+    PA_ASSIGN_OR_RETURN(r, e.Random(todo.size()));
   }
   return bits;
 }
 
+}  // namespace
+
+Result<Shares> RandomBits(Engine& e, size_t count) {
+  PA_ASSIGN_OR_RETURN(Shares r, e.Random(count));
+  return BitsFromRandom(e, std::move(r));
+}
+
+Status CheckMaskBound(const Engine& e, int value_bits, int high_bits) {
+  // Largest opened value: 2^value_bits (offset and input) + 2^(value_bits) * S * 2^high_bits,
+  // with S = 2^slack summands in the random integer: below 2^(value_bits + high_bits + slack + 1).
+  const int need = value_bits + high_bits + e.RandomIntegerSlackBits() + 1;
+  if (need >= e.field().bits()) {
+    return Status::InvalidArgument(
+        "field too small for masked openings with " + std::to_string(e.parties()) +
+        " parties: need p > 2^" + std::to_string(need) + ", p has " +
+        std::to_string(e.field().bits()) + " bits (lower ell or kappa, or choose a larger prime)");
+  }
+  return Status::Ok();
+}
+
 Result<MaskBatch> PrepareMasks(Engine& e, size_t count, int low_bits, int high_bits) {
   const Field& f = e.field();
-  const size_t per = static_cast<size_t>(low_bits + high_bits);
-  PA_ASSIGN_OR_RETURN(Shares all, RandomBits(e, count * per));
+  PA_RETURN_IF_ERROR(CheckMaskBound(e, low_bits + 1, high_bits));
+  PA_ASSIGN_OR_RETURN(auto random, e.RandomElementsAndIntegers(count * low_bits, count, high_bits));
+  PA_ASSIGN_OR_RETURN(Shares bits, BitsFromRandom(e, std::move(random.first)));
+  const Shares& high = random.second;
   MaskBatch m;
   m.low_bits = low_bits;
   m.high_bits = high_bits;
   m.count = count;
-  m.bits.resize(count * low_bits);
+  m.bits = std::move(bits);
   m.low.assign(count, f.Zero());
   m.full.assign(count, f.Zero());
+  const Fp shift = f.PowerOfTwo(low_bits);
   for (size_t k = 0; k < count; ++k) {
-    const Fp* b = all.data() + k * per;
-    Fp low = f.Zero(), high = f.Zero();
-    for (int i = 0; i < low_bits; ++i) {
-      m.bits[k * low_bits + i] = b[i];
-      low = f.Add(low, f.Mul(f.PowerOfTwo(i), b[i]));
-    }
-    for (int i = 0; i < high_bits; ++i) {
-      high = f.Add(high, f.Mul(f.PowerOfTwo(i), b[low_bits + i]));
-    }
+    const Fp* b = m.bits.data() + k * low_bits;
+    Fp low = f.Zero();
+    for (int i = 0; i < low_bits; ++i) low = f.Add(low, f.Mul(f.PowerOfTwo(i), b[i]));
     m.low[k] = low;
-    m.full[k] = f.Add(low, f.Mul(f.PowerOfTwo(low_bits), high));
+    m.full[k] = f.Add(low, f.Mul(shift, high[k]));
   }
   return m;
 }
@@ -212,7 +232,7 @@ Result<Shares> LessThan(Engine& e, const Shares& a, const Shares& b, const Compa
 
 Result<Shares> EqualZero(Engine& e, const Shares& x, int bits, int kappa) {
   const Field& f = e.field();
-  PA_ASSIGN_OR_RETURN(MaskBatch mb, PrepareMasks(e, x.size(), bits, kappa));
+  PA_ASSIGN_OR_RETURN(MaskBatch mb, PrepareMasks(e, x.size(), bits, kappa + 1));
   // c = 2^bits + x + r: (c mod 2^bits) == r' exactly when x == 0 (|x| < 2^bits).
   const Fp offset = f.PowerOfTwo(bits);
   Shares masked(x.size());

@@ -289,37 +289,70 @@ Result<std::vector<Fp>> Engine::OpenTo(int receiver, const Shares& a, std::strin
   return Reconstruct(in, a.size());
 }
 
+int Engine::RandomIntegerSlackBits() const {
+  const uint64_t summands = use_prss_ ? Prss::CoalitionCount(parties(), threshold())
+                                      : static_cast<uint64_t>(threshold() + 1);
+  return summands <= 1 ? 0 : 64 - std::countl_zero(summands - 1);
+}
+
 Result<Shares> Engine::Random(size_t count) {
+  PA_ASSIGN_OR_RETURN(auto both, RandomElementsAndIntegers(count, 0, 1));
+  return std::move(both.first);
+}
+
+Result<Shares> Engine::RandomIntegers(size_t count, int bits) {
+  PA_ASSIGN_OR_RETURN(auto both, RandomElementsAndIntegers(0, count, bits));
+  return std::move(both.second);
+}
+
+Result<std::pair<Shares, Shares>> Engine::RandomElementsAndIntegers(size_t elements,
+                                                                    size_t integers, int bits) {
   if (aborted_) return *aborted_;
-  if (!setup_done_) return Status::FailedPrecondition("Random before Setup");
-  stats_.random_elements += count;
+  if (!setup_done_) return Status::FailedPrecondition("random sharing before Setup");
+  if (bits < 1 || bits > 120) return Status::InvalidArgument("random integer width out of range");
+  stats_.random_elements += elements + integers;
+  const Field& f = field();
   if (use_prss_) {
-    Shares out(count);
-    prss_->RandomShares(prss_counter_, count, out.data());
-    prss_counter_ += Prss::RandomCounters(count);
-    return out;
+    Shares r(elements), z(integers);
+    prss_->RandomShares(prss_counter_, elements, r.data());
+    prss_counter_ += Prss::RandomCounters(elements);
+    prss_->RandomIntegerShares(prss_counter_, integers, bits, z.data());
+    prss_counter_ += Prss::RandomCounters(integers);
+    return std::make_pair(std::move(r), std::move(z));
   }
-  // Interactive: parties 0..t each share `count` random values; the sum is random as long as
-  // one of them is honest.
+  // Interactive: parties 0..t each share random values (field elements, then integers of
+  // `bits` bits); the sums are random as long as one contributor is honest.
   const int n = parties(), t = threshold(), me = self();
+  const size_t total = elements + integers;
   const PartySet contributors = FirstParties(t + 1);
   std::vector<std::vector<Fp>> out(n);
   if (me <= t) {
-    for (auto& v : out) v.resize(count);
+    for (auto& v : out) v.resize(total);
     std::vector<Fp> shares(n);
-    for (size_t k = 0; k < count; ++k) {
-      shamir_.Share(rng_.RandomElement(field()), rng_, shares.data());
+    Prg::Seed raw;
+    for (size_t k = 0; k < total; ++k) {
+      Fp secret;
+      if (k < elements) {
+        secret = rng_.RandomElement(f);
+      } else {
+        rng_.Fill(raw.data(), raw.size());
+        u128 v = 0;
+        for (int i = 15; i >= 0; --i) v = (v << 8) | raw[i];
+        secret = f.FromU128(v & ((static_cast<u128>(1) << bits) - 1));
+      }
+      shamir_.Share(secret, rng_, shares.data());
       for (int j = 0; j < n; ++j) out[j][k] = shares[j];
     }
+    SecureWipe(raw.data(), raw.size());
   }
   PA_ASSIGN_OR_RETURN(auto in, Exchange(out, me <= t ? AllParties(n) : 0, contributors,
-                                        std::vector<size_t>(n, count)));
-  const Field& f = field();
-  Shares result(count, f.Zero());
+                                        std::vector<size_t>(n, total)));
+  Shares r(elements, f.Zero()), z(integers, f.Zero());
   for (int j = 0; j <= t; ++j) {
-    for (size_t k = 0; k < count; ++k) result[k] = f.Add(result[k], in[j][k]);
+    for (size_t k = 0; k < elements; ++k) r[k] = f.Add(r[k], in[j][k]);
+    for (size_t k = 0; k < integers; ++k) z[k] = f.Add(z[k], in[j][elements + k]);
   }
-  return result;
+  return std::make_pair(std::move(r), std::move(z));
 }
 
 Status Engine::Finish() {

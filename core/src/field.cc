@@ -157,26 +157,35 @@ Fp Field::Pow(Fp a, u128 e) const {
   return r;
 }
 
+namespace {
+// a^(2^125 - 1) mod 2^127 - 1 by an addition chain; x_n denotes a^(2^n - 1).
+Fp PowTwo125Minus1(Fp a) {
+  const Fp x1 = a;
+  const Fp x2 = Field::MulMersenne127(SquareMersenneN(x1, 1), x1);
+  const Fp x4 = Field::MulMersenne127(SquareMersenneN(x2, 2), x2);
+  const Fp x8 = Field::MulMersenne127(SquareMersenneN(x4, 4), x4);
+  const Fp x16 = Field::MulMersenne127(SquareMersenneN(x8, 8), x8);
+  const Fp x32 = Field::MulMersenne127(SquareMersenneN(x16, 16), x16);
+  Fp t = Field::MulMersenne127(SquareMersenneN(x32, 32), x32);  // x64
+  t = Field::MulMersenne127(SquareMersenneN(t, 32), x32);       // x96
+  t = Field::MulMersenne127(SquareMersenneN(t, 16), x16);       // x112
+  t = Field::MulMersenne127(SquareMersenneN(t, 8), x8);         // x120
+  t = Field::MulMersenne127(SquareMersenneN(t, 4), x4);         // x124
+  return Field::MulMersenne127(SquareMersenneN(t, 1), x1);      // x125
+}
+}  // namespace
+
 Fp Field::Inv(Fp a) const {
   assert(a.v != 0 && a.v < p_);
   // Fermat: a^(p-2). Data-independent control flow, unlike an extended gcd.
-  if (mersenne_) {
-    // p - 2 = 2^127 - 3 = (2^125 - 1) * 4 + 1; x_n denotes a^(2^n - 1).
-    const Fp x1 = a;
-    const Fp x2 = MulMersenne127(SquareMersenneN(x1, 1), x1);
-    const Fp x4 = MulMersenne127(SquareMersenneN(x2, 2), x2);
-    const Fp x8 = MulMersenne127(SquareMersenneN(x4, 4), x4);
-    const Fp x16 = MulMersenne127(SquareMersenneN(x8, 8), x8);
-    const Fp x32 = MulMersenne127(SquareMersenneN(x16, 16), x16);
-    Fp t = MulMersenne127(SquareMersenneN(x32, 32), x32);  // x64
-    t = MulMersenne127(SquareMersenneN(t, 32), x32);       // x96
-    t = MulMersenne127(SquareMersenneN(t, 16), x16);       // x112
-    t = MulMersenne127(SquareMersenneN(t, 8), x8);         // x120
-    t = MulMersenne127(SquareMersenneN(t, 4), x4);         // x124
-    t = MulMersenne127(SquareMersenneN(t, 1), x1);         // x125
-    return MulMersenne127(SquareMersenneN(t, 2), a);
-  }
+  // For 2^127 - 1: p - 2 = 2^127 - 3 = (2^125 - 1) * 4 + 1.
+  if (mersenne_) return MulMersenne127(SquareMersenneN(PowTwo125Minus1(a), 2), a);
   return Pow(a, p_ - 2);
+}
+
+Fp Field::PowP34(Fp a) const {
+  if (mersenne_) return PowTwo125Minus1(a);  // (p - 3) / 4 = 2^125 - 1
+  return Pow(a, (p_ - 3) / 4);
 }
 
 Result<Fp> Field::Sqrt(Fp a) const {

@@ -122,6 +122,22 @@ void Prss::RandomShares(uint64_t counter, size_t count, Fp* out) const {
   SecureWipe(tmp, sizeof(tmp));
 }
 
+void Prss::RandomIntegerShares(uint64_t counter, size_t count, int bits, Fp* out) const {
+  u128 tmp[kChunk];
+  for (size_t base = 0; base < count; base += kChunk) {
+    const size_t m = std::min(kChunk, count - base);
+    Fp* dst = out + base;
+    std::fill(dst, dst + m, field_.Zero());
+    for (const Term& term : terms_) {
+      term.prf.ExpandIntegers(counter + base, m, bits, tmp);
+      for (size_t k = 0; k < m; ++k) {
+        dst[k] = field_.Add(dst[k], field_.Mul(field_.FromU128(tmp[k]), term.weight));
+      }
+    }
+  }
+  SecureWipe(tmp, sizeof(tmp));
+}
+
 void Prss::ZeroShares(uint64_t counter, size_t count, Fp* out) const {
   std::fill(out, out + count, field_.Zero());
   if (t_ == 0 || count == 0) return;

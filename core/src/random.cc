@@ -2,6 +2,9 @@
 // indices. See random.h.
 #include "privauction/random.h"
 
+#include <cassert>
+#include <functional>
+
 #include <openssl/crypto.h>
 #include <openssl/evp.h>
 #include <openssl/rand.h>
@@ -203,7 +206,8 @@ Prf::Prf(Prf&&) noexcept = default;
 Prf& Prf::operator=(Prf&&) noexcept = default;
 Prf::~Prf() = default;
 
-void Prf::ExpandElements(const Field& f, uint64_t counter, size_t n, Fp* out) const {
+void Prf::Expand(uint64_t counter, size_t n,
+                 const std::function<void(size_t, const uint8_t*)>& sink) const {
   if (n == 0) return;
   uint8_t iv[16];
   BigEndianIv(static_cast<u128>(counter) * 2, iv);
@@ -227,11 +231,25 @@ void Prf::ExpandElements(const Field& f, uint64_t counter, size_t n, Fp* out) co
   while (done < n) {
     const size_t m = std::min(n - done, kPrfChunkElements);
     Keystream(ctx, buf, m * kBytesPerElement);
-    for (size_t i = 0; i < m; ++i) out[done + i] = f.FromUniform256(buf + i * kBytesPerElement);
+    for (size_t i = 0; i < m; ++i) sink(done + i, buf + i * kBytesPerElement);
     done += m;
   }
   SecureWipe(buf, std::min(n, kPrfChunkElements) * kBytesPerElement);
   if (own) EVP_CIPHER_CTX_free(ctx);
+}
+
+void Prf::ExpandElements(const Field& f, uint64_t counter, size_t n, Fp* out) const {
+  Expand(counter, n, [&](size_t i, const uint8_t* b) { out[i] = f.FromUniform256(b); });
+}
+
+void Prf::ExpandIntegers(uint64_t counter, size_t n, int bits, u128* out) const {
+  assert(bits >= 1 && bits <= 127);
+  const u128 mask = (static_cast<u128>(1) << bits) - 1;
+  Expand(counter, n, [&](size_t i, const uint8_t* b) {
+    u128 v = 0;
+    for (int k = 15; k >= 0; --k) v = (v << 8) | b[k];
+    out[i] = v & mask;
+  });
 }
 
 }  // namespace privauction

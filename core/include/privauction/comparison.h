@@ -31,9 +31,11 @@ Status CheckComparisonParams(const Field& f, const ComparisonParams& params);
 // b = (r * (r^2)^(-1/2) + 1) / 2. Two rounds for any count.
 Result<Shares> RandomBits(Engine& e, size_t count);
 
-// Precomputed random masks for `count` masked openings: each has `low_bits` shared bits
-// r_0..r_{low-1} and a shared integer r = sum_i 2^i r_i + 2^low * r'' with r'' uniform in
-// [0, 2^high_bits), made of further random bits.
+// Precomputed random masks for `count` masked openings: each has `low_bits` shared random bits
+// r_0..r_{low-1} and a shared integer r = sum_i 2^i r_i + 2^low * r'', where r'' is a random
+// integer (Engine::RandomIntegers) that is uniform on a window of 2^high_bits values to any t
+// parties. With PRSS the r'' cost no communication, so only the low bits cost rounds (2, for
+// any batch); interactive randomness adds one round.
 struct MaskBatch {
   int low_bits = 0;
   int high_bits = 0;
@@ -43,6 +45,10 @@ struct MaskBatch {
   Shares full;   // low + 2^low_bits * r''
 };
 Result<MaskBatch> PrepareMasks(Engine& e, size_t count, int low_bits, int high_bits);
+
+// p must exceed every opened value: 2^(value_bits + high_bits + slack + 1), slack =
+// Engine::RandomIntegerSlackBits().
+Status CheckMaskBound(const Engine& e, int value_bits, int high_bits);
 
 // Masks for `count` LessThanZero calls on values of `bits` bits (shape low = bits - 1,
 // high = kappa + 1).

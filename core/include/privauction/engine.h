@@ -48,8 +48,11 @@ struct EngineOptions {
   std::chrono::milliseconds receive_timeout{10000};
   std::chrono::milliseconds abort_grace{200};
   RandomnessMode randomness = RandomnessMode::kAuto;
-  // Largest C(N - 1, t) for which kAuto uses PRSS; chosen from bench/prss_bench (see README).
-  uint64_t prss_max_keys = 70;
+  // Largest C(N - 1, t) for which kAuto uses PRSS. PRSS costs each party about 26 ns per key
+  // per random value (bench/prss_bench); interactive sharing costs a round and (N - 1) * 16
+  // bytes per value per contributor. On a few-MB/s Wi-Fi link PRSS stays cheaper up to about
+  // N = 12 (C(11, 5) = 462 keys) even on a Pi-class CPU; see doc/protocols.md.
+  uint64_t prss_max_keys = 462;
   // Check every opening against all N shares (detects corrupted shares when N > t + 1).
   bool check_openings = true;
 };
@@ -109,6 +112,15 @@ class Engine {
   // Shares of `count` uniformly random field elements (PRSS: no communication; interactive:
   // one round).
   Result<Shares> Random(size_t count);
+  // Shares of `count` random integers: uniform in a window of 2^bits values to any coalition of
+  // t parties, and in [0, 2^(bits + RandomIntegerSlackBits())) as integers (PRSS: sum over
+  // C(N, t) coalitions; interactive: sum over t + 1 contributors).
+  Result<Shares> RandomIntegers(size_t count, int bits);
+  // Both at once: one round for both in interactive mode, none with PRSS.
+  Result<std::pair<Shares, Shares>> RandomElementsAndIntegers(size_t elements, size_t integers,
+                                                              int bits);
+  // ceil(log2(number of summands)) of RandomIntegers.
+  int RandomIntegerSlackBits() const;
 
   // Confirmation round that ends the session on every party; frees parked frames.
   Status Finish();

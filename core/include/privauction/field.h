@@ -64,6 +64,9 @@ class Field {
   // A square root r with r^2 = a, if a is a square; needs p = 3 mod 4 (otherwise FailedPrecondition).
   // Returns the root r with r < p - r (the "smaller" of the two), so the choice is canonical.
   Result<Fp> Sqrt(Fp a) const;
+  // a^((p - 3) / 4), for p = 3 mod 4: for a nonzero square a, one of the two values +-a^(-1/2).
+  // An addition chain for 2^127 - 1 (124 squarings, 11 multiplications).
+  Fp PowP34(Fp a) const;
 
   // Embeddings of integers: negative values map to p - |x|. |x| must be < p.
   Fp FromInt(int64_t x) const;

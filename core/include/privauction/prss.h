@@ -37,6 +37,11 @@ class Prss {
   // Party self's shares of `count` pseudo-random values (degree t), using PRF counters
   // [counter, counter + count). All parties must call with the same counter range.
   void RandomShares(uint64_t counter, size_t count, Fp* out) const;
+  // Party self's shares of `count` pseudo-random *integers* (Damgard-Thorbek / Catrina-de Hoogh
+  // PRandInt): each coalition contributes a uniform integer in [0, 2^bits), so the shared value
+  // is an integer in [0, C(N, t) * 2^bits) and, to any coalition, uniform on a window of 2^bits
+  // values. PRF counters [counter, counter + count).
+  void RandomIntegerShares(uint64_t counter, size_t count, int bits, Fp* out) const;
   // Party self's shares of `count` degree-2t sharings of zero, PRF counters
   // [counter, counter + count * t).
   void ZeroShares(uint64_t counter, size_t count, Fp* out) const;

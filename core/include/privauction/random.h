@@ -6,6 +6,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -53,8 +54,14 @@ class Prf {
   Prf& operator=(Prf&&) noexcept;
   ~Prf();
   void ExpandElements(const Field& f, uint64_t counter, size_t n, Fp* out) const;
+  // n uniform integers in [0, 2^bits), 1 <= bits <= 127, from the same block layout (the first
+  // 16 bytes of each 32-byte slot, little-endian).
+  void ExpandIntegers(uint64_t counter, size_t n, int bits, u128* out) const;
 
  private:
+  void Expand(uint64_t counter, size_t n,
+              const std::function<void(size_t, const uint8_t*)>& sink) const;
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
