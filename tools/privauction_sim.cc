@@ -1,42 +1,193 @@
-// privauction-sim: runs MPC operations (and, later, whole auctions) among N parties in one
-// process over the in-memory transport, and prints one JSON object.
+// privauction-sim: runs MPC operations and whole auctions among N parties in one process over
+// the in-memory transport, and prints one JSON object.
 //
 //   privauction-sim ops --op mul|compare|equal|argmax --parties N [--threshold T] --count K
 //                       [--length L] [--seed S] [--ell BITS] [--kappa K]
 //                       [--randomness auto|prss|interactive] [--prime P] --json
+//   privauction-sim auction --input FILE|- [--algorithm bertsekas|paper] [--helpers H]
+//                       [--epsilon E] [--theta T] [--match exact|schwartz-zippel] [--k K]
+//                       [--sz-entries small|full] [--max-iterations M] [--fixed-iterations R]
+//                       [--seed S] [--ell BITS] [--randomness ...] [--check-reference] --json
 //
-// Exit codes: 0 success, 1 the run failed (or reported mismatches), 2 bad arguments.
+// Exit codes: 0 success, 1 the run failed (or reported mismatches), 2 bad arguments or input.
 #include <malloc.h>
 
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
+#include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "sim_auction.h"
 #include "sim_ops.h"
 
 namespace {
 
 using privauction::RandomnessMode;
-
-int Usage(const std::string& error) {
-  std::fprintf(stderr, "privauction-sim: %s (see privauction-sim --help)\n", error.c_str());
-  return 2;
-}
+using privauction::Status;
+using privauction::StatusCode;
 
 const char* kHelp =
     "usage: privauction-sim ops --op mul|compare|equal|argmax --parties N [--threshold T]\n"
     "                           --count K [--length L] [--seed S] [--ell BITS] [--kappa K]\n"
-    "                           [--randomness auto|prss|interactive] [--prime P] --json\n";
+    "                           [--randomness auto|prss|interactive] [--prime P] --json\n"
+    "       privauction-sim auction --input FILE|- [--algorithm bertsekas|paper] [--helpers H]\n"
+    "                           [--epsilon E] [--theta T] [--match exact|schwartz-zippel] [--k K]\n"
+    "                           [--sz-entries small|full] [--max-iterations M]\n"
+    "                           [--fixed-iterations R] [--seed S] [--ell BITS]\n"
+    "                           [--randomness auto|prss|interactive] [--check-reference] --json\n";
 
-bool ParseU64(const std::string& s, uint64_t* out) {
-  if (s.empty() || s.size() > 19) return false;
-  for (char c : s) {
-    if (c < '0' || c > '9') return false;
+// Thrown only inside argument parsing and caught in main: a one-line usage error.
+struct UsageError {
+  std::string message;
+};
+
+class Args {
+ public:
+  Args(const std::vector<std::string>& a, const std::vector<std::string>& flags) {
+    for (size_t i = 0; i < a.size(); ++i) {
+      const std::string& k = a[i];
+      if (k.rfind("--", 0) != 0) throw UsageError{"unexpected argument '" + k + "'"};
+      if (std::find(flags.begin(), flags.end(), k) != flags.end()) {
+        values_[k] = "";
+        continue;
+      }
+      if (i + 1 >= a.size()) throw UsageError{"option " + k + " needs a value"};
+      values_[k] = a[++i];
+    }
   }
-  *out = std::stoull(s);
-  return true;
+  bool Has(const std::string& k) const { return values_.count(k) > 0; }
+  std::string Str(const std::string& k, const std::string& def = "") {
+    used_.push_back(k);
+    return Has(k) ? values_.at(k) : def;
+  }
+  uint64_t U64(const std::string& k, uint64_t def, uint64_t max) {
+    used_.push_back(k);
+    if (!Has(k)) return def;
+    const std::string& v = values_.at(k);
+    bool digits = !v.empty() && v.size() <= 19;
+    for (char c : v) digits = digits && c >= '0' && c <= '9';
+    if (!digits) throw UsageError{k + " needs a non-negative integer, got '" + v + "'"};
+    const uint64_t n = std::stoull(v);
+    if (n > max) throw UsageError{k + " must be at most " + std::to_string(max)};
+    return n;
+  }
+  void Require(const std::string& k) {
+    if (!Has(k)) throw UsageError{k + " is required"};
+  }
+  void CheckAllUsed() const {
+    for (const auto& [k, v] : values_) {
+      if (std::find(used_.begin(), used_.end(), k) == used_.end()) {
+        throw UsageError{"unknown option '" + k + "'"};
+      }
+    }
+  }
+
+ private:
+  std::map<std::string, std::string> values_;
+  std::vector<std::string> used_;
+};
+
+RandomnessMode ParseRandomness(const std::string& v) {
+  if (v == "auto") return RandomnessMode::kAuto;
+  if (v == "prss") return RandomnessMode::kPrss;
+  if (v == "interactive") return RandomnessMode::kInteractive;
+  throw UsageError{"--randomness must be auto, prss or interactive"};
+}
+
+int Report(const privauction::Result<nlohmann::json>& r, const char* ok_field) {
+  if (!r.ok()) {
+    std::fprintf(stderr, "privauction-sim: %s\n", r.status().message().c_str());
+    return r.status().code() == StatusCode::kInvalidArgument ? 2 : 1;
+  }
+  std::cout << r->dump() << "\n";
+  if (ok_field == nullptr) return 0;
+  const auto& v = (*r)[ok_field];
+  if (v.is_boolean()) return v.get<bool>() ? 0 : 1;
+  return v.get<uint64_t>() == 0 ? 0 : 1;
+}
+
+int Ops(Args& a) {
+  privauction::sim::OpsOptions o;
+  a.Require("--op");
+  a.Require("--parties");
+  a.Require("--count");
+  if (!a.Has("--json")) throw UsageError{"--json is required (the only output format)"};
+  a.Str("--json");
+  o.op = a.Str("--op");
+  o.parties = static_cast<int>(a.U64("--parties", 3, 1000));
+  o.threshold = a.Has("--threshold") ? static_cast<int>(a.U64("--threshold", 0, 1000)) : -1;
+  o.count = a.U64("--count", 1, 100'000'000);
+  o.length = a.U64("--length", 10, 1'000'000);
+  o.seed = a.U64("--seed", 1, ~uint64_t{0} >> 1);
+  o.ell = static_cast<int>(a.U64("--ell", 32, 1000));
+  o.kappa = static_cast<int>(a.U64("--kappa", 40, 1000));
+  o.randomness = ParseRandomness(a.Str("--randomness", "auto"));
+  o.prime = a.Str("--prime");
+  a.CheckAllUsed();
+  return Report(privauction::sim::RunOps(o), "mismatches");
+}
+
+int Auction(Args& a) {
+  privauction::sim::AuctionRunOptions o;
+  a.Require("--input");
+  if (!a.Has("--json")) throw UsageError{"--json is required (the only output format)"};
+  a.Str("--json");
+  const std::string input = a.Str("--input");
+  std::string text;
+  if (input == "-") {
+    std::stringstream ss;
+    ss << std::cin.rdbuf();
+    text = ss.str();
+  } else {
+    std::ifstream in(input);
+    if (!in) throw UsageError{"cannot read input file '" + input + "'"};
+    std::stringstream ss;
+    ss << in.rdbuf();
+    text = ss.str();
+  }
+  const std::string alg = a.Str("--algorithm", "bertsekas");
+  if (alg == "bertsekas") o.params.algorithm = privauction::AuctionAlgorithm::kBertsekas;
+  else if (alg == "paper") o.params.algorithm = privauction::AuctionAlgorithm::kPaper;
+  else throw UsageError{"--algorithm must be bertsekas or paper"};
+  o.helpers = static_cast<int>(a.U64("--helpers", 0, 32));
+  if (a.Has("--epsilon")) {
+    const int64_t e = static_cast<int64_t>(a.U64("--epsilon", 1, int64_t{1} << 62));
+    if (e < 1) throw UsageError{"--epsilon must be >= 1"};
+    if (o.params.algorithm == privauction::AuctionAlgorithm::kBertsekas) o.epsilon_start = e;
+    else o.params.epsilon = e;
+  }
+  if (a.Has("--theta")) {
+    o.theta = static_cast<int64_t>(a.U64("--theta", 6, 1 << 20));
+    if (o.theta < 2) throw UsageError{"--theta must be >= 2"};
+  }
+  const std::string match = a.Str("--match", "exact");
+  if (match == "exact") o.params.match = privauction::MatchTest::kExact;
+  else if (match == "schwartz-zippel") o.params.match = privauction::MatchTest::kSchwartzZippel;
+  else throw UsageError{"--match must be exact or schwartz-zippel"};
+  o.params.sz_trials = static_cast<int>(a.U64("--k", 1, 64));
+  if (o.params.sz_trials < 1) throw UsageError{"--k must be >= 1"};
+  const std::string entries = a.Str("--sz-entries", "small");
+  if (entries != "small" && entries != "full") throw UsageError{"--sz-entries must be small or full"};
+  o.params.sz_full_field = entries == "full";
+  o.params.max_iterations = static_cast<int>(a.U64("--max-iterations", 10000, 10'000'000));
+  if (o.params.max_iterations < 1) throw UsageError{"--max-iterations must be >= 1"};
+  o.params.fixed_iterations = static_cast<int>(a.U64("--fixed-iterations", 0, 10'000'000));
+  o.seed = a.U64("--seed", 1, ~uint64_t{0} >> 1);
+  if (a.Has("--ell")) o.ell = static_cast<int>(a.U64("--ell", 32, 62));
+  o.randomness = ParseRandomness(a.Str("--randomness", "auto"));
+  o.check_reference = o.params.algorithm == privauction::AuctionAlgorithm::kBertsekas ||
+                      a.Has("--check-reference");
+  a.Str("--check-reference");
+  a.CheckAllUsed();
+  auto values = privauction::sim::ParseAuctionInput(text);
+  if (!values.ok()) return Report(values.status(), nullptr);
+  o.values = std::move(values).value();
+  return Report(privauction::sim::RunAuctionSim(o),
+                o.check_reference ? "reference_match" : nullptr);
 }
 
 }  // namespace
@@ -47,76 +198,27 @@ int main(int argc, char** argv) {
   mallopt(M_MMAP_THRESHOLD, 512 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty()) return Usage("missing command");
+  if (args.empty()) {
+    std::fprintf(stderr, "privauction-sim: missing command (see privauction-sim --help)\n");
+    return 2;
+  }
   if (args[0] == "--help" || args[0] == "-h") {
     std::fputs(kHelp, stdout);
     return 0;
   }
-  if (args[0] != "ops") return Usage("unknown command '" + args[0] + "'");
-  privauction::sim::OpsOptions o;
-  bool json = false, have_count = false, have_parties = false;
-  for (size_t i = 1; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--json") {
-      json = true;
-      continue;
+  try {
+    std::vector<std::string> rest(args.begin() + 1, args.end());
+    if (args[0] == "ops") {
+      Args a(rest, {"--json"});
+      return Ops(a);
     }
-    if (i + 1 >= args.size()) return Usage("option " + a + " needs a value");
-    const std::string v = args[++i];
-    uint64_t n = 0;
-    auto number = [&](const char* name) {
-      if (!ParseU64(v, &n)) {
-        Usage(std::string(name) + " needs a non-negative integer, got '" + v + "'");
-        return false;
-      }
-      return true;
-    };
-    if (a == "--op") {
-      o.op = v;
-    } else if (a == "--parties") {
-      if (!number("--parties")) return 2;
-      o.parties = static_cast<int>(std::min<uint64_t>(n, 1000));
-      have_parties = true;
-    } else if (a == "--threshold") {
-      if (!number("--threshold")) return 2;
-      o.threshold = static_cast<int>(std::min<uint64_t>(n, 1000));
-    } else if (a == "--count") {
-      if (!number("--count")) return 2;
-      o.count = n;
-      have_count = true;
-    } else if (a == "--length") {
-      if (!number("--length")) return 2;
-      o.length = n;
-    } else if (a == "--seed") {
-      if (!number("--seed")) return 2;
-      o.seed = n;
-    } else if (a == "--ell") {
-      if (!number("--ell")) return 2;
-      o.ell = static_cast<int>(std::min<uint64_t>(n, 1000));
-    } else if (a == "--kappa") {
-      if (!number("--kappa")) return 2;
-      o.kappa = static_cast<int>(std::min<uint64_t>(n, 1000));
-    } else if (a == "--randomness") {
-      if (v == "auto") o.randomness = RandomnessMode::kAuto;
-      else if (v == "prss") o.randomness = RandomnessMode::kPrss;
-      else if (v == "interactive") o.randomness = RandomnessMode::kInteractive;
-      else return Usage("--randomness must be auto, prss or interactive");
-    } else if (a == "--prime") {
-      o.prime = v;
-    } else {
-      return Usage("unknown option '" + a + "'");
+    if (args[0] == "auction") {
+      Args a(rest, {"--json", "--check-reference"});
+      return Auction(a);
     }
+    throw UsageError{"unknown command '" + args[0] + "'"};
+  } catch (const UsageError& u) {
+    std::fprintf(stderr, "privauction-sim: %s (see privauction-sim --help)\n", u.message.c_str());
+    return 2;
   }
-  if (o.op.empty()) return Usage("--op is required");
-  if (!have_parties) return Usage("--parties is required");
-  if (!have_count) return Usage("--count is required");
-  if (!json) return Usage("--json is required (the only output format)");
-  auto r = privauction::sim::RunOps(o);
-  if (!r.ok()) {
-    const auto code = r.status().code();
-    std::fprintf(stderr, "privauction-sim: %s\n", r.status().message().c_str());
-    return code == privauction::StatusCode::kInvalidArgument ? 2 : 1;
-  }
-  std::cout << r->dump() << "\n";
-  return (*r)["mismatches"].get<uint64_t>() == 0 ? 0 : 1;
 }

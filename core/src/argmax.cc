@@ -157,6 +157,45 @@ Result<std::vector<ArgBest>> ArgBestTopTwo(Engine& e, const std::vector<Shares>&
   return out;
 }
 
+size_t PairwiseComparisons(const std::vector<size_t>& lengths) {
+  size_t c = 0;
+  for (size_t l : lengths) c += l * (l - 1) / 2;
+  return c;
+}
+
+Result<std::vector<Shares>> PairwiseRanks(Engine& e, const std::vector<Shares>& vectors,
+                                          Extremum kind, int diff_bits, MaskPool& masks,
+                                          const Shares& extra_ltz, Shares* extra_out) {
+  const Field& f = e.field();
+  const bool is_max = kind == Extremum::kMax;
+  Shares diffs;
+  for (const Shares& v : vectors) {
+    for (size_t j = 0; j < v.size(); ++j) {
+      for (size_t k = j + 1; k < v.size(); ++k) {
+        // j beats k iff v_j >= v_k (max) or v_j <= v_k (min): 1 - [diff < 0].
+        diffs.push_back(is_max ? f.Sub(v[j], v[k]) : f.Sub(v[k], v[j]));
+      }
+    }
+  }
+  diffs.insert(diffs.end(), extra_ltz.begin(), extra_ltz.end());
+  PA_ASSIGN_OR_RETURN(Shares lt, LessThanZero(e, diffs, diff_bits, masks));
+  std::vector<Shares> ranks(vectors.size());
+  size_t idx = 0;
+  for (size_t i = 0; i < vectors.size(); ++i) {
+    const size_t len = vectors[i].size();
+    ranks[i].assign(len, f.Zero());
+    for (size_t j = 0; j < len; ++j) {
+      for (size_t k = j + 1; k < len; ++k) {
+        const Fp lost = lt[idx++];  // 1 iff k beats j
+        ranks[i][j] = f.Add(ranks[i][j], f.Sub(f.One(), lost));
+        ranks[i][k] = f.Add(ranks[i][k], lost);
+      }
+    }
+  }
+  if (extra_out != nullptr) extra_out->assign(lt.begin() + idx, lt.end());
+  return ranks;
+}
+
 Result<Shares> MaxOf(Engine& e, const std::vector<Shares>& vectors, const ComparisonParams& p) {
   PA_ASSIGN_OR_RETURN(auto r, ArgBestTopTwo(e, vectors, Extremum::kMax, p));
   Shares out;

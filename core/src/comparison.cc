@@ -25,40 +25,9 @@ Status CheckComparisonParams(const Field& f, const ComparisonParams& params) {
   return f.CheckComparisonParams(params.ell, params.kappa);
 }
 
-namespace {
-
-// Turns shares of uniformly random field elements into shares of random bits by the square
-// trick: open u = r^2 and set b = (r * u^((p-3)/4) + 1) / 2, as r * u^((p-3)/4) = +-1 with
-// probability 1/2 each. Two rounds. The (probability 1/p) case r = 0 is redone with fresh r.
-Result<Shares> BitsFromRandom(Engine& e, Shares r) {
-  const Field& f = e.field();
-  const Fp inv2 = f.Inv(f.FromInt(2));
-  Shares bits(r.size());
-  std::vector<size_t> todo(r.size());
-  for (size_t k = 0; k < r.size(); ++k) todo[k] = k;
-  while (true) {
-    PA_ASSIGN_OR_RETURN(Shares sq, e.Mul(r, r));
-    PA_ASSIGN_OR_RETURN(std::vector<Fp> u, e.OpenMasked(sq));
-    std::vector<size_t> again;
-    for (size_t k = 0; k < todo.size(); ++k) {
-      if (u[k] == f.Zero()) {
-        again.push_back(todo[k]);
-        continue;
-      }
-      bits[todo[k]] = f.Mul(f.Add(f.Mul(r[k], f.PowP34(u[k])), f.One()), inv2);
-    }
-    if (again.empty()) break;
-    todo = std::move(again);
-    PA_ASSIGN_OR_RETURN(r, e.Random(todo.size()));
-  }
-  return bits;
-}
-
-}  // namespace
-
 Result<Shares> RandomBits(Engine& e, size_t count) {
-  PA_ASSIGN_OR_RETURN(Shares r, e.Random(count));
-  return BitsFromRandom(e, std::move(r));
+  PA_ASSIGN_OR_RETURN(Preprocessed pre, Preprocess(e, {MaskShape{count, 1, 1}}, {}));
+  return std::move(pre.masks[0].bits);
 }
 
 Status CheckMaskBound(const Engine& e, int value_bits, int high_bits) {
@@ -75,27 +44,9 @@ Status CheckMaskBound(const Engine& e, int value_bits, int high_bits) {
 }
 
 Result<MaskBatch> PrepareMasks(Engine& e, size_t count, int low_bits, int high_bits) {
-  const Field& f = e.field();
-  PA_RETURN_IF_ERROR(CheckMaskBound(e, low_bits + 1, high_bits));
-  PA_ASSIGN_OR_RETURN(auto random, e.RandomElementsAndIntegers(count * low_bits, count, high_bits));
-  PA_ASSIGN_OR_RETURN(Shares bits, BitsFromRandom(e, std::move(random.first)));
-  const Shares& high = random.second;
-  MaskBatch m;
-  m.low_bits = low_bits;
-  m.high_bits = high_bits;
-  m.count = count;
-  m.bits = std::move(bits);
-  m.low.assign(count, f.Zero());
-  m.full.assign(count, f.Zero());
-  const Fp shift = f.PowerOfTwo(low_bits);
-  for (size_t k = 0; k < count; ++k) {
-    const Fp* b = m.bits.data() + k * low_bits;
-    Fp low = f.Zero();
-    for (int i = 0; i < low_bits; ++i) low = f.Add(low, f.Mul(f.PowerOfTwo(i), b[i]));
-    m.low[k] = low;
-    m.full[k] = f.Add(low, f.Mul(shift, high[k]));
-  }
-  return m;
+  PA_ASSIGN_OR_RETURN(Preprocessed pre,
+                      Preprocess(e, {MaskShape{count, low_bits, high_bits}}, {}));
+  return std::move(pre.masks[0]);
 }
 
 Result<MaskBatch> PrepareLtzMasks(Engine& e, size_t count, int bits, int kappa) {

@@ -200,39 +200,75 @@ Result<std::vector<Shares>> Engine::Input(const std::vector<size_t>& counts,
   return result;
 }
 
-Result<Shares> Engine::Reshare(const Shares& local) {
+Result<Engine::FusedResult> Engine::FusedRound(const Shares& local, const Shares& to_open) {
   const int n = parties(), t = threshold(), me = self();
   const int resharers = 2 * t + 1;  // any 2t + 1 points determine a degree-2t polynomial
-  const PartySet from = FirstParties(resharers);
+  const bool reshare = !local.empty();
+  const bool open = !to_open.empty();
+  const PartySet resharer_set = FirstParties(resharers);
+  const bool i_reshare = reshare && me < resharers;
+  // Message to j: [my reshares of `local` for j (if I reshare)] ++ [my shares of `to_open`].
   std::vector<std::vector<Fp>> out(n);
-  if (me < resharers) {
+  std::vector<Fp> shares(n);
+  for (int j = 0; j < n; ++j) out[j].reserve((i_reshare ? local.size() : 0) + to_open.size());
+  if (i_reshare) {
     for (auto& v : out) v.resize(local.size());
-    std::vector<Fp> shares(n);
     for (size_t k = 0; k < local.size(); ++k) {
       shamir_.Share(local[k], rng_, shares.data());
       for (int j = 0; j < n; ++j) out[j][k] = shares[j];
     }
   }
-  auto in = Exchange(out, me < resharers ? AllParties(n) : 0, from,
-                     std::vector<size_t>(n, local.size()));
-  if (!in.ok()) return in.status();
-  const auto weights = shamir_.LagrangeAtZero(from);
+  if (open) {
+    for (auto& v : out) v.insert(v.end(), to_open.begin(), to_open.end());
+  }
+  const PartySet send_to = (i_reshare || open) ? AllParties(n) : 0;
+  const PartySet recv_from = open ? AllParties(n) : (reshare ? resharer_set : 0);
+  std::vector<size_t> expected(n);
+  for (int j = 0; j < n; ++j) {
+    expected[j] = ((reshare && j < resharers) ? local.size() : 0) + to_open.size();
+  }
+  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, send_to, recv_from, expected));
+  FusedResult result;
   const Field& f = field();
-  Shares result(local.size(), f.Zero());
-  for (int j = 0; j < resharers; ++j) {
-    const Fp w = (*weights)[j];
-    const auto& v = (*in)[j];
-    for (size_t k = 0; k < local.size(); ++k) result[k] = f.Add(result[k], f.Mul(w, v[k]));
+  if (reshare) {
+    const auto weights = shamir_.LagrangeAtZero(resharer_set);
+    result.products.assign(local.size(), f.Zero());
+    for (int j = 0; j < resharers; ++j) {
+      const Fp w = (*weights)[j];
+      const auto& v = in[j];
+      for (size_t k = 0; k < local.size(); ++k) {
+        result.products[k] = f.Add(result.products[k], f.Mul(w, v[k]));
+      }
+    }
+  }
+  if (open) {
+    std::vector<std::vector<Fp>> opened_parts(n);
+    for (int j = 0; j < n; ++j) {
+      const size_t skip = (reshare && j < resharers) ? local.size() : 0;
+      opened_parts[j].assign(in[j].begin() + skip, in[j].end());
+    }
+    PA_ASSIGN_OR_RETURN(result.opened, Reconstruct(opened_parts, to_open.size()));
   }
   return result;
 }
 
-Result<Shares> Engine::Mul(const Shares& a, const Shares& b) {
+Result<Shares> Engine::Reshare(const Shares& local) {
+  PA_ASSIGN_OR_RETURN(FusedResult r, FusedRound(local, {}));
+  return std::move(r.products);
+}
+
+Result<Engine::FusedResult> Engine::MulAndOpenMasked(const Shares& a, const Shares& b,
+                                                     const Shares& to_open) {
   if (a.size() != b.size()) return Status::InvalidArgument("Mul: operand sizes differ");
   const Field& f = field();
   Shares prod(a.size());
   for (size_t k = 0; k < a.size(); ++k) prod[k] = f.Mul(a[k], b[k]);
-  return Reshare(prod);
+  return FusedRound(prod, to_open);
+}
+
+Result<Shares> Engine::Mul(const Shares& a, const Shares& b) {
+  PA_ASSIGN_OR_RETURN(FusedResult r, MulAndOpenMasked(a, b, {}));
+  return std::move(r.products);
 }
 
 Result<std::vector<Fp>> Engine::Reconstruct(const std::vector<std::vector<Fp>>& from_all,
@@ -262,11 +298,8 @@ Result<std::vector<Fp>> Engine::Reconstruct(const std::vector<std::vector<Fp>>& 
 }
 
 Result<std::vector<Fp>> Engine::OpenMasked(const Shares& a) {
-  const int n = parties();
-  std::vector<std::vector<Fp>> out(n, a);
-  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, AllParties(n), AllParties(n),
-                                        std::vector<size_t>(n, a.size())));
-  return Reconstruct(in, a.size());
+  PA_ASSIGN_OR_RETURN(FusedResult r, FusedRound({}, a));
+  return std::move(r.opened);
 }
 
 Result<std::vector<Fp>> Engine::Open(const Shares& a, std::string_view label) {
@@ -294,6 +327,35 @@ int Engine::RandomIntegerSlackBits() const {
                                       : static_cast<uint64_t>(threshold() + 1);
   return summands <= 1 ? 0 : 64 - std::countl_zero(summands - 1);
 }
+
+Result<std::vector<Fp>> Engine::OpenToEach(const std::vector<Shares>& per_receiver,
+                                           std::string_view label) {
+  const int n = parties(), me = self();
+  if (static_cast<int>(per_receiver.size()) != n) {
+    return Status::InvalidArgument("OpenToEach: one entry per party expected");
+  }
+  std::vector<std::vector<Fp>> out(n);
+  PartySet send_to = 0;
+  for (int j = 0; j < n; ++j) {
+    if (j != me && !per_receiver[j].empty()) {
+      out[j] = per_receiver[j];
+      send_to |= Bit(j);
+    }
+  }
+  out[me] = per_receiver[me];
+  const size_t mine = per_receiver[me].size();
+  const PartySet recv_from = mine > 0 ? AllParties(n) : 0;
+  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, send_to, recv_from, std::vector<size_t>(n, mine)));
+  for (int j = 0; j < n; ++j) {
+    if (!per_receiver[j].empty()) {
+      reveals_.push_back(RevealRecord{std::string(label), j, per_receiver[j].size()});
+    }
+  }
+  if (mine == 0) return std::vector<Fp>{};
+  return Reconstruct(in, mine);
+}
+
+Status Engine::Abort(const Status& reason) { return Fail(reason, self()); }
 
 Result<Shares> Engine::Random(size_t count) {
   PA_ASSIGN_OR_RETURN(auto both, RandomElementsAndIntegers(count, 0, 1));

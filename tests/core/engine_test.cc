@@ -156,8 +156,10 @@ TEST(Engine, PrssAndInteractiveGiveConsistentRandomness) {
 std::vector<PartyOutcome> RunWithFault(int n, int bad, FaultPlan plan) {
   ClusterOptions o;
   o.parties = n;
-  o.engine.receive_timeout = 300ms;
-  o.engine.abort_grace = 100ms;
+  // Long enough that a party starved of CPU on a loaded machine is not mistaken for the
+  // faulty one (the deadline is what decides whom a timeout blames).
+  o.engine.receive_timeout = 1500ms;
+  o.engine.abort_grace = 300ms;
   o.faults.assign(n, FaultPlan{});
   o.faults[bad] = plan;
   auto r = RunLocalCluster(kField, o, [&](PartyContext& ctx) -> Status {
@@ -195,7 +197,7 @@ TEST(EngineFaults, DroppedFramesEndInOneAgreedAbort) {
       plan.silent = true;  // like a crashed process
       const auto t0 = Clock::now();
       auto outs = RunWithFault(n, n - 1, plan);
-      EXPECT_LT(Clock::now() - t0, 5s);
+      EXPECT_LT(Clock::now() - t0, 10s);
       ExpectSameAbort(outs, n - 1, StatusCode::kDeadlineExceeded);
       EXPECT_EQ(outs[0].status.abort_info()->step, step);
     }

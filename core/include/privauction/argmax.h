@@ -13,6 +13,7 @@
 
 #include "privauction/comparison.h"
 #include "privauction/engine.h"
+#include "privauction/preprocessing.h"
 
 namespace privauction {
 
@@ -28,6 +29,20 @@ enum class Extremum { kMax, kMin };
 // Every vector must be nonempty with values in the signed ell-bit range.
 Result<std::vector<ArgBest>> ArgBestTopTwo(Engine& e, const std::vector<Shares>& vectors,
                                            Extremum kind, const ComparisonParams& params);
+
+// The all-pairs alternative, for fewer rounds at more traffic: for every vector, all
+// L (L - 1) / 2 pairwise comparisons in one batched LessThanZero (with masks from `masks`,
+// shape PrepareLtzMasks(ell + 1)), then ranks W_j = the number of positions j beats, where on
+// ties the lower index beats the higher; the ranks of a vector are distinct, in [0, L - 1].
+// The best is the position of rank L - 1 and the runner-up that of rank L - 2 (one round of
+// small-range evaluation, see small_range.h). `extra_ltz` values (differences of the same bit
+// length) ride along in the same comparison batch; their [x < 0] land in *extra_out.
+// Rounds: 1 + ceil(log2 ell) (online; masks preprocessed).
+Result<std::vector<Shares>> PairwiseRanks(Engine& e, const std::vector<Shares>& vectors,
+                                          Extremum kind, int diff_bits, MaskPool& masks,
+                                          const Shares& extra_ltz = {}, Shares* extra_out = nullptr);
+// The number of LessThanZero masks PairwiseRanks needs.
+size_t PairwiseComparisons(const std::vector<size_t>& lengths);
 
 // Convenience wrappers returning only the best values.
 Result<Shares> MaxOf(Engine& e, const std::vector<Shares>& vectors, const ComparisonParams& p);

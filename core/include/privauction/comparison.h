@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "privauction/engine.h"
+#include "privauction/preprocessing.h"
 
 namespace privauction {
 
@@ -31,19 +32,8 @@ Status CheckComparisonParams(const Field& f, const ComparisonParams& params);
 // b = (r * (r^2)^(-1/2) + 1) / 2. Two rounds for any count.
 Result<Shares> RandomBits(Engine& e, size_t count);
 
-// Precomputed random masks for `count` masked openings: each has `low_bits` shared random bits
-// r_0..r_{low-1} and a shared integer r = sum_i 2^i r_i + 2^low * r'', where r'' is a random
-// integer (Engine::RandomIntegers) that is uniform on a window of 2^high_bits values to any t
-// parties. With PRSS the r'' cost no communication, so only the low bits cost rounds (2, for
-// any batch); interactive randomness adds one round.
-struct MaskBatch {
-  int low_bits = 0;
-  int high_bits = 0;
-  size_t count = 0;
-  Shares bits;   // count * low_bits, instance-major
-  Shares low;    // sum_i 2^i r_i
-  Shares full;   // low + 2^low_bits * r''
-};
+// Masks for `count` masked openings with `low_bits` random bits and a random integer of
+// `high_bits` bits above them (see MaskBatch in preprocessing.h).
 Result<MaskBatch> PrepareMasks(Engine& e, size_t count, int low_bits, int high_bits);
 
 // p must exceed every opened value: 2^(value_bits + high_bits + slack + 1), slack =
@@ -53,25 +43,6 @@ Status CheckMaskBound(const Engine& e, int value_bits, int high_bits);
 // Masks for `count` LessThanZero calls on values of `bits` bits (shape low = bits - 1,
 // high = kappa + 1).
 Result<MaskBatch> PrepareLtzMasks(Engine& e, size_t count, int bits, int kappa);
-// A pool of masks consumed front to back (masks are never reused).
-class MaskPool {
- public:
-  explicit MaskPool(MaskBatch batch) : batch_(std::move(batch)) {}
-  size_t remaining() const { return batch_.count - next_; }
-  const MaskBatch& batch() const { return batch_; }
-  // Index of the first of `k` fresh masks; returns false if not enough are left.
-  bool Take(size_t k, size_t* first) {
-    if (remaining() < k) return false;
-    *first = next_;
-    next_ += k;
-    return true;
-  }
-
- private:
-  MaskBatch batch_;
-  size_t next_ = 0;
-};
-
 // [x < 0] for signed values of `bits` bits (x in [-2^(bits-1), 2^(bits-1))), using masks from
 // the pool (shape PrepareLtzMasks(bits)). 1 + ceil(log2(bits - 1)) rounds.
 Result<Shares> LessThanZero(Engine& e, const Shares& x, int bits, MaskPool& masks);

@@ -102,10 +102,24 @@ class Engine {
   // products): one round, one reshare per value.
   Result<Shares> Reshare(const Shares& local_products);
 
+  // One round that does both: degree reduction of `local_products` (as Reshare) and a masked
+  // opening of `to_open` (as OpenMasked). Lets independent steps share a round.
+  struct FusedResult {
+    Shares products;
+    std::vector<Fp> opened;
+  };
+  Result<FusedResult> FusedRound(const Shares& local_products, const Shares& to_open);
+  // Mul and OpenMasked in one round.
+  Result<FusedResult> MulAndOpenMasked(const Shares& a, const Shares& b, const Shares& to_open);
+
   // Reveal to every party (logged as a reveal under `label`).
   Result<std::vector<Fp>> Open(const Shares& a, std::string_view label);
   // Reveal to one party only (logged); every other party gets an empty vector.
   Result<std::vector<Fp>> OpenTo(int receiver, const Shares& a, std::string_view label);
+  // Private outputs for several parties in one round: per_receiver[r] is opened to party r only
+  // (logged as one reveal per nonempty receiver). Returns this party's own values.
+  Result<std::vector<Fp>> OpenToEach(const std::vector<Shares>& per_receiver,
+                                     std::string_view label);
   // Open a statistically masked value inside a protocol (not a reveal, not logged).
   Result<std::vector<Fp>> OpenMasked(const Shares& a);
 
@@ -121,6 +135,10 @@ class Engine {
                                                               int bits);
   // ceil(log2(number of summands)) of RandomIntegers.
   int RandomIntegerSlackBits() const;
+
+  // Ends the session with an abort blamed on this party (e.g. its own input was invalid), so
+  // that peers stop waiting. Returns the agreed abort.
+  Status Abort(const Status& reason);
 
   // Confirmation round that ends the session on every party; frees parked frames.
   Status Finish();

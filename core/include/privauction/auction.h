@@ -1,0 +1,79 @@
+// The secure auction: n robots (each a party with one private row of valuations for m public
+// tasks) and h compute-only helpers find an optimal assignment on Shamir shares. See
+// doc/auction.md for the algorithms step by step.
+//
+// Threat model: semi-honest, t < N/2 colluding parties, N = n + h >= 3. Nothing is opened but
+// one bit per iteration ("done" for bertsekas, "match" for paper; none in fixed-iteration mode)
+// and each robot's own task, to that robot. All other openings are masked (comparisons,
+// small-range evaluations, the square trick) and independent of the inputs.
+//
+// Parties 0..n-1 are the robots, in order (robot i inputs row i); parties n..N-1 are helpers.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "privauction/auction_plain.h"
+#include "privauction/engine.h"
+
+namespace privauction {
+
+enum class AuctionAlgorithm { kBertsekas, kPaper };
+enum class MatchTest { kExact, kSchwartzZippel };
+
+struct AuctionParams {
+  AuctionAlgorithm algorithm = AuctionAlgorithm::kBertsekas;
+  int ell = 32;    // valuations are signed ell-bit integers (public)
+  int kappa = 40;  // statistical security of masked openings
+  // bertsekas: epsilon scaling. If `epsilon_scaled` is nonempty it is used as the schedule
+  // (scaled units, last entry 1), else EpsilonSchedule(M, ell, schedule).
+  EpsilonScheduleParams schedule;
+  std::vector<int64_t> epsilon_scaled;
+  // paper: the increment that replaces a gap of at most 1, in original units.
+  int64_t epsilon = 1;
+  MatchTest match = MatchTest::kExact;
+  int sz_trials = 1;
+  bool sz_full_field = false;
+  int perturbation_bits = 8;  // paper: fresh random tie-breaking noise in [0, 2^r) per iteration
+  int max_iterations = 10000;
+  int fixed_iterations = 0;  // > 0: run exactly this many iterations, open no done bits
+  // Tests only: open the paper's secret tie-breaking noise of every iteration (a logged reveal)
+  // so that a plaintext reference can replay the run.
+  bool reveal_perturbation_for_tests = false;
+  // With reveal_perturbation_for_tests: called with each iteration's opened noise as soon as it
+  // is opened, so that a test can replay even a run that fails (e.g. at the iteration cap).
+  std::function<void(const std::vector<std::vector<int64_t>>&)> test_noise_sink;
+};
+
+struct AuctionShape {
+  int robots = 0;   // n: parties 0..n-1
+  int tasks = 0;    // m
+};
+
+struct AuctionOutcome {
+  // For a robot: its task in [0, m), or nullopt for "no task" (matched to a padding task).
+  // Helpers: always nullopt.
+  std::optional<int> task;
+  int iterations = 0;
+  // paper with reveal_perturbation_for_tests: the noise matrix of every iteration.
+  std::vector<std::vector<std::vector<int64_t>>> perturbations;
+};
+
+// Public checks, before anything is shared: shape, parameters, field size. InvalidArgument
+// with a message naming the problem (e.g. t = 0: add a helper peer).
+Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const AuctionParams& p);
+
+// Runs the whole auction on every party. `my_row` is this robot's row of m valuations (empty
+// for helpers); a robot's invalid row fails here before sharing, and aborts the session.
+// Errors: InvalidArgument, ResourceExhausted (iteration cap, or fixed iterations not enough),
+// Aborted (transport failures).
+Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const AuctionParams& p,
+                                  const std::vector<int64_t>& my_row);
+
+// Bit length of the differences the auction compares, for the given public parameters.
+int AuctionDiffBits(const AuctionParams& p, int M);
+
+}  // namespace privauction

@@ -1,0 +1,100 @@
+// Plaintext reference implementations of the two auction algorithms of doc/auction.md.
+//
+// They make exactly the decisions of the MPC implementation, in the same order (same argmax tie
+// rule, same bid-winner tie rule, same phase structure, same iteration count), so that tests can
+// compare the secure run iteration for iteration. They run on plain values and are meant for
+// tests, the simulator and parameter studies, never on real secret inputs in production.
+//
+// All internal arithmetic is on 128-bit integers: scaled values v*(M+1) and v*2^r*M exceed 64
+// bits for ell_in close to 62.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "privauction/status.h"
+
+namespace privauction {
+
+// Parameters of the bertsekas epsilon schedule. The defaults were chosen by tools/schedule_study.cc
+// (ride-share and uniform instances, m = n = 3..20, with a tight ell_in): see auction_plain.cc.
+// The schedule starts at 2^ell_in / start_divisor original units whatever the actual values, so
+// an ell_in much larger than the values need costs extra iterations.
+struct EpsilonScheduleParams {
+  int64_t start_divisor = 128;  // eps_1 = ceil(2^ell_in * (M+1) / start_divisor); must be >= 1
+  int64_t theta = 10;           // eps_{k+1} = max(1, floor(eps_k / theta)); must be >= 2
+  // At the start of every phase k >= 2 keep the assignments that still satisfy
+  // eps_k-complementary slackness (u[i][own] >= max_l u[i][l] - eps_k) instead of clearing them
+  // all (doc/auction.md).
+  bool keep_cs_assignments = false;
+};
+
+// The largest epsilon EpsilonSchedule ever returns (eps_1 is clamped to it; it only matters for
+// ell_in close to 62, where 2^ell_in * (M+1) does not fit in 64 bits).
+inline constexpr int64_t kMaxScheduleEpsilon = int64_t{1} << 62;
+
+// InvalidArgument unless start_divisor >= 1 and theta >= 2.
+Status ValidateScheduleParams(const EpsilonScheduleParams& p);
+
+// eps_1 > eps_2 > ... > eps_K = 1 in scaled units (1 scaled unit = 1/(M+1) original units).
+// eps_1 = min(kMaxScheduleEpsilon, ceil(2^ell_in * (M+1) / start_divisor)), then
+// eps_{k+1} = max(1, floor(eps_k / theta)) until 1 is reached (eps_1 = 1 gives {1}). Depends only
+// on the public M, ell_in and params. Out-of-range arguments are clamped (M >= 1,
+// 2 <= ell_in <= 62, start_divisor >= 1, theta >= 2); PlainBertsekas refuses them instead.
+std::vector<int64_t> EpsilonSchedule(int M, int ell_in, const EpsilonScheduleParams& p);
+
+struct PlainAuctionResult {
+  // Per real robot (size n): its task index in [0, m), or -1 for no task (matched to a dummy).
+  std::vector<int> assignment;
+  int iterations = 0;                // total over all phases
+  // bertsekas: iterations of each phase (with keep_cs_assignments a phase k >= 2 may have 0:
+  // every robot kept its task); paper: empty.
+  std::vector<int> phase_iterations;
+};
+
+// OK iff n >= 1, m >= 1, every row has m values, every value is in [-2^(ell_in-1),
+// 2^(ell_in-1)) and 2 <= ell_in <= 62. Messages name rows and tasks (0-based), never values.
+Status ValidateAuctionInput(const std::vector<std::vector<int64_t>>& values, int ell_in);
+
+// M = max(n, m) and the M x M matrix padded with zero rows (dummy robots n..M-1) and zero
+// columns (dummy tasks m..M-1). Expects a matrix that passed ValidateAuctionInput (missing
+// entries of short rows become 0). *M may be null.
+std::vector<std::vector<int64_t>> PadToSquare(const std::vector<std::vector<int64_t>>& values,
+                                              int* M);
+
+// bertsekas (doc/auction.md): Jacobi auction with epsilon scaling over
+// EpsilonSchedule(M, ell_in, schedule), keeping eps-CS assignments across phases iff
+// schedule.keep_cs_assignments. Errors: InvalidArgument (input, schedule parameters,
+// max_iterations < 1), ResourceExhausted("iteration cap of N reached").
+Result<PlainAuctionResult> PlainBertsekas(const std::vector<std::vector<int64_t>>& values,
+                                          int ell_in, const EpsilonScheduleParams& schedule,
+                                          int max_iterations);
+
+// The same auction with an explicit epsilon list in scaled units (for experiments). Every entry
+// must be >= 1 and the last must be 1 (so the result is an exact optimum); the list need not be
+// strictly decreasing. keep_cs_assignments as in EpsilonScheduleParams.
+Result<PlainAuctionResult> PlainBertsekasWithSchedule(
+    const std::vector<std::vector<int64_t>>& values, int ell_in,
+    const std::vector<int64_t>& eps_scaled, int max_iterations, bool keep_cs_assignments = false);
+
+// paper (doc/auction.md, Protocol 2) with fresh tie-breaking noise every iteration:
+// perturbations[it] is the M x M matrix (padded size) with entries in [0, 2^r_bits) used in
+// iteration it (0-based), 0 <= r_bits <= 32; eps >= 1 in original units. The `exact` and
+// `schwartz-zippel` match tests decide identically in plaintext, so there is one function.
+// Errors: InvalidArgument (input, parameters, a malformed perturbation matrix, or
+// "not enough perturbations" when iteration it is due, it < max_iterations, and
+// it >= perturbations.size()), ResourceExhausted("iteration cap of N reached"), OutOfRange if a
+// price would overflow 125 bits (unreachable for sane parameters).
+Result<PlainAuctionResult> PlainPaper(
+    const std::vector<std::vector<int64_t>>& values, int ell_in,
+    const std::vector<std::vector<std::vector<int64_t>>>& perturbations, int r_bits, int64_t eps,
+    int max_iterations);
+
+// `count` M x M matrices with entries uniform in [0, 2^r) (0 <= r <= 32; all 0 for r = 0), for
+// tests and studies: entry = top r bits of one std::mt19937_64(seed) output, drawn matrix by
+// matrix, row by row. Deterministic across standard libraries, and prefix-stable: the first k
+// matrices are the same for every count >= k. Empty if M < 1 or count < 1 (r is clamped).
+std::vector<std::vector<std::vector<int64_t>>> PerturbationsFromSeed(int M, int r, int count,
+                                                                     uint64_t seed);
+
+}  // namespace privauction

@@ -1,0 +1,80 @@
+// Input-independent preprocessing: random masks for comparisons and powers of random elements
+// for small-range function evaluation, made in one batch whose multiplications and openings
+// share rounds.
+//
+// Semi-honest, t < N/2. The only openings are u = r^2 of uniformly random r (square trick for
+// random bits): u is a uniform nonzero square whatever bit is produced, so it is not a reveal.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "privauction/engine.h"
+
+namespace privauction {
+
+// Random masks for `count` masked openings: each has `low_bits` shared random bits
+// r_0..r_{low-1} and a shared integer r = sum_i 2^i r_i + 2^low * r'', where r'' is a random
+// integer (Engine::RandomIntegers) that is uniform on a window of 2^high_bits values to any t
+// parties. With PRSS the r'' cost no communication.
+struct MaskBatch {
+  int low_bits = 0;
+  int high_bits = 0;
+  size_t count = 0;
+  Shares bits;   // count * low_bits, instance-major
+  Shares low;    // sum_i 2^i r_i
+  Shares full;   // low + 2^low_bits * r''
+};
+
+// [rho^1], ..., [rho^degree] for `count` independent uniformly random rho (instance-major).
+struct PowerTuples {
+  int degree = 0;
+  size_t count = 0;
+  Shares powers;
+};
+
+struct MaskShape {
+  size_t count = 0;
+  int low_bits = 0;
+  int high_bits = 0;
+};
+struct PowerShape {
+  size_t count = 0;
+  int degree = 0;
+};
+
+struct Preprocessed {
+  std::vector<MaskBatch> masks;     // one per MaskShape, in order
+  std::vector<PowerTuples> powers;  // one per PowerShape, in order
+};
+
+// Everything in one batch. Rounds: max(2, ceil(log2 max_degree)) with PRSS (one more with
+// interactive randomness); a rare (probability ~1/p per bit) redo adds 2.
+Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& masks,
+                                const std::vector<PowerShape>& powers);
+
+// A pool consumed front to back (preprocessed material is never reused).
+template <typename Batch>
+class Pool {
+ public:
+  Pool() = default;
+  explicit Pool(Batch batch) : batch_(std::move(batch)) {}
+  size_t remaining() const { return batch_.count - next_; }
+  const Batch& batch() const { return batch_; }
+  // Index of the first of `k` fresh items; false if not enough are left.
+  bool Take(size_t k, size_t* first) {
+    if (remaining() < k) return false;
+    *first = next_;
+    next_ += k;
+    return true;
+  }
+
+ private:
+  Batch batch_;
+  size_t next_ = 0;
+};
+
+using MaskPool = Pool<MaskBatch>;
+using PowerPool = Pool<PowerTuples>;
+
+}  // namespace privauction

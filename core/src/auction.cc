@@ -1,0 +1,584 @@
+#include "privauction/auction.h"
+
+#include <algorithm>
+#include <string>
+
+#include "privauction/argmax.h"
+#include "privauction/arith.h"
+#include "privauction/comparison.h"
+#include "privauction/determinant.h"
+#include "privauction/preprocessing.h"
+#include "privauction/small_range.h"
+
+namespace privauction {
+
+namespace {
+
+using Matrix = std::vector<Shares>;  // rows of shares
+
+int CeilLog2(uint64_t x) {
+  int b = 0;
+  while ((uint64_t{1} << b) < x) ++b;
+  return b;
+}
+
+// Preprocessed material for the iterations, refilled in batches of a growing number of
+// iterations (1, 2, 4, ... capped by memory and by the iterations that can still come), so the
+// two-or-more preprocessing rounds are amortised and little is wasted when the auction stops.
+class PrepSupply {
+ public:
+  PrepSupply(Engine& e, int diff_bits, int kappa, int degree, size_t ltz_per_iter,
+             size_t powers_per_iter, size_t noise_per_iter = 0, int noise_bits = 0)
+      : e_(e),
+        diff_bits_(diff_bits),
+        kappa_(kappa),
+        degree_(degree),
+        ltz_per_iter_(ltz_per_iter),
+        powers_per_iter_(powers_per_iter),
+        noise_per_iter_(noise_bits > 0 ? noise_per_iter : 0),
+        noise_bits_(noise_bits) {}
+
+  // Makes sure one more iteration's material is there; `iterations_left` bounds a refill.
+  Status Ensure(int iterations_left) {
+    if (ltz_.remaining() >= ltz_per_iter_ && powers_.remaining() >= powers_per_iter_ &&
+        noise_.remaining() >= noise_per_iter_) {
+      return Status::Ok();
+    }
+    // About 16 bytes per element; keep one refill under ~4 M elements.
+    const size_t per_iter_elems =
+        ltz_per_iter_ * static_cast<size_t>(diff_bits_) + powers_per_iter_ * degree_ +
+        noise_per_iter_ * noise_bits_ + 1;
+    const size_t cap = std::max<size_t>(1, (size_t{4} << 20) / per_iter_elems);
+    size_t batch = std::min<size_t>({next_batch_, cap, static_cast<size_t>(std::max(1, iterations_left))});
+    next_batch_ = std::min<size_t>(next_batch_ * 2, 64);
+    std::vector<MaskShape> shapes = {MaskShape{ltz_per_iter_ * batch, diff_bits_ - 1, kappa_ + 1}};
+    if (noise_per_iter_ > 0) shapes.push_back(MaskShape{noise_per_iter_ * batch, noise_bits_, kappa_ + 1});
+    PA_ASSIGN_OR_RETURN(Preprocessed pre,
+                        Preprocess(e_, shapes, {PowerShape{powers_per_iter_ * batch, degree_}}));
+    ltz_ = MaskPool(std::move(pre.masks[0]));
+    if (noise_per_iter_ > 0) noise_ = MaskPool(std::move(pre.masks[1]));
+    powers_ = PowerPool(std::move(pre.powers[0]));
+    return Status::Ok();
+  }
+  MaskPool& ltz() { return ltz_; }
+  PowerPool& powers() { return powers_; }
+  // Fresh uniformly random noise_bits-bit integers (the `low` part of masks), for tie-breaking.
+  Result<Shares> Noise(size_t count) {
+    size_t first = 0;
+    if (!noise_.Take(count, &first)) return Status::Internal("noise pool exhausted");
+    return Shares(noise_.batch().low.begin() + first, noise_.batch().low.begin() + first + count);
+  }
+
+ private:
+  Engine& e_;
+  int diff_bits_, kappa_, degree_;
+  size_t ltz_per_iter_, powers_per_iter_, noise_per_iter_;
+  int noise_bits_;
+  size_t next_batch_ = 1;
+  MaskPool ltz_;
+  MaskPool noise_;
+  PowerPool powers_;
+};
+
+Shares Flatten(const Matrix& m) {
+  Shares out;
+  for (const Shares& r : m) out.insert(out.end(), r.begin(), r.end());
+  return out;
+}
+
+// Shared state and public context of one auction run.
+struct Ctx {
+  Engine& e;
+  const Field& f;
+  const AuctionParams& p;
+  int M;
+  int diff_bits;
+  Matrix V;  // scaled (and for paper perturbed) valuations, M x M
+};
+
+// ---- bertsekas ------------------------------------------------------------------------------
+
+struct BertsekasState {
+  Shares prices;  // M
+  Matrix owner;   // M x M
+};
+
+size_t BertsekasLtzPerIter(int M) { return 2 * PairwiseComparisons(std::vector<size_t>(M, M)) + M; }
+size_t BertsekasPowersPerIter(int M) { return 2 * static_cast<size_t>(M) * M + 1; }
+
+// One Jacobi iteration with (possibly shared) epsilon; returns the new state and [done].
+Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, PrepSupply& prep,
+                                                         const BertsekasState& s, Fp eps) {
+  Engine& e = c.e;
+  const Field& f = c.f;
+  const int M = c.M;
+  const int D = M;  // power-tuple degree: ranks 0..M-1 and counts 0..M
+  Shares bidding(M, f.One());
+  Matrix u(M, Shares(M));
+  for (int i = 0; i < M; ++i) {
+    for (int j = 0; j < M; ++j) {
+      bidding[i] = f.Sub(bidding[i], s.owner[i][j]);
+      u[i][j] = f.Sub(c.V[i][j], s.prices[j]);
+    }
+  }
+  // Each robot's best task and runner-up, by ranks of all pairwise comparisons.
+  PA_ASSIGN_OR_RETURN(Matrix ranks,
+                      PairwiseRanks(e, u, Extremum::kMax, c.diff_bits, prep.ltz()));
+  std::vector<std::vector<Fp>> tables = {IndicatorTable(f, D, M - 1)};
+  if (M >= 2) tables.push_back(IndicatorTable(f, D, M - 2));
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> ind,
+                      EvalSmallRange(e, Flatten(ranks), prep.powers(), tables));
+  const Shares& a = ind[0];                    // one-hot best, row-major
+  const Shares& sec = M >= 2 ? ind[1] : ind[0];  // one-hot runner-up (M = 1: w2 = w1)
+
+  // x_i = V[i][j*], w2_i = u[i][runner-up], beta_ij = a_ij * bidding_i: one reshare.
+  Shares local(2 * M + M * M, f.Zero());
+  for (int i = 0; i < M; ++i) {
+    for (int j = 0; j < M; ++j) {
+      local[i] = f.Add(local[i], f.Mul(a[i * M + j], c.V[i][j]));
+      local[M + i] = f.Add(local[M + i], f.Mul(sec[i * M + j], u[i][j]));
+      local[2 * M + i * M + j] = f.Mul(a[i * M + j], bidding[i]);
+    }
+  }
+  PA_ASSIGN_OR_RETURN(Shares r1, e.Reshare(local));
+  Shares beta(r1.begin() + 2 * M, r1.end());
+  // bid_i = V[i][j*] - w2_i + eps; a non-bid counts as the task's current price, which every
+  // real bid exceeds (bid >= price + eps), so a task without bids keeps its price.
+  Shares lhs(M * M), rhs(M * M);
+  for (int i = 0; i < M; ++i) {
+    const Fp bid = f.Add(f.Sub(r1[i], r1[M + i]), eps);
+    for (int j = 0; j < M; ++j) {
+      lhs[i * M + j] = beta[i * M + j];
+      rhs[i * M + j] = f.Sub(bid, s.prices[j]);
+    }
+  }
+  PA_ASSIGN_OR_RETURN(Shares bprod, e.Mul(lhs, rhs));
+  Matrix cols(M, Shares(M));  // cols[j][i] = B_ij
+  Shares count_minus_one(M, f.Neg(f.One()));
+  for (int i = 0; i < M; ++i) {
+    for (int j = 0; j < M; ++j) {
+      cols[j][i] = f.Add(bprod[i * M + j], s.prices[j]);
+      count_minus_one[j] = f.Add(count_minus_one[j], beta[i * M + j]);
+    }
+  }
+  // Each task's highest bid (ties to the lowest robot), and whether it got any bid.
+  Shares no_bid;
+  PA_ASSIGN_OR_RETURN(Matrix cranks, PairwiseRanks(e, cols, Extremum::kMax, c.diff_bits,
+                                                   prep.ltz(), count_minus_one, &no_bid));
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> wins,
+                      EvalSmallRange(e, Flatten(cranks), prep.powers(),
+                                     {IndicatorTable(f, D, M - 1)}));
+  const Shares& win = wins[0];  // column-major: win[j * M + i]
+  // Update: owner' = win*beta + owner - has*owner; price'_j = sum_i win_ij B_ij.
+  Shares local2(2 * M * M + M, f.Zero());
+  for (int j = 0; j < M; ++j) {
+    const Fp has = f.Sub(f.One(), no_bid[j]);
+    for (int i = 0; i < M; ++i) {
+      local2[i * M + j] = f.Mul(win[j * M + i], beta[i * M + j]);
+      local2[M * M + i * M + j] = f.Mul(has, s.owner[i][j]);
+      local2[2 * M * M + j] = f.Add(local2[2 * M * M + j], f.Mul(win[j * M + i], cols[j][i]));
+    }
+  }
+  PA_ASSIGN_OR_RETURN(Shares r2, e.Reshare(local2));
+  BertsekasState next{Shares(M), Matrix(M, Shares(M))};
+  Fp unassigned = f.FromInt(M);
+  for (int i = 0; i < M; ++i) {
+    for (int j = 0; j < M; ++j) {
+      next.owner[i][j] = f.Sub(f.Add(r2[i * M + j], s.owner[i][j]), r2[M * M + i * M + j]);
+      unassigned = f.Sub(unassigned, next.owner[i][j]);
+    }
+  }
+  for (int j = 0; j < M; ++j) next.prices[j] = r2[2 * M * M + j];
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> done,
+                      EvalSmallRange(e, {unassigned}, prep.powers(), {IndicatorTable(f, D, 0)}));
+  return std::make_pair(std::move(next), done[0][0]);
+}
+
+Result<Matrix> RunBertsekas(Ctx& c, int* iterations) {
+  Engine& e = c.e;
+  const Field& f = c.f;
+  const int M = c.M;
+  const std::vector<int64_t> schedule =
+      c.p.epsilon_scaled.empty() ? EpsilonSchedule(M, c.p.ell, c.p.schedule) : c.p.epsilon_scaled;
+  PrepSupply prep(e, c.diff_bits, c.p.kappa, M, BertsekasLtzPerIter(M), BertsekasPowersPerIter(M));
+  BertsekasState s{Shares(M, f.Zero()), Matrix(M, Shares(M, f.Zero()))};
+  const int fixed = c.p.fixed_iterations;
+  if (fixed == 0) {
+    int it = 0;
+    for (int64_t eps : schedule) {
+      s.owner.assign(M, Shares(M, f.Zero()));
+      while (true) {
+        if (it >= c.p.max_iterations) {
+          return Status::ResourceExhausted("iteration cap of " +
+                                           std::to_string(c.p.max_iterations) + " reached");
+        }
+        PA_RETURN_IF_ERROR(prep.Ensure(c.p.max_iterations - it));
+        ++it;
+        PA_ASSIGN_OR_RETURN(auto step, BertsekasIteration(c, prep, s, f.FromInt(eps)));
+        s = std::move(step.first);
+        PA_ASSIGN_OR_RETURN(std::vector<Fp> done, e.Open({step.second}, "done"));
+        if (done[0] == f.One()) break;
+      }
+    }
+    *iterations = it;
+    return s.owner;
+  }
+  // Fixed-iteration mode: the phase is a shared one-hot vector, eps = sum_k ph_k eps_k, and
+  // once the last phase is done the state freezes obliviously.
+  const int K = static_cast<int>(schedule.size());
+  Shares ph(K, f.Zero());
+  ph[0] = f.One();
+  Fp finished = f.Zero();
+  for (int it = 0; it < fixed; ++it) {
+    PA_RETURN_IF_ERROR(prep.Ensure(fixed - it));
+    Fp eps = f.Zero();
+    for (int k = 0; k < K; ++k) eps = f.Add(eps, f.Mul(ph[k], f.FromInt(schedule[k])));
+    PA_ASSIGN_OR_RETURN(auto step, BertsekasIteration(c, prep, s, eps));
+    const BertsekasState& nw = step.first;
+    const Fp d = step.second;
+    const Fp active = f.Sub(f.One(), finished);
+    const Fp not_last = f.Sub(f.One(), ph[K - 1]);
+    // Round X: active * (new - old) for prices and owners, adv = active * d, and
+    // (1 - ph_K) * owner_new for the phase reset.
+    Shares lhs, rhs;
+    for (int j = 0; j < M; ++j) { lhs.push_back(active); rhs.push_back(f.Sub(nw.prices[j], s.prices[j])); }
+    for (int i = 0; i < M; ++i) {
+      for (int j = 0; j < M; ++j) {
+        lhs.push_back(active); rhs.push_back(f.Sub(nw.owner[i][j], s.owner[i][j]));
+      }
+    }
+    for (int i = 0; i < M; ++i) {
+      for (int j = 0; j < M; ++j) { lhs.push_back(not_last); rhs.push_back(nw.owner[i][j]); }
+    }
+    lhs.push_back(active); rhs.push_back(d);
+    PA_ASSIGN_OR_RETURN(Shares x, e.Mul(lhs, rhs));
+    const Fp adv = x.back();
+    // Round Y: reset the owners when a non-final phase ends, advance the phase, finish.
+    Shares lhs2, rhs2;
+    for (int i = 0; i < M * M; ++i) { lhs2.push_back(adv); rhs2.push_back(x[M + M * M + i]); }
+    for (int k = 0; k < K; ++k) {
+      lhs2.push_back(adv);
+      rhs2.push_back(k == 0 ? f.Neg(ph[0]) : f.Sub(ph[k - 1], ph[k]));
+    }
+    lhs2.push_back(adv); rhs2.push_back(ph[K - 1]);
+    PA_ASSIGN_OR_RETURN(Shares y, e.Mul(lhs2, rhs2));
+    for (int j = 0; j < M; ++j) s.prices[j] = f.Add(s.prices[j], x[j]);
+    for (int i = 0; i < M; ++i) {
+      for (int j = 0; j < M; ++j) {
+        s.owner[i][j] = f.Sub(f.Add(s.owner[i][j], x[M + i * M + j]), y[i * M + j]);
+      }
+    }
+    for (int k = 0; k < K; ++k) ph[k] = f.Add(ph[k], y[M * M + k]);
+    finished = f.Add(finished, y.back());
+  }
+  PA_ASSIGN_OR_RETURN(std::vector<Fp> fin, e.Open({finished}, "finished"));
+  if (fin[0] != f.One()) {
+    return Status::ResourceExhausted("auction not finished within the fixed " +
+                                     std::to_string(fixed) + " iterations");
+  }
+  *iterations = fixed;
+  return s.owner;
+}
+
+// ---- paper ----------------------------------------------------------------------------------
+
+size_t PaperLtzPerIter(int M) {
+  return PairwiseComparisons(std::vector<size_t>(M, M)) +
+         PairwiseComparisons({static_cast<size_t>(M)}) + 2 * M;
+}
+size_t PaperPowersPerIter(int M) { return static_cast<size_t>(M) * M + 2 * M + 2; }
+
+struct PaperStep {
+  Shares a;         // one-hot assignment, row-major
+  Fp match;         // [A is a permutation] (exact test)
+  Shares new_prices;
+};
+
+Result<PaperStep> PaperIteration(Ctx& c, PrepSupply& prep, const Shares& prices,
+                                 bool open_match_early, bool* matched,
+                                 std::vector<std::vector<std::vector<int64_t>>>* revealed_noise) {
+  Engine& e = c.e;
+  const Field& f = c.f;
+  const int M = c.M;
+  const int D = M;
+  const int64_t S = (int64_t{1} << c.p.perturbation_bits) * M;
+  // Fresh secret tie-breaking noise rho in [0, 2^r) every iteration: u = v*S + rho - p.
+  Shares rho(static_cast<size_t>(M) * M, f.Zero());
+  if (c.p.perturbation_bits > 0) {
+    PA_ASSIGN_OR_RETURN(rho, prep.Noise(rho.size()));
+  }
+  if (revealed_noise != nullptr) {
+    PA_ASSIGN_OR_RETURN(std::vector<Fp> opened, e.Open(rho, "perturbation (test only)"));
+    std::vector<std::vector<int64_t>> m(M, std::vector<int64_t>(M));
+    for (int k = 0; k < M * M; ++k) m[k / M][k % M] = static_cast<int64_t>(f.ToSigned(opened[k]));
+    if (c.p.test_noise_sink) c.p.test_noise_sink(m);
+    revealed_noise->push_back(std::move(m));
+  }
+  Matrix u(M, Shares(M));
+  for (int i = 0; i < M; ++i) {
+    for (int j = 0; j < M; ++j) u[i][j] = f.Sub(f.Add(c.V[i][j], rho[i * M + j]), prices[j]);
+  }
+  PA_ASSIGN_OR_RETURN(Matrix ranks, PairwiseRanks(e, u, Extremum::kMax, c.diff_bits, prep.ltz()));
+  std::vector<std::vector<Fp>> tables = {IndicatorTable(f, D, M - 1)};
+  if (M >= 2) tables.push_back(IndicatorTable(f, D, M - 2));
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> ind,
+                      EvalSmallRange(e, Flatten(ranks), prep.powers(), tables));
+  PaperStep step;
+  step.a = ind[0];
+  const Shares& sec = M >= 2 ? ind[1] : ind[0];
+  Shares count(M, f.Zero());  // C_j
+  Shares local(2 * M, f.Zero());
+  for (int i = 0; i < M; ++i) {
+    for (int j = 0; j < M; ++j) {
+      count[j] = f.Add(count[j], step.a[i * M + j]);
+      local[i] = f.Add(local[i], f.Mul(step.a[i * M + j], u[i][j]));
+      local[M + i] = f.Add(local[M + i], f.Mul(sec[i * M + j], u[i][j]));
+    }
+  }
+  // One round: the top-two values, fused with the opening for [C_j == 0].
+  PA_ASSIGN_OR_RETURN(SmallRangeEval empty_eval,
+                      SmallRangeEval::Begin(f, count, prep.powers()));
+  PA_ASSIGN_OR_RETURN(Engine::FusedResult r1, e.FusedRound(local, empty_eval.masked()));
+  Shares empty = empty_eval.Finish(r1.opened, {IndicatorTable(f, D, 0)})[0];
+  Shares delta(M);
+  for (int i = 0; i < M; ++i) delta[i] = M >= 2 ? f.Sub(r1.products[i], r1.products[M + i]) : f.Zero();
+  if (c.p.match == MatchTest::kExact) {
+    // Exact match test: A is a permutation iff no column is empty.
+    Fp empties = f.Zero();
+    for (const Fp& z : empty) empties = f.Add(empties, z);
+    PA_ASSIGN_OR_RETURN(std::vector<Shares> mz,
+                        EvalSmallRange(e, {empties}, prep.powers(), {IndicatorTable(f, D, 0)}));
+    step.match = mz[0][0];
+    if (open_match_early) {
+      PA_ASSIGN_OR_RETURN(std::vector<Fp> m, e.Open({step.match}, "match"));
+      *matched = m[0] == f.One();
+    }
+  } else {
+    // Protocol 3: k trials of det(A o X) on shares, combined; only [det != 0] is opened.
+    Matrix A(M, Shares(M));
+    for (int i = 0; i < M; ++i) {
+      for (int j = 0; j < M; ++j) A[i][j] = step.a[i * M + j];
+    }
+    PA_ASSIGN_OR_RETURN(Fp z, SchwartzZippelCombined(
+                                  e, A, SzOptions{c.p.sz_trials, c.p.sz_full_field}));
+    if (open_match_early) {
+      PA_ASSIGN_OR_RETURN(std::vector<bool> nz, OpenIsNonzero(e, {z}, "match"));
+      *matched = nz[0];
+    } else {
+      PA_ASSIGN_OR_RETURN(Shares nz, IsNonzeroShared(e, {z}));
+      step.match = nz[0];
+    }
+  }
+  if (open_match_early && *matched) return step;
+  // inc = min_i delta_i, replaced by eps * S if some gap is <= S; p_j += inc where C_j > 1.
+  Shares extra;
+  for (int i = 0; i < M; ++i) extra.push_back(f.Sub(f.FromInt(S), delta[i]));  // [S - d < 0]
+  for (int j = 0; j < M; ++j) extra.push_back(f.Sub(f.One(), count[j]));       // [1 - C < 0]
+  Shares lt;
+  PA_ASSIGN_OR_RETURN(Matrix dranks, PairwiseRanks(e, {delta}, Extremum::kMin, c.diff_bits,
+                                                   prep.ltz(), extra, &lt));
+  Fp small_gaps = f.Zero();  // number of i with delta_i <= S
+  for (int i = 0; i < M; ++i) small_gaps = f.Add(small_gaps, f.Sub(f.One(), lt[i]));
+  Shares sr_in = dranks[0];
+  sr_in.push_back(small_gaps);
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> sr,
+                      EvalSmallRange(e, sr_in, prep.powers(),
+                                     {IndicatorTable(f, D, M - 1), IndicatorTable(f, D, 0)}));
+  const Fp any_small = f.Sub(f.One(), sr[1][M]);
+  // Round A: min = sum onehot * delta; g_j = gt_j * any_small.
+  Shares la, ra;
+  Fp min_local = f.Zero();
+  for (int i = 0; i < M; ++i) min_local = f.Add(min_local, f.Mul(sr[0][i], delta[i]));
+  Shares local_a = {min_local};
+  for (int j = 0; j < M; ++j) local_a.push_back(f.Mul(lt[M + j], any_small));
+  PA_ASSIGN_OR_RETURN(Shares ra_out, e.Reshare(local_a));
+  const Fp min_delta = ra_out[0];
+  // Round B: p_j += gt_j * min - g_j * min + g_j * eps * S.
+  for (int j = 0; j < M; ++j) {
+    la.push_back(lt[M + j]); ra.push_back(min_delta);
+    la.push_back(ra_out[1 + j]); ra.push_back(min_delta);
+  }
+  PA_ASSIGN_OR_RETURN(Shares rb, e.Mul(la, ra));
+  const Fp eps_s = f.FromI128(static_cast<i128>(c.p.epsilon) * S);
+  step.new_prices.resize(M);
+  for (int j = 0; j < M; ++j) {
+    step.new_prices[j] = f.Add(f.Sub(f.Add(prices[j], rb[2 * j]), rb[2 * j + 1]),
+                               f.Mul(ra_out[1 + j], eps_s));
+  }
+  return step;
+}
+
+Result<Matrix> RunPaper(Ctx& c, int* iterations,
+                        std::vector<std::vector<std::vector<int64_t>>>* revealed_noise) {
+  Engine& e = c.e;
+  const Field& f = c.f;
+  const int M = c.M;
+  PrepSupply prep(e, c.diff_bits, c.p.kappa, M, PaperLtzPerIter(M), PaperPowersPerIter(M),
+                  static_cast<size_t>(M) * M, c.p.perturbation_bits);
+  Shares prices(M, f.Zero());
+  const int fixed = c.p.fixed_iterations;
+  if (fixed == 0) {
+    for (int it = 0;; ++it) {
+      if (it >= c.p.max_iterations) {
+        return Status::ResourceExhausted("iteration cap of " + std::to_string(c.p.max_iterations) +
+                                         " reached");
+      }
+      PA_RETURN_IF_ERROR(prep.Ensure(c.p.max_iterations - it));
+      bool matched = false;
+      PA_ASSIGN_OR_RETURN(PaperStep step, PaperIteration(c, prep, prices, true, &matched, revealed_noise));
+      if (matched) {
+        *iterations = it + 1;
+        Matrix A(M, Shares(M));
+        for (int i = 0; i < M; ++i) {
+          for (int j = 0; j < M; ++j) A[i][j] = step.a[i * M + j];
+        }
+        return A;
+      }
+      prices = std::move(step.new_prices);
+    }
+  }
+  // Fixed-iteration mode: accumulate the first matching A, freeze the prices once matched.
+  Matrix A(M, Shares(M, f.Zero()));
+  Fp finished = f.Zero();
+  for (int it = 0; it < fixed; ++it) {
+    PA_RETURN_IF_ERROR(prep.Ensure(fixed - it));
+    bool unused = false;
+    PA_ASSIGN_OR_RETURN(PaperStep step, PaperIteration(c, prep, prices, false, &unused, revealed_noise));
+    PA_ASSIGN_OR_RETURN(Shares nm, e.Mul({f.Sub(f.One(), finished)}, {step.match}));
+    const Fp newly = nm[0];  // matched now, not before
+    const Fp still = f.Sub(f.Sub(f.One(), finished), newly);  // 1 - finished'
+    Shares lhs, rhs;
+    for (int k = 0; k < M * M; ++k) { lhs.push_back(newly); rhs.push_back(step.a[k]); }
+    for (int j = 0; j < M; ++j) { lhs.push_back(still); rhs.push_back(f.Sub(step.new_prices[j], prices[j])); }
+    PA_ASSIGN_OR_RETURN(Shares r, e.Mul(lhs, rhs));
+    for (int i = 0; i < M; ++i) {
+      for (int j = 0; j < M; ++j) A[i][j] = f.Add(A[i][j], r[i * M + j]);
+    }
+    for (int j = 0; j < M; ++j) prices[j] = f.Add(prices[j], r[M * M + j]);
+    finished = f.Add(finished, newly);
+  }
+  PA_ASSIGN_OR_RETURN(std::vector<Fp> fin, e.Open({finished}, "finished"));
+  if (fin[0] != f.One()) {
+    return Status::ResourceExhausted("auction not finished within the fixed " +
+                                     std::to_string(fixed) + " iterations");
+  }
+  *iterations = fixed;
+  return A;
+}
+
+}  // namespace
+
+int AuctionDiffBits(const AuctionParams& p, int M) {
+  if (p.algorithm == AuctionAlgorithm::kBertsekas) return p.ell + CeilLog2(M + 1) + 4;
+  return p.ell + p.perturbation_bits + CeilLog2(M) + CeilLog2(p.epsilon + 1) + 4;
+}
+
+Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const AuctionParams& p) {
+  if (e.threshold() < 1) {
+    return Status::InvalidArgument(
+        "t = 0: with " + std::to_string(e.parties()) +
+        " parties no coalition bound holds and every party would see every valuation; add a "
+        "helper peer (N >= 3 gives t >= 1)");
+  }
+  if (shape.robots < 1) return Status::InvalidArgument("an auction needs at least one robot");
+  if (shape.robots > e.parties()) {
+    return Status::InvalidArgument("more robots than parties");
+  }
+  if (shape.tasks < 1) return Status::InvalidArgument("the task list is empty");
+  if (shape.tasks > 256 || shape.robots > 256) {
+    return Status::InvalidArgument("at most 256 robots and 256 tasks");
+  }
+  if (p.ell < 2 || p.ell > 62) return Status::InvalidArgument("ell must be in [2, 62]");
+  if (p.max_iterations < 1) return Status::InvalidArgument("max_iterations must be >= 1");
+  if (p.fixed_iterations < 0) return Status::InvalidArgument("fixed_iterations must be >= 0");
+  if (p.epsilon < 1 || p.epsilon > (int64_t{1} << 20)) {
+    return Status::InvalidArgument("epsilon must be in [1, 2^20]");
+  }
+  if (p.perturbation_bits < 0 || p.perturbation_bits > 32) {
+    return Status::InvalidArgument("perturbation bits must be in [0, 32]");
+  }
+  if (p.sz_trials < 1 || p.sz_trials > 64) return Status::InvalidArgument("k must be in [1, 64]");
+  if (p.algorithm == AuctionAlgorithm::kBertsekas) {
+    if (p.epsilon_scaled.empty()) {
+      PA_RETURN_IF_ERROR(ValidateScheduleParams(p.schedule));
+    } else {
+      for (int64_t x : p.epsilon_scaled) {
+        if (x < 1) return Status::InvalidArgument("epsilon schedule entries must be >= 1");
+      }
+      if (p.epsilon_scaled.back() != 1) {
+        return Status::InvalidArgument("the epsilon schedule must end with 1 (exact optimum)");
+      }
+    }
+  }
+  const int M = std::max(shape.robots, shape.tasks);
+  const int bits = AuctionDiffBits(p, M);
+  PA_RETURN_IF_ERROR(CheckComparisonParams(e.field(), ComparisonParams{bits, p.kappa}));
+  return CheckMaskBound(e, bits, p.kappa + 1);
+}
+
+Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const AuctionParams& p,
+                                  const std::vector<int64_t>& my_row) {
+  PA_RETURN_IF_ERROR(CheckAuctionSetup(e, shape, p));
+  const Field& f = e.field();
+  const int n = shape.robots, m = shape.tasks, M = std::max(n, m);
+  const bool robot = e.self() < n;
+  if (robot) {
+    Status s = ValidateAuctionInput({my_row}, p.ell);
+    if (s.ok() && static_cast<int>(my_row.size()) != m) {
+      s = Status::InvalidArgument("the valuation row has " + std::to_string(my_row.size()) +
+                                  " values, expected " + std::to_string(m));
+    }
+    if (!s.ok()) {
+      (void)e.Abort(s);  // peers stop waiting for this robot's input
+      return s;
+    }
+  } else if (!my_row.empty()) {
+    return Status::InvalidArgument("helpers have no valuations");
+  }
+
+  // Input: every robot shares its row (one round).
+  std::vector<size_t> counts(e.parties(), 0);
+  for (int i = 0; i < n; ++i) counts[i] = m;
+  std::vector<Fp> mine;
+  if (robot) {
+    for (int64_t v : my_row) mine.push_back(f.FromInt(v));
+  }
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> rows, e.Input(counts, mine));
+
+  Ctx c{e, f, p, M, AuctionDiffBits(p, M), Matrix(M, Shares(M, f.Zero()))};
+  AuctionOutcome out;
+  Matrix A;
+  if (p.algorithm == AuctionAlgorithm::kBertsekas) {
+    const Fp scale = f.FromInt(M + 1);
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < m; ++j) c.V[i][j] = f.Mul(rows[i][j], scale);
+    }
+    PA_ASSIGN_OR_RETURN(A, RunBertsekas(c, &out.iterations));
+  } else {
+    // V = v * S; the fresh noise of every iteration is added inside the iteration.
+    const Fp S = f.FromI128(static_cast<i128>(int64_t{1} << p.perturbation_bits) * M);
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < m; ++j) c.V[i][j] = f.Mul(rows[i][j], S);
+    }
+    PA_ASSIGN_OR_RETURN(A, RunPaper(c, &out.iterations, p.reveal_perturbation_for_tests
+                                                            ? &out.perturbations
+                                                            : nullptr));
+  }
+
+  // Private outputs: robot i learns sum_j j * A[i][j], nobody else does.
+  std::vector<Shares> per(e.parties());
+  for (int i = 0; i < n; ++i) {
+    Fp task = f.Zero();
+    for (int j = 1; j < M; ++j) task = f.Add(task, f.Mul(f.FromInt(j), A[i][j]));
+    per[i] = {task};
+  }
+  PA_ASSIGN_OR_RETURN(std::vector<Fp> my_task, e.OpenToEach(per, "assignment"));
+  if (robot) {
+    const i128 j = f.ToSigned(my_task[0]);
+    if (j < 0 || j >= M) return Status::Internal("assignment out of range");
+    if (j < m) out.task = static_cast<int>(j);
+  }
+  return out;
+}
+
+}  // namespace privauction

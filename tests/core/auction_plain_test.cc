@@ -1,0 +1,916 @@
+// The plaintext auction references against an independent exact solver.
+//
+// The solver written here (a Hungarian algorithm on the padded square matrix, checked against
+// brute force over all permutations for M <= 7) shares no code with the auction. Instances come
+// from the tools/ generators (compiled into this binary: the test links privauction_core only)
+// and from local generators for ties, identical rows, all-equal matrices and extreme values.
+// Only counts are printed, never values.
+
+#include "privauction/auction_plain.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdio>
+#include <initializer_list>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "privauction/field.h"
+
+// The instance generators live in tools/ (linked into the simulator library); compile them in.
+#include "../../tools/instances.cc"  // NOLINT(bugprone-suspicious-include)
+#include "../../tools/instances.h"
+
+namespace privauction {
+namespace {
+
+using Matrix = std::vector<std::vector<int64_t>>;
+using Perturbations = std::vector<Matrix>;
+
+// 100 shapes (n, m = 1..10) x 30: 3000 instances, about 1.5 s (about 7 s under ASan).
+constexpr int kInstancesPerShape = 30;
+constexpr int kPaperEvery = 1;  // paper on every kPaperEvery-th instance
+constexpr int kBertsekasCap = 1'000'000;
+constexpr int kPaperCap = 500;  // capped paper runs dominate the run time
+
+// ---------------------------------------------------------------------------------------------
+// Independent exact solvers (maximum-weight perfect matching of a square matrix).
+
+// Hungarian algorithm (shortest augmenting paths with potentials), O(M^3), minimising -a.
+// Returns the optimum and row_to_col.
+i128 HungarianMax(const Matrix& a, std::vector<int>* row_to_col) {
+  const int M = static_cast<int>(a.size());
+  const i128 kInf = static_cast<i128>(1) << 120;
+  auto cost = [&](int i, int j) -> i128 { return -static_cast<i128>(a[i - 1][j - 1]); };
+  std::vector<i128> u(M + 1, 0), v(M + 1, 0);
+  std::vector<int> p(M + 1, 0), way(M + 1, 0);  // p[j]: row matched to column j (1-based)
+  for (int i = 1; i <= M; ++i) {
+    p[0] = i;
+    int j0 = 0;
+    std::vector<i128> minv(M + 1, kInf);
+    std::vector<bool> used(M + 1, false);
+    do {
+      used[j0] = true;
+      const int i0 = p[j0];
+      i128 delta = kInf;
+      int j1 = 0;
+      for (int j = 1; j <= M; ++j) {
+        if (used[j]) continue;
+        const i128 cur = cost(i0, j) - u[i0] - v[j];
+        if (cur < minv[j]) {
+          minv[j] = cur;
+          way[j] = j0;
+        }
+        if (minv[j] < delta) {
+          delta = minv[j];
+          j1 = j;
+        }
+      }
+      for (int j = 0; j <= M; ++j) {
+        if (used[j]) {
+          u[p[j]] += delta;
+          v[j] -= delta;
+        } else {
+          minv[j] -= delta;
+        }
+      }
+      j0 = j1;
+    } while (p[j0] != 0);
+    do {
+      const int j1 = way[j0];
+      p[j0] = p[j1];
+      j0 = j1;
+    } while (j0 != 0);
+  }
+  row_to_col->assign(M, -1);
+  i128 total = 0;
+  for (int j = 1; j <= M; ++j) {
+    (*row_to_col)[p[j] - 1] = j - 1;
+    total += a[p[j] - 1][j - 1];
+  }
+  return total;
+}
+
+i128 BruteForceMax(const Matrix& a) {
+  const int M = static_cast<int>(a.size());
+  std::vector<int> perm(M);
+  std::iota(perm.begin(), perm.end(), 0);
+  i128 best = 0;
+  bool first = true;
+  do {
+    i128 s = 0;
+    for (int i = 0; i < M; ++i) s += a[i][perm[i]];
+    if (first || s > best) best = s;
+    first = false;
+  } while (std::next_permutation(perm.begin(), perm.end()));
+  return best;
+}
+
+// Own padding (not PadToSquare) so that the reference does not depend on the code under test.
+Matrix PadForReference(const Matrix& values) {
+  const size_t n = values.size(), m = values[0].size(), M = std::max(n, m);
+  Matrix p(M, std::vector<int64_t>(M, 0));
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = 0; j < m; ++j) p[i][j] = values[i][j];
+  return p;
+}
+
+// Checks that `assignment` is a valid matching of the n x m instance (distinct real tasks, -1
+// otherwise, every real task assigned when n >= m, every robot assigned when n <= m) and returns
+// its value on the padded matrix.
+i128 CheckedValue(const Matrix& values, const std::vector<int>& assignment, std::string* error) {
+  const int n = static_cast<int>(values.size());
+  const int m = static_cast<int>(values[0].size());
+  if (static_cast<int>(assignment.size()) != n) {
+    *error = "assignment has the wrong size";
+    return 0;
+  }
+  std::vector<bool> taken(m, false);
+  int assigned = 0;
+  i128 total = 0;
+  for (int i = 0; i < n; ++i) {
+    const int j = assignment[i];
+    if (j == -1) continue;
+    if (j < 0 || j >= m) {
+      *error = "robot " + std::to_string(i) + " has an invalid task index";
+      return 0;
+    }
+    if (taken[j]) {
+      *error = "task " + std::to_string(j) + " assigned twice";
+      return 0;
+    }
+    taken[j] = true;
+    ++assigned;
+    total += values[i][j];
+  }
+  if (assigned != std::min(n, m)) {
+    *error = std::to_string(assigned) + " robots assigned, expected " +
+             std::to_string(std::min(n, m));
+  }
+  return total;
+}
+
+std::string I128ToString(i128 x) {  // for failure messages of synthetic test data only
+  if (x == 0) return "0";
+  const bool neg = x < 0;
+  std::string s;
+  while (x != 0) {
+    const int d = static_cast<int>(x % 10);
+    s.push_back(static_cast<char>('0' + (d < 0 ? -d : d)));
+    x /= 10;
+  }
+  if (neg) s.push_back('-');
+  std::reverse(s.begin(), s.end());
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Instance kinds.
+
+enum Kind {
+  kTiny,          // uniform in [0, 3]: many ties
+  kSignedSmall,   // uniform in [-4, 4]
+  kBinary,        // {0, 1}
+  kWide,          // uniform in [-10^6, 10^6]
+  kRideShare,     // tools/instances.h
+  kUniform1e5,    // tools/instances.h, [0, 1e5]
+  kIdenticalRows, // every row the same
+  kAllEqual,      // every entry the same (possibly negative or extreme)
+  kExtreme,       // within 3 of the ell_in bounds, ell_in random in [2, 62]
+  kNumKinds
+};
+
+const char* KindName(int k) {
+  static const char* kNames[] = {"tiny[0,3]", "signed[-4,4]", "binary", "wide[-1e6,1e6]",
+                                 "ride-share", "uniform[0,1e5]", "identical-rows", "all-equal",
+                                 "extreme"};
+  return kNames[k];
+}
+
+struct Instance {
+  Matrix values;
+  int ell_in = 32;
+  int kind = 0;
+};
+
+int64_t Draw(std::mt19937_64& g, int64_t lo, int64_t hi) {
+  return std::uniform_int_distribution<int64_t>(lo, hi)(g);
+}
+
+Instance MakeInstance(int kind, int n, int m, std::mt19937_64& g) {
+  Instance in;
+  in.kind = kind;
+  Matrix& v = in.values;
+  v.assign(n, std::vector<int64_t>(m, 0));
+  auto fill = [&](int64_t lo, int64_t hi) {
+    for (auto& row : v)
+      for (auto& x : row) x = Draw(g, lo, hi);
+  };
+  switch (kind) {
+    case kTiny: fill(0, 3); break;
+    case kSignedSmall: fill(-4, 4); break;
+    case kBinary: fill(0, 1); break;
+    case kWide: fill(-1'000'000, 1'000'000); break;
+    case kRideShare: v = sim::RideShareInstance(n, m, g()); break;
+    case kUniform1e5: v = sim::UniformInstance(n, m, 0, 100000, g()); break;
+    case kIdenticalRows: {
+      std::vector<int64_t> row(m);
+      for (auto& x : row) x = Draw(g, -50, 50);
+      for (auto& r : v) r = row;
+      break;
+    }
+    case kAllEqual: {
+      const int64_t c = Draw(g, 0, 3) == 0 ? -(int64_t{1} << 40) : Draw(g, -20, 20);
+      for (auto& r : v) std::fill(r.begin(), r.end(), c);
+      break;
+    }
+    case kExtreme: {
+      in.ell_in = static_cast<int>(Draw(g, 2, 62));
+      const int64_t hi = int64_t{1} << (in.ell_in - 1);
+      for (auto& row : v)
+        for (auto& x : row) {
+          const int64_t off = Draw(g, 0, std::min<int64_t>(2, hi - 1));
+          x = Draw(g, 0, 1) ? hi - 1 - off : -hi + off;
+        }
+      return in;
+    }
+    default: break;
+  }
+  // Either the tight bit length of the values or the daemon's default 32 (or 62 now and then).
+  const int tight = sim::BitsForValues(v);
+  const int64_t r = Draw(g, 0, 9);
+  in.ell_in = r < 6 ? tight : (r < 9 ? std::max(tight, 32) : 62);
+  return in;
+}
+
+// The paper auction with fresh noise from PerturbationsFromSeed(M, r, ., seed): starts with a
+// few matrices and regrows (prefix-stable) on "not enough perturbations", so that capped runs do
+// not cost cap * M^2 draws up front. Never more than `cap` matrices: with exactly `cap` the cap
+// error comes first.
+Result<PlainAuctionResult> PaperFresh(const Matrix& values, int ell_in, int r, int64_t eps,
+                                      int cap, uint64_t seed) {
+  const int M = static_cast<int>(std::max(values.size(), values[0].size()));
+  int count = std::min(cap, 64);
+  while (true) {
+    auto res = PlainPaper(values, ell_in, PerturbationsFromSeed(M, r, count, seed), r, eps, cap);
+    if (res.ok() || res.status().message() != "not enough perturbations") return res;
+    EXPECT_LT(count, cap);  // with cap matrices the cap is reached first
+    if (count >= cap) return res;
+    count = std::min(cap, count * 8);
+  }
+}
+
+// One matrix for every iteration (the old fixed-perturbation protocol).
+Perturbations Repeat(const Matrix& rho, int count) {
+  return Perturbations(static_cast<size_t>(count), rho);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+TEST(ReferenceSolverTest, HungarianMatchesBruteForce) {
+  std::mt19937_64 g(7);
+  int checked = 0;
+  for (int M = 1; M <= 7; ++M) {
+    for (int t = 0; t < 60; ++t) {
+      Matrix a(M, std::vector<int64_t>(M));
+      const int64_t range = t % 3 == 0 ? 2 : (t % 3 == 1 ? 100 : (int64_t{1} << 61) - 1);
+      for (auto& row : a)
+        for (auto& x : row) x = Draw(g, -range, range);
+      std::vector<int> r2c;
+      const i128 h = HungarianMax(a, &r2c);
+      ASSERT_EQ(I128ToString(h), I128ToString(BruteForceMax(a))) << "M=" << M << " t=" << t;
+      // The returned permutation achieves the optimum.
+      i128 s = 0;
+      std::vector<bool> used(M, false);
+      for (int i = 0; i < M; ++i) {
+        ASSERT_FALSE(used[r2c[i]]);
+        used[r2c[i]] = true;
+        s += a[i][r2c[i]];
+      }
+      ASSERT_EQ(I128ToString(s), I128ToString(h));
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 7 * 60);
+}
+
+// The main property test: bertsekas (both phase-start variants) is always optimal; paper (fresh
+// noise every iteration) is optimal or hits the cap, never a wrong answer.
+TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
+  std::mt19937_64 g(20240611);
+  const EpsilonScheduleParams schedule;  // the defaults
+  EpsilonScheduleParams other = schedule;  // the other phase-start variant
+  other.keep_cs_assignments = !schedule.keep_cs_assignments;
+  int bertsekas_checked = 0, brute_checked = 0, eps1_checked = 0;
+  long long keep_iterations = 0, clear_iterations = 0;
+  int zero_phases = 0;
+  int paper_runs[kNumKinds] = {}, paper_capped[kNumKinds] = {}, paper_optimal[kNumKinds] = {};
+  int kind_count[kNumKinds] = {};
+  int square_runs = 0, square_capped = 0;
+  long long bertsekas_iterations = 0;
+  for (int n = 1; n <= 10; ++n) {
+    for (int m = 1; m <= 10; ++m) {
+      for (int t = 0; t < kInstancesPerShape; ++t) {
+        const int kind = static_cast<int>((t + n * 3 + m * 7) % kNumKinds);
+        const Instance in = MakeInstance(kind, n, m, g);
+        ++kind_count[kind];
+        const Matrix padded = PadForReference(in.values);
+        const int M = static_cast<int>(padded.size());
+        std::vector<int> r2c;
+        const i128 opt = HungarianMax(padded, &r2c);
+        if (M <= 7) {
+          ASSERT_EQ(I128ToString(opt), I128ToString(BruteForceMax(padded)));
+          ++brute_checked;
+        }
+        SCOPED_TRACE("n=" + std::to_string(n) + " m=" + std::to_string(m) + " t=" +
+                     std::to_string(t) + " kind=" + KindName(kind) +
+                     " ell_in=" + std::to_string(in.ell_in));
+
+        std::string err;
+        for (const EpsilonScheduleParams* variant :
+             std::initializer_list<const EpsilonScheduleParams*>{&schedule, &other}) {
+          const EpsilonScheduleParams& sp = *variant;
+          auto res = PlainBertsekas(in.values, in.ell_in, sp, kBertsekasCap);
+          ASSERT_TRUE(res.ok()) << res.status().ToString();
+          const i128 got = CheckedValue(in.values, res->assignment, &err);
+          ASSERT_EQ(err, "") << "keep=" << sp.keep_cs_assignments;
+          ASSERT_EQ(I128ToString(got), I128ToString(opt)) << "keep=" << sp.keep_cs_assignments;
+          const auto eps_list = EpsilonSchedule(M, in.ell_in, sp);
+          ASSERT_EQ(res->phase_iterations.size(), eps_list.size());
+          int sum = 0;
+          for (size_t k = 0; k < res->phase_iterations.size(); ++k) {
+            // Phase 1 starts with everyone unassigned; later phases with keep may be empty.
+            ASSERT_GE(res->phase_iterations[k], (k == 0 || !sp.keep_cs_assignments) ? 1 : 0);
+            if (res->phase_iterations[k] == 0) ++zero_phases;
+            sum += res->phase_iterations[k];
+          }
+          ASSERT_EQ(sum, res->iterations);
+          // PlainBertsekas is PlainBertsekasWithSchedule over EpsilonSchedule.
+          auto same = PlainBertsekasWithSchedule(in.values, in.ell_in, eps_list, kBertsekasCap,
+                                                 sp.keep_cs_assignments);
+          ASSERT_TRUE(same.ok());
+          ASSERT_EQ(same->assignment, res->assignment);
+          ASSERT_EQ(same->phase_iterations, res->phase_iterations);
+          (sp.keep_cs_assignments ? keep_iterations : clear_iterations) += res->iterations;
+          if (variant == &schedule) bertsekas_iterations += res->iterations;
+        }
+        ++bertsekas_checked;
+
+        // Plain eps = 1 (no scaling) where the value spread is small enough to be quick.
+        if (kind != kWide && kind != kUniform1e5 && kind != kExtreme &&
+            !(kind == kAllEqual && in.values[0][0] < -1000)) {
+          auto r1 = PlainBertsekasWithSchedule(in.values, in.ell_in, {1}, kBertsekasCap);
+          ASSERT_TRUE(r1.ok()) << r1.status().ToString();
+          ASSERT_EQ(r1->phase_iterations.size(), 1u);
+          ASSERT_EQ(I128ToString(CheckedValue(in.values, r1->assignment, &err)),
+                    I128ToString(opt));
+          ASSERT_EQ(err, "");
+          ++eps1_checked;
+        }
+
+        if (t % kPaperEvery == 0) {
+          auto rp = PaperFresh(in.values, in.ell_in, 8, 1, kPaperCap, g());
+          ++paper_runs[kind];
+          if (n == m) ++square_runs;
+          if (!rp.ok()) {
+            if (n == m) ++square_capped;
+            ASSERT_EQ(rp.status().code(), StatusCode::kResourceExhausted)
+                << rp.status().ToString();
+            ASSERT_EQ(rp.status().message(),
+                      "iteration cap of " + std::to_string(kPaperCap) + " reached");
+            ++paper_capped[kind];
+          } else {
+            ASSERT_EQ(I128ToString(CheckedValue(in.values, rp->assignment, &err)),
+                      I128ToString(opt));
+            ASSERT_EQ(err, "");
+            ASSERT_GE(rp->iterations, 1);
+            ASSERT_LE(rp->iterations, kPaperCap);
+            ++paper_optimal[kind];
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GE(bertsekas_checked, 2000);
+  std::printf("bertsekas: %d instances optimal (%d also brute-forced, %d also with eps = 1), "
+              "%lld iterations in total with the default schedule\n",
+              bertsekas_checked, brute_checked, eps1_checked, bertsekas_iterations);
+  std::printf("bertsekas: %lld iterations keeping eps-CS assignments, %lld clearing them; %d "
+              "empty phases\n",
+              keep_iterations, clear_iterations, zero_phases);
+  for (int k = 0; k < kNumKinds; ++k) {
+    EXPECT_GT(kind_count[k], 100) << KindName(k);
+    std::printf("paper, %-15s: %4d runs, %4d optimal, %4d hit the cap of %d\n", KindName(k),
+                paper_runs[k], paper_optimal[k], paper_capped[k], kPaperCap);
+    EXPECT_EQ(paper_runs[k], paper_optimal[k] + paper_capped[k]);
+  }
+  std::printf("paper, square instances only: %d runs, %d hit the cap\n", square_runs,
+              square_capped);
+}
+
+TEST(PlainAuctionTest, BertsekasHandWorkedExample) {
+  // [[1,1],[1,1]], eps = 1 scaled, M + 1 = 3: V = 3 everywhere.
+  // It 1: both bid p0 + 0 + 1 = 1 on task 0 (lowest index), robot 0 wins. It 2: robot 1 sees
+  // u = (2, 3), bids 3 - 2 + 1 = 2 on task 1. Done after 2 iterations.
+  auto r = PlainBertsekasWithSchedule({{1, 1}, {1, 1}}, 8, {1}, 100);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->assignment, (std::vector<int>{0, 1}));
+  EXPECT_EQ(r->iterations, 2);
+  EXPECT_EQ(r->phase_iterations, (std::vector<int>{2}));
+
+  // Equal bids on one task: the lowest robot index wins. Robots 0 and 1 both want task 0 with
+  // the same bid; robot 2 wants task 1.
+  auto r2 = PlainBertsekasWithSchedule({{5, 0, 0}, {5, 0, 0}, {0, 5, 0}}, 8, {1}, 100);
+  ASSERT_TRUE(r2.ok());
+  EXPECT_EQ(r2->assignment[0], 0);
+  EXPECT_EQ(r2->assignment[2], 1);
+  EXPECT_EQ(r2->assignment[1], 2);
+
+  // M = 1: w2 = w1, bid = eps; one iteration per phase when clearing; keeping, the robot keeps
+  // its only task and every later phase is empty.
+  EpsilonScheduleParams clear_p, keep_p;
+  clear_p.keep_cs_assignments = false;
+  keep_p.keep_cs_assignments = true;
+  const size_t phases = EpsilonSchedule(1, 8, {}).size();
+  ASSERT_GE(phases, 2u);
+  auto r3 = PlainBertsekas({{-7}}, 8, clear_p, 100);
+  ASSERT_TRUE(r3.ok());
+  EXPECT_EQ(r3->assignment, (std::vector<int>{0}));
+  EXPECT_EQ(r3->iterations, static_cast<int>(phases));
+  auto r4 = PlainBertsekas({{-7}}, 8, keep_p, 100);
+  ASSERT_TRUE(r4.ok());
+  EXPECT_EQ(r4->assignment, (std::vector<int>{0}));
+  EXPECT_EQ(r4->iterations, 1);
+  std::vector<int> expected(phases, 0);
+  expected[0] = 1;
+  EXPECT_EQ(r4->phase_iterations, expected);
+}
+
+TEST(PlainAuctionTest, BertsekasKeepCsAssignmentsHandWorked) {
+  // [[1,1],[1,1]], M + 1 = 3: V = 3 everywhere; schedule {4, 1}.
+  // Phase 1 (eps 4): it 1: both bid 3 - 3 + 4 = 4 on task 0, robot 0 wins, p = (4, 0). It 2:
+  // robot 1: u = (-1, 3), bids 3 - (-1) + 4 = 8 on task 1, p = (4, 8).
+  // Phase 2 (eps 1), keep: robot 0: u = (-1, -5), own -1 >= -1 - 1: keeps task 0. Robot 1:
+  // u = (-1, -5), own -5 < -2: released. It 3: robot 1 bids 3 - (-5) + 1 = 9 on task 0,
+  // p = (9, 8), robot 0 loses it. It 4: robot 0: u = (-6, -5), bids 3 - (-6) + 1 = 10 on task 1.
+  auto keep = PlainBertsekasWithSchedule({{1, 1}, {1, 1}}, 8, {4, 1}, 100, true);
+  ASSERT_TRUE(keep.ok());
+  EXPECT_EQ(keep->assignment, (std::vector<int>{1, 0}));
+  EXPECT_EQ(keep->phase_iterations, (std::vector<int>{2, 2}));
+  // Phase 2, clear: it 3: both bid 3 - (-5) + 1 = 9 on task 0, robot 0 wins, p = (9, 8). It 4:
+  // robot 1: u = (-6, -5), bids 10 on task 1.
+  auto clear = PlainBertsekasWithSchedule({{1, 1}, {1, 1}}, 8, {4, 1}, 100, false);
+  ASSERT_TRUE(clear.ok());
+  EXPECT_EQ(clear->assignment, (std::vector<int>{0, 1}));
+  EXPECT_EQ(clear->phase_iterations, (std::vector<int>{2, 2}));
+  // The default of the extra parameter is false.
+  auto dflt = PlainBertsekasWithSchedule({{1, 1}, {1, 1}}, 8, {4, 1}, 100);
+  ASSERT_TRUE(dflt.ok());
+  EXPECT_EQ(dflt->assignment, clear->assignment);
+
+  // A repeated epsilon: after phase 1 everyone satisfies 1-CS, so phase 2 is empty when keeping
+  // (and the iteration cap is not touched by an empty phase).
+  auto same = PlainBertsekasWithSchedule({{1, 1}, {1, 1}}, 8, {1, 1}, 2, true);
+  ASSERT_TRUE(same.ok());
+  EXPECT_EQ(same->phase_iterations, (std::vector<int>{2, 0}));
+  EXPECT_EQ(same->iterations, 2);
+  EXPECT_EQ(same->assignment, (std::vector<int>{0, 1}));
+  auto same_clear = PlainBertsekasWithSchedule({{1, 1}, {1, 1}}, 8, {1, 1}, 100, false);
+  ASSERT_TRUE(same_clear.ok());
+  EXPECT_EQ(same_clear->phase_iterations.size(), 2u);
+  EXPECT_GE(same_clear->phase_iterations[1], 1);
+}
+
+// Keeping assignments with large jumps in epsilon and non-monotone lists: still exactly optimal.
+// Small value ranges and starts of at most a few times the scaled range only (the price
+// differences left by a phase are of the order of its epsilon, and a jump straight to eps = 1
+// costs about that many iterations).
+TEST(PlainAuctionTest, BertsekasKeepCsAssignmentsOddSchedules) {
+  std::mt19937_64 g(77);
+  const std::vector<std::vector<int64_t>> lists = {
+      {1000, 1}, {7, 7, 7, 1}, {1, 50, 1}, {3, 1, 1, 1}, {4096, 256, 32, 2, 1}};
+  const int kinds[] = {kTiny, kSignedSmall, kBinary, kRideShare, kIdenticalRows};
+  int checked = 0;
+  for (int t = 0; t < 300; ++t) {
+    const int n = static_cast<int>(Draw(g, 1, 7)), m = static_cast<int>(Draw(g, 1, 7));
+    const Instance in = MakeInstance(kinds[t % 5], n, m, g);
+    std::vector<int> r2c;
+    const i128 opt = HungarianMax(PadForReference(in.values), &r2c);
+    for (const auto& list : lists) {
+      for (bool keep : {false, true}) {
+        auto r = PlainBertsekasWithSchedule(in.values, in.ell_in, list, kBertsekasCap, keep);
+        ASSERT_TRUE(r.ok()) << r.status().ToString() << " kind " << KindName(in.kind) << " ell "
+                            << in.ell_in << " list " << list[0];
+        std::string err;
+        ASSERT_EQ(I128ToString(CheckedValue(in.values, r->assignment, &err)), I128ToString(opt));
+        ASSERT_EQ(err, "");
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 300 * 5 * 2);
+}
+
+TEST(PlainAuctionTest, RectangularAndDummies) {
+  // n > m: exactly m robots get real tasks, the others -1.
+  auto r = PlainBertsekas({{1}, {9}, {3}}, 8, {}, 1000);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->assignment, (std::vector<int>{-1, 0, -1}));
+  // n < m: every robot gets a real task (the best one for it here).
+  auto r2 = PlainBertsekas({{1, 9, 3}}, 8, {}, 1000);
+  ASSERT_TRUE(r2.ok());
+  EXPECT_EQ(r2->assignment, (std::vector<int>{1}));
+  // Negative values: n > m still assigns every real task, even at a loss.
+  auto r3 = PlainBertsekas({{-5}, {-3}}, 8, {}, 1000);
+  ASSERT_TRUE(r3.ok());
+  EXPECT_EQ(r3->assignment, (std::vector<int>{-1, 0}));
+  auto p = PlainPaper({{-5}, {-3}}, 8, Repeat({{0, 0}, {0, 0}}, 1000), 8, 1, 1000);
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ(p->assignment, (std::vector<int>{-1, 0}));
+}
+
+TEST(PlainAuctionTest, PaperHandWorkedExamples) {
+  // r = 1, M = 2: S = 4. rho = [[0,1],[1,0]] makes V = [[4,5],[5,4]]: an immediate match.
+  auto r = PlainPaper({{1, 1}, {1, 1}}, 8, {{{0, 1}, {1, 0}}}, 1, 1, 10);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->assignment, (std::vector<int>{1, 0}));
+  EXPECT_EQ(r->iterations, 1);
+  EXPECT_TRUE(r->phase_iterations.empty());
+  // The same perturbation with identical rows in every iteration: both always pick the same
+  // task, prices alternate: never a match (the livelock of one fixed perturbation).
+  auto r2 = PlainPaper({{1, 1}, {1, 1}}, 8, Repeat({{1, 0}, {1, 0}}, 50), 1, 1, 50);
+  ASSERT_FALSE(r2.ok());
+  EXPECT_EQ(r2.status().code(), StatusCode::kResourceExhausted);
+  EXPECT_EQ(r2.status().message(), "iteration cap of 50 reached");
+  // Fresh noise breaks it. It 1: rho = [[1,0],[1,0]]: V = [[5,4],[5,4]], both pick 0, deltas
+  // 1, 1 -> inc = 1 <= S -> inc = eps * S = 4, p = (4, 0). It 2: rho = [[0,1],[1,0]]:
+  // u = [[0,5],[1,4]], both pick 1, deltas 5, 3 -> inc = 3 <= S -> 4, p = (4, 4). It 3: the same
+  // rho: u = [[0,1],[1,0]]: robot 0 -> 1, robot 1 -> 0, a match. The prices persist.
+  auto r2b = PlainPaper({{1, 1}, {1, 1}}, 8, {{{1, 0}, {1, 0}}, {{0, 1}, {1, 0}}, {{0, 1}, {1, 0}}},
+                        1, 1, 50);
+  ASSERT_TRUE(r2b.ok()) << r2b.status().ToString();
+  EXPECT_EQ(r2b->assignment, (std::vector<int>{1, 0}));
+  EXPECT_EQ(r2b->iterations, 3);
+  // Ties after the perturbation go to the lowest index: all-zero rho on [[2,2],[3,1]]:
+  // V = 4 * v. It 1: robot 0 picks 0 (tie), robot 1 picks 0: C = (2, 0); deltas 0 and 8 ->
+  // inc = 0 <= S -> inc = eps * S = 4; p = (4, 0). It 2: robot 0: u = (4, 8) -> 1; robot 1:
+  // u = (8, 4) -> 0: match after 2 iterations.
+  auto r3 = PlainPaper({{2, 2}, {3, 1}}, 8, Repeat({{0, 0}, {0, 0}}, 2), 1, 1, 10);
+  ASSERT_TRUE(r3.ok());
+  EXPECT_EQ(r3->assignment, (std::vector<int>{1, 0}));
+  EXPECT_EQ(r3->iterations, 2);
+  // Only the noise of the iterations that run matters: extra matrices are ignored.
+  auto r3b = PlainPaper({{2, 2}, {3, 1}}, 8, Repeat({{0, 0}, {0, 0}}, 500), 1, 1, 10);
+  ASSERT_TRUE(r3b.ok());
+  EXPECT_EQ(r3b->iterations, 2);
+  // A big gap (inc > S) raises by the gap itself: v = [[9,0],[9,0]], r = 0 (S = 2): V = 2 v.
+  // It 1: both pick 0, deltas 18 -> inc = 18 > S: p = (18, 0). It 2: u = (0, 0) for both: both
+  // pick 0 (tie), inc = 0 -> 2: p = (20, 0). It 3: u = (-2, 0): both pick 1 ... they keep
+  // alternating with identical rows, so this is a cap case; with v = [[9,0],[8,0]]: it 1: both
+  // pick 0, deltas 18, 16 -> inc = 16 > 2: p = (16, 0). It 2: robot 0: u = (2, 0) -> 0; robot 1:
+  // u = (0, 0) -> 0 (tie, lowest index); deltas 2, 0 -> inc = 2: p = (18, 0). It 3: robot 0:
+  // u = (0, 0) -> 0; robot 1: u = (-2, 0) -> 1: a match.
+  auto r4 = PlainPaper({{9, 0}, {8, 0}}, 8, Repeat({{0, 0}, {0, 0}}, 3), 0, 1, 10);
+  ASSERT_TRUE(r4.ok()) << r4.status().ToString();
+  EXPECT_EQ(r4->assignment, (std::vector<int>{0, 1}));
+  EXPECT_EQ(r4->iterations, 3);
+}
+
+TEST(PlainAuctionTest, PaperNotEnoughPerturbations) {
+  // Needs exactly 3 iterations (see PaperHandWorkedExamples).
+  const Perturbations three = {{{1, 0}, {1, 0}}, {{0, 1}, {1, 0}}, {{0, 1}, {1, 0}}};
+  const Perturbations two(three.begin(), three.begin() + 2);
+  auto r = PlainPaper({{1, 1}, {1, 1}}, 8, two, 1, 1, 50);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(r.status().message(), "not enough perturbations");
+  auto none = PlainPaper({{1, 1}, {1, 1}}, 8, {}, 1, 1, 50);
+  EXPECT_EQ(none.status().message(), "not enough perturbations");
+  // The cap comes first: with a cap of 2 the run stops at the cap, not for lack of noise.
+  auto capped = PlainPaper({{1, 1}, {1, 1}}, 8, two, 1, 1, 2);
+  EXPECT_EQ(capped.status().code(), StatusCode::kResourceExhausted);
+  EXPECT_EQ(capped.status().message(), "iteration cap of 2 reached");
+  // Exactly as many matrices as iterations is enough.
+  EXPECT_TRUE(PlainPaper({{1, 1}, {1, 1}}, 8, three, 1, 1, 3).ok());
+
+  // On random instances: the run with k = iterations matrices (a prefix) gives the same answer,
+  // with k - 1 it reports the shortage; never anything else.
+  std::mt19937_64 g(5);
+  int finished = 0;
+  for (int t = 0; t < 200; ++t) {
+    const int n = static_cast<int>(Draw(g, 1, 6)), m = static_cast<int>(Draw(g, 1, 6));
+    const Instance in = MakeInstance(t % kNumKinds, n, m, g);
+    const int M = std::max(n, m);
+    const uint64_t seed = g();
+    const auto full = PerturbationsFromSeed(M, 8, 400, seed);
+    auto res = PlainPaper(in.values, in.ell_in, full, 8, 2, 400);
+    if (!res.ok()) {
+      ASSERT_EQ(res.status().code(), StatusCode::kResourceExhausted);
+      continue;
+    }
+    const int k = res->iterations;
+    auto exact = PlainPaper(in.values, in.ell_in, PerturbationsFromSeed(M, 8, k, seed), 8, 2, 400);
+    ASSERT_TRUE(exact.ok());
+    EXPECT_EQ(exact->assignment, res->assignment);
+    EXPECT_EQ(exact->iterations, k);
+    auto fewer = PlainPaper(in.values, in.ell_in, PerturbationsFromSeed(M, 8, k - 1, seed), 8, 2,
+                            400);
+    EXPECT_EQ(fewer.status().message(), "not enough perturbations");
+    ++finished;
+  }
+  EXPECT_GT(finished, 50);
+}
+
+// Fresh noise every iteration against one fixed matrix for the whole run (the old protocol), on
+// square ride-share instances: fewer runs hit the cap, and every finished run is optimal.
+TEST(PlainAuctionTest, PaperFreshNoiseAgainstFixed) {
+  constexpr int kCap = 500;
+  std::mt19937_64 g(11);
+  int capped_fixed = 0, capped_fresh = 0, runs = 0;
+  for (int m : {4, 6, 8}) {
+    for (int t = 0; t < 20; ++t) {
+      const Matrix v = sim::RideShareInstance(m, m, g());
+      std::vector<int> r2c;
+      const i128 opt = HungarianMax(v, &r2c);
+      const Matrix rho = PerturbationsFromSeed(m, 8, 1, g())[0];
+      auto fixed = PlainPaper(v, 9, Repeat(rho, kCap), 8, 1, kCap);
+      auto fresh = PaperFresh(v, 9, 8, 1, kCap, g());
+      for (const auto* r : {&fixed, &fresh}) {
+        if (r->ok()) {
+          std::string err;
+          ASSERT_EQ(I128ToString(CheckedValue(v, (*r)->assignment, &err)), I128ToString(opt));
+          ASSERT_EQ(err, "");
+        } else {
+          ASSERT_EQ(r->status().code(), StatusCode::kResourceExhausted);
+        }
+      }
+      capped_fixed += fixed.ok() ? 0 : 1;
+      capped_fresh += fresh.ok() ? 0 : 1;
+      ++runs;
+    }
+  }
+  std::printf("paper, ride-share 4x4, 6x6, 8x8, cap %d: %d runs, %d capped with one fixed "
+              "perturbation, %d with fresh noise\n",
+              kCap, runs, capped_fixed, capped_fresh);
+  EXPECT_LT(capped_fresh, capped_fixed);
+}
+
+TEST(PlainAuctionTest, PerturbationsFromSeed) {
+  const auto a = PerturbationsFromSeed(3, 8, 10, 42);
+  ASSERT_EQ(a.size(), 10u);
+  EXPECT_EQ(a, PerturbationsFromSeed(3, 8, 10, 42));  // deterministic
+  EXPECT_NE(a, PerturbationsFromSeed(3, 8, 10, 43));
+  // Prefix-stable.
+  const auto b = PerturbationsFromSeed(3, 8, 4, 42);
+  ASSERT_EQ(b.size(), 4u);
+  EXPECT_TRUE(std::equal(b.begin(), b.end(), a.begin()));
+  // The documented draw: top r bits of mt19937_64(seed), matrix by matrix, row by row.
+  std::mt19937_64 gen(42);
+  bool distinct = false;
+  for (const Matrix& rho : a) {
+    ASSERT_EQ(rho.size(), 3u);
+    for (const auto& row : rho) {
+      ASSERT_EQ(row.size(), 3u);
+      for (int64_t x : row) {
+        EXPECT_EQ(x, static_cast<int64_t>(gen() >> 56));
+        distinct = distinct || x != a[0][0][0];
+      }
+    }
+  }
+  EXPECT_TRUE(distinct);
+  // Range for every r, including 0 (all zero) and 32.
+  for (int r = 0; r <= 32; ++r) {
+    const auto p = PerturbationsFromSeed(2, r, 50, static_cast<uint64_t>(r));
+    int64_t mx = 0;
+    for (const Matrix& rho : p)
+      for (const auto& row : rho)
+        for (int64_t x : row) {
+          ASSERT_GE(x, 0);
+          ASSERT_LT(x, int64_t{1} << r);
+          mx = std::max(mx, x);
+        }
+    if (r == 0) {
+      EXPECT_EQ(mx, 0);
+    }
+    if (r >= 4) {
+      EXPECT_GE(mx, (int64_t{1} << r) / 2);  // 200 draws reach the upper half
+    }
+  }
+  EXPECT_TRUE(PerturbationsFromSeed(0, 8, 5, 1).empty());
+  EXPECT_TRUE(PerturbationsFromSeed(3, 8, 0, 1).empty());
+}
+
+TEST(PlainAuctionTest, IterationCap) {
+  const Matrix v = {{1, 1}, {1, 1}};
+  auto r = PlainBertsekasWithSchedule(v, 8, {1}, 1);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kResourceExhausted);
+  EXPECT_EQ(r.status().message(), "iteration cap of 1 reached");
+  // Exactly enough iterations is fine.
+  EXPECT_TRUE(PlainBertsekasWithSchedule(v, 8, {1}, 2).ok());
+  // The cap counts over all phases, in both variants.
+  for (bool keep : {false, true}) {
+    EpsilonScheduleParams sp;
+    sp.keep_cs_assignments = keep;
+    auto full = PlainBertsekas(v, 8, sp, 1000);
+    ASSERT_TRUE(full.ok());
+    EXPECT_TRUE(PlainBertsekas(v, 8, sp, full->iterations).ok());
+    auto short_run = PlainBertsekas(v, 8, sp, full->iterations - 1);
+    ASSERT_FALSE(short_run.ok());
+    EXPECT_EQ(short_run.status().code(), StatusCode::kResourceExhausted);
+  }
+  // Paper: a match in the last allowed iteration is fine.
+  const Perturbations zeros = Repeat({{0, 0}, {0, 0}}, 10);
+  EXPECT_TRUE(PlainPaper({{2, 2}, {3, 1}}, 8, zeros, 1, 1, 2).ok());
+  EXPECT_EQ(PlainPaper({{2, 2}, {3, 1}}, 8, zeros, 1, 1, 1).status().code(),
+            StatusCode::kResourceExhausted);
+}
+
+TEST(PlainAuctionTest, InputValidation) {
+  auto expect_invalid = [](const Status& s, const std::string& message) {
+    EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << s.ToString();
+    EXPECT_EQ(s.message(), message);
+  };
+  expect_invalid(ValidateAuctionInput({}, 32), "no robots: n must be at least 1");
+  expect_invalid(ValidateAuctionInput({{}}, 32), "no tasks: m must be at least 1");
+  expect_invalid(ValidateAuctionInput({{1, 2, 3, 4, 5}, {1, 2, 3, 4, 5}, {1, 2, 3, 4, 5},
+                                       {1, 2, 3, 4}},
+                                      32),
+                 "row 3 has 4 values, expected 5");
+  const int64_t big = int64_t{1} << 31;  // just outside the signed 32-bit range
+  auto s = ValidateAuctionInput({{0, 0, 0}, {0, 0, big}}, 32);
+  expect_invalid(s, "value at row 1, task 2 is outside the signed 32-bit range");
+  EXPECT_EQ(s.message().find(std::to_string(big)), std::string::npos);  // never the value
+  expect_invalid(ValidateAuctionInput({{0, -big - 1}}, 32),
+                 "value at row 0, task 1 is outside the signed 32-bit range");
+  EXPECT_TRUE(ValidateAuctionInput({{big - 1, -big}}, 32).ok());
+  EXPECT_TRUE(ValidateAuctionInput({{1, -2}}, 2).ok());
+  expect_invalid(ValidateAuctionInput({{2}}, 2),
+                 "value at row 0, task 0 is outside the signed 2-bit range");
+  const int64_t b62 = int64_t{1} << 61;
+  EXPECT_TRUE(ValidateAuctionInput({{b62 - 1, -b62}}, 62).ok());
+  expect_invalid(ValidateAuctionInput({{b62}}, 62),
+                 "value at row 0, task 0 is outside the signed 62-bit range");
+  expect_invalid(ValidateAuctionInput({{1}}, 1), "ell_in must be in [2, 62], got 1");
+  expect_invalid(ValidateAuctionInput({{1}}, 63), "ell_in must be in [2, 62], got 63");
+
+  // Every entry point validates.
+  const Matrix bad = {{1, 2}, {3}};
+  EXPECT_EQ(PlainBertsekas(bad, 32, {}, 100).status().message(), "row 1 has 1 values, expected 2");
+  EXPECT_EQ(PlainBertsekasWithSchedule(bad, 32, {1}, 100).status().code(),
+            StatusCode::kInvalidArgument);
+  EXPECT_EQ(PlainPaper(bad, 32, {{{0, 0}, {0, 0}}}, 8, 1, 100).status().code(),
+            StatusCode::kInvalidArgument);
+
+  const Matrix ok = {{1, 2}, {3, 4}};
+  expect_invalid(PlainBertsekas(ok, 32, {}, 0).status(),
+                 "max_iterations must be at least 1, got 0");
+  expect_invalid(PlainBertsekas(ok, 32, {0, 4}, 10).status(),
+                 "epsilon schedule start_divisor must be at least 1, got 0");
+  expect_invalid(PlainBertsekas(ok, 32, {4, 1}, 10).status(),
+                 "epsilon schedule theta must be at least 2, got 1");
+  expect_invalid(PlainBertsekasWithSchedule(ok, 32, {}, 10).status(),
+                 "epsilon schedule is empty");
+  expect_invalid(PlainBertsekasWithSchedule(ok, 32, {4, 0, 1}, 10).status(),
+                 "epsilon 1 of the schedule is 0, must be at least 1");
+  expect_invalid(PlainBertsekasWithSchedule(ok, 32, {4, 2}, 10).status(),
+                 "the last epsilon of the schedule must be 1, got 2");
+
+  // Paper: perturbation shapes and ranges (every matrix, also those after the last iteration
+  // that runs), r_bits, eps.
+  const Matrix z = {{0, 0}, {0, 0}};
+  expect_invalid(PlainPaper(ok, 32, {{{0, 0}}}, 8, 1, 10).status(),
+                 "perturbation 0 has 1 rows, expected 2");
+  expect_invalid(PlainPaper(ok, 32, {z, {{0, 0}, {0}}}, 8, 1, 10).status(),
+                 "perturbation 1 row 1 has 1 entries, expected 2");
+  expect_invalid(PlainPaper(ok, 32, {z, z, {{0, 0}, {0, 256}}}, 8, 1, 10).status(),
+                 "perturbation 2 at row 1, task 1 is outside [0, 2^8)");
+  expect_invalid(PlainPaper(ok, 32, {{{0, -1}, {0, 0}}}, 8, 1, 10).status(),
+                 "perturbation 0 at row 0, task 1 is outside [0, 2^8)");
+  expect_invalid(PlainPaper(ok, 32, {{{0, 1}, {0, 0}}}, 0, 1, 10).status(),
+                 "perturbation 0 at row 0, task 1 is outside [0, 2^0)");
+  expect_invalid(PlainPaper(ok, 32, {z}, 33, 1, 10).status(),
+                 "r_bits must be in [0, 32], got 33");
+  expect_invalid(PlainPaper(ok, 32, {z}, -1, 1, 10).status(),
+                 "r_bits must be in [0, 32], got -1");
+  expect_invalid(PlainPaper(ok, 32, {z}, 8, 0, 10).status(), "eps must be at least 1, got 0");
+  expect_invalid(PlainPaper(ok, 32, {z}, 8, 1, 0).status(),
+                 "max_iterations must be at least 1, got 0");
+  // Rectangular input: the perturbations are M x M (padded).
+  auto rect = PlainPaper({{1, 2, 3}}, 32, {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}, 8, 1, 100);
+  ASSERT_TRUE(rect.ok()) << rect.status().ToString();
+  EXPECT_EQ(rect->assignment, (std::vector<int>{2}));
+  EXPECT_EQ(rect->iterations, 1);
+  expect_invalid(PlainPaper({{1, 2, 3}}, 32, {{{0, 1, 2}}}, 8, 1, 100).status(),
+                 "perturbation 0 has 1 rows, expected 3");
+}
+
+TEST(PlainAuctionTest, PadToSquare) {
+  int M = 0;
+  auto p = PadToSquare({{1, 2, 3}}, &M);
+  EXPECT_EQ(M, 3);
+  EXPECT_EQ(p, (Matrix{{1, 2, 3}, {0, 0, 0}, {0, 0, 0}}));
+  p = PadToSquare({{1}, {2}}, &M);
+  EXPECT_EQ(M, 2);
+  EXPECT_EQ(p, (Matrix{{1, 0}, {2, 0}}));
+  p = PadToSquare({{1, 2}, {3, 4}}, nullptr);
+  EXPECT_EQ(p, (Matrix{{1, 2}, {3, 4}}));
+}
+
+TEST(EpsilonScheduleTest, StrictlyDecreasingEndingWithOne) {
+  const int64_t divisors[] = {1, 2, 3, 8, 64, 1000, int64_t{1} << 40, INT64_MAX};
+  const int64_t thetas[] = {2, 3, 4, 5, 6, 8, 10, 16, 1000};
+  for (int M = 1; M <= 40; M += 3) {
+    for (int ell = 2; ell <= 62; ++ell) {
+      for (int64_t d : divisors) {
+        for (int64_t th : thetas) {
+          const EpsilonScheduleParams p{d, th};
+          const auto eps = EpsilonSchedule(M, ell, p);
+          ASSERT_FALSE(eps.empty());
+          ASSERT_EQ(eps.back(), 1);
+          for (size_t k = 1; k < eps.size(); ++k) {
+            ASSERT_LT(eps[k], eps[k - 1]);
+            ASSERT_EQ(eps[k], std::max<int64_t>(1, eps[k - 1] / th));
+          }
+          ASSERT_LE(eps[0], kMaxScheduleEpsilon);
+          // eps_1 = ceil(2^ell (M+1) / d), clamped.
+          const i128 num = (static_cast<i128>(1) << ell) * (M + 1);
+          i128 start = (num + d - 1) / d;
+          if (start > kMaxScheduleEpsilon) start = kMaxScheduleEpsilon;
+          ASSERT_TRUE(static_cast<i128>(eps[0]) == start) << "M=" << M << " ell=" << ell;
+          ASSERT_EQ(eps, EpsilonSchedule(M, ell, p));  // deterministic
+        }
+      }
+    }
+  }
+  // The defaults.
+  const auto def = EpsilonSchedule(10, 32, EpsilonScheduleParams{});
+  EXPECT_EQ(def.back(), 1);
+  EXPECT_GT(def.size(), 1u);
+  // Out-of-range arguments are clamped rather than looping or overflowing.
+  EXPECT_EQ(EpsilonSchedule(0, 1, {0, 0}).back(), 1);
+  EXPECT_EQ(EpsilonSchedule(1000000, 62, {1, 2})[0], kMaxScheduleEpsilon);
+}
+
+TEST(InstancesTest, DeterministicAndInRange) {
+  const Matrix a = sim::RideShareInstance(4, 6, 99);
+  EXPECT_EQ(a, sim::RideShareInstance(4, 6, 99));
+  EXPECT_NE(a, sim::RideShareInstance(4, 6, 100));
+  ASSERT_EQ(a.size(), 4u);
+  for (const auto& row : a) {
+    ASSERT_EQ(row.size(), 6u);
+    for (int64_t x : row) {
+      EXPECT_GE(x, 0);
+      EXPECT_LE(x, 142);  // round(100 * sqrt(2))
+    }
+  }
+  const Matrix u = sim::UniformInstance(5, 3, -7, 7, 1);
+  EXPECT_EQ(u, sim::UniformInstance(5, 3, -7, 7, 1));
+  ASSERT_EQ(u.size(), 5u);
+  bool saw_lo = false, saw_hi = false;
+  const Matrix big = sim::UniformInstance(30, 30, -2, 2, 5);
+  for (const auto& row : big)
+    for (int64_t x : row) {
+      EXPECT_GE(x, -2);
+      EXPECT_LE(x, 2);
+      saw_lo = saw_lo || x == -2;
+      saw_hi = saw_hi || x == 2;
+    }
+  EXPECT_TRUE(saw_lo && saw_hi);
+  const Matrix full = sim::UniformInstance(2, 2, INT64_MIN, INT64_MAX, 3);
+  EXPECT_EQ(full.size(), 2u);
+  EXPECT_EQ(sim::UniformInstance(1, 1, 5, 5, 3), (Matrix{{5}}));
+}
+
+TEST(InstancesTest, BitsForValues) {
+  EXPECT_EQ(sim::BitsForValues({{0}}), 2);
+  EXPECT_EQ(sim::BitsForValues({{1, -2}}), 2);
+  EXPECT_EQ(sim::BitsForValues({{2}}), 3);
+  EXPECT_EQ(sim::BitsForValues({{-3}}), 3);
+  EXPECT_EQ(sim::BitsForValues({{142}}), 9);
+  EXPECT_EQ(sim::BitsForValues({{100000}}), 18);
+  EXPECT_EQ(sim::BitsForValues({{-(int64_t{1} << 31)}}), 32);
+  EXPECT_EQ(sim::BitsForValues({{int64_t{1} << 31}}), 33);
+  EXPECT_EQ(sim::BitsForValues({{INT64_MIN, INT64_MAX}}), 64);
+  EXPECT_EQ(sim::BitsForValues({}), 2);
+  // Consistent with ValidateAuctionInput.
+  std::mt19937_64 g(3);
+  for (int t = 0; t < 2000; ++t) {
+    const int64_t x = static_cast<int64_t>(g()) >> Draw(g, 0, 62);
+    const int ell = sim::BitsForValues({{x}});
+    if (ell <= 62) {
+      EXPECT_TRUE(ValidateAuctionInput({{x}}, ell).ok());
+      if (ell > 2) {
+        EXPECT_FALSE(ValidateAuctionInput({{x}}, ell - 1).ok());
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace privauction

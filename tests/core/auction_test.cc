@@ -1,0 +1,317 @@
+// The secure auction, N parties in one process: every MPC result equals its plaintext reference
+// (same assignment, same iteration count) and its total value equals an independent exact
+// optimum (Hungarian on the padded matrix). Also: what is revealed, refusals, rectangular
+// instances, fixed-iteration mode. Only counts are printed, never values.
+#include "privauction/auction.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <mutex>
+#include <random>
+
+#include "exact_solver.h"
+#include "privauction/local_cluster.h"
+
+namespace privauction {
+namespace {
+
+using Values = std::vector<std::vector<int64_t>>;
+
+struct MpcRun {
+  Status status;
+  std::vector<std::optional<int>> tasks;  // per robot
+  int iterations = 0;
+  std::vector<std::vector<std::vector<int64_t>>> perturbations;
+  std::vector<RevealRecord> reveals;       // party 0's log
+  std::vector<std::vector<RevealRecord>> all_reveals;
+};
+
+int TightBits(const Values& v) {
+  int64_t lo = 0, hi = 0;
+  for (const auto& r : v) {
+    for (int64_t x : r) {
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+  }
+  int ell = 2;
+  while (!(lo >= -(int64_t{1} << (ell - 1)) && hi < (int64_t{1} << (ell - 1)))) ++ell;
+  return ell;
+}
+
+MpcRun RunMpc(const Values& v, int helpers, AuctionParams params, uint64_t seed) {
+  const int n = static_cast<int>(v.size());
+  const int m = static_cast<int>(v[0].size());
+  ClusterOptions o;
+  o.parties = n + helpers;
+  o.seed = seed;
+  o.engine.session = seed;
+  o.engine.receive_timeout = std::chrono::milliseconds(60000);
+  MpcRun run;
+  run.tasks.resize(n);
+  std::mutex mu;
+  auto r = RunLocalCluster(Field::Mersenne127(), o, [&](PartyContext& ctx) -> Status {
+    Engine& e = ctx.engine();
+    const std::vector<int64_t> row = e.self() < n ? v[e.self()] : std::vector<int64_t>{};
+    AuctionParams mine = params;
+    if (e.self() == 0 && params.reveal_perturbation_for_tests) {
+      mine.test_noise_sink = [&](const std::vector<std::vector<int64_t>>& noise) {
+        run.perturbations.push_back(noise);
+      };
+    }
+    PA_ASSIGN_OR_RETURN(AuctionOutcome out, RunAuction(e, AuctionShape{n, m}, mine, row));
+    std::lock_guard<std::mutex> lock(mu);
+    if (e.self() < n) run.tasks[e.self()] = out.task;
+    if (e.self() == 0) run.iterations = out.iterations;
+    return Status::Ok();
+  });
+  if (!r.ok()) {
+    run.status = r.status();
+    return run;
+  }
+  for (const auto& out : *r) {
+    if (!out.status.ok() && run.status.ok()) run.status = out.status;
+    run.all_reveals.push_back(out.reveals);
+  }
+  run.reveals = (*r)[0].reveals;
+  return run;
+}
+
+i128 TotalValue(const Values& v, const std::vector<std::optional<int>>& tasks) {
+  i128 total = 0;
+  std::vector<bool> used(v[0].size(), false);
+  for (size_t i = 0; i < tasks.size(); ++i) {
+    if (!tasks[i]) continue;
+    EXPECT_FALSE(used[*tasks[i]]) << "task assigned twice";
+    used[*tasks[i]] = true;
+    total += v[i][*tasks[i]];
+  }
+  return total;
+}
+
+i128 Optimum(const Values& v) {
+  int M = 0;
+  Values sq = PadToSquare(v, &M);
+  std::vector<int> r2c;
+  return testing_exact::HungarianMax(sq, &r2c);
+}
+
+// narrow: only small value ranges (cheap comparisons), for the large shapes.
+Values RandomInstance(std::mt19937_64& g, int n, int m, bool narrow = false) {
+  Values v(n, std::vector<int64_t>(m));
+  static const int kNarrow[] = {0, 2, 6};
+  const int kind = narrow ? kNarrow[g() % 3] : static_cast<int>(g() % 8);
+  auto uni = [&](int64_t lo, int64_t hi) {
+    return lo + static_cast<int64_t>(g() % static_cast<uint64_t>(hi - lo + 1));
+  };
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < m; ++j) {
+      switch (kind) {
+        case 0: v[i][j] = uni(-2, 2); break;                 // many ties
+        case 1: v[i][j] = i == 0 ? uni(-50, 50) : v[0][j]; break;  // identical rows
+        case 2: v[i][j] = 7; break;                           // all equal
+        case 3: v[i][j] = uni(-100000, 100000); break;        // negative and wide
+        case 6: v[i][j] = uni(-8, 8); break;
+        case 4: v[i][j] = uni(0, 142); break;                 // ride-share-like range
+        default: v[i][j] = uni(-1000, 1000); break;
+      }
+    }
+  }
+  return v;
+}
+
+int InstanceBudget(int normal) {
+  // PRIVAUCTION_AUCTION_SCALE=0.1 runs a tenth of the instances (for quick local runs).
+  if (const char* env = std::getenv("PRIVAUCTION_AUCTION_SCALE")) {
+    return std::max(1, static_cast<int>(normal * std::atof(env)));
+  }
+#if defined(__SANITIZE_ADDRESS__)
+  return std::max(1, normal / 10);
+#else
+  return normal;
+#endif
+}
+
+// n = 2..10 robots (one helper where n = 2, sometimes one otherwise), m = 1..10 tasks. The
+// cost of one in-process auction grows like N^2 M^3 per iteration, so most instances are small
+// and only a few reach n = 8..10; under the sanitizers n stays <= 5.
+void RandomShape(std::mt19937_64& g, int index, int* n, int* m, int* helpers) {
+  // Out of every 1000 instances: n = 10 once, 9 twice, 8 four times, ...
+  static const int kBounds[][2] = {{10, 1}, {9, 2}, {8, 4}, {7, 8}, {6, 15}, {5, 50},
+                                   {4, 120}, {3, 350}, {2, 450}};
+  int k = static_cast<int>((static_cast<int64_t>(index) * 7919) % 1000);  // a permutation
+  *n = 2;
+  for (const auto& b : kBounds) {
+    if (k < b[1]) {
+      *n = b[0];
+      break;
+    }
+    k -= b[1];
+  }
+#if defined(__SANITIZE_ADDRESS__)
+  *n = std::min(*n, 5);
+#endif
+  *m = std::max(1, std::min(10, *n + static_cast<int>(g() % 5) - 2));
+  *helpers = *n == 2 ? 1 : static_cast<int>(g() % 4 == 0);
+}
+
+// Runs `count` random instances of one algorithm, each checked against its plaintext
+// reference (assignment and iteration count) and the Hungarian optimum.
+void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint64_t seed) {
+  std::mt19937_64 g(seed);
+  int checked = 0, capped = 0;
+  for (int k = 0; k < count; ++k) {
+    int n, m, h;
+    RandomShape(g, k, &n, &m, &h);
+    Values v = RandomInstance(g, n, m, /*narrow=*/n >= 6);
+    AuctionParams p;
+    p.algorithm = alg;
+    p.match = match;
+    p.sz_trials = 1 + 2 * (k % 2);       // k = 1 or 3
+    p.sz_full_field = (k / 2) % 2 == 1;  // entries from [1, 2^b] or all of GF(p) \ {0}
+    p.ell = TightBits(v);
+    const int M = std::max(n, m);
+    if (alg == AuctionAlgorithm::kBertsekas) {
+      p.epsilon_scaled = EpsilonSchedule(M, p.ell, p.schedule);
+    } else {
+      p.max_iterations = 40;
+      p.reveal_perturbation_for_tests = true;
+    }
+    MpcRun run = RunMpc(v, h, p, seed + k);
+    Result<PlainAuctionResult> ref =
+        alg == AuctionAlgorithm::kBertsekas
+            ? PlainBertsekasWithSchedule(v, p.ell, p.epsilon_scaled, p.max_iterations)
+            : PlainPaper(v, p.ell, run.perturbations, p.perturbation_bits, p.epsilon,
+                         p.max_iterations);
+    if (run.status.code() == StatusCode::kResourceExhausted) {
+      // paper may hit its cap: then the reference must hit it too, never a wrong answer.
+      ++capped;
+      EXPECT_EQ(ref.status().code(), StatusCode::kResourceExhausted) << "instance " << k;
+      continue;
+    }
+    ASSERT_TRUE(run.status.ok()) << "instance " << k << ": " << run.status.ToString();
+    ASSERT_TRUE(ref.ok()) << "instance " << k << ": " << ref.status().ToString();
+    EXPECT_EQ(run.iterations, ref->iterations) << "instance " << k;
+    for (int i = 0; i < n; ++i) {
+      EXPECT_EQ(run.tasks[i].value_or(-1), ref->assignment[i]) << "instance " << k << " robot " << i;
+    }
+    EXPECT_TRUE(TotalValue(v, run.tasks) == Optimum(v)) << "instance " << k << " not optimal";
+    ++checked;
+  }
+  std::printf("%d MPC auctions equal their reference and the optimum; %d hit the cap\n", checked,
+              capped);
+}
+
+TEST(Auction, BertsekasEqualsReferenceAndOptimum) {
+  CheckRandomInstances(AuctionAlgorithm::kBertsekas, MatchTest::kExact, InstanceBudget(300), 2026);
+}
+
+TEST(Auction, PaperExactEqualsReferenceOrHitsCap) {
+  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kExact, InstanceBudget(100), 31);
+}
+
+TEST(Auction, PaperSchwartzZippelEqualsReferenceOrHitsCap) {
+  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kSchwartzZippel, InstanceBudget(100),
+                       4242);
+}
+
+TEST(Auction, RevealsOnlyDoneBitsAndOwnAssignments) {
+  Values v = {{5, 1, 3, 0}, {5, 1, 3, 0}, {2, 8, 1, 4}};  // identical rows 0 and 1
+  for (int fixed : {0, 40}) {
+    AuctionParams p;
+    p.ell = 5;
+    p.fixed_iterations = fixed;
+    MpcRun run = RunMpc(v, 1, p, 9);
+    ASSERT_TRUE(run.status.ok()) << run.status.ToString();
+    for (const auto& log : run.all_reveals) {
+      uint64_t done = 0, finished = 0;
+      std::vector<uint64_t> to(4, 0);
+      for (const RevealRecord& r : log) {
+        if (r.label == "done") {
+          EXPECT_EQ(r.to, -1);
+          done += r.count;
+        } else if (r.label == "finished") {
+          EXPECT_EQ(r.to, -1);
+          finished += r.count;
+        } else {
+          ASSERT_EQ(r.label, "assignment");
+          ASSERT_GE(r.to, 0);
+          to[r.to] += r.count;
+        }
+      }
+      if (fixed == 0) {
+        EXPECT_EQ(done, static_cast<uint64_t>(run.iterations));
+        EXPECT_EQ(finished, 0u);
+      } else {
+        EXPECT_EQ(done, 0u);  // not even the iteration count leaks
+        EXPECT_EQ(finished, 1u);
+        EXPECT_EQ(run.iterations, fixed);
+      }
+      EXPECT_EQ(to, (std::vector<uint64_t>{1, 1, 1, 0}));  // one to each robot, none to the helper
+    }
+    EXPECT_TRUE(TotalValue(v, run.tasks) == Optimum(v));
+  }
+}
+
+TEST(Auction, FixedIterationsMatchesNormalRun) {
+  std::mt19937_64 g(77);
+  for (int k = 0; k < InstanceBudget(16); ++k) {
+    int n, m, h;
+    RandomShape(g, 1000 + k * 37, &n, &m, &h);
+    n = std::min(n, 5);
+    m = std::min(m, 5);
+    Values v = RandomInstance(g, n, m);
+    AuctionParams p;
+    p.ell = TightBits(v);
+    MpcRun normal = RunMpc(v, n == 2 ? 1 : h, p, 5 + k);
+    ASSERT_TRUE(normal.status.ok()) << normal.status.ToString();
+    p.fixed_iterations = normal.iterations + 3;
+    MpcRun fixed = RunMpc(v, n == 2 ? 1 : h, p, 5 + k);
+    ASSERT_TRUE(fixed.status.ok()) << fixed.status.ToString();
+    EXPECT_EQ(fixed.tasks, normal.tasks) << "instance " << k;
+    p.fixed_iterations = std::max(1, normal.iterations - 1);
+    if (normal.iterations > 1) {
+      MpcRun short_run = RunMpc(v, n == 2 ? 1 : h, p, 5 + k);
+      EXPECT_EQ(short_run.status.code(), StatusCode::kResourceExhausted);
+    }
+  }
+}
+
+TEST(Auction, RectangularInstancesGiveNoTaskToExtraRobots) {
+  Values more_robots = {{9, 1}, {8, 2}, {7, 3}, {1, 1}};  // 4 robots, 2 tasks
+  AuctionParams p;
+  p.ell = 5;
+  MpcRun run = RunMpc(more_robots, 0, p, 3);
+  ASSERT_TRUE(run.status.ok()) << run.status.ToString();
+  int with_task = 0;
+  for (const auto& t : run.tasks) with_task += t.has_value();
+  EXPECT_EQ(with_task, 2);
+  EXPECT_TRUE(TotalValue(more_robots, run.tasks) == Optimum(more_robots));
+  Values more_tasks = {{1, 5, 2, 9, 3}, {4, 4, 8, 1, 0}, {2, 9, 2, 2, 2}};
+  run = RunMpc(more_tasks, 0, p, 4);
+  ASSERT_TRUE(run.status.ok()) << run.status.ToString();
+  for (const auto& t : run.tasks) EXPECT_TRUE(t.has_value());
+  EXPECT_TRUE(TotalValue(more_tasks, run.tasks) == Optimum(more_tasks));
+}
+
+TEST(Auction, Refusals) {
+  AuctionParams p;
+  p.ell = 8;
+  // Two robots and no helper: t = 0 is refused before anything runs.
+  MpcRun two = RunMpc({{1, 2}, {3, 4}}, 0, p, 1);
+  EXPECT_EQ(two.status.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(two.status.message().find("helper"), std::string::npos) << two.status.message();
+  // A value outside the 8-bit range.
+  MpcRun big = RunMpc({{1, 2}, {300, 4}, {0, 0}}, 0, p, 1);
+  EXPECT_FALSE(big.status.ok());
+  EXPECT_EQ(big.status.message().find("300"), std::string::npos) << "a value leaked into an error";
+  // Field too small for the requested bit length and statistical security.
+  p.ell = 62;
+  p.kappa = 60;
+  MpcRun wide = RunMpc({{1, 2}, {3, 4}, {0, 0}}, 0, p, 1);
+  EXPECT_EQ(wide.status.code(), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace privauction

@@ -1,0 +1,185 @@
+#include "sim_auction.h"
+
+#include <algorithm>
+#include <map>
+#include <mutex>
+
+#include "instances.h"
+#include "privauction/in_memory_transport.h"
+#include "privauction/local_cluster.h"
+
+namespace privauction::sim {
+
+Result<std::vector<std::vector<int64_t>>> ParseAuctionInput(const std::string& text) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& ex) {
+    return Status::InvalidArgument("input is not valid JSON (error at byte " +
+                                   std::to_string(ex.byte) + ")");
+  }
+  if (!j.is_object() || !j.contains("values") || !j["values"].is_array()) {
+    return Status::InvalidArgument("input must be an object {\"values\": [[...], ...]}");
+  }
+  std::vector<std::vector<int64_t>> values;
+  size_t r = 0;
+  for (const auto& row : j["values"]) {
+    if (!row.is_array()) {
+      return Status::InvalidArgument("values[" + std::to_string(r) + "] is not an array");
+    }
+    std::vector<int64_t> out;
+    size_t c = 0;
+    for (const auto& v : row) {
+      if (!v.is_number_integer()) {
+        return Status::InvalidArgument("values[" + std::to_string(r) + "][" + std::to_string(c) +
+                                       "] is not an integer");
+      }
+      out.push_back(v.get<int64_t>());
+      ++c;
+    }
+    values.push_back(std::move(out));
+    ++r;
+  }
+  if (values.empty()) return Status::InvalidArgument("no robots: \"values\" is empty");
+  return values;
+}
+
+std::vector<int64_t> BertsekasSchedule(const AuctionRunOptions& o, int M, int ell) {
+  if (!o.epsilon_start && o.theta == 0) return EpsilonSchedule(M, ell, o.params.schedule);
+  const int64_t theta = o.theta > 1 ? o.theta : o.params.schedule.theta;
+  std::vector<int64_t> s;
+  int64_t eps = o.epsilon_start ? std::max<int64_t>(1, *o.epsilon_start)
+                                : EpsilonSchedule(M, ell, o.params.schedule).front();
+  while (true) {
+    s.push_back(eps);
+    if (eps == 1) break;
+    eps = std::max<int64_t>(1, eps / theta);
+  }
+  return s;
+}
+
+Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
+  const int n = static_cast<int>(o.values.size());
+  const int ell = o.ell ? *o.ell : BitsForValues(o.values);
+  PA_RETURN_IF_ERROR(ValidateAuctionInput(o.values, ell));
+  const int m = static_cast<int>(o.values[0].size());
+  const int M = std::max(n, m);
+  AuctionParams params = o.params;
+  params.ell = ell;
+  if (params.algorithm == AuctionAlgorithm::kBertsekas) {
+    params.epsilon_scaled = BertsekasSchedule(o, M, ell);
+  }
+  const bool want_reference = o.check_reference;
+  if (params.algorithm == AuctionAlgorithm::kPaper && want_reference) {
+    params.reveal_perturbation_for_tests = true;
+  }
+  if (o.helpers < 0 || o.helpers > 32) return Status::InvalidArgument("--helpers must be 0..32");
+
+  ClusterOptions copts;
+  copts.parties = n + o.helpers;
+  copts.seed = o.seed;
+  copts.engine.randomness = o.randomness;
+  copts.engine.session = o.seed;
+  copts.engine.receive_timeout = std::chrono::milliseconds(120000);
+  std::vector<std::optional<int>> tasks(n);
+  int iterations = 0;
+  std::vector<std::vector<std::vector<int64_t>>> perturbation;
+  std::mutex mu;
+  auto body = [&](PartyContext& ctx) -> Status {
+    Engine& e = ctx.engine();
+    const std::vector<int64_t> row = e.self() < n ? o.values[e.self()] : std::vector<int64_t>{};
+    ctx.BeginOp();
+    PA_ASSIGN_OR_RETURN(AuctionOutcome out, RunAuction(e, AuctionShape{n, m}, params, row));
+    ctx.EndOp();
+    std::lock_guard<std::mutex> lock(mu);
+    if (e.self() < n) tasks[e.self()] = out.task;
+    if (e.self() == 0) {
+      iterations = out.iterations;
+      perturbation = out.perturbations;
+    }
+    return Status::Ok();
+  };
+  // Check the whole setup once, publicly, before any party starts.
+  {
+    PA_ASSIGN_OR_RETURN(Shamir shamir, Shamir::Create(Field::Mersenne127(), copts.parties,
+                                                      (copts.parties - 1) / 2));
+    InMemoryNetwork dummy_net(copts.parties);
+    Prg rng = Prg::FromSeed(0);
+    Engine probe(shamir, dummy_net.endpoint(0), rng, copts.engine);
+    PA_RETURN_IF_ERROR(CheckAuctionSetup(probe, AuctionShape{n, m}, params));
+  }
+  PA_ASSIGN_OR_RETURN(std::vector<PartyOutcome> outs,
+                      RunLocalCluster(Field::Mersenne127(), copts, body));
+  for (const auto& out : outs) {
+    if (!out.status.ok()) return out.status;
+  }
+
+  nlohmann::json j;
+  nlohmann::json assignment = nlohmann::json::array();
+  for (const auto& t : tasks) {
+    if (t) assignment.push_back(*t); else assignment.push_back(nullptr);
+  }
+  j["assignment"] = assignment;
+  j["iterations"] = iterations;
+  uint64_t rounds = 0, messages = 0, bytes = 0;
+  double ms = 0;
+  for (const auto& out : outs) {
+    rounds = std::max(rounds, out.total_stats.rounds);
+    messages = std::max(messages, out.total_stats.messages_sent);
+    bytes = std::max(bytes, out.total_stats.bytes_sent);
+    ms = std::max(ms, out.op_ms);
+  }
+  j["rounds"] = rounds;
+  j["messages_per_party"] = messages;
+  j["bytes_per_party"] = bytes;
+  j["wall_ms"] = ms;
+  j["rounds_per_iteration"] = iterations > 0 ? static_cast<double>(rounds) / iterations : 0.0;
+  j["algorithm"] = params.algorithm == AuctionAlgorithm::kBertsekas ? "bertsekas" : "paper";
+  j["robots"] = n;
+  j["tasks"] = m;
+  j["helpers"] = o.helpers;
+  j["parties"] = n + o.helpers;
+  j["threshold"] = (n + o.helpers - 1) / 2;
+  j["ell"] = ell;
+  j["randomness"] = outs[0].uses_prss ? "prss" : "interactive";
+  if (params.algorithm == AuctionAlgorithm::kBertsekas) j["epsilon_schedule"] = params.epsilon_scaled;
+  // Every reveal, aggregated by (label, receiver), from party 0's log (all parties log the same).
+  std::map<std::pair<std::string, int>, uint64_t> agg;
+  std::vector<std::pair<std::string, int>> order;
+  for (const auto& r : outs[0].reveals) {
+    auto key = std::make_pair(r.label, r.to);
+    if (agg.count(key) == 0) order.push_back(key);
+    agg[key] += r.count;
+  }
+  nlohmann::json revealed = nlohmann::json::array();
+  for (const auto& key : order) {
+    nlohmann::json item{{"label", key.first}, {"count", agg[key]}};
+    if (key.second < 0) item["to"] = "all"; else item["to"] = key.second;
+    revealed.push_back(item);
+  }
+  j["revealed"] = revealed;
+
+  if (want_reference) {
+    Result<PlainAuctionResult> ref =
+        params.algorithm == AuctionAlgorithm::kBertsekas
+            ? PlainBertsekasWithSchedule(o.values, ell, params.epsilon_scaled, params.max_iterations)
+            : PlainPaper(o.values, ell, perturbation, params.perturbation_bits, params.epsilon,
+                         params.max_iterations);
+    bool match = ref.ok() && ref->iterations == iterations;
+    if (ref.ok()) {
+      for (int i = 0; i < n; ++i) {
+        const int want = ref->assignment[i];
+        if ((want < 0 && tasks[i]) || (want >= 0 && (!tasks[i] || *tasks[i] != want))) match = false;
+      }
+    }
+    j["reference_match"] = match;
+    int64_t total = 0;
+    for (int i = 0; i < n; ++i) {
+      if (tasks[i]) total += o.values[i][*tasks[i]];
+    }
+    j["total_value"] = total;
+  }
+  return j;
+}
+
+}  // namespace privauction::sim

@@ -1,0 +1,37 @@
+// privauction-sim auction: one secure auction among n robots and h helpers over the in-memory
+// transport, with the JSON report of the contract.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "privauction/auction.h"
+#include "privauction/engine.h"
+
+namespace privauction::sim {
+
+struct AuctionRunOptions {
+  std::vector<std::vector<int64_t>> values;  // one row per robot
+  int helpers = 0;
+  uint64_t seed = 1;
+  std::optional<int> ell;  // default: the smallest bit length that fits the values
+  AuctionParams params;    // params.ell is overwritten by `ell`
+  std::optional<int64_t> epsilon_start;  // bertsekas: first epsilon (scaled units)
+  int64_t theta = 0;                     // bertsekas: schedule divisor (0: the default)
+  RandomnessMode randomness = RandomnessMode::kAuto;
+  bool check_reference = true;  // compare with the plaintext reference, report "reference_match"
+};
+
+// Parses {"values": [[...], ...]}: InvalidArgument with a one-line message on anything else.
+Result<std::vector<std::vector<int64_t>>> ParseAuctionInput(const std::string& text);
+
+// The epsilon list used for bertsekas under these options (public).
+std::vector<int64_t> BertsekasSchedule(const AuctionRunOptions& o, int M, int ell);
+
+Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o);
+
+}  // namespace privauction::sim
