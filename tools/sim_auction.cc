@@ -165,7 +165,9 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
             ? PlainBertsekasWithSchedule(o.values, ell, params.epsilon_scaled, params.max_iterations)
             : PlainPaper(o.values, ell, perturbation, params.perturbation_bits, params.epsilon,
                          params.max_iterations);
-    bool match = ref.ok() && ref->iterations == iterations;
+    // In fixed-iteration mode the run lasts the public count; the assignment must still agree.
+    bool match = ref.ok() && (params.fixed_iterations > 0 || ref->iterations == iterations);
+    if (ref.ok()) j["reference_iterations"] = ref->iterations;
     if (ref.ok()) {
       for (int i = 0; i < n; ++i) {
         const int want = ref->assignment[i];

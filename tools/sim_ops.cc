@@ -5,6 +5,9 @@
 #include <map>
 
 #include "privauction/argmax.h"
+#include "privauction/arith.h"
+#include "privauction/preprocessing.h"
+#include "privauction/small_range.h"
 #include "privauction/comparison.h"
 #include "privauction/local_cluster.h"
 #include "privauction/random.h"
@@ -60,12 +63,15 @@ nlohmann::json StatsJson(const std::vector<PartyOutcome>& outs, bool op) {
 }  // namespace
 
 Result<nlohmann::json> RunOps(const OpsOptions& o) {
-  if (o.op != "mul" && o.op != "compare" && o.op != "equal" && o.op != "argmax") {
-    return Status::InvalidArgument("--op must be one of mul, compare, equal, argmax");
+  if (o.op != "mul" && o.op != "compare" && o.op != "equal" && o.op != "argmax" &&
+      o.op != "argmax-pairwise") {
+    return Status::InvalidArgument(
+        "--op must be one of mul, compare, equal, argmax, argmax-pairwise");
   }
   if (o.parties < 1 || o.parties > 64) return Status::InvalidArgument("--parties must be 1..64");
   if (o.count < 1 || o.count > 10'000'000) return Status::InvalidArgument("--count must be 1..10000000");
-  if (o.op == "argmax" && (o.length < 1 || o.length > 4096)) {
+  const bool is_argmax = o.op == "argmax" || o.op == "argmax-pairwise";
+  if (is_argmax && (o.length < 1 || o.length > 4096)) {
     return Status::InvalidArgument("--length must be 1..4096");
   }
   if (o.ell < 2 || o.ell > 62) return Status::InvalidArgument("--ell must be 2..62");
@@ -80,8 +86,8 @@ Result<nlohmann::json> RunOps(const OpsOptions& o) {
   // values (party 0 again with one party).
   InstanceGen gen(o.seed, o.ell);
   const size_t k = o.count;
-  const size_t width = o.op == "argmax" ? o.length : 1;
-  std::vector<int64_t> a(k * width), b(o.op == "argmax" ? 0 : k);
+  const size_t width = is_argmax ? o.length : 1;
+  std::vector<int64_t> a(k * width), b(is_argmax ? 0 : k);
   for (size_t i = 0; i < a.size(); ++i) a[i] = gen.Mixed();
   for (size_t i = 0; i < b.size(); ++i) {
     // A quarter of the pairs are equal, so equality and ties get exercised.
@@ -118,6 +124,47 @@ Result<nlohmann::json> RunOps(const OpsOptions& o) {
       PA_ASSIGN_OR_RETURN(out, LessThan(e, sa, sb, params));
     } else if (o.op == "equal") {
       PA_ASSIGN_OR_RETURN(out, Equal(e, sa, sb, params));
+    } else if (o.op == "argmax-pairwise") {
+      // All pairwise comparisons in one batch, ranks, one small-range round for the one-hot
+      // best and runner-up, one inner-product round for the values (preprocessing included).
+      std::vector<Shares> vecs(k);
+      for (size_t i = 0; i < k; ++i) vecs[i].assign(sa.begin() + i * width, sa.begin() + (i + 1) * width);
+      const int bits = o.ell + 1;
+      const int degree = static_cast<int>(std::max<size_t>(width, 2));
+      PA_ASSIGN_OR_RETURN(Preprocessed pre,
+                          Preprocess(e, {MaskShape{PairwiseComparisons(std::vector<size_t>(k, width)),
+                                                   bits - 1, o.kappa + 1}},
+                                     {PowerShape{k * width, degree}}));
+      MaskPool masks(std::move(pre.masks[0]));
+      PowerPool powers(std::move(pre.powers[0]));
+      PA_ASSIGN_OR_RETURN(auto ranks, PairwiseRanks(e, vecs, Extremum::kMax, bits, masks));
+      Shares flat;
+      for (const auto& r : ranks) flat.insert(flat.end(), r.begin(), r.end());
+      const int L = static_cast<int>(width);
+      PA_ASSIGN_OR_RETURN(auto ind, EvalSmallRange(e, flat, powers,
+                                                   {IndicatorTable(f, degree, L - 1),
+                                                    IndicatorTable(f, degree, L - 2)}));
+      std::vector<Shares> lhs, rhs;
+      for (size_t i = 0; i < k; ++i) {
+        Shares best_w(ind[0].begin() + i * width, ind[0].begin() + (i + 1) * width);
+        Shares second_w(ind[1].begin() + i * width, ind[1].begin() + (i + 1) * width);
+        lhs.push_back(best_w);
+        rhs.push_back(vecs[i]);
+        lhs.push_back(second_w);
+        rhs.push_back(vecs[i]);
+      }
+      PA_ASSIGN_OR_RETURN(Shares vals, InnerProducts(e, lhs, rhs));
+      const i128 half = static_cast<i128>(1) << (o.ell - 1);
+      for (size_t i = 0; i < k; ++i) {
+        Fp index = f.Zero();
+        for (size_t j = 0; j < width; ++j) {
+          index = f.Add(index, f.Mul(f.FromInt(static_cast<int64_t>(j)), ind[0][i * width + j]));
+        }
+        out.push_back(vals[2 * i]);
+        // Length 1: no runner-up; report the sentinel like the tournament does.
+        out.push_back(width == 1 ? f.FromI128(-half) : vals[2 * i + 1]);
+        out.push_back(index);
+      }
     } else {
       std::vector<Shares> vecs(k);
       for (size_t i = 0; i < k; ++i) vecs[i].assign(sa.begin() + i * width, sa.begin() + (i + 1) * width);
@@ -170,7 +217,7 @@ Result<nlohmann::json> RunOps(const OpsOptions& o) {
   j["parties"] = o.parties;
   j["threshold"] = t;
   j["count"] = k;
-  if (o.op == "argmax") j["length"] = o.length;
+  if (is_argmax) j["length"] = o.length;
   j["ell"] = o.ell;
   j["kappa"] = o.kappa;
   j["field_bits"] = field.bits();

@@ -39,3 +39,40 @@ foreach(bad
            COMMAND ${CMAKE_COMMAND} -DSIM=${SIM} "-DARGS=${args}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
 endforeach()
+
+add_test(NAME sim.007_argmax_pairwise_fewer_rounds
+         COMMAND ${CHECK} "d['mismatches'] == 0" "d['rounds'] <= 13"
+                 -- ops --op argmax-pairwise --parties 3 --count 50 --length 10 --json)
+
+# The auction contract: assignment, iterations, rounds, traffic, reveals.
+add_test(NAME sim.010_auction_bertsekas_3x3
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas)
+add_test(NAME sim.011_auction_paper_sz_3x3
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json paper
+                 --match schwartz-zippel --k 3)
+add_test(NAME sim.012_auction_two_robots_one_helper
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/two_robots.json bertsekas --helpers 1)
+add_test(NAME sim.013_auction_fixed_iterations
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas
+                 --fixed-iterations 12)
+# Two robots and no helper (t = 0), a ragged matrix, no tasks, not JSON, values outside --ell,
+# an unknown algorithm, a missing file.
+foreach(bad
+    "auction --input @IN@/two_robots.json --json"
+    "auction --input @IN@/ragged.json --json"
+    "auction --input @IN@/empty_tasks.json --json"
+    "auction --input @IN@/not_json.txt --json"
+    "auction --input @IN@/three_robots.json --ell 4 --json"
+    "auction --input @IN@/three_robots.json --algorithm greedy --json"
+    "auction --input /nonexistent.json --json")
+  string(MAKE_C_IDENTIFIER "${bad}" name)
+  string(REPLACE "@IN@" "${CMAKE_CURRENT_SOURCE_DIR}/inputs" bad "${bad}")
+  separate_arguments(args UNIX_COMMAND "${bad}")
+  add_test(NAME sim.bad_auction.${name}
+           COMMAND ${CMAKE_COMMAND} -DSIM=${SIM} "-DARGS=${args}"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
+endforeach()

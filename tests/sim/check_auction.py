@@ -1,0 +1,60 @@
+#!/usr/bin/env python3
+"""Runs privauction-sim auction on INPUT and checks the JSON contract and the result.
+
+usage: check_auction.py SIM INPUT ALGORITHM [extra sim args...]
+Checks: the fields of the contract exist; the assignment is a matching of maximum total value
+(brute force over the small input); the reveals are only the per-iteration bit (or, with
+--fixed-iterations, none but one "finished" bit) and one assignment per robot, to that robot.
+"""
+import itertools
+import json
+import subprocess
+import sys
+
+
+def main():
+    sim, path, algorithm = sys.argv[1:4]
+    extra = sys.argv[4:]
+    values = json.load(open(path))["values"]
+    args = [sim, "auction", "--input", path, "--algorithm", algorithm, "--json"] + extra
+    p = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    if p.returncode != 0:
+        print(f"exit {p.returncode}: {p.stderr.strip()}")
+        return 1
+    d = json.loads(p.stdout)
+    for key in ["assignment", "iterations", "rounds", "messages_per_party", "bytes_per_party",
+                "wall_ms", "revealed"]:
+        if key not in d:
+            print(f"missing field {key}")
+            return 1
+    n, m = len(values), len(values[0])
+    a = d["assignment"]
+    tasks = [t for t in a if t is not None]
+    if len(a) != n or len(set(tasks)) != len(tasks) or len(tasks) != min(n, m):
+        print(f"not a matching: {a}")
+        return 1
+    best = max(sum(values[i][perm[i]] for i in range(n) if perm[i] < m)
+               for perm in itertools.permutations(range(max(n, m)), n))
+    total = sum(values[i][t] for i, t in enumerate(a) if t is not None)
+    if total != best:
+        print(f"total {total} is not the optimum {best}")
+        return 1
+    fixed = "--fixed-iterations" in extra
+    bit = "done" if algorithm == "bertsekas" else "match"
+    seen = {}
+    for r in d["revealed"]:
+        seen[(r["label"], str(r["to"]))] = r["count"]
+    want = {(f"assignment", str(i)): 1 for i in range(n)}
+    if fixed:
+        want[("finished", "all")] = 1
+    else:
+        want[(bit, "all")] = d["iterations"]
+    if seen != want:
+        print(f"reveals {seen} != expected {want}")
+        return 1
+    print(json.dumps({k: d[k] for k in ["assignment", "iterations", "rounds", "bytes_per_party"]}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
