@@ -5,14 +5,16 @@
 //       prints {"values": [[...],...]} for the m x m instance (for piping into privauction-sim
 //       --input -; the script never prints it).
 //   experiment_plain plain --family rideshare|uniform --algorithm bertsekas|paper --m M
-//                          --seed S [--epsilon E] [--cap C]
+//                          --seed S [--epsilon E] [--start S] [--cap C]
 //       runs the plaintext reference (PlainBertsekas with the default schedule and the tight
-//       ell_in, or PlainPaper with r = 8 fresh perturbations from PerturbationsFromSeed(seed))
+//       ell_in, or with --start S the schedule S, S/10, ..., 1 of privauction-sim --epsilon S;
+//       or PlainPaper with r = 8 fresh perturbations from PerturbationsFromSeed(seed))
 //       and prints one CSV line: status,iterations   (status ok | cap | error)
 //
 // The plaintext runs make the same decisions as the MPC protocol; for paper the perturbations
 // are drawn from a seeded PRG instead of jointly in MPC, so its iteration counts are
 // statistically, not exactly, those of an MPC run.
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -78,7 +80,16 @@ int main(int argc, char** argv) {
   const int cap = std::atoi(Arg(argc, argv, "--cap", "2000"));
   const int ell = sim::BitsForValues(v);
   Result<PlainAuctionResult> r = Status::InvalidArgument("unknown algorithm");
-  if (algorithm == "bertsekas") {
+  const int64_t start = std::atoll(Arg(argc, argv, "--start", "0"));
+  if (algorithm == "bertsekas" && start >= 1) {
+    // The simulator's --epsilon START schedule: START, START/10, ... (floor, at least 1) to 1.
+    std::vector<int64_t> sched;
+    for (int64_t e = start;; e = std::max<int64_t>(1, e / 10)) {
+      sched.push_back(e);
+      if (e == 1) break;
+    }
+    r = PlainBertsekasWithSchedule(v, ell, sched, cap);
+  } else if (algorithm == "bertsekas") {
     r = PlainBertsekas(v, ell, EpsilonScheduleParams{}, cap);
   } else if (algorithm == "paper") {
     const auto pert = PerturbationsFromSeed(m, 8, cap, seed ^ 0x9e3779b97f4a7c15ULL);
