@@ -41,8 +41,12 @@ Result<Bytes> Mailbox::Take(int from, uint64_t session, uint64_t step,
   std::unique_lock<std::mutex> lock(mu_);
   const Key key{session, step, from};
   while (true) {
+    // Once the deadline has passed, this party's own timeout is an observation in its own
+    // right: report it even if another party's abort arrived meanwhile, so that the engine's
+    // agreement (least step wins) sees both.
+    const bool expired = Clock::now() >= deadline;
     auto ab = aborts_.find(session);
-    if (ab != aborts_.end() && !ab->second.empty()) {
+    if (!expired && ab != aborts_.end() && !ab->second.empty()) {
       const auto& [sender, payload] = ab->second.front();
       Result<AbortInfo> info = DecodeAbort(payload, session);
       if (!info.ok()) {
@@ -59,7 +63,7 @@ Result<Bytes> Mailbox::Take(int from, uint64_t session, uint64_t step,
     if (from >= 0 && from < parties_ && lost_[from]) {
       return Status::Unavailable("link to party " + std::to_string(from) + " lost");
     }
-    if (Clock::now() >= deadline) {
+    if (expired) {
       return Status::DeadlineExceeded("no frame from party " + std::to_string(from) +
                                       " for step " + std::to_string(step));
     }
