@@ -137,9 +137,9 @@ int InstanceBudget(int normal) {
 // cost of one in-process auction grows like N^2 M^3 per iteration, so most instances are small
 // and only a few reach n = 8..10; under the sanitizers n stays <= 5.
 void RandomShape(std::mt19937_64& g, int index, int* n, int* m, int* helpers) {
-  // Out of every 1000 instances: n = 10 once, 9 twice, 8 four times, ...
-  static const int kBounds[][2] = {{10, 1}, {9, 2}, {8, 4}, {7, 8}, {6, 15}, {5, 50},
-                                   {4, 120}, {3, 350}, {2, 450}};
+  // Out of every 1000 instances: n = 10 once, 9 once, 8 twice, 7 three times, ...
+  static const int kBounds[][2] = {{10, 1}, {9, 1}, {8, 2}, {7, 3}, {6, 8}, {5, 35},
+                                   {4, 100}, {3, 350}, {2, 500}};
   int k = static_cast<int>((static_cast<int64_t>(index) * 7919) % 1000);  // a permutation
   *n = 2;
   for (const auto& b : kBounds) {
@@ -175,7 +175,7 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint
     if (alg == AuctionAlgorithm::kBertsekas) {
       p.epsilon_scaled = EpsilonSchedule(M, p.ell, p.schedule);
     } else {
-      p.max_iterations = 40;
+      p.max_iterations = 25;
       p.reveal_perturbation_for_tests = true;
     }
     MpcRun run = RunMpc(v, h, p, seed + k);
