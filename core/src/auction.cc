@@ -499,6 +499,10 @@ Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const Aucti
   }
   if (p.sz_trials < 1 || p.sz_trials > 64) return Status::InvalidArgument("k must be in [1, 64]");
   if (p.algorithm == AuctionAlgorithm::kBertsekas) {
+    if (p.schedule.keep_cs_assignments) {
+      // Measured slower (doc/auction.md) and so far only in the plaintext reference.
+      return Status::InvalidArgument("keep_cs_assignments is not implemented on shares");
+    }
     if (p.epsilon_scaled.empty()) {
       PA_RETURN_IF_ERROR(ValidateScheduleParams(p.schedule));
     } else {
