@@ -204,15 +204,15 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint
 }
 
 TEST(Auction, BertsekasEqualsReferenceAndOptimum) {
-  CheckRandomInstances(AuctionAlgorithm::kBertsekas, MatchTest::kExact, InstanceBudget(300), 2026);
+  CheckRandomInstances(AuctionAlgorithm::kBertsekas, MatchTest::kExact, InstanceBudget(1200), 2026);
 }
 
 TEST(Auction, PaperExactEqualsReferenceOrHitsCap) {
-  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kExact, InstanceBudget(100), 31);
+  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kExact, InstanceBudget(400), 31);
 }
 
 TEST(Auction, PaperSchwartzZippelEqualsReferenceOrHitsCap) {
-  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kSchwartzZippel, InstanceBudget(100),
+  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kSchwartzZippel, InstanceBudget(400),
                        4242);
 }
 
