@@ -115,20 +115,7 @@ class SquareBits {
       bits_[k] = f.Mul(f.Add(f.Mul(r_[k], scalar_[k]), f.One()), inv2);
     }
     *redone = todo;
-    while (!todo.empty()) {
-      PA_ASSIGN_OR_RETURN(Shares r, e.Random(todo.size()));
-      PA_ASSIGN_OR_RETURN(Shares sq, e.Mul(r, r));
-      PA_ASSIGN_OR_RETURN(std::vector<Fp> u, e.OpenMasked(sq));
-      std::vector<size_t> again;
-      for (size_t i = 0; i < todo.size(); ++i) {
-        if (u[i] == f.Zero()) {
-          again.push_back(todo[i]);
-          continue;
-        }
-        bits_[todo[i]] = f.Mul(f.Add(f.Mul(r[i], f.PowP34(u[i])), f.One()), inv2);
-      }
-      todo = std::move(again);
-    }
+    PA_RETURN_IF_ERROR(RedoZeroSquares(e, std::move(todo), &bits_));
     return Status::Ok();
   }
   const Shares& bits() const { return bits_; }

@@ -6,6 +6,30 @@
 
 namespace privauction {
 
+Fp BitFromSquare(const Field& f, Fp r, Fp u) {
+  const Fp inv2 = Fp{(f.modulus() + 1) / 2};  // 2^-1 for odd p
+  return f.Mul(f.Add(f.Mul(r, f.PowP34(u)), f.One()), inv2);
+}
+
+Status RedoZeroSquares(Engine& e, std::vector<size_t> todo, Shares* bits) {
+  const Field& f = e.field();
+  while (!todo.empty()) {
+    PA_ASSIGN_OR_RETURN(Shares r, e.Random(todo.size()));
+    PA_ASSIGN_OR_RETURN(Shares sq, e.Mul(r, r));
+    PA_ASSIGN_OR_RETURN(std::vector<Fp> u, e.OpenMasked(sq));
+    std::vector<size_t> again;
+    for (size_t i = 0; i < todo.size(); ++i) {
+      if (u[i] == f.Zero()) {
+        again.push_back(todo[i]);
+      } else {
+        (*bits)[todo[i]] = BitFromSquare(f, r[i], u[i]);
+      }
+    }
+    todo = std::move(again);
+  }
+  return Status::Ok();
+}
+
 Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& mask_shapes,
                                 const std::vector<PowerShape>& power_shapes) {
   const Field& f = e.field();
@@ -85,26 +109,16 @@ Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& mask_sh
   }
 
   // Square trick: b = (r * u^((p-3)/4) + 1) / 2; redo the (probability 1/p) r = 0 cases.
-  const Fp inv2 = f.Inv(f.FromInt(2));
   Shares bits(bit_count);
-  std::vector<size_t> todo(bit_count);
-  for (size_t k = 0; k < bit_count; ++k) todo[k] = k;
-  std::vector<Fp> u = std::move(round_b.opened);
-  while (true) {
-    std::vector<size_t> again;
-    for (size_t k = 0; k < todo.size(); ++k) {
-      if (u[k] == f.Zero()) {
-        again.push_back(todo[k]);
-        continue;
-      }
-      bits[todo[k]] = f.Mul(f.Add(f.Mul(r[k], f.PowP34(u[k])), f.One()), inv2);
+  std::vector<size_t> zero_squares;
+  for (size_t k = 0; k < bit_count; ++k) {
+    if (round_b.opened[k] == f.Zero()) {
+      zero_squares.push_back(k);
+    } else {
+      bits[k] = BitFromSquare(f, r[k], round_b.opened[k]);
     }
-    if (again.empty()) break;
-    todo = std::move(again);
-    PA_ASSIGN_OR_RETURN(r, e.Random(todo.size()));
-    PA_ASSIGN_OR_RETURN(Shares sq, e.Mul(r, r));
-    PA_ASSIGN_OR_RETURN(u, e.OpenMasked(sq));
   }
+  PA_RETURN_IF_ERROR(RedoZeroSquares(e, std::move(zero_squares), &bits));
 
   Preprocessed out;
   size_t bit_pos = 0, int_pos = 0;

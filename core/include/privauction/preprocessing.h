@@ -53,6 +53,14 @@ struct Preprocessed {
 Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& masks,
                                 const std::vector<PowerShape>& powers);
 
+// The square trick's last step: b = (r * u^((p-3)/4) + 1) / 2 for the opened nonzero square
+// u = r^2 (r * u^((p-3)/4) = +-1, each with probability 1/2; needs p = 3 mod 4).
+Fp BitFromSquare(const Field& f, Fp r, Fp u);
+// Replaces bits[k] for every k in `todo` (those whose square opened as 0, probability 1/p) with
+// fresh random bits, repeating until no square is 0. Two rounds per attempt (three with
+// interactive randomness); none if `todo` is empty.
+Status RedoZeroSquares(Engine& e, std::vector<size_t> todo, Shares* bits);
+
 // A pool consumed front to back (preprocessed material is never reused).
 template <typename Batch>
 class Pool {
