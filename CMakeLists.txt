@@ -28,8 +28,11 @@ pkg_check_modules(GMP REQUIRED IMPORTED_TARGET gmp)
 find_package(OpenSSL 3.0 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(spdlog 1.10 REQUIRED)
 
 add_subdirectory(core)
+add_subdirectory(daemon)
 add_subdirectory(tools)
 
 if(PRIVAUCTION_BUILD_TESTS)

@@ -20,4 +20,4 @@ ensure_packages() {
 
 # What the core, the simulator and the tests need.
 BUILD_PACKAGES=(build-essential cmake ninja-build pkgconf libgmp-dev libssl-dev
-  nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev python3)
+  nlohmann-json3-dev libboost-dev libspdlog-dev libgtest-dev libgmock-dev libbenchmark-dev python3 openssl)

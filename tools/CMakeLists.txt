@@ -1,7 +1,8 @@
 # privauction-sim: the simulator and benchmark driver over the in-memory transport.
 add_library(privauction_sim_lib STATIC sim_ops.cc sim_auction.cc instances.cc)
 target_include_directories(privauction_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(privauction_sim_lib PUBLIC privauction_core nlohmann_json::nlohmann_json)
+target_link_libraries(privauction_sim_lib PUBLIC privauction_core privauction_net
+                      nlohmann_json::nlohmann_json)
 add_executable(privauction-sim privauction_sim.cc)
 target_link_libraries(privauction-sim PRIVATE privauction_sim_lib)
 install(TARGETS privauction-sim RUNTIME DESTINATION bin)

@@ -38,7 +38,8 @@ const char* kHelp =
     "                           [--epsilon E] [--theta T] [--match exact|schwartz-zippel] [--k K]\n"
     "                           [--sz-entries small|full] [--max-iterations M]\n"
     "                           [--fixed-iterations R] [--seed S] [--ell BITS]\n"
-    "                           [--randomness auto|prss|interactive] [--check-reference] --json\n";
+    "                           [--randomness auto|prss|interactive] [--check-reference]\n"
+    "                           [--transport memory|tls] [--delay-ms D] [--jitter-ms J] --json\n";
 
 // Thrown only inside argument parsing and caught in main: a one-line usage error.
 struct UsageError {
@@ -74,6 +75,23 @@ class Args {
     const uint64_t n = std::stoull(v);
     if (n > max) throw UsageError{k + " must be at most " + std::to_string(max)};
     return n;
+  }
+  double Double(const std::string& k, double def, double min, double max) {
+    used_.push_back(k);
+    if (!Has(k)) return def;
+    const std::string& v = values_.at(k);
+    size_t pos = 0;
+    double d = 0;
+    try {
+      d = std::stod(v, &pos);
+    } catch (const std::exception&) {
+      pos = 0;
+    }
+    if (pos == 0 || pos != v.size() || !(d >= min && d <= max)) {
+      throw UsageError{k + " needs a number from " + std::to_string(static_cast<int64_t>(min)) +
+                       " to " + std::to_string(static_cast<int64_t>(max)) + ", got '" + v + "'"};
+    }
+    return d;
   }
   void Require(const std::string& k) {
     if (!Has(k)) throw UsageError{k + " is required"};
@@ -182,6 +200,15 @@ int Auction(Args& a) {
   o.check_reference = o.params.algorithm == privauction::AuctionAlgorithm::kBertsekas ||
                       a.Has("--check-reference");
   a.Str("--check-reference");
+  o.transport = a.Str("--transport", "memory");
+  if (o.transport != "memory" && o.transport != "tls") {
+    throw UsageError{"--transport must be memory or tls"};
+  }
+  o.delay_ms = a.Double("--delay-ms", 0, 0, 10000);
+  o.jitter_ms = a.Double("--jitter-ms", 0, 0, 10000);
+  if ((o.delay_ms > 0 || o.jitter_ms > 0) && o.transport != "tls") {
+    throw UsageError{"--delay-ms and --jitter-ms need --transport tls"};
+  }
   a.CheckAllUsed();
   auto values = privauction::sim::ParseAuctionInput(text);
   if (!values.ok()) return Report(values.status(), nullptr);

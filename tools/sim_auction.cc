@@ -7,6 +7,8 @@
 #include "instances.h"
 #include "privauction/in_memory_transport.h"
 #include "privauction/local_cluster.h"
+#include "privauctiond/loopback_fleet.h"
+#include "privauctiond/session_setup.h"
 
 namespace privauction::sim {
 
@@ -58,6 +60,96 @@ std::vector<int64_t> BertsekasSchedule(const AuctionRunOptions& o, int M, int el
   return s;
 }
 
+namespace {
+
+// The public description of this auction that every party checks at session set-up.
+privauctiond::SessionProposal ProposalFor(const AuctionRunOptions& o, const AuctionParams& params,
+                                          const std::vector<std::string>& ids, int n, int m,
+                                          uint64_t session) {
+  privauctiond::SessionProposal p;
+  p.session_id = session;
+  p.parties = ids;
+  auto add = [&](const std::string& k, const std::string& v) { p.params.emplace_back(k, v); };
+  add("algorithm", params.algorithm == AuctionAlgorithm::kBertsekas ? "bertsekas" : "paper");
+  add("p", Field::Mersenne127().ToDecimal());
+  add("ell", std::to_string(params.ell));
+  add("kappa", std::to_string(params.kappa));
+  std::string schedule;
+  for (int64_t e : params.epsilon_scaled) schedule += (schedule.empty() ? "" : ",") + std::to_string(e);
+  add("epsilon_schedule", schedule);
+  add("epsilon", std::to_string(params.epsilon));
+  add("match", params.match == MatchTest::kExact ? "exact" : "schwartz-zippel");
+  add("k", std::to_string(params.sz_trials));
+  add("sz_entries", params.sz_full_field ? "full" : "small");
+  add("max_iterations", std::to_string(params.max_iterations));
+  add("fixed_iterations", std::to_string(params.fixed_iterations));
+  add("robots", std::to_string(n));
+  add("helpers", std::to_string(o.helpers));
+  add("randomness", std::to_string(static_cast<int>(o.randomness)));
+  // The simulator's tasks are anonymous: the public task list is just their count.
+  p.task_hash = privauctiond::TaskListHash("tasks:" + std::to_string(m));
+  return p;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : (v[v.size() / 2 - 1] + v[v.size() / 2]) / 2;
+}
+
+Result<std::vector<PartyOutcome>> RunOverLoopbackTls(const AuctionRunOptions& o,
+                                                     const ClusterOptions& copts,
+                                                     const AuctionParams& params, int n, int m,
+                                                     const PartyBody& body, nlohmann::json* report) {
+  privauctiond::LoopbackFleetOptions fo;
+  fo.parties = copts.parties;
+  if (o.delay_ms > 0 || o.jitter_ms > 0) {
+    privauctiond::RelayOptions ro;
+    ro.one_way_delay = std::chrono::microseconds(static_cast<int64_t>(o.delay_ms * 1000));
+    ro.jitter = std::chrono::microseconds(static_cast<int64_t>(o.jitter_ms * 1000));
+    ro.seed = o.seed;
+    fo.relay = ro;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  PA_ASSIGN_OR_RETURN(auto fleet, privauctiond::LoopbackFleet::Start(fo));
+  const double start_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const privauctiond::SessionProposal proposal =
+      ProposalFor(o, params, fleet->ids(), n, m, copts.engine.session);
+  std::vector<double> setup_ms(copts.parties, 0);
+  auto setup = [&](int party, Transport& t) -> Status {
+    const auto s0 = std::chrono::steady_clock::now();
+    Status s = privauctiond::AgreeOnSession(t, proposal, s0 + std::chrono::seconds(30));
+    setup_ms[party] =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - s0).count();
+    return s;
+  };
+  PA_ASSIGN_OR_RETURN(std::vector<PartyOutcome> outs,
+                      RunParties(Field::Mersenne127(), copts, fleet->transports(), body, setup));
+  const std::vector<double> hs = fleet->handshake_ms();
+  uint64_t wire_bytes = 0;
+  for (int i = 0; i < fleet->parties(); ++i) {
+    uint64_t sent = 0;
+    for (const auto& l : fleet->mesh(i).Links()) sent += l.bytes_sent;
+    wire_bytes = std::max(wire_bytes, sent);
+  }
+  nlohmann::json r;
+  r["links"] = hs.size();
+  r["fleet_start_ms"] = start_ms;  // PKI, listeners, dialing, every link up
+  r["connect_ms"] = fleet->connect_ms();
+  r["handshake_ms"] = {{"min", *std::min_element(hs.begin(), hs.end())},
+                       {"median", Median(hs)},
+                       {"max", *std::max_element(hs.begin(), hs.end())}};
+  r["session_setup_ms"] = *std::max_element(setup_ms.begin(), setup_ms.end());
+  r["link_bytes_per_party"] = wire_bytes;  // framed bytes written to TLS, max over parties
+  r["one_way_delay_ms"] = o.delay_ms;
+  r["jitter_ms"] = o.jitter_ms;
+  *report = r;
+  return outs;
+}
+
+}  // namespace
+
 Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   const int n = static_cast<int>(o.values.size());
   const int ell = o.ell ? *o.ell : BitsForValues(o.values);
@@ -108,13 +200,22 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
     Engine probe(shamir, dummy_net.endpoint(0), rng, copts.engine);
     PA_RETURN_IF_ERROR(CheckAuctionSetup(probe, AuctionShape{n, m}, params));
   }
-  PA_ASSIGN_OR_RETURN(std::vector<PartyOutcome> outs,
-                      RunLocalCluster(Field::Mersenne127(), copts, body));
+  nlohmann::json tls_report;
+  std::vector<PartyOutcome> outs;
+  if (o.transport == "memory") {
+    PA_ASSIGN_OR_RETURN(outs, RunLocalCluster(Field::Mersenne127(), copts, body));
+  } else if (o.transport == "tls") {
+    PA_ASSIGN_OR_RETURN(outs, RunOverLoopbackTls(o, copts, params, n, m, body, &tls_report));
+  } else {
+    return Status::InvalidArgument("transport must be memory or tls");
+  }
   for (const auto& out : outs) {
     if (!out.status.ok()) return out.status;
   }
 
   nlohmann::json j;
+  j["transport"] = o.transport;
+  if (!tls_report.is_null()) j["tls"] = tls_report;
   nlohmann::json assignment = nlohmann::json::array();
   for (const auto& t : tasks) {
     if (t) assignment.push_back(*t); else assignment.push_back(nullptr);

@@ -24,6 +24,11 @@ struct AuctionRunOptions {
   int64_t theta = 0;                     // bertsekas: schedule divisor (0: the default)
   RandomnessMode randomness = RandomnessMode::kAuto;
   bool check_reference = true;  // compare with the plaintext reference, report "reference_match"
+  // "memory": the in-memory transport; "tls": one TLS endpoint per party on 127.0.0.1, with
+  // throwaway certificates, session set-up first, and link figures in the report.
+  std::string transport = "memory";
+  double delay_ms = 0;   // tls: one-way delay added to every link by a relay
+  double jitter_ms = 0;  // tls: extra uniform delay per chunk (order kept)
 };
 
 // Parses {"values": [[...], ...]}: InvalidArgument with a one-line message on anything else.

@@ -2,6 +2,7 @@
 
 #include <memory>
 #include <optional>
+#include <string>
 #include <thread>
 
 #include "privauction/in_memory_transport.h"
@@ -39,7 +40,26 @@ void PartyContext::EndOp() {
 
 Result<std::vector<PartyOutcome>> RunLocalCluster(const Field& field, const ClusterOptions& options,
                                                   const PartyBody& body) {
+  if (options.parties < 1) return Status::InvalidArgument("a cluster needs at least one party");
+  InMemoryNetwork net(options.parties);
+  std::vector<Transport*> transports;
+  for (int i = 0; i < options.parties; ++i) transports.push_back(&net.endpoint(i));
+  return RunParties(field, options, transports, body);
+}
+
+Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOptions& options,
+                                             const std::vector<Transport*>& transports,
+                                             const PartyBody& body, const PartyHook& before_setup) {
   const int n = options.parties;
+  if (static_cast<int>(transports.size()) != n) {
+    return Status::InvalidArgument("one transport per party is needed");
+  }
+  for (int i = 0; i < n; ++i) {
+    if (transports[i] == nullptr || transports[i]->self() != i || transports[i]->parties() != n) {
+      return Status::InvalidArgument("transport " + std::to_string(i) + " is not party " +
+                                     std::to_string(i) + " of " + std::to_string(n));
+    }
+  }
   const int t = options.threshold >= 0 ? options.threshold : (n - 1) / 2;
   PA_ASSIGN_OR_RETURN(Shamir shamir, Shamir::Create(field, n, t, options.allow_t0));
   if (!options.faults.empty() && static_cast<int>(options.faults.size()) != n) {
@@ -54,12 +74,11 @@ Result<std::vector<PartyOutcome>> RunLocalCluster(const Field& field, const Clus
       rngs.push_back(Prg::FromSeed(options.seed, static_cast<uint64_t>(i)));
     }
   }
-  InMemoryNetwork net(n);
   std::vector<std::unique_ptr<FaultyTransport>> faulty(n);
   std::vector<PartyOutcome> outcomes(n);
   std::vector<std::thread> threads;
   for (int i = 0; i < n; ++i) {
-    Transport* tr = &net.endpoint(i);
+    Transport* tr = transports[i];
     if (!options.faults.empty()) {
       faulty[i] = std::make_unique<FaultyTransport>(*tr, options.faults[i]);
       tr = faulty[i].get();
@@ -69,7 +88,8 @@ Result<std::vector<PartyOutcome>> RunLocalCluster(const Field& field, const Clus
       Engine engine(shamir, *tr, rngs[i], options.engine);
       PartyOutcome& out = outcomes[i];
       PartyContext ctx(engine);
-      Status s = engine.Setup();
+      Status s = before_setup ? before_setup(i, *tr) : Status::Ok();
+      if (s.ok()) s = engine.Setup();
       if (s.ok()) s = body(ctx);
       if (s.ok()) s = engine.Finish();
       out.status = s;

@@ -61,4 +61,14 @@ using PartyBody = std::function<Status(PartyContext&)>;
 Result<std::vector<PartyOutcome>> RunLocalCluster(const Field& field, const ClusterOptions& options,
                                                   const PartyBody& body);
 
+// The same over transports the caller made (one per party, e.g. the TLS endpoints of a loopback
+// fleet); options.parties must equal transports.size() and transports[i]->self() must be i.
+// `before_setup`, if set, runs on each party's thread first (e.g. the session set-up exchange);
+// an error there is that party's outcome.
+using PartyHook = std::function<Status(int party, Transport& transport)>;
+Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOptions& options,
+                                             const std::vector<Transport*>& transports,
+                                             const PartyBody& body,
+                                             const PartyHook& before_setup = nullptr);
+
 }  // namespace privauction

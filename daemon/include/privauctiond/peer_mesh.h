@@ -1,0 +1,123 @@
+// PeerMesh: the full mesh of TLS links between the registered peers of a fleet.
+//
+// Party indices: the fleet is this peer plus its configured peers; sorting the ids gives each
+// its party index, the same on every daemon. Dialing rule: of each pair, the peer whose id sorts
+// first dials the other, so every pair has exactly one link. A connection from a peer that should
+// have been dialed by us, or whose certificate names no expected peer, is closed and logged.
+// Dialers reconnect with capped exponential backoff and jitter; a newer accepted link from the
+// same peer replaces the older one (the peer restarted).
+//
+// Threading: all network work runs on the io_context the mesh is given (links on their own
+// strands). Send, IsUp, WaitAllUp, Links and Stop may be called from any thread. The listener's
+// callbacks run on io threads and must not block.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ssl/context.hpp>
+#include <spdlog/logger.h>
+
+#include "privauction/status.h"
+#include "privauctiond/frame_codec.h"
+#include "privauctiond/peer_link.h"
+
+namespace privauctiond {
+
+struct PeerAddress {
+  std::string id;
+  std::string host;  // name or address to dial (used only if this peer dials it)
+  uint16_t port = 0;
+};
+
+struct MeshOptions {
+  std::string self_id;
+  std::string listen_host = "127.0.0.1";
+  uint16_t listen_port = 0;  // 0: an ephemeral port (tests, simulator)
+  std::vector<PeerAddress> peers;
+  LinkTiming timing;
+  std::chrono::milliseconds backoff_initial{100};
+  std::chrono::milliseconds backoff_max{10000};
+  int max_pending_handshakes = 16;  // unauthenticated connections at once
+};
+
+// Receives what arrives on the mesh. Called on io threads; must not block.
+class MeshListener {
+ public:
+  virtual ~MeshListener() = default;
+  virtual void OnMeshFrame(int peer, LinkFrame frame) = 0;
+  virtual void OnLinkState(int peer, bool up) = 0;
+};
+
+struct LinkInfo {
+  std::string peer_id;
+  bool up = false;
+  bool we_dial = false;
+  double handshake_ms = 0;  // of the current (or last) link
+  uint64_t links_established = 0;
+  uint64_t bytes_sent = 0;      // current link
+  uint64_t bytes_received = 0;  // current link
+  std::string last_error;       // why the last link or attempt ended
+};
+
+class PeerMesh {
+ public:
+  // Checks the options (ids valid and distinct, self not among the peers) and the credentials.
+  static privauction::Result<std::unique_ptr<PeerMesh>> Create(
+      boost::asio::io_context& io, const MeshOptions& options,
+      std::shared_ptr<boost::asio::ssl::context> tls, std::shared_ptr<spdlog::logger> log);
+  ~PeerMesh();  // Stop(); the io_context must still exist
+
+  // Set before Listen; receives every frame and link change.
+  void SetListener(MeshListener* listener);
+  // Binds and starts accepting. Errors name the address (e.g. already in use).
+  privauction::Status Listen();
+  uint16_t listen_port() const;
+  // Changes where a peer is dialed (before StartDialing, e.g. ephemeral ports in tests).
+  void SetPeerAddress(const std::string& id, const std::string& host, uint16_t port);
+  // Starts dialing every peer this peer must dial.
+  void StartDialing();
+
+  int self_index() const { return self_index_; }
+  int parties() const { return static_cast<int>(fleet_.size()); }
+  const std::vector<std::string>& fleet() const { return fleet_; }  // sorted ids
+
+  // Queues an encoded link frame for `peer`; false if its link is down or its queue is full.
+  bool Send(int peer, std::shared_ptr<const Bytes> frame);
+  bool IsUp(int peer) const;
+  // Waits until every link is up; false if `deadline` passes first.
+  bool WaitAllUp(std::chrono::steady_clock::time_point deadline) const;
+  std::vector<LinkInfo> Links() const;  // indexed by party; the self entry is empty
+
+  // Closes the listener and every link, stops reconnecting. Idempotent, any thread; does not
+  // wait for the io_context.
+  void Stop();
+
+ private:
+  class Impl;
+  PeerMesh(std::shared_ptr<Impl> impl, std::vector<std::string> fleet, int self_index);
+  std::shared_ptr<Impl> impl_;
+  std::vector<std::string> fleet_;
+  int self_index_;
+};
+
+// An io_context with its own thread, for tests, the simulator and small tools.
+class IoThread {
+ public:
+  IoThread();
+  ~IoThread();  // stops the context and joins
+  boost::asio::io_context& io() { return io_; }
+  void Stop();
+
+ private:
+  boost::asio::io_context io_;
+  std::unique_ptr<boost::asio::executor_work_guard<boost::asio::io_context::executor_type>> work_;
+  std::thread thread_;
+};
+
+}  // namespace privauctiond

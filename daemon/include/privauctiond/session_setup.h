@@ -1,0 +1,53 @@
+// Session set-up: before an auction, every party proves it is about to run the same one.
+//
+// Each party sends its proposal to every other party (one round, as kSetup frames over the
+// mesh, at session 0 and step kSetupStep) and compares each received proposal with its own,
+// field by field, in a fixed order: version, session id, the ordered party list, each public
+// parameter (p, ell, kappa, epsilon schedule, match test, k, caps, ...) and the hash of the
+// public task list. The first field that differs ends the set-up with FailedPrecondition naming
+// the party and the field. Everything in a proposal is public; nothing secret is sent.
+//
+// The PRSS keys are agreed afterwards by Engine::Setup, over the same links.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "privauction/status.h"
+#include "privauction/transport.h"
+
+namespace privauctiond {
+
+struct SessionProposal {
+  uint64_t session_id = 0;
+  std::vector<std::string> parties;  // peer ids in party-index order (sorted)
+  std::vector<std::pair<std::string, std::string>> params;  // name, canonical public value
+  std::string task_hash;  // hex SHA-256 of the public task list
+};
+
+// Canonical text encoding: "privauction-setup 1\n" then one "name=value\n" line per field.
+privauction::Bytes EncodeProposal(const SessionProposal& p);
+// DataLoss on anything malformed (no echo of the bytes).
+privauction::Result<SessionProposal> DecodeProposal(const privauction::Bytes& bytes);
+
+// The name of the first field where `theirs` differs from `ours` (empty when they agree), and
+// both values (public) for the error message.
+struct FieldDifference {
+  std::string field;
+  std::string ours;
+  std::string theirs;
+};
+FieldDifference FirstDifference(const SessionProposal& ours, const SessionProposal& theirs);
+
+// Hex SHA-256 of a public task list (its canonical text form, e.g. the JSON array of tasks).
+std::string TaskListHash(const std::string& canonical_task_list);
+
+// Runs the set-up exchange over `transport`: sends `mine` to all, waits until `deadline` for
+// every other party's proposal and checks them. Also checks that mine.parties has one entry per
+// party of the transport. Errors: FailedPrecondition naming party and field; DeadlineExceeded
+// or Unavailable naming the party that did not answer.
+privauction::Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& mine,
+                                   privauction::Clock::time_point deadline);
+
+}  // namespace privauctiond

@@ -1,0 +1,47 @@
+// TLS policy of the peer mesh: TLS 1.3 only, mutual authentication against the fleet CA, and
+// peer identity taken from the certificate.
+//
+// Identity rule: a peer's id is a subjectAltName dNSName entry of its certificate, compared
+// exactly (ASCII case-insensitive, no wildcards). The subject CN is never consulted, so a
+// certificate without a matching DNS SAN is refused even if its CN is right. Peer ids are
+// therefore DNS-label-like: 1..63 characters of [a-z0-9-], starting with a letter or digit.
+//
+// Threat model: the fleet CA is trusted to issue one certificate per robot with its id; anyone
+// without such a certificate (or with another fleet's) cannot join or impersonate a peer.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <boost/asio/ssl/context.hpp>
+#include <openssl/x509.h>
+
+#include "privauction/status.h"
+
+namespace privauctiond {
+
+struct TlsCredentials {
+  std::string ca_pem;    // the fleet CA certificate(s)
+  std::string cert_pem;  // this peer's certificate (chain), naming its id in a DNS SAN
+  std::string key_pem;   // this peer's private key
+};
+
+// InvalidArgument unless `id` is a valid peer id (see above); the message says why.
+privauction::Status ValidatePeerId(const std::string& id);
+
+// A context for both directions: TLS 1.3 only, peer certificate required and verified against
+// the CA, our certificate and key loaded and checked against each other. Errors name the part
+// that failed (CA, certificate, key) and never include key material.
+privauction::Result<std::shared_ptr<boost::asio::ssl::context>> MakeMeshTlsContext(
+    const TlsCredentials& credentials);
+
+// The DNS SAN entries of `cert` (empty when it has none).
+std::vector<std::string> CertificateDnsNames(X509* cert);
+// True when `cert` names `peer_id` in a DNS SAN (exact, no wildcards, CN ignored).
+bool CertificateNamesPeer(X509* cert, const std::string& peer_id);
+
+// Reads a whole file (for PEM paths from the configuration); errors name the path.
+privauction::Result<std::string> ReadTextFile(const std::string& path);
+
+}  // namespace privauctiond

@@ -1,0 +1,89 @@
+#include "privauctiond/tls_identity.h"
+
+#include <fstream>
+#include <sstream>
+
+#include <openssl/err.h>
+#include <openssl/ssl.h>
+#include <openssl/x509v3.h>
+
+namespace privauctiond {
+
+using privauction::Result;
+using privauction::Status;
+namespace ssl = boost::asio::ssl;
+
+Status ValidatePeerId(const std::string& id) {
+  if (id.empty() || id.size() > 63) {
+    return Status::InvalidArgument("peer id must have 1 to 63 characters");
+  }
+  for (size_t i = 0; i < id.size(); ++i) {
+    const char c = id[i];
+    const bool alnum = (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9');
+    if (!alnum && !(c == '-' && i > 0)) {
+      return Status::InvalidArgument("peer id '" + id +
+                                     "' may contain only a-z, 0-9 and '-' (not first)");
+    }
+  }
+  return Status::Ok();
+}
+
+Result<std::shared_ptr<ssl::context>> MakeMeshTlsContext(const TlsCredentials& c) {
+  auto ctx = std::make_shared<ssl::context>(ssl::context::tls);
+  SSL_CTX* native = ctx->native_handle();
+  if (SSL_CTX_set_min_proto_version(native, TLS1_3_VERSION) != 1 ||
+      SSL_CTX_set_max_proto_version(native, TLS1_3_VERSION) != 1) {
+    return Status::Internal("tls: cannot restrict the protocol to TLS 1.3");
+  }
+  ctx->set_options(ssl::context::no_compression | ssl::context::single_dh_use);
+  SSL_CTX_set_session_cache_mode(native, SSL_SESS_CACHE_OFF);
+  SSL_CTX_set_num_tickets(native, 0);
+  boost::system::error_code ec;
+  ctx->add_certificate_authority(boost::asio::buffer(c.ca_pem), ec);
+  if (ec) return Status::InvalidArgument("tls: cannot load the fleet CA certificate: " + ec.message());
+  ctx->use_certificate_chain(boost::asio::buffer(c.cert_pem), ec);
+  if (ec) return Status::InvalidArgument("tls: cannot load this peer's certificate: " + ec.message());
+  ctx->use_private_key(boost::asio::buffer(c.key_pem), ssl::context::pem, ec);
+  if (ec) return Status::InvalidArgument("tls: cannot load this peer's private key: " + ec.message());
+  if (SSL_CTX_check_private_key(native) != 1) {
+    ERR_clear_error();
+    return Status::InvalidArgument("tls: the private key does not match the certificate");
+  }
+  ctx->set_verify_mode(ssl::verify_peer | ssl::verify_fail_if_no_peer_cert, ec);
+  if (ec) return Status::Internal("tls: cannot set peer verification: " + ec.message());
+  return ctx;
+}
+
+std::vector<std::string> CertificateDnsNames(X509* cert) {
+  std::vector<std::string> names;
+  if (cert == nullptr) return names;
+  auto* sans = static_cast<GENERAL_NAMES*>(
+      X509_get_ext_d2i(cert, NID_subject_alt_name, nullptr, nullptr));
+  if (sans == nullptr) return names;
+  for (int i = 0; i < sk_GENERAL_NAME_num(sans); ++i) {
+    const GENERAL_NAME* name = sk_GENERAL_NAME_value(sans, i);
+    if (name->type != GEN_DNS) continue;
+    const ASN1_IA5STRING* s = name->d.dNSName;
+    names.emplace_back(reinterpret_cast<const char*>(ASN1_STRING_get0_data(s)),
+                       static_cast<size_t>(ASN1_STRING_length(s)));
+  }
+  GENERAL_NAMES_free(sans);
+  return names;
+}
+
+bool CertificateNamesPeer(X509* cert, const std::string& peer_id) {
+  if (cert == nullptr || peer_id.empty()) return false;
+  const unsigned flags = X509_CHECK_FLAG_NEVER_CHECK_SUBJECT | X509_CHECK_FLAG_NO_WILDCARDS;
+  return X509_check_host(cert, peer_id.data(), peer_id.size(), flags, nullptr) == 1;
+}
+
+Result<std::string> ReadTextFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::InvalidArgument("cannot read " + path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) return Status::InvalidArgument("error reading " + path);
+  return ss.str();
+}
+
+}  // namespace privauctiond
