@@ -1,0 +1,587 @@
+// The TLS peer mesh on loopback: auctions over real TLS equal the in-memory runs; outside
+// peers with the wrong credentials or protocol are refused and logged; malformed and
+// out-of-protocol frames close only their link; a killed or silent party ends the auction on
+// every other party with the same abort; session set-up names the field that differs.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <random>
+#include <thread>
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/read.hpp>
+#include <boost/asio/write.hpp>
+#include <openssl/ssl.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
+
+#include "privauction/auction.h"
+#include "privauction/local_cluster.h"
+#include "privauction/wire.h"
+#include "privauctiond/loopback_fleet.h"
+#include "privauctiond/session_setup.h"
+#include "sim_auction.h"
+
+namespace privauctiond {
+namespace {
+
+namespace asio = boost::asio;
+namespace ssl = boost::asio::ssl;
+using asio::ip::tcp;
+using privauction::Status;
+using privauction::StatusCode;
+
+// A log that the tests can read back.
+struct CapturedLog {
+  std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> sink =
+      std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(4096);
+  std::shared_ptr<spdlog::logger> logger = [this] {
+    auto l = std::make_shared<spdlog::logger>("test", sink);
+    l->set_level(spdlog::level::debug);
+    return l;
+  }();
+  bool Contains(const std::string& needle) const {
+    for (const auto& line : sink->last_formatted()) {
+      if (line.find(needle) != std::string::npos) return true;
+    }
+    return false;
+  }
+  std::string Dump() const {
+    std::string out;
+    for (const auto& line : sink->last_formatted()) out += line;
+    return out;
+  }
+  // Waits (bounded) for a line containing every needle.
+  bool WaitFor(const std::vector<std::string>& needles, int ms = 5000) const {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+    while (std::chrono::steady_clock::now() < until) {
+      for (const auto& line : sink->last_formatted()) {
+        bool all = true;
+        for (const auto& n : needles) all = all && line.find(n) != std::string::npos;
+        if (all) return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+  }
+};
+
+std::unique_ptr<LoopbackFleet> StartFleet(int parties, CapturedLog* log = nullptr,
+                                          std::optional<RelayOptions> relay = std::nullopt) {
+  LoopbackFleetOptions o;
+  o.parties = parties;
+  o.relay = relay;
+  o.timing.heartbeat_interval = std::chrono::milliseconds(200);
+  o.timing.dead_after = std::chrono::milliseconds(1500);
+  if (log != nullptr) o.log = log->logger;
+  auto fleet = LoopbackFleet::Start(o);
+  EXPECT_TRUE(fleet.ok()) << fleet.status().ToString();
+  return fleet.ok() ? std::move(fleet).value() : nullptr;
+}
+
+// ---------------------------------------------------------------- auctions over TLS
+
+std::vector<std::vector<int64_t>> RandomValues(int n, int m, uint64_t seed) {
+  std::mt19937_64 g(seed);
+  std::uniform_int_distribution<int64_t> d(-1000, 1000);
+  std::vector<std::vector<int64_t>> v(n, std::vector<int64_t>(m));
+  for (auto& row : v) {
+    for (auto& x : row) x = d(g);
+  }
+  v[1] = v[0];  // identical rows: a tie the auction must break the same way on both transports
+  return v;
+}
+
+struct TlsCase {
+  int robots;
+  int helpers;
+};
+
+class AuctionOverTls : public ::testing::TestWithParam<TlsCase> {};
+
+TEST_P(AuctionOverTls, EqualsInMemory) {
+  const TlsCase c = GetParam();
+  for (uint64_t seed = 1; seed <= 2; ++seed) {
+    privauction::sim::AuctionRunOptions o;
+    o.values = RandomValues(c.robots, c.robots, seed * 31 + c.robots);
+    o.helpers = c.helpers;
+    o.seed = seed;
+    auto memory = privauction::sim::RunAuctionSim(o);
+    ASSERT_TRUE(memory.ok()) << memory.status().ToString();
+    o.transport = "tls";
+    auto tls = privauction::sim::RunAuctionSim(o);
+    ASSERT_TRUE(tls.ok()) << tls.status().ToString();
+    EXPECT_EQ((*tls)["assignment"], (*memory)["assignment"]);
+    EXPECT_EQ((*tls)["iterations"], (*memory)["iterations"]);
+    EXPECT_EQ((*tls)["rounds"], (*memory)["rounds"]);
+    EXPECT_EQ((*tls)["bytes_per_party"], (*memory)["bytes_per_party"]);
+    EXPECT_EQ((*tls)["revealed"], (*memory)["revealed"]);
+    EXPECT_TRUE((*tls)["reference_match"].get<bool>());
+    const int parties = c.robots + c.helpers;
+    EXPECT_EQ((*tls)["tls"]["links"].get<int>(), parties * (parties - 1) / 2);
+    // Framing and the set-up add a little to the engine's payload bytes, never less.
+    EXPECT_GE((*tls)["tls"]["link_bytes_per_party"].get<uint64_t>(),
+              (*tls)["bytes_per_party"].get<uint64_t>());
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(N, AuctionOverTls,
+                         ::testing::Values(TlsCase{3, 0}, TlsCase{5, 0}, TlsCase{4, 3}),
+                         [](const auto& info) {
+                           return "N" + std::to_string(info.param.robots + info.param.helpers);
+                         });
+
+TEST(AuctionOverTls, WithDelayingRelaysEqualsInMemory) {
+  privauction::sim::AuctionRunOptions o;
+  o.values = RandomValues(3, 3, 7);
+  auto memory = privauction::sim::RunAuctionSim(o);
+  ASSERT_TRUE(memory.ok());
+  o.transport = "tls";
+  o.delay_ms = 2;
+  o.jitter_ms = 1;
+  auto tls = privauction::sim::RunAuctionSim(o);
+  ASSERT_TRUE(tls.ok()) << tls.status().ToString();
+  EXPECT_EQ((*tls)["assignment"], (*memory)["assignment"]);
+  EXPECT_EQ((*tls)["rounds"], (*memory)["rounds"]);
+  // Every round waits for at least one relay pass each way.
+  EXPECT_GE((*tls)["wall_ms"].get<double>(), (*tls)["rounds"].get<double>() * 2.0);
+}
+
+// ---------------------------------------------------------------- session set-up
+
+TEST(SessionSetup, DisagreementNamesTheField) {
+  auto fleet = StartFleet(3);
+  ASSERT_NE(fleet, nullptr);
+  SessionProposal base;
+  base.session_id = 9;
+  base.parties = fleet->ids();
+  base.params = {{"algorithm", "bertsekas"}, {"ell", "16"}, {"kappa", "40"}};
+  base.task_hash = TaskListHash("tasks:3");
+  std::vector<Status> results(3);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 3; ++i) {
+    threads.emplace_back([&, i] {
+      SessionProposal mine = base;
+      if (i == 2) mine.params[1].second = "32";
+      results[i] = AgreeOnSession(fleet->transport(i), mine,
+                                  std::chrono::steady_clock::now() + std::chrono::seconds(10));
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(results[i].code(), StatusCode::kFailedPrecondition) << results[i].ToString();
+    EXPECT_NE(results[i].message().find("'param.ell'"), std::string::npos) << results[i].message();
+  }
+  EXPECT_NE(results[0].message().find("party 2 (p02)"), std::string::npos);
+  EXPECT_NE(results[2].message().find("party 0 (p00)"), std::string::npos);
+
+  // The same fleet then agrees on a matching proposal (stale proposals do not get in the way).
+  for (int i = 0; i < 3; ++i) {
+    threads[i] = std::thread([&, i] {
+      results[i] = AgreeOnSession(fleet->transport(i), base,
+                                  std::chrono::steady_clock::now() + std::chrono::seconds(10));
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(results[i].ok()) << results[i].ToString();
+}
+
+TEST(SessionSetup, DifferentSessionIdOrTasksAreNamed) {
+  auto fleet = StartFleet(2);
+  ASSERT_NE(fleet, nullptr);
+  for (const std::string field : {"session", "tasks"}) {
+    SessionProposal a;
+    a.session_id = 5;
+    a.parties = fleet->ids();
+    a.task_hash = TaskListHash("tasks:4");
+    SessionProposal b = a;
+    if (field == "session") b.session_id = 6;
+    else b.task_hash = TaskListHash("tasks:5");
+    Status sa, sb;
+    std::thread t([&] {
+      sb = AgreeOnSession(fleet->transport(1), b,
+                          std::chrono::steady_clock::now() + std::chrono::seconds(10));
+    });
+    sa = AgreeOnSession(fleet->transport(0), a,
+                        std::chrono::steady_clock::now() + std::chrono::seconds(10));
+    t.join();
+    EXPECT_NE(sa.message().find("field '" + field + "'"), std::string::npos) << sa.message();
+    EXPECT_NE(sb.message().find("field '" + field + "'"), std::string::npos) << sb.message();
+  }
+}
+
+// ---------------------------------------------------------------- outside peers
+
+// A TLS client that is not part of the fleet (or pretends to be).
+class OutsidePeer {
+ public:
+  struct Options {
+    std::optional<TlsCredentials> credentials;  // none: no client certificate
+    bool tls12 = false;
+  };
+
+  explicit OutsidePeer(const Options& o) : ctx_(ssl::context::tls) {
+    ctx_.set_verify_mode(ssl::verify_none);
+    if (o.tls12) {
+      SSL_CTX_set_min_proto_version(ctx_.native_handle(), TLS1_2_VERSION);
+      SSL_CTX_set_max_proto_version(ctx_.native_handle(), TLS1_2_VERSION);
+    }
+    if (o.credentials) {
+      ctx_.use_certificate_chain(asio::buffer(o.credentials->cert_pem));
+      ctx_.use_private_key(asio::buffer(o.credentials->key_pem), ssl::context::pem);
+    }
+    stream_ = std::make_unique<ssl::stream<tcp::socket>>(io_, ctx_);
+  }
+
+  // Connects and handshakes; returns the handshake's error (TLS 1.3 rejections often show only
+  // on the first read).
+  boost::system::error_code Connect(uint16_t port) {
+    boost::system::error_code ec;
+    stream_->lowest_layer().connect(tcp::endpoint(asio::ip::address_v4::loopback(), port), ec);
+    if (ec) return ec;
+    SetTimeout(5);
+    stream_->handshake(ssl::stream_base::client, ec);
+    return ec;
+  }
+
+  void SetTimeout(int seconds) {
+    timeval tv{seconds, 0};
+    setsockopt(stream_->lowest_layer().native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
+  }
+
+  boost::system::error_code Write(const Bytes& bytes) {
+    boost::system::error_code ec;
+    asio::write(*stream_, asio::buffer(bytes), ec);
+    return ec;
+  }
+
+  // Reads until the server closes or the read times out; true if the server closed (any
+  // error other than a timeout) without ever sending a hello frame.
+  bool ClosedWithoutHello() {
+    FrameDecoder d;
+    std::array<uint8_t, 4096> buf;
+    for (int i = 0; i < 100; ++i) {
+      boost::system::error_code ec;
+      const size_t n = stream_->read_some(asio::buffer(buf), ec);
+      if (ec) {
+        return ec != asio::error::would_block && ec != asio::error::try_again &&
+               ec != asio::error::timed_out;
+      }
+      if (!d.Feed(buf.data(), n).ok()) return false;
+      if (auto f = d.Next(); f && f->type == LinkFrameType::kHello) return false;
+    }
+    return false;
+  }
+
+  // Reads frames until a hello arrives (true) or the link fails.
+  bool ReadHello() {
+    FrameDecoder d;
+    std::array<uint8_t, 4096> buf;
+    for (int i = 0; i < 100; ++i) {
+      boost::system::error_code ec;
+      const size_t n = stream_->read_some(asio::buffer(buf), ec);
+      if (ec || !d.Feed(buf.data(), n).ok()) return false;
+      while (auto f = d.Next()) {
+        if (f->type == LinkFrameType::kHello) return true;
+      }
+    }
+    return false;
+  }
+
+ private:
+  asio::io_context io_;
+  ssl::context ctx_;
+  std::unique_ptr<ssl::stream<tcp::socket>> stream_;
+};
+
+// Party 1 of a two-party fleet is dialed by party 0; outsiders knock on party 1's port.
+class OutsidePeerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    fleet_ = StartFleet(2, &log_);
+    ASSERT_NE(fleet_, nullptr);
+  }
+  void ExpectRefused(const OutsidePeer::Options& o, const std::string& log_needle) {
+    OutsidePeer peer(o);
+    (void)peer.Connect(fleet_->mesh(1).listen_port());
+    EXPECT_TRUE(peer.ClosedWithoutHello());
+    EXPECT_TRUE(log_.WaitFor({"connection from 127.0.0.1", "refused", log_needle}))
+        << "no refusal logged containing: " << log_needle;
+    // The fleet's own link is untouched.
+    EXPECT_TRUE(fleet_->mesh(0).IsUp(1));
+    EXPECT_TRUE(fleet_->mesh(1).IsUp(0));
+  }
+  CapturedLog log_;
+  std::unique_ptr<LoopbackFleet> fleet_;
+};
+
+TEST_F(OutsidePeerTest, CertificateFromAnotherCaIsRefused) {
+  auto other = TestPki::Create("another fleet");
+  ASSERT_TRUE(other.ok());
+  auto cred = other->Issue("p00");  // even with a fleet member's name
+  ASSERT_TRUE(cred.ok());
+  ExpectRefused({TlsCredentials{other->ca_cert_pem(), cred->cert_pem, cred->key_pem}, false},
+                "certificate verify failed");
+}
+
+TEST_F(OutsidePeerTest, NoCertificateIsRefused) {
+  ExpectRefused({std::nullopt, false}, "TLS handshake failed");
+}
+
+TEST_F(OutsidePeerTest, NameOutsideTheFleetIsRefused) {
+  auto cred = fleet_->pki().Issue("p07");
+  ASSERT_TRUE(cred.ok());
+  ExpectRefused({TlsCredentials{"", cred->cert_pem, cred->key_pem}, false},
+                "certificate names no peer of this fleet (its DNS names: p07)");
+}
+
+TEST_F(OutsidePeerTest, CommonNameWithoutSanIsRefused) {
+  IssueOptions io;
+  io.dns_san = false;
+  io.common_name = "p00";
+  auto cred = fleet_->pki().Issue("p00", io);
+  ASSERT_TRUE(cred.ok());
+  ExpectRefused({TlsCredentials{"", cred->cert_pem, cred->key_pem}, false},
+                "its DNS names: none");
+}
+
+TEST_F(OutsidePeerTest, PeerOwnNameIsRefused) {
+  // Party 1's own certificate presented back to it.
+  ExpectRefused({fleet_->credentials(1), false}, "certificate names no peer of this fleet");
+}
+
+TEST_F(OutsidePeerTest, ExpiredCertificateIsRefused) {
+  IssueOptions io;
+  io.expired = true;
+  auto cred = fleet_->pki().Issue("p00", io);
+  ASSERT_TRUE(cred.ok());
+  ExpectRefused({TlsCredentials{"", cred->cert_pem, cred->key_pem}, false}, "expired");
+}
+
+TEST_F(OutsidePeerTest, Tls12IsRefused) {
+  OutsidePeer peer({fleet_->credentials(0), true});
+  const auto ec = peer.Connect(fleet_->mesh(1).listen_port());
+  EXPECT_TRUE(ec) << "a TLS 1.2 handshake must fail";
+  EXPECT_TRUE(log_.WaitFor({"refused", "TLS handshake failed", "unsupported protocol"}));
+  EXPECT_TRUE(fleet_->mesh(0).IsUp(1));
+}
+
+TEST(DialingRule, PeerThatShouldBeDialedIsRefusedWhenItDials) {
+  CapturedLog log;
+  auto fleet = StartFleet(3, &log);
+  ASSERT_NE(fleet, nullptr);
+  // p02 must be dialed by p01; connecting to p01 with p02's certificate breaks the rule.
+  OutsidePeer peer({fleet->credentials(2), false});
+  (void)peer.Connect(fleet->mesh(1).listen_port());
+  EXPECT_TRUE(peer.ClosedWithoutHello());
+  EXPECT_TRUE(log.WaitFor({"refused", "by the dialing rule this peer ('p01') dials it"}));
+}
+
+TEST(DialingRule, DialedImpostorIsRefused) {
+  // p00 expects p01 at an address where another fleet member (p02's certificate) answers.
+  CapturedLog log;
+  auto fleet = StartFleet(3, &log);
+  ASSERT_NE(fleet, nullptr);
+  IoThread io;
+  MeshOptions mo;
+  mo.self_id = "p00";
+  mo.peers = {{"p01", "127.0.0.1", fleet->mesh(2).listen_port()}};  // p02 listens there
+  mo.backoff_initial = std::chrono::milliseconds(50);
+  auto tls = MakeMeshTlsContext(fleet->credentials(0));
+  ASSERT_TRUE(tls.ok());
+  auto mesh = PeerMesh::Create(io.io(), mo, *tls, log.logger);
+  ASSERT_TRUE(mesh.ok());
+  (*mesh)->StartDialing();
+  EXPECT_TRUE(log.WaitFor({"peer p01: link to 127.0.0.1", "certificate does not name the expected "
+                           "peer 'p01' (its DNS names: p02)"}));
+  EXPECT_FALSE((*mesh)->IsUp(1));
+  (*mesh)->Stop();
+}
+
+// ---------------------------------------------------------------- malformed frames
+
+class MalformedFrameTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    fleet_ = StartFleet(2, &log_);
+    ASSERT_NE(fleet_, nullptr);
+  }
+  // The real p00 is gone; the test connects with its genuine certificate, exchanges hellos,
+  // then sends `bytes`, and expects party 1 to close that link with a log line containing
+  // `needle` and to go on serving (a fresh connection is accepted).
+  void ExpectClosed(const Bytes& bytes, const std::string& needle) {
+    fleet_->Kill(0);
+    {
+      OutsidePeer peer({fleet_->credentials(0), false});
+      ASSERT_FALSE(peer.Connect(fleet_->mesh(1).listen_port()));
+      Bytes hello = EncodeLinkFrame(LinkFrameType::kHello, 0, 0, 0,
+                                    reinterpret_cast<const uint8_t*>("p00"), 3);
+      ASSERT_FALSE(peer.Write(hello));
+      ASSERT_TRUE(peer.ReadHello());
+      (void)peer.Write(bytes);
+      EXPECT_TRUE(log_.WaitFor({"peer p00: link down", needle})) << needle << "\n" << log_.Dump();
+      EXPECT_TRUE(peer.ClosedWithoutHello());
+    }
+    OutsidePeer again({fleet_->credentials(0), false});
+    ASSERT_FALSE(again.Connect(fleet_->mesh(1).listen_port()));
+    EXPECT_TRUE(again.ReadHello());
+  }
+  CapturedLog log_;
+  std::unique_ptr<LoopbackFleet> fleet_;
+};
+
+TEST_F(MalformedFrameTest, UnknownTypeClosesTheLink) {
+  Bytes f = EncodeLinkFrame(LinkFrameType::kData, 1, 0, 0, nullptr, 0);
+  f[5] = 9;
+  ExpectClosed(f, "malformed frame: link frame: unknown type 9");
+}
+
+TEST_F(MalformedFrameTest, OversizedFrameClosesTheLink) {
+  Bytes f = EncodeLinkFrame(LinkFrameType::kData, 1, 0, 0, nullptr, 0);
+  privauction::Bytes len;
+  privauction::PutU32(len, 0x7fffffff);
+  std::copy(len.begin(), len.end(), f.begin());
+  ExpectClosed(f, "exceeds the maximum frame size");
+}
+
+TEST_F(MalformedFrameTest, WrongSenderClosesTheLink) {
+  ExpectClosed(EncodeLinkFrame(LinkFrameType::kData, 1, 0, 1, nullptr, 0),
+               "out of protocol: data frame claims sender 1");
+}
+
+TEST_F(MalformedFrameTest, SecondHelloClosesTheLink) {
+  ExpectClosed(EncodeLinkFrame(LinkFrameType::kHello, 0, 0, 0,
+                               reinterpret_cast<const uint8_t*>("p00"), 3),
+               "out of protocol: second hello");
+}
+
+TEST_F(MalformedFrameTest, BadHeartbeatClosesTheLink) {
+  const uint8_t junk[] = {1, 2, 3};
+  ExpectClosed(EncodeLinkFrame(LinkFrameType::kHeartbeat, 0, 0, 0, junk, 3),
+               "out of protocol: heartbeat");
+}
+
+TEST_F(MalformedFrameTest, DataBeforeHelloIsRefused) {
+  fleet_->Kill(0);
+  OutsidePeer peer({fleet_->credentials(0), false});
+  ASSERT_FALSE(peer.Connect(fleet_->mesh(1).listen_port()));
+  (void)peer.Write(EncodeLinkFrame(LinkFrameType::kData, 1, 0, 0, nullptr, 0));
+  EXPECT_TRUE(log_.WaitFor({"connection from 127.0.0.1", "refused",
+                            "out of protocol: data frame before hello"}))
+      << log_.Dump();
+}
+
+TEST_F(MalformedFrameTest, SilentConnectionIsClosedAtTheHandshakeDeadline) {
+  LoopbackFleetOptions o;
+  o.parties = 2;
+  o.log = log_.logger;
+  o.timing.handshake_timeout = std::chrono::milliseconds(300);
+  auto fleet = LoopbackFleet::Start(o);
+  ASSERT_TRUE(fleet.ok());
+  asio::io_context io;
+  tcp::socket s(io);
+  s.connect(tcp::endpoint(asio::ip::address_v4::loopback(), (*fleet)->mesh(1).listen_port()));
+  EXPECT_TRUE(log_.WaitFor({"refused", "TLS handshake and hello not finished within 300 ms"}))
+      << log_.Dump();
+}
+
+// ---------------------------------------------------------------- a party lost mid-auction
+
+struct LossRun {
+  std::vector<privauction::PartyOutcome> outcomes;
+  std::vector<double> end_ms_after_fault;  // per party
+};
+
+// Runs a long fixed-iteration auction on `fleet` and applies `fault` to party `victim` once
+// the auction is under way.
+LossRun RunWithFault(LoopbackFleet& fleet, int robots, int victim,
+                     const std::function<void()>& fault) {
+  const int parties = fleet.parties();
+  privauction::ClusterOptions copts;
+  copts.parties = parties;
+  copts.engine.receive_timeout = std::chrono::milliseconds(3000);
+  copts.engine.session = 77;
+  privauction::AuctionParams params;
+  params.ell = 11;
+  params.fixed_iterations = 400;  // long enough to be cut, whatever the machine's speed
+  const auto values = RandomValues(robots, robots, 5);
+  std::atomic<bool> faulted{false};
+  std::chrono::steady_clock::time_point fault_time;
+  std::vector<std::chrono::steady_clock::time_point> end(parties);
+  auto body = [&](privauction::PartyContext& ctx) -> Status {
+    auto& e = ctx.engine();
+    const auto row = e.self() < robots ? values[e.self()] : std::vector<int64_t>{};
+    Status s = privauction::RunAuction(e, privauction::AuctionShape{robots, robots}, params, row)
+                   .status();
+    end[e.self()] = std::chrono::steady_clock::now();
+    return s;
+  };
+  std::thread killer([&] {
+    // Wait until party 0 is well into the auction (bounded).
+    for (int i = 0; i < 200 && !faulted; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      uint64_t sent = 0;
+      for (const auto& l : fleet.mesh(0).Links()) sent += l.bytes_sent;
+      if (sent > 400'000 || i == 199) {
+        fault_time = std::chrono::steady_clock::now();
+        fault();
+        faulted = true;
+      }
+    }
+  });
+  auto outs = privauction::RunParties(privauction::Field::Mersenne127(), copts,
+                                      fleet.transports(), body);
+  killer.join();
+  EXPECT_TRUE(outs.ok());
+  LossRun run;
+  run.outcomes = std::move(outs).value();
+  for (int i = 0; i < parties; ++i) {
+    run.end_ms_after_fault.push_back(
+        std::chrono::duration<double, std::milli>(end[i] - fault_time).count());
+  }
+  (void)victim;
+  return run;
+}
+
+void ExpectSameAbortWithinDeadline(const LossRun& run, int victim, double deadline_ms) {
+  std::optional<privauction::AbortInfo> agreed;
+  for (size_t i = 0; i < run.outcomes.size(); ++i) {
+    if (static_cast<int>(i) == victim) continue;
+    const Status& s = run.outcomes[i].status;
+    ASSERT_EQ(s.code(), StatusCode::kAborted) << "party " << i << ": " << s.ToString();
+    ASSERT_TRUE(s.abort_info().has_value());
+    if (!agreed) agreed = *s.abort_info();
+    EXPECT_EQ(*s.abort_info(), *agreed) << "party " << i << " reports another abort";
+    EXPECT_LT(run.end_ms_after_fault[i], deadline_ms) << "party " << i;
+  }
+  ASSERT_TRUE(agreed.has_value());
+  EXPECT_EQ(agreed->culprit, victim);
+}
+
+TEST(PartyLoss, KilledPartyEndsTheAuctionEverywhereWithOneAbort) {
+  auto fleet = StartFleet(5);
+  ASSERT_NE(fleet, nullptr);
+  const int victim = 2;
+  LossRun run = RunWithFault(*fleet, 3, victim, [&] { fleet->Kill(victim); });
+  // Receive timeout 3 s + abort grace; a closed TCP link is noticed at once.
+  ExpectSameAbortWithinDeadline(run, victim, 3000 + 1000);
+}
+
+TEST(PartyLoss, SilentPartyIsDetectedByTheDeadline) {
+  // Party 2 stays connected but stops answering: every byte to and from it is held back.
+  RelayOptions relay;
+  auto fleet = StartFleet(4, nullptr, relay);
+  ASSERT_NE(fleet, nullptr);
+  const int victim = 2;
+  LossRun run = RunWithFault(*fleet, 3, victim, [&] {
+    RelayOptions stall;
+    stall.one_way_delay = std::chrono::hours(1);
+    for (int j = 0; j < fleet->parties(); ++j) {
+      if (j != victim) fleet->relay(j, victim)->SetOptions(stall);
+    }
+  });
+  // Dead-link deadline 1.5 s or receive timeout 3 s, plus the abort grace.
+  ExpectSameAbortWithinDeadline(run, victim, 3000 + 1000);
+}
+
+}  // namespace
+}  // namespace privauctiond
