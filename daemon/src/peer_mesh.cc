@@ -200,6 +200,8 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
             self->log_->warn("connection from {} refused: {} handshakes already pending",
                              remote.address().to_string(), self->pending_.size());
           } else {
+            error_code ignored;
+            s.set_option(tcp::no_delay(true), ignored);
             auto link = std::make_shared<PeerLink>(std::move(s), *self->tls_,
                                                    PeerLink::Role::kAcceptor, self->self_index_,
                                                    self->fleet_[self->self_index_], -1,
