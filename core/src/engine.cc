@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <map>
+#include <thread>
 #include <tuple>
 
 #include "privauction/wire.h"
@@ -48,15 +49,31 @@ Status Engine::Fail(const Status& local, int culprit) {
     mine.culprit = culprit;
     mine.cause = local.code();
   }
-  // Every aborting party announces its view, so that peers' collection can end early.
+  // Every aborting party announces its view, and announces again whenever it learns of an
+  // earlier abort, so that the least one floods to every party even when the link between two
+  // parties is the thing that failed. A party that has heard from every peer stops collecting
+  // at once; one that has not (some link is down) collects until the grace period ends.
   transport_.SendAbort(options_.session, EncodeAbort(mine));
-  AbortInfo agreed = mine;
+  AbortInfo agreed = mine, announced = mine;
   const auto until = Clock::now() + options_.abort_grace;
-  for (const auto& [sender, payload] : transport_.CollectAborts(options_.session, until)) {
-    Result<AbortInfo> other = DecodeAbort(payload, options_.session);
-    AbortInfo o = other.ok() ? *other
-                             : AbortInfo{options_.session, step_, sender, StatusCode::kDataLoss};
-    if (AbortBefore(o, agreed)) agreed = o;
+  while (true) {
+    std::vector<bool> heard(parties(), false);
+    heard[self()] = true;
+    for (const auto& [sender, payload] : transport_.CollectAborts(options_.session, until)) {
+      Result<AbortInfo> other = DecodeAbort(payload, options_.session);
+      AbortInfo o = other.ok() ? *other
+                               : AbortInfo{options_.session, step_, sender, StatusCode::kDataLoss};
+      if (AbortBefore(o, agreed)) agreed = o;
+      if (sender >= 0 && sender < parties()) heard[sender] = true;
+    }
+    if (AbortBefore(agreed, announced)) {
+      transport_.SendAbort(options_.session, EncodeAbort(agreed));
+      announced = agreed;
+    }
+    const bool everyone = std::all_of(heard.begin(), heard.end(), [](bool h) { return h; });
+    if (everyone || Clock::now() >= until) break;
+    std::this_thread::sleep_for(std::min<Clock::duration>(std::chrono::milliseconds(5),
+                                                          until - Clock::now()));
   }
   transport_.EndSession(options_.session);
   aborted_ = Status::Aborted(agreed);

@@ -5,6 +5,7 @@
 #include <openssl/evp.h>
 
 #include "privauctiond/frame_codec.h"
+#include "privauctiond/tls_identity.h"
 
 namespace privauctiond {
 
@@ -23,7 +24,7 @@ std::vector<std::pair<std::string, std::string>> Fields(const SessionProposal& p
   std::vector<std::pair<std::string, std::string>> out;
   out.emplace_back("session", std::to_string(p.session_id));
   std::string parties;
-  for (const auto& id : p.parties) parties += (parties.empty() ? "" : ",") + id;
+  for (size_t i = 0; i < p.parties.size(); ++i) parties += (i == 0 ? "" : ",") + p.parties[i];
   out.emplace_back("parties", parties);
   for (const auto& kv : p.params) out.emplace_back("param." + kv.first, kv.second);
   out.emplace_back("tasks", p.task_hash);
@@ -72,8 +73,13 @@ Result<SessionProposal> DecodeProposal(const Bytes& bytes) {
           value.find_first_not_of("0123456789") != std::string::npos) {
         return Status::DataLoss("set-up proposal: bad session id");
       }
-      p.session_id = std::stoull(value);  // <= 20 digits checked; overflow caught below
-      if (std::to_string(p.session_id) != value) {
+      // At most 20 digits, and not above 2^64 - 1 (compared as text: no conversion can throw).
+      if (value.size() == 20 && value > "18446744073709551615") {
+        return Status::DataLoss("set-up proposal: bad session id");
+      }
+      p.session_id = 0;
+      for (const char c : value) p.session_id = p.session_id * 10 + static_cast<uint64_t>(c - '0');
+      if (std::to_string(p.session_id) != value) {  // leading zeros
         return Status::DataLoss("set-up proposal: bad session id");
       }
       have_session = true;
@@ -84,6 +90,9 @@ Result<SessionProposal> DecodeProposal(const Bytes& bytes) {
         const size_t c = value.find(',', s);
         const size_t e = c == std::string::npos ? value.size() : c;
         p.parties.push_back(value.substr(s, e - s));
+        if (!ValidatePeerId(p.parties.back()).ok()) {
+          return Status::DataLoss("set-up proposal: bad party id");
+        }
         if (c == std::string::npos) break;
         s = c + 1;
       }

@@ -20,9 +20,10 @@ Status ValidatePeerId(const std::string& id) {
   for (size_t i = 0; i < id.size(); ++i) {
     const char c = id[i];
     const bool alnum = (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9');
-    if (!alnum && !(c == '-' && i > 0)) {
-      return Status::InvalidArgument("peer id '" + id +
-                                     "' may contain only a-z, 0-9 and '-' (not first)");
+    const bool inner = i > 0 && i + 1 < id.size();
+    if (!alnum && !((c == '-' || c == '.') && inner && id[i - 1] != '.')) {
+      return Status::InvalidArgument(
+          "peer id '" + id + "' may contain only a-z, 0-9, and '-' or '.' inside (no '..')");
     }
   }
   return Status::Ok();

@@ -494,9 +494,11 @@ struct LossRun {
 // Runs a long fixed-iteration auction on `fleet` and applies `fault` to party `victim` once
 // the auction is under way.
 LossRun RunWithFault(LoopbackFleet& fleet, int robots, int victim,
-                     const std::function<void()>& fault) {
+                     const std::function<void()>& fault,
+                     std::vector<privauction::FaultPlan> plans = {}) {
   const int parties = fleet.parties();
   privauction::ClusterOptions copts;
+  copts.faults = std::move(plans);
   copts.parties = parties;
   copts.engine.receive_timeout = std::chrono::milliseconds(3000);
   copts.engine.session = 77;
@@ -581,6 +583,49 @@ TEST(PartyLoss, SilentPartyIsDetectedByTheDeadline) {
   });
   // Dead-link deadline 1.5 s or receive timeout 3 s, plus the abort grace.
   ExpectSameAbortWithinDeadline(run, victim, 3000 + 1000);
+}
+
+TEST(PartyLoss, CorruptedTlsRecordsEndTheAuctionWithOneAbort) {
+  // Bit flips on the wire between parties 0 and 1: TLS rejects the record, the link closes, and
+  // the auction ends with one abort (blaming one of the two ends) instead of a wrong result.
+  RelayOptions relay;
+  auto fleet = StartFleet(4, nullptr, relay);
+  ASSERT_NE(fleet, nullptr);
+  LossRun run = RunWithFault(*fleet, 3, -1, [&] {
+    RelayOptions corrupt;
+    corrupt.corrupt_probability = 1;
+    fleet->relay(0, 1)->SetOptions(corrupt);
+  });
+  std::optional<privauction::AbortInfo> agreed;
+  for (const auto& out : run.outcomes) {
+    ASSERT_EQ(out.status.code(), StatusCode::kAborted) << out.status.ToString();
+    if (!agreed) agreed = *out.status.abort_info();
+    EXPECT_EQ(*out.status.abort_info(), *agreed);
+  }
+  EXPECT_TRUE(agreed->culprit == 0 || agreed->culprit == 1) << agreed->culprit;
+  for (double ms : run.end_ms_after_fault) EXPECT_LT(ms, 4000);
+}
+
+TEST(PartyLoss, FramesDroppedAboveTlsEndWithOneAbort) {
+  // FaultyTransport wraps TlsTransport: party 1 stops sending data frames at step 40 (and
+  // stays silent), as a process that hangs would.
+  auto fleet = StartFleet(5);
+  ASSERT_NE(fleet, nullptr);
+  std::vector<privauction::FaultPlan> plans(5);
+  plans[1].drop_from_step = 40;
+  plans[1].silent = true;
+  LossRun run = RunWithFault(*fleet, 3, 1, [] {}, plans);
+  std::optional<privauction::AbortInfo> agreed;
+  for (int i = 0; i < 5; ++i) {
+    if (i == 1) continue;
+    const Status& s = run.outcomes[i].status;
+    ASSERT_EQ(s.code(), StatusCode::kAborted) << s.ToString();
+    if (!agreed) agreed = *s.abort_info();
+    EXPECT_EQ(*s.abort_info(), *agreed);
+  }
+  EXPECT_EQ(agreed->culprit, 1);
+  EXPECT_EQ(agreed->step, 40u);
+  EXPECT_EQ(agreed->cause, StatusCode::kDeadlineExceeded);
 }
 
 }  // namespace

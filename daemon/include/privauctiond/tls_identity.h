@@ -4,7 +4,8 @@
 // Identity rule: a peer's id is a subjectAltName dNSName entry of its certificate, compared
 // exactly (ASCII case-insensitive, no wildcards). The subject CN is never consulted, so a
 // certificate without a matching DNS SAN is refused even if its CN is right. Peer ids are
-// therefore DNS-label-like: 1..63 characters of [a-z0-9-], starting with a letter or digit.
+// therefore DNS-name-like: 1..63 characters of [a-z0-9.-], starting and ending with a letter or
+// digit, no "..".
 //
 // Threat model: the fleet CA is trusted to issue one certificate per robot with its id; anyone
 // without such a certificate (or with another fleet's) cannot join or impersonate a peer.
