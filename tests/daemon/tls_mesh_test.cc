@@ -397,6 +397,88 @@ TEST(DialingRule, DialedImpostorIsRefused) {
   (*mesh)->Stop();
 }
 
+// ---------------------------------------------------------------- reconnects and queues
+
+uint16_t FreePort() {
+  asio::io_context io;
+  tcp::acceptor a(io, tcp::endpoint(asio::ip::address_v4::loopback(), 0));
+  return a.local_endpoint().port();
+}
+
+struct StandaloneMesh {
+  std::unique_ptr<IoThread> io = std::make_unique<IoThread>();
+  std::unique_ptr<PeerMesh> mesh;
+};
+
+StandaloneMesh MakeMesh(const LoopbackFleet& fleet, int who, uint16_t listen_port,
+                        uint16_t peer_port, CapturedLog& log) {
+  StandaloneMesh m;
+  MeshOptions mo;
+  mo.self_id = fleet.id(who);
+  mo.listen_port = listen_port;
+  mo.backoff_initial = std::chrono::milliseconds(20);
+  mo.backoff_max = std::chrono::milliseconds(400);
+  mo.peers = {{fleet.id(1 - who), "127.0.0.1", peer_port}};
+  auto tls = MakeMeshTlsContext(fleet.credentials(who));
+  EXPECT_TRUE(tls.ok());
+  auto mesh = PeerMesh::Create(m.io->io(), mo, *tls, log.logger);
+  EXPECT_TRUE(mesh.ok()) << mesh.status().ToString();
+  m.mesh = std::move(mesh).value();
+  return m;
+}
+
+TEST(Reconnect, DialerRetriesUntilThePeerIsUpAndAfterItRestarts) {
+  // Credentials from a (stopped) loopback fleet; two standalone meshes on fixed ports.
+  auto fleet = StartFleet(2);
+  ASSERT_NE(fleet, nullptr);
+  CapturedLog log;
+  const uint16_t port0 = FreePort(), port1 = FreePort();
+  StandaloneMesh a = MakeMesh(*fleet, 0, port0, port1, log);
+  ASSERT_TRUE(a.mesh->Listen().ok());
+  a.mesh->StartDialing();  // p01 is not there yet: connection refused, retried with backoff
+  EXPECT_TRUE(log.WaitFor({"peer p01: connect to 127.0.0.1:" + std::to_string(port1),
+                           "failed"}));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  for (int round = 0; round < 2; ++round) {
+    StandaloneMesh b = MakeMesh(*fleet, 1, port1, port0, log);
+    ASSERT_TRUE(b.mesh->Listen().ok()) << "round " << round;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    EXPECT_TRUE(a.mesh->WaitAllUp(until)) << "round " << round;
+    EXPECT_TRUE(b.mesh->WaitAllUp(until)) << "round " << round;
+    b.mesh->Stop();  // p01 goes away; the next round starts a new p01 on the same port
+    b.io->Stop();
+    const auto down = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (a.mesh->IsUp(1) && std::chrono::steady_clock::now() < down) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    EXPECT_FALSE(a.mesh->IsUp(1));
+  }
+  EXPECT_GE(a.mesh->Links()[1].links_established, 2u);
+  a.mesh->Stop();
+}
+
+TEST(SendQueue, IsBoundedAndAFullQueueIsUnavailable) {
+  LoopbackFleetOptions o;
+  o.parties = 2;
+  o.relay = RelayOptions{};
+  o.timing.max_queue_bytes = 1 << 20;
+  auto fleet = LoopbackFleet::Start(o);
+  ASSERT_TRUE(fleet.ok());
+  RelayOptions stall;
+  stall.one_way_delay = std::chrono::hours(1);
+  (*fleet)->relay(0, 1)->SetOptions(stall);
+  // Socket buffers and the relay's 8 MiB take some; then the 1 MiB queue fills (bounded loop).
+  Status s;
+  int sent = 0;
+  for (; sent < 4000 && s.ok(); ++sent) {
+    s = (*fleet)->transport(0).Send(1, 5, static_cast<uint64_t>(sent), Bytes(16 * 1024, 0));
+    if (sent % 64 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_EQ(s.code(), StatusCode::kUnavailable) << "sent " << sent << " frames of 16 KiB";
+  EXPECT_NE(s.message().find("send queue is full"), std::string::npos) << s.message();
+  EXPECT_TRUE((*fleet)->mesh(0).IsUp(1));  // a full queue is not a dead link (yet)
+}
+
 // ---------------------------------------------------------------- malformed frames
 
 class MalformedFrameTest : public ::testing::Test {
