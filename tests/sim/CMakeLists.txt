@@ -59,6 +59,22 @@ add_test(NAME sim.013_auction_fixed_iterations
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
                  ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas
                  --fixed-iterations 12)
+# The same contract over real TLS on loopback, plain and through delaying relays, with the link
+# figures of the "tls" object.
+add_test(NAME sim.014_auction_over_tls
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas --transport tls)
+add_test(NAME sim.015_auction_over_tls_with_delay
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/two_robots.json paper --helpers 1
+                 --transport tls --delay-ms 1)
+add_test(NAME sim.016_tls_link_figures
+         COMMAND ${CHECK} "d['transport'] == 'tls'" "d['tls']['links'] == 3"
+                 "d['tls']['handshake_ms']['max'] > 0" "d['tls']['one_way_delay_ms'] == 2"
+                 "d['tls']['link_bytes_per_party'] >= d['bytes_per_party']"
+                 "d['reference_match']"
+                 -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json
+                 --transport tls --delay-ms 2 --json)
 # Two robots and no helper (t = 0), a ragged matrix, no tasks, not JSON, values outside --ell,
 # an unknown algorithm, a missing file.
 foreach(bad
@@ -68,7 +84,12 @@ foreach(bad
     "auction --input @IN@/not_json.txt --json"
     "auction --input @IN@/three_robots.json --ell 4 --json"
     "auction --input @IN@/three_robots.json --algorithm greedy --json"
-    "auction --input /nonexistent.json --json")
+    "auction --input /nonexistent.json --json"
+    "auction --input @IN@/three_robots.json --transport carrier-pigeon --json"
+    "auction --input @IN@/three_robots.json --delay-ms 5 --json"
+    "auction --input @IN@/three_robots.json --transport tls --delay-ms -1 --json"
+    "auction --input @IN@/three_robots.json --transport tls --delay-ms lots --json"
+    "auction --input @IN@/two_robots.json --transport tls --json")
   string(MAKE_C_IDENTIFIER "${bad}" name)
   string(REPLACE "@IN@" "${CMAKE_CURRENT_SOURCE_DIR}/inputs" bad "${bad}")
   separate_arguments(args UNIX_COMMAND "${bad}")

@@ -18,8 +18,12 @@ def main():
         print(f"exit code {proc.returncode}: {proc.stderr.strip()}")
         return 1
     d = json.loads(proc.stdout)
-    required = ["op", "parties", "threshold", "count", "rounds", "messages_per_party",
-                "bytes_per_party", "wall_ms", "mismatches"]
+    if args and args[0] == "auction":
+        required = ["assignment", "iterations", "rounds", "messages_per_party",
+                    "bytes_per_party", "wall_ms", "revealed"]
+    else:
+        required = ["op", "parties", "threshold", "count", "rounds", "messages_per_party",
+                    "bytes_per_party", "wall_ms", "mismatches"]
     missing = [k for k in required if k not in d]
     if missing:
         print(f"missing fields: {missing}")
