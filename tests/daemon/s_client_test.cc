@@ -36,7 +36,7 @@ class SClientTest : public ::testing::Test {
     fleet_ = std::move(fleet).value();
     // The outside client plays p00 (and impostors); the real p00 is gone.
     fleet_->Kill(0);
-    ASSERT_TRUE(fleet_->pki().WriteFleet(dir_ + "/fleet", {"p00", "p07"}).ok());
+    ASSERT_TRUE(fleet_->pki().WriteFleet(dir_ + "/fleet", {"p00", "p01", "p07"}).ok());
     auto other = TestPki::Create("another fleet");
     ASSERT_TRUE(other.ok());
     ASSERT_TRUE(other->WriteFleet(dir_ + "/other", {"p00"}).ok());
@@ -120,6 +120,13 @@ TEST_F(SClientTest, OtherCaIsRefused) {
 TEST_F(SClientTest, NameOutsideTheFleetIsRefused) {
   SClient("-tls1_3 -cert " + dir_ + "/fleet/p07.pem -key " + dir_ + "/fleet/p07.key");
   EXPECT_TRUE(Logged({"refused", "certificate names no peer of this fleet (its DNS names: p07)"}))
+      << Log();
+}
+
+TEST_F(SClientTest, TheListenersOwnNameIsRefused) {
+  // Another peer's name: p01's own certificate presented back to p01.
+  SClient("-tls1_3 -cert " + dir_ + "/fleet/p01.pem -key " + dir_ + "/fleet/p01.key");
+  EXPECT_TRUE(Logged({"refused", "certificate names no peer of this fleet (its DNS names: p01)"}))
       << Log();
 }
 
