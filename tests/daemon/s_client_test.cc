@@ -9,8 +9,7 @@
 #include <filesystem>
 #include <thread>
 
-#include <spdlog/sinks/ringbuffer_sink.h>
-
+#include "captured_log.h"
 #include "privauctiond/loopback_fleet.h"
 
 namespace privauctiond {
@@ -26,11 +25,9 @@ class SClientTest : public ::testing::Test {
     char tmpl[] = "/tmp/privauction-sclient-XXXXXX";
     ASSERT_NE(mkdtemp(tmpl), nullptr);
     dir_ = tmpl;
-    logger_ = std::make_shared<spdlog::logger>("s_client", sink_);
-    logger_->set_level(spdlog::level::info);
     LoopbackFleetOptions o;
     o.parties = 2;
-    o.log = logger_;
+    o.log = log_.logger;
     auto fleet = LoopbackFleet::Start(o);
     ASSERT_TRUE(fleet.ok()) << fleet.status().ToString();
     fleet_ = std::move(fleet).value();
@@ -63,27 +60,12 @@ class SClientTest : public ::testing::Test {
   }
 
   bool Logged(const std::vector<std::string>& needles, int ms = 5000) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
-    while (std::chrono::steady_clock::now() < until) {
-      for (const auto& line : sink_->last_formatted()) {
-        bool all = true;
-        for (const auto& n : needles) all = all && line.find(n) != std::string::npos;
-        if (all) return true;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    return false;
+    return log_.WaitFor(needles, ms);
   }
-  std::string Log() {
-    std::string s;
-    for (const auto& l : sink_->last_formatted()) s += l;
-    return s;
-  }
+  std::string Log() { return log_.Dump(); }
 
   std::string dir_;
-  std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> sink_ =
-      std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(1024);
-  std::shared_ptr<spdlog::logger> logger_;
+  CapturedLog log_;
   std::unique_ptr<LoopbackFleet> fleet_;
 };
 

@@ -12,8 +12,8 @@
 #include <boost/asio/read.hpp>
 #include <boost/asio/write.hpp>
 #include <openssl/ssl.h>
-#include <spdlog/sinks/ringbuffer_sink.h>
 
+#include "captured_log.h"
 #include "privauction/auction.h"
 #include "privauction/local_cluster.h"
 #include "privauction/wire.h"
@@ -29,41 +29,6 @@ namespace ssl = boost::asio::ssl;
 using asio::ip::tcp;
 using privauction::Status;
 using privauction::StatusCode;
-
-// A log that the tests can read back.
-struct CapturedLog {
-  std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> sink =
-      std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(4096);
-  std::shared_ptr<spdlog::logger> logger = [this] {
-    auto l = std::make_shared<spdlog::logger>("test", sink);
-    l->set_level(spdlog::level::debug);
-    return l;
-  }();
-  bool Contains(const std::string& needle) const {
-    for (const auto& line : sink->last_formatted()) {
-      if (line.find(needle) != std::string::npos) return true;
-    }
-    return false;
-  }
-  std::string Dump() const {
-    std::string out;
-    for (const auto& line : sink->last_formatted()) out += line;
-    return out;
-  }
-  // Waits (bounded) for a line containing every needle.
-  bool WaitFor(const std::vector<std::string>& needles, int ms = 5000) const {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
-    while (std::chrono::steady_clock::now() < until) {
-      for (const auto& line : sink->last_formatted()) {
-        bool all = true;
-        for (const auto& n : needles) all = all && line.find(n) != std::string::npos;
-        if (all) return true;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    return false;
-  }
-};
 
 std::unique_ptr<LoopbackFleet> StartFleet(int parties, CapturedLog* log = nullptr,
                                           std::optional<RelayOptions> relay = std::nullopt) {
