@@ -10,10 +10,15 @@ namespace {
 constexpr size_t kEndedSessionsKept = 64;
 }
 
-void Mailbox::Deliver(Frame frame) {
+bool Mailbox::Deliver(Frame frame) {
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (std::find(ended_.begin(), ended_.end(), frame.session) != ended_.end()) return;
+    if (std::find(ended_.begin(), ended_.end(), frame.session) != ended_.end()) return true;
+    const uint64_t size = frame.payload.size();
+    const bool known_sender = frame.from >= 0 && frame.from < parties_;
+    if (known_sender && max_parked_ > 0 && parked_bytes_[frame.from] + size > max_parked_) {
+      return false;
+    }
     if (frame.type == FrameType::kAbort) {
       aborts_[frame.session].emplace_back(frame.from, std::move(frame.payload));
     } else {
@@ -21,11 +26,13 @@ void Mailbox::Deliver(Frame frame) {
           data_.try_emplace(Key{frame.session, frame.step, frame.from}, std::move(frame.payload));
       if (!inserted) {
         ++duplicates_;
-        return;
+        return true;
       }
     }
+    if (known_sender) parked_bytes_[frame.from] += size;
   }
   cv_.notify_all();
+  return true;
 }
 
 void Mailbox::SetLinkLost(int peer, bool lost) {
@@ -58,6 +65,7 @@ Result<Bytes> Mailbox::Take(int from, uint64_t session, uint64_t step,
     if (it != data_.end()) {
       Bytes out = std::move(it->second);
       data_.erase(it);
+      if (from >= 0 && from < parties_) parked_bytes_[from] -= out.size();
       return out;
     }
     if (from >= 0 && from < parties_ && lost_[from]) {
@@ -94,10 +102,18 @@ std::vector<std::pair<int, Bytes>> Mailbox::CollectAborts(uint64_t session, int 
 
 void Mailbox::EndSession(uint64_t session) {
   std::lock_guard<std::mutex> lock(mu_);
-  for (auto it = data_.lower_bound(Key{session, 0, -1}); it != data_.end() && std::get<0>(it->first) == session;) {
+  auto release = [&](int sender, const Bytes& payload) {
+    if (sender >= 0 && sender < parties_) parked_bytes_[sender] -= payload.size();
+  };
+  for (auto it = data_.lower_bound(Key{session, 0, -1});
+       it != data_.end() && std::get<0>(it->first) == session;) {
+    release(std::get<2>(it->first), it->second);
     it = data_.erase(it);
   }
-  aborts_.erase(session);
+  if (auto ab = aborts_.find(session); ab != aborts_.end()) {
+    for (const auto& [sender, payload] : ab->second) release(sender, payload);
+    aborts_.erase(ab);
+  }
   ended_.push_back(session);
   if (ended_.size() > kEndedSessionsKept) ended_.erase(ended_.begin());
 }
@@ -105,6 +121,22 @@ void Mailbox::EndSession(uint64_t session) {
 uint64_t Mailbox::duplicates() const {
   std::lock_guard<std::mutex> lock(mu_);
   return duplicates_;
+}
+
+void Mailbox::DropSender(int sender) {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (auto it = data_.begin(); it != data_.end();) {
+    it = std::get<2>(it->first) == sender ? data_.erase(it) : std::next(it);
+  }
+  for (auto& [session, list] : aborts_) {
+    std::erase_if(list, [&](const auto& entry) { return entry.first == sender; });
+  }
+  if (sender >= 0 && sender < parties_) parked_bytes_[sender] = 0;
+}
+
+uint64_t Mailbox::parked_bytes(int sender) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return sender >= 0 && sender < parties_ ? parked_bytes_[sender] : 0;
 }
 
 size_t Mailbox::parked() const {

@@ -374,6 +374,16 @@ bool PeerMesh::Send(int peer, std::shared_ptr<const Bytes> frame) {
   return link != nullptr && link->TrySend(std::move(frame));
 }
 
+void PeerMesh::Disconnect(int peer, const std::string& reason) {
+  if (peer < 0 || peer >= parties() || peer == self_index_) return;
+  std::shared_ptr<PeerLink> link;
+  {
+    std::lock_guard<std::mutex> lock(impl_->mu_);
+    link = impl_->peers_[peer].link;
+  }
+  if (link) link->Close(reason);
+}
+
 bool PeerMesh::IsUp(int peer) const {
   if (peer < 0 || peer >= parties() || peer == self_index_) return false;
   std::lock_guard<std::mutex> lock(impl_->mu_);

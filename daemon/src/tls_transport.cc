@@ -10,7 +10,8 @@ using privauction::FrameType;
 using privauction::Result;
 using privauction::Status;
 
-TlsTransport::TlsTransport(PeerMesh& mesh) : mesh_(mesh), mailbox_(mesh.parties()) {
+TlsTransport::TlsTransport(PeerMesh& mesh, uint64_t max_parked_bytes_per_peer)
+    : mesh_(mesh), mailbox_(mesh.parties(), max_parked_bytes_per_peer), max_parked_(max_parked_bytes_per_peer) {
   for (int p = 0; p < mesh.parties(); ++p) {
     if (p != mesh.self_index()) mailbox_.SetLinkLost(p, !mesh.IsUp(p));
   }
@@ -71,7 +72,11 @@ void TlsTransport::OnMeshFrame(int peer, LinkFrame frame) {
     default:
       return;  // hello and heartbeat never reach here (the link handles them)
   }
-  mailbox_.Deliver(Frame{type, frame.session, frame.step, peer, std::move(frame.payload)});
+  if (!mailbox_.Deliver(Frame{type, frame.session, frame.step, peer, std::move(frame.payload)})) {
+    mailbox_.DropSender(peer);
+    mesh_.Disconnect(peer, "out of protocol: more than " + std::to_string(max_parked_ >> 20) +
+                               " MiB of frames parked from this peer");
+  }
 }
 
 void TlsTransport::OnLinkState(int peer, bool up) { mailbox_.SetLinkLost(peer, !up); }

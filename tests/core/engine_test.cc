@@ -47,6 +47,27 @@ TEST(Mailbox, AbortFrameWakesAWaitingReceiver) {
   EXPECT_LT(Clock::now() - t0, 2s);
 }
 
+TEST(Mailbox, BoundsWhatOneSenderCanPark) {
+  Mailbox box(3, 100);
+  EXPECT_TRUE(box.Deliver(Frame{FrameType::kData, 1, 0, 1, Bytes(60, 0)}));
+  EXPECT_FALSE(box.Deliver(Frame{FrameType::kData, 1, 1, 1, Bytes(50, 0)}));  // 110 > 100
+  EXPECT_TRUE(box.Deliver(Frame{FrameType::kData, 1, 1, 2, Bytes(50, 0)}));   // another sender
+  EXPECT_EQ(box.parked_bytes(1), 60u);
+  // Taking a frame frees its bytes; ending a session frees the rest.
+  auto r = box.Take(1, 1, 0, Clock::now() + std::chrono::milliseconds(10));
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(box.parked_bytes(1), 0u);
+  EXPECT_TRUE(box.Deliver(Frame{FrameType::kData, 1, 1, 1, Bytes(90, 0)}));
+  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 2, 0, 1, Bytes(10, 0)}));
+  EXPECT_EQ(box.parked_bytes(1), 100u);
+  box.EndSession(1);
+  EXPECT_EQ(box.parked_bytes(1), 10u);
+  EXPECT_EQ(box.parked_bytes(2), 0u);
+  box.DropSender(1);
+  EXPECT_EQ(box.parked_bytes(1), 0u);
+  EXPECT_TRUE(box.CollectAborts(2, 0, Clock::now()).empty());
+}
+
 TEST(Mailbox, EndedSessionDropsLateFrames) {
   Mailbox box(2);
   box.Deliver(Frame{FrameType::kData, 1, 1, 1, Bytes{1}});

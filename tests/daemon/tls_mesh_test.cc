@@ -507,6 +507,21 @@ TEST_F(MalformedFrameTest, BadHeartbeatClosesTheLink) {
                "out of protocol: heartbeat");
 }
 
+TEST_F(MalformedFrameTest, FloodOfParkedFramesClosesTheLink) {
+  // Valid frames for steps party 1 never reaches: past 256 MiB parked, the link is closed.
+  Bytes flood;
+  for (uint64_t step = 0; step < 300; ++step) {
+    Bytes f = EncodeLinkFrame(LinkFrameType::kData, 3, 1000 + step, 0, nullptr, 0);
+    f.resize(f.size() + (1 << 20));
+    privauction::Bytes len;
+    privauction::PutU32(len, static_cast<uint32_t>(24 + (1 << 20)));
+    std::copy(len.begin(), len.end(), f.begin());
+    flood.insert(flood.end(), f.begin(), f.end());
+  }
+  ExpectClosed(flood, "out of protocol: more than 256 MiB of frames parked from this peer");
+  EXPECT_EQ(fleet_->transport(1).mailbox().parked_bytes(0), 0u);  // the flood was dropped
+}
+
 TEST_F(MalformedFrameTest, DataBeforeHelloIsRefused) {
   fleet_->Kill(0);
   OutsidePeer peer({fleet_->credentials(0), false});

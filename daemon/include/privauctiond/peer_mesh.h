@@ -90,6 +90,8 @@ class PeerMesh {
   // Queues an encoded link frame for `peer`; false if its link is down or its queue is full.
   bool Send(int peer, std::shared_ptr<const Bytes> frame);
   bool IsUp(int peer) const;
+  // Closes the current link to `peer` with `reason` (logged); a dialer reconnects later.
+  void Disconnect(int peer, const std::string& reason);
   // Waits until every link is up; false if `deadline` passes first.
   bool WaitAllUp(std::chrono::steady_clock::time_point deadline) const;
   std::vector<LinkInfo> Links() const;  // indexed by party; the self entry is empty

@@ -18,8 +18,14 @@ namespace privauctiond {
 
 class TlsTransport final : public privauction::Transport, public MeshListener {
  public:
+  // What one peer may have parked (frames for steps this party has not reached yet, aborts)
+  // before its link is closed as out of protocol. An honest peer is at most a round or so
+  // ahead, a few MB even at 10 x 10.
+  static constexpr uint64_t kDefaultMaxParkedBytesPerPeer = uint64_t{256} << 20;
+
   // Registers itself as the mesh's listener; call before mesh.Listen().
-  explicit TlsTransport(PeerMesh& mesh);
+  explicit TlsTransport(PeerMesh& mesh,
+                        uint64_t max_parked_bytes_per_peer = kDefaultMaxParkedBytesPerPeer);
 
   int self() const override { return mesh_.self_index(); }
   int parties() const override { return mesh_.parties(); }
@@ -40,6 +46,7 @@ class TlsTransport final : public privauction::Transport, public MeshListener {
  private:
   PeerMesh& mesh_;
   privauction::Mailbox mailbox_;
+  uint64_t max_parked_;
 };
 
 }  // namespace privauctiond
