@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "sim_auction.h"
+#include "sim_party.h"
 #include "sim_ops.h"
 
 namespace {
@@ -39,7 +40,11 @@ const char* kHelp =
     "                           [--sz-entries small|full] [--max-iterations M]\n"
     "                           [--fixed-iterations R] [--seed S] [--ell BITS]\n"
     "                           [--randomness auto|prss|interactive] [--check-reference]\n"
-    "                           [--transport memory|tls] [--delay-ms D] [--jitter-ms J] --json\n";
+    "                           [--transport memory|tls] [--delay-ms D] [--jitter-ms J] --json\n"
+    "       privauction-sim party --fleet-dir DIR --id ID --listen-port P --peers ID=PORT,...\n"
+    "                           [--receive-timeout-ms T] (auction options) --json\n"
+    "             one party of a TLS fleet in this process (for multi-process tests)\n"
+    "       privauction-sim pki --dir DIR --ids ID,...   throwaway fleet certificates\n";
 
 // Thrown only inside argument parsing and caught in main: a one-line usage error.
 struct UsageError {
@@ -149,7 +154,8 @@ int Ops(Args& a) {
   return Report(privauction::sim::RunOps(o), "mismatches");
 }
 
-int Auction(Args& a) {
+// The options `auction` and `party` share; marks them used, checks all options last.
+privauction::sim::AuctionRunOptions ParseAuctionOptions(Args& a) {
   privauction::sim::AuctionRunOptions o;
   a.Require("--input");
   if (!a.Has("--json")) throw UsageError{"--json is required (the only output format)"};
@@ -211,10 +217,74 @@ int Auction(Args& a) {
   }
   a.CheckAllUsed();
   auto values = privauction::sim::ParseAuctionInput(text);
-  if (!values.ok()) return Report(values.status(), nullptr);
+  if (!values.ok()) throw UsageError{values.status().message()};
   o.values = std::move(values).value();
+  return o;
+}
+
+int Auction(Args& a) {
+  const privauction::sim::AuctionRunOptions o = ParseAuctionOptions(a);
   return Report(privauction::sim::RunAuctionSim(o),
                 o.check_reference ? "reference_match" : nullptr);
+}
+
+std::vector<std::string> SplitCommas(const std::string& s) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (start <= s.size()) {
+    const size_t c = s.find(',', start);
+    out.push_back(s.substr(start, c == std::string::npos ? std::string::npos : c - start));
+    if (c == std::string::npos) break;
+    start = c + 1;
+  }
+  return out;
+}
+
+uint16_t ParsePort(const std::string& what, const std::string& v) {
+  const bool digits = !v.empty() && v.size() <= 5 && v.find_first_not_of("0123456789") == std::string::npos;
+  if (!digits || std::stoul(v) < 1 || std::stoul(v) > 65535) {
+    throw UsageError{what + " needs a port 1..65535, got '" + v + "'"};
+  }
+  return static_cast<uint16_t>(std::stoul(v));
+}
+
+int Pki(Args& a) {
+  a.Require("--dir");
+  a.Require("--ids");
+  const std::string dir = a.Str("--dir");
+  const std::vector<std::string> ids = SplitCommas(a.Str("--ids"));
+  a.CheckAllUsed();
+  const Status s = privauction::sim::WriteTestFleet(dir, ids);
+  if (!s.ok()) {
+    std::fprintf(stderr, "privauction-sim: %s\n", s.message().c_str());
+    return 2;
+  }
+  return 0;
+}
+
+int Party(Args& a) {
+  privauction::sim::PartyRunOptions p;
+  a.Require("--fleet-dir");
+  a.Require("--id");
+  a.Require("--listen-port");
+  a.Require("--peers");
+  p.fleet_dir = a.Str("--fleet-dir");
+  p.id = a.Str("--id");
+  p.listen_port = ParsePort("--listen-port", a.Str("--listen-port"));
+  for (const std::string& entry : SplitCommas(a.Str("--peers"))) {
+    const size_t eq = entry.find('=');
+    if (eq == std::string::npos) throw UsageError{"--peers entries are ID=PORT, got '" + entry + "'"};
+    p.peers.push_back({entry.substr(0, eq), "127.0.0.1", ParsePort("--peers", entry.substr(eq + 1))});
+  }
+  p.receive_timeout_ms = static_cast<int>(a.U64("--receive-timeout-ms", 5000, 600000));
+  p.auction = ParseAuctionOptions(a);
+  auto r = privauction::sim::RunParty(p);
+  if (!r.ok()) {
+    std::fprintf(stderr, "privauction-sim: %s\n", r.status().message().c_str());
+    return 2;
+  }
+  std::printf("%s\n", r->dump().c_str());
+  return (*r)["status"] == "ok" ? 0 : 1;
 }
 
 }  // namespace
@@ -242,6 +312,14 @@ int main(int argc, char** argv) {
     if (args[0] == "auction") {
       Args a(rest, {"--json", "--check-reference"});
       return Auction(a);
+    }
+    if (args[0] == "party") {
+      Args a(rest, {"--json", "--check-reference"});
+      return Party(a);
+    }
+    if (args[0] == "pki") {
+      Args a(rest, {});
+      return Pki(a);
     }
     throw UsageError{"unknown command '" + args[0] + "'"};
   } catch (const UsageError& u) {

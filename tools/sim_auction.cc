@@ -60,8 +60,6 @@ std::vector<int64_t> BertsekasSchedule(const AuctionRunOptions& o, int M, int el
   return s;
 }
 
-namespace {
-
 // The public description of this auction that every party checks at session set-up.
 privauctiond::SessionProposal ProposalFor(const AuctionRunOptions& o, const AuctionParams& params,
                                           const std::vector<std::string>& ids, int n, int m,
@@ -90,6 +88,21 @@ privauctiond::SessionProposal ProposalFor(const AuctionRunOptions& o, const Auct
   p.task_hash = privauctiond::TaskListHash("tasks:" + std::to_string(m));
   return p;
 }
+
+Result<AuctionParams> PrepareParams(const AuctionRunOptions& o) {
+  const int ell = o.ell ? *o.ell : BitsForValues(o.values);
+  PA_RETURN_IF_ERROR(ValidateAuctionInput(o.values, ell));
+  const int n = static_cast<int>(o.values.size());
+  const int m = static_cast<int>(o.values[0].size());
+  AuctionParams params = o.params;
+  params.ell = ell;
+  if (params.algorithm == AuctionAlgorithm::kBertsekas) {
+    params.epsilon_scaled = BertsekasSchedule(o, std::max(n, m), ell);
+  }
+  return params;
+}
+
+namespace {
 
 double Median(std::vector<double> v) {
   if (v.empty()) return 0;

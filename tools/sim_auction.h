@@ -11,6 +11,7 @@
 
 #include "privauction/auction.h"
 #include "privauction/engine.h"
+#include "privauctiond/session_setup.h"
 
 namespace privauction::sim {
 
@@ -38,5 +39,14 @@ Result<std::vector<std::vector<int64_t>>> ParseAuctionInput(const std::string& t
 std::vector<int64_t> BertsekasSchedule(const AuctionRunOptions& o, int M, int ell);
 
 Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o);
+
+// The auction parameters for `o` (ell, epsilon schedule), after checking the input.
+Result<AuctionParams> PrepareParams(const AuctionRunOptions& o);
+
+// What every party checks at session set-up: the public parameters, the ordered ids, the
+// number of tasks (the simulator's tasks are anonymous).
+privauctiond::SessionProposal ProposalFor(const AuctionRunOptions& o, const AuctionParams& params,
+                                          const std::vector<std::string>& ids, int n, int m,
+                                          uint64_t session);
 
 }  // namespace privauction::sim

@@ -98,7 +98,7 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
   }
 
   void LinkFrameIn(const std::shared_ptr<PeerLink>& link, LinkFrame frame) override {
-    MeshListener* l = listener_;
+    MeshListener* l = listener_.load();
     if (l != nullptr) l->OnMeshFrame(link->peer(), std::move(frame));
   }
 
@@ -126,7 +126,7 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
       ++st.info.links_established;
     }
     if (old) old->Close("replaced by a newer connection from the same peer");
-    if (listener_ != nullptr) listener_->OnLinkState(p, true);
+    if (MeshListener* l = listener_.load()) l->OnLinkState(p, true);
     log_->info("peer {}: link up ({} {}, TLS handshake {:.1f} ms)", fleet_[p],
                link->role() == PeerLink::Role::kDialer ? "dialed" : "accepted from",
                link->remote_address(), link->handshake_ms());
@@ -149,7 +149,7 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
       st.info.last_error = reason;
     }
     if (was_current) {
-      if (listener_ != nullptr) listener_->OnLinkState(p, false);
+      if (MeshListener* l = listener_.load()) l->OnLinkState(p, false);
       if (stopping_) {
         log_->info("peer {}: link closed ({})", fleet_[p], reason);
       } else {
@@ -310,7 +310,7 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
   int self_index_;
   tcp::acceptor acceptor_;
   std::atomic<uint16_t> listen_port_{0};
-  MeshListener* listener_ = nullptr;
+  std::atomic<MeshListener*> listener_{nullptr};
   bool stopping_ = false;  // strand
   std::set<PeerLink*> pending_;  // strand: accepted, not yet identified
   std::map<PeerLink*, std::weak_ptr<PeerLink>> all_;  // strand: every started link
@@ -352,7 +352,7 @@ PeerMesh::PeerMesh(std::shared_ptr<Impl> impl, std::vector<std::string> fleet, i
 
 PeerMesh::~PeerMesh() { Stop(); }
 
-void PeerMesh::SetListener(MeshListener* listener) { impl_->listener_ = listener; }
+void PeerMesh::SetListener(MeshListener* listener) { impl_->listener_.store(listener); }
 Status PeerMesh::Listen() { return impl_->Listen(); }
 uint16_t PeerMesh::listen_port() const { return impl_->listen_port_.load(); }
 

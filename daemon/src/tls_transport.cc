@@ -18,6 +18,8 @@ TlsTransport::TlsTransport(PeerMesh& mesh, uint64_t max_parked_bytes_per_peer)
   mesh_.SetListener(this);
 }
 
+TlsTransport::~TlsTransport() { mesh_.SetListener(nullptr); }
+
 Status TlsTransport::Send(int to, uint64_t session, uint64_t step, Bytes payload) {
   if (to < 0 || to >= parties() || to == self()) {
     return Status::InvalidArgument("no such peer " + std::to_string(to));

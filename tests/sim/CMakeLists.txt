@@ -75,6 +75,11 @@ add_test(NAME sim.016_tls_link_figures
                  "d['reference_match']"
                  -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json
                  --transport tls --delay-ms 2 --json)
+# A fleet of separate processes (privauction-sim party) over TLS; one is killed with SIGKILL
+# mid-auction and every other party must report the same abort within the deadline.
+add_test(NAME sim.017_kill_one_party_process
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_kill.py ${SIM})
+set_tests_properties(sim.017_kill_one_party_process PROPERTIES TIMEOUT 300)
 # Two robots and no helper (t = 0), a ragged matrix, no tasks, not JSON, values outside --ell,
 # an unknown algorithm, a missing file.
 foreach(bad
@@ -89,7 +94,11 @@ foreach(bad
     "auction --input @IN@/three_robots.json --delay-ms 5 --json"
     "auction --input @IN@/three_robots.json --transport tls --delay-ms -1 --json"
     "auction --input @IN@/three_robots.json --transport tls --delay-ms lots --json"
-    "auction --input @IN@/two_robots.json --transport tls --json")
+    "auction --input @IN@/two_robots.json --transport tls --json"
+    "party --fleet-dir /nonexistent --id p00 --listen-port 1 --peers p01=2 --input @IN@/three_robots.json --json"
+    "party --fleet-dir /tmp --id p00 --listen-port 0 --peers p01=2 --input @IN@/three_robots.json --json"
+    "party --fleet-dir /tmp --id p00 --listen-port 5 --peers p01 --input @IN@/three_robots.json --json"
+    "pki --ids p00")
   string(MAKE_C_IDENTIFIER "${bad}" name)
   string(REPLACE "@IN@" "${CMAKE_CURRENT_SOURCE_DIR}/inputs" bad "${bad}")
   separate_arguments(args UNIX_COMMAND "${bad}")

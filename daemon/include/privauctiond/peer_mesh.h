@@ -12,11 +12,13 @@
 // callbacks run on io threads and must not block.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <boost/asio/io_context.hpp>
@@ -73,7 +75,8 @@ class PeerMesh {
       std::shared_ptr<boost::asio::ssl::context> tls, std::shared_ptr<spdlog::logger> log);
   ~PeerMesh();  // Stop(); the io_context must still exist
 
-  // Set before Listen; receives every frame and link change.
+  // Set before Listen; receives every frame and link change. The listener must outlive the
+  // io_context's run (stop the io thread before destroying it); null detaches it.
   void SetListener(MeshListener* listener);
   // Binds and starts accepting. Errors name the address (e.g. already in use).
   privauction::Status Listen();

@@ -26,6 +26,9 @@ class TlsTransport final : public privauction::Transport, public MeshListener {
   // Registers itself as the mesh's listener; call before mesh.Listen().
   explicit TlsTransport(PeerMesh& mesh,
                         uint64_t max_parked_bytes_per_peer = kDefaultMaxParkedBytesPerPeer);
+  // Detaches from the mesh. Destroy only after the mesh's io thread has stopped (a callback
+  // already running could otherwise still reach this object).
+  ~TlsTransport() override;
 
   int self() const override { return mesh_.self_index(); }
   int parties() const override { return mesh_.parties(); }
