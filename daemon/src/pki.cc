@@ -1,4 +1,5 @@
 #include "privauctiond/pki.h"
+#include "privauctiond/openssl_ptr.h"
 
 #include <fcntl.h>
 #include <openssl/bio.h>
@@ -25,18 +26,11 @@ namespace {
 using privauction::Result;
 using privauction::Status;
 
-template <auto kFree>
-struct Free {
-  template <typename T>
-  void operator()(T* p) const {
-    kFree(p);
-  }
-};
-using BioPtr = std::unique_ptr<BIO, Free<BIO_free_all>>;
-using BignumPtr = std::unique_ptr<BIGNUM, Free<BN_free>>;
-using ExtensionPtr = std::unique_ptr<X509_EXTENSION, Free<X509_EXTENSION_free>>;
-using KeyPtr = std::unique_ptr<EVP_PKEY, Free<EVP_PKEY_free>>;
-using X509Ptr = std::unique_ptr<X509, Free<X509_free>>;
+using BioPtr = OpensslPtr<BIO, BIO_free_all>;
+using BignumPtr = OpensslPtr<BIGNUM, BN_free>;
+using ExtensionPtr = OpensslPtr<X509_EXTENSION, X509_EXTENSION_free>;
+using KeyPtr = OpensslPtr<EVP_PKEY, EVP_PKEY_free>;
+using X509Ptr = OpensslPtr<X509, X509_free>;
 
 constexpr size_t kMaxCommonNameBytes = 64;  // ub-common-name, RFC 5280
 constexpr size_t kMaxPeerIdBytes = 64;

@@ -1,5 +1,7 @@
 #include "privauctiond/tls_identity.h"
 
+#include "privauctiond/openssl_ptr.h"
+
 #include <fstream>
 #include <sstream>
 
@@ -58,17 +60,16 @@ Result<std::shared_ptr<ssl::context>> MakeMeshTlsContext(const TlsCredentials& c
 std::vector<std::string> CertificateDnsNames(X509* cert) {
   std::vector<std::string> names;
   if (cert == nullptr) return names;
-  auto* sans = static_cast<GENERAL_NAMES*>(
-      X509_get_ext_d2i(cert, NID_subject_alt_name, nullptr, nullptr));
+  const OpensslPtr<GENERAL_NAMES, GENERAL_NAMES_free> sans(static_cast<GENERAL_NAMES*>(
+      X509_get_ext_d2i(cert, NID_subject_alt_name, nullptr, nullptr)));
   if (sans == nullptr) return names;
-  for (int i = 0; i < sk_GENERAL_NAME_num(sans); ++i) {
-    const GENERAL_NAME* name = sk_GENERAL_NAME_value(sans, i);
+  for (int i = 0; i < sk_GENERAL_NAME_num(sans.get()); ++i) {
+    const GENERAL_NAME* name = sk_GENERAL_NAME_value(sans.get(), i);
     if (name->type != GEN_DNS) continue;
     const ASN1_IA5STRING* s = name->d.dNSName;
     names.emplace_back(reinterpret_cast<const char*>(ASN1_STRING_get0_data(s)),
                        static_cast<size_t>(ASN1_STRING_length(s)));
   }
-  GENERAL_NAMES_free(sans);
   return names;
 }
 

@@ -2,6 +2,7 @@
 // verification, X509_check_host, X509_check_private_key, SSL_CTX loading), and WriteFleet's
 // files are checked with stat.
 #include "privauctiond/pki.h"
+#include "privauctiond/openssl_ptr.h"
 
 #include <gtest/gtest.h>
 #include <openssl/bio.h>
@@ -30,21 +31,14 @@ namespace {
 
 using privauction::StatusCode;
 
-template <auto kFree>
-struct Free {
-  template <typename T>
-  void operator()(T* p) const {
-    kFree(p);
-  }
-};
-using BioPtr = std::unique_ptr<BIO, Free<BIO_free_all>>;
-using KeyPtr = std::unique_ptr<EVP_PKEY, Free<EVP_PKEY_free>>;
-using X509Ptr = std::unique_ptr<X509, Free<X509_free>>;
-using StorePtr = std::unique_ptr<X509_STORE, Free<X509_STORE_free>>;
-using StoreCtxPtr = std::unique_ptr<X509_STORE_CTX, Free<X509_STORE_CTX_free>>;
-using SslCtxPtr = std::unique_ptr<SSL_CTX, Free<SSL_CTX_free>>;
-using TimePtr = std::unique_ptr<ASN1_TIME, Free<ASN1_TIME_free>>;
-using BasicConstraintsPtr = std::unique_ptr<BASIC_CONSTRAINTS, Free<BASIC_CONSTRAINTS_free>>;
+using BioPtr = OpensslPtr<BIO, BIO_free_all>;
+using KeyPtr = OpensslPtr<EVP_PKEY, EVP_PKEY_free>;
+using X509Ptr = OpensslPtr<X509, X509_free>;
+using StorePtr = OpensslPtr<X509_STORE, X509_STORE_free>;
+using StoreCtxPtr = OpensslPtr<X509_STORE_CTX, X509_STORE_CTX_free>;
+using SslCtxPtr = OpensslPtr<SSL_CTX, SSL_CTX_free>;
+using TimePtr = OpensslPtr<ASN1_TIME, ASN1_TIME_free>;
+using BasicConstraintsPtr = OpensslPtr<BASIC_CONSTRAINTS, BASIC_CONSTRAINTS_free>;
 
 X509Ptr ParseCert(const std::string& pem) {
   BioPtr bio(BIO_new_mem_buf(pem.data(), static_cast<int>(pem.size())));
