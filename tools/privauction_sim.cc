@@ -5,7 +5,8 @@
 //                       [--length L] [--seed S] [--ell BITS] [--kappa K]
 //                       [--randomness auto|prss|interactive] [--prime P] --json
 //   privauction-sim auction --input FILE|- [--algorithm bertsekas|paper] [--helpers H]
-//                       [--epsilon E] [--theta T] [--match exact|schwartz-zippel] [--k K]
+//                       [--epsilon E] [--theta T] [--reverse-after T] [--start-sweeps K]
+//                       [--mean-start on|off] [--match exact|schwartz-zippel] [--k K]
 //                       [--sz-entries small|full] [--max-iterations M] [--fixed-iterations R]
 //                       [--seed S] [--ell BITS] [--randomness ...] [--check-reference] --json
 //
@@ -36,7 +37,9 @@ const char* kHelp =
     "                           --count K [--length L] [--seed S] [--ell BITS] [--kappa K]\n"
     "                           [--randomness auto|prss|interactive] [--prime P] --json\n"
     "       privauction-sim auction --input FILE|- [--algorithm bertsekas|paper] [--helpers H]\n"
-    "                           [--epsilon E] [--theta T] [--match exact|schwartz-zippel] [--k K]\n"
+    "                           [--epsilon E] [--theta T] [--reverse-after T]\n"
+    "                           [--start-sweeps K] [--mean-start on|off]\n"
+    "                           [--match exact|schwartz-zippel] [--k K]\n"
     "                           [--sz-entries small|full] [--max-iterations M]\n"
     "                           [--fixed-iterations R] [--seed S] [--ell BITS]\n"
     "                           [--randomness auto|prss|interactive] [--check-reference]\n"
@@ -188,6 +191,13 @@ privauction::sim::AuctionRunOptions ParseAuctionOptions(Args& a) {
     o.theta = static_cast<int64_t>(a.U64("--theta", 6, 1 << 20));
     if (o.theta < 2) throw UsageError{"--theta must be >= 2"};
   }
+  o.params.bertsekas.reverse_after = static_cast<int>(
+      a.U64("--reverse-after", static_cast<uint64_t>(o.params.bertsekas.reverse_after), 64));
+  o.params.bertsekas.start_sweeps = static_cast<int>(
+      a.U64("--start-sweeps", static_cast<uint64_t>(o.params.bertsekas.start_sweeps), 8));
+  const std::string mean_start = a.Str("--mean-start", "on");
+  if (mean_start != "on" && mean_start != "off") throw UsageError{"--mean-start must be on or off"};
+  o.params.bertsekas.mean_start = mean_start == "on";
   const std::string match = a.Str("--match", "exact");
   if (match == "exact") o.params.match = privauction::MatchTest::kExact;
   else if (match == "schwartz-zippel") o.params.match = privauction::MatchTest::kSchwartzZippel;

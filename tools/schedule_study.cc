@@ -8,7 +8,8 @@
 // [0, 1e5] (tight ell_in = 18), 30 instances each for m = n = 3, 5, 7, 10, 15, 20, evaluated at
 // the tight ell_in and at ell_in = 32 (the product default). Candidates: plain eps = 1, and
 // eps_1 = ceil(2^ell_in (M+1) / (start_divisor * M^mpow)), then divided by theta per phase
-// (floor, at least 1), with and without keeping the eps-CS assignments across phases.
+// (floor, at least 1), each for the plain forward auction ("forward") and with the default
+// BertsekasTuning ("tuned": start prices and reverse iterations; tools/tuning_study.cc).
 // mpow = 0 is exactly EpsilonSchedule; mpow = 1, 2 are alternative public start values.
 // Requirement: median <= 4m and max <= 12m in every (family, m) cell.
 //
@@ -27,6 +28,7 @@
 #include "privauction/field.h"
 
 using privauction::EpsilonSchedule;
+using privauction::BertsekasTuning;
 using privauction::EpsilonScheduleParams;
 using privauction::PerturbationsFromSeed;
 using privauction::PlainBertsekasWithSchedule;
@@ -71,11 +73,11 @@ struct Candidate {
   std::string name;
   int64_t divisor = 0;  // 0: plain eps = 1
   int64_t theta = 0;
-  bool keep = false;
+  bool tuned = false;  // false: the plain forward auction; true: BertsekasTuning{}
   int mpow = 0;
   std::vector<int64_t> Schedule(int M, int ell) const {
     if (divisor == 0) return {1};
-    if (mpow == 0) return EpsilonSchedule(M, ell, EpsilonScheduleParams{divisor, theta, keep});
+    if (mpow == 0) return EpsilonSchedule(M, ell, EpsilonScheduleParams{divisor, theta});
     i128 den = divisor;
     for (int k = 0; k < mpow; ++k) den *= M;
     const i128 num = (static_cast<i128>(1) << ell) * (M + 1);
@@ -102,7 +104,9 @@ Stats RunCell(const std::vector<Matrix>& inst, int ell_in, const Candidate& c) {
   int failed = 0;
   for (const Matrix& v : inst) {
     const int M = static_cast<int>(std::max(v.size(), v[0].size()));
-    auto r = PlainBertsekasWithSchedule(v, ell_in, c.Schedule(M, ell_in), kCap, c.keep);
+    const BertsekasTuning plain{false, 0, 0};
+    auto r = PlainBertsekasWithSchedule(v, ell_in, c.Schedule(M, ell_in), kCap,
+                                        c.tuned ? BertsekasTuning{} : plain);
     if (!r.ok()) {
       ++failed;
       continue;
@@ -149,11 +153,11 @@ void PrintRow(const Candidate& c, const Eval& ev) {
   std::printf("  %d %8.2f %7lld\n", ev.feasible ? 1 : 0, ev.score, ev.total);
 }
 
-std::string Name(int64_t d, int64_t th, bool keep, int mpow) {
+std::string Name(int64_t d, int64_t th, bool tuned, int mpow) {
   std::string s = "d=" + std::to_string(d);
   if (mpow == 1) s += "*M";
   if (mpow == 2) s += "*M^2";
-  return s + ",th=" + std::to_string(th) + (keep ? ",keep" : ",clear");
+  return s + ",th=" + std::to_string(th) + (tuned ? ",tuned" : ",forward");
 }
 
 // ---- Part B ---------------------------------------------------------------------------------
@@ -262,15 +266,15 @@ int main(int argc, char** argv) {
   const int64_t thetas[] = {2, 3, 4, 6, 8, 10, 16, 32};
   std::vector<Candidate> cands;
   for (int mpow = 0; mpow <= 2; ++mpow)
-    for (int keep = 0; keep <= 1; ++keep)
+    for (int keep = 0; keep <= 1; ++keep)  // keep = 1: tuned
       for (int64_t d = 1; d <= 512; d *= 2)
         for (int64_t th : thetas) {
           Candidate c;
           c.divisor = d;
           c.theta = th;
-          c.keep = keep != 0;
+          c.tuned = keep != 0;
           c.mpow = mpow;
-          c.name = Name(d, th, c.keep, mpow);
+          c.name = Name(d, th, c.tuned, mpow);
           cands.push_back(c);
         }
   std::vector<Eval> tight(cands.size()), wide(cands.size());
@@ -306,20 +310,20 @@ int main(int argc, char** argv) {
       PrintRow(old_best, old_wide);
     }
     for (int mpow = 0; mpow <= 2; ++mpow)
-      for (int keep = 0; keep <= 1; ++keep) {
+      for (int keep = 0; keep <= 1; ++keep) {  // keep = 1: tuned
         const auto idx = rank(evs, [&](const Candidate& c) {
-          return c.mpow == mpow && c.keep == (keep != 0);
+          return c.mpow == mpow && c.tuned == (keep != 0);
         });
         int feasible = 0;
         for (size_t k : idx) feasible += evs[k].feasible ? 1 : 0;
-        std::printf("-- mpow=%d %s: %d of %zu feasible; best 5:\n", mpow, keep ? "keep" : "clear",
+        std::printf("-- mpow=%d %s: %d of %zu feasible; best 5:\n", mpow, keep ? "tuned" : "forward",
                     feasible, idx.size());
         for (size_t r = 0; r < 5 && r < idx.size(); ++r) PrintRow(cands[idx[r]], evs[idx[r]]);
       }
-    // Score grid for mpow = 0 (the EpsilonSchedule family), keep.
-    for (int keep = 0; keep <= 1; ++keep) {
+    // Score grid for mpow = 0 (the EpsilonSchedule family), both variants.
+    for (int keep = 0; keep <= 1; ++keep) {  // keep = 1: tuned
       std::printf("# score grid, mpow=0 %s (rows: start_divisor, cols: theta; * = feasible)\n%8s",
-                  keep ? "keep" : "clear", "d\\theta");
+                  keep ? "tuned" : "forward", "d\\theta");
       for (int64_t th : thetas) std::printf(" %8lld", static_cast<long long>(th));
       std::printf("\n");
       for (int64_t d = 1; d <= 512; d *= 2) {
@@ -327,7 +331,7 @@ int main(int argc, char** argv) {
         for (int64_t th : thetas)
           for (size_t k = 0; k < cands.size(); ++k) {
             const Candidate& c = cands[k];
-            if (c.mpow == 0 && c.keep == (keep != 0) && c.divisor == d && c.theta == th)
+            if (c.mpow == 0 && c.tuned == (keep != 0) && c.divisor == d && c.theta == th)
               std::printf(" %7.2f%c", evs[k].score, evs[k].feasible ? '*' : ' ');
           }
         std::printf("\n");

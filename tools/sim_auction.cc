@@ -75,6 +75,9 @@ privauctiond::SessionProposal ProposalFor(const AuctionRunOptions& o, const Auct
   std::string schedule;
   for (int64_t e : params.epsilon_scaled) schedule += (schedule.empty() ? "" : ",") + std::to_string(e);
   add("epsilon_schedule", schedule);
+  add("bertsekas_tuning", std::string("mean_start=") + (params.bertsekas.mean_start ? "1" : "0") +
+                              ",start_sweeps=" + std::to_string(params.bertsekas.start_sweeps) +
+                              ",reverse_after=" + std::to_string(params.bertsekas.reverse_after));
   add("epsilon", std::to_string(params.epsilon));
   add("match", params.match == MatchTest::kExact ? "exact" : "schwartz-zippel");
   add("k", std::to_string(params.sz_trials));
@@ -256,7 +259,12 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   j["threshold"] = (n + o.helpers - 1) / 2;
   j["ell"] = ell;
   j["randomness"] = outs[0].uses_prss ? "prss" : "interactive";
-  if (params.algorithm == AuctionAlgorithm::kBertsekas) j["epsilon_schedule"] = params.epsilon_scaled;
+  if (params.algorithm == AuctionAlgorithm::kBertsekas) {
+    j["epsilon_schedule"] = params.epsilon_scaled;
+    j["bertsekas"] = {{"mean_start", params.bertsekas.mean_start},
+                      {"start_sweeps", params.bertsekas.start_sweeps},
+                      {"reverse_after", params.bertsekas.reverse_after}};
+  }
   // Every reveal, aggregated by (label, receiver), from party 0's log (all parties log the same).
   std::map<std::pair<std::string, int>, uint64_t> agg;
   std::vector<std::pair<std::string, int>> order;
@@ -276,7 +284,8 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   if (want_reference) {
     Result<PlainAuctionResult> ref =
         params.algorithm == AuctionAlgorithm::kBertsekas
-            ? PlainBertsekasWithSchedule(o.values, ell, params.epsilon_scaled, params.max_iterations)
+            ? PlainBertsekasWithSchedule(o.values, ell, params.epsilon_scaled, params.max_iterations,
+                                         params.bertsekas)
             : PlainPaper(o.values, ell, perturbation, params.perturbation_bits, params.epsilon,
                          params.max_iterations);
     // In fixed-iteration mode the run lasts the public count; the assignment must still agree.

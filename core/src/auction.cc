@@ -97,116 +97,377 @@ struct Ctx {
 };
 
 // ---- bertsekas ------------------------------------------------------------------------------
+//
+// The plaintext reference (auction_plain.cc, BertsekasRun) makes the same decisions in the same
+// order; its comment explains why the result is an exact optimum.
 
 struct BertsekasState {
-  Shares prices;  // M
-  Matrix owner;   // M x M
+  Shares prices;   // p, per task
+  Shares profits;  // pi, per robot (used by reverse iterations)
+  Matrix owner;    // owner[i][j] = [robot i holds task j]
+  Fp forward;      // [the next iteration is a forward one]
+  Fp stall;        // forward iterations without a new assignment, in [0, reverse_after]
 };
 
-size_t BertsekasLtzPerIter(int M) { return 2 * PairwiseComparisons(std::vector<size_t>(M, M)) + M; }
-size_t BertsekasPowersPerIter(int M) { return 2 * static_cast<size_t>(M) * M + 1; }
+struct BertsekasShape {
+  int M;
+  bool reverse;  // reverse iterations on (reverse_after > 0)
+  int T;         // reverse_after
+  int D;         // power-tuple degree: ranks 0..M-1, counts 0..M, stall 0..T
+};
 
-// One Jacobi iteration with (possibly shared) epsilon; returns the new state and [done].
-Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, PrepSupply& prep,
+BertsekasShape ShapeOf(const AuctionParams& p, int M) {
+  const int T = p.bertsekas.reverse_after;
+  return BertsekasShape{M, T > 0, T, std::max(M, T)};
+}
+
+size_t BertsekasLtzPerIter(const BertsekasShape& b) {
+  const size_t per_side = 2 * PairwiseComparisons(std::vector<size_t>(b.M, b.M)) + b.M;
+  return b.reverse ? 2 * per_side : per_side;
+}
+size_t BertsekasPowersPerIter(const BertsekasShape& b) {
+  const size_t M = static_cast<size_t>(b.M);
+  return b.reverse ? 4 * M * M + 3 : 2 * M * M + 1;
+}
+
+// One sweep of the start prices: profits = row maxima of V - p, then prices = column runners-up
+// of V - profits (M = 1: the maximum).
+Status StartSweep(Ctx& c, PrepSupply& prep, BertsekasState& s) {
+  Engine& e = c.e;
+  const Field& f = c.f;
+  const int M = c.M;
+  const int D = M;
+  PA_RETURN_IF_ERROR(prep.Ensure(1));
+  Matrix u(M, Shares(M));
+  for (int i = 0; i < M; ++i) {
+    for (int j = 0; j < M; ++j) u[i][j] = f.Sub(c.V[i][j], s.prices[j]);
+  }
+  PA_ASSIGN_OR_RETURN(Matrix ranks, PairwiseRanks(e, u, Extremum::kMax, c.diff_bits, prep.ltz()));
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> best, EvalSmallRange(e, Flatten(ranks), prep.powers(),
+                                                               {IndicatorTable(f, D, M - 1)}));
+  Shares local(M, f.Zero());
+  for (int i = 0; i < M; ++i) {
+    for (int j = 0; j < M; ++j) local[i] = f.Add(local[i], f.Mul(best[0][i * M + j], u[i][j]));
+  }
+  PA_ASSIGN_OR_RETURN(s.profits, e.Reshare(local));
+  Matrix r(M, Shares(M));  // r[j][i] = V[i][j] - pi_i
+  for (int j = 0; j < M; ++j) {
+    for (int i = 0; i < M; ++i) r[j][i] = f.Sub(c.V[i][j], s.profits[i]);
+  }
+  PA_ASSIGN_OR_RETURN(Matrix cranks, PairwiseRanks(e, r, Extremum::kMax, c.diff_bits, prep.ltz()));
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> second,
+                      EvalSmallRange(e, Flatten(cranks), prep.powers(),
+                                     {IndicatorTable(f, D, std::max(M - 2, 0))}));
+  Shares local2(M, f.Zero());
+  for (int j = 0; j < M; ++j) {
+    for (int i = 0; i < M; ++i) {
+      local2[j] = f.Add(local2[j], f.Mul(second[0][j * M + i], r[j][i]));
+    }
+  }
+  PA_ASSIGN_OR_RETURN(s.prices, e.Reshare(local2));
+  return Status::Ok();
+}
+
+// Start state: prices = column means of V (exact: V = v M (M+1)), then the sweeps.
+Result<BertsekasState> BertsekasStart(Ctx& c, PrepSupply& prep) {
+  const Field& f = c.f;
+  const int M = c.M;
+  BertsekasState s{Shares(M, f.Zero()), Shares(M, f.Zero()), Matrix(M, Shares(M, f.Zero())),
+                   f.One(), f.Zero()};
+  if (c.p.bertsekas.mean_start) {
+    const Fp inv_m = f.Inv(f.FromInt(M));  // exact: every column sum is a multiple of M
+    for (int j = 0; j < M; ++j) {
+      Fp sum = f.Zero();
+      for (int i = 0; i < M; ++i) sum = f.Add(sum, c.V[i][j]);
+      s.prices[j] = f.Mul(sum, inv_m);
+    }
+  }
+  for (int k = 0; k < c.p.bertsekas.start_sweeps; ++k) PA_RETURN_IF_ERROR(StartSweep(c, prep, s));
+  return s;
+}
+
+// [s + 1 < T] over s in {0..D}.
+std::vector<Fp> StallTable(const Field& f, int D, int T) {
+  std::vector<Fp> t(D + 1, f.Zero());
+  for (int x = 0; x <= D; ++x) {
+    if (x + 1 < T) t[x] = f.One();
+  }
+  return t;
+}
+
+// One Jacobi iteration with (possibly shared) epsilon; returns the new state and [done]. With
+// reverse iterations on, both the forward and the reverse candidate are computed in the same
+// rounds and the shared direction bit selects one.
+Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const BertsekasShape& b,
+                                                         PrepSupply& prep,
                                                          const BertsekasState& s, Fp eps) {
   Engine& e = c.e;
   const Field& f = c.f;
   const int M = c.M;
-  const int D = M;  // power-tuple degree: ranks 0..M-1 and counts 0..M
-  Shares bidding(M, f.One());
-  Matrix u(M, Shares(M));
+  const int D = b.D;
+  const size_t MM = static_cast<size_t>(M) * M;
+  Shares bidding(M, f.One()), offering(M, f.One());
+  Fp unassigned_before = f.FromInt(M);
+  Matrix u(M, Shares(M));  // u[i][j] = V[i][j] - p_j
+  Matrix r(M, Shares(M));  // r[j][i] = V[i][j] - pi_i
   for (int i = 0; i < M; ++i) {
     for (int j = 0; j < M; ++j) {
       bidding[i] = f.Sub(bidding[i], s.owner[i][j]);
+      offering[j] = f.Sub(offering[j], s.owner[i][j]);
+      unassigned_before = f.Sub(unassigned_before, s.owner[i][j]);
       u[i][j] = f.Sub(c.V[i][j], s.prices[j]);
+      r[j][i] = f.Sub(c.V[i][j], s.profits[i]);
     }
   }
-  // Each robot's best task and runner-up, by ranks of all pairwise comparisons.
+  // Each robot's best task and runner-up, and (reverse) each task's best robot and runner-up,
+  // by ranks of all pairwise comparisons, in one batch.
+  std::vector<Shares> vectors = u;
+  if (b.reverse) vectors.insert(vectors.end(), r.begin(), r.end());
   PA_ASSIGN_OR_RETURN(Matrix ranks,
-                      PairwiseRanks(e, u, Extremum::kMax, c.diff_bits, prep.ltz()));
-  std::vector<std::vector<Fp>> tables = {IndicatorTable(f, D, M - 1)};
-  if (M >= 2) tables.push_back(IndicatorTable(f, D, M - 2));
-  PA_ASSIGN_OR_RETURN(std::vector<Shares> ind,
-                      EvalSmallRange(e, Flatten(ranks), prep.powers(), tables));
-  const Shares& a = ind[0];                    // one-hot best, row-major
-  const Shares& sec = M >= 2 ? ind[1] : ind[0];  // one-hot runner-up (M = 1: w2 = w1)
+                      PairwiseRanks(e, vectors, Extremum::kMax, c.diff_bits, prep.ltz()));
+  Shares sr_in = Flatten(ranks);
+  std::vector<std::vector<Fp>> tables = {IndicatorTable(f, D, M - 1),
+                                         IndicatorTable(f, D, std::max(M - 2, 0))};
+  if (b.reverse) {
+    sr_in.push_back(s.stall);
+    tables.push_back(StallTable(f, D, b.T));
+  }
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> ind, EvalSmallRange(e, sr_in, prep.powers(), tables));
+  // Row-major best / runner-up for robots at [0, MM), task-major for tasks at [MM, 2 MM).
+  const Shares& best = ind[0];
+  const Shares& second = M >= 2 ? ind[1] : ind[0];  // M = 1: the runner-up is the best
 
-  // x_i = V[i][j*], w2_i = u[i][runner-up], beta_ij = a_ij * bidding_i: one reshare.
-  Shares local(2 * M + M * M, f.Zero());
+  // Round 1 (one reshare): forward x_i = V[i][j*], w1_i, w2_i, beta_ij = a_ij bidding_i;
+  // reverse y_j = V[i*][j], b2_j, gamma_ji = c_ji offering_j; h = forward [stall + 1 < T].
+  const size_t fwd_len = 3 * M + MM;
+  Shares local(b.reverse ? fwd_len + 2 * M + MM + 1 : 2 * M + MM, f.Zero());
+  const size_t o_w1 = 2 * M + MM;  // only with reverse
   for (int i = 0; i < M; ++i) {
     for (int j = 0; j < M; ++j) {
-      local[i] = f.Add(local[i], f.Mul(a[i * M + j], c.V[i][j]));
-      local[M + i] = f.Add(local[M + i], f.Mul(sec[i * M + j], u[i][j]));
-      local[2 * M + i * M + j] = f.Mul(a[i * M + j], bidding[i]);
+      const Fp a = best[i * M + j];
+      local[i] = f.Add(local[i], f.Mul(a, c.V[i][j]));
+      local[M + i] = f.Add(local[M + i], f.Mul(second[i * M + j], u[i][j]));
+      local[2 * M + i * M + j] = f.Mul(a, bidding[i]);
+      if (b.reverse) local[o_w1 + i] = f.Add(local[o_w1 + i], f.Mul(a, u[i][j]));
     }
+  }
+  if (b.reverse) {
+    for (int j = 0; j < M; ++j) {
+      for (int i = 0; i < M; ++i) {
+        const Fp cj = best[MM + j * M + i];
+        local[fwd_len + j] = f.Add(local[fwd_len + j], f.Mul(cj, c.V[i][j]));
+        local[fwd_len + M + j] =
+            f.Add(local[fwd_len + M + j], f.Mul(second[MM + j * M + i], r[j][i]));
+        local[fwd_len + 2 * M + j * M + i] = f.Mul(cj, offering[j]);
+      }
+    }
+    local.back() = f.Mul(s.forward, ind[2].back());
   }
   PA_ASSIGN_OR_RETURN(Shares r1, e.Reshare(local));
-  Shares beta(r1.begin() + 2 * M, r1.end());
-  // bid_i = V[i][j*] - w2_i + eps; a non-bid counts as the task's current price, which every
-  // real bid exceeds (bid >= price + eps), so a task without bids keeps its price.
-  Shares lhs(M * M), rhs(M * M);
+  const Fp* x = &r1[0];
+  const Fp* w2 = &r1[M];
+  const Fp* beta = &r1[2 * M];  // beta[i * M + j]
+  const Fp* w1 = b.reverse ? &r1[o_w1] : nullptr;
+  const Fp* y = b.reverse ? &r1[fwd_len] : nullptr;
+  const Fp* b2 = b.reverse ? &r1[fwd_len + M] : nullptr;
+  const Fp* gamma = b.reverse ? &r1[fwd_len + 2 * M] : nullptr;  // gamma[j * M + i]
+  const Fp h = b.reverse ? r1.back() : f.Zero();
+
+  // Round 2 (one multiplication round): B_ij - p_j = beta_ij (bid_i - p_j) with
+  // bid_i = x_i - w2_i + eps; with reverse also Z_ij = beta_ij (w2_i - eps - w1_i),
+  // L_i = bidding_i (w1_i - pi_i), O_ji - pi_i = gamma_ji (offer_j - pi_i) with
+  // offer_j = y_j - b2_j + eps, and Zr_ji = gamma_ji (b2_j - eps - p_j).
+  Shares lhs, rhs;
   for (int i = 0; i < M; ++i) {
-    const Fp bid = f.Add(f.Sub(r1[i], r1[M + i]), eps);
+    const Fp bid = f.Add(f.Sub(x[i], w2[i]), eps);
     for (int j = 0; j < M; ++j) {
-      lhs[i * M + j] = beta[i * M + j];
-      rhs[i * M + j] = f.Sub(bid, s.prices[j]);
+      lhs.push_back(beta[i * M + j]);
+      rhs.push_back(f.Sub(bid, s.prices[j]));
     }
   }
-  PA_ASSIGN_OR_RETURN(Shares bprod, e.Mul(lhs, rhs));
+  if (b.reverse) {
+    for (int i = 0; i < M; ++i) {
+      const Fp won_profit = f.Sub(f.Sub(w2[i], eps), w1[i]);
+      for (int j = 0; j < M; ++j) {
+        lhs.push_back(beta[i * M + j]);
+        rhs.push_back(won_profit);
+      }
+    }
+    for (int i = 0; i < M; ++i) {
+      lhs.push_back(bidding[i]);
+      rhs.push_back(f.Sub(w1[i], s.profits[i]));
+    }
+    for (int j = 0; j < M; ++j) {
+      const Fp offer = f.Add(f.Sub(y[j], b2[j]), eps);
+      const Fp new_price = f.Sub(f.Sub(b2[j], eps), s.prices[j]);
+      for (int i = 0; i < M; ++i) {
+        lhs.push_back(gamma[j * M + i]);
+        rhs.push_back(f.Sub(offer, s.profits[i]));
+      }
+      for (int i = 0; i < M; ++i) {
+        lhs.push_back(gamma[j * M + i]);
+        rhs.push_back(new_price);
+      }
+    }
+  }
+  PA_ASSIGN_OR_RETURN(Shares m2, e.Mul(lhs, rhs));
+  // A non-bid counts as the task's current price, which every real bid exceeds (bid >= price +
+  // eps), so a task without bids keeps its price; likewise a non-offer counts as the robot's
+  // current profit, which every real offer exceeds.
   Matrix cols(M, Shares(M));  // cols[j][i] = B_ij
   Shares count_minus_one(M, f.Neg(f.One()));
   for (int i = 0; i < M; ++i) {
     for (int j = 0; j < M; ++j) {
-      cols[j][i] = f.Add(bprod[i * M + j], s.prices[j]);
+      cols[j][i] = f.Add(m2[i * M + j], s.prices[j]);
       count_minus_one[j] = f.Add(count_minus_one[j], beta[i * M + j]);
     }
   }
-  // Each task's highest bid (ties to the lowest robot), and whether it got any bid.
-  Shares no_bid;
-  PA_ASSIGN_OR_RETURN(Matrix cranks, PairwiseRanks(e, cols, Extremum::kMax, c.diff_bits,
-                                                   prep.ltz(), count_minus_one, &no_bid));
+  const Fp* Z = b.reverse ? &m2[MM] : nullptr;          // Z[i * M + j]
+  const Fp* L = b.reverse ? &m2[2 * MM] : nullptr;      // L[i]
+  const size_t o_rev = 2 * MM + M;                      // per task j: M offers, then M Zr
+  Matrix offers(M, Shares(M));  // offers[i][j] = O_ji
+  Shares offers_minus_one(M, f.Neg(f.One()));
+  if (b.reverse) {
+    for (int j = 0; j < M; ++j) {
+      for (int i = 0; i < M; ++i) {
+        offers[i][j] = f.Add(m2[o_rev + 2 * j * M + i], s.profits[i]);
+        offers_minus_one[i] = f.Add(offers_minus_one[i], gamma[j * M + i]);
+      }
+    }
+  }
+  // Each task's highest bid (ties to the lowest robot) and whether it got any; each robot's
+  // highest offer (ties to the lowest task) and whether it got any.
+  std::vector<Shares> rvec = cols;
+  Shares extra = count_minus_one;
+  if (b.reverse) {
+    rvec.insert(rvec.end(), offers.begin(), offers.end());
+    extra.insert(extra.end(), offers_minus_one.begin(), offers_minus_one.end());
+  }
+  Shares none;
+  PA_ASSIGN_OR_RETURN(Matrix cranks, PairwiseRanks(e, rvec, Extremum::kMax, c.diff_bits,
+                                                   prep.ltz(), extra, &none));
   PA_ASSIGN_OR_RETURN(std::vector<Shares> wins,
                       EvalSmallRange(e, Flatten(cranks), prep.powers(),
                                      {IndicatorTable(f, D, M - 1)}));
-  const Shares& win = wins[0];  // column-major: win[j * M + i]
-  // Update: owner' = win*beta + owner - has*owner; price'_j = sum_i win_ij B_ij.
-  Shares local2(2 * M * M + M, f.Zero());
+  const Shares& win = wins[0];  // win[j * M + i] (forward), then acc[MM + i * M + j] (reverse)
+
+  // Round 3 (one reshare): the forward candidate (owner' = win beta + owner - has owner,
+  // price'_j = sum_i win_ij B_ij, profit'_i = pi_i + L_i + sum_j win_ij Z_ij) and the reverse
+  // one (owner' = acc gamma + owner - has owner, profit'_i = sum_j acc_ij O_ji,
+  // price'_j = p_j + sum_i acc_ij Zr_ji).
+  const size_t fsize = b.reverse ? MM + 2 * MM + M + M : 2 * MM + M;
+  Shares local3(b.reverse ? 2 * fsize : fsize, f.Zero());
+  const size_t o_fp = 2 * MM;         // forward prices
+  const size_t o_fpi = 2 * MM + M;    // forward profit sums (reverse on)
   for (int j = 0; j < M; ++j) {
-    const Fp has = f.Sub(f.One(), no_bid[j]);
+    const Fp has = f.Sub(f.One(), none[j]);
     for (int i = 0; i < M; ++i) {
-      local2[i * M + j] = f.Mul(win[j * M + i], beta[i * M + j]);
-      local2[M * M + i * M + j] = f.Mul(has, s.owner[i][j]);
-      local2[2 * M * M + j] = f.Add(local2[2 * M * M + j], f.Mul(win[j * M + i], cols[j][i]));
+      const Fp w = win[j * M + i];
+      local3[i * M + j] = f.Mul(w, beta[i * M + j]);
+      local3[MM + i * M + j] = f.Mul(has, s.owner[i][j]);
+      local3[o_fp + j] = f.Add(local3[o_fp + j], f.Mul(w, cols[j][i]));
+      if (b.reverse) local3[o_fpi + i] = f.Add(local3[o_fpi + i], f.Mul(w, Z[i * M + j]));
     }
   }
-  PA_ASSIGN_OR_RETURN(Shares r2, e.Reshare(local2));
-  BertsekasState next{Shares(M), Matrix(M, Shares(M))};
+  if (b.reverse) {
+    const size_t base = fsize;
+    for (int i = 0; i < M; ++i) {
+      const Fp has = f.Sub(f.One(), none[M + i]);
+      for (int j = 0; j < M; ++j) {
+        const Fp a = win[MM + i * M + j];
+        local3[base + i * M + j] = f.Mul(a, gamma[j * M + i]);
+        local3[base + MM + i * M + j] = f.Mul(has, s.owner[i][j]);
+        local3[base + o_fp + j] =
+            f.Add(local3[base + o_fp + j], f.Mul(a, m2[o_rev + 2 * j * M + M + i]));
+        local3[base + o_fpi + i] = f.Add(local3[base + o_fpi + i], f.Mul(a, offers[i][j]));
+      }
+    }
+  }
+  PA_ASSIGN_OR_RETURN(Shares r3, e.Reshare(local3));
+  BertsekasState fw{Shares(M), s.profits, Matrix(M, Shares(M)), f.One(), f.Zero()};
+  for (int i = 0; i < M; ++i) {
+    for (int j = 0; j < M; ++j) {
+      fw.owner[i][j] = f.Sub(f.Add(r3[i * M + j], s.owner[i][j]), r3[MM + i * M + j]);
+    }
+  }
+  for (int j = 0; j < M; ++j) fw.prices[j] = r3[o_fp + j];
+  if (!b.reverse) {
+    Fp unassigned = f.FromInt(M);
+    for (int i = 0; i < M; ++i) {
+      for (int j = 0; j < M; ++j) unassigned = f.Sub(unassigned, fw.owner[i][j]);
+    }
+    PA_ASSIGN_OR_RETURN(std::vector<Shares> done,
+                        EvalSmallRange(e, {unassigned}, prep.powers(), {IndicatorTable(f, D, 0)}));
+    return std::make_pair(std::move(fw), done[0][0]);
+  }
+  for (int i = 0; i < M; ++i) fw.profits[i] = f.Add(f.Add(s.profits[i], L[i]), r3[o_fpi + i]);
+  const size_t base = fsize;
+  BertsekasState rv{Shares(M), Shares(M), Matrix(M, Shares(M)), f.One(), f.Zero()};
+  for (int i = 0; i < M; ++i) {
+    for (int j = 0; j < M; ++j) {
+      rv.owner[i][j] = f.Sub(f.Add(r3[base + i * M + j], s.owner[i][j]), r3[base + MM + i * M + j]);
+    }
+    rv.profits[i] = r3[base + o_fpi + i];
+  }
+  for (int j = 0; j < M; ++j) rv.prices[j] = f.Add(s.prices[j], r3[base + o_fp + j]);
+
+  // Round 4: select new = rv + forward (fw - rv).
+  Shares sl, sr;
+  for (int i = 0; i < M; ++i) {
+    for (int j = 0; j < M; ++j) {
+      sl.push_back(s.forward);
+      sr.push_back(f.Sub(fw.owner[i][j], rv.owner[i][j]));
+    }
+  }
+  for (int k = 0; k < M; ++k) {
+    sl.push_back(s.forward); sr.push_back(f.Sub(fw.prices[k], rv.prices[k]));
+    sl.push_back(s.forward); sr.push_back(f.Sub(fw.profits[k], rv.profits[k]));
+  }
+  PA_ASSIGN_OR_RETURN(Shares sel, e.Mul(sl, sr));
+  BertsekasState next{Shares(M), Shares(M), Matrix(M, Shares(M)), f.Zero(), f.Zero()};
   Fp unassigned = f.FromInt(M);
   for (int i = 0; i < M; ++i) {
     for (int j = 0; j < M; ++j) {
-      next.owner[i][j] = f.Sub(f.Add(r2[i * M + j], s.owner[i][j]), r2[M * M + i * M + j]);
+      next.owner[i][j] = f.Add(rv.owner[i][j], sel[i * M + j]);
       unassigned = f.Sub(unassigned, next.owner[i][j]);
     }
   }
-  for (int j = 0; j < M; ++j) next.prices[j] = r2[2 * M * M + j];
-  PA_ASSIGN_OR_RETURN(std::vector<Shares> done,
-                      EvalSmallRange(e, {unassigned}, prep.powers(), {IndicatorTable(f, D, 0)}));
-  return std::make_pair(std::move(next), done[0][0]);
+  for (int k = 0; k < M; ++k) {
+    next.prices[k] = f.Add(rv.prices[k], sel[MM + 2 * k]);
+    next.profits[k] = f.Add(rv.profits[k], sel[MM + 2 * k + 1]);
+  }
+  // Round 5: [no new assignment] and [done] (the number of unassigned robots never rises).
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> z,
+                      EvalSmallRange(e, {f.Sub(unassigned_before, unassigned), unassigned},
+                                     prep.powers(), {IndicatorTable(f, D, 0)}));
+  const Fp no_progress = z[0][0];
+  // Round 6: stall' = [no progress] (stall + forward), forward' = progress + [no progress] h.
+  PA_ASSIGN_OR_RETURN(Shares dir, e.Mul({no_progress, no_progress},
+                                        {f.Add(s.stall, s.forward), h}));
+  next.stall = dir[0];
+  next.forward = f.Add(f.Sub(f.One(), no_progress), dir[1]);
+  return std::make_pair(std::move(next), z[0][1]);
 }
 
 Result<Matrix> RunBertsekas(Ctx& c, int* iterations) {
   Engine& e = c.e;
   const Field& f = c.f;
   const int M = c.M;
+  const BertsekasShape b = ShapeOf(c.p, M);
   const std::vector<int64_t> schedule =
       c.p.epsilon_scaled.empty() ? EpsilonSchedule(M, c.p.ell, c.p.schedule) : c.p.epsilon_scaled;
-  PrepSupply prep(e, c.diff_bits, c.p.kappa, M, BertsekasLtzPerIter(M), BertsekasPowersPerIter(M));
-  BertsekasState s{Shares(M, f.Zero()), Matrix(M, Shares(M, f.Zero()))};
+  // Epsilon in units of V: the schedule is in units of 1/(M+1), V = v M (M+1).
+  std::vector<Fp> eps_v;
+  for (int64_t x : schedule) eps_v.push_back(f.FromI128(static_cast<i128>(x) * M));
+  PrepSupply prep(e, c.diff_bits, c.p.kappa, b.D, BertsekasLtzPerIter(b), BertsekasPowersPerIter(b));
+  PA_ASSIGN_OR_RETURN(BertsekasState s, BertsekasStart(c, prep));
   const int fixed = c.p.fixed_iterations;
   if (fixed == 0) {
     int it = 0;
-    for (int64_t eps : schedule) {
+    for (const Fp& eps : eps_v) {
       s.owner.assign(M, Shares(M, f.Zero()));
+      s.forward = f.One();
+      s.stall = f.Zero();
       while (true) {
         if (it >= c.p.max_iterations) {
           return Status::ResourceExhausted("iteration cap of " +
@@ -214,7 +475,7 @@ Result<Matrix> RunBertsekas(Ctx& c, int* iterations) {
         }
         PA_RETURN_IF_ERROR(prep.Ensure(c.p.max_iterations - it));
         ++it;
-        PA_ASSIGN_OR_RETURN(auto step, BertsekasIteration(c, prep, s, f.FromInt(eps)));
+        PA_ASSIGN_OR_RETURN(auto step, BertsekasIteration(c, b, prep, s, eps));
         s = std::move(step.first);
         PA_ASSIGN_OR_RETURN(std::vector<Fp> done, e.Open({step.second}, "done"));
         if (done[0] == f.One()) break;
@@ -232,43 +493,59 @@ Result<Matrix> RunBertsekas(Ctx& c, int* iterations) {
   for (int it = 0; it < fixed; ++it) {
     PA_RETURN_IF_ERROR(prep.Ensure(fixed - it));
     Fp eps = f.Zero();
-    for (int k = 0; k < K; ++k) eps = f.Add(eps, f.Mul(ph[k], f.FromInt(schedule[k])));
-    PA_ASSIGN_OR_RETURN(auto step, BertsekasIteration(c, prep, s, eps));
+    for (int k = 0; k < K; ++k) eps = f.Add(eps, f.Mul(ph[k], eps_v[k]));
+    PA_ASSIGN_OR_RETURN(auto step, BertsekasIteration(c, b, prep, s, eps));
     const BertsekasState& nw = step.first;
     const Fp d = step.second;
     const Fp active = f.Sub(f.One(), finished);
     const Fp not_last = f.Sub(f.One(), ph[K - 1]);
-    // Round X: active * (new - old) for prices and owners, adv = active * d, and
-    // (1 - ph_K) * owner_new for the phase reset.
+    // Round X: active * (new - old) for the whole state, adv = active * d, and not_last times
+    // what a phase reset clears (owners, stall) or sets (forward = 1).
     Shares lhs, rhs;
-    for (int j = 0; j < M; ++j) { lhs.push_back(active); rhs.push_back(f.Sub(nw.prices[j], s.prices[j])); }
+    auto freeze = [&](const Fp& nv, const Fp& ov) {
+      lhs.push_back(active);
+      rhs.push_back(f.Sub(nv, ov));
+    };
+    for (int j = 0; j < M; ++j) freeze(nw.prices[j], s.prices[j]);
+    for (int j = 0; j < M; ++j) freeze(nw.profits[j], s.profits[j]);
     for (int i = 0; i < M; ++i) {
-      for (int j = 0; j < M; ++j) {
-        lhs.push_back(active); rhs.push_back(f.Sub(nw.owner[i][j], s.owner[i][j]));
-      }
+      for (int j = 0; j < M; ++j) freeze(nw.owner[i][j], s.owner[i][j]);
     }
+    freeze(nw.forward, s.forward);
+    freeze(nw.stall, s.stall);
     for (int i = 0; i < M; ++i) {
       for (int j = 0; j < M; ++j) { lhs.push_back(not_last); rhs.push_back(nw.owner[i][j]); }
     }
+    lhs.push_back(not_last); rhs.push_back(f.Sub(f.One(), nw.forward));
+    lhs.push_back(not_last); rhs.push_back(nw.stall);
     lhs.push_back(active); rhs.push_back(d);
     PA_ASSIGN_OR_RETURN(Shares x, e.Mul(lhs, rhs));
+    const size_t o_owner = 2 * M, o_fwd = 2 * M + M * M, o_reset = o_fwd + 2;
     const Fp adv = x.back();
-    // Round Y: reset the owners when a non-final phase ends, advance the phase, finish.
+    // Round Y: the phase reset when a non-final phase ends, advance the phase, finish.
     Shares lhs2, rhs2;
-    for (int i = 0; i < M * M; ++i) { lhs2.push_back(adv); rhs2.push_back(x[M + M * M + i]); }
+    for (size_t k = 0; k < static_cast<size_t>(M) * M + 2; ++k) {
+      lhs2.push_back(adv);
+      rhs2.push_back(x[o_reset + k]);
+    }
     for (int k = 0; k < K; ++k) {
       lhs2.push_back(adv);
       rhs2.push_back(k == 0 ? f.Neg(ph[0]) : f.Sub(ph[k - 1], ph[k]));
     }
     lhs2.push_back(adv); rhs2.push_back(ph[K - 1]);
     PA_ASSIGN_OR_RETURN(Shares y, e.Mul(lhs2, rhs2));
-    for (int j = 0; j < M; ++j) s.prices[j] = f.Add(s.prices[j], x[j]);
+    for (int j = 0; j < M; ++j) {
+      s.prices[j] = f.Add(s.prices[j], x[j]);
+      s.profits[j] = f.Add(s.profits[j], x[M + j]);
+    }
     for (int i = 0; i < M; ++i) {
       for (int j = 0; j < M; ++j) {
-        s.owner[i][j] = f.Sub(f.Add(s.owner[i][j], x[M + i * M + j]), y[i * M + j]);
+        s.owner[i][j] = f.Sub(f.Add(s.owner[i][j], x[o_owner + i * M + j]), y[i * M + j]);
       }
     }
-    for (int k = 0; k < K; ++k) ph[k] = f.Add(ph[k], y[M * M + k]);
+    s.forward = f.Add(f.Add(s.forward, x[o_fwd]), y[M * M]);
+    s.stall = f.Sub(f.Add(s.stall, x[o_fwd + 1]), y[M * M + 1]);
+    for (int k = 0; k < K; ++k) ph[k] = f.Add(ph[k], y[M * M + 2 + k]);
     finished = f.Add(finished, y.back());
   }
   PA_ASSIGN_OR_RETURN(std::vector<Fp> fin, e.Open({finished}, "finished"));
@@ -469,7 +746,13 @@ Result<Matrix> RunPaper(Ctx& c, int* iterations,
 }  // namespace
 
 int AuctionDiffBits(const AuctionParams& p, int M) {
-  if (p.algorithm == AuctionAlgorithm::kBertsekas) return p.ell + CeilLog2(M + 1) + 4;
+  if (p.algorithm == AuctionAlgorithm::kBertsekas) {
+    const std::vector<int64_t> schedule =
+        p.epsilon_scaled.empty() ? EpsilonSchedule(M, p.ell, p.schedule) : p.epsilon_scaled;
+    const int64_t eps_max =
+        schedule.empty() ? 1 : *std::max_element(schedule.begin(), schedule.end());
+    return BertsekasCompareBits(p.ell, M, eps_max);
+  }
   return p.ell + p.perturbation_bits + CeilLog2(M) + CeilLog2(p.epsilon + 1) + 4;
 }
 
@@ -499,10 +782,7 @@ Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const Aucti
   }
   if (p.sz_trials < 1 || p.sz_trials > 64) return Status::InvalidArgument("k must be in [1, 64]");
   if (p.algorithm == AuctionAlgorithm::kBertsekas) {
-    if (p.schedule.keep_cs_assignments) {
-      // Measured slower (doc/auction.md) and so far only in the plaintext reference.
-      return Status::InvalidArgument("keep_cs_assignments is not implemented on shares");
-    }
+    PA_RETURN_IF_ERROR(ValidateBertsekasTuning(p.bertsekas));
     if (p.epsilon_scaled.empty()) {
       PA_RETURN_IF_ERROR(ValidateScheduleParams(p.schedule));
     } else {
@@ -553,7 +833,7 @@ Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const Au
   AuctionOutcome out;
   Matrix A;
   if (p.algorithm == AuctionAlgorithm::kBertsekas) {
-    const Fp scale = f.FromInt(M + 1);
+    const Fp scale = f.FromInt(static_cast<int64_t>(M) * (M + 1));
     for (int i = 0; i < n; ++i) {
       for (int j = 0; j < m; ++j) c.V[i][j] = f.Mul(rows[i][j], scale);
     }

@@ -8,26 +8,26 @@
 
 #include "privauction/field.h"
 
-// Choice of the default EpsilonScheduleParams (start_divisor = 128, theta = 10,
-// keep_cs_assignments = false): measured with tools/schedule_study.cc on ride-share (tight
-// ell_in = 9) and uniform [0, 1e5] (tight ell_in = 18) instances, 30 per size m = n = 3, 5, 7,
-// 10, 15, 20, over start_divisor in {1, 2, 4, ..., 512}, theta in {2, 3, 4, 6, 8, 10, 16, 32},
-// both phase-start variants, and alternative public starts ceil(2^ell_in (M+1) / (d M)) and
-// ceil(2^ell_in (M+1) / (d M^2)). No candidate meets the target (median <= 4m and max <= 12m in
-// every cell), neither at the tight ell_in (least violation: d = 64, theta = 6, 1.17x: uniform
-// m = 3 median 14 > 12, ride-share m = 20 median 93 > 80) nor at ell_in = 32 (least violation
-// 3.8x, with the start / M^2; 3.8-4.5x for all of the 8 best). Keeping the eps-CS
-// assignments costs 9-11% more iterations at the tight ell_in for the good (d, theta) (best:
-// score 45.65 vs 41.61, score = sum over the 12 cells of mean/m), and saves 4-8% at ell_in = 32.
-// The best score is d = 128, theta = 16 (41.61, 13982 iterations in total); d = 128, theta = 10
-// is within 1% (42.02) with the lowest total (13974; hold-out of 100 per cell: 14128 vs 14107)
-// and needs 19% fewer iterations at ell_in = 32 (score 250 vs 308), hence the default. Median /
-// max iterations with it:
-//   ride-share m = 3..20:  4/13 15/36 25/83 41/87 74/170 107/268
-//   uniform    m = 3..20: 10/16 13/32 19/41 36/65 38/74  57/103
-// (plain eps = 1: ride-share 2/18 ... 1128/2934, uniform 2/9 ... 42/226; the same defaults with
-// keep_cs_assignments: ride-share 5/12 17/37 26/84 39/88 79/156 107/258, uniform 14/19 19/35
-// 25/45 38/69 47/94 61/112).
+// Choice of the defaults. EpsilonScheduleParams (start_divisor = 128, theta = 10) was chosen in
+// session 1 with tools/schedule_study.cc for the plain forward auction: no (start_divisor,
+// theta) in {1..512} x {2..32} met the target (median <= 4m and max <= 12m per 30 instances)
+// on ride-share m = 15 and 20. BertsekasTuning (mean_start, start_sweeps = 2,
+// reverse_after = 12) was chosen with tools/tuning_study.cc on 30 independent sets of 30
+// instances per cell (ride-share and uniform [0, 1e5], m = n = 3, 5, 7, 10, 15, 20, tight
+// ell_in each), counting the (cell, set) pairs that miss the target, of 360:
+//   plain forward auction            87 misses, score 42.80 (sum over cells of mean / m)
+//   defaults                          0 misses, score 24.28
+//   defaults without reverse         13, 25.11;  without sweeps 10, 30.13;
+//   without the mean start            6, 27.43;  the mean start alone 45, 31.97
+// Three sweeps (23.66 to 23.94) save little more; reverse_after 4 or 6 switches too early (up
+// to 3 misses), 16 gives the same as 12. With the defaults the schedule grid still prefers
+// (128, 10): (128, 12) and (256, 10) score 23.77 and 23.42 but miss 3 and 5 times. Median /
+// 99th percentile / max iterations over the 900 instances per cell with the defaults:
+//   ride-share m = 3..20:  3/6/6 4/15/27 8/31/39 19/62/84 38/109/135 62/171/224
+//   uniform    m = 3..20:  5/15/15 10/22/32 11/31/40 19/48/62 29/71/107 41/101/122
+// (plain forward: ride-share 4/16/31 ... 120/299/431, uniform 10/18/34 ... 53/139/165).
+// The price: with reverse iterations on, every iteration computes both candidates, about twice
+// the comparisons and traffic of a forward-only iteration (doc/auction.md).
 
 namespace privauction {
 namespace {
@@ -99,106 +99,214 @@ std::vector<int> RealAssignment(const std::vector<int>& task_of, int n, int m) {
   return out;
 }
 
-// Why keep_cs_assignments still gives an exact optimum. Invariant: every assigned robot i with
-// task j satisfies eps-CS for the current phase's eps: u[i][j] >= max_l u[i][l] - eps, u = V - p.
-// - A robot that wins j pays its bid p[j] = V[i][j] - w2 + eps, so u[i][j] = w2 - eps, with w2
-//   the best utility over the other tasks at the prices of that iteration.
-// - Prices only rise: a price changes only for a task that received bids, to a bid, and every
-//   bid exceeds the current price (bid = p[j*] + (w1 - w2) + eps). So max_{l != j} u[i][l]
-//   never rises, and p[j] does not change while i owns j (a new price for j means a new owner).
-//   Hence eps-CS is preserved as long as i owns j.
-// - Phase k >= 2 has eps_k <= eps_{k-1}: keeping exactly the robots that pass the eps_k check
-//   (the others become unassigned, their tasks unowned) re-establishes the invariant for eps_k;
-//   clearing everyone (the other variant) trivially does too.
-// - The final phase ends with everyone assigned and eps = 1 scaled = 1/(M+1) original units: a
-//   perfect matching satisfying 1-CS is within M * 1/(M+1) < 1 of the optimum in original units,
-//   and the values are integers, so it is an exact optimum.
-// Termination within a phase is the usual auction argument: every winning bid raises a price by
-// more than eps, an owned task stays owned, and a task that is unowned keeps its price, so the
-// prices of the owned tasks cannot rise without bound while some task is unowned.
-Result<PlainAuctionResult> RunBertsekas(const Matrix& values, const std::vector<int64_t>& eps_list,
-                                        int max_iterations, bool keep_cs_assignments) {
-  const int n = static_cast<int>(values.size());
-  const int m = static_cast<int>(values[0].size());
-  int M = 0;
-  const Matrix padded = PadToSquare(values, &M);
-  const I128Matrix V = Scale(padded, static_cast<i128>(M) + 1);
-
-  std::vector<i128> price(static_cast<size_t>(M), 0);
-  std::vector<int> owner(static_cast<size_t>(M), -1);    // task -> robot, -1: none
-  std::vector<int> task_of(static_cast<size_t>(M), -1);  // robot -> task, -1: unassigned
-  std::vector<i128> best_bid(static_cast<size_t>(M));
-  std::vector<int> best_bidder(static_cast<size_t>(M));
-  std::vector<int> bid_task(static_cast<size_t>(M));
-  std::vector<i128> bid_value(static_cast<size_t>(M));
-
-  PlainAuctionResult result;
-  int unassigned = M;
-  for (size_t phase = 0; phase < eps_list.size(); ++phase) {
-    const i128 eps = eps_list[phase];
-    if (keep_cs_assignments && phase > 0) {
-      // Keep i's task j iff u[i][j] >= max_l u[i][l] - eps (all at the current prices).
-      for (int i = 0; i < M; ++i) {
-        const int j = task_of[static_cast<size_t>(i)];
-        if (j < 0) continue;
-        const std::vector<i128>& row = V[static_cast<size_t>(i)];
-        i128 best = row[0] - price[0];
-        for (int l = 1; l < M; ++l) {
-          best = std::max(best, row[static_cast<size_t>(l)] - price[static_cast<size_t>(l)]);
-        }
-        if (row[static_cast<size_t>(j)] - price[static_cast<size_t>(j)] < best - eps) {
-          task_of[static_cast<size_t>(i)] = -1;
-          owner[static_cast<size_t>(j)] = -1;
-          ++unassigned;
-        }
-      }
-    } else {
-      // New phase: everyone unassigned, prices kept.
-      std::fill(owner.begin(), owner.end(), -1);
-      std::fill(task_of.begin(), task_of.end(), -1);
-      unassigned = M;
-    }
-    int phase_iters = 0;
-    while (unassigned > 0) {
-      if (result.iterations >= max_iterations) return CapReached(max_iterations);
-      ++result.iterations;
-      ++phase_iters;
-      // 1-2: every unassigned robot computes its bid against the prices of this iteration.
-      for (int i = 0; i < M; ++i) {
-        if (task_of[static_cast<size_t>(i)] >= 0) continue;
-        const Top2 t = TopTwo(V[static_cast<size_t>(i)], price);
-        bid_task[static_cast<size_t>(i)] = t.j;
-        bid_value[static_cast<size_t>(i)] = V[static_cast<size_t>(i)][static_cast<size_t>(t.j)] -
-                                            t.w2 + eps;
-      }
-      // 3: per task, the highest bid wins, ties to the lowest robot index.
-      std::fill(best_bidder.begin(), best_bidder.end(), -1);
-      for (int i = 0; i < M; ++i) {
-        if (task_of[static_cast<size_t>(i)] >= 0) continue;
-        const size_t j = static_cast<size_t>(bid_task[static_cast<size_t>(i)]);
-        if (best_bidder[j] < 0 || bid_value[static_cast<size_t>(i)] > best_bid[j]) {
-          best_bidder[j] = i;
-          best_bid[j] = bid_value[static_cast<size_t>(i)];
-        }
-      }
-      for (int j = 0; j < M; ++j) {
-        const int w = best_bidder[static_cast<size_t>(j)];
-        if (w < 0) continue;
-        price[static_cast<size_t>(j)] = best_bid[static_cast<size_t>(j)];
-        const int prev = owner[static_cast<size_t>(j)];
-        if (prev >= 0) {
-          task_of[static_cast<size_t>(prev)] = -1;
-          ++unassigned;
-        }
-        owner[static_cast<size_t>(j)] = w;
-        task_of[static_cast<size_t>(w)] = j;
-        --unassigned;
-      }
-    }
-    result.phase_iterations.push_back(phase_iters);
+// The bertsekas auction (doc/auction.md, "bertsekas"), in exactly the order of decisions of the
+// MPC implementation. Values are scaled by S = M (M + 1), so that the column means of the start
+// prices are integers, and every epsilon of the schedule (in units of 1/(M+1)) is multiplied by
+// M. State: prices p (per task), profits pi (per robot), the owner of every task, and in every
+// phase the direction (forward or reverse) and a count of forward iterations without progress.
+//
+// Why the answer is an exact optimum. Invariant, from the end of the first iteration of a phase
+// on (that iteration is forward and every robot bids in it, so every profit is then set):
+//   (CS) pi[i] + p[j] >= V[i][j] - eps for all i, j, with equality when i owns j.
+// - Forward: an unassigned robot i bids for its best task j* with V[i][j*] - w2 + eps, w2 its
+//   best utility V - p over the other tasks. A winner sets pi[i] = w2 - eps (equality on j*, and
+//   >= V - p - eps elsewhere), a loser pi[i] = w1, its best utility. Prices only rise.
+// - Reverse: an unowned task j offers its best robot i* (best by V[.][j] - pi) the profit
+//   V[i*][j] - b2 + eps, b2 the runner-up of V[.][j] - pi. A robot takes its best offer; the task
+//   then has price b2 - eps, which is >= V[i][j] - pi[i] - eps for every other robot i, and the
+//   robot's profit only rose. Profits only rise; the robot's old task becomes unowned.
+// - The final phase ends with everyone assigned and eps = M, i.e. 1/(M+1) original units: a
+//   perfect matching satisfying (CS) is within M * M < S of the optimum in scaled units, and the
+//   values are integers times S, so it is an exact optimum.
+// Termination. The number of assigned robots never falls. While it does not rise the direction
+// stays fixed except for one switch to reverse (after `reverse_after` forward iterations), and
+// a run of forward (or reverse) iterations without a new assignment is finite by the usual
+// auction argument (prices of owned tasks, or profits of assigned robots, cannot rise without
+// bound while some task is unowned and some robot unassigned). Each rise switches back to
+// forward. The earlier phases and the start prices only shape the prices; any prices are a valid
+// start for the final phase.
+class BertsekasRun {
+ public:
+  BertsekasRun(const Matrix& values, int ell_in, int64_t eps_max, const BertsekasTuning& tuning)
+      : tuning_(tuning) {
+    n_ = static_cast<int>(values.size());
+    m_ = static_cast<int>(values[0].size());
+    const Matrix padded = PadToSquare(values, &M_);
+    const i128 S = static_cast<i128>(M_) * (M_ + 1);
+    V_ = Scale(padded, S);
+    // Compared differences have two terms of at most limit_ each.
+    limit_ = static_cast<i128>(1) << (BertsekasCompareBits(ell_in, M_, eps_max) - 2);
+    price_.assign(M_, 0);
+    profit_.assign(M_, 0);
+    owner_.assign(M_, -1);
+    task_of_.assign(M_, -1);
   }
-  result.assignment = RealAssignment(task_of, n, m);
-  return result;
+
+  // Start prices: the column means (sum_i v[i][j] (M+1), exact), then the sweeps.
+  Status StartPrices() {
+    if (tuning_.mean_start) {
+      for (int j = 0; j < M_; ++j) {
+        i128 sum = 0;
+        for (int i = 0; i < M_; ++i) sum += V_[i][j];
+        price_[j] = sum / M_;  // exact: every entry is a multiple of M
+      }
+    }
+    for (int k = 0; k < tuning_.start_sweeps; ++k) {
+      PA_RETURN_IF_ERROR(CheckCompared(true, false));
+      for (int i = 0; i < M_; ++i) profit_[i] = RowTopTwo(i).w1;
+      PA_RETURN_IF_ERROR(CheckCompared(false, true));
+      for (int j = 0; j < M_; ++j) price_[j] = ColumnTopTwo(j).w2;
+    }
+    return CheckCompared(false, false);
+  }
+
+  Result<PlainAuctionResult> Run(const std::vector<int64_t>& eps_list, int max_iterations) {
+    PA_RETURN_IF_ERROR(StartPrices());
+    PlainAuctionResult result;
+    const bool reverse_on = tuning_.reverse_after > 0;
+    for (const int64_t eps_scaled : eps_list) {
+      const i128 eps = static_cast<i128>(eps_scaled) * M_;
+      std::fill(owner_.begin(), owner_.end(), -1);
+      std::fill(task_of_.begin(), task_of_.end(), -1);
+      bool forward = true;
+      int stall = 0;
+      int assigned = 0;
+      int phase_iters = 0;
+      while (assigned < M_) {
+        if (result.iterations >= max_iterations) return CapReached(max_iterations);
+        ++result.iterations;
+        ++phase_iters;
+        const int before = assigned;
+        PA_RETURN_IF_ERROR(CheckCompared(true, reverse_on));
+        if (forward) {
+          PA_RETURN_IF_ERROR(ForwardIteration(eps));
+        } else {
+          PA_RETURN_IF_ERROR(ReverseIteration(eps));
+        }
+        assigned = 0;
+        for (int i = 0; i < M_; ++i) assigned += task_of_[i] >= 0;
+        if (reverse_on) {
+          const bool progress = assigned > before;
+          const bool stay_forward = forward && stall + 1 < tuning_.reverse_after;
+          stall = progress ? 0 : stall + (forward ? 1 : 0);
+          forward = progress || stay_forward;
+        }
+      }
+      result.phase_iterations.push_back(phase_iters);
+    }
+    result.assignment = RealAssignment(task_of_, n_, m_);
+    return result;
+  }
+
+ private:
+  // Every value the MPC run compares must stay inside its comparison range.
+  Status Check(i128 x, i128* out = nullptr) const {
+    if (x >= limit_ || x < -limit_) {
+      return Status::Internal("a bertsekas value left the comparison range");
+    }
+    if (out != nullptr) *out = x;
+    return Status::Ok();
+  }
+
+  // Robot i's best task by V[i][j] - p[j] (ties to the lowest index) and the runner-up.
+  Top2 RowTopTwo(int i) const { return TopTwo(V_[i], price_); }
+
+  // Task j's best robot by V[i][j] - profit[i] (ties to the lowest index) and the runner-up.
+  Top2 ColumnTopTwo(int j) const {
+    std::vector<i128> col(M_);
+    for (int i = 0; i < M_; ++i) col[i] = V_[i][j];
+    return TopTwo(col, profit_);
+  }
+
+  // The MPC run compares every utility V - p (and with reverse iterations every V - profit) in
+  // every iteration, whoever bids: all of them must be in range.
+  Status CheckCompared(bool rows, bool columns) const {
+    for (int i = 0; i < M_; ++i) {
+      for (int j = 0; j < M_; ++j) {
+        if (rows) PA_RETURN_IF_ERROR(Check(V_[i][j] - price_[j]));
+        if (columns) PA_RETURN_IF_ERROR(Check(V_[i][j] - profit_[i]));
+      }
+      PA_RETURN_IF_ERROR(Check(price_[i]));
+      PA_RETURN_IF_ERROR(Check(profit_[i]));
+    }
+    return Status::Ok();
+  }
+
+  Status ForwardIteration(i128 eps) {
+    std::vector<int> bid_task(M_, -1);
+    std::vector<i128> bid(M_), w1(M_), w2(M_);
+    for (int i = 0; i < M_; ++i) {
+      if (task_of_[i] >= 0) continue;
+      const Top2 t = RowTopTwo(i);
+      bid_task[i] = t.j;
+      w1[i] = t.w1;
+      w2[i] = t.w2;
+      PA_RETURN_IF_ERROR(Check(V_[i][t.j] - t.w2 + eps, &bid[i]));
+    }
+    // Per task, the highest bid wins, ties to the lowest robot index.
+    std::vector<int> winner(M_, -1);
+    for (int i = 0; i < M_; ++i) {
+      if (bid_task[i] < 0) continue;
+      const int j = bid_task[i];
+      if (winner[j] < 0 || bid[i] > bid[winner[j]]) winner[j] = i;
+    }
+    for (int i = 0; i < M_; ++i) {
+      if (bid_task[i] >= 0) profit_[i] = w1[i];  // losers; winners below
+    }
+    for (int j = 0; j < M_; ++j) {
+      const int w = winner[j];
+      if (w < 0) continue;
+      price_[j] = bid[w];
+      if (owner_[j] >= 0) task_of_[owner_[j]] = -1;
+      owner_[j] = w;
+      task_of_[w] = j;
+      profit_[w] = w2[w] - eps;
+    }
+    return Status::Ok();
+  }
+
+  Status ReverseIteration(i128 eps) {
+    std::vector<int> offer_robot(M_, -1);
+    std::vector<i128> offer(M_), b2(M_);
+    for (int j = 0; j < M_; ++j) {
+      if (owner_[j] >= 0) continue;
+      const Top2 t = ColumnTopTwo(j);
+      offer_robot[j] = t.j;
+      b2[j] = t.w2;
+      PA_RETURN_IF_ERROR(Check(V_[t.j][j] - t.w2 + eps, &offer[j]));
+    }
+    // Per robot, the highest offer wins, ties to the lowest task index.
+    std::vector<int> accepted(M_, -1);
+    for (int j = 0; j < M_; ++j) {
+      if (offer_robot[j] < 0) continue;
+      const int i = offer_robot[j];
+      if (accepted[i] < 0 || offer[j] > offer[accepted[i]]) accepted[i] = j;
+    }
+    for (int i = 0; i < M_; ++i) {
+      const int j = accepted[i];
+      if (j < 0) continue;
+      profit_[i] = offer[j];
+      price_[j] = b2[j] - eps;
+      if (task_of_[i] >= 0) owner_[task_of_[i]] = -1;
+      task_of_[i] = j;
+      owner_[j] = i;
+    }
+    return Status::Ok();
+  }
+
+  BertsekasTuning tuning_;
+  int n_ = 0, m_ = 0, M_ = 0;
+  I128Matrix V_;
+  i128 limit_ = 0;
+  std::vector<i128> price_, profit_;
+  std::vector<int> owner_, task_of_;
+};
+
+Result<PlainAuctionResult> RunBertsekas(const Matrix& values, int ell_in,
+                                        const std::vector<int64_t>& eps_list, int max_iterations,
+                                        const BertsekasTuning& tuning) {
+  BertsekasRun run(values, ell_in, *std::max_element(eps_list.begin(), eps_list.end()), tuning);
+  return run.Run(eps_list, max_iterations);
 }
 
 }  // namespace
@@ -274,21 +382,51 @@ std::vector<std::vector<int64_t>> PadToSquare(const std::vector<std::vector<int6
   return padded;
 }
 
+Status ValidateBertsekasTuning(const BertsekasTuning& t) {
+  if (t.start_sweeps < 0 || t.start_sweeps > 8) {
+    return Status::InvalidArgument("start_sweeps must be in [0, 8], got " +
+                                   std::to_string(t.start_sweeps));
+  }
+  if (t.reverse_after < 0 || t.reverse_after > 64) {
+    return Status::InvalidArgument("reverse_after must be in [0, 64], got " +
+                                   std::to_string(t.reverse_after));
+  }
+  return Status::Ok();
+}
+
+namespace {
+int CeilLog2(uint64_t x) {
+  int b = 0;
+  while (b < 64 && (uint64_t{1} << b) < x) ++b;
+  return b;
+}
+}  // namespace
+
+int BertsekasCompareBits(int ell_in, int M, int64_t eps_max) {
+  const uint64_t m = static_cast<uint64_t>(std::max(M, 1));
+  const int values = ell_in + CeilLog2(m * (m + 1));
+  const int eps = CeilLog2(static_cast<uint64_t>(std::max<int64_t>(eps_max, 1))) + CeilLog2(m) +
+                  CeilLog2(m + 1);
+  return std::max(values, eps) + kBertsekasHeadroomBits;
+}
+
 Result<PlainAuctionResult> PlainBertsekas(const std::vector<std::vector<int64_t>>& values,
                                           int ell_in, const EpsilonScheduleParams& schedule,
-                                          int max_iterations) {
+                                          int max_iterations, const BertsekasTuning& tuning) {
   PA_RETURN_IF_ERROR(ValidateAuctionInput(values, ell_in));
   PA_RETURN_IF_ERROR(ValidateScheduleParams(schedule));
+  PA_RETURN_IF_ERROR(ValidateBertsekasTuning(tuning));
   PA_RETURN_IF_ERROR(CheckMaxIterations(max_iterations));
   const int M = static_cast<int>(std::max(values.size(), values[0].size()));
-  return RunBertsekas(values, EpsilonSchedule(M, ell_in, schedule), max_iterations,
-                      schedule.keep_cs_assignments);
+  return RunBertsekas(values, ell_in, EpsilonSchedule(M, ell_in, schedule), max_iterations,
+                      tuning);
 }
 
 Result<PlainAuctionResult> PlainBertsekasWithSchedule(
     const std::vector<std::vector<int64_t>>& values, int ell_in,
-    const std::vector<int64_t>& eps_scaled, int max_iterations, bool keep_cs_assignments) {
+    const std::vector<int64_t>& eps_scaled, int max_iterations, const BertsekasTuning& tuning) {
   PA_RETURN_IF_ERROR(ValidateAuctionInput(values, ell_in));
+  PA_RETURN_IF_ERROR(ValidateBertsekasTuning(tuning));
   PA_RETURN_IF_ERROR(CheckMaxIterations(max_iterations));
   if (eps_scaled.empty()) return Status::InvalidArgument("epsilon schedule is empty");
   for (size_t k = 0; k < eps_scaled.size(); ++k) {
@@ -301,7 +439,7 @@ Result<PlainAuctionResult> PlainBertsekasWithSchedule(
     return Status::InvalidArgument("the last epsilon of the schedule must be 1, got " +
                                    std::to_string(eps_scaled.back()));
   }
-  return RunBertsekas(values, eps_scaled, max_iterations, keep_cs_assignments);
+  return RunBertsekas(values, ell_in, eps_scaled, max_iterations, tuning);
 }
 
 // Why the answer is an exact optimum for v. Let A be the permutation of the matching iteration

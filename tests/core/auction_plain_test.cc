@@ -233,20 +233,33 @@ TEST(ReferenceSolverTest, HungarianMatchesBruteForce) {
   EXPECT_EQ(checked, 7 * 60);
 }
 
-// The main property test: bertsekas (both phase-start variants) is always optimal; paper (fresh
+// Tuning variants checked by the property tests: the default, the plain forward auction, and
+// two that switch to reverse iterations much sooner (reverse_after 1 and 2, more sweeps).
+std::vector<BertsekasTuning> TuningVariants() {
+  BertsekasTuning plain;
+  plain.mean_start = false;
+  plain.start_sweeps = 0;
+  plain.reverse_after = 0;
+  BertsekasTuning eager;
+  eager.reverse_after = 1;
+  BertsekasTuning sweepy;
+  sweepy.mean_start = false;
+  sweepy.start_sweeps = 3;
+  sweepy.reverse_after = 2;
+  return {BertsekasTuning{}, plain, eager, sweepy};
+}
+
+// The main property test: bertsekas (every tuning variant) is always optimal; paper (fresh
 // noise every iteration) is optimal or hits the cap, never a wrong answer.
 TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
   std::mt19937_64 g(20240611);
   const EpsilonScheduleParams schedule;  // the defaults
-  EpsilonScheduleParams other = schedule;  // the other phase-start variant
-  other.keep_cs_assignments = !schedule.keep_cs_assignments;
+  const std::vector<BertsekasTuning> variants = TuningVariants();
   int bertsekas_checked = 0, brute_checked = 0, eps1_checked = 0;
-  long long keep_iterations = 0, clear_iterations = 0;
-  int zero_phases = 0;
+  std::vector<long long> variant_iterations(variants.size(), 0);
   int paper_runs[kNumKinds] = {}, paper_capped[kNumKinds] = {}, paper_optimal[kNumKinds] = {};
   int kind_count[kNumKinds] = {};
   int square_runs = 0, square_capped = 0;
-  long long bertsekas_iterations = 0;
   for (int n = 1; n <= 10; ++n) {
     for (int m = 1; m <= 10; ++m) {
       for (int t = 0; t < kInstancesPerShape; ++t) {
@@ -266,39 +279,36 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
                      " ell_in=" + std::to_string(in.ell_in));
 
         std::string err;
-        for (const EpsilonScheduleParams* variant :
-             std::initializer_list<const EpsilonScheduleParams*>{&schedule, &other}) {
-          const EpsilonScheduleParams& sp = *variant;
-          auto res = PlainBertsekas(in.values, in.ell_in, sp, kBertsekasCap);
-          ASSERT_TRUE(res.ok()) << res.status().ToString();
+        for (size_t v = 0; v < variants.size(); ++v) {
+          const BertsekasTuning& tuning = variants[v];
+          auto res = PlainBertsekas(in.values, in.ell_in, schedule, kBertsekasCap, tuning);
+          ASSERT_TRUE(res.ok()) << "variant " << v << ": " << res.status().ToString();
           const i128 got = CheckedValue(in.values, res->assignment, &err);
-          ASSERT_EQ(err, "") << "keep=" << sp.keep_cs_assignments;
-          ASSERT_EQ(I128ToString(got), I128ToString(opt)) << "keep=" << sp.keep_cs_assignments;
-          const auto eps_list = EpsilonSchedule(M, in.ell_in, sp);
+          ASSERT_EQ(err, "") << "variant " << v;
+          ASSERT_EQ(I128ToString(got), I128ToString(opt)) << "variant " << v;
+          const auto eps_list = EpsilonSchedule(M, in.ell_in, schedule);
           ASSERT_EQ(res->phase_iterations.size(), eps_list.size());
           int sum = 0;
-          for (size_t k = 0; k < res->phase_iterations.size(); ++k) {
-            // Phase 1 starts with everyone unassigned; later phases with keep may be empty.
-            ASSERT_GE(res->phase_iterations[k], (k == 0 || !sp.keep_cs_assignments) ? 1 : 0);
-            if (res->phase_iterations[k] == 0) ++zero_phases;
-            sum += res->phase_iterations[k];
+          for (const int k : res->phase_iterations) {
+            ASSERT_GE(k, 1);  // every phase starts with everyone unassigned
+            sum += k;
           }
           ASSERT_EQ(sum, res->iterations);
           // PlainBertsekas is PlainBertsekasWithSchedule over EpsilonSchedule.
           auto same = PlainBertsekasWithSchedule(in.values, in.ell_in, eps_list, kBertsekasCap,
-                                                 sp.keep_cs_assignments);
+                                                 tuning);
           ASSERT_TRUE(same.ok());
           ASSERT_EQ(same->assignment, res->assignment);
           ASSERT_EQ(same->phase_iterations, res->phase_iterations);
-          (sp.keep_cs_assignments ? keep_iterations : clear_iterations) += res->iterations;
-          if (variant == &schedule) bertsekas_iterations += res->iterations;
+          variant_iterations[v] += res->iterations;
         }
         ++bertsekas_checked;
 
         // Plain eps = 1 (no scaling) where the value spread is small enough to be quick.
         if (kind != kWide && kind != kUniform1e5 && kind != kExtreme &&
             !(kind == kAllEqual && in.values[0][0] < -1000)) {
-          auto r1 = PlainBertsekasWithSchedule(in.values, in.ell_in, {1}, kBertsekasCap);
+          auto r1 = PlainBertsekasWithSchedule(in.values, in.ell_in, {1}, kBertsekasCap,
+                                               variants[t % variants.size()]);
           ASSERT_TRUE(r1.ok()) << r1.status().ToString();
           ASSERT_EQ(r1->phase_iterations.size(), 1u);
           ASSERT_EQ(I128ToString(CheckedValue(in.values, r1->assignment, &err)),
@@ -331,12 +341,12 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
     }
   }
   EXPECT_GE(bertsekas_checked, 2000);
-  std::printf("bertsekas: %d instances optimal (%d also brute-forced, %d also with eps = 1), "
-              "%lld iterations in total with the default schedule\n",
-              bertsekas_checked, brute_checked, eps1_checked, bertsekas_iterations);
-  std::printf("bertsekas: %lld iterations keeping eps-CS assignments, %lld clearing them; %d "
-              "empty phases\n",
-              keep_iterations, clear_iterations, zero_phases);
+  std::printf("bertsekas: %d instances optimal (%d also brute-forced, %d also with eps = 1)\n",
+              bertsekas_checked, brute_checked, eps1_checked);
+  std::printf("bertsekas iterations in total: default %lld, plain forward %lld, reverse_after 1 "
+              "%lld, 3 sweeps + reverse_after 2 %lld\n",
+              variant_iterations[0], variant_iterations[1], variant_iterations[2],
+              variant_iterations[3]);
   for (int k = 0; k < kNumKinds; ++k) {
     EXPECT_GT(kind_count[k], 100) << KindName(k);
     std::printf("paper, %-15s: %4d runs, %4d optimal, %4d hit the cap of %d\n", KindName(k),
@@ -347,11 +357,19 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
               square_capped);
 }
 
+BertsekasTuning PlainForward() {
+  BertsekasTuning t;
+  t.mean_start = false;
+  t.start_sweeps = 0;
+  t.reverse_after = 0;
+  return t;
+}
+
 TEST(PlainAuctionTest, BertsekasHandWorkedExample) {
-  // [[1,1],[1,1]], eps = 1 scaled, M + 1 = 3: V = 3 everywhere.
-  // It 1: both bid p0 + 0 + 1 = 1 on task 0 (lowest index), robot 0 wins. It 2: robot 1 sees
-  // u = (2, 3), bids 3 - 2 + 1 = 2 on task 1. Done after 2 iterations.
-  auto r = PlainBertsekasWithSchedule({{1, 1}, {1, 1}}, 8, {1}, 100);
+  // [[1,1],[1,1]], the plain forward auction, schedule {1}: M = 2, V = v * M (M+1) = 6
+  // everywhere, eps = 1 * M = 2. It 1: both bid p0 + 0 + 2 = 2 on task 0 (lowest index), robot
+  // 0 wins. It 2: robot 1 sees u = (4, 6), bids 6 - 4 + 2 = 4 on task 1. Done after 2.
+  auto r = PlainBertsekasWithSchedule({{1, 1}, {1, 1}}, 8, {1}, 100, PlainForward());
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->assignment, (std::vector<int>{0, 1}));
   EXPECT_EQ(r->iterations, 2);
@@ -359,76 +377,58 @@ TEST(PlainAuctionTest, BertsekasHandWorkedExample) {
 
   // Equal bids on one task: the lowest robot index wins. Robots 0 and 1 both want task 0 with
   // the same bid; robot 2 wants task 1.
-  auto r2 = PlainBertsekasWithSchedule({{5, 0, 0}, {5, 0, 0}, {0, 5, 0}}, 8, {1}, 100);
+  auto r2 = PlainBertsekasWithSchedule({{5, 0, 0}, {5, 0, 0}, {0, 5, 0}}, 8, {1}, 100,
+                                       PlainForward());
   ASSERT_TRUE(r2.ok());
   EXPECT_EQ(r2->assignment[0], 0);
   EXPECT_EQ(r2->assignment[2], 1);
   EXPECT_EQ(r2->assignment[1], 2);
 
-  // M = 1: w2 = w1, bid = eps; one iteration per phase when clearing; keeping, the robot keeps
-  // its only task and every later phase is empty.
-  EpsilonScheduleParams clear_p, keep_p;
-  clear_p.keep_cs_assignments = false;
-  keep_p.keep_cs_assignments = true;
+  // M = 1: w2 = w1, bid = eps; one iteration per phase, whatever the tuning.
   const size_t phases = EpsilonSchedule(1, 8, {}).size();
   ASSERT_GE(phases, 2u);
-  auto r3 = PlainBertsekas({{-7}}, 8, clear_p, 100);
-  ASSERT_TRUE(r3.ok());
-  EXPECT_EQ(r3->assignment, (std::vector<int>{0}));
-  EXPECT_EQ(r3->iterations, static_cast<int>(phases));
-  auto r4 = PlainBertsekas({{-7}}, 8, keep_p, 100);
-  ASSERT_TRUE(r4.ok());
-  EXPECT_EQ(r4->assignment, (std::vector<int>{0}));
-  EXPECT_EQ(r4->iterations, 1);
-  std::vector<int> expected(phases, 0);
-  expected[0] = 1;
-  EXPECT_EQ(r4->phase_iterations, expected);
+  for (const BertsekasTuning& t : TuningVariants()) {
+    auto r3 = PlainBertsekas({{-7}}, 8, {}, 100, t);
+    ASSERT_TRUE(r3.ok()) << r3.status().ToString();
+    EXPECT_EQ(r3->assignment, (std::vector<int>{0}));
+    EXPECT_EQ(r3->iterations, static_cast<int>(phases));
+  }
 }
 
-TEST(PlainAuctionTest, BertsekasKeepCsAssignmentsHandWorked) {
-  // [[1,1],[1,1]], M + 1 = 3: V = 3 everywhere; schedule {4, 1}.
-  // Phase 1 (eps 4): it 1: both bid 3 - 3 + 4 = 4 on task 0, robot 0 wins, p = (4, 0). It 2:
-  // robot 1: u = (-1, 3), bids 3 - (-1) + 4 = 8 on task 1, p = (4, 8).
-  // Phase 2 (eps 1), keep: robot 0: u = (-1, -5), own -1 >= -1 - 1: keeps task 0. Robot 1:
-  // u = (-1, -5), own -5 < -2: released. It 3: robot 1 bids 3 - (-5) + 1 = 9 on task 0,
-  // p = (9, 8), robot 0 loses it. It 4: robot 0: u = (-6, -5), bids 3 - (-6) + 1 = 10 on task 1.
-  auto keep = PlainBertsekasWithSchedule({{1, 1}, {1, 1}}, 8, {4, 1}, 100, true);
-  ASSERT_TRUE(keep.ok());
-  EXPECT_EQ(keep->assignment, (std::vector<int>{1, 0}));
-  EXPECT_EQ(keep->phase_iterations, (std::vector<int>{2, 2}));
-  // Phase 2, clear: it 3: both bid 3 - (-5) + 1 = 9 on task 0, robot 0 wins, p = (9, 8). It 4:
-  // robot 1: u = (-6, -5), bids 10 on task 1.
-  auto clear = PlainBertsekasWithSchedule({{1, 1}, {1, 1}}, 8, {4, 1}, 100, false);
-  ASSERT_TRUE(clear.ok());
-  EXPECT_EQ(clear->assignment, (std::vector<int>{0, 1}));
-  EXPECT_EQ(clear->phase_iterations, (std::vector<int>{2, 2}));
-  // The default of the extra parameter is false.
-  auto dflt = PlainBertsekasWithSchedule({{1, 1}, {1, 1}}, 8, {4, 1}, 100);
-  ASSERT_TRUE(dflt.ok());
-  EXPECT_EQ(dflt->assignment, clear->assignment);
-
-  // A repeated epsilon: after phase 1 everyone satisfies 1-CS, so phase 2 is empty when keeping
-  // (and the iteration cap is not touched by an empty phase).
-  auto same = PlainBertsekasWithSchedule({{1, 1}, {1, 1}}, 8, {1, 1}, 2, true);
-  ASSERT_TRUE(same.ok());
-  EXPECT_EQ(same->phase_iterations, (std::vector<int>{2, 0}));
-  EXPECT_EQ(same->iterations, 2);
-  EXPECT_EQ(same->assignment, (std::vector<int>{0, 1}));
-  auto same_clear = PlainBertsekasWithSchedule({{1, 1}, {1, 1}}, 8, {1, 1}, 100, false);
-  ASSERT_TRUE(same_clear.ok());
-  EXPECT_EQ(same_clear->phase_iterations.size(), 2u);
-  EXPECT_GE(same_clear->phase_iterations[1], 1);
+TEST(PlainAuctionTest, BertsekasReverseIterationHandWorked) {
+  // v = [[1,0,2],[3,1,0],[3,0,2]], no start prices, reverse after 1 forward iteration without a
+  // new assignment, schedule {1}: M = 3, V = 12 v, eps = 3.
+  // It 1 (forward): robot 0 bids 24 - 12 + 3 = 15 on task 2, robot 1 36 - 12 + 3 = 27 and robot
+  //   2 36 - 24 + 3 = 15 on task 0; robot 1 takes task 0, robot 0 task 2. p = (27, 0, 15),
+  //   profits: winners w2 - eps = (9, 9), the loser robot 2 its best utility 36. Progress.
+  // It 2 (forward): robot 2 sees u = (9, 0, 9), bids 36 - 9 + 3 = 30 on task 0 (lowest index)
+  //   and displaces robot 1; its profit 9 - 3 = 6. Still 2 assigned: switch to reverse.
+  // It 3 (reverse): the unowned task 1 sees V[.][1] - pi = (-9, 3, -6), offers robot 1 the profit
+  //   12 - (-6) + 3 = 21 at the price -6 - 3 = -9; robot 1 takes it. Everyone is assigned.
+  BertsekasTuning t = PlainForward();
+  t.reverse_after = 1;
+  const Matrix v = {{1, 0, 2}, {3, 1, 0}, {3, 0, 2}};
+  auto r = PlainBertsekasWithSchedule(v, 3, {1}, 100, t);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->assignment, (std::vector<int>{2, 1, 0}));  // value 6, the optimum
+  EXPECT_EQ(r->iterations, 3);
+  // Forward only, robot 1 bids for task 1 itself in iteration 3: same assignment, same count.
+  auto f = PlainBertsekasWithSchedule(v, 3, {1}, 100, PlainForward());
+  ASSERT_TRUE(f.ok());
+  EXPECT_EQ(f->assignment, (std::vector<int>{2, 1, 0}));
+  EXPECT_EQ(f->iterations, 3);
 }
 
-// Keeping assignments with large jumps in epsilon and non-monotone lists: still exactly optimal.
+// Large jumps in epsilon and non-monotone lists, under every tuning: still exactly optimal.
 // Small value ranges and starts of at most a few times the scaled range only (the price
 // differences left by a phase are of the order of its epsilon, and a jump straight to eps = 1
 // costs about that many iterations).
-TEST(PlainAuctionTest, BertsekasKeepCsAssignmentsOddSchedules) {
+TEST(PlainAuctionTest, BertsekasOddSchedules) {
   std::mt19937_64 g(77);
   const std::vector<std::vector<int64_t>> lists = {
       {1000, 1}, {7, 7, 7, 1}, {1, 50, 1}, {3, 1, 1, 1}, {4096, 256, 32, 2, 1}};
   const int kinds[] = {kTiny, kSignedSmall, kBinary, kRideShare, kIdenticalRows};
+  const std::vector<BertsekasTuning> variants = TuningVariants();
   int checked = 0;
   for (int t = 0; t < 300; ++t) {
     const int n = static_cast<int>(Draw(g, 1, 7)), m = static_cast<int>(Draw(g, 1, 7));
@@ -436,10 +436,11 @@ TEST(PlainAuctionTest, BertsekasKeepCsAssignmentsOddSchedules) {
     std::vector<int> r2c;
     const i128 opt = HungarianMax(PadForReference(in.values), &r2c);
     for (const auto& list : lists) {
-      for (bool keep : {false, true}) {
-        auto r = PlainBertsekasWithSchedule(in.values, in.ell_in, list, kBertsekasCap, keep);
+      for (size_t v = 0; v < variants.size(); v += 1 + (t % 2)) {
+        auto r = PlainBertsekasWithSchedule(in.values, in.ell_in, list, kBertsekasCap,
+                                            variants[v]);
         ASSERT_TRUE(r.ok()) << r.status().ToString() << " kind " << KindName(in.kind) << " ell "
-                            << in.ell_in << " list " << list[0];
+                            << in.ell_in << " list " << list[0] << " variant " << v;
         std::string err;
         ASSERT_EQ(I128ToString(CheckedValue(in.values, r->assignment, &err)), I128ToString(opt));
         ASSERT_EQ(err, "");
@@ -447,7 +448,7 @@ TEST(PlainAuctionTest, BertsekasKeepCsAssignmentsOddSchedules) {
       }
     }
   }
-  EXPECT_EQ(checked, 300 * 5 * 2);
+  EXPECT_EQ(checked, 150 * 5 * 4 + 150 * 5 * 2);
 }
 
 TEST(PlainAuctionTest, RectangularAndDummies) {
@@ -641,20 +642,19 @@ TEST(PlainAuctionTest, PerturbationsFromSeed) {
 
 TEST(PlainAuctionTest, IterationCap) {
   const Matrix v = {{1, 1}, {1, 1}};
-  auto r = PlainBertsekasWithSchedule(v, 8, {1}, 1);
+  auto r = PlainBertsekasWithSchedule(v, 8, {1}, 1, PlainForward());
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kResourceExhausted);
   EXPECT_EQ(r.status().message(), "iteration cap of 1 reached");
   // Exactly enough iterations is fine.
-  EXPECT_TRUE(PlainBertsekasWithSchedule(v, 8, {1}, 2).ok());
-  // The cap counts over all phases, in both variants.
-  for (bool keep : {false, true}) {
-    EpsilonScheduleParams sp;
-    sp.keep_cs_assignments = keep;
-    auto full = PlainBertsekas(v, 8, sp, 1000);
+  EXPECT_TRUE(PlainBertsekasWithSchedule(v, 8, {1}, 2, PlainForward()).ok());
+  // The cap counts over all phases, under every tuning.
+  for (const BertsekasTuning& t : TuningVariants()) {
+    const EpsilonScheduleParams sp;
+    auto full = PlainBertsekas(v, 8, sp, 1000, t);
     ASSERT_TRUE(full.ok());
-    EXPECT_TRUE(PlainBertsekas(v, 8, sp, full->iterations).ok());
-    auto short_run = PlainBertsekas(v, 8, sp, full->iterations - 1);
+    EXPECT_TRUE(PlainBertsekas(v, 8, sp, full->iterations, t).ok());
+    auto short_run = PlainBertsekas(v, 8, sp, full->iterations - 1, t);
     ASSERT_FALSE(short_run.ok());
     EXPECT_EQ(short_run.status().code(), StatusCode::kResourceExhausted);
   }

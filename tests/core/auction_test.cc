@@ -174,6 +174,11 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint
     const int M = std::max(n, m);
     if (alg == AuctionAlgorithm::kBertsekas) {
       p.epsilon_scaled = EpsilonSchedule(M, p.ell, p.schedule);
+      // Every fourth instance each: the plain forward auction, reverse after 1, 3 sweeps and
+      // reverse after 2; the rest the defaults.
+      if (k % 4 == 1) p.bertsekas = BertsekasTuning{false, 0, 0};
+      if (k % 4 == 2) p.bertsekas.reverse_after = 1;
+      if (k % 4 == 3) p.bertsekas = BertsekasTuning{false, 3, 2};
     } else {
       p.max_iterations = 25;
       p.reveal_perturbation_for_tests = true;
@@ -181,7 +186,8 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint
     MpcRun run = RunMpc(v, h, p, seed + k);
     Result<PlainAuctionResult> ref =
         alg == AuctionAlgorithm::kBertsekas
-            ? PlainBertsekasWithSchedule(v, p.ell, p.epsilon_scaled, p.max_iterations)
+            ? PlainBertsekasWithSchedule(v, p.ell, p.epsilon_scaled, p.max_iterations,
+                                         p.bertsekas)
             : PlainPaper(v, p.ell, run.perturbations, p.perturbation_bits, p.epsilon,
                          p.max_iterations);
     if (run.status.code() == StatusCode::kResourceExhausted) {

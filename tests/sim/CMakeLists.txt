@@ -59,6 +59,17 @@ add_test(NAME sim.013_auction_fixed_iterations
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
                  ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas
                  --fixed-iterations 12)
+# The plain forward auction and an eager switch to reverse iterations give the same optimum
+# (check_auction.py checks the contract and the reference match), and the JSON reports them.
+add_test(NAME sim.018_auction_tuning_variants
+         COMMAND ${CHECK} "d['reference_match']" "d['bertsekas']['reverse_after'] == 1"
+                 "d['bertsekas']['start_sweeps'] == 0" "d['bertsekas']['mean_start'] == False"
+                 -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json
+                 --reverse-after 1 --start-sweeps 0 --mean-start off --json)
+add_test(NAME sim.019_auction_forward_only
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas
+                 --reverse-after 0)
 # The same contract over real TLS on loopback, plain and through delaying relays, with the link
 # figures of the "tls" object.
 add_test(NAME sim.014_auction_over_tls
@@ -89,6 +100,9 @@ foreach(bad
     "auction --input @IN@/not_json.txt --json"
     "auction --input @IN@/three_robots.json --ell 4 --json"
     "auction --input @IN@/three_robots.json --algorithm greedy --json"
+    "auction --input @IN@/three_robots.json --reverse-after 65 --json"
+    "auction --input @IN@/three_robots.json --start-sweeps 9 --json"
+    "auction --input @IN@/three_robots.json --mean-start maybe --json"
     "auction --input /nonexistent.json --json"
     "auction --input @IN@/three_robots.json --transport carrier-pigeon --json"
     "auction --input @IN@/three_robots.json --delay-ms 5 --json"

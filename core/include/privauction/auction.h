@@ -32,6 +32,8 @@ struct AuctionParams {
   // (scaled units, last entry 1), else EpsilonSchedule(M, ell, schedule).
   EpsilonScheduleParams schedule;
   std::vector<int64_t> epsilon_scaled;
+  // bertsekas: start prices and reverse iterations (auction_plain.h).
+  BertsekasTuning bertsekas;
   // paper: the increment that replaces a gap of at most 1, in original units.
   int64_t epsilon = 1;
   MatchTest match = MatchTest::kExact;

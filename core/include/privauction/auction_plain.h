@@ -5,7 +5,7 @@
 // compare the secure run iteration for iteration. They run on plain values and are meant for
 // tests, the simulator and parameter studies, never on real secret inputs in production.
 //
-// All internal arithmetic is on 128-bit integers: scaled values v*(M+1) and v*2^r*M exceed 64
+// All internal arithmetic is on 128-bit integers: scaled values v*M*(M+1) and v*2^r*M exceed 64
 // bits for ell_in close to 62.
 #pragma once
 
@@ -23,11 +23,35 @@ namespace privauction {
 struct EpsilonScheduleParams {
   int64_t start_divisor = 128;  // eps_1 = ceil(2^ell_in * (M+1) / start_divisor); must be >= 1
   int64_t theta = 10;           // eps_{k+1} = max(1, floor(eps_k / theta)); must be >= 2
-  // At the start of every phase k >= 2 keep the assignments that still satisfy
-  // eps_k-complementary slackness (u[i][own] >= max_l u[i][l] - eps_k) instead of clearing them
-  // all (doc/auction.md).
-  bool keep_cs_assignments = false;
 };
+
+// What the bertsekas auction adds to the plain forward Jacobi auction with epsilon scaling
+// (doc/auction.md); the defaults were chosen by measurement (auction_plain.cc). None of them
+// changes the result, an exact optimum; they cut the iterations.
+struct BertsekasTuning {
+  bool mean_start = true;  // start prices: the column means of the scaled values
+  int start_sweeps = 2;    // then [0, 8] sweeps: profits = row maxima of V - p, prices =
+                           // column runners-up of V - profits
+  // A phase switches to reverse iterations (unowned tasks bid for robots) after this many
+  // forward iterations in a row without a new assignment, and back to forward after the next
+  // new assignment; [0, 64], 0 = forward iterations only.
+  int reverse_after = 12;
+};
+
+// InvalidArgument unless start_sweeps is in [0, 8] and reverse_after in [0, 64].
+Status ValidateBertsekasTuning(const BertsekasTuning& t);
+
+// Headroom of BertsekasCompareBits over the scaled value range.
+inline constexpr int kBertsekasHeadroomBits = 6;
+
+// Bit length of the differences the bertsekas auction compares, for values of ell_in bits, M x M
+// after padding, and a largest epsilon eps_max (units of 1/(M+1)):
+//   max(ell_in + ceil(log2(M (M+1))), ceil(log2(eps_max)) + ceil(log2(M)) + ceil(log2(M+1)))
+//   + kBertsekasHeadroomBits.
+// Every compared quantity (utilities, bids, offers, prices, profits) must stay below
+// 2^(bits - 2) in magnitude; the plaintext reference checks this and fails with Internal
+// otherwise.
+int BertsekasCompareBits(int ell_in, int M, int64_t eps_max);
 
 // The largest epsilon EpsilonSchedule ever returns (eps_1 is clamped to it; it only matters for
 // ell_in close to 62, where 2^ell_in * (M+1) does not fit in 64 bits).
@@ -36,7 +60,7 @@ inline constexpr int64_t kMaxScheduleEpsilon = int64_t{1} << 62;
 // InvalidArgument unless start_divisor >= 1 and theta >= 2.
 Status ValidateScheduleParams(const EpsilonScheduleParams& p);
 
-// eps_1 > eps_2 > ... > eps_K = 1 in scaled units (1 scaled unit = 1/(M+1) original units).
+// eps_1 > eps_2 > ... > eps_K = 1 in units of 1/(M+1) original units.
 // eps_1 = min(kMaxScheduleEpsilon, ceil(2^ell_in * (M+1) / start_divisor)), then
 // eps_{k+1} = max(1, floor(eps_k / theta)) until 1 is reached (eps_1 = 1 gives {1}). Depends only
 // on the public M, ell_in and params. Out-of-range arguments are clamped (M >= 1,
@@ -47,8 +71,7 @@ struct PlainAuctionResult {
   // Per real robot (size n): its task index in [0, m), or -1 for no task (matched to a dummy).
   std::vector<int> assignment;
   int iterations = 0;                // total over all phases
-  // bertsekas: iterations of each phase (with keep_cs_assignments a phase k >= 2 may have 0:
-  // every robot kept its task); paper: empty.
+  // bertsekas: iterations of each phase (each >= 1); paper: empty.
   std::vector<int> phase_iterations;
 };
 
@@ -62,20 +85,22 @@ Status ValidateAuctionInput(const std::vector<std::vector<int64_t>>& values, int
 std::vector<std::vector<int64_t>> PadToSquare(const std::vector<std::vector<int64_t>>& values,
                                               int* M);
 
-// bertsekas (doc/auction.md): Jacobi auction with epsilon scaling over
-// EpsilonSchedule(M, ell_in, schedule), keeping eps-CS assignments across phases iff
-// schedule.keep_cs_assignments. Errors: InvalidArgument (input, schedule parameters,
-// max_iterations < 1), ResourceExhausted("iteration cap of N reached").
+// bertsekas (doc/auction.md): Jacobi forward (and, when stuck, reverse) auction with epsilon
+// scaling over EpsilonSchedule(M, ell_in, schedule), values scaled by M (M+1). Errors:
+// InvalidArgument (input, schedule or tuning parameters, max_iterations < 1),
+// ResourceExhausted("iteration cap of N reached"), Internal if a value left the comparison range
+// (BertsekasCompareBits; a bug, not an input error).
 Result<PlainAuctionResult> PlainBertsekas(const std::vector<std::vector<int64_t>>& values,
                                           int ell_in, const EpsilonScheduleParams& schedule,
-                                          int max_iterations);
+                                          int max_iterations, const BertsekasTuning& tuning = {});
 
-// The same auction with an explicit epsilon list in scaled units (for experiments). Every entry
-// must be >= 1 and the last must be 1 (so the result is an exact optimum); the list need not be
-// strictly decreasing. keep_cs_assignments as in EpsilonScheduleParams.
+// The same auction with an explicit epsilon list in units of 1/(M+1) original units (for
+// experiments). Every entry must be >= 1 and the last must be 1 (so the result is an exact
+// optimum); the list need not be strictly decreasing.
 Result<PlainAuctionResult> PlainBertsekasWithSchedule(
     const std::vector<std::vector<int64_t>>& values, int ell_in,
-    const std::vector<int64_t>& eps_scaled, int max_iterations, bool keep_cs_assignments = false);
+    const std::vector<int64_t>& eps_scaled, int max_iterations,
+    const BertsekasTuning& tuning = {});
 
 // paper (doc/auction.md, Protocol 2) with fresh tie-breaking noise every iteration:
 // perturbations[it] is the M x M matrix (padded size) with entries in [0, 2^r_bits) used in
