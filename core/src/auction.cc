@@ -132,11 +132,11 @@ size_t BertsekasPowersPerIter(const BertsekasShape& b) {
 
 // One sweep of the start prices: profits = row maxima of V - p, then prices = column runners-up
 // of V - profits (M = 1: the maximum).
-Status StartSweep(Ctx& c, PrepSupply& prep, BertsekasState& s) {
+Status StartSweep(Ctx& c, const BertsekasShape& b, PrepSupply& prep, BertsekasState& s) {
   Engine& e = c.e;
   const Field& f = c.f;
   const int M = c.M;
-  const int D = M;
+  const int D = b.D;
   PA_RETURN_IF_ERROR(prep.Ensure(1));
   Matrix u(M, Shares(M));
   for (int i = 0; i < M; ++i) {
@@ -169,7 +169,7 @@ Status StartSweep(Ctx& c, PrepSupply& prep, BertsekasState& s) {
 }
 
 // Start state: prices = column means of V (exact: V = v M (M+1)), then the sweeps.
-Result<BertsekasState> BertsekasStart(Ctx& c, PrepSupply& prep) {
+Result<BertsekasState> BertsekasStart(Ctx& c, const BertsekasShape& b, PrepSupply& prep) {
   const Field& f = c.f;
   const int M = c.M;
   BertsekasState s{Shares(M, f.Zero()), Shares(M, f.Zero()), Matrix(M, Shares(M, f.Zero())),
@@ -182,7 +182,9 @@ Result<BertsekasState> BertsekasStart(Ctx& c, PrepSupply& prep) {
       s.prices[j] = f.Mul(sum, inv_m);
     }
   }
-  for (int k = 0; k < c.p.bertsekas.start_sweeps; ++k) PA_RETURN_IF_ERROR(StartSweep(c, prep, s));
+  for (int k = 0; k < c.p.bertsekas.start_sweeps; ++k) {
+    PA_RETURN_IF_ERROR(StartSweep(c, b, prep, s));
+  }
   return s;
 }
 
@@ -355,7 +357,7 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
   // price'_j = sum_i win_ij B_ij, profit'_i = pi_i + L_i + sum_j win_ij Z_ij) and the reverse
   // one (owner' = acc gamma + owner - has owner, profit'_i = sum_j acc_ij O_ji,
   // price'_j = p_j + sum_i acc_ij Zr_ji).
-  const size_t fsize = b.reverse ? MM + 2 * MM + M + M : 2 * MM + M;
+  const size_t fsize = 2 * MM + (b.reverse ? 2 * M : M);
   Shares local3(b.reverse ? 2 * fsize : fsize, f.Zero());
   const size_t o_fp = 2 * MM;         // forward prices
   const size_t o_fpi = 2 * MM + M;    // forward profit sums (reverse on)
@@ -460,7 +462,7 @@ Result<Matrix> RunBertsekas(Ctx& c, int* iterations) {
   std::vector<Fp> eps_v;
   for (int64_t x : schedule) eps_v.push_back(f.FromI128(static_cast<i128>(x) * M));
   PrepSupply prep(e, c.diff_bits, c.p.kappa, b.D, BertsekasLtzPerIter(b), BertsekasPowersPerIter(b));
-  PA_ASSIGN_OR_RETURN(BertsekasState s, BertsekasStart(c, prep));
+  PA_ASSIGN_OR_RETURN(BertsekasState s, BertsekasStart(c, b, prep));
   const int fixed = c.p.fixed_iterations;
   if (fixed == 0) {
     int it = 0;

@@ -182,6 +182,7 @@ class BertsekasRun {
           PA_RETURN_IF_ERROR(ForwardIteration(eps));
         } else {
           PA_RETURN_IF_ERROR(ReverseIteration(eps));
+          ++result.reverse_iterations;
         }
         assigned = 0;
         for (int i = 0; i < M_; ++i) assigned += task_of_[i] >= 0;

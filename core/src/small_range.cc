@@ -1,5 +1,7 @@
 #include "privauction/small_range.h"
 
+#include <string>
+
 namespace privauction {
 
 namespace {
@@ -58,7 +60,10 @@ std::vector<Shares> SmallRangeEval::Finish(const std::vector<Fp>& opened,
   const Field& f = field_;
   const int D = degree_;
   std::vector<std::vector<Fp>> coefs;
-  for (const auto& t : tables) coefs.push_back(Interpolate(f, t));
+  for (const auto& t : tables) {
+    coefs.push_back(Interpolate(f, t));
+    coefs.back().resize(D + 1, f.Zero());  // memory safety only: callers pass D + 1 entries
+  }
   std::vector<Shares> out(tables.size(), Shares(opened.size()));
   std::vector<Fp> b(D + 1);
   for (size_t k = 0; k < opened.size(); ++k) {
@@ -82,6 +87,13 @@ std::vector<Shares> SmallRangeEval::Finish(const std::vector<Fp>& opened,
 
 Result<std::vector<Shares>> EvalSmallRange(Engine& e, const Shares& x, PowerPool& pool,
                                            const std::vector<std::vector<Fp>>& tables) {
+  for (const auto& t : tables) {
+    if (static_cast<int>(t.size()) != pool.batch().degree + 1) {
+      return Status::Internal("small-range table of " + std::to_string(t.size()) +
+                              " entries for power tuples of degree " +
+                              std::to_string(pool.batch().degree));
+    }
+  }
   PA_ASSIGN_OR_RETURN(SmallRangeEval ev, SmallRangeEval::Begin(e.field(), x, pool));
   PA_ASSIGN_OR_RETURN(std::vector<Fp> opened, e.OpenMasked(ev.masked()));
   return ev.Finish(opened, tables);

@@ -257,6 +257,7 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
   const std::vector<BertsekasTuning> variants = TuningVariants();
   int bertsekas_checked = 0, brute_checked = 0, eps1_checked = 0;
   std::vector<long long> variant_iterations(variants.size(), 0);
+  std::vector<long long> variant_reverse(variants.size(), 0);
   int paper_runs[kNumKinds] = {}, paper_capped[kNumKinds] = {}, paper_optimal[kNumKinds] = {};
   int kind_count[kNumKinds] = {};
   int square_runs = 0, square_capped = 0;
@@ -301,6 +302,10 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
           ASSERT_EQ(same->assignment, res->assignment);
           ASSERT_EQ(same->phase_iterations, res->phase_iterations);
           variant_iterations[v] += res->iterations;
+          variant_reverse[v] += res->reverse_iterations;
+          if (tuning.reverse_after == 0) {
+            ASSERT_EQ(res->reverse_iterations, 0);
+          }
         }
         ++bertsekas_checked;
 
@@ -347,6 +352,12 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
               "%lld, 3 sweeps + reverse_after 2 %lld\n",
               variant_iterations[0], variant_iterations[1], variant_iterations[2],
               variant_iterations[3]);
+  std::printf("bertsekas reverse iterations: %lld, %lld, %lld, %lld\n", variant_reverse[0],
+              variant_reverse[1], variant_reverse[2], variant_reverse[3]);
+  // The reverse half is exercised (and checked optimal above) by every variant that has it.
+  EXPECT_GT(variant_reverse[0], 0);
+  EXPECT_GT(variant_reverse[2], 1000);
+  EXPECT_GT(variant_reverse[3], 1000);
   for (int k = 0; k < kNumKinds; ++k) {
     EXPECT_GT(kind_count[k], 100) << KindName(k);
     std::printf("paper, %-15s: %4d runs, %4d optimal, %4d hit the cap of %d\n", KindName(k),
@@ -412,6 +423,7 @@ TEST(PlainAuctionTest, BertsekasReverseIterationHandWorked) {
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_EQ(r->assignment, (std::vector<int>{2, 1, 0}));  // value 6, the optimum
   EXPECT_EQ(r->iterations, 3);
+  EXPECT_EQ(r->reverse_iterations, 1);
   // Forward only, robot 1 bids for task 1 itself in iteration 3: same assignment, same count.
   auto f = PlainBertsekasWithSchedule(v, 3, {1}, 100, PlainForward());
   ASSERT_TRUE(f.ok());

@@ -160,7 +160,7 @@ void RandomShape(std::mt19937_64& g, int index, int* n, int* m, int* helpers) {
 // reference (assignment and iteration count) and the Hungarian optimum.
 void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint64_t seed) {
   std::mt19937_64 g(seed);
-  int checked = 0, capped = 0;
+  int checked = 0, capped = 0, with_reverse = 0;
   for (int k = 0; k < count; ++k) {
     int n, m, h;
     RandomShape(g, k, &n, &m, &h);
@@ -199,6 +199,7 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint
     ASSERT_TRUE(run.status.ok()) << "instance " << k << ": " << run.status.ToString();
     ASSERT_TRUE(ref.ok()) << "instance " << k << ": " << ref.status().ToString();
     EXPECT_EQ(run.iterations, ref->iterations) << "instance " << k;
+    with_reverse += ref->reverse_iterations > 0;
     for (int i = 0; i < n; ++i) {
       EXPECT_EQ(run.tasks[i].value_or(-1), ref->assignment[i]) << "instance " << k << " robot " << i;
     }
@@ -207,6 +208,12 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint
   }
   std::printf("%d MPC auctions equal their reference and the optimum; %d hit the cap\n", checked,
               capped);
+  if (alg == AuctionAlgorithm::kBertsekas) {
+    std::printf("%d of them took reverse iterations\n", with_reverse);
+  }
+  if (alg == AuctionAlgorithm::kBertsekas && checked >= 40) {
+    EXPECT_GT(with_reverse, 0);
+  }
 }
 
 TEST(Auction, BertsekasEqualsReferenceAndOptimum) {
@@ -220,6 +227,42 @@ TEST(Auction, PaperExactEqualsReferenceOrHitsCap) {
 TEST(Auction, PaperSchwartzZippelEqualsReferenceOrHitsCap) {
   CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kSchwartzZippel, InstanceBudget(400),
                        4242);
+}
+
+// Reverse iterations on shares, on instances where the plaintext reference is known to take
+// some (found by trying seeded random instances): the MPC run must make the same decisions,
+// with and without start prices, and in fixed-iteration mode.
+TEST(Auction, ReverseIterationsMatchReference) {
+  std::mt19937_64 g(1234);
+  int found = 0, tried = 0;
+  while (found < InstanceBudget(8) && tried < 2000) {
+    ++tried;
+    const int n = 3 + static_cast<int>(g() % 3), m = 3 + static_cast<int>(g() % 4);
+    Values v = RandomInstance(g, n, m, /*narrow=*/true);
+    AuctionParams p;
+    p.ell = TightBits(v);
+    p.bertsekas.reverse_after = 1 + static_cast<int>(g() % 2);
+    if (found % 2 == 1) p.bertsekas = BertsekasTuning{false, 0, p.bertsekas.reverse_after};
+    auto ref = PlainBertsekas(v, p.ell, p.schedule, p.max_iterations, p.bertsekas);
+    ASSERT_TRUE(ref.ok()) << ref.status().ToString();
+    if (ref->reverse_iterations == 0) continue;
+    ++found;
+    MpcRun run = RunMpc(v, 0, p, 300 + found);
+    ASSERT_TRUE(run.status.ok()) << run.status.ToString();
+    EXPECT_EQ(run.iterations, ref->iterations) << "instance " << found;
+    for (int i = 0; i < n; ++i) {
+      EXPECT_EQ(run.tasks[i].value_or(-1), ref->assignment[i]) << "instance " << found;
+    }
+    EXPECT_TRUE(TotalValue(v, run.tasks) == Optimum(v));
+    if (found == 1) {
+      p.fixed_iterations = ref->iterations + 2;
+      MpcRun fixed = RunMpc(v, 0, p, 301);
+      ASSERT_TRUE(fixed.status.ok()) << fixed.status.ToString();
+      EXPECT_EQ(fixed.tasks, run.tasks);
+    }
+  }
+  EXPECT_EQ(found, InstanceBudget(8)) << "only " << found << " of " << tried
+                                      << " instances took a reverse iteration";
 }
 
 TEST(Auction, RevealsOnlyDoneBitsAndOwnAssignments) {
@@ -270,6 +313,8 @@ TEST(Auction, FixedIterationsMatchesNormalRun) {
     Values v = RandomInstance(g, n, m);
     AuctionParams p;
     p.ell = TightBits(v);
+    if (k % 2 == 1) p.bertsekas.reverse_after = 1;  // reverse iterations (and the frozen
+                                                     // direction) inside the fixed run
     MpcRun normal = RunMpc(v, n == 2 ? 1 : h, p, 5 + k);
     ASSERT_TRUE(normal.status.ok()) << normal.status.ToString();
     p.fixed_iterations = normal.iterations + 3;

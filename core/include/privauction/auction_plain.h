@@ -73,6 +73,7 @@ struct PlainAuctionResult {
   int iterations = 0;                // total over all phases
   // bertsekas: iterations of each phase (each >= 1); paper: empty.
   std::vector<int> phase_iterations;
+  int reverse_iterations = 0;  // bertsekas: how many of the iterations were reverse ones
 };
 
 // OK iff n >= 1, m >= 1, every row has m values, every value is in [-2^(ell_in-1),

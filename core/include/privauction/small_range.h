@@ -21,7 +21,8 @@ class SmallRangeEval {
   static Result<SmallRangeEval> Begin(const Field& f, const Shares& x, PowerPool& pool);
   // The values to open with OpenMasked (or inside a fused round).
   const Shares& masked() const { return masked_; }
-  // [f(x_k)] for every table (each of size D + 1: f(0), ..., f(D)); result[table][k].
+  // [f(x_k)] for every table (each of size D + 1: f(0), ..., f(D); EvalSmallRange refuses
+  // other sizes with Internal); result[table][k].
   std::vector<Shares> Finish(const std::vector<Fp>& opened,
                              const std::vector<std::vector<Fp>>& tables) const;
 
