@@ -5,7 +5,7 @@
 //                       [--length L] [--seed S] [--ell BITS] [--kappa K]
 //                       [--randomness auto|prss|interactive] [--prime P] --json
 //   privauction-sim auction --input FILE|- [--algorithm bertsekas|paper] [--helpers H]
-//                       [--epsilon E] [--theta T] [--reverse-after T] [--start-sweeps K]
+//                       [--epsilon E] [--theta T] [--reverse-after T|auto] [--start-sweeps K|auto]
 //                       [--mean-start on|off] [--match exact|schwartz-zippel] [--k K]
 //                       [--sz-entries small|full] [--max-iterations M] [--fixed-iterations R]
 //                       [--seed S] [--ell BITS] [--randomness ...] [--check-reference] --json
@@ -37,8 +37,8 @@ const char* kHelp =
     "                           --count K [--length L] [--seed S] [--ell BITS] [--kappa K]\n"
     "                           [--randomness auto|prss|interactive] [--prime P] --json\n"
     "       privauction-sim auction --input FILE|- [--algorithm bertsekas|paper] [--helpers H]\n"
-    "                           [--epsilon E] [--theta T] [--reverse-after T]\n"
-    "                           [--start-sweeps K] [--mean-start on|off]\n"
+    "                           [--epsilon E] [--theta T] [--reverse-after T|auto]\n"
+    "                           [--start-sweeps K|auto] [--mean-start on|off]\n"
     "                           [--match exact|schwartz-zippel] [--k K]\n"
     "                           [--sz-entries small|full] [--max-iterations M]\n"
     "                           [--fixed-iterations R] [--seed S] [--ell BITS]\n"
@@ -191,10 +191,14 @@ privauction::sim::AuctionRunOptions ParseAuctionOptions(Args& a) {
     o.theta = static_cast<int64_t>(a.U64("--theta", 6, 1 << 20));
     if (o.theta < 2) throw UsageError{"--theta must be >= 2"};
   }
-  o.params.bertsekas.reverse_after = static_cast<int>(
-      a.U64("--reverse-after", static_cast<uint64_t>(o.params.bertsekas.reverse_after), 64));
-  o.params.bertsekas.start_sweeps = static_cast<int>(
-      a.U64("--start-sweeps", static_cast<uint64_t>(o.params.bertsekas.start_sweeps), 8));
+  // "auto" (the default) lets the auction pick by the shape (privauction::ResolveTuning).
+  auto auto_or_int = [&a](const std::string& flag, int max) {
+    if (a.Has(flag) && a.Str(flag) == "auto") return privauction::BertsekasTuning::kAuto;
+    return a.Has(flag) ? static_cast<int>(a.U64(flag, 0, static_cast<uint64_t>(max)))
+                       : privauction::BertsekasTuning::kAuto;
+  };
+  o.params.bertsekas.reverse_after = auto_or_int("--reverse-after", 64);
+  o.params.bertsekas.start_sweeps = auto_or_int("--start-sweeps", 8);
   const std::string mean_start = a.Str("--mean-start", "on");
   if (mean_start != "on" && mean_start != "off") throw UsageError{"--mean-start must be on or off"};
   o.params.bertsekas.mean_start = mean_start == "on";

@@ -101,6 +101,8 @@ Result<AuctionParams> PrepareParams(const AuctionRunOptions& o) {
   params.ell = ell;
   if (params.algorithm == AuctionAlgorithm::kBertsekas) {
     params.epsilon_scaled = BertsekasSchedule(o, std::max(n, m), ell);
+    // Explicit values from here on: the JSON and the session proposal show what ran.
+    params.bertsekas = ResolveTuning(params.bertsekas, n, m);
   }
   return params;
 }
@@ -168,15 +170,9 @@ Result<std::vector<PartyOutcome>> RunOverLoopbackTls(const AuctionRunOptions& o,
 
 Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   const int n = static_cast<int>(o.values.size());
-  const int ell = o.ell ? *o.ell : BitsForValues(o.values);
-  PA_RETURN_IF_ERROR(ValidateAuctionInput(o.values, ell));
+  PA_ASSIGN_OR_RETURN(AuctionParams params, PrepareParams(o));
+  const int ell = params.ell;
   const int m = static_cast<int>(o.values[0].size());
-  const int M = std::max(n, m);
-  AuctionParams params = o.params;
-  params.ell = ell;
-  if (params.algorithm == AuctionAlgorithm::kBertsekas) {
-    params.epsilon_scaled = BertsekasSchedule(o, M, ell);
-  }
   const bool want_reference = o.check_reference;
   if (params.algorithm == AuctionAlgorithm::kPaper && want_reference) {
     params.reveal_perturbation_for_tests = true;

@@ -104,6 +104,43 @@ void Evaluate(const Cells& cells, const Config& c, bool detail) {
   if (detail) std::printf("  cell p50 p90 p99 max\n%s", line.c_str());
 }
 
+// Rectangular shapes (padding makes identical dummy robots or tasks): mean / max iterations of
+// 300 instances per shape.
+void RectangularStudy() {
+  const std::pair<int, int> shapes[] = {{3, 5}, {3, 10}, {5, 10}, {8, 10}, {5, 15}, {10, 5}, {10, 3}};
+  const std::pair<const char*, BertsekasTuning> variants[] = {
+      {"plain forward", BertsekasTuning{false, 0, 0}},
+      {"default", BertsekasTuning{}},
+      {"default, no reverse", BertsekasTuning{true, BertsekasTuning::kAuto, 0}}};
+  std::printf("\n# rectangular n x m, 300 instances each: mean / max iterations\n%-10s", "shape");
+  for (const auto& v : variants) std::printf(" %22s", v.first);
+  std::printf("\n");
+  for (int f = 0; f < 2; ++f) {
+    for (const auto& [n, m] : shapes) {
+      std::printf("%c %2dx%-5d", f == 0 ? 'R' : 'U', n, m);
+      for (const auto& v : variants) {
+        double total = 0;
+        int mx = 0;
+        for (int b = 0; b < 300; ++b) {
+          const uint64_t seed = 5000u + 100u * m + 7u * n + b;
+          const Matrix x = f == 0 ? privauction::sim::RideShareInstance(n, m, seed)
+                                  : privauction::sim::UniformInstance(n, m, 0, 100000, seed);
+          auto r = privauction::PlainBertsekas(x, privauction::sim::BitsForValues(x), {},
+                                               1'000'000, v.second);
+          if (!r.ok()) {
+            std::printf("%s\n", r.status().ToString().c_str());
+            std::exit(1);
+          }
+          total += r->iterations;
+          mx = std::max(mx, r->iterations);
+        }
+        std::printf(" %15.1f / %4d", total / 300, mx);
+      }
+      std::printf("\n");
+    }
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -112,12 +149,15 @@ int main(int argc, char** argv) {
   std::printf("# %d sets of %d instances per cell; misses out of %d (cell, set) pairs\n", sets,
               kPerSet, 12 * sets);
   const BertsekasTuning plain{false, 0, 0};
+  constexpr int kAuto = BertsekasTuning::kAuto;
   Evaluate(cells, {"plain forward (session 1 default)", {}, plain}, true);
-  Evaluate(cells, {"default", {}, BertsekasTuning{}}, true);
-  // One change at a time from the default, then a small grid.
-  Evaluate(cells, {"default, no reverse", {}, BertsekasTuning{true, 2, 0}}, false);
-  Evaluate(cells, {"default, no sweeps", {}, BertsekasTuning{true, 0, 8}}, false);
-  Evaluate(cells, {"default, no mean start", {}, BertsekasTuning{false, 2, 8}}, false);
+  Evaluate(cells, {"default (auto by shape)", {}, BertsekasTuning{}}, true);
+  // One change at a time from the default, then a small grid of fixed values.
+  Evaluate(cells, {"sweeps 2 and reverse_after 12 at every M", {}, BertsekasTuning{true, 2, 12}},
+           false);
+  Evaluate(cells, {"default, no reverse", {}, BertsekasTuning{true, kAuto, 0}}, false);
+  Evaluate(cells, {"default, no sweeps", {}, BertsekasTuning{true, 0, kAuto}}, false);
+  Evaluate(cells, {"default, no mean start", {}, BertsekasTuning{false, kAuto, kAuto}}, false);
   Evaluate(cells, {"mean start only", {}, BertsekasTuning{true, 0, 0}}, false);
   for (int sweeps : {0, 1, 2, 3}) {
     for (int t : {4, 6, 8, 12, 16}) {
@@ -136,5 +176,6 @@ int main(int argc, char** argv) {
       Evaluate(cells, c, false);
     }
   }
+  RectangularStudy();
   return 0;
 }

@@ -94,6 +94,7 @@ struct Ctx {
   int M;
   int diff_bits;
   Matrix V;  // scaled (and for paper perturbed) valuations, M x M
+  BertsekasTuning tuning;  // bertsekas: p.bertsekas resolved for the shape (no kAuto left)
 };
 
 // ---- bertsekas ------------------------------------------------------------------------------
@@ -116,8 +117,8 @@ struct BertsekasShape {
   int D;         // power-tuple degree: ranks 0..M-1, counts 0..M, stall 0..T
 };
 
-BertsekasShape ShapeOf(const AuctionParams& p, int M) {
-  const int T = p.bertsekas.reverse_after;
+BertsekasShape ShapeOf(const BertsekasTuning& t, int M) {
+  const int T = t.reverse_after;
   return BertsekasShape{M, T > 0, T, std::max(M, T)};
 }
 
@@ -174,7 +175,7 @@ Result<BertsekasState> BertsekasStart(Ctx& c, const BertsekasShape& b, PrepSuppl
   const int M = c.M;
   BertsekasState s{Shares(M, f.Zero()), Shares(M, f.Zero()), Matrix(M, Shares(M, f.Zero())),
                    f.One(), f.Zero()};
-  if (c.p.bertsekas.mean_start) {
+  if (c.tuning.mean_start) {
     const Fp inv_m = f.Inv(f.FromInt(M));  // exact: every column sum is a multiple of M
     for (int j = 0; j < M; ++j) {
       Fp sum = f.Zero();
@@ -182,7 +183,7 @@ Result<BertsekasState> BertsekasStart(Ctx& c, const BertsekasShape& b, PrepSuppl
       s.prices[j] = f.Mul(sum, inv_m);
     }
   }
-  for (int k = 0; k < c.p.bertsekas.start_sweeps; ++k) {
+  for (int k = 0; k < c.tuning.start_sweeps; ++k) {
     PA_RETURN_IF_ERROR(StartSweep(c, b, prep, s));
   }
   return s;
@@ -455,7 +456,7 @@ Result<Matrix> RunBertsekas(Ctx& c, int* iterations) {
   Engine& e = c.e;
   const Field& f = c.f;
   const int M = c.M;
-  const BertsekasShape b = ShapeOf(c.p, M);
+  const BertsekasShape b = ShapeOf(c.tuning, M);
   const std::vector<int64_t> schedule =
       c.p.epsilon_scaled.empty() ? EpsilonSchedule(M, c.p.ell, c.p.schedule) : c.p.epsilon_scaled;
   // Epsilon in units of V: the schedule is in units of 1/(M+1), V = v M (M+1).
@@ -831,7 +832,8 @@ Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const Au
   }
   PA_ASSIGN_OR_RETURN(std::vector<Shares> rows, e.Input(counts, mine));
 
-  Ctx c{e, f, p, M, AuctionDiffBits(p, M), Matrix(M, Shares(M, f.Zero()))};
+  Ctx c{e, f, p, M, AuctionDiffBits(p, M), Matrix(M, Shares(M, f.Zero())),
+        ResolveTuning(p.bertsekas, n, m)};
   AuctionOutcome out;
   Matrix A;
   if (p.algorithm == AuctionAlgorithm::kBertsekas) {

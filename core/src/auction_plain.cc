@@ -233,6 +233,18 @@ class BertsekasRun {
     return Status::Ok();
   }
 
+  // For every target, the source with the highest value among those aiming at it (target[s],
+  // -1 for none), ties to the lowest source index; -1 where no source aims.
+  std::vector<int> HighestPerTarget(const std::vector<int>& target,
+                                    const std::vector<i128>& value) const {
+    std::vector<int> best(M_, -1);
+    for (int s = 0; s < M_; ++s) {
+      const int t = target[s];
+      if (t >= 0 && (best[t] < 0 || value[s] > value[best[t]])) best[t] = s;
+    }
+    return best;
+  }
+
   Status ForwardIteration(i128 eps) {
     std::vector<int> bid_task(M_, -1);
     std::vector<i128> bid(M_), w1(M_), w2(M_);
@@ -245,12 +257,7 @@ class BertsekasRun {
       PA_RETURN_IF_ERROR(Check(V_[i][t.j] - t.w2 + eps, &bid[i]));
     }
     // Per task, the highest bid wins, ties to the lowest robot index.
-    std::vector<int> winner(M_, -1);
-    for (int i = 0; i < M_; ++i) {
-      if (bid_task[i] < 0) continue;
-      const int j = bid_task[i];
-      if (winner[j] < 0 || bid[i] > bid[winner[j]]) winner[j] = i;
-    }
+    const std::vector<int> winner = HighestPerTarget(bid_task, bid);
     for (int i = 0; i < M_; ++i) {
       if (bid_task[i] >= 0) profit_[i] = w1[i];  // losers; winners below
     }
@@ -277,12 +284,7 @@ class BertsekasRun {
       PA_RETURN_IF_ERROR(Check(V_[t.j][j] - t.w2 + eps, &offer[j]));
     }
     // Per robot, the highest offer wins, ties to the lowest task index.
-    std::vector<int> accepted(M_, -1);
-    for (int j = 0; j < M_; ++j) {
-      if (offer_robot[j] < 0) continue;
-      const int i = offer_robot[j];
-      if (accepted[i] < 0 || offer[j] > offer[accepted[i]]) accepted[i] = j;
-    }
+    const std::vector<int> accepted = HighestPerTarget(offer_robot, offer);
     for (int i = 0; i < M_; ++i) {
       const int j = accepted[i];
       if (j < 0) continue;
@@ -306,7 +308,10 @@ class BertsekasRun {
 Result<PlainAuctionResult> RunBertsekas(const Matrix& values, int ell_in,
                                         const std::vector<int64_t>& eps_list, int max_iterations,
                                         const BertsekasTuning& tuning) {
-  BertsekasRun run(values, ell_in, *std::max_element(eps_list.begin(), eps_list.end()), tuning);
+  const int n = static_cast<int>(values.size());
+  const int m = static_cast<int>(values[0].size());
+  BertsekasRun run(values, ell_in, *std::max_element(eps_list.begin(), eps_list.end()),
+                   ResolveTuning(tuning, n, m));
   return run.Run(eps_list, max_iterations);
 }
 
@@ -384,15 +389,24 @@ std::vector<std::vector<int64_t>> PadToSquare(const std::vector<std::vector<int6
 }
 
 Status ValidateBertsekasTuning(const BertsekasTuning& t) {
-  if (t.start_sweeps < 0 || t.start_sweeps > 8) {
-    return Status::InvalidArgument("start_sweeps must be in [0, 8], got " +
+  if (t.start_sweeps != BertsekasTuning::kAuto && (t.start_sweeps < 0 || t.start_sweeps > 8)) {
+    return Status::InvalidArgument("start_sweeps must be in [0, 8] (or auto), got " +
                                    std::to_string(t.start_sweeps));
   }
-  if (t.reverse_after < 0 || t.reverse_after > 64) {
-    return Status::InvalidArgument("reverse_after must be in [0, 64], got " +
+  if (t.reverse_after != BertsekasTuning::kAuto &&
+      (t.reverse_after < 0 || t.reverse_after > 64)) {
+    return Status::InvalidArgument("reverse_after must be in [0, 64] (or auto), got " +
                                    std::to_string(t.reverse_after));
   }
   return Status::Ok();
+}
+
+BertsekasTuning ResolveTuning(const BertsekasTuning& t, int n, int m) {
+  const int M = std::max(n, m);
+  BertsekasTuning r = t;
+  if (r.start_sweeps == BertsekasTuning::kAuto) r.start_sweeps = M >= 5 ? 2 : 0;
+  if (r.reverse_after == BertsekasTuning::kAuto) r.reverse_after = (n != m || M >= 8) ? 12 : 0;
+  return r;
 }
 
 namespace {

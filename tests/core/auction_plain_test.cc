@@ -233,8 +233,9 @@ TEST(ReferenceSolverTest, HungarianMatchesBruteForce) {
   EXPECT_EQ(checked, 7 * 60);
 }
 
-// Tuning variants checked by the property tests: the default, the plain forward auction, and
-// two that switch to reverse iterations much sooner (reverse_after 1 and 2, more sweeps).
+// Tuning variants checked by the property tests: the default (auto by shape), the plain forward
+// auction, and two that switch to reverse iterations much sooner (reverse_after 1 and 2, more
+// sweeps).
 std::vector<BertsekasTuning> TuningVariants() {
   BertsekasTuning plain;
   plain.mean_start = false;

@@ -27,19 +27,29 @@ struct EpsilonScheduleParams {
 
 // What the bertsekas auction adds to the plain forward Jacobi auction with epsilon scaling
 // (doc/auction.md); the defaults were chosen by measurement (auction_plain.cc). None of them
-// changes the result, an exact optimum; they cut the iterations.
+// changes the result, an exact optimum; they cut the iterations. kAuto picks by the public
+// shape (ResolveTuning).
 struct BertsekasTuning {
+  static constexpr int kAuto = -1;
   bool mean_start = true;  // start prices: the column means of the scaled values
-  int start_sweeps = 2;    // then [0, 8] sweeps: profits = row maxima of V - p, prices =
-                           // column runners-up of V - profits
+  // Then [0, 8] sweeps: profits = row maxima of V - p, prices = column runners-up of
+  // V - profits. Auto: 2 when M >= 5, else 0 (a sweep costs about as many rounds as an
+  // iteration and saves less than one below M = 5).
+  int start_sweeps = kAuto;
   // A phase switches to reverse iterations (unowned tasks bid for robots) after this many
   // forward iterations in a row without a new assignment, and back to forward after the next
-  // new assignment; [0, 64], 0 = forward iterations only.
-  int reverse_after = 12;
+  // new assignment; [0, 64], 0 = forward iterations only. Auto: 12 when n != m (padding makes
+  // identical dummy robots or tasks, and long price wars) or M >= 8, else 0 (small square
+  // instances hardly ever stall that long, and the reverse half doubles an iteration's traffic).
+  int reverse_after = kAuto;
 };
 
-// InvalidArgument unless start_sweeps is in [0, 8] and reverse_after in [0, 64].
+// InvalidArgument unless start_sweeps is kAuto or in [0, 8] and reverse_after kAuto or in
+// [0, 64].
 Status ValidateBertsekasTuning(const BertsekasTuning& t);
+
+// `t` with every kAuto replaced by its value for n robots and m tasks (M = max(n, m)).
+BertsekasTuning ResolveTuning(const BertsekasTuning& t, int n, int m);
 
 // Headroom of BertsekasCompareBits over the scaled value range.
 inline constexpr int kBertsekasHeadroomBits = 6;
