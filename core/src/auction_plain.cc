@@ -11,23 +11,26 @@
 // Choice of the defaults. EpsilonScheduleParams (start_divisor = 128, theta = 10) was chosen in
 // session 1 with tools/schedule_study.cc for the plain forward auction: no (start_divisor,
 // theta) in {1..512} x {2..32} met the target (median <= 4m and max <= 12m per 30 instances)
-// on ride-share m = 15 and 20. BertsekasTuning (mean_start, start_sweeps = 2,
-// reverse_after = 12) was chosen with tools/tuning_study.cc on 30 independent sets of 30
-// instances per cell (ride-share and uniform [0, 1e5], m = n = 3, 5, 7, 10, 15, 20, tight
-// ell_in each), counting the (cell, set) pairs that miss the target, of 360:
-//   plain forward auction            87 misses, score 42.80 (sum over cells of mean / m)
-//   defaults                          0 misses, score 24.28
-//   defaults without reverse         13, 25.11;  without sweeps 10, 30.13;
-//   without the mean start            6, 27.43;  the mean start alone 45, 31.97
-// Three sweeps (23.66 to 23.94) save little more; reverse_after 4 or 6 switches too early (up
-// to 3 misses), 16 gives the same as 12. With the defaults the schedule grid still prefers
-// (128, 10): (128, 12) and (256, 10) score 23.77 and 23.42 but miss 3 and 5 times. Median /
-// 99th percentile / max iterations over the 900 instances per cell with the defaults:
-//   ride-share m = 3..20:  3/6/6 4/15/27 8/31/39 19/62/84 38/109/135 62/171/224
-//   uniform    m = 3..20:  5/15/15 10/22/32 11/31/40 19/48/62 29/71/107 41/101/122
+// on ride-share m = 15 and 20. BertsekasTuning was chosen with tools/tuning_study.cc on 30
+// independent sets of 30 instances per cell (ride-share and uniform [0, 1e5], m = n = 3, 5, 7,
+// 10, 15, 20, tight ell_in each), counting the (cell, set) pairs that miss the target, of 360:
+//   plain forward auction                       87 misses, score 42.80 (sum of mean / m)
+//   mean start, 2 sweeps, reverse_after 12       0 misses, score 24.28
+//   the same without reverse 13, 25.11; without sweeps 10, 30.13; without the mean start 6,
+//   27.43; the mean start alone 45, 31.97. Three sweeps save little more (23.66 to 23.94);
+//   reverse_after 4 or 6 switches too early (up to 3 misses); 16 gives the same as 12.
+// Below M = 8 square instances hardly ever stall for 12 forward iterations, so reverse
+// iterations there only double the traffic and add two rounds per iteration; below M = 5 a
+// sweep (about the rounds of one iteration) saves less than one iteration. Hence the shape
+// rule of ResolveTuning (auto: 0 misses, score 24.75). With reverse iterations the schedule
+// grid still prefers (128, 10): (128, 12) and (256, 10) score 24.00 and 23.50 but miss 2 and 3
+// times. Median / 99th percentile / max iterations over the 900 instances per cell, auto:
+//   ride-share m = 3..20:  4/6/8 4/15/26 8/33/56 19/62/84 38/109/135 62/171/224
+//   uniform    m = 3..20:  5/15/15 10/22/32 11/31/46 19/48/62 29/71/107 41/101/122
 // (plain forward: ride-share 4/16/31 ... 120/299/431, uniform 10/18/34 ... 53/139/165).
-// The price: with reverse iterations on, every iteration computes both candidates, about twice
-// the comparisons and traffic of a forward-only iteration (doc/auction.md).
+// Rectangular shapes (n != m) fight price wars among their identical padding rows or columns;
+// reverse iterations halve their iteration counts (doc/experiments.md), hence auto turns them
+// on for n != m at every size.
 
 namespace privauction {
 namespace {
