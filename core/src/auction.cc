@@ -44,11 +44,13 @@ class PrepSupply {
         noise_.remaining() >= noise_per_iter_) {
       return Status::Ok();
     }
-    // About 16 bytes per element; keep one refill under ~4 M elements.
+    // About 16 bytes per element, and every element goes to every peer: keep one refill under
+    // ~1 M elements, 16 MB per peer (a 15-party 15 x 15 run in one process reached 24 GB with
+    // 4 M and was killed; with 1 M it peaked at 7.5 GB).
     const size_t per_iter_elems =
         ltz_per_iter_ * static_cast<size_t>(diff_bits_) + powers_per_iter_ * degree_ +
         noise_per_iter_ * noise_bits_ + 1;
-    const size_t cap = std::max<size_t>(1, (size_t{4} << 20) / per_iter_elems);
+    const size_t cap = std::max<size_t>(1, (size_t{1} << 20) / per_iter_elems);
     size_t batch = std::min<size_t>({next_batch_, cap, static_cast<size_t>(std::max(1, iterations_left))});
     next_batch_ = std::min<size_t>(next_batch_ * 2, 64);
     std::vector<MaskShape> shapes = {MaskShape{ltz_per_iter_ * batch, diff_bits_ - 1, kappa_ + 1}};
