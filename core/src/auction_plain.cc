@@ -1,6 +1,7 @@
 #include "privauction/auction_plain.h"
 
 #include <algorithm>
+#include <bit>
 #include <cstddef>
 #include <random>
 #include <string>
@@ -413,11 +414,8 @@ BertsekasTuning ResolveTuning(const BertsekasTuning& t, int n, int m) {
 }
 
 namespace {
-int CeilLog2(uint64_t x) {
-  int b = 0;
-  while (b < 64 && (uint64_t{1} << b) < x) ++b;
-  return b;
-}
+// ceil(log2(x)), 0 for x <= 1.
+int CeilLog2(uint64_t x) { return x <= 1 ? 0 : static_cast<int>(std::bit_width(x - 1)); }
 }  // namespace
 
 int BertsekasCompareBits(int ell_in, int M, int64_t eps_max) {
