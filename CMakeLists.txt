@@ -33,6 +33,7 @@ find_package(spdlog 1.10 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(daemon)
+add_subdirectory(testkit)
 add_subdirectory(tools)
 
 if(PRIVAUCTION_BUILD_TESTS)

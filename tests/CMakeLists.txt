@@ -1,19 +1,18 @@
 include(GoogleTest)
-file(GLOB PRIVAUCTION_CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*_test.cc)
-foreach(test_source ${PRIVAUCTION_CORE_TESTS})
-  get_filename_component(test_name ${test_source} NAME_WE)
-  add_executable(${test_name} ${test_source})
-  target_link_libraries(${test_name} PRIVATE privauction_core GTest::gtest GTest::gtest_main)
-  gtest_discover_tests(${test_name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+
+# One test binary per file; `libs` are what it links besides GoogleTest.
+function(privauction_test name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT 600)
+endfunction()
+
+foreach(t auction_plain_test auction_test determinant_test engine_test field_test protocols_test
+          prss_test random_test shamir_test)
+  privauction_test(${t} core/${t}.cc privauction_core privauction_testkit)
 endforeach()
-file(GLOB PRIVAUCTION_DAEMON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/daemon/*_test.cc)
-foreach(test_source ${PRIVAUCTION_DAEMON_TESTS})
-  get_filename_component(test_name ${test_source} NAME_WE)
-  add_executable(${test_name} ${test_source})
-  target_link_libraries(${test_name} PRIVATE privauction_net privauction_sim_lib GTest::gtest
-                        GTest::gtest_main)
-  gtest_discover_tests(${test_name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 600)
+foreach(t delay_relay_test frame_codec_test pki_test s_client_test tls_mesh_test)
+  privauction_test(${t} daemon/${t}.cc privauctiond_net privauction_testkit privauction_sim_lib)
 endforeach()
 add_subdirectory(sim)

@@ -7,8 +7,8 @@
 #include "instances.h"
 #include "privauction/in_memory_transport.h"
 #include "privauction/local_cluster.h"
-#include "privauctiond/loopback_fleet.h"
-#include "privauctiond/session_setup.h"
+#include "privauction/testkit/loopback_fleet.h"
+#include "privauctiond/net/session_setup.h"
 
 namespace privauction::sim {
 
@@ -61,10 +61,10 @@ std::vector<int64_t> BertsekasSchedule(const AuctionRunOptions& o, int M, int el
 }
 
 // The public description of this auction that every party checks at session set-up.
-privauctiond::SessionProposal ProposalFor(const AuctionRunOptions& o, const AuctionParams& params,
+privauctiond::net::SessionProposal ProposalFor(const AuctionRunOptions& o, const AuctionParams& params,
                                           const std::vector<std::string>& ids, int n, int m,
                                           uint64_t session) {
-  privauctiond::SessionProposal p;
+  privauctiond::net::SessionProposal p;
   p.session_id = session;
   p.parties = ids;
   auto add = [&](const std::string& k, const std::string& v) { p.params.emplace_back(k, v); };
@@ -88,7 +88,7 @@ privauctiond::SessionProposal ProposalFor(const AuctionRunOptions& o, const Auct
   add("helpers", std::to_string(o.helpers));
   add("randomness", std::to_string(static_cast<int>(o.randomness)));
   // The simulator's tasks are anonymous: the public task list is just their count.
-  p.task_hash = privauctiond::TaskListHash("tasks:" + std::to_string(m));
+  p.task_hash = privauctiond::net::TaskListHash("tasks:" + std::to_string(m));
   return p;
 }
 
@@ -119,25 +119,25 @@ Result<std::vector<PartyOutcome>> RunOverLoopbackTls(const AuctionRunOptions& o,
                                                      const ClusterOptions& copts,
                                                      const AuctionParams& params, int n, int m,
                                                      const PartyBody& body, nlohmann::json* report) {
-  privauctiond::LoopbackFleetOptions fo;
+  privauction::testkit::LoopbackFleetOptions fo;
   fo.parties = copts.parties;
   if (o.delay_ms > 0 || o.jitter_ms > 0) {
-    privauctiond::RelayOptions ro;
+    privauction::testkit::RelayOptions ro;
     ro.one_way_delay = std::chrono::microseconds(static_cast<int64_t>(o.delay_ms * 1000));
     ro.jitter = std::chrono::microseconds(static_cast<int64_t>(o.jitter_ms * 1000));
     ro.seed = o.seed;
     fo.relay = ro;
   }
   const auto t0 = std::chrono::steady_clock::now();
-  PA_ASSIGN_OR_RETURN(auto fleet, privauctiond::LoopbackFleet::Start(fo));
+  PA_ASSIGN_OR_RETURN(auto fleet, privauction::testkit::LoopbackFleet::Start(fo));
   const double start_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  const privauctiond::SessionProposal proposal =
+  const privauctiond::net::SessionProposal proposal =
       ProposalFor(o, params, fleet->ids(), n, m, copts.engine.session);
   std::vector<double> setup_ms(copts.parties, 0);
   auto setup = [&](int party, Transport& t) -> Status {
     const auto s0 = std::chrono::steady_clock::now();
-    Status s = privauctiond::AgreeOnSession(t, proposal, s0 + std::chrono::seconds(30));
+    Status s = privauctiond::net::AgreeOnSession(t, proposal, s0 + std::chrono::seconds(30));
     setup_ms[party] =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - s0).count();
     return s;

@@ -11,7 +11,7 @@
 
 #include "privauction/auction.h"
 #include "privauction/engine.h"
-#include "privauctiond/session_setup.h"
+#include "privauctiond/net/session_setup.h"
 
 namespace privauction::sim {
 
@@ -45,7 +45,7 @@ Result<AuctionParams> PrepareParams(const AuctionRunOptions& o);
 
 // What every party checks at session set-up: the public parameters, the ordered ids, the
 // number of tasks (the simulator's tasks are anonymous).
-privauctiond::SessionProposal ProposalFor(const AuctionRunOptions& o, const AuctionParams& params,
+privauctiond::net::SessionProposal ProposalFor(const AuctionRunOptions& o, const AuctionParams& params,
                                           const std::vector<std::string>& ids, int n, int m,
                                           uint64_t session);
 

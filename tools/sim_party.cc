@@ -8,14 +8,14 @@
 #include "privauction/auction.h"
 #include "privauction/random.h"
 #include "privauction/shamir.h"
-#include "privauctiond/pki.h"
-#include "privauctiond/tls_identity.h"
-#include "privauctiond/tls_transport.h"
+#include "privauction/testkit/pki.h"
+#include "privauctiond/net/tls_identity.h"
+#include "privauctiond/net/tls_transport.h"
 
 namespace privauction::sim {
 
 Status WriteTestFleet(const std::string& dir, const std::vector<std::string>& ids) {
-  PA_ASSIGN_OR_RETURN(privauctiond::TestPki pki, privauctiond::TestPki::Create("privauction test fleet CA"));
+  PA_ASSIGN_OR_RETURN(privauction::testkit::TestPki pki, privauction::testkit::TestPki::Create("privauction test fleet CA"));
   return pki.WriteFleet(dir, ids);
 }
 
@@ -28,16 +28,16 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
     return Status::InvalidArgument("the fleet has " + std::to_string(o.peers.size() + 1) +
                                    " parties, the auction needs " + std::to_string(parties));
   }
-  privauctiond::TlsCredentials cred;
-  PA_ASSIGN_OR_RETURN(cred.ca_pem, privauctiond::ReadTextFile(o.fleet_dir + "/ca.pem"));
-  PA_ASSIGN_OR_RETURN(cred.cert_pem, privauctiond::ReadTextFile(o.fleet_dir + "/" + o.id + ".pem"));
-  PA_ASSIGN_OR_RETURN(cred.key_pem, privauctiond::ReadTextFile(o.fleet_dir + "/" + o.id + ".key"));
-  PA_ASSIGN_OR_RETURN(auto tls, privauctiond::MakeMeshTlsContext(cred));
+  privauctiond::net::TlsCredentials cred;
+  PA_ASSIGN_OR_RETURN(cred.ca_pem, privauctiond::net::ReadTextFile(o.fleet_dir + "/ca.pem"));
+  PA_ASSIGN_OR_RETURN(cred.cert_pem, privauctiond::net::ReadTextFile(o.fleet_dir + "/" + o.id + ".pem"));
+  PA_ASSIGN_OR_RETURN(cred.key_pem, privauctiond::net::ReadTextFile(o.fleet_dir + "/" + o.id + ".key"));
+  PA_ASSIGN_OR_RETURN(auto tls, privauctiond::net::MakeMeshTlsContext(cred));
   SecureWipe(cred.key_pem.data(), cred.key_pem.size());
 
   auto log = std::make_shared<spdlog::logger>(o.id, std::make_shared<spdlog::sinks::stderr_sink_mt>());
   log->set_level(spdlog::level::warn);
-  privauctiond::MeshOptions mo;
+  privauctiond::net::MeshOptions mo;
   mo.self_id = o.id;
   mo.listen_port = o.listen_port;
   mo.peers = o.peers;
@@ -45,13 +45,13 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
   mo.backoff_max = std::chrono::milliseconds(500);
   mo.timing.dead_after = std::chrono::milliseconds(2000);
   mo.timing.heartbeat_interval = std::chrono::milliseconds(250);
-  privauctiond::IoThread io;
-  PA_ASSIGN_OR_RETURN(auto mesh, privauctiond::PeerMesh::Create(io.io(), mo, tls, log));
-  privauctiond::TlsTransport transport(*mesh);
+  privauctiond::net::IoThread io;
+  PA_ASSIGN_OR_RETURN(auto mesh, privauctiond::net::PeerMesh::Create(io.io(), mo, tls, log));
+  privauctiond::net::TlsTransport transport(*mesh);
   // On every way out, the mesh and its io thread stop before `transport` is destroyed.
   struct StopFirst {
-    privauctiond::PeerMesh& mesh;
-    privauctiond::IoThread& io;
+    privauctiond::net::PeerMesh& mesh;
+    privauctiond::net::IoThread& io;
     ~StopFirst() {
       mesh.Stop();
       io.Stop();
@@ -78,7 +78,7 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
                                            std::to_string(o.connect_timeout_ms) + " ms"));
   }
   const uint64_t session = o.auction.seed;
-  Status s = privauctiond::AgreeOnSession(
+  Status s = privauctiond::net::AgreeOnSession(
       transport, ProposalFor(o.auction, params, mesh->fleet(), n, m, session),
       std::chrono::steady_clock::now() + std::chrono::seconds(20));
   if (!s.ok()) return finish(s);

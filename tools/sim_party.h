@@ -12,7 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "privauctiond/peer_mesh.h"
+#include "privauctiond/net/peer_mesh.h"
 #include "sim_auction.h"
 
 namespace privauction::sim {
@@ -22,7 +22,7 @@ struct PartyRunOptions {
   std::string fleet_dir;
   std::string id;
   uint16_t listen_port = 0;
-  std::vector<privauctiond::PeerAddress> peers;  // every other party, with its port
+  std::vector<privauctiond::net::PeerAddress> peers;  // every other party, with its port
   int connect_timeout_ms = 20000;
   int receive_timeout_ms = 5000;
 };

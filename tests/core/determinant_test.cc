@@ -9,6 +9,7 @@
 
 #include "privauction/determinant.h"
 #include "privauction/local_cluster.h"
+#include "privauction/testkit/op_harness.h"
 
 namespace privauction {
 namespace {
@@ -58,43 +59,12 @@ Matrix RandomMatrix(const Field& f, size_t m, std::mt19937_64& gen) {
   return a;
 }
 
-struct RunResult {
-  std::vector<std::vector<Fp>> opened;  // per party ("test-result")
-  std::vector<PartyOutcome> parties;
-};
+using RunResult = testkit::OpRun;
+using testkit::ExpectAllOk;
 
-// The op gets party 0's inputs as shares, marks the measured call with ctx.BeginOp / EndOp and
-// returns shares to open under "test-result" (nothing is opened if empty).
-using Op = std::function<Result<Shares>(Engine&, const Shares&, PartyContext&)>;
-
-RunResult RunParties(const Field& field, int n, const std::vector<Fp>& inputs, const Op& op,
-              RandomnessMode mode = RandomnessMode::kAuto, uint64_t seed = 11) {
-  ClusterOptions o;
-  o.parties = n;
-  o.seed = seed;
-  o.engine.randomness = mode;
-  o.engine.receive_timeout = std::chrono::milliseconds(30000);
-  RunResult run;
-  run.opened.resize(n);
-  auto body = [&](PartyContext& ctx) -> Status {
-    Engine& e = ctx.engine();
-    std::vector<size_t> counts(n, 0);
-    counts[0] = inputs.size();
-    PA_ASSIGN_OR_RETURN(auto in, e.Input(counts, e.self() == 0 ? inputs : std::vector<Fp>{}));
-    PA_ASSIGN_OR_RETURN(Shares out, op(e, in[0], ctx));
-    if (!out.empty()) {
-      PA_ASSIGN_OR_RETURN(run.opened[e.self()], e.Open(out, "test-result"));
-    }
-    return Status::Ok();
-  };
-  auto r = RunLocalCluster(field, o, body);
-  EXPECT_TRUE(r.ok()) << r.status().ToString();
-  if (r.ok()) run.parties = *r;
-  return run;
-}
-
-void ExpectAllOk(const RunResult& r) {
-  for (const auto& p : r.parties) EXPECT_TRUE(p.status.ok()) << p.status.ToString();
+RunResult RunParties(const Field& field, int n, const std::vector<Fp>& inputs, const testkit::Op& op,
+                     RandomnessMode mode = RandomnessMode::kAuto, uint64_t seed = 11) {
+  return testkit::RunOp(field, n, inputs, op, mode, seed);
 }
 
 std::vector<Fp> Flatten(const std::vector<Matrix>& ms) {

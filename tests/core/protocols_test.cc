@@ -9,45 +9,25 @@
 #include "privauction/arith.h"
 #include "privauction/comparison.h"
 #include "privauction/local_cluster.h"
+#include "privauction/testkit/op_harness.h"
 
 namespace privauction {
 namespace {
 
 const Field kField = Field::Mersenne127();
 
-struct OpRun {
-  std::vector<std::vector<Fp>> opened;  // per party
-  std::vector<PartyOutcome> outcomes;
-};
+using testkit::OpRun;
 
 // Party 0 inputs `values`; every party runs `op` on the shares and opens the result.
 OpRun RunOp(int n, const std::vector<int64_t>& values,
-          const std::function<Result<Shares>(Engine&, const Shares&)>& op,
-          RandomnessMode mode = RandomnessMode::kAuto, uint64_t seed = 7) {
-  ClusterOptions o;
-  o.parties = n;
-  o.seed = seed;
-  o.engine.randomness = mode;
-  o.engine.receive_timeout = std::chrono::milliseconds(20000);
-  OpRun run;
-  run.opened.resize(n);
-  auto body = [&](PartyContext& ctx) -> Status {
-    Engine& e = ctx.engine();
-    std::vector<size_t> counts(n, 0);
-    counts[0] = values.size();
-    std::vector<Fp> mine;
-    if (e.self() == 0) {
-      for (int64_t v : values) mine.push_back(kField.FromInt(v));
-    }
-    PA_ASSIGN_OR_RETURN(auto in, e.Input(counts, mine));
-    PA_ASSIGN_OR_RETURN(Shares out, op(e, in[0]));
-    PA_ASSIGN_OR_RETURN(run.opened[e.self()], e.Open(out, "test-result"));
-    return Status::Ok();
-  };
-  auto r = RunLocalCluster(kField, o, body);
-  EXPECT_TRUE(r.ok()) << r.status().ToString();
-  run.outcomes = *r;
-  for (const auto& out : run.outcomes) EXPECT_TRUE(out.status.ok()) << out.status.ToString();
+            const std::function<Result<Shares>(Engine&, const Shares&)>& op,
+            RandomnessMode mode = RandomnessMode::kAuto, uint64_t seed = 7) {
+  std::vector<Fp> inputs;
+  for (int64_t v : values) inputs.push_back(kField.FromInt(v));
+  OpRun run = testkit::RunOp(
+      kField, n, inputs, [&](Engine& e, const Shares& s, PartyContext&) { return op(e, s); },
+      mode, seed, std::chrono::milliseconds(20000));
+  testkit::ExpectAllOk(run);
   return run;
 }
 
@@ -80,7 +60,7 @@ TEST(Protocols, MulAndInnerProductAllThresholds) {
     }
     EXPECT_EQ(got[4], ip);
     // Mul and the inner product each cost exactly one round.
-    EXPECT_EQ(r.outcomes[0].total_stats.rounds, 1u /*setup*/ + 1 /*input*/ + 2 + 1 /*open*/ + 1);
+    EXPECT_EQ(r.parties[0].total_stats.rounds, 1u /*setup*/ + 1 /*input*/ + 2 + 1 /*open*/ + 1);
   }
 }
 
@@ -174,7 +154,7 @@ TEST(Protocols, ComparisonRoundCount) {
     return LessThan(e, Half(s, false), Half(s, true), params);
   }, RandomnessMode::kPrss);
   // setup + input + (2 mask rounds + 1 opening + ceil(log2 32) = 5 carry levels) + open + finish
-  EXPECT_EQ(r.outcomes[0].total_stats.rounds, 1u + 1 + 8 + 1 + 1);
+  EXPECT_EQ(r.parties[0].total_stats.rounds, 1u + 1 + 8 + 1 + 1);
 }
 
 TEST(Protocols, SelectPicksByBit) {

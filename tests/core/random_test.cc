@@ -13,9 +13,12 @@
 #include <vector>
 
 #include "privauction/field.h"
+#include "privauction/testkit/chi_square.h"
 
 namespace privauction {
 namespace {
+
+using testkit::ChiSquareUniform;
 
 // Chi-square critical values at an upper-tail p-value of 1e-6 (computed from the regularised
 // incomplete gamma function): a correct generator fails one of these with probability 1e-6, and
@@ -43,16 +46,6 @@ std::vector<uint8_t> ReferenceKeystream(const Prg::Seed& key, u128 block, size_t
   EXPECT_EQ(EVP_EncryptUpdate(ctx, out.data(), &outl, out.data(), static_cast<int>(n)), 1);
   EVP_CIPHER_CTX_free(ctx);
   return out;
-}
-
-double ChiSquareUniform(const std::vector<uint64_t>& counts, uint64_t total) {
-  const double expected = static_cast<double>(total) / static_cast<double>(counts.size());
-  double chi2 = 0;
-  for (uint64_t c : counts) {
-    const double d = static_cast<double>(c) - expected;
-    chi2 += d * d / expected;
-  }
-  return chi2;
 }
 
 TEST(PrgTest, FromSeedIsDeterministic) {

@@ -12,9 +12,13 @@
 
 #include "privauction/field.h"
 #include "privauction/random.h"
+#include "privauction/testkit/chi_square.h"
 
 namespace privauction {
 namespace {
+
+using testkit::ChiSquareUniform;
+using testkit::ChiSquareTwoSample;
 
 Shamir MakeShamir(const Field& f, int n, int t, bool allow_t0 = false) {
   auto s = Shamir::Create(f, n, t, allow_t0);
@@ -315,28 +319,6 @@ TEST(ShamirTest, LagrangeCacheReturnsTheSameWeights) {
 constexpr double kChi2Df120Upper = 208.50;
 constexpr double kChi2Df120Lower = 60.15;
 constexpr double kChi2Df1330Upper = 1589.7;
-
-double ChiSquareUniform(const std::vector<uint64_t>& counts, uint64_t total) {
-  const double expected = static_cast<double>(total) / static_cast<double>(counts.size());
-  double chi2 = 0;
-  for (uint64_t c : counts) {
-    const double d = static_cast<double>(c) - expected;
-    chi2 += d * d / expected;
-  }
-  return chi2;
-}
-
-// Two samples of equal size: X^2 = sum (a - b)^2 / (a + b), chi^2(cells - 1) under H0.
-double ChiSquareTwoSample(const std::vector<uint64_t>& a, const std::vector<uint64_t>& b) {
-  double chi2 = 0;
-  for (size_t i = 0; i < a.size(); ++i) {
-    const double s = static_cast<double>(a[i] + b[i]);
-    if (s == 0) continue;
-    const double d = static_cast<double>(a[i]) - static_cast<double>(b[i]);
-    chi2 += d * d / s;
-  }
-  return chi2;
-}
 
 struct Histograms {
   std::vector<uint64_t> pair02, pair14, triple012;

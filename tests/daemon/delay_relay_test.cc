@@ -1,4 +1,4 @@
-#include "privauctiond/delay_relay.h"
+#include "privauction/testkit/delay_relay.h"
 
 #include <gtest/gtest.h>
 
@@ -17,8 +17,10 @@
 #include <boost/asio/read.hpp>
 #include <boost/asio/write.hpp>
 
-namespace privauctiond {
+namespace privauctiond::net {
 namespace {
+
+using namespace privauction::testkit;  // throwaway PKI, relays, log capture
 
 namespace asio = boost::asio;
 using tcp = asio::ip::tcp;
@@ -362,4 +364,4 @@ TEST(DelayRelayTest, RejectsInvalidOptions) {
 }
 
 }  // namespace
-}  // namespace privauctiond
+}  // namespace privauctiond::net

@@ -2,7 +2,7 @@
 // helpers (session_setup.h): round trips, streaming in arbitrary pieces, every malformed header
 // field (detected as early as possible, never echoing payload bytes), and seeded mutation fuzzing
 // of both decoders.
-#include "privauctiond/frame_codec.h"
+#include "privauctiond/net/frame_codec.h"
 
 #include <gtest/gtest.h>
 
@@ -16,9 +16,9 @@
 #include <utility>
 #include <vector>
 
-#include "privauctiond/session_setup.h"
+#include "privauctiond/net/session_setup.h"
 
-namespace privauctiond {
+namespace privauctiond::net {
 namespace {
 
 using privauction::Status;
@@ -540,4 +540,4 @@ TEST(SessionSetupFuzz, MutatedProposals) {
 }
 
 }  // namespace
-}  // namespace privauctiond
+}  // namespace privauctiond::net

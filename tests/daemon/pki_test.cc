@@ -1,8 +1,8 @@
 // Tests for TestPki: the certificates it issues are checked with OpenSSL itself (X509_STORE
 // verification, X509_check_host, X509_check_private_key, SSL_CTX loading), and WriteFleet's
 // files are checked with stat.
-#include "privauctiond/pki.h"
-#include "privauctiond/openssl_ptr.h"
+#include "privauction/testkit/pki.h"
+#include "privauctiond/net/openssl_ptr.h"
 
 #include <gtest/gtest.h>
 #include <openssl/bio.h>
@@ -26,8 +26,10 @@
 #include <string>
 #include <vector>
 
-namespace privauctiond {
+namespace privauctiond::net {
 namespace {
+
+using namespace privauction::testkit;  // throwaway PKI, relays, log capture
 
 using privauction::StatusCode;
 
@@ -290,7 +292,10 @@ TEST_F(PkiTest, SslCtxAcceptsThePems) {
 TEST_F(PkiTest, RejectsBadInputsWithNamedErrors) {
   const std::vector<std::string> bad_ids = {
       "",   "../etc/passwd", "a/b",     "a,DNS:evil", ".hidden",
-      "-x", "a..b",          "robot a", "robot-a.",   std::string(65, 'a')};
+      "-x", "a..b",          "robot a", "robot-a.",   std::string(64, 'a'),
+      // The mesh's peer-id rule (tls_identity.h) is the PKI's: ids the mesh would refuse
+      // (upper case, '_') get no certificate.
+      "Robot_A", "robot_a", "ROBOT"};
   for (const std::string& id : bad_ids) {
     auto cred = pki_->Issue(id);
     ASSERT_FALSE(cred.ok()) << id;
@@ -348,7 +353,7 @@ class WriteFleetTest : public PkiTest {
 };
 
 TEST_F(WriteFleetTest, WritesFilesWithTheRightModes) {
-  const std::vector<std::string> ids = {"robot-a", "robot-b", "sim_3"};
+  const std::vector<std::string> ids = {"robot-a", "robot-b", "sim.3"};
   ASSERT_TRUE(pki_->WriteFleet(dir_, ids).ok());
   EXPECT_EQ(ModeOf(dir_), 0700u);
   EXPECT_EQ(ModeOf(dir_ + "/ca.pem"), 0644u);
@@ -403,4 +408,4 @@ TEST_F(WriteFleetTest, RejectsBadFleetsBeforeWritingAnything) {
 }
 
 }  // namespace
-}  // namespace privauctiond
+}  // namespace privauctiond::net

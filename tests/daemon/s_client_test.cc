@@ -9,11 +9,13 @@
 #include <filesystem>
 #include <thread>
 
-#include "captured_log.h"
-#include "privauctiond/loopback_fleet.h"
+#include "privauction/testkit/captured_log.h"
+#include "privauction/testkit/loopback_fleet.h"
 
-namespace privauctiond {
+namespace privauctiond::net {
 namespace {
+
+using namespace privauction::testkit;  // throwaway PKI, relays, log capture
 
 namespace fs = std::filesystem;
 
@@ -113,4 +115,4 @@ TEST_F(SClientTest, TheListenersOwnNameIsRefused) {
 }
 
 }  // namespace
-}  // namespace privauctiond
+}  // namespace privauctiond::net

@@ -13,16 +13,18 @@
 #include <boost/asio/write.hpp>
 #include <openssl/ssl.h>
 
-#include "captured_log.h"
+#include "privauction/testkit/captured_log.h"
 #include "privauction/auction.h"
 #include "privauction/local_cluster.h"
 #include "privauction/wire.h"
-#include "privauctiond/loopback_fleet.h"
-#include "privauctiond/session_setup.h"
+#include "privauction/testkit/loopback_fleet.h"
+#include "privauctiond/net/session_setup.h"
 #include "sim_auction.h"
 
-namespace privauctiond {
+namespace privauctiond::net {
 namespace {
+
+using namespace privauction::testkit;  // throwaway PKI, relays, log capture
 
 namespace asio = boost::asio;
 namespace ssl = boost::asio::ssl;
@@ -691,4 +693,4 @@ TEST(PartyLoss, FramesDroppedAboveTlsEndWithOneAbort) {
 }
 
 }  // namespace
-}  // namespace privauctiond
+}  // namespace privauctiond::net

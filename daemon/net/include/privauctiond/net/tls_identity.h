@@ -20,7 +20,7 @@
 
 #include "privauction/status.h"
 
-namespace privauctiond {
+namespace privauctiond::net {
 
 struct TlsCredentials {
   std::string ca_pem;    // the fleet CA certificate(s)
@@ -45,4 +45,4 @@ bool CertificateNamesPeer(X509* cert, const std::string& peer_id);
 // Reads a whole file (for PEM paths from the configuration); errors name the path.
 privauction::Result<std::string> ReadTextFile(const std::string& path);
 
-}  // namespace privauctiond
+}  // namespace privauctiond::net

@@ -1,5 +1,6 @@
-#include "privauctiond/pki.h"
-#include "privauctiond/openssl_ptr.h"
+#include "privauction/testkit/pki.h"
+#include "privauctiond/net/openssl_ptr.h"
+#include "privauctiond/net/tls_identity.h"
 
 #include <fcntl.h>
 #include <openssl/bio.h>
@@ -20,20 +21,19 @@
 #include <set>
 #include <utility>
 
-namespace privauctiond {
+namespace privauction::testkit {
 namespace {
 
 using privauction::Result;
 using privauction::Status;
 
-using BioPtr = OpensslPtr<BIO, BIO_free_all>;
-using BignumPtr = OpensslPtr<BIGNUM, BN_free>;
-using ExtensionPtr = OpensslPtr<X509_EXTENSION, X509_EXTENSION_free>;
-using KeyPtr = OpensslPtr<EVP_PKEY, EVP_PKEY_free>;
-using X509Ptr = OpensslPtr<X509, X509_free>;
+using BioPtr = privauctiond::net::OpensslPtr<BIO, BIO_free_all>;
+using BignumPtr = privauctiond::net::OpensslPtr<BIGNUM, BN_free>;
+using ExtensionPtr = privauctiond::net::OpensslPtr<X509_EXTENSION, X509_EXTENSION_free>;
+using KeyPtr = privauctiond::net::OpensslPtr<EVP_PKEY, EVP_PKEY_free>;
+using X509Ptr = privauctiond::net::OpensslPtr<X509, X509_free>;
 
 constexpr size_t kMaxCommonNameBytes = 64;  // ub-common-name, RFC 5280
-constexpr size_t kMaxPeerIdBytes = 64;
 constexpr int64_t kHour = 3600;
 constexpr int64_t kDay = 24 * kHour;
 constexpr mode_t kDirMode = 0700;
@@ -55,23 +55,6 @@ Status SslError(const std::string& what) {
 // An Internal error naming `what` and the errno value `err`.
 Status SysError(const std::string& what, int err) {
   return Status::Internal("pki: " + what + ": " + std::strerror(err));
-}
-
-Status ValidatePeerId(const std::string& id) {
-  auto bad = [&id](const char* why) {
-    return Status::InvalidArgument("pki: bad peer id \"" + id + "\": " + why);
-  };
-  if (id.empty() || id.size() > kMaxPeerIdBytes) return bad("must be 1 to 64 bytes");
-  for (char c : id) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '.' || c == '_' || c == '-';
-    if (!ok) return Status::InvalidArgument("pki: bad peer id: only [A-Za-z0-9._-] allowed");
-  }
-  if (id.front() == '.' || id.front() == '-' || id.back() == '.' || id.back() == '-') {
-    return bad("must not start or end with '.' or '-'");
-  }
-  if (id.find("..") != std::string::npos) return bad("must not contain \"..\"");
-  return Status::Ok();
 }
 
 Result<KeyPtr> GenerateKey(const std::string& owner) {
@@ -257,7 +240,7 @@ const std::string& TestPki::ca_cert_pem() const {
 }
 
 Result<PemCredential> TestPki::Issue(const std::string& peer_id, const IssueOptions& opts) const {
-  PA_RETURN_IF_ERROR(ValidatePeerId(peer_id));
+  PA_RETURN_IF_ERROR(privauctiond::net::ValidatePeerId(peer_id));
   if (ca_ == nullptr) return Status::FailedPrecondition("pki: TestPki was moved from");
   if (opts.common_name.size() > kMaxCommonNameBytes) {
     return Status::InvalidArgument("pki: common name for " + peer_id + " exceeds 64 bytes");
@@ -292,7 +275,7 @@ Status TestPki::WriteFleet(const std::string& dir, const std::vector<std::string
   if (ca_ == nullptr) return Status::FailedPrecondition("pki: TestPki was moved from");
   std::set<std::string> seen;
   for (const std::string& id : peer_ids) {
-    PA_RETURN_IF_ERROR(ValidatePeerId(id));
+    PA_RETURN_IF_ERROR(privauctiond::net::ValidatePeerId(id));
     if (id == "ca") return Status::InvalidArgument("pki: peer id \"ca\" collides with ca.pem");
     if (!seen.insert(id).second) {
       return Status::InvalidArgument("pki: duplicate peer id \"" + id + "\"");
@@ -325,4 +308,4 @@ Status TestPki::WriteFleet(const std::string& dir, const std::vector<std::string
   return Status::Ok();
 }
 
-}  // namespace privauctiond
+}  // namespace privauction::testkit

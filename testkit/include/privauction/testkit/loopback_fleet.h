@@ -1,8 +1,8 @@
 // LoopbackFleet: N mesh endpoints in one process, over real TLS on 127.0.0.1, with a throwaway
 // fleet CA made on the spot. For tests, benchmarks and `privauction-sim --transport tls`.
 //
-// Party i has id "<prefix>NN" (so sorted ids give index order), its own io thread, PeerMesh and
-// TlsTransport. With relay options set, every link runs through a DelayRelay (one per pair, in
+// Party i has id "<prefix>NN" (so sorted ids give index order), its own io thread, privauctiond::net::PeerMesh and
+// privauctiond::net::TlsTransport. With relay options set, every link runs through a DelayRelay (one per pair, in
 // front of the accepting side), which adds latency, jitter, a rate limit or corruption.
 //
 // Not for production: every party's key lives in one address space.
@@ -16,18 +16,18 @@
 #include <spdlog/logger.h>
 
 #include "privauction/status.h"
-#include "privauctiond/delay_relay.h"
-#include "privauctiond/peer_mesh.h"
-#include "privauctiond/pki.h"
-#include "privauctiond/tls_identity.h"
-#include "privauctiond/tls_transport.h"
+#include "privauction/testkit/delay_relay.h"
+#include "privauctiond/net/peer_mesh.h"
+#include "privauction/testkit/pki.h"
+#include "privauctiond/net/tls_identity.h"
+#include "privauctiond/net/tls_transport.h"
 
-namespace privauctiond {
+namespace privauction::testkit {
 
 struct LoopbackFleetOptions {
   int parties = 3;
   std::string id_prefix = "p";
-  LinkTiming timing;
+  privauctiond::net::LinkTiming timing;
   std::chrono::milliseconds connect_timeout{20000};
   std::optional<RelayOptions> relay;
   // Where the endpoints log (one logger per party is derived from its sinks); null: stderr,
@@ -46,12 +46,12 @@ class LoopbackFleet {
   int parties() const { return static_cast<int>(parties_.size()); }
   const std::string& id(int i) const { return ids_[i]; }
   const std::vector<std::string>& ids() const { return ids_; }
-  PeerMesh& mesh(int i) { return *parties_[i]->mesh; }
-  TlsTransport& transport(int i) { return *parties_[i]->transport; }
+  privauctiond::net::PeerMesh& mesh(int i) { return *parties_[i]->mesh; }
+  privauctiond::net::TlsTransport& transport(int i) { return *parties_[i]->transport; }
   std::vector<privauction::Transport*> transports();
   const TestPki& pki() const { return pki_; }
   // The fleet's CA and the credentials of party i (for tests that play an outside peer).
-  TlsCredentials credentials(int i) const { return parties_[i]->credentials; }
+  privauctiond::net::TlsCredentials credentials(int i) const { return parties_[i]->credentials; }
 
   // Wall time from the first dial until every link was up, and each link's TLS handshake
   // (dialer side, one entry per pair).
@@ -66,10 +66,10 @@ class LoopbackFleet {
 
  private:
   struct Party {
-    TlsCredentials credentials;
-    std::unique_ptr<IoThread> io;
-    std::unique_ptr<PeerMesh> mesh;
-    std::unique_ptr<TlsTransport> transport;
+    privauctiond::net::TlsCredentials credentials;
+    std::unique_ptr<privauctiond::net::IoThread> io;
+    std::unique_ptr<privauctiond::net::PeerMesh> mesh;
+    std::unique_ptr<privauctiond::net::TlsTransport> transport;
   };
   explicit LoopbackFleet(TestPki pki) : pki_(std::move(pki)) {}
 
@@ -80,4 +80,4 @@ class LoopbackFleet {
   double connect_ms_ = 0;
 };
 
-}  // namespace privauctiond
+}  // namespace privauction::testkit

@@ -24,9 +24,9 @@
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
 
-#include "privauctiond/frame_codec.h"
+#include "privauctiond/net/frame_codec.h"
 
-namespace privauctiond {
+namespace privauctiond::net {
 
 struct LinkTiming {
   std::chrono::milliseconds handshake_timeout{5000};
@@ -121,4 +121,4 @@ class PeerLink : public std::enable_shared_from_this<PeerLink> {
   std::atomic<uint64_t> bytes_received_{0};
 };
 
-}  // namespace privauctiond
+}  // namespace privauctiond::net

@@ -12,9 +12,9 @@
 
 #include "privauction/mailbox.h"
 #include "privauction/transport.h"
-#include "privauctiond/peer_mesh.h"
+#include "privauctiond/net/peer_mesh.h"
 
-namespace privauctiond {
+namespace privauctiond::net {
 
 class TlsTransport final : public privauction::Transport, public MeshListener {
  public:
@@ -52,4 +52,4 @@ class TlsTransport final : public privauction::Transport, public MeshListener {
   uint64_t max_parked_;
 };
 
-}  // namespace privauctiond
+}  // namespace privauctiond::net

@@ -1,8 +1,8 @@
-#include "privauctiond/tls_transport.h"
+#include "privauctiond/net/tls_transport.h"
 
 #include <string>
 
-namespace privauctiond {
+namespace privauctiond::net {
 
 using privauction::Clock;
 using privauction::Frame;
@@ -83,4 +83,4 @@ void TlsTransport::OnMeshFrame(int peer, LinkFrame frame) {
 
 void TlsTransport::OnLinkState(int peer, bool up) { mailbox_.SetLinkLost(peer, !up); }
 
-}  // namespace privauctiond
+}  // namespace privauctiond::net

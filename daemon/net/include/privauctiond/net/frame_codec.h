@@ -20,7 +20,7 @@
 #include "privauction/status.h"
 #include "privauction/transport.h"
 
-namespace privauctiond {
+namespace privauctiond::net {
 
 using privauction::Bytes;
 
@@ -80,4 +80,4 @@ class FrameDecoder {
   privauction::Status error_;
 };
 
-}  // namespace privauctiond
+}  // namespace privauctiond::net

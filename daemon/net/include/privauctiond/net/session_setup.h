@@ -17,7 +17,7 @@
 #include "privauction/status.h"
 #include "privauction/transport.h"
 
-namespace privauctiond {
+namespace privauctiond::net {
 
 struct SessionProposal {
   uint64_t session_id = 0;
@@ -50,4 +50,4 @@ std::string TaskListHash(const std::string& canonical_task_list);
 privauction::Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& mine,
                                    privauction::Clock::time_point deadline);
 
-}  // namespace privauctiond
+}  // namespace privauctiond::net

@@ -1,10 +1,10 @@
-#include "privauctiond/loopback_fleet.h"
+#include "privauction/testkit/loopback_fleet.h"
 
 #include <cstdio>
 
 #include <spdlog/sinks/stdout_sinks.h>
 
-namespace privauctiond {
+namespace privauction::testkit {
 
 using privauction::Result;
 using privauction::Status;
@@ -29,22 +29,22 @@ Result<std::unique_ptr<LoopbackFleet>> LoopbackFleet::Start(const LoopbackFleetO
   for (int i = 0; i < o.parties; ++i) {
     auto party = std::make_unique<Party>();
     PA_ASSIGN_OR_RETURN(PemCredential cred, fleet->pki_.Issue(fleet->ids_[i]));
-    party->credentials = TlsCredentials{fleet->pki_.ca_cert_pem(), cred.cert_pem, cred.key_pem};
-    PA_ASSIGN_OR_RETURN(auto tls, MakeMeshTlsContext(party->credentials));
-    MeshOptions mo;
+    party->credentials = privauctiond::net::TlsCredentials{fleet->pki_.ca_cert_pem(), cred.cert_pem, cred.key_pem};
+    PA_ASSIGN_OR_RETURN(auto tls, privauctiond::net::MakeMeshTlsContext(party->credentials));
+    privauctiond::net::MeshOptions mo;
     mo.self_id = fleet->ids_[i];
     mo.timing = o.timing;
     mo.backoff_initial = std::chrono::milliseconds(20);
     mo.backoff_max = std::chrono::milliseconds(500);
     for (int j = 0; j < o.parties; ++j) {
-      if (j != i) mo.peers.push_back(PeerAddress{fleet->ids_[j], "127.0.0.1", 0});
+      if (j != i) mo.peers.push_back(privauctiond::net::PeerAddress{fleet->ids_[j], "127.0.0.1", 0});
     }
     auto log = std::make_shared<spdlog::logger>(fleet->ids_[i], base->sinks().begin(),
                                                 base->sinks().end());
     log->set_level(base->level());
-    party->io = std::make_unique<IoThread>();
-    PA_ASSIGN_OR_RETURN(party->mesh, PeerMesh::Create(party->io->io(), mo, tls, log));
-    party->transport = std::make_unique<TlsTransport>(*party->mesh);
+    party->io = std::make_unique<privauctiond::net::IoThread>();
+    PA_ASSIGN_OR_RETURN(party->mesh, privauctiond::net::PeerMesh::Create(party->io->io(), mo, tls, log));
+    party->transport = std::make_unique<privauctiond::net::TlsTransport>(*party->mesh);
     PA_RETURN_IF_ERROR(party->mesh->Listen());
     fleet->parties_.push_back(std::move(party));
   }
@@ -116,4 +116,4 @@ void LoopbackFleet::Kill(int i) {
   parties_[i]->io->Stop();
 }
 
-}  // namespace privauctiond
+}  // namespace privauction::testkit

@@ -10,7 +10,7 @@
 #include <spdlog/logger.h>
 #include <spdlog/sinks/ringbuffer_sink.h>
 
-namespace privauctiond {
+namespace privauction::testkit {
 
 struct CapturedLog {
   std::shared_ptr<spdlog::sinks::ringbuffer_sink_mt> sink =
@@ -41,4 +41,4 @@ struct CapturedLog {
   }
 };
 
-}  // namespace privauctiond
+}  // namespace privauction::testkit

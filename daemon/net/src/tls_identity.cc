@@ -1,6 +1,6 @@
-#include "privauctiond/tls_identity.h"
+#include "privauctiond/net/tls_identity.h"
 
-#include "privauctiond/openssl_ptr.h"
+#include "privauctiond/net/openssl_ptr.h"
 
 #include <fstream>
 #include <sstream>
@@ -9,7 +9,7 @@
 #include <openssl/ssl.h>
 #include <openssl/x509v3.h>
 
-namespace privauctiond {
+namespace privauctiond::net {
 
 using privauction::Result;
 using privauction::Status;
@@ -88,4 +88,4 @@ Result<std::string> ReadTextFile(const std::string& path) {
   return ss.str();
 }
 
-}  // namespace privauctiond
+}  // namespace privauctiond::net

@@ -1,13 +1,13 @@
-#include "privauctiond/session_setup.h"
+#include "privauctiond/net/session_setup.h"
 
 #include <cstdio>
 
 #include <openssl/evp.h>
 
-#include "privauctiond/frame_codec.h"
-#include "privauctiond/tls_identity.h"
+#include "privauctiond/net/frame_codec.h"
+#include "privauctiond/net/tls_identity.h"
 
-namespace privauctiond {
+namespace privauctiond::net {
 
 using privauction::Bytes;
 using privauction::Clock;
@@ -176,4 +176,4 @@ Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& 
   return Status::Ok();
 }
 
-}  // namespace privauctiond
+}  // namespace privauctiond::net

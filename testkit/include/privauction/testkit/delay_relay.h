@@ -30,7 +30,7 @@
 
 #include "privauction/status.h"
 
-namespace privauctiond {
+namespace privauction::testkit {
 
 struct RelayOptions {
   std::chrono::microseconds one_way_delay{0};  // added to every chunk, each direction
@@ -89,4 +89,4 @@ class DelayRelay {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace privauctiond
+}  // namespace privauction::testkit

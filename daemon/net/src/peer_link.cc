@@ -1,4 +1,4 @@
-#include "privauctiond/peer_link.h"
+#include "privauctiond/net/peer_link.h"
 
 #include <boost/asio/bind_executor.hpp>
 #include <boost/asio/post.hpp>
@@ -7,9 +7,9 @@
 #include <openssl/ssl.h>
 #include <openssl/x509.h>
 
-#include "privauctiond/tls_identity.h"
+#include "privauctiond/net/tls_identity.h"
 
-namespace privauctiond {
+namespace privauctiond::net {
 
 namespace asio = boost::asio;
 using boost::system::error_code;
@@ -268,4 +268,4 @@ void PeerLink::CloseOnStrand(const std::string& reason) {
   owner_->LinkDown(shared_from_this(), reason);
 }
 
-}  // namespace privauctiond
+}  // namespace privauctiond::net

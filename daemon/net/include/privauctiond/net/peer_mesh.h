@@ -26,10 +26,10 @@
 #include <spdlog/logger.h>
 
 #include "privauction/status.h"
-#include "privauctiond/frame_codec.h"
-#include "privauctiond/peer_link.h"
+#include "privauctiond/net/frame_codec.h"
+#include "privauctiond/net/peer_link.h"
 
-namespace privauctiond {
+namespace privauctiond::net {
 
 struct PeerAddress {
   std::string id;
@@ -125,4 +125,4 @@ class IoThread {
   std::thread thread_;
 };
 
-}  // namespace privauctiond
+}  // namespace privauctiond::net

@@ -1,4 +1,4 @@
-#include "privauctiond/peer_mesh.h"
+#include "privauctiond/net/peer_mesh.h"
 
 #include <algorithm>
 #include <map>
@@ -13,9 +13,9 @@
 #include <boost/asio/strand.hpp>
 #include <openssl/rand.h>
 
-#include "privauctiond/tls_identity.h"
+#include "privauctiond/net/tls_identity.h"
 
-namespace privauctiond {
+namespace privauctiond::net {
 
 namespace asio = boost::asio;
 using asio::ip::tcp;
@@ -435,4 +435,4 @@ void IoThread::Stop() {
   thread_.join();
 }
 
-}  // namespace privauctiond
+}  // namespace privauctiond::net

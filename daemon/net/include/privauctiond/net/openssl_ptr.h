@@ -4,7 +4,7 @@
 
 #include <memory>
 
-namespace privauctiond {
+namespace privauctiond::net {
 
 template <auto kFree>
 struct OpensslFree {
@@ -17,4 +17,4 @@ struct OpensslFree {
 template <typename T, auto kFree>
 using OpensslPtr = std::unique_ptr<T, OpensslFree<kFree>>;
 
-}  // namespace privauctiond
+}  // namespace privauctiond::net

@@ -1,4 +1,4 @@
-#include "privauctiond/delay_relay.h"
+#include "privauction/testkit/delay_relay.h"
 
 #include <algorithm>
 #include <array>
@@ -18,7 +18,7 @@
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/write.hpp>
 
-namespace privauctiond {
+namespace privauction::testkit {
 namespace {
 
 namespace asio = boost::asio;
@@ -380,4 +380,4 @@ RelayStats DelayRelay::stats() const {
 
 void DelayRelay::Stop() { impl_->Stop(); }
 
-}  // namespace privauctiond
+}  // namespace privauction::testkit

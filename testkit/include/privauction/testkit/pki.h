@@ -11,8 +11,9 @@
 // Errors come back as Status, never as exceptions. Messages name what failed (a peer id, a
 // path, an OpenSSL reason) and never contain key material.
 //
-// Peer ids are used as DNS names and as file names, so they must be 1 to 64 bytes of
-// [A-Za-z0-9._-], must not start or end with '.' or '-', and must not contain "..".
+// Peer ids are used as DNS names and as file names; they follow the one peer-id rule of the mesh
+// (privauctiond::net::ValidatePeerId in tls_identity.h): 1 to 63 characters of [a-z0-9.-],
+// starting and ending with a letter or digit, no "..".
 //
 // Thread affinity: Issue and WriteFleet do not modify the TestPki, but OpenSSL does not promise
 // that a key and certificate can be shared between threads, so use one TestPki from one thread
@@ -25,7 +26,7 @@
 
 #include "privauction/status.h"
 
-namespace privauctiond {
+namespace privauction::testkit {
 
 // A certificate and its private key, both PEM. key_pem is an unencrypted PKCS#8 private key:
 // secret material that callers should wipe (OPENSSL_cleanse) when done with it.
@@ -91,4 +92,4 @@ class TestPki {
   std::unique_ptr<Ca> ca_;
 };
 
-}  // namespace privauctiond
+}  // namespace privauction::testkit

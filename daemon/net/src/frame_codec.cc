@@ -1,10 +1,10 @@
-#include "privauctiond/frame_codec.h"
+#include "privauctiond/net/frame_codec.h"
 
 #include <cstring>
 
 #include "privauction/wire.h"
 
-namespace privauctiond {
+namespace privauctiond::net {
 
 using privauction::GetU32;
 using privauction::GetU64;
@@ -102,4 +102,4 @@ std::optional<LinkFrame> FrameDecoder::Next() {
   return f;
 }
 
-}  // namespace privauctiond
+}  // namespace privauctiond::net

@@ -1,0 +1,10 @@
+# privauction_testkit: test support that nothing installed links (namespace privauction::testkit):
+# the throwaway PKI, the delaying relay, the loopback fleet, log capture, and helpers shared by
+# the test files. privauctiond and privauctionctl never link it; tests, benchmarks and
+# privauction-sim do.
+add_library(privauction_testkit STATIC
+  src/delay_relay.cc
+  src/loopback_fleet.cc
+  src/pki.cc)
+target_include_directories(privauction_testkit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(privauction_testkit PUBLIC privauctiond_net privauction_core)
