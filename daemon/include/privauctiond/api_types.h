@@ -1,0 +1,83 @@
+// The values the local API (doc/api.md) exchanges with the auction service: error codes, a
+// robot's own result, and the public status of this daemon. Nothing here is secret except a
+// robot's own task, which only that robot's daemon holds and only its own clients may read.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "privauctiond/config.h"
+
+namespace privauctiond {
+
+// Error codes of API responses; ApiErrorName gives the wire name (doc/api.md).
+enum class ApiErrorCode {
+  kBadRequest,        // "bad_request": not JSON, not an object, a field missing or mistyped
+  kTooLarge,          // "too_large": the request line exceeds max_request_bytes
+  kUnknownOp,         // "unknown_op"
+  kBadAuctionId,      // "bad_auction_id": not 1-64 characters of [A-Za-z0-9._-]
+  kWrongLength,       // "wrong_length": values (or tasks) of a length the task list forbids
+  kOutOfRange,        // "out_of_range": a value outside the fleet's value_bits
+  kTaskListMismatch,  // "task_list_mismatch": other robots announced another task list
+  kAlreadySubmitted,  // "already_submitted"
+  kAuctionRunning,    // "auction_running": it has started; nothing can change it now
+  kAuctionFinished,   // "auction_finished": finished or aborted; ids are never reused
+  kNotARobot,         // "not_a_robot": this daemon is a helper
+  kUnknownAuction,    // "unknown_auction": this daemon holds nothing under that id
+  kBusy,              // "busy": too many clients or pending submissions
+  kShuttingDown,      // "shutting_down"
+};
+const char* ApiErrorName(ApiErrorCode code);
+
+struct ApiError {
+  ApiErrorCode code;
+  std::string message;  // for people; never contains a submitted value
+};
+
+// A robot's own result of one auction.
+struct AuctionResult {
+  enum class State { kPending, kAssigned, kUnassigned, kAborted };
+  State state = State::kPending;
+  std::optional<int> task;  // kAssigned: index into the task list
+  std::string task_name;    // kAssigned and the task list had names
+  std::string reason;       // kAborted: what happened, naming the peer (public)
+};
+const char* AuctionStateName(AuctionResult::State state);  // pending|assigned|unassigned|aborted
+
+struct PeerStatus {
+  std::string id;
+  PeerRole role = PeerRole::kRobot;
+  bool link_up = false;
+  std::string last_error;  // why the last link ended (empty if never)
+};
+
+struct AuctionSummary {
+  std::string id;
+  int tasks = 0;
+  std::vector<std::string> not_ready;  // peer ids (robots) that have not submitted
+};
+
+struct LastAuction {
+  std::string id;
+  std::string state;  // finished | aborted
+  int iterations = 0;
+  uint64_t rounds = 0;
+  uint64_t bytes_sent = 0;  // this daemon's
+  double duration_ms = 0;
+  std::string reason;  // aborted
+};
+
+struct ServiceStatus {
+  std::string self_id;
+  PeerRole role = PeerRole::kRobot;
+  std::vector<PeerStatus> peers;  // every other registered peer
+  std::optional<AuctionSummary> running;
+  std::vector<AuctionSummary> queued;   // every robot ready, in start order
+  std::vector<AuctionSummary> waiting;  // some robot not ready yet
+  std::optional<LastAuction> last;
+};
+
+}  // namespace privauctiond

@@ -1,0 +1,97 @@
+// DaemonConfig: what one privauctiond reads from /etc/privauctiond/privauctiond.conf (TOML,
+// parsed with toml++). Every key, its default and its meaning are in etc/privauctiond.conf and
+// doc/daemon.md; this header is the in-memory form.
+//
+// The fleet: this peer plus `peers` (every other registered peer, each with its role). All
+// daemons of a fleet must list the same fleet and the same [auction] section; session set-up
+// refuses an auction whose parameters differ and names the field.
+//
+// Errors: LoadConfig/ParseConfig return InvalidArgument with "FILE:LINE: key: why" for a syntax
+// error, an unknown key, a missing required key, a wrong type or a value out of range. No
+// configuration can reach a test hook of the core (reveal_perturbation_for_tests, allow_t0,
+// test_noise_sink): AuctionParamsFor never sets them.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "privauction/auction.h"
+#include "privauction/status.h"
+
+namespace privauctiond {
+
+enum class PeerRole { kRobot, kHelper };
+const char* PeerRoleName(PeerRole role);  // "robot" | "helper"
+
+struct PeerEntry {
+  std::string id;  // the mesh's peer-id rule (privauctiond::net::ValidatePeerId)
+  PeerRole role = PeerRole::kRobot;
+  std::string host;  // [peers] address = "host:port"
+  uint16_t port = 0;
+};
+
+// [auction]: fixed fleet-wide, part of every session set-up proposal.
+struct AuctionConfig {
+  privauction::AuctionAlgorithm algorithm = privauction::AuctionAlgorithm::kBertsekas;
+  int value_bits = 16;  // ell: a valuation is an integer in [-2^(ell-1), 2^(ell-1))
+  int kappa = 40;       // statistical security of masked openings; >= 40
+  int64_t epsilon = 1;  // paper: the increment replacing a gap <= 1
+  privauction::MatchTest match = privauction::MatchTest::kExact;  // paper
+  int sz_trials = 1;                                               // paper, schwartz-zippel
+  int max_iterations = 10000;
+  int fixed_iterations = 0;  // > 0: fixed-iteration mode (the iteration count leaks nothing)
+  int max_tasks = 64;        // longest task list a submit may carry
+};
+
+// [timeouts]
+struct TimeoutConfig {
+  std::chrono::seconds submit{600};  // a submission waits this long for the other robots
+  std::chrono::milliseconds receive{120000};  // per protocol receive, during an auction
+  std::chrono::milliseconds dead_after{10000};  // a link silent this long is down
+  std::chrono::milliseconds heartbeat{1000};
+  std::chrono::milliseconds handshake{10000};
+  std::chrono::milliseconds setup{30000};  // session set-up exchange
+};
+
+// [api]
+struct ApiConfig {
+  std::string socket = "/run/privauctiond/api.sock";
+  std::string group;  // empty: the daemon's own group
+  uint32_t mode = 0660;
+  size_t max_request_bytes = 65536;  // one request line, newline included
+  int max_clients = 64;              // connections at once; more are refused with an error
+};
+
+// [results]
+struct ResultsConfig {
+  std::chrono::seconds keep{3600};  // a finished auction's result is kept this long ...
+  int keep_count = 256;             // ... and at most this many results (oldest dropped)
+};
+
+struct DaemonConfig {
+  std::string path;  // the file it was read from (for messages)
+  std::string self_id;
+  PeerRole role = PeerRole::kRobot;
+  std::string listen_host = "0.0.0.0";
+  uint16_t listen_port = 7300;
+  std::vector<PeerEntry> peers;  // every other registered peer
+  std::string ca_path, cert_path, key_path;
+  ApiConfig api;
+  AuctionConfig auction;
+  TimeoutConfig timeouts;
+  ResultsConfig results;
+  std::string log_level = "info";  // trace | debug | info | warn | error
+};
+
+// Reads and validates `path`.
+privauction::Result<DaemonConfig> LoadConfig(const std::string& path);
+// The same from text; `path` is only used in messages.
+privauction::Result<DaemonConfig> ParseConfig(std::string_view text, const std::string& path);
+
+// The core's parameters for an auction of this fleet (no test hook is ever set).
+privauction::AuctionParams AuctionParamsFor(const AuctionConfig& c);
+
+}  // namespace privauctiond
