@@ -7,4 +7,4 @@ add_library(privauction_testkit STATIC
   src/loopback_fleet.cc
   src/pki.cc)
 target_include_directories(privauction_testkit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(privauction_testkit PUBLIC privauctiond_net privauction_core)
+target_link_libraries(privauction_testkit PUBLIC privauctiond_pki privauctiond_net privauction_core)

@@ -1,5 +1,7 @@
-// TestPki: throwaway certificates for tests, the simulator and demo fleets; a production fleet
-// brings its own CA.
+// TestPki: throwaway certificates for tests and the simulator; a production fleet uses
+// privauctionctl (the product PKI, privauctiond/fleet_pki.h). TestPki is a thin wrapper over
+// that product code (FleetCa): it adds only test-only certificate shapes (expired, no SAN,
+// another CN) and an in-memory CA that is never written.
 //
 // Create() makes a fresh self-signed CA (EC P-256, SHA-256); Issue() signs a leaf for one peer
 // id that can serve and connect over mutual TLS (subjectAltName DNS:<peer id>, extended key
@@ -25,15 +27,12 @@
 #include <vector>
 
 #include "privauction/status.h"
+#include "privauctiond/fleet_pki.h"
 
 namespace privauction::testkit {
 
-// A certificate and its private key, both PEM. key_pem is an unencrypted PKCS#8 private key:
-// secret material that callers should wipe (OPENSSL_cleanse) when done with it.
-struct PemCredential {
-  std::string cert_pem;
-  std::string key_pem;
-};
+// A certificate and its private key, both PEM (key_pem is secret: wipe it when done).
+using privauctiond::PemCredential;
 
 struct IssueOptions {
   std::string common_name;  // empty: the peer id; at most 64 bytes
@@ -45,7 +44,7 @@ struct IssueOptions {
 class TestPki {
  public:
   // Longest validity Issue accepts, in days; the CA itself is valid this long.
-  static constexpr int kMaxValidDays = 3650;
+  static constexpr int kMaxValidDays = privauctiond::kMaxCertValidDays;
 
   // A fresh self-signed CA: EC P-256 key, SHA-256 signature, subject CN=ca_name, a random
   // 128-bit serial, basicConstraints critical CA:TRUE, keyUsage critical keyCertSign,cRLSign,
@@ -86,10 +85,9 @@ class TestPki {
                                  const std::vector<std::string>& peer_ids) const;
 
  private:
-  struct Ca;  // the CA's OpenSSL key and certificate, and its PEM; defined in pki.cc
-  explicit TestPki(std::unique_ptr<Ca> ca);
+  explicit TestPki(privauctiond::FleetCa ca);
 
-  std::unique_ptr<Ca> ca_;
+  privauctiond::FleetCa ca_;  // empty when moved from
 };
 
 }  // namespace privauction::testkit
