@@ -15,6 +15,8 @@ endforeach()
 foreach(t delay_relay_test frame_codec_test pki_test s_client_test tls_mesh_test)
   privauction_test(${t} daemon/${t}.cc privauctiond_net privauction_testkit privauction_sim_lib)
 endforeach()
-# The product PKI: product libraries only, no testkit.
+# The product PKI and privauctionctl's pieces: product libraries only, no testkit.
 privauction_test(fleet_pki_test daemon/fleet_pki_test.cc privauctiond_pki)
+privauction_test(ctl_test daemon/ctl_test.cc privauctionctl_lib)
 add_subdirectory(sim)
+add_subdirectory(ctl)

@@ -1,0 +1,54 @@
+// ApiClient: one connection to the local API of privauctiond (doc/api.md): a Unix stream
+// socket carrying one JSON request line and one JSON response line at a time. The client of
+// privauctionctl; any robot program may use it the same way.
+//
+// Errors come back as Status: Unavailable when the daemon cannot be reached ("cannot connect to
+// PATH: No such file or directory (is privauctiond running?)") or closes the connection,
+// DeadlineExceeded when no answer arrives in time, DataLoss for a response that is not one JSON
+// object or is longer than kMaxResponseBytes. A response with "ok": false is a successful Call
+// (the caller reads the error object). Nothing throws.
+//
+// Threading: one ApiClient per thread; Call blocks the calling thread (poll with a deadline).
+// Secrets: a request may carry a robot's values; Call wipes its encoded copy after sending and
+// no error message contains request or response bytes.
+#pragma once
+
+#include <chrono>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "privauction/status.h"
+
+namespace privauctiond::ctl {
+
+class ApiClient {
+ public:
+  static constexpr size_t kMaxResponseBytes = 4 << 20;
+
+  // Connects to the socket at `path`. InvalidArgument if the path does not fit a Unix socket
+  // address; Unavailable (with the reason and a hint) if nothing accepts there.
+  static privauction::Result<ApiClient> Connect(const std::string& path);
+
+  ApiClient(ApiClient&& other) noexcept;
+  ApiClient& operator=(ApiClient&& other) noexcept;
+  ApiClient(const ApiClient&) = delete;
+  ApiClient& operator=(const ApiClient&) = delete;
+  ~ApiClient();
+
+  // Sends `request` as one line and returns the next response line, parsed, waiting at most
+  // `timeout` for it in all.
+  privauction::Result<nlohmann::json> Call(const nlohmann::json& request,
+                                           std::chrono::milliseconds timeout);
+
+ private:
+  ApiClient(int fd, std::string path) : fd_(fd), path_(std::move(path)) {}
+  privauction::Status SendLine(std::string& line, std::chrono::steady_clock::time_point deadline);
+  privauction::Result<std::string> ReadLine(std::chrono::steady_clock::time_point deadline);
+
+  int fd_ = -1;
+  std::string path_;
+  std::string buffer_;  // bytes received after the last response line
+};
+
+}  // namespace privauctiond::ctl

@@ -1,0 +1,132 @@
+#include "ctl_format.h"
+
+#include <cstdio>
+#include <sstream>
+
+namespace privauctiond::ctl {
+namespace {
+
+using nlohmann::json;
+using privauction::Result;
+using privauction::Status;
+
+std::string Str(const json& obj, const char* key, const std::string& fallback = "") {
+  const auto it = obj.find(key);
+  return it != obj.end() && it->is_string() ? it->get<std::string>() : fallback;
+}
+
+// "a7 (5 tasks)" plus ", not ready: robot-03, robot-04" when someone is not ready.
+std::string AuctionLine(const json& a) {
+  std::string line = Str(a, "id", "?");
+  if (const auto tasks = a.find("tasks"); tasks != a.end() && tasks->is_number_integer()) {
+    line += " (" + std::to_string(tasks->get<int64_t>()) + " tasks)";
+  }
+  if (const auto nr = a.find("not_ready"); nr != a.end() && nr->is_array() && !nr->empty()) {
+    line += ", not ready:";
+    for (size_t i = 0; i < nr->size(); ++i) {
+      line += (i == 0 ? " " : ", ") + ((*nr)[i].is_string() ? (*nr)[i].get<std::string>() : "?");
+    }
+  }
+  return line;
+}
+
+std::string LastAuctionLine(const json& last) {
+  std::ostringstream out;
+  out << Str(last, "id", "?") << " " << Str(last, "state", "?");
+  if (last.value("iterations", json()).is_number()) {
+    char figures[160];
+    std::snprintf(figures, sizeof(figures),
+                  ": %lld iterations, %llu rounds, %.1f MB sent, %.0f ms",
+                  static_cast<long long>(last.value("iterations", 0LL)),
+                  static_cast<unsigned long long>(last.value("rounds", 0ULL)),
+                  static_cast<double>(last.value("bytes_sent", 0ULL)) / 1e6,
+                  last.value("duration_ms", 0.0));
+    out << figures;
+  }
+  if (const std::string reason = Str(last, "reason"); !reason.empty()) out << " (" << reason << ")";
+  return out.str();
+}
+
+void PrintPeers(const json& peers, std::ostringstream& out) {
+  size_t up = 0;
+  for (const json& p : peers) up += Str(p, "link") == "up" ? 1 : 0;
+  out << "peers: " << up << " of " << peers.size() << " linked\n";
+  for (const json& p : peers) {
+    char line[256];
+    std::snprintf(line, sizeof(line), "  %-24s %-7s %s", Str(p, "id", "?").c_str(),
+                  Str(p, "role", "?").c_str(), Str(p, "link", "?").c_str());
+    out << line;
+    if (const std::string err = Str(p, "last_error"); !err.empty() && Str(p, "link") != "up") {
+      out << " (" << err << ")";
+    }
+    out << "\n";
+  }
+}
+
+void PrintAuctions(const char* label, const json& list, std::ostringstream& out) {
+  if (!list.is_array() || list.empty()) {
+    out << label << ": none\n";
+    return;
+  }
+  out << label << ":\n";
+  for (const json& a : list) out << "  " << AuctionLine(a) << "\n";
+}
+
+}  // namespace
+
+Result<ResultView> ViewResult(const json& r) {
+  const std::string auction = "auction " + Str(r, "auction", "?");
+  const std::string state = Str(r, "state");
+  const auto task = r.find("task");
+  if (state == "assigned") {
+    if (task == r.end() || !task->is_number_integer()) {
+      return Status::DataLoss("the daemon said assigned but gave no task index");
+    }
+    std::string line = auction + ": assigned task " + std::to_string(task->get<int64_t>());
+    if (const std::string name = Str(r, "task_name"); !name.empty()) line += " (" + name + ")";
+    return ResultView{line, kExitOk};
+  }
+  if (state == "unassigned") {
+    return ResultView{auction + ": no task (more robots than tasks)", kExitOk};
+  }
+  if (state == "pending") return ResultView{auction + ": pending", kExitPending};
+  if (state == "aborted") {
+    return ResultView{auction + ": aborted: " + Str(r, "reason", "no reason given"), kExitAborted};
+  }
+  return Status::DataLoss("the daemon sent a result without a known state");
+}
+
+json ResultJson(const json& r) {
+  json out = r;
+  out.erase("ok");
+  if (!out.contains("task") || !out["task"].is_number_integer()) out["task"] = nullptr;
+  if (Str(r, "state") == "aborted" && !out.contains("reason")) out["reason"] = "";
+  return out;
+}
+
+Result<std::string> FormatStatus(const json& s) {
+  try {
+    std::ostringstream out;
+    const json peer = s.value("peer", json::object());
+    out << Str(peer, "id", "?") << " (" << Str(peer, "role", "?") << "), privauctiond "
+        << Str(s, "version", "?") << "\n";
+    PrintPeers(s.value("peers", json::array()), out);
+    const json running = s.value("running", json());
+    out << "running: " << (running.is_object() ? AuctionLine(running) : "none") << "\n";
+    PrintAuctions("queued", s.value("queued", json::array()), out);
+    PrintAuctions("waiting", s.value("waiting", json::array()), out);
+    const json last = s.value("last_auction", json());
+    out << "last auction: " << (last.is_object() ? LastAuctionLine(last) : "none") << "\n";
+    return out.str();
+  } catch (const json::exception&) {
+    return Status::DataLoss("the daemon sent a status object of an unexpected shape");
+  }
+}
+
+std::string FormatError(const json& r) {
+  const json err = r.value("error", json::object());
+  if (!err.is_object()) return "the daemon refused the request";
+  return Str(err, "code", "error") + ": " + Str(err, "message", "no message");
+}
+
+}  // namespace privauctiond::ctl

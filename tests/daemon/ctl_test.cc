@@ -1,0 +1,153 @@
+// Tests of privauctionctl's pure pieces: values and ids from the command line, the fleet plan
+// and config text of fleet-init, and how answers of the daemon are shown.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "ctl_format.h"
+#include "fleet_init.h"
+#include "values.h"
+
+namespace privauctiond::ctl {
+namespace {
+
+using nlohmann::json;
+
+TEST(ParseValuesTest, IntegersWithSpacesAndSigns) {
+  auto v = ParseValues(" 5, -3,+7 ,\n-9223372036854775808,9223372036854775807\n");
+  ASSERT_TRUE(v.ok()) << v.status().ToString();
+  EXPECT_EQ(*v, (std::vector<int64_t>{5, -3, 7, INT64_MIN, INT64_MAX}));
+}
+
+TEST(ParseValuesTest, ErrorsNameThePositionNeverTheValue) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"", "no values given"},
+      {" \n", "no values given"},
+      {"1,,3", "value 2 of 3 is empty"},
+      {"1,2,", "value 3 of 3 is empty"},
+      {"1,4711x", "value 2 of 2 is not an integer"},
+      {"0x10", "value 1 of 1 is not an integer"},
+      {"1e3", "value 1 of 1 is not an integer"},
+      {"+-3", "value 1 of 1 is not an integer"},
+      {"+", "value 1 of 1 is not an integer"},
+      {"1 2", "value 1 of 1 is not an integer"},
+      {"9223372036854775808", "value 1 of 1 does not fit in 64 bits"},
+  };
+  for (const auto& [text, want] : cases) {
+    auto v = ParseValues(text);
+    ASSERT_FALSE(v.ok()) << text;
+    EXPECT_EQ(v.status().message(), want) << text;
+    EXPECT_EQ(v.status().message().find("4711"), std::string::npos);
+  }
+}
+
+TEST(ParseTaskNamesTest, NamesAndErrors) {
+  auto names = ParseTaskNames("ride-1,ride 2,r3");
+  ASSERT_TRUE(names.ok());
+  EXPECT_EQ(*names, (std::vector<std::string>{"ride-1", "ride 2", "r3"}));
+  EXPECT_FALSE(ParseTaskNames("a,,b").ok());
+  EXPECT_FALSE(ParseTaskNames(std::string(65, 'n')).ok());
+  EXPECT_FALSE(ParseTaskNames("a\tb").ok());
+}
+
+TEST(ValidateAuctionIdTest, TheApiRule) {
+  for (const char* ok : {"a", "A1.b_c-d", "2026-05-01.morning"}) {
+    EXPECT_TRUE(ValidateAuctionId(ok).ok()) << ok;
+  }
+  EXPECT_TRUE(ValidateAuctionId(std::string(64, 'x')).ok());
+  for (const std::string& bad : std::vector<std::string>{"", "a b", "a/b", "\xc3\xa4",
+                                                         std::string(65, 'x')}) {
+    EXPECT_FALSE(ValidateAuctionId(bad).ok()) << bad;
+  }
+}
+
+TEST(PlanFleetTest, IdsPortsAndPaths) {
+  FleetInitOptions o;
+  o.dir = "/tmp/some/fleet/";
+  o.robots = 2;
+  o.helpers = 1;
+  o.base_port = 9000;
+  auto peers = PlanFleet(o);
+  ASSERT_TRUE(peers.ok()) << peers.status().ToString();
+  ASSERT_EQ(peers->size(), 3u);
+  EXPECT_EQ((*peers)[0].id, "robot-01");
+  EXPECT_EQ((*peers)[1].id, "robot-02");
+  EXPECT_EQ((*peers)[2].id, "helper-01");
+  EXPECT_EQ((*peers)[2].role, "helper");
+  EXPECT_EQ((*peers)[1].listen, "127.0.0.1:9001");
+  EXPECT_EQ((*peers)[0].socket, "/tmp/some/fleet/robot-01/api.sock");
+  EXPECT_EQ((*peers)[0].config, "/tmp/some/fleet/robot-01/privauctiond.conf");
+
+  o.helpers = 0;
+  auto small = PlanFleet(o);
+  ASSERT_FALSE(small.ok());
+  EXPECT_NE(small.status().message().find("t = 0"), std::string::npos);
+  EXPECT_NE(small.status().message().find("--helpers 1"), std::string::npos);
+  o.robots = 12;
+  o.base_port = 65530;
+  EXPECT_FALSE(PlanFleet(o).ok());
+  o.base_port = 7300;
+  o.dir = "/tmp/" + std::string(100, 'd');
+  EXPECT_NE(PlanFleet(o).status().message().find("107 bytes"), std::string::npos);
+}
+
+TEST(FleetConfigTextTest, LayoutOfTheShippedConfig) {
+  FleetInitOptions o;
+  o.dir = "/tmp/f";
+  o.robots = 3;
+  auto peers = PlanFleet(o);
+  ASSERT_TRUE(peers.ok());
+  const std::string text = FleetConfigText((*peers)[1], *peers, o);
+  const std::vector<std::string> in_order = {
+      "[peer]\nid = \"robot-02\"\nrole = \"robot\"\nlisten = \"127.0.0.1:7301\"\n",
+      "[tls]\nca = \"/tmp/f/robot-02/ca.pem\"\ncertificate = \"/tmp/f/robot-02/robot-02.pem\"\n"
+      "key = \"/tmp/f/robot-02/robot-02.key\"\n",
+      "[[peers]]\nid = \"robot-01\"\nrole = \"robot\"\naddress = \"127.0.0.1:7300\"\n",
+      "[[peers]]\nid = \"robot-03\"\nrole = \"robot\"\naddress = \"127.0.0.1:7302\"\n",
+      "[api]\nsocket = \"/tmp/f/robot-02/api.sock\"\n",
+      "[log]\nlevel = \"info\"\n"};
+  size_t at = 0;
+  for (const std::string& part : in_order) {
+    const size_t found = text.find(part, at);
+    ASSERT_NE(found, std::string::npos) << part << "\nin\n" << text;
+    at = found + part.size();
+  }
+  EXPECT_EQ(text.find("id = \"robot-02\"", text.find("[[peers]]")), std::string::npos);
+}
+
+TEST(TomlQuoteTest, Escapes) {
+  EXPECT_EQ(TomlQuote("a\"b\\c\nd"), "\"a\\\"b\\\\c\\u000ad\"");
+}
+
+TEST(ViewResultTest, StatesAndExitCodes) {
+  auto v = ViewResult(json::parse(R"({"ok":true,"auction":"a1","state":"assigned","task":2})"));
+  ASSERT_TRUE(v.ok());
+  EXPECT_EQ(v->line, "auction a1: assigned task 2");
+  EXPECT_EQ(v->exit_code, kExitOk);
+  EXPECT_EQ(ViewResult(json::parse(R"({"auction":"a","state":"unassigned","task":null})"))
+                ->exit_code,
+            kExitOk);
+  EXPECT_EQ(ViewResult(json::parse(R"({"auction":"a","state":"pending"})"))->exit_code,
+            kExitPending);
+  EXPECT_EQ(ViewResult(json::parse(R"({"auction":"a","state":"aborted","reason":"x"})"))
+                ->exit_code,
+            kExitAborted);
+  EXPECT_FALSE(ViewResult(json::parse(R"({"auction":"a","state":"assigned"})")).ok());
+  EXPECT_FALSE(ViewResult(json::parse(R"({"auction":"a","state":7})")).ok());
+  const json j = ResultJson(json::parse(R"({"ok":true,"auction":"a","state":"pending"})"));
+  EXPECT_TRUE(j.contains("task") && j["task"].is_null());
+}
+
+TEST(FormatStatusTest, OddShapesGiveAnErrorNotACrash) {
+  EXPECT_TRUE(FormatStatus(json::parse(R"({"ok":true})")).ok());
+  (void)FormatStatus(json::parse(R"({"ok":true,"peers":"many"})"));  // never a crash
+  EXPECT_TRUE(FormatStatus(json::parse(R"({"ok":true,"last_auction":{"iterations":"x"}})")).ok());
+  EXPECT_EQ(FormatStatus(json::parse(R"({"last_auction":{"iterations":1,"rounds":"x"}})"))
+                .status()
+                .code(),
+            privauction::StatusCode::kDataLoss);
+}
+
+}  // namespace
+}  // namespace privauctiond::ctl
