@@ -18,6 +18,7 @@ ensure_packages() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y --no-install-recommends "${missing[@]}"
 }
 
-# What the core, the simulator and the tests need.
+# What the core, the daemon, privauctionctl, the simulator and the tests need.
 BUILD_PACKAGES=(build-essential cmake ninja-build pkgconf libgmp-dev libssl-dev
-  nlohmann-json3-dev libboost-dev libspdlog-dev libgtest-dev libgmock-dev libbenchmark-dev python3 openssl)
+  nlohmann-json3-dev libboost-dev libspdlog-dev libgtest-dev libgmock-dev libbenchmark-dev python3 openssl
+  libcli11-dev libtomlplusplus-dev libsystemd-dev)
