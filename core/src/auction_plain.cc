@@ -458,29 +458,15 @@ Result<PlainAuctionResult> PlainBertsekasWithSchedule(
   return RunBertsekas(values, ell_in, eps_scaled, max_iterations, tuning);
 }
 
-// Why the answer is an exact optimum for v. Let A be the permutation of the matching iteration
-// it, V = V_it = v * S + perturbations[it], p the prices then. Every robot chose an argmax of
-// V[i][.] - p, so for any permutation s: sum_i V[i][A(i)] - sum_j p[j] >=
-// sum_i V[i][s(i)] - sum_j p[j], i.e. A maximises sum_i V[i][s(i)]. That sum is
-// S * v(s) + rho(s) with 0 <= rho(s) <= M (R - 1) < S, so v(s) > v(A) (a gap of >= 1) would give
-// V(s) - V(A) >= S - rho(A) > 0: impossible. The prices persist across iterations (in the same
-// scaled units); only the noise is fresh.
-Result<PlainAuctionResult> PlainPaper(
-    const std::vector<std::vector<int64_t>>& values, int ell_in,
-    const std::vector<std::vector<std::vector<int64_t>>>& perturbations, int r_bits, int64_t eps,
-    int max_iterations) {
-  PA_RETURN_IF_ERROR(ValidateAuctionInput(values, ell_in));
-  PA_RETURN_IF_ERROR(CheckMaxIterations(max_iterations));
-  if (r_bits < 0 || r_bits > 32) {
-    return Status::InvalidArgument("r_bits must be in [0, 32], got " + std::to_string(r_bits));
-  }
-  if (eps < 1) {
-    return Status::InvalidArgument("eps must be at least 1, got " + std::to_string(eps));
-  }
-  const int n = static_cast<int>(values.size());
-  const int m = static_cast<int>(values[0].size());
-  int M = 0;
-  const Matrix padded = PadToSquare(values, &M);
+int PaperCompareBits(int ell_in, int r_bits, int64_t eps) {
+  const int eps_bits = CeilLog2(static_cast<uint64_t>(std::max<int64_t>(eps, 1)));
+  return r_bits + std::max(ell_in + 1, eps_bits) + 2;
+}
+
+namespace {
+
+// InvalidArgument unless every matrix is M x M with entries in [0, 2^r_bits).
+Status CheckPerturbations(const std::vector<Matrix>& perturbations, int M, int r_bits) {
   const int64_t R = int64_t{1} << r_bits;
   for (size_t it = 0; it < perturbations.size(); ++it) {
     const Matrix& rho = perturbations[it];
@@ -504,12 +490,51 @@ Result<PlainAuctionResult> PlainPaper(
       }
     }
   }
-  // |v| < 2^61, S <= 2^32 * 2^31: |v * S| < 2^124, no overflow here.
-  const i128 S = static_cast<i128>(R) * M;
-  const I128Matrix VS = Scale(padded, S);  // v * S; iteration it adds its noise
-  const i128 eps_inc = static_cast<i128>(eps) * S;  // < 2^63 * 2^63
+  return Status::Ok();
+}
 
-  std::vector<i128> price(static_cast<size_t>(M), 0);
+}  // namespace
+
+// The paper's rule (Protocol 2, lines 5-24), with the tie-breaking noise kept out of the bids:
+// u = v - p in original units; robot i picks the first maximum of the key
+// K_ij = u_ij * 2^r + rho_ij, so the noise (rho < 2^r) only decides between equal utilities;
+// delta_i = u_i(1) - u_i(2), the gap of the true utilities (floor(K / 2^r) recovers u from the
+// key); inc = min delta, inc <= 1 -> eps; p_j += inc where C_j > 1.
+//
+// Why the answer is an exact optimum: at the matching iteration every robot holds a maximum of
+// its key, hence of its utility v[i][.] - p (a larger utility means a larger key), at common
+// prices: a competitive equilibrium, optimal by LP duality.
+//
+// Why PaperCompareBits suffices: only differences within a row (keys, and the gaps derived from
+// them) and between gaps are compared, so only price differences matter. Let D < 2^ell_in be the
+// value spread. Prices start equal; when task j is raised and k is not, a robot i chose j, so
+// p_j - p_k <= v_ij - v_ik and delta_i <= u_ij - u_ik: after the raise p_j - p_k <= D if
+// inc = min delta, <= D + eps if inc = eps. Hence |p_j - p_k| <= D + eps throughout, utilities
+// within a row differ by at most 2D + eps, keys by less than (2D + eps + 1) 2^r
+// < 2^(PaperCompareBits - 1), and 0 <= delta <= 2D + eps. The loop checks the key spread.
+Result<PlainAuctionResult> PlainPaper(
+    const std::vector<std::vector<int64_t>>& values, int ell_in,
+    const std::vector<std::vector<std::vector<int64_t>>>& perturbations, int r_bits, int64_t eps,
+    int max_iterations) {
+  PA_RETURN_IF_ERROR(ValidateAuctionInput(values, ell_in));
+  PA_RETURN_IF_ERROR(CheckMaxIterations(max_iterations));
+  if (r_bits < 0 || r_bits > 32) {
+    return Status::InvalidArgument("r_bits must be in [0, 32], got " + std::to_string(r_bits));
+  }
+  if (eps < 1) {
+    return Status::InvalidArgument("eps must be at least 1, got " + std::to_string(eps));
+  }
+  const int n = static_cast<int>(values.size());
+  const int m = static_cast<int>(values[0].size());
+  int M = 0;
+  const Matrix padded = PadToSquare(values, &M);
+  PA_RETURN_IF_ERROR(CheckPerturbations(perturbations, M, r_bits));
+  const i128 R = static_cast<i128>(1) << r_bits;
+  const I128Matrix VR = Scale(padded, R);  // v * 2^r; iteration it adds its noise
+  const i128 limit = static_cast<i128>(1) << (PaperCompareBits(ell_in, r_bits, eps) - 1);
+
+  std::vector<i128> price(static_cast<size_t>(M), 0);    // original units
+  std::vector<i128> price_r(static_cast<size_t>(M), 0);  // price * 2^r
   std::vector<int> choice(static_cast<size_t>(M));
   std::vector<int> count(static_cast<size_t>(M));
   std::vector<i128> row(static_cast<size_t>(M));
@@ -521,18 +546,21 @@ Result<PlainAuctionResult> PlainPaper(
     }
     const Matrix& rho = perturbations[static_cast<size_t>(result.iterations)];
     ++result.iterations;
-    // 1: one-hot of the first argmax per row of V_it - p, top-two gap.
+    // 1: one-hot of the first maximum of the keys per row, gap of the true utilities.
     std::fill(count.begin(), count.end(), 0);
     i128 inc = 0;
     for (int i = 0; i < M; ++i) {
-      for (int j = 0; j < M; ++j) {
-        row[static_cast<size_t>(j)] = VS[static_cast<size_t>(i)][static_cast<size_t>(j)] +
-                                      rho[static_cast<size_t>(i)][static_cast<size_t>(j)];
+      const size_t si = static_cast<size_t>(i);
+      i128 lowest = 0;
+      for (size_t j = 0; j < static_cast<size_t>(M); ++j) {
+        row[j] = VR[si][j] + rho[si][j];
+        lowest = j == 0 ? row[j] - price_r[j] : std::min(lowest, row[j] - price_r[j]);
       }
-      const Top2 t = TopTwo(row, price);
-      choice[static_cast<size_t>(i)] = t.j;
+      const Top2 t = TopTwo(row, price_r);  // keys K = u * 2^r + rho
+      if (t.w1 - lowest >= limit) return Status::Internal("a paper key left the comparison range");
+      choice[si] = t.j;
       ++count[static_cast<size_t>(t.j)];
-      const i128 delta = t.w1 - t.w2;
+      const i128 delta = (t.w1 >> r_bits) - (t.w2 >> r_bits);  // floor: u = floor(K / 2^r)
       if (i == 0 || delta < inc) inc = delta;
     }
     // 2: match iff every task is chosen exactly once.
@@ -540,15 +568,15 @@ Result<PlainAuctionResult> PlainPaper(
     for (int j = 0; j < M; ++j) match = match && count[static_cast<size_t>(j)] == 1;
     if (match) break;
     // 3-4: raise the price of every over-demanded task.
-    if (inc <= S) inc = eps_inc;
-    for (int j = 0; j < M; ++j) {
-      if (count[static_cast<size_t>(j)] <= 1) continue;
+    if (inc <= 1) inc = eps;
+    for (size_t j = 0; j < static_cast<size_t>(M); ++j) {
+      if (count[j] <= 1) continue;
       i128 sum = 0;
-      if (__builtin_add_overflow(price[static_cast<size_t>(j)], inc, &sum) ||
-          sum > (static_cast<i128>(1) << 125)) {
-        return Status::OutOfRange("paper auction prices exceed 125 bits");
+      if (__builtin_add_overflow(price[j], inc, &sum) || sum > (static_cast<i128>(1) << 90)) {
+        return Status::OutOfRange("paper auction prices exceed 90 bits");
       }
-      price[static_cast<size_t>(j)] = sum;
+      price[j] = sum;
+      price_r[j] = sum * R;
     }
   }
   result.assignment = RealAssignment(choice, n, m);

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <initializer_list>
 #include <limits>
 #include <numeric>
@@ -483,7 +484,9 @@ TEST(PlainAuctionTest, RectangularAndDummies) {
 }
 
 TEST(PlainAuctionTest, PaperHandWorkedExamples) {
-  // r = 1, M = 2: S = 4. rho = [[0,1],[1,0]] makes V = [[4,5],[5,4]]: an immediate match.
+  // The paper's rule: u = v - p in original units, each robot takes the first maximum of the key
+  // K = u * 2^r + rho, delta = gap of the true utilities, inc = min delta, inc <= 1 -> eps.
+  // r = 1, M = 2: rho = [[0,1],[1,0]] makes K = [[2,3],[3,2]]: an immediate match.
   auto r = PlainPaper({{1, 1}, {1, 1}}, 8, {{{0, 1}, {1, 0}}}, 1, 1, 10);
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->assignment, (std::vector<int>{1, 0}));
@@ -495,19 +498,19 @@ TEST(PlainAuctionTest, PaperHandWorkedExamples) {
   ASSERT_FALSE(r2.ok());
   EXPECT_EQ(r2.status().code(), StatusCode::kResourceExhausted);
   EXPECT_EQ(r2.status().message(), "iteration cap of 50 reached");
-  // Fresh noise breaks it. It 1: rho = [[1,0],[1,0]]: V = [[5,4],[5,4]], both pick 0, deltas
-  // 1, 1 -> inc = 1 <= S -> inc = eps * S = 4, p = (4, 0). It 2: rho = [[0,1],[1,0]]:
-  // u = [[0,5],[1,4]], both pick 1, deltas 5, 3 -> inc = 3 <= S -> 4, p = (4, 4). It 3: the same
-  // rho: u = [[0,1],[1,0]]: robot 0 -> 1, robot 1 -> 0, a match. The prices persist.
+  // Fresh noise breaks it. It 1: rho = [[1,0],[1,0]]: u = (1, 1) for both, K = (3, 2): both
+  // pick 0, deltas 0, 0 -> inc = 0 <= 1 -> eps = 1, p = (1, 0). It 2: rho = [[0,1],[1,0]]:
+  // u = (0, 1), K = (0, 3) and (1, 2): both pick 1, deltas 1, 1 -> eps, p = (1, 1). It 3: the
+  // same rho, u = (0, 0): K = (0, 1) and (1, 0): robot 0 -> 1, robot 1 -> 0, a match. The prices
+  // persist.
   auto r2b = PlainPaper({{1, 1}, {1, 1}}, 8, {{{1, 0}, {1, 0}}, {{0, 1}, {1, 0}}, {{0, 1}, {1, 0}}},
                         1, 1, 50);
   ASSERT_TRUE(r2b.ok()) << r2b.status().ToString();
   EXPECT_EQ(r2b->assignment, (std::vector<int>{1, 0}));
   EXPECT_EQ(r2b->iterations, 3);
-  // Ties after the perturbation go to the lowest index: all-zero rho on [[2,2],[3,1]]:
-  // V = 4 * v. It 1: robot 0 picks 0 (tie), robot 1 picks 0: C = (2, 0); deltas 0 and 8 ->
-  // inc = 0 <= S -> inc = eps * S = 4; p = (4, 0). It 2: robot 0: u = (4, 8) -> 1; robot 1:
-  // u = (8, 4) -> 0: match after 2 iterations.
+  // Ties of the keys go to the lowest index: all-zero rho on [[2,2],[3,1]], r = 1. It 1: robot
+  // 0 picks 0 (tie), robot 1 picks 0: C = (2, 0); deltas 0 and 2 -> inc = 0 <= 1 -> eps = 1;
+  // p = (1, 0). It 2: robot 0: u = (1, 2) -> 1; robot 1: u = (2, 1) -> 0: a match.
   auto r3 = PlainPaper({{2, 2}, {3, 1}}, 8, Repeat({{0, 0}, {0, 0}}, 2), 1, 1, 10);
   ASSERT_TRUE(r3.ok());
   EXPECT_EQ(r3->assignment, (std::vector<int>{1, 0}));
@@ -516,17 +519,43 @@ TEST(PlainAuctionTest, PaperHandWorkedExamples) {
   auto r3b = PlainPaper({{2, 2}, {3, 1}}, 8, Repeat({{0, 0}, {0, 0}}, 500), 1, 1, 10);
   ASSERT_TRUE(r3b.ok());
   EXPECT_EQ(r3b->iterations, 2);
-  // A big gap (inc > S) raises by the gap itself: v = [[9,0],[9,0]], r = 0 (S = 2): V = 2 v.
-  // It 1: both pick 0, deltas 18 -> inc = 18 > S: p = (18, 0). It 2: u = (0, 0) for both: both
-  // pick 0 (tie), inc = 0 -> 2: p = (20, 0). It 3: u = (-2, 0): both pick 1 ... they keep
-  // alternating with identical rows, so this is a cap case; with v = [[9,0],[8,0]]: it 1: both
-  // pick 0, deltas 18, 16 -> inc = 16 > 2: p = (16, 0). It 2: robot 0: u = (2, 0) -> 0; robot 1:
-  // u = (0, 0) -> 0 (tie, lowest index); deltas 2, 0 -> inc = 2: p = (18, 0). It 3: robot 0:
-  // u = (0, 0) -> 0; robot 1: u = (-2, 0) -> 1: a match.
+  // A big gap (inc > 1) raises by the gap itself, r = 0 (no noise): v = [[9,0],[8,0]]. It 1:
+  // both pick 0, deltas 9, 8 -> inc = 8: p = (8, 0). It 2: robot 0: u = (1, 0) -> 0; robot 1:
+  // u = (0, 0) -> 0 (tie, lowest index); deltas 1, 0 -> inc = 0 -> 1: p = (9, 0). It 3: robot
+  // 0: u = (0, 0) -> 0; robot 1: u = (-1, 0) -> 1: a match.
   auto r4 = PlainPaper({{9, 0}, {8, 0}}, 8, Repeat({{0, 0}, {0, 0}}, 3), 0, 1, 10);
   ASSERT_TRUE(r4.ok()) << r4.status().ToString();
   EXPECT_EQ(r4->assignment, (std::vector<int>{0, 1}));
   EXPECT_EQ(r4->iterations, 3);
+  // The noise stays out of the prices: v = [[3,0],[3,0]], r = 1. It 1: rho = [[1,0],[0,1]]:
+  // both pick 0 (u = (3, 0)), true gaps 3, 3 -> p = (3, 0) exactly. It 2: u = (0, 0) for both,
+  // rho = [[0,1],[1,0]] splits the tie: a match. (Had the noise entered the bids, as in the old
+  // rule on v * 2^r * M + rho, robot 1's perturbed gap 11/4 would have been the increment and
+  // task 0 would have stayed the better one for both robots in it 2.)
+  auto r5 = PlainPaper({{3, 0}, {3, 0}}, 8, {{{1, 0}, {0, 1}}, {{0, 1}, {1, 0}}}, 1, 1, 10);
+  ASSERT_TRUE(r5.ok()) << r5.status().ToString();
+  EXPECT_EQ(r5->assignment, (std::vector<int>{1, 0}));
+  EXPECT_EQ(r5->iterations, 2);
+  // eps replaces every increment <= 1: the same instance with eps = 5 and noise that keeps the
+  // robots together. It 1 as above, p = (3, 0); it 2: rho = [[1,0],[1,0]]: both pick 0, gaps 0
+  // -> inc = eps = 5: p = (8, 0). It 3: u = (-5, 0): both pick 1, gaps 5 -> p = (8, 5). It 4:
+  // u = (-5, -5), rho = [[0,1],[1,0]]: a match.
+  auto r6 = PlainPaper({{3, 0}, {3, 0}}, 8,
+                       {{{1, 0}, {0, 1}}, {{1, 0}, {1, 0}}, {{1, 0}, {1, 0}}, {{0, 1}, {1, 0}}}, 1,
+                       5, 10);
+  ASSERT_TRUE(r6.ok()) << r6.status().ToString();
+  EXPECT_EQ(r6->assignment, (std::vector<int>{1, 0}));
+  EXPECT_EQ(r6->iterations, 4);
+}
+
+TEST(PlainAuctionTest, PaperCompareBits) {
+  // r + max(ell + 1, ceil(log2 eps)) + 2, independent of M.
+  EXPECT_EQ(PaperCompareBits(8, 8, 1), 19);
+  EXPECT_EQ(PaperCompareBits(8, 0, 1), 11);
+  EXPECT_EQ(PaperCompareBits(8, 8, 512), 19);   // ceil(log2 512) = 9 = ell + 1
+  EXPECT_EQ(PaperCompareBits(8, 8, 513), 20);
+  EXPECT_EQ(PaperCompareBits(2, 32, int64_t{1} << 20), 54);
+  EXPECT_EQ(PaperCompareBits(62, 32, 1), 97);
 }
 
 TEST(PlainAuctionTest, PaperNotEnoughPerturbations) {
@@ -606,6 +635,116 @@ TEST(PlainAuctionTest, PaperFreshNoiseAgainstFixed) {
               "perturbation, %d with fresh noise\n",
               kCap, runs, capped_fixed, capped_fresh);
   EXPECT_LT(capped_fresh, capped_fixed);
+}
+
+// The paper's rule (Protocol 2, lines 5-24) in a few lines, written here from the paper and not
+// from PlainPaper: each robot takes its highest utility v - p (equal utilities: the larger
+// noise, then the lower index); inc = the smallest gap between a robot's two best utilities,
+// inc <= 1 -> eps; every task chosen more than once gets p += inc. Square instances only.
+// Returns the iteration of the match, or 0 if there was none within `cap`.
+int PaperRuleSimulation(const Matrix& v, const Perturbations& noise, int64_t eps, int cap) {
+  const size_t M = v.size();
+  std::vector<int64_t> p(M, 0);
+  for (int it = 0; it < cap; ++it) {
+    std::vector<int> demand(M, 0);
+    int64_t inc = std::numeric_limits<int64_t>::max();
+    for (size_t i = 0; i < M; ++i) {
+      std::vector<int64_t> u(M);
+      for (size_t j = 0; j < M; ++j) u[j] = v[i][j] - p[j];
+      size_t best = 0;
+      for (size_t j = 1; j < M; ++j) {
+        if (u[j] > u[best] || (u[j] == u[best] && noise[it][i][j] > noise[it][i][best])) best = j;
+      }
+      ++demand[best];
+      std::sort(u.begin(), u.end(), std::greater<>());
+      inc = std::min(inc, M > 1 ? u[0] - u[1] : 0);
+    }
+    if (std::all_of(demand.begin(), demand.end(), [](int d) { return d == 1; })) return it + 1;
+    if (inc <= 1) inc = eps;
+    for (size_t j = 0; j < M; ++j) p[j] += demand[j] > 1 ? inc : 0;
+  }
+  return 0;
+}
+
+// scripts/experiment's ride-share cells at eps = 1 (same instances, seeds 1000 + 100 m + 1 + i,
+// the noise and cap of tools/experiment_plain.cc): PlainPaper hits the cap no more often than
+// the independent simulation, and with the same noise both take the same number of iterations.
+TEST(PlainAuctionTest, PaperMatchesIndependentSimulationOnExperimentCells) {
+  constexpr int kCap = 2000;  // scripts/experiment's PAPER_CAP
+  for (int m : {5, 10}) {
+    int ours_capped = 0, sim_capped = 0, same = 0;
+    std::vector<int> finished;
+    for (int i = 0; i < 30; ++i) {
+      const uint64_t seed = 1000 + 100 * static_cast<uint64_t>(m) + 1 + i;
+      const Matrix v = sim::RideShareInstance(m, m, seed);
+      const Perturbations noise = PerturbationsFromSeed(m, 8, kCap, seed ^ 0x9e3779b97f4a7c15ULL);
+      auto ours = PlainPaper(v, sim::BitsForValues(v), noise, 8, 1, kCap);
+      const int theirs = PaperRuleSimulation(v, noise, 1, kCap);
+      if (ours.ok()) {
+        std::vector<int> r2c;
+        std::string err;
+        EXPECT_EQ(I128ToString(CheckedValue(v, ours->assignment, &err)),
+                  I128ToString(HungarianMax(v, &r2c)));
+        finished.push_back(ours->iterations);
+      } else {
+        ASSERT_EQ(ours.status().code(), StatusCode::kResourceExhausted) << ours.status().ToString();
+        ++ours_capped;
+      }
+      sim_capped += theirs == 0;
+      same += (ours.ok() ? ours->iterations : 0) == theirs;
+    }
+    std::sort(finished.begin(), finished.end());
+    std::printf("paper rule, ride-share %dx%d, eps 1, cap %d: PlainPaper %d capped (median %d of "
+                "the finished), independent simulation %d capped, %d of 30 identical\n",
+                m, m, kCap, ours_capped, finished.empty() ? 0 : finished[finished.size() / 2],
+                sim_capped, same);
+    EXPECT_LE(ours_capped, sim_capped) << m << "x" << m;
+    EXPECT_EQ(same, 30) << m << "x" << m;
+  }
+}
+
+// Random small instances at several eps (up to the largest the MPC protocol accepts, 2^20), r
+// in {0, 1, 8}: PlainPaper and the independent simulation agree exactly, and PlainPaper's range
+// check (PaperCompareBits) never fires.
+TEST(PlainAuctionTest, PaperMatchesIndependentSimulationAcrossEpsilon) {
+  std::mt19937_64 g(99);
+  int agreed = 0, finished = 0;
+  for (int t = 0; t < 300; ++t) {
+    const int M = static_cast<int>(Draw(g, 1, 6));
+    const int r = std::vector<int>{0, 1, 8}[t % 3];
+    const int64_t eps = std::vector<int64_t>{1, 2, 3, 64, int64_t{1} << 20}[(t / 3) % 5];
+    const int64_t hi = std::vector<int64_t>{2, 100, 100000}[(t / 15) % 3];
+    Matrix v(M, std::vector<int64_t>(M));
+    for (auto& row : v)
+      for (auto& x : row) x = Draw(g, -hi, hi);
+    const Perturbations noise = PerturbationsFromSeed(M, r, 300, g());
+    auto ours = PlainPaper(v, sim::BitsForValues(v), noise, r, eps, 300);
+    ASSERT_TRUE(ours.ok() || ours.status().code() == StatusCode::kResourceExhausted)
+        << ours.status().ToString();
+    const int theirs = PaperRuleSimulation(v, noise, eps, 300);
+    agreed += (ours.ok() ? ours->iterations : 0) == theirs;
+    finished += ours.ok();
+  }
+  EXPECT_EQ(agreed, 300);
+  EXPECT_GE(finished, 150);
+}
+
+// The 5 x 5 ride-share instance of issue 13 (value = rounded distance): the paper's rule
+// finishes it for every one of 200 noise seeds within 400 iterations (perturbed bids did not).
+TEST(PlainAuctionTest, PaperIssueInstanceFinishesForEveryNoiseSeed) {
+  const Matrix v = {{48, 74, 47, 30, 58}, {55, 81, 53, 36, 62}, {45, 67, 45, 28, 65},
+                    {48, 30, 51, 57, 81}, {20, 41, 18, 30, 15}};
+  std::vector<int> r2c;
+  const i128 opt = HungarianMax(v, &r2c);
+  int worst = 0;
+  for (uint64_t seed = 1; seed <= 200; ++seed) {
+    auto r = PlainPaper(v, 8, PerturbationsFromSeed(5, 8, 400, seed), 8, 1, 400);
+    ASSERT_TRUE(r.ok()) << "noise seed " << seed << ": " << r.status().ToString();
+    std::string err;
+    EXPECT_EQ(I128ToString(CheckedValue(v, r->assignment, &err)), I128ToString(opt));
+    worst = std::max(worst, r->iterations);
+  }
+  std::printf("issue 13 instance: 200 noise seeds finish, at most %d iterations\n", worst);
 }
 
 TEST(PlainAuctionTest, PerturbationsFromSeed) {

@@ -11,6 +11,7 @@
 #include <random>
 
 #include "exact_solver.h"
+#include "privauction/auction_plain.h"
 #include "privauction/local_cluster.h"
 
 namespace privauction {
@@ -157,8 +158,10 @@ void RandomShape(std::mt19937_64& g, int index, int* n, int* m, int* helpers) {
 }
 
 // Runs `count` random instances of one algorithm, each checked against its plaintext
-// reference (assignment and iteration count) and the Hungarian optimum.
-void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint64_t seed) {
+// reference (assignment and iteration count) and the Hungarian optimum; at least
+// `min_finished` of them must finish (paper may hit its cap, bertsekas never does).
+void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint64_t seed,
+                          int min_finished) {
   std::mt19937_64 g(seed);
   int checked = 0, capped = 0, with_reverse = 0;
   for (int k = 0; k < count; ++k) {
@@ -214,19 +217,74 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint
   if (alg == AuctionAlgorithm::kBertsekas && checked >= 40) {
     EXPECT_GT(with_reverse, 0);
   }
+  // paper: the test says nothing if (nearly) every instance hits its cap of 25 iterations.
+  EXPECT_GE(checked, min_finished) << capped << " of " << count << " hit the cap";
 }
 
 TEST(Auction, BertsekasEqualsReferenceAndOptimum) {
-  CheckRandomInstances(AuctionAlgorithm::kBertsekas, MatchTest::kExact, InstanceBudget(1200), 2026);
+  const int count = InstanceBudget(1200);
+  CheckRandomInstances(AuctionAlgorithm::kBertsekas, MatchTest::kExact, count, 2026, count);
 }
 
+// paper, cap 25: on these wide-ranged random instances about 3/4 finish (measured: 292 and 283
+// of 400 before the sanitizer scaling), so at least half must.
 TEST(Auction, PaperExactEqualsReferenceOrHitsCap) {
-  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kExact, InstanceBudget(400), 31);
+  const int count = InstanceBudget(400);
+  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kExact, count, 31, count / 2);
 }
 
 TEST(Auction, PaperSchwartzZippelEqualsReferenceOrHitsCap) {
-  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kSchwartzZippel, InstanceBudget(400),
-                       4242);
+  const int count = InstanceBudget(400);
+  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kSchwartzZippel, count, 4242,
+                       count / 2);
+}
+
+// The 5 x 5 ride-share instance of issue 13 (robots and clients on the 0..100 grid, value =
+// rounded distance), on which perturbed bids hit a cap of 400 for 5 of 9 seeds: with the
+// paper's rule every seed finishes within 400 iterations, the run equals its plaintext
+// reference iteration for iteration, and only one match bit per iteration and each robot's own
+// task are revealed (besides the test-only noise).
+TEST(Auction, PaperIssueInstanceFinishesForEverySeed) {
+  const Values v = {{48, 74, 47, 30, 58}, {55, 81, 53, 36, 62}, {45, 67, 45, 28, 65},
+                    {48, 30, 51, 57, 81}, {20, 41, 18, 30, 15}};
+  const int seeds = InstanceBudget(9) < 9 ? 3 : 9;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    AuctionParams p;
+    p.algorithm = AuctionAlgorithm::kPaper;
+    p.ell = TightBits(v);
+    p.max_iterations = 400;
+    p.reveal_perturbation_for_tests = true;
+    MpcRun run = RunMpc(v, 0, p, static_cast<uint64_t>(seed));
+    ASSERT_TRUE(run.status.ok()) << "seed " << seed << ": " << run.status.ToString();
+    auto ref = PlainPaper(v, p.ell, run.perturbations, p.perturbation_bits, p.epsilon,
+                          p.max_iterations);
+    ASSERT_TRUE(ref.ok()) << "seed " << seed << ": " << ref.status().ToString();
+    EXPECT_EQ(run.iterations, ref->iterations) << "seed " << seed;
+    for (int i = 0; i < 5; ++i) {
+      EXPECT_EQ(run.tasks[i].value_or(-1), ref->assignment[i]) << "seed " << seed;
+    }
+    EXPECT_TRUE(TotalValue(v, run.tasks) == Optimum(v)) << "seed " << seed;
+    for (const auto& log : run.all_reveals) {
+      uint64_t match = 0, noise = 0;
+      std::vector<uint64_t> to(5, 0);
+      for (const RevealRecord& r : log) {
+        if (r.label == "match") {
+          EXPECT_EQ(r.to, -1);
+          match += r.count;
+        } else if (r.label == "perturbation (test only)") {
+          noise += r.count;
+        } else {
+          ASSERT_EQ(r.label, "assignment");
+          ASSERT_GE(r.to, 0);
+          to[r.to] += r.count;
+        }
+      }
+      EXPECT_EQ(match, static_cast<uint64_t>(run.iterations));
+      EXPECT_EQ(noise, static_cast<uint64_t>(run.iterations) * 25);
+      EXPECT_EQ(to, std::vector<uint64_t>(5, 1));
+    }
+    std::printf("issue 13 instance, seed %d: %d iterations\n", seed, run.iterations);
+  }
 }
 
 // Reverse iterations on shares, on instances where the plaintext reference is known to take

@@ -5,8 +5,8 @@
 // compare the secure run iteration for iteration. They run on plain values and are meant for
 // tests, the simulator and parameter studies, never on real secret inputs in production.
 //
-// All internal arithmetic is on 128-bit integers: scaled values v*M*(M+1) and v*2^r*M exceed 64
-// bits for ell_in close to 62.
+// All internal arithmetic is on 128-bit integers: scaled values v*M*(M+1) and keys v*2^r exceed
+// 64 bits for ell_in close to 62.
 #pragma once
 
 #include <cstdint>
@@ -113,14 +113,28 @@ Result<PlainAuctionResult> PlainBertsekasWithSchedule(
     const std::vector<int64_t>& eps_scaled, int max_iterations,
     const BertsekasTuning& tuning = {});
 
-// paper (doc/auction.md, Protocol 2) with fresh tie-breaking noise every iteration:
-// perturbations[it] is the M x M matrix (padded size) with entries in [0, 2^r_bits) used in
-// iteration it (0-based), 0 <= r_bits <= 32; eps >= 1 in original units. The `exact` and
-// `schwartz-zippel` match tests decide identically in plaintext, so there is one function.
+// Bit length of the differences the paper auction compares (keys u * 2^r + rho within a row,
+// utility gaps), for values of ell_in bits, r_bits of noise and the increment eps:
+//   r_bits + max(ell_in + 1, ceil(log2(eps))) + 2.
+// Prices are not bounded (they can all rise together), but their differences are: |p_j - p_k|
+// <= D + eps with D < 2^ell_in the value spread, so keys within a row differ by less than
+// (2^(ell_in + 1) + eps) 2^r_bits (proof at PlainPaper in auction_plain.cc). The plaintext
+// reference checks this and fails with Internal otherwise.
+int PaperCompareBits(int ell_in, int r_bits, int64_t eps);
+
+// paper (doc/auction.md, Protocol 2, the paper's increment rule) with fresh tie-breaking noise
+// every iteration: utilities u = v - p in original units; robot i picks the first maximum of the
+// key u_ij * 2^r_bits + perturbations[it][i][j], so the noise only decides between equal
+// utilities; delta_i = u_i(1) - u_i(2) (true utilities); inc = min_i delta_i, inc <= 1 -> eps;
+// p_j += inc where task j was chosen more than once. perturbations[it] is the M x M matrix
+// (padded size) with entries in [0, 2^r_bits) used in iteration it (0-based), 0 <= r_bits <= 32;
+// eps >= 1 in original units. The `exact` and `schwartz-zippel` match tests decide identically
+// in plaintext, so there is one function.
 // Errors: InvalidArgument (input, parameters, a malformed perturbation matrix, or
 // "not enough perturbations" when iteration it is due, it < max_iterations, and
 // it >= perturbations.size()), ResourceExhausted("iteration cap of N reached"), OutOfRange if a
-// price would overflow 125 bits (unreachable for sane parameters).
+// price would exceed 2^90 (unreachable for sane parameters), Internal if a key left the
+// comparison range of PaperCompareBits (a bug, not an input error).
 Result<PlainAuctionResult> PlainPaper(
     const std::vector<std::vector<int64_t>>& values, int ell_in,
     const std::vector<std::vector<std::vector<int64_t>>>& perturbations, int r_bits, int64_t eps,
