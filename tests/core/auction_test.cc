@@ -240,7 +240,7 @@ TEST(Auction, PaperSchwartzZippelEqualsReferenceOrHitsCap) {
 }
 
 // The 5 x 5 ride-share instance of issue 13 (robots and clients on the 0..100 grid, value =
-// rounded distance), on which perturbed bids hit a cap of 400 for 5 of 9 seeds: with the
+// rounded distance), on which perturbed bids hit a cap of 400 for 5 of 8 seeds: with the
 // paper's rule every seed finishes within 400 iterations, the run equals its plaintext
 // reference iteration for iteration, and only one match bit per iteration and each robot's own
 // task are revealed (besides the test-only noise).
