@@ -1,2 +1,23 @@
-# The daemon's layers: net/ is the TLS peer mesh (privauctiond_net, namespace privauctiond::net).
+# The daemon's layers: net/ is the TLS peer mesh (privauctiond_net, namespace privauctiond::net);
+# privauctiond_lib is the daemon's own pieces (namespace privauctiond): configuration, the local
+# API (protocol and server), logging, systemd notification, argument parsing.
 add_subdirectory(net)
+
+find_package(tomlplusplus 3 REQUIRED)
+find_package(CLI11 2 REQUIRED)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+
+add_library(privauctiond_lib STATIC
+  src/api_protocol.cc
+  src/api_server.cc
+  src/config.cc
+  src/daemon_args.cc
+  src/logging.cc
+  src/notify.cc)
+target_include_directories(privauctiond_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(privauctiond_lib PUBLIC privauctiond_net privauction_core spdlog::spdlog
+                      nlohmann_json::nlohmann_json Boost::headers PkgConfig::SYSTEMD
+                      Threads::Threads
+                      PRIVATE tomlplusplus::tomlplusplus CLI11::CLI11)
+target_compile_definitions(privauctiond_lib PRIVATE
+                           PRIVAUCTIOND_VERSION="${PROJECT_VERSION}")

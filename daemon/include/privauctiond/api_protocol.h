@@ -1,0 +1,54 @@
+// The local API's wire format (doc/api.md): one JSON object per line in, one per line out.
+// Pure functions, no I/O, no state: the server (api_server.h) frames lines and calls these.
+//
+// Errors: ParseRequest never throws and never crashes on any input (a fuzz test feeds it
+// >= 10^5 random and mutated lines); it returns a typed request or the ApiError to send back.
+// The Encode* functions never throw either; strings that are not valid UTF-8 are replaced, not
+// rejected. No error message quotes a submitted value: values are named by position only.
+//
+// What the parser checks: JSON syntax, the object shape, `op`, field types, the auction id rule
+// (ValidateAuctionId) and `wait`'s range. Lengths against max_tasks and values against
+// value_bits are the fleet's rules and are checked by the AuctionService (auction_service.h).
+#pragma once
+
+#include <chrono>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <variant>
+
+#include "privauctiond/api_types.h"
+#include "privauctiond/auction_service.h"
+
+namespace privauctiond {
+
+struct WithdrawRequest {
+  std::string auction;
+};
+struct ResultRequest {
+  std::string auction;
+  std::chrono::milliseconds wait{0};  // 0: answer now
+};
+struct StatusRequest {};
+
+// SubmitRequest (auction_service.h) comes back with `client` unset: the server fills it in.
+using ApiRequest = std::variant<SubmitRequest, WithdrawRequest, ResultRequest, StatusRequest>;
+
+inline constexpr size_t kMaxAuctionIdLength = 64;
+inline constexpr double kMaxWaitSeconds = 3600;
+inline constexpr size_t kMaxTaskNameBytes = 256;
+
+// nullopt if `id` is 1-64 characters of [A-Za-z0-9._-]; else kBadAuctionId saying why.
+std::optional<ApiError> ValidateAuctionId(std::string_view id);
+
+// One request line (without its newline).
+std::variant<ApiRequest, ApiError> ParseRequest(std::string_view line);
+
+// Response lines, each ending in '\n'.
+std::string EncodeError(const ApiError& error);
+// {"ok":true,"auction":ID,"state":STATE} for submit ("accepted") and withdraw ("withdrawn").
+std::string EncodeAck(std::string_view auction, std::string_view state);
+std::string EncodeResult(std::string_view auction, const AuctionResult& result);
+std::string EncodeStatus(const ServiceStatus& status, std::string_view version);
+
+}  // namespace privauctiond

@@ -1,0 +1,42 @@
+// privauctiond's command line (CLI11) and the --check of its set-up.
+//
+//   privauctiond [--config FILE] [--check] [--version] [--help]
+//
+// ParseDaemonArgs never throws and never exits: --help, --version and usage errors come back
+// as DaemonArgsExit with the text to print and the exit code (0, or 2 for a usage error with
+// its reason). CheckSetup reads the files the configuration names and returns every problem
+// found (empty: all well); it never prints key material.
+#pragma once
+
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "privauctiond/config.h"
+
+namespace privauctiond {
+
+inline constexpr const char* kDefaultConfigPath = "/etc/privauctiond/privauctiond.conf";
+
+struct DaemonArgs {
+  std::string config_path = kDefaultConfigPath;
+  bool check = false;  // validate config, certificate, key and CA, then exit 0 or 1
+};
+
+struct DaemonArgsExit {
+  int code = 0;        // 0 (--help, --version) or 2 (usage error)
+  std::string out;     // for stdout
+  std::string err;     // for stderr
+};
+
+// `version` is what --version prints after "privauctiond ".
+std::variant<DaemonArgs, DaemonArgsExit> ParseDaemonArgs(int argc, const char* const* argv,
+                                                         const std::string& version);
+
+// For --check: the CA, certificate and key are readable PEM; the key matches the certificate;
+// the certificate names config.self_id in a DNS subjectAltName, is within its validity period
+// and is signed by the CA; the key file is not readable by others; [api] group exists. Returns
+// one sentence per problem, each naming the file or key concerned.
+std::vector<std::string> CheckSetup(const DaemonConfig& config);
+
+}  // namespace privauctiond

@@ -1,0 +1,223 @@
+// The local API's wire format (api_protocol.h, doc/api.md). nlohmann-json is an adapter edge:
+// parsing runs with exceptions off, and every access is type-checked first, so nothing throws.
+#include "privauctiond/api_protocol.h"
+
+#include <cmath>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+namespace privauctiond {
+
+using Json = nlohmann::json;
+using OrderedJson = nlohmann::ordered_json;  // responses keep the field order of doc/api.md
+
+const char* ApiErrorName(ApiErrorCode code) {
+  switch (code) {
+    case ApiErrorCode::kBadRequest: return "bad_request";
+    case ApiErrorCode::kTooLarge: return "too_large";
+    case ApiErrorCode::kUnknownOp: return "unknown_op";
+    case ApiErrorCode::kBadAuctionId: return "bad_auction_id";
+    case ApiErrorCode::kWrongLength: return "wrong_length";
+    case ApiErrorCode::kOutOfRange: return "out_of_range";
+    case ApiErrorCode::kTaskListMismatch: return "task_list_mismatch";
+    case ApiErrorCode::kAlreadySubmitted: return "already_submitted";
+    case ApiErrorCode::kAuctionRunning: return "auction_running";
+    case ApiErrorCode::kAuctionFinished: return "auction_finished";
+    case ApiErrorCode::kNotARobot: return "not_a_robot";
+    case ApiErrorCode::kUnknownAuction: return "unknown_auction";
+    case ApiErrorCode::kBusy: return "busy";
+    case ApiErrorCode::kShuttingDown: return "shutting_down";
+  }
+  return "bad_request";
+}
+
+const char* AuctionStateName(AuctionResult::State state) {
+  switch (state) {
+    case AuctionResult::State::kPending: return "pending";
+    case AuctionResult::State::kAssigned: return "assigned";
+    case AuctionResult::State::kUnassigned: return "unassigned";
+    case AuctionResult::State::kAborted: return "aborted";
+  }
+  return "pending";
+}
+
+namespace {
+
+ApiError Bad(std::string message) { return {ApiErrorCode::kBadRequest, std::move(message)}; }
+
+// The id for messages: only ever called on ids that passed ValidateAuctionId.
+std::optional<ApiError> AuctionField(const Json& request, std::string* out) {
+  const auto it = request.find("auction");
+  if (it == request.end()) return Bad("missing field \"auction\"");
+  if (!it->is_string()) return Bad("field \"auction\" must be a string");
+  const std::string& id = it->get_ref<const std::string&>();
+  if (auto error = ValidateAuctionId(id)) return error;
+  *out = id;
+  return std::nullopt;
+}
+
+// Copies the values out, then overwrites them in `request` so that the parse tree does not
+// free memory still holding a robot's row (the server wipes its line buffers likewise).
+std::variant<ApiRequest, ApiError> ParseSubmit(Json& request) {
+  SubmitRequest s;
+  if (auto error = AuctionField(request, &s.auction)) return *error;
+  const auto values = request.find("values");
+  if (values == request.end()) return Bad("missing field \"values\"");
+  struct Wipe {
+    Json& array;
+    ~Wipe() {
+      if (!array.is_array()) return;
+      for (Json& v : array) {
+        if (v.is_number()) v = 0;
+      }
+    }
+  } wipe{*values};
+  if (!values->is_array()) return Bad("field \"values\" must be an array of integers");
+  s.values.reserve(values->size());
+  for (size_t i = 0; i < values->size(); ++i) {
+    const Json& v = (*values)[i];
+    const std::string where = "value " + std::to_string(i + 1) + " of " +
+                              std::to_string(values->size());
+    if (v.is_number_unsigned()) {
+      if (v.get<uint64_t>() > static_cast<uint64_t>(std::numeric_limits<int64_t>::max())) {
+        return ApiError{ApiErrorCode::kOutOfRange, where + " is outside the 64-bit range"};
+      }
+      s.values.push_back(static_cast<int64_t>(v.get<uint64_t>()));
+    } else if (v.is_number_integer()) {
+      s.values.push_back(v.get<int64_t>());
+    } else {
+      return Bad(where + " is not an integer");
+    }
+  }
+  if (const auto tasks = request.find("tasks"); tasks != request.end() && !tasks->is_null()) {
+    if (!tasks->is_array()) return Bad("field \"tasks\" must be an array of strings");
+    for (size_t i = 0; i < tasks->size(); ++i) {
+      const Json& t = (*tasks)[i];
+      const std::string where = "task name " + std::to_string(i + 1);
+      if (!t.is_string()) return Bad(where + " is not a string");
+      const std::string& name = t.get_ref<const std::string&>();
+      if (name.empty() || name.size() > kMaxTaskNameBytes) {
+        return Bad(where + " must have 1 to " + std::to_string(kMaxTaskNameBytes) + " bytes");
+      }
+      s.task_names.push_back(name);
+    }
+  }
+  return ApiRequest(std::move(s));
+}
+
+std::variant<ApiRequest, ApiError> ParseResult(const Json& request) {
+  ResultRequest r;
+  if (auto error = AuctionField(request, &r.auction)) return *error;
+  if (const auto wait = request.find("wait"); wait != request.end() && !wait->is_null()) {
+    if (!wait->is_number()) return Bad("field \"wait\" must be a number of seconds");
+    const double seconds = wait->get<double>();
+    if (!std::isfinite(seconds) || seconds < 0 || seconds > kMaxWaitSeconds) {
+      return Bad("field \"wait\" must be in [0, 3600] seconds");
+    }
+    r.wait = std::chrono::milliseconds(static_cast<int64_t>(std::ceil(seconds * 1000)));
+  }
+  return ApiRequest(std::move(r));
+}
+
+OrderedJson SummaryJson(const AuctionSummary& s) {
+  OrderedJson j = {{"id", s.id}, {"tasks", s.tasks}, {"not_ready", s.not_ready}};
+  return j;
+}
+
+std::string Line(const OrderedJson& j) {
+  return j.dump(-1, ' ', false, nlohmann::detail::error_handler_t::replace) + "\n";
+}
+
+}  // namespace
+
+std::optional<ApiError> ValidateAuctionId(std::string_view id) {
+  if (id.empty() || id.size() > kMaxAuctionIdLength) {
+    return ApiError{ApiErrorCode::kBadAuctionId, "an auction id must have 1 to 64 characters"};
+  }
+  for (const char c : id) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '.' || c == '_' || c == '-';
+    if (!ok) {
+      return ApiError{ApiErrorCode::kBadAuctionId,
+                      "an auction id may contain only A-Z, a-z, 0-9, '.', '_' and '-'"};
+    }
+  }
+  return std::nullopt;
+}
+
+std::variant<ApiRequest, ApiError> ParseRequest(std::string_view line) {
+  Json request = Json::parse(line.begin(), line.end(), nullptr, /*allow_exceptions=*/false);
+  if (request.is_discarded()) return Bad("the request is not valid JSON");
+  if (!request.is_object()) return Bad("the request must be a JSON object");
+  const auto op = request.find("op");
+  if (op == request.end()) return Bad("missing field \"op\"");
+  if (!op->is_string()) return Bad("field \"op\" must be a string");
+  const std::string& name = op->get_ref<const std::string&>();
+  if (name == "submit") return ParseSubmit(request);
+  if (name == "result") return ParseResult(request);
+  if (name == "withdraw") {
+    WithdrawRequest w;
+    if (auto error = AuctionField(request, &w.auction)) return *error;
+    return ApiRequest(std::move(w));
+  }
+  if (name == "status") return ApiRequest(StatusRequest{});
+  return ApiError{ApiErrorCode::kUnknownOp,
+                  "unknown op (expected submit, withdraw, result or status)"};
+}
+
+std::string EncodeError(const ApiError& error) {
+  return Line({{"ok", false},
+               {"error", {{"code", ApiErrorName(error.code)}, {"message", error.message}}}});
+}
+
+std::string EncodeAck(std::string_view auction, std::string_view state) {
+  return Line({{"ok", true}, {"auction", auction}, {"state", state}});
+}
+
+std::string EncodeResult(std::string_view auction, const AuctionResult& result) {
+  OrderedJson j = {{"ok", true}, {"auction", auction}, {"state", AuctionStateName(result.state)}};
+  if (result.state == AuctionResult::State::kAssigned && result.task.has_value()) {
+    j["task"] = *result.task;
+    if (!result.task_name.empty()) j["task_name"] = result.task_name;
+  } else {
+    j["task"] = nullptr;
+  }
+  if (result.state == AuctionResult::State::kAborted) j["reason"] = result.reason;
+  return Line(j);
+}
+
+std::string EncodeStatus(const ServiceStatus& status, std::string_view version) {
+  OrderedJson peers = OrderedJson::array();
+  for (const PeerStatus& p : status.peers) {
+    OrderedJson e = {{"id", p.id}, {"role", PeerRoleName(p.role)},
+                     {"link", p.link_up ? "up" : "down"}};
+    if (!p.last_error.empty()) e["last_error"] = p.last_error;
+    peers.push_back(std::move(e));
+  }
+  OrderedJson queued = OrderedJson::array(), waiting = OrderedJson::array();
+  for (const AuctionSummary& s : status.queued) queued.push_back(SummaryJson(s));
+  for (const AuctionSummary& s : status.waiting) waiting.push_back(SummaryJson(s));
+  OrderedJson last = nullptr;
+  if (status.last.has_value()) {
+    const LastAuction& l = *status.last;
+    last = {{"id", l.id},
+            {"state", l.state},
+            {"iterations", l.iterations},
+            {"rounds", l.rounds},
+            {"bytes_sent", l.bytes_sent},
+            {"duration_ms", l.duration_ms}};
+    if (!l.reason.empty()) last["reason"] = l.reason;
+  }
+  OrderedJson j = {{"ok", true},
+                   {"version", version},
+                   {"peer", {{"id", status.self_id}, {"role", PeerRoleName(status.role)}}},
+                   {"peers", std::move(peers)},
+                   {"running", status.running ? SummaryJson(*status.running) : OrderedJson(nullptr)},
+                   {"queued", std::move(queued)},
+                   {"waiting", std::move(waiting)},
+                   {"last_auction", std::move(last)}};
+  return Line(j);
+}
+
+}  // namespace privauctiond

@@ -1,0 +1,140 @@
+// privauctiond's command line and --check (daemon_args.h). CLI11 is an adapter edge: its
+// exceptions end here.
+#include "privauctiond/daemon_args.h"
+
+#include <cstdio>
+
+#include <grp.h>
+#include <sys/stat.h>
+
+#include <CLI/CLI.hpp>
+#include <openssl/crypto.h>
+#include <openssl/err.h>
+#include <openssl/pem.h>
+#include <openssl/x509.h>
+#include <openssl/x509_vfy.h>
+
+#include "privauctiond/net/openssl_ptr.h"
+#include "privauctiond/net/tls_identity.h"
+
+namespace privauctiond {
+
+std::variant<DaemonArgs, DaemonArgsExit> ParseDaemonArgs(int argc, const char* const* argv,
+                                                         const std::string& version) {
+  DaemonArgs args;
+  bool show_version = false;
+  CLI::App app("privauctiond: the privacy-preserving task auction daemon of one robot or helper",
+               "privauctiond");
+  app.add_option("-c,--config", args.config_path, "configuration file (TOML)")
+      ->capture_default_str();
+  app.add_flag("--check", args.check,
+               "validate the configuration, certificate, key and CA, print the problems, exit "
+               "0 (all well) or 1");
+  app.add_flag("--version", show_version, "print the version and exit");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    return DaemonArgsExit{0, app.help(), ""};
+  } catch (const CLI::CallForAllHelp&) {
+    return DaemonArgsExit{0, app.help("", CLI::AppFormatMode::All), ""};
+  } catch (const CLI::ParseError& e) {
+    return DaemonArgsExit{2, "", std::string("privauctiond: ") + e.what() +
+                                     "\nRun with --help for more information.\n"};
+  }
+  if (show_version) return DaemonArgsExit{0, "privauctiond " + version + "\n", ""};
+  return args;
+}
+
+namespace {
+
+using net::OpensslPtr;
+
+OpensslPtr<X509, X509_free> ParseCertificate(const std::string& pem) {
+  OpensslPtr<BIO, BIO_free> bio(BIO_new_mem_buf(pem.data(), static_cast<int>(pem.size())));
+  if (bio == nullptr) return OpensslPtr<X509, X509_free>(nullptr);
+  return OpensslPtr<X509, X509_free>(PEM_read_bio_X509(bio.get(), nullptr, nullptr, nullptr));
+}
+
+// Signed by one of the CA certificates in `ca_pem`, for client and server use.
+std::string VerifyAgainstCa(X509* cert, const std::string& ca_pem) {
+  OpensslPtr<X509_STORE, X509_STORE_free> store(X509_STORE_new());
+  OpensslPtr<BIO, BIO_free> bio(BIO_new_mem_buf(ca_pem.data(), static_cast<int>(ca_pem.size())));
+  if (store == nullptr || bio == nullptr) return "out of memory";
+  int loaded = 0;
+  while (X509* ca = PEM_read_bio_X509(bio.get(), nullptr, nullptr, nullptr)) {
+    X509_STORE_add_cert(store.get(), ca);
+    X509_free(ca);
+    ++loaded;
+  }
+  ERR_clear_error();
+  if (loaded == 0) return "the CA file holds no certificate";
+  OpensslPtr<X509_STORE_CTX, X509_STORE_CTX_free> ctx(X509_STORE_CTX_new());
+  if (ctx == nullptr || X509_STORE_CTX_init(ctx.get(), store.get(), cert, nullptr) != 1) {
+    return "cannot set up verification";
+  }
+  if (X509_verify_cert(ctx.get()) == 1) return "";
+  return X509_verify_cert_error_string(X509_STORE_CTX_get_error(ctx.get()));
+}
+
+void CheckKeyFile(const std::string& path, std::vector<std::string>& problems) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && (st.st_mode & S_IROTH) != 0) {
+    char mode[8];
+    std::snprintf(mode, sizeof(mode), "%04o", static_cast<unsigned>(st.st_mode & 07777));
+    problems.push_back("tls.key " + path + ": readable by every user (mode " + mode +
+                       "); chmod 0600 or 0640");
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> CheckSetup(const DaemonConfig& config) {
+  std::vector<std::string> problems;
+  const auto read = [&](const char* key, const std::string& path) {
+    auto text = net::ReadTextFile(path);
+    if (!text.ok()) {
+      problems.push_back(std::string(key) + ": " + text.status().message());
+      return std::string();
+    }
+    return std::move(text).value();
+  };
+  net::TlsCredentials c{read("tls.ca", config.ca_path), read("tls.certificate", config.cert_path),
+                        read("tls.key", config.key_path)};
+  CheckKeyFile(config.key_path, problems);
+  if (!c.ca_pem.empty() && !c.cert_pem.empty() && !c.key_pem.empty()) {
+    auto ctx = net::MakeMeshTlsContext(c);
+    if (!ctx.ok()) problems.push_back(ctx.status().message());
+  }
+  if (!c.cert_pem.empty()) {
+    auto cert = ParseCertificate(c.cert_pem);
+    if (cert == nullptr) {
+      ERR_clear_error();
+      problems.push_back("tls.certificate " + config.cert_path + ": no PEM certificate");
+    } else {
+      if (!net::CertificateNamesPeer(cert.get(), config.self_id)) {
+        problems.push_back("tls.certificate " + config.cert_path +
+                           ": does not name this peer's id \"" + config.self_id +
+                           "\" in a DNS subjectAltName");
+      }
+      if (X509_cmp_current_time(X509_get0_notAfter(cert.get())) <= 0) {
+        problems.push_back("tls.certificate " + config.cert_path + ": expired");
+      } else if (X509_cmp_current_time(X509_get0_notBefore(cert.get())) >= 0) {
+        problems.push_back("tls.certificate " + config.cert_path + ": not valid yet");
+      }
+      if (!c.ca_pem.empty()) {
+        const std::string why = VerifyAgainstCa(cert.get(), c.ca_pem);
+        if (!why.empty()) {
+          problems.push_back("tls.certificate " + config.cert_path + ": not accepted by the CA " +
+                             config.ca_path + ": " + why);
+        }
+      }
+    }
+  }
+  if (!c.key_pem.empty()) OPENSSL_cleanse(c.key_pem.data(), c.key_pem.size());
+  if (!config.api.group.empty() && ::getgrnam(config.api.group.c_str()) == nullptr) {
+    problems.push_back("api.group \"" + config.api.group + "\": no such group");
+  }
+  return problems;
+}
+
+}  // namespace privauctiond
