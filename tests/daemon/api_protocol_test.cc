@@ -1,0 +1,238 @@
+// The local API's wire format: requests, responses, auction ids, and a fuzz run that never
+// crashes and always yields a response.
+#include "privauctiond/api_protocol.h"
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace privauctiond {
+namespace {
+
+using Json = nlohmann::json;
+
+ApiError ErrorOf(const std::string& line) {
+  auto r = ParseRequest(line);
+  EXPECT_TRUE(std::holds_alternative<ApiError>(r)) << line;
+  return std::holds_alternative<ApiError>(r) ? std::get<ApiError>(r) : ApiError{};
+}
+
+ApiRequest RequestOf(const std::string& line) {
+  auto r = ParseRequest(line);
+  EXPECT_TRUE(std::holds_alternative<ApiRequest>(r))
+      << line << ": " << (std::holds_alternative<ApiError>(r) ? std::get<ApiError>(r).message : "");
+  return std::holds_alternative<ApiRequest>(r) ? std::get<ApiRequest>(r) : ApiRequest{};
+}
+
+TEST(ApiProtocolTest, Submit) {
+  ApiRequest r = RequestOf(R"({"op":"submit","auction":"a-1.x_Y","values":[-5,0,32767],"extra":1})");
+  ASSERT_TRUE(std::holds_alternative<SubmitRequest>(r));
+  const auto& s = std::get<SubmitRequest>(r);
+  EXPECT_EQ(s.auction, "a-1.x_Y");
+  EXPECT_EQ(s.values, (std::vector<int64_t>{-5, 0, 32767}));
+  EXPECT_TRUE(s.task_names.empty());
+  EXPECT_EQ(s.client.pid, -1);
+
+  r = RequestOf(R"({"op":"submit","auction":"a","values":[1,2],"tasks":["north","south"]})");
+  EXPECT_EQ(std::get<SubmitRequest>(r).task_names, (std::vector<std::string>{"north", "south"}));
+  // Lengths are the service's to judge (max_tasks), so an empty row parses.
+  r = RequestOf(R"({"op":"submit","auction":"a","values":[]})");
+  EXPECT_TRUE(std::get<SubmitRequest>(r).values.empty());
+}
+
+TEST(ApiProtocolTest, OtherOps) {
+  ApiRequest r = RequestOf(R"({"op":"withdraw","auction":"a7"})");
+  EXPECT_EQ(std::get<WithdrawRequest>(r).auction, "a7");
+  r = RequestOf(R"({"op":"result","auction":"a7"})");
+  EXPECT_EQ(std::get<ResultRequest>(r).wait.count(), 0);
+  r = RequestOf(R"({"op":"result","auction":"a7","wait":1.5})");
+  EXPECT_EQ(std::get<ResultRequest>(r).wait.count(), 1500);
+  r = RequestOf(R"({"op":"result","auction":"a7","wait":3600})");
+  EXPECT_EQ(std::get<ResultRequest>(r).wait.count(), 3600000);
+  r = RequestOf("  {\"op\":\"status\"}\r");
+  EXPECT_TRUE(std::holds_alternative<StatusRequest>(r));
+}
+
+TEST(ApiProtocolTest, Errors) {
+  EXPECT_EQ(ErrorOf("").code, ApiErrorCode::kBadRequest);
+  EXPECT_EQ(ErrorOf("not json").code, ApiErrorCode::kBadRequest);
+  EXPECT_EQ(ErrorOf("[1,2]").code, ApiErrorCode::kBadRequest);
+  EXPECT_EQ(ErrorOf(R"({"auction":"a"})").message, "missing field \"op\"");
+  EXPECT_EQ(ErrorOf(R"({"op":3})").code, ApiErrorCode::kBadRequest);
+  EXPECT_EQ(ErrorOf(R"({"op":"bid"})").code, ApiErrorCode::kUnknownOp);
+  EXPECT_EQ(ErrorOf(R"({"op":"submit","values":[1]})").message, "missing field \"auction\"");
+  EXPECT_EQ(ErrorOf(R"({"op":"submit","auction":7,"values":[1]})").code, ApiErrorCode::kBadRequest);
+  EXPECT_EQ(ErrorOf(R"({"op":"submit","auction":"a"})").message, "missing field \"values\"");
+  EXPECT_EQ(ErrorOf(R"({"op":"submit","auction":"a","values":5})").code, ApiErrorCode::kBadRequest);
+  EXPECT_EQ(ErrorOf(R"({"op":"submit","auction":"a","values":[1,2.5]})").message,
+            "value 2 of 2 is not an integer");
+  EXPECT_EQ(ErrorOf(R"({"op":"submit","auction":"a","values":[1,"2"]})").code,
+            ApiErrorCode::kBadRequest);
+  const ApiError big = ErrorOf(R"({"op":"submit","auction":"a","values":[18446744073709551615]})");
+  EXPECT_EQ(big.code, ApiErrorCode::kOutOfRange);
+  EXPECT_EQ(big.message.find("18446744073709551615"), std::string::npos) << big.message;
+  EXPECT_EQ(ErrorOf(R"({"op":"submit","auction":"a","values":[1],"tasks":"x"})").code,
+            ApiErrorCode::kBadRequest);
+  EXPECT_EQ(ErrorOf(R"({"op":"submit","auction":"a","values":[1],"tasks":[""]})").code,
+            ApiErrorCode::kBadRequest);
+  EXPECT_EQ(ErrorOf(R"({"op":"result","auction":"a","wait":-1})").code, ApiErrorCode::kBadRequest);
+  EXPECT_EQ(ErrorOf(R"({"op":"result","auction":"a","wait":3601})").code, ApiErrorCode::kBadRequest);
+  EXPECT_EQ(ErrorOf(R"({"op":"result","auction":"a","wait":"5"})").code, ApiErrorCode::kBadRequest);
+  EXPECT_EQ(ErrorOf(R"({"op":"withdraw"})").code, ApiErrorCode::kBadRequest);
+  EXPECT_EQ(ErrorOf("{\"op\":\"status\",\"x\":\"\xff\"}").code, ApiErrorCode::kBadRequest);
+}
+
+TEST(ApiProtocolTest, ErrorMessagesNeverQuoteValues) {
+  const ApiError e = ErrorOf(R"({"op":"submit","auction":"a","values":[123456789,987654321.5]})");
+  EXPECT_EQ(e.message.find("123456789"), std::string::npos);
+  EXPECT_EQ(e.message.find("987654321"), std::string::npos);
+}
+
+TEST(ApiProtocolTest, AuctionIds) {
+  EXPECT_FALSE(ValidateAuctionId("a"));
+  EXPECT_FALSE(ValidateAuctionId(std::string(64, 'x')));
+  EXPECT_FALSE(ValidateAuctionId("Az09._-"));
+  for (const std::string& bad : {std::string(), std::string(65, 'x'), std::string("a b"),
+                                std::string("a/b"), std::string("ä"), std::string("a\nb"),
+                                std::string("a\0b", 3), std::string("a]"), std::string("a=b")}) {
+    auto e = ValidateAuctionId(bad);
+    ASSERT_TRUE(e.has_value()) << bad;
+    EXPECT_EQ(e->code, ApiErrorCode::kBadAuctionId);
+  }
+  EXPECT_EQ(ErrorOf(R"({"op":"result","auction":"a b"})").code, ApiErrorCode::kBadAuctionId);
+  EXPECT_EQ(ErrorOf(R"({"op":"result","auction":""})").code, ApiErrorCode::kBadAuctionId);
+}
+
+TEST(ApiProtocolTest, EncodeResponses) {
+  EXPECT_EQ(EncodeAck("a1", "accepted"), "{\"ok\":true,\"auction\":\"a1\",\"state\":\"accepted\"}\n");
+  EXPECT_EQ(EncodeError({ApiErrorCode::kOutOfRange, "value 3 of 5 is outside"}),
+            "{\"ok\":false,\"error\":{\"code\":\"out_of_range\",\"message\":\"value 3 of 5 is "
+            "outside\"}}\n");
+  AuctionResult r;
+  EXPECT_EQ(EncodeResult("a1", r), "{\"ok\":true,\"auction\":\"a1\",\"state\":\"pending\",\"task\":null}\n");
+  r.state = AuctionResult::State::kAssigned;
+  r.task = 2;
+  r.task_name = "ride-2";
+  EXPECT_EQ(EncodeResult("a1", r),
+            "{\"ok\":true,\"auction\":\"a1\",\"state\":\"assigned\",\"task\":2,\"task_name\":\"ride-2\"}\n");
+  r = {};
+  r.state = AuctionResult::State::kUnassigned;
+  EXPECT_EQ(EncodeResult("a1", r), "{\"ok\":true,\"auction\":\"a1\",\"state\":\"unassigned\",\"task\":null}\n");
+  r.state = AuctionResult::State::kAborted;
+  r.reason = "peer robot-03 lost";
+  EXPECT_EQ(EncodeResult("a1", r), "{\"ok\":true,\"auction\":\"a1\",\"state\":\"aborted\",\"task\":null,"
+                                   "\"reason\":\"peer robot-03 lost\"}\n");
+  // Not valid UTF-8 (a task name from elsewhere): replaced, never a throw.
+  EXPECT_NO_THROW(EncodeError({ApiErrorCode::kBadRequest, "\xff\xfe"}));
+}
+
+TEST(ApiProtocolTest, EncodeStatus) {
+  ServiceStatus s;
+  s.self_id = "robot-01";
+  s.peers.push_back({"robot-02", PeerRole::kRobot, true, ""});
+  s.peers.push_back({"helper-01", PeerRole::kHelper, false, "connection refused"});
+  s.running = AuctionSummary{"a7", 5, {}};
+  s.waiting.push_back({"a9", 5, {"robot-03"}});
+  s.last = LastAuction{"a6", "finished", 9, 180, 1234567, 812.5, ""};
+  const std::string line = EncodeStatus(s, "0.1.0");
+  ASSERT_EQ(line.back(), '\n');
+  EXPECT_EQ(line.find('\n'), line.size() - 1);
+  const Json j = Json::parse(line);
+  EXPECT_EQ(j["ok"], true);
+  EXPECT_EQ(j["version"], "0.1.0");
+  EXPECT_EQ(j["peer"]["id"], "robot-01");
+  EXPECT_EQ(j["peer"]["role"], "robot");
+  EXPECT_EQ(j["peers"][0]["link"], "up");
+  EXPECT_FALSE(j["peers"][0].contains("last_error"));
+  EXPECT_EQ(j["peers"][1]["role"], "helper");
+  EXPECT_EQ(j["peers"][1]["last_error"], "connection refused");
+  EXPECT_EQ(j["running"]["id"], "a7");
+  EXPECT_TRUE(j["queued"].is_array());
+  EXPECT_EQ(j["waiting"][0]["not_ready"][0], "robot-03");
+  EXPECT_EQ(j["last_auction"]["rounds"], 180);
+  EXPECT_EQ(j["last_auction"]["duration_ms"], 812.5);
+  EXPECT_FALSE(j["last_auction"].contains("reason"));
+  EXPECT_EQ(line.rfind("{\"ok\":true,\"version\"", 0), 0u) << line;
+
+  ServiceStatus empty;
+  const Json e = Json::parse(EncodeStatus(empty, "x"));
+  EXPECT_TRUE(e["running"].is_null());
+  EXPECT_TRUE(e["last_auction"].is_null());
+}
+
+TEST(ApiProtocolTest, Names) {
+  EXPECT_STREQ(ApiErrorName(ApiErrorCode::kTooLarge), "too_large");
+  EXPECT_STREQ(ApiErrorName(ApiErrorCode::kShuttingDown), "shutting_down");
+  EXPECT_STREQ(ApiErrorName(ApiErrorCode::kTaskListMismatch), "task_list_mismatch");
+  EXPECT_STREQ(AuctionStateName(AuctionResult::State::kUnassigned), "unassigned");
+}
+
+// Random bytes, random JSON-ish tokens and mutations of valid requests: every line gives a
+// request or an error, and every response encodes to one line of valid JSON.
+TEST(ApiProtocolTest, FuzzNeverCrashesAndAlwaysAnswers) {
+  std::mt19937_64 rng(20240501);  // fixed seed: reproducible
+  const std::vector<std::string> seeds = {
+      R"({"op":"submit","auction":"a1","values":[1,-2,3],"tasks":["x","y","z"]})",
+      R"({"op":"result","auction":"a1","wait":2.5})",
+      R"({"op":"withdraw","auction":"a1"})",
+      R"({"op":"status"})",
+  };
+  const std::vector<std::string> tokens = {
+      "{", "}", "[", "]", ",", ":", "\"op\"", "\"submit\"", "\"result\"", "\"values\"",
+      "\"auction\"", "\"wait\"", "\"tasks\"", "\"a1\"", "-1", "1e309", "18446744073709551616",
+      "-9223372036854775809", "0.5", "null", "true", "\"\\u0000\"", "\"\\ud800\"", "\xff", " "};
+  const auto byte = [&] { return static_cast<char>(rng() & 0xff); };
+  size_t requests = 0, errors = 0;
+  constexpr int kRuns = 100000;
+  for (int i = 0; i < kRuns; ++i) {
+    std::string line;
+    switch (i % 4) {
+      case 0:  // random bytes
+        for (size_t n = rng() % 200; n > 0; --n) line += byte();
+        break;
+      case 1:  // token soup
+        for (size_t n = rng() % 40; n > 0; --n) line += tokens[rng() % tokens.size()];
+        break;
+      case 2:
+      case 3: {  // mutated seed; every 100th line instead nests deeply (up to a whole line)
+        if (i % 100 == 3) {
+          line = std::string(rng() % 32768, '[') + std::string(rng() % 32768, ']');
+          break;
+        }
+        line = seeds[rng() % seeds.size()];
+        for (size_t n = 1 + rng() % 4; n > 0; --n) {
+          const size_t at = rng() % line.size();
+          switch (rng() % 3) {
+            case 0: line[at] = byte(); break;
+            case 1: line.erase(at, 1 + rng() % 3); break;
+            default: line.insert(at, tokens[rng() % tokens.size()]); break;
+          }
+          if (line.empty()) line = "{";
+        }
+        break;
+      }
+    }
+    auto r = ParseRequest(line);
+    std::string response;
+    if (auto* e = std::get_if<ApiError>(&r)) {
+      ++errors;
+      response = EncodeError(*e);
+    } else {
+      ++requests;
+      response = EncodeAck("a", "ok");
+    }
+    ASSERT_FALSE(response.empty());
+    ASSERT_EQ(response.find('\n'), response.size() - 1);
+    ASSERT_TRUE(Json::accept(response)) << response;
+  }
+  EXPECT_EQ(requests + errors, static_cast<size_t>(kRuns));
+  EXPECT_GT(errors, 0u);
+  EXPECT_GT(requests, 0u);  // some mutations stay valid
+  std::printf("fuzz: %zu lines parsed as requests, %zu as errors\n", requests, errors);
+}
+
+}  // namespace
+}  // namespace privauctiond
