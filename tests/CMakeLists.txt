@@ -16,7 +16,8 @@ foreach(t delay_relay_test frame_codec_test pki_test s_client_test tls_mesh_test
   privauction_test(${t} daemon/${t}.cc privauctiond_net privauction_testkit privauction_sim_lib)
 endforeach()
 # The daemon's own pieces (privauctiond_lib); gmock for the fake AuctionService.
-foreach(t api_protocol_test api_server_test config_test logging_test notify_test)
+foreach(t api_protocol_test api_server_test config_test daemon_args_test logging_test
+          notify_test)
   privauction_test(${t} daemon/${t}.cc privauctiond_lib privauction_testkit GTest::gmock)
 endforeach()
 target_compile_definitions(config_test PRIVATE PRIVAUCTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

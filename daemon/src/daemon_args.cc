@@ -76,6 +76,30 @@ std::string VerifyAgainstCa(X509* cert, const std::string& ca_pem) {
   return X509_verify_cert_error_string(X509_STORE_CTX_get_error(ctx.get()));
 }
 
+// An encrypted key is refused rather than prompting on a terminal.
+int NoPassword(char*, int, int, void*) { return 0; }
+
+// Names this peer, within its validity period, signed by the CA.
+void CheckCertificate(X509* cert, const DaemonConfig& config, const std::string& ca_pem,
+                      std::vector<std::string>& problems) {
+  const std::string what = "tls.certificate " + config.cert_path;
+  if (!net::CertificateNamesPeer(cert, config.self_id)) {
+    problems.push_back(what + ": does not name this peer's id \"" + config.self_id +
+                       "\" in a DNS subjectAltName");
+  }
+  if (X509_cmp_current_time(X509_get0_notAfter(cert)) <= 0) {
+    problems.push_back(what + ": expired");
+  } else if (X509_cmp_current_time(X509_get0_notBefore(cert)) >= 0) {
+    problems.push_back(what + ": not valid yet");
+  }
+  if (!ca_pem.empty()) {
+    const std::string why = VerifyAgainstCa(cert, ca_pem);
+    if (!why.empty()) {
+      problems.push_back(what + ": not accepted by the CA " + config.ca_path + ": " + why);
+    }
+  }
+}
+
 void CheckKeyFile(const std::string& path, std::vector<std::string>& problems) {
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && (st.st_mode & S_IROTH) != 0) {
@@ -101,34 +125,32 @@ std::vector<std::string> CheckSetup(const DaemonConfig& config) {
   net::TlsCredentials c{read("tls.ca", config.ca_path), read("tls.certificate", config.cert_path),
                         read("tls.key", config.key_path)};
   CheckKeyFile(config.key_path, problems);
-  if (!c.ca_pem.empty() && !c.cert_pem.empty() && !c.key_pem.empty()) {
-    auto ctx = net::MakeMeshTlsContext(c);
-    if (!ctx.ok()) problems.push_back(ctx.status().message());
-  }
+  const size_t before = problems.size();
+  OpensslPtr<X509, X509_free> cert;
   if (!c.cert_pem.empty()) {
-    auto cert = ParseCertificate(c.cert_pem);
+    cert = ParseCertificate(c.cert_pem);
     if (cert == nullptr) {
-      ERR_clear_error();
       problems.push_back("tls.certificate " + config.cert_path + ": no PEM certificate");
     } else {
-      if (!net::CertificateNamesPeer(cert.get(), config.self_id)) {
-        problems.push_back("tls.certificate " + config.cert_path +
-                           ": does not name this peer's id \"" + config.self_id +
-                           "\" in a DNS subjectAltName");
-      }
-      if (X509_cmp_current_time(X509_get0_notAfter(cert.get())) <= 0) {
-        problems.push_back("tls.certificate " + config.cert_path + ": expired");
-      } else if (X509_cmp_current_time(X509_get0_notBefore(cert.get())) >= 0) {
-        problems.push_back("tls.certificate " + config.cert_path + ": not valid yet");
-      }
-      if (!c.ca_pem.empty()) {
-        const std::string why = VerifyAgainstCa(cert.get(), c.ca_pem);
-        if (!why.empty()) {
-          problems.push_back("tls.certificate " + config.cert_path + ": not accepted by the CA " +
-                             config.ca_path + ": " + why);
-        }
-      }
+      CheckCertificate(cert.get(), config, c.ca_pem, problems);
     }
+  }
+  if (!c.key_pem.empty()) {
+    OpensslPtr<BIO, BIO_free> bio(BIO_new_mem_buf(c.key_pem.data(), static_cast<int>(c.key_pem.size())));
+    OpensslPtr<EVP_PKEY, EVP_PKEY_free> key(
+        bio ? PEM_read_bio_PrivateKey(bio.get(), nullptr, NoPassword, nullptr) : nullptr);
+    if (key == nullptr) {
+      problems.push_back("tls.key " + config.key_path + ": no PEM private key (or it is encrypted)");
+    } else if (cert != nullptr && X509_check_private_key(cert.get(), key.get()) != 1) {
+      problems.push_back("tls.key " + config.key_path + ": does not match tls.certificate " +
+                         config.cert_path);
+    }
+  }
+  ERR_clear_error();
+  // The mesh's own loader, for whatever the checks above do not cover.
+  if (problems.size() == before && !c.ca_pem.empty() && !c.cert_pem.empty() && !c.key_pem.empty()) {
+    auto ctx = net::MakeMeshTlsContext(c);
+    if (!ctx.ok()) problems.push_back(ctx.status().message());
   }
   if (!c.key_pem.empty()) OPENSSL_cleanse(c.key_pem.data(), c.key_pem.size());
   if (!config.api.group.empty() && ::getgrnam(config.api.group.c_str()) == nullptr) {

@@ -1,0 +1,184 @@
+// privauctiond's command line (CLI11) and --check against a throwaway PKI.
+#include "privauctiond/daemon_args.h"
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "privauction/testkit/pki.h"
+
+namespace privauctiond {
+namespace {
+
+std::variant<DaemonArgs, DaemonArgsExit> Parse(std::vector<const char*> args) {
+  args.insert(args.begin(), "privauctiond");
+  return ParseDaemonArgs(static_cast<int>(args.size()), args.data(), "1.2.3");
+}
+
+TEST(DaemonArgsTest, Defaults) {
+  auto r = Parse({});
+  ASSERT_TRUE(std::holds_alternative<DaemonArgs>(r));
+  EXPECT_EQ(std::get<DaemonArgs>(r).config_path, "/etc/privauctiond/privauctiond.conf");
+  EXPECT_FALSE(std::get<DaemonArgs>(r).check);
+}
+
+TEST(DaemonArgsTest, ConfigAndCheck) {
+  auto r = Parse({"--config", "/tmp/x.conf", "--check"});
+  ASSERT_TRUE(std::holds_alternative<DaemonArgs>(r));
+  EXPECT_EQ(std::get<DaemonArgs>(r).config_path, "/tmp/x.conf");
+  EXPECT_TRUE(std::get<DaemonArgs>(r).check);
+  r = Parse({"-c", "/tmp/y.conf"});
+  EXPECT_EQ(std::get<DaemonArgs>(r).config_path, "/tmp/y.conf");
+}
+
+TEST(DaemonArgsTest, HelpAndVersionExitZero) {
+  auto r = Parse({"--help"});
+  ASSERT_TRUE(std::holds_alternative<DaemonArgsExit>(r));
+  EXPECT_EQ(std::get<DaemonArgsExit>(r).code, 0);
+  EXPECT_NE(std::get<DaemonArgsExit>(r).out.find("--config"), std::string::npos);
+  EXPECT_NE(std::get<DaemonArgsExit>(r).out.find("--check"), std::string::npos);
+  r = Parse({"--version"});
+  ASSERT_TRUE(std::holds_alternative<DaemonArgsExit>(r));
+  EXPECT_EQ(std::get<DaemonArgsExit>(r).code, 0);
+  EXPECT_EQ(std::get<DaemonArgsExit>(r).out, "privauctiond 1.2.3\n");
+}
+
+TEST(DaemonArgsTest, UsageErrorsExitTwoWithTheReason) {
+  auto r = Parse({"--bogus"});
+  ASSERT_TRUE(std::holds_alternative<DaemonArgsExit>(r));
+  EXPECT_EQ(std::get<DaemonArgsExit>(r).code, 2);
+  EXPECT_NE(std::get<DaemonArgsExit>(r).err.find("--bogus"), std::string::npos)
+      << std::get<DaemonArgsExit>(r).err;
+  r = Parse({"--config"});
+  ASSERT_TRUE(std::holds_alternative<DaemonArgsExit>(r));
+  EXPECT_EQ(std::get<DaemonArgsExit>(r).code, 2);
+  EXPECT_NE(std::get<DaemonArgsExit>(r).err.find("config"), std::string::npos)
+      << std::get<DaemonArgsExit>(r).err;
+  r = Parse({"stray"});
+  EXPECT_EQ(std::get<DaemonArgsExit>(r).code, 2);
+}
+
+class CheckSetupTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/privauctiond-check-XXXXXX";
+    ASSERT_NE(::mkdtemp(tmpl), nullptr);
+    dir_ = tmpl;
+    auto pki = privauction::testkit::TestPki::Create("test-fleet-ca");
+    ASSERT_TRUE(pki.ok());
+    pki_ = std::make_unique<privauction::testkit::TestPki>(std::move(pki).value());
+    ASSERT_TRUE(pki_->WriteFleet(dir_, {"robot-01", "robot-02"}).ok());
+    config_.self_id = "robot-01";
+    config_.ca_path = dir_ + "/ca.pem";
+    config_.cert_path = dir_ + "/robot-01.pem";
+    config_.key_path = dir_ + "/robot-01.key";
+  }
+  void TearDown() override {
+    for (const char* f : {"ca.pem", "robot-01.pem", "robot-01.key", "robot-02.pem", "robot-02.key",
+                          "other.pem", "other-ca.pem", "expired.pem", "expired.key"}) {
+      ::unlink((dir_ + "/" + f).c_str());
+    }
+    ::rmdir(dir_.c_str());
+  }
+  void Write(const std::string& name, const std::string& text) {
+    std::ofstream(dir_ + "/" + name) << text;
+  }
+  static bool Mentions(const std::vector<std::string>& problems, const std::string& needle) {
+    for (const auto& p : problems) {
+      if (p.find(needle) != std::string::npos) return true;
+    }
+    return false;
+  }
+  static std::string Join(const std::vector<std::string>& v) {
+    std::string out;
+    for (const auto& s : v) out += s + "\n";
+    return out;
+  }
+
+  std::string dir_;
+  std::unique_ptr<privauction::testkit::TestPki> pki_;
+  DaemonConfig config_;
+};
+
+TEST_F(CheckSetupTest, AGoodSetupHasNoProblems) {
+  const auto problems = CheckSetup(config_);
+  EXPECT_TRUE(problems.empty()) << Join(problems);
+}
+
+TEST_F(CheckSetupTest, CertificateForAnotherPeer) {
+  config_.cert_path = dir_ + "/robot-02.pem";
+  config_.key_path = dir_ + "/robot-02.key";
+  const auto problems = CheckSetup(config_);
+  EXPECT_TRUE(Mentions(problems, "does not name this peer's id \"robot-01\"")) << Join(problems);
+}
+
+TEST_F(CheckSetupTest, KeyOfAnotherCertificate) {
+  config_.key_path = dir_ + "/robot-02.key";
+  const auto problems = CheckSetup(config_);
+  EXPECT_TRUE(Mentions(problems, "tls.key " + config_.key_path + ": does not match tls.certificate " +
+                                     config_.cert_path))
+      << Join(problems);
+  EXPECT_EQ(problems.size(), 1u) << Join(problems);
+  // Never key material in a message.
+  EXPECT_FALSE(Mentions(problems, "PRIVATE KEY")) << Join(problems);
+}
+
+TEST_F(CheckSetupTest, MissingFilesAreNamed) {
+  config_.ca_path = dir_ + "/absent-ca.pem";
+  config_.key_path = dir_ + "/absent.key";
+  const auto problems = CheckSetup(config_);
+  EXPECT_TRUE(Mentions(problems, "tls.ca: cannot read " + dir_ + "/absent-ca.pem")) << Join(problems);
+  EXPECT_TRUE(Mentions(problems, "tls.key: cannot read " + dir_ + "/absent.key")) << Join(problems);
+}
+
+TEST_F(CheckSetupTest, NotPem) {
+  Write("other.pem", "hello\n");
+  config_.cert_path = dir_ + "/other.pem";
+  auto problems = CheckSetup(config_);
+  EXPECT_TRUE(Mentions(problems, "no PEM certificate")) << Join(problems);
+  config_.cert_path = dir_ + "/robot-01.pem";
+  config_.key_path = dir_ + "/other.pem";
+  problems = CheckSetup(config_);
+  EXPECT_TRUE(Mentions(problems, "no PEM private key")) << Join(problems);
+}
+
+TEST_F(CheckSetupTest, CertificateOfAnotherCa) {
+  auto other = privauction::testkit::TestPki::Create("other-ca");
+  ASSERT_TRUE(other.ok());
+  Write("other-ca.pem", other->ca_cert_pem());
+  config_.ca_path = dir_ + "/other-ca.pem";
+  const auto problems = CheckSetup(config_);
+  EXPECT_TRUE(Mentions(problems, "not accepted by the CA")) << Join(problems);
+}
+
+TEST_F(CheckSetupTest, ExpiredCertificate) {
+  privauction::testkit::IssueOptions o;
+  o.expired = true;
+  auto leaf = pki_->Issue("robot-01", o);
+  ASSERT_TRUE(leaf.ok());
+  Write("expired.pem", leaf->cert_pem);
+  Write("expired.key", leaf->key_pem);
+  ::chmod((dir_ + "/expired.key").c_str(), 0600);
+  config_.cert_path = dir_ + "/expired.pem";
+  config_.key_path = dir_ + "/expired.key";
+  const auto problems = CheckSetup(config_);
+  EXPECT_TRUE(Mentions(problems, "expired")) << Join(problems);
+}
+
+TEST_F(CheckSetupTest, WorldReadableKeyAndUnknownGroup) {
+  ::chmod(config_.key_path.c_str(), 0644);
+  config_.api.group = "no-such-group-privauctiond";
+  const auto problems = CheckSetup(config_);
+  EXPECT_TRUE(Mentions(problems, "readable by every user (mode 0644)")) << Join(problems);
+  EXPECT_TRUE(Mentions(problems, "api.group \"no-such-group-privauctiond\": no such group"))
+      << Join(problems);
+  EXPECT_EQ(problems.size(), 2u) << Join(problems);
+}
+
+}  // namespace
+}  // namespace privauctiond
