@@ -19,6 +19,8 @@
 
 namespace privauctiond {
 
+const char* PrivauctiondVersion() { return PRIVAUCTIOND_VERSION; }
+
 std::variant<DaemonArgs, DaemonArgsExit> ParseDaemonArgs(int argc, const char* const* argv,
                                                          const std::string& version) {
   DaemonArgs args;

@@ -51,6 +51,27 @@ struct Notifier::Pinger : std::enable_shared_from_this<Pinger> {
   std::atomic<bool> stopped{false};
 };
 
+std::string SystemdStatusLine(const ServiceStatus& s) {
+  size_t up = 0;
+  for (const PeerStatus& p : s.peers) up += p.link_up ? 1 : 0;
+  std::string line = std::to_string(up) + "/" + std::to_string(s.peers.size()) + " peers linked";
+  if (s.running) {
+    line += "; auction " + s.running->id + " running";
+  } else if (!s.queued.empty()) {
+    line += "; auction " + s.queued.front().id + " starting";
+  } else if (!s.waiting.empty()) {
+    const AuctionSummary& w = s.waiting.front();
+    line += "; auction " + w.id + ": waiting for ";
+    for (size_t i = 0; i < w.not_ready.size(); ++i) line += (i ? ", " : "") + w.not_ready[i];
+  } else {
+    line += "; idle";
+  }
+  const size_t others = s.queued.size() + s.waiting.size();
+  const size_t shown = !s.running && others > 0 ? 1 : 0;  // named above
+  if (const size_t more = others - shown; more > 0) line += " (+" + std::to_string(more) + " more)";
+  return line;
+}
+
 Notifier::Notifier(asio::io_context& io, std::shared_ptr<spdlog::logger> log)
     : io_(io), log_(std::move(log)) {}
 

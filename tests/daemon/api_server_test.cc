@@ -287,6 +287,18 @@ TEST_F(ApiServerTest, MalformedAndOversizedRequestsChangeNothing) {
   EXPECT_TRUE(log_.WaitFor({"request refused: too_large"}));
 }
 
+TEST_F(ApiServerTest, OutOfOrderRequestsGetErrorsAndChangeNothing) {
+  StartServer();
+  Client c(config_.socket);
+  EXPECT_EQ(ErrorCode(c.Ask(R"({"op":"withdraw","auction":"a1"})")), "unknown_auction");
+  EXPECT_EQ(ErrorCode(c.Ask(R"({"op":"result","auction":"a1","wait":5})")), "unknown_auction");
+  EXPECT_TRUE(service_.submits().empty());
+  EXPECT_EQ(c.Ask(R"({"op":"submit","auction":"a1","values":[4]})")["ok"], true);
+  EXPECT_EQ(ErrorCode(c.Ask(R"({"op":"submit","auction":"a1","values":[5]})")), "already_submitted");
+  ASSERT_EQ(service_.submits().size(), 1u);
+  EXPECT_EQ(service_.submits()[0].values, std::vector<int64_t>{4});
+}
+
 TEST_F(ApiServerTest, ResponsesInOrderBehindAHeldResult) {
   StartServer();
   Client setup(config_.socket);

@@ -48,6 +48,8 @@ TEST(DaemonArgsTest, HelpAndVersionExitZero) {
   EXPECT_EQ(std::get<DaemonArgsExit>(r).out, "privauctiond 1.2.3\n");
 }
 
+TEST(DaemonArgsTest, Version) { EXPECT_STREQ(PrivauctiondVersion(), "0.1.0"); }
+
 TEST(DaemonArgsTest, UsageErrorsExitTwoWithTheReason) {
   auto r = Parse({"--bogus"});
   ASSERT_TRUE(std::holds_alternative<DaemonArgsExit>(r));

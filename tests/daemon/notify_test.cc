@@ -114,6 +114,19 @@ TEST_F(NotifyTest, WatchdogPingsAtHalfTheInterval) {
   io_thread.join();
 }
 
+TEST(SystemdStatusLineTest, LinksAndAuctions) {
+  ServiceStatus s;
+  s.peers = {{"robot-02", PeerRole::kRobot, true, ""}, {"helper-01", PeerRole::kHelper, false, ""}};
+  EXPECT_EQ(SystemdStatusLine(s), "1/2 peers linked; idle");
+  s.waiting.push_back({"a17", 3, {"robot-02", "robot-03"}});
+  EXPECT_EQ(SystemdStatusLine(s), "1/2 peers linked; auction a17: waiting for robot-02, robot-03");
+  s.waiting.push_back({"a18", 3, {"robot-02"}});
+  EXPECT_EQ(SystemdStatusLine(s),
+            "1/2 peers linked; auction a17: waiting for robot-02, robot-03 (+1 more)");
+  s.running = AuctionSummary{"a16", 3, {}};
+  EXPECT_EQ(SystemdStatusLine(s), "1/2 peers linked; auction a16 running (+2 more)");
+}
+
 TEST_F(NotifyTest, NoWatchdogForAnotherPid) {
   ::setenv("WATCHDOG_USEC", "200000", 1);
   ::setenv("WATCHDOG_PID", "1", 1);

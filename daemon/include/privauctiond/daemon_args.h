@@ -16,6 +16,9 @@
 
 namespace privauctiond {
 
+// The project version this daemon was built from (CMake's PROJECT_VERSION).
+const char* PrivauctiondVersion();
+
 inline constexpr const char* kDefaultConfigPath = "/etc/privauctiond/privauctiond.conf";
 
 struct DaemonArgs {

@@ -21,7 +21,14 @@
 #include <boost/asio/io_context.hpp>
 #include <spdlog/logger.h>
 
+#include "privauctiond/api_types.h"
+
 namespace privauctiond {
+
+// A one-line STATUS= text for `status`: links, then the running auction or the first waiting one
+// with the robots it waits for, e.g. "3/4 peers linked; auction a17: waiting for robot-03".
+// Public data only (ids and counts).
+std::string SystemdStatusLine(const ServiceStatus& status);
 
 class Notifier {
  public:
