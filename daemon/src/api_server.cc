@@ -124,6 +124,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
         client_(client),
         id_(id) {}
   ~Connection() {
+    for (Line& l : lines_) {
+      if (l) Wipe(*l);
+    }
     Wipe(partial_);
     OPENSSL_cleanse(buf_.data(), buf_.size());
   }
