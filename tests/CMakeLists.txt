@@ -18,5 +18,11 @@ endforeach()
 # The product PKI and privauctionctl's pieces: product libraries only, no testkit.
 privauction_test(fleet_pki_test daemon/fleet_pki_test.cc privauctiond_pki)
 privauction_test(ctl_test daemon/ctl_test.cc privauctionctl_lib)
+# The daemon's own pieces (privauctiond_lib); gmock for the fake AuctionService.
+foreach(t api_protocol_test api_server_test config_test daemon_args_test logging_test
+          notify_test)
+  privauction_test(${t} daemon/${t}.cc privauctiond_lib privauction_testkit GTest::gmock)
+endforeach()
+target_compile_definitions(config_test PRIVATE PRIVAUCTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_subdirectory(sim)
 add_subdirectory(ctl)
