@@ -26,7 +26,7 @@ using privauction::StatusCode;
 
 constexpr LinkFrameType kAllTypes[] = {LinkFrameType::kData, LinkFrameType::kAbort,
                                        LinkFrameType::kHello, LinkFrameType::kHeartbeat,
-                                       LinkFrameType::kSetup};
+                                       LinkFrameType::kSetup, LinkFrameType::kControl};
 constexpr size_t kOverhead = kLengthBytes + kLinkHeaderBytes;  // 28
 
 Bytes ToBytes(const std::string& s) { return Bytes(s.begin(), s.end()); }
@@ -42,7 +42,7 @@ bool SameFrame(const LinkFrame& a, const LinkFrame& b) {
 }
 
 LinkFrame RandomFrame(std::mt19937_64& rng, size_t max_payload) {
-  LinkFrame f = MakeFrame(kAllTypes[rng() % 5], rng(), rng(), static_cast<uint32_t>(rng()), {});
+  LinkFrame f = MakeFrame(kAllTypes[rng() % 6], rng(), rng(), static_cast<uint32_t>(rng()), {});
   f.payload.resize(rng() % (max_payload + 1));
   for (auto& b : f.payload) b = static_cast<uint8_t>(rng());
   return f;
@@ -165,7 +165,7 @@ TEST(FrameCodec, MalformedHeaderFieldsAreDataLossAsSoonAsTheyArrive) {
   for (uint8_t version : {0, 2, 255}) {
     ExpectErrorAtByte(RawHeader(kLongFrame, version, 1, 0), kLastHeaderByte, "version");
   }
-  for (uint8_t type : {0, 6, 255}) {
+  for (uint8_t type : {0, 7, 255}) {
     ExpectErrorAtByte(RawHeader(kLongFrame, 1, type, 0), kLastHeaderByte, "type");
   }
   for (uint16_t reserved : {1, 0x100, 0xffff}) {
@@ -319,7 +319,7 @@ TEST(FrameCodecFuzz, MutatedStreamsInRandomPieces) {
     Bytes reencoded;
     for (const LinkFrame& f : got.frames) {
       const auto t = static_cast<uint8_t>(f.type);
-      ASSERT_TRUE(t >= 1 && t <= 5) << int{t};
+      ASSERT_TRUE(t >= 1 && t <= 6) << int{t};
       ASSERT_LE(f.payload.size() + kLinkHeaderBytes, kMax);
       const Bytes enc = EncodeLinkFrame(f);
       ASSERT_EQ(enc.size(), kOverhead + f.payload.size());

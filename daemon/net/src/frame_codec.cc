@@ -19,6 +19,7 @@ const char* LinkFrameTypeName(LinkFrameType type) {
     case LinkFrameType::kHello: return "hello";
     case LinkFrameType::kHeartbeat: return "heartbeat";
     case LinkFrameType::kSetup: return "setup";
+    case LinkFrameType::kControl: return "control";
   }
   return "unknown";
 }
@@ -78,7 +79,7 @@ Status FrameDecoder::Parse() {
     }
     const uint8_t type = h[1];
     if (type < static_cast<uint8_t>(LinkFrameType::kData) ||
-        type > static_cast<uint8_t>(LinkFrameType::kSetup)) {
+        type > static_cast<uint8_t>(LinkFrameType::kControl)) {
       return Status::DataLoss("link frame: unknown type " + std::to_string(type));
     }
     if (h[2] != 0 || h[3] != 0) return Status::DataLoss("link frame: reserved bits set");

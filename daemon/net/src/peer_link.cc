@@ -171,6 +171,13 @@ void PeerLink::OnFrame(LinkFrame frame) {
         CloseOnStrand("out of protocol: heartbeat with a session, step or payload");
       }
       return;
+    case LinkFrameType::kControl:
+      if (frame.session != 0 || frame.step != 0) {
+        CloseOnStrand("out of protocol: control frame with a session or step");
+        return;
+      }
+      owner_->LinkFrameIn(shared_from_this(), std::move(frame));
+      return;
     default:
       owner_->LinkFrameIn(shared_from_this(), std::move(frame));
   }

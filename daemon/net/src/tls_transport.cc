@@ -10,15 +10,20 @@ using privauction::FrameType;
 using privauction::Result;
 using privauction::Status;
 
-TlsTransport::TlsTransport(PeerMesh& mesh, uint64_t max_parked_bytes_per_peer)
-    : mesh_(mesh), mailbox_(mesh.parties(), max_parked_bytes_per_peer), max_parked_(max_parked_bytes_per_peer) {
+TlsTransport::TlsTransport(PeerMesh& mesh, uint64_t max_parked_bytes_per_peer, bool attach)
+    : mesh_(mesh),
+      mailbox_(mesh.parties(), max_parked_bytes_per_peer),
+      max_parked_(max_parked_bytes_per_peer),
+      attached_(attach) {
   for (int p = 0; p < mesh.parties(); ++p) {
     if (p != mesh.self_index()) mailbox_.SetLinkLost(p, !mesh.IsUp(p));
   }
-  mesh_.SetListener(this);
+  if (attached_) mesh_.SetListener(this);
 }
 
-TlsTransport::~TlsTransport() { mesh_.SetListener(nullptr); }
+TlsTransport::~TlsTransport() {
+  if (attached_) mesh_.SetListener(nullptr);
+}
 
 Status TlsTransport::Send(int to, uint64_t session, uint64_t step, Bytes payload) {
   if (to < 0 || to >= parties() || to == self()) {

@@ -38,6 +38,8 @@ enum class LinkFrameType : uint8_t {
   kHello = 3,      // first frame on a link, both directions: payload = the sender's peer id
   kHeartbeat = 4,  // keeps the link alive; session = step = 0, empty payload
   kSetup = 5,      // a session set-up proposal (session_setup.h) for `session`
+  kControl = 6,    // a daemon control message (readiness, start; privauctiond/control_message.h);
+                   // session = step = 0
 };
 
 const char* LinkFrameTypeName(LinkFrameType type);

@@ -23,11 +23,14 @@ class TlsTransport final : public privauction::Transport, public MeshListener {
   // ahead, a few MB even at 10 x 10.
   static constexpr uint64_t kDefaultMaxParkedBytesPerPeer = uint64_t{256} << 20;
 
-  // Registers itself as the mesh's listener; call before mesh.Listen().
+  // With `attach`, registers itself as the mesh's listener (call before mesh.Listen()); without,
+  // the owner of the mesh's listener forwards frames and link changes to OnMeshFrame and
+  // OnLinkState (the daemon's service does, for its control frames).
   explicit TlsTransport(PeerMesh& mesh,
-                        uint64_t max_parked_bytes_per_peer = kDefaultMaxParkedBytesPerPeer);
-  // Detaches from the mesh. Destroy only after the mesh's io thread has stopped (a callback
-  // already running could otherwise still reach this object).
+                        uint64_t max_parked_bytes_per_peer = kDefaultMaxParkedBytesPerPeer,
+                        bool attach = true);
+  // Detaches from the mesh if it attached. Destroy only after the mesh's io thread has stopped
+  // (a callback already running could otherwise still reach this object).
   ~TlsTransport() override;
 
   int self() const override { return mesh_.self_index(); }
@@ -50,6 +53,7 @@ class TlsTransport final : public privauction::Transport, public MeshListener {
   PeerMesh& mesh_;
   privauction::Mailbox mailbox_;
   uint64_t max_parked_;
+  bool attached_;
 };
 
 }  // namespace privauctiond::net

@@ -1,0 +1,66 @@
+// One auction of a fleet, as the service's worker thread runs it: session set-up over the
+// mesh (net::AgreeOnSession with a proposal covering the ordered party list with roles, every
+// [auction] parameter and the task-list hash), then the MPC core (Shamir over N parties with
+// t = floor((N-1)/2), an Engine with the [timeouts], randomness from the system CSPRNG,
+// RunAuction with this robot's row, Engine::Finish).
+//
+// Secrets: the row is only read; the caller wipes it. Nothing secret is logged or put in the
+// report's reason (which names a peer and what happened, never a value).
+//
+// Threading: blocks the calling thread for the whole auction; never call it on an io thread.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "privauction/auction.h"
+#include "privauction/status.h"
+#include "privauctiond/config.h"
+#include "privauctiond/net/session_setup.h"
+#include "privauctiond/party_order.h"
+
+namespace privauctiond {
+
+struct AuctionJob {
+  std::string auction;
+  uint64_t session = 0;
+  int tasks = 0;
+  std::string task_hash;
+  std::vector<int64_t> row;  // robot: its own row; helper: empty
+};
+
+struct AuctionRunReport {
+  privauction::Status status;  // ok, or why the auction did not finish
+  bool setup_failed = false;    // the engine never started (set-up refused or timed out)
+  std::optional<int> task;      // ok and a robot: its task (nullopt: unassigned)
+  int iterations = 0;
+  uint64_t rounds = 0;
+  uint64_t bytes_sent = 0;
+  double duration_ms = 0;
+  std::string reason;           // !ok: public, names the peer and what happened
+  int culprit_core = -1;        // !ok and an agreed abort: the blamed party (core index)
+};
+
+// The core's parameters for this fleet's [auction] section (no test hook is ever set).
+privauction::AuctionParams FleetAuctionParams(const AuctionConfig& c);
+
+// The set-up proposal every party of `job` must agree on.
+net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig& config,
+                                   const AuctionJob& job);
+
+// Runs `job` over `transport` (the ordered transport of job.session). `link_error(core index)`
+// gives the mesh's last link error of that peer, for the reason of an abort. `in_setup` is true
+// until set-up has succeeded.
+AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& order,
+                                 const AuctionConfig& config, const TimeoutConfig& timeouts,
+                                 const AuctionJob& job, std::atomic<bool>& in_setup,
+                                 const std::function<std::string(int)>& link_error);
+
+// The public reason of a failed auction: the peer blamed and what happened.
+std::string FleetAbortReason(const privauction::Status& s, const PartyOrder& order, int self_core,
+                             const std::string& culprit_link_error);
+
+}  // namespace privauctiond

@@ -1,0 +1,66 @@
+// Control messages between daemons of a fleet: what travels in kControl link frames (session =
+// step = 0) for the auction lifecycle (doc/daemon.md, grammar in doc/wire-format.md "Control
+// messages"). Everything here is public metadata: auction ids, task counts, task-list hashes
+// and session ids; never a value, a share or an assignment.
+//
+//   ready   = the sender's whole ready set (state, not a delta): every auction id it is waiting
+//             to run, with its task count and task-list hash. Sent on every change and to a peer
+//             whose link comes up.
+//   start   = from the coordinator (the fleet's least peer id): run `auction` now as `session`.
+//   decline = the sender cannot run a start it received (withdrawn, timed out, or another task
+//             list); the set-up of that session fails everywhere and the auction waits again.
+//
+// Errors: DecodeControl returns DataLoss naming the field; it never echoes payload bytes.
+// Thread-compatible (pure functions).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "privauction/status.h"
+#include "privauction/transport.h"
+
+namespace privauctiond {
+
+inline constexpr size_t kMaxReadyEntries = 1024;
+inline constexpr size_t kTaskHashChars = 64;  // hex SHA-256
+
+struct ReadyEntry {
+  std::string auction;
+  int tasks = 0;
+  std::string task_hash;  // kTaskHashChars lowercase hex
+  friend bool operator==(const ReadyEntry&, const ReadyEntry&) = default;
+};
+
+struct ReadyMessage {
+  std::vector<ReadyEntry> entries;
+};
+
+struct StartMessage {
+  std::string auction;
+  uint64_t session = 0;
+  int tasks = 0;
+  std::string task_hash;
+};
+
+struct DeclineMessage {
+  std::string auction;
+  uint64_t session = 0;
+};
+
+using ControlMessage = std::variant<ReadyMessage, StartMessage, DeclineMessage>;
+
+privauction::Bytes EncodeControl(const ControlMessage& message);
+privauction::Result<ControlMessage> DecodeControl(const privauction::Bytes& payload);
+
+// The auction-id rule of the API: 1 to 64 characters of [A-Za-z0-9._-].
+bool IsValidFleetAuctionId(const std::string& id);
+
+// The canonical text of a public task list ("tasks M\n", then "LEN:NAME\n" per name if named)
+// and its hex SHA-256 (net::TaskListHash of that text).
+std::string CanonicalTaskList(int tasks, const std::vector<std::string>& names);
+std::string FleetTaskListHash(int tasks, const std::vector<std::string>& names);
+
+}  // namespace privauctiond

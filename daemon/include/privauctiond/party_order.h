@@ -1,0 +1,86 @@
+// Party order for the MPC core: the core wants the robots as parties 0..n-1 and the helpers
+// after them, while the mesh numbers every peer by its sorted id. PartyOrder is that public
+// permutation (robots sorted by id, then helpers sorted by id), the same on every daemon.
+//
+// OrderedTransport wraps the mesh's Transport for one auction session and renumbers parties by
+// the permutation, so the core runs unchanged. It also
+//  - sets aside set-up proposals (net::kSetupStep) of any other session (a stale one left by
+//    an earlier set-up that failed part-way, or a later one from a peer already ahead), so they
+//    never fail this session's set-up and a later set-up still finds its own;
+//  - waits in short slices so that Cancel() (daemon stopping) ends a blocked receive at once
+//    with an abort blamed on this party (the peers then read that this daemon stopped).
+//
+// Thread-safety: Send/Receive/... from the auction's worker thread; Cancel from any thread.
+#pragma once
+
+#include <atomic>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "privauction/transport.h"
+#include "privauctiond/config.h"
+
+namespace privauctiond {
+
+struct PartyOrder {
+  std::vector<std::string> ids;  // core order: robots sorted, then helpers sorted
+  std::vector<PeerRole> roles;   // per core index
+  std::vector<int> to_mesh;      // core index -> mesh index
+  std::vector<int> to_core;      // mesh index -> core index
+  int robots = 0;
+  int helpers = 0;
+  // `mesh_ids` sorted (the mesh's fleet); role_of(id) for each.
+  static PartyOrder Make(const std::vector<std::string>& mesh_ids,
+                         const std::vector<PeerRole>& mesh_roles);
+};
+
+// Set-up proposals of other sessions that a set-up read while waiting for its own (a later
+// session's, sent by a peer that is already one auction ahead): kept for the set-up of that
+// session, a few per peer (mesh index), oldest dropped. Thread-safe.
+class ProposalStash {
+ public:
+  static constexpr size_t kPerPeer = 8;
+  void Put(int peer, uint64_t session, privauction::Bytes proposal);
+  std::optional<privauction::Bytes> Take(int peer, uint64_t session);
+
+ private:
+  std::mutex mu_;
+  std::map<int, std::deque<std::pair<uint64_t, privauction::Bytes>>> stash_;
+};
+
+class OrderedTransport final : public privauction::Transport {
+ public:
+  // `base` is the mesh transport (mesh indices); it, `order` and `stash` must outlive this.
+  OrderedTransport(privauction::Transport& base, const PartyOrder& order, uint64_t session,
+                   ProposalStash& stash);
+
+  int self() const override { return order_.to_core[base_.self()]; }
+  int parties() const override { return base_.parties(); }
+  privauction::Status Send(int to, uint64_t session, uint64_t step,
+                           privauction::Bytes payload) override;
+  privauction::Result<privauction::Bytes> Receive(
+      int from, uint64_t session, uint64_t step,
+      privauction::Clock::time_point deadline) override;
+  void SendAbort(uint64_t session, const privauction::Bytes& encoded_abort) override;
+  std::vector<std::pair<int, privauction::Bytes>> CollectAborts(
+      uint64_t session, privauction::Clock::time_point until) override;
+  void EndSession(uint64_t session) override;
+
+  // Every receive from now on (and one under way) returns Aborted, blamed on this party, with
+  // cause Unavailable. Any thread; idempotent.
+  void Cancel() { cancelled_ = true; }
+  bool cancelled() const { return cancelled_.load(); }
+
+ private:
+  privauction::Transport& base_;
+  const PartyOrder& order_;
+  uint64_t session_;
+  ProposalStash& stash_;
+  std::atomic<bool> cancelled_{false};
+};
+
+}  // namespace privauctiond

@@ -1,0 +1,167 @@
+#include "privauctiond/auction_run.h"
+
+#include <algorithm>
+#include <chrono>
+#include <functional>
+
+#include "privauction/auction_plain.h"
+#include "privauction/engine.h"
+#include "privauction/field.h"
+#include "privauction/random.h"
+#include "privauction/shamir.h"
+
+namespace privauctiond {
+
+using privauction::AuctionParams;
+using privauction::Status;
+using privauction::StatusCode;
+
+namespace {
+
+std::string Join(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ",") + s;
+  return out;
+}
+
+const char* RoleText(PeerRole r) { return r == PeerRole::kRobot ? "robot" : "helper"; }
+
+std::string WhatHappened(StatusCode cause) {
+  switch (cause) {
+    case StatusCode::kUnavailable: return "lost (link down or peer stopped)";
+    case StatusCode::kDeadlineExceeded: return "did not answer within the receive timeout";
+    case StatusCode::kDataLoss: return "sent a malformed or inconsistent message";
+    case StatusCode::kInvalidArgument: return "refused its input or the parameters";
+    default: return std::string("failed (") + privauction::StatusCodeName(cause) + ")";
+  }
+}
+
+}  // namespace
+
+AuctionParams FleetAuctionParams(const AuctionConfig& c) {
+  AuctionParams p;
+  p.algorithm = c.algorithm;
+  p.ell = c.value_bits;
+  p.kappa = c.kappa;
+  p.epsilon = c.epsilon;
+  p.match = c.match;
+  p.sz_trials = c.sz_trials;
+  p.max_iterations = c.max_iterations;
+  p.fixed_iterations = c.fixed_iterations;
+  return p;
+}
+
+net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig& config,
+                                   const AuctionJob& job) {
+  const AuctionParams params = FleetAuctionParams(config);
+  const int n = order.robots, m = job.tasks, M = std::max(n, m);
+  net::SessionProposal p;
+  p.session_id = job.session;
+  p.parties = order.ids;
+  auto add = [&](const std::string& k, const std::string& v) { p.params.emplace_back(k, v); };
+  std::vector<std::string> roles;
+  for (PeerRole r : order.roles) roles.push_back(RoleText(r));
+  add("auction", job.auction);
+  add("roles", Join(roles));
+  add("algorithm", params.algorithm == privauction::AuctionAlgorithm::kBertsekas ? "bertsekas"
+                                                                                 : "paper");
+  add("p", privauction::Field::Mersenne127().ToDecimal());
+  add("ell", std::to_string(params.ell));
+  add("kappa", std::to_string(params.kappa));
+  std::string schedule;
+  for (int64_t e : privauction::EpsilonSchedule(M, params.ell, params.schedule)) {
+    schedule += (schedule.empty() ? "" : ",") + std::to_string(e);
+  }
+  add("epsilon_schedule", schedule);
+  const privauction::BertsekasTuning t = privauction::ResolveTuning(params.bertsekas, n, m);
+  add("bertsekas_tuning", std::string("mean_start=") + (t.mean_start ? "1" : "0") +
+                              ",start_sweeps=" + std::to_string(t.start_sweeps) +
+                              ",reverse_after=" + std::to_string(t.reverse_after));
+  add("epsilon", std::to_string(params.epsilon));
+  add("match", params.match == privauction::MatchTest::kExact ? "exact" : "schwartz-zippel");
+  add("k", std::to_string(params.sz_trials));
+  add("perturbation_bits", std::to_string(params.perturbation_bits));
+  add("max_iterations", std::to_string(params.max_iterations));
+  add("fixed_iterations", std::to_string(params.fixed_iterations));
+  add("max_tasks", std::to_string(config.max_tasks));
+  add("robots", std::to_string(n));
+  add("helpers", std::to_string(order.helpers));
+  add("task_count", std::to_string(m));
+  add("randomness", "auto");
+  p.task_hash = job.task_hash;
+  return p;
+}
+
+std::string FleetAbortReason(const Status& s, const PartyOrder& order, int self_core,
+                             const std::string& culprit_link_error) {
+  const auto& info = s.abort_info();
+  if (!info) return s.message();  // set-up refusals, the iteration cap, ...: already public
+  const int c = info->culprit;
+  const std::string at = " at step " + std::to_string(info->step);
+  if (c < 0 || c >= static_cast<int>(order.ids.size())) {
+    return std::string("aborted (") + privauction::StatusCodeName(info->cause) + ")" + at;
+  }
+  if (c == self_core) {
+    return "this daemon (" + order.ids[c] + ") " + WhatHappened(info->cause) + at;
+  }
+  std::string reason = "peer " + order.ids[c] + " " + WhatHappened(info->cause) + at;
+  if (info->cause == StatusCode::kUnavailable && !culprit_link_error.empty()) {
+    reason += " (link: " + culprit_link_error + ")";
+  }
+  return reason;
+}
+
+AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& order,
+                                 const AuctionConfig& config, const TimeoutConfig& timeouts,
+                                 const AuctionJob& job, std::atomic<bool>& in_setup,
+                                 const std::function<std::string(int)>& link_error) {
+  AuctionRunReport rep;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto fail = [&](const Status& s) {
+    rep.status = s;
+    if (s.abort_info()) rep.culprit_core = s.abort_info()->culprit;
+    const std::string link = rep.culprit_core >= 0 && rep.culprit_core != transport.self()
+                                 ? link_error(rep.culprit_core)
+                                 : std::string();
+    rep.reason = FleetAbortReason(s, order, transport.self(), link);
+    rep.duration_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return rep;
+  };
+  in_setup = true;
+  Status s = net::AgreeOnSession(transport, FleetProposal(order, config, job), t0 + timeouts.setup);
+  if (!s.ok()) {
+    rep.setup_failed = true;
+    return fail(s);
+  }
+  in_setup = false;
+  const int parties = transport.parties();
+  auto shamir = privauction::Shamir::Create(privauction::Field::Mersenne127(), parties,
+                                            (parties - 1) / 2);
+  if (!shamir.ok()) return fail(shamir.status());
+  auto rng = privauction::Prg::FromSystem();
+  if (!rng.ok()) return fail(rng.status());
+  privauction::EngineOptions eo;
+  eo.session = job.session;
+  eo.receive_timeout = timeouts.receive;
+  privauction::Engine engine(*shamir, transport, *rng, eo);
+  s = engine.Setup();
+  privauction::AuctionOutcome outcome;
+  if (s.ok()) {
+    auto out = privauction::RunAuction(engine, privauction::AuctionShape{order.robots, job.tasks},
+                                       FleetAuctionParams(config), job.row);
+    if (out.ok()) outcome = std::move(out).value();
+    s = out.status();
+  }
+  if (s.ok()) s = engine.Finish();
+  rep.rounds = engine.stats().rounds;
+  rep.bytes_sent = engine.stats().bytes_sent;
+  rep.iterations = outcome.iterations;
+  if (!s.ok()) return fail(s);
+  rep.task = outcome.task;
+  rep.duration_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return rep;
+}
+
+}  // namespace privauctiond

@@ -1,0 +1,883 @@
+// The AuctionService of a daemon in a fleet (fleet_service.h, doc/daemon.md "Auction lifecycle").
+//
+// Locking: one mutex guards all state. Mesh callbacks (io threads), API calls (any thread), the
+// tick timer (io) and the worker take it briefly; nothing blocks under it (mesh sends only
+// queue). Callbacks to the outside (OnFinal, the change callback) are collected under the lock
+// and run after it is released (Flush).
+#include "privauctiond/fleet_service.h"
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <openssl/rand.h>
+
+#include "privauction/random.h"
+#include "privauctiond/auction_run.h"
+#include "privauctiond/control_message.h"
+#include "privauctiond/net/tls_transport.h"
+#include "privauctiond/party_order.h"
+
+namespace privauctiond {
+namespace {
+
+namespace asio = boost::asio;
+using Clock = std::chrono::steady_clock;
+using privauction::Bytes;
+
+constexpr auto kTick = std::chrono::milliseconds(100);
+constexpr size_t kMaxWaiting = 64;  // waiting submissions of one robot (busy beyond)
+constexpr size_t kMaxRememberedIds = 100000;
+constexpr size_t kMaxDeclines = 64;
+constexpr size_t kMaxTaskNameBytes = 128;
+
+std::string Join(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
+  return out.empty() ? "none" : out;
+}
+
+void WipeRow(std::vector<int64_t>& row) {
+  if (!row.empty()) privauction::SecureWipe(row.data(), row.size() * sizeof(int64_t));
+  row.clear();
+  row.shrink_to_fit();
+}
+
+ApiError Error(ApiErrorCode code, std::string message) { return ApiError{code, std::move(message)}; }
+
+uint64_t NewSessionId() {
+  uint64_t id = 0;
+  for (int i = 0; i < 8 && id == 0; ++i) {
+    if (RAND_bytes(reinterpret_cast<unsigned char*>(&id), sizeof(id)) != 1) id = 0;
+  }
+  return id;
+}
+
+class FleetService final : public AuctionService, public net::MeshListener {
+ public:
+  FleetService(asio::io_context& io, net::PeerMesh& mesh, const DaemonConfig& config,
+               std::shared_ptr<spdlog::logger> log);
+  ~FleetService() override;
+
+  std::optional<ApiError> Submit(SubmitRequest request) override;
+  std::optional<ApiError> Withdraw(const std::string& auction) override;
+  std::variant<AuctionResult, ApiError> Result(const std::string& auction) const override;
+  uint64_t OnFinal(const std::string& auction,
+                   std::function<void(const AuctionResult&)> done) override;
+  void CancelOnFinal(uint64_t handle) override;
+  ServiceStatus Status() const override;
+  void SetChangeCallback(std::function<void()> changed) override;
+  void UpdateTimeouts(const TimeoutConfig& timeouts) override;
+  void Shutdown() override;
+
+  void OnMeshFrame(int peer, net::LinkFrame frame) override;
+  void OnLinkState(int peer, bool up) override;
+
+ private:
+  enum class Phase { kWaiting, kStarting, kRunning, kFinal };
+  struct Entry {  // robot: its submission; helper: an auction it was told to start
+    int tasks = 0;
+    std::vector<std::string> names;
+    std::string hash;
+    std::vector<int64_t> row;  // robot, until the auction ends
+    Phase phase = Phase::kWaiting;
+    Clock::time_point deadline;  // robot: submit timeout
+    uint64_t session = 0;
+    AuctionResult result;
+    Clock::time_point final_at;
+  };
+  struct Waiter {
+    std::string auction;
+    std::function<void(const AuctionResult&)> done;
+  };
+
+  // ---- under mu_ ----
+  void ChangedLocked() { change_pending_ = true; }
+  void FinalizeLocked(const std::string& id, Entry& e, AuctionResult r);
+  void ResolveWaitersLocked(const std::string& id, const AuctionResult& r);
+  void RememberIdLocked(const std::string& id);
+  void SendControlLocked(int peer, const ControlMessage& m);
+  void BroadcastControlLocked(const ControlMessage& m);
+  ReadyMessage ReadySetLocked() const;
+  void BroadcastReadyLocked() { BroadcastControlLocked(ReadySetLocked()); }
+  bool AllLinksUp() const;
+  bool ReferenceLocked(const std::string& id, int* tasks, std::string* hash) const;
+  std::vector<std::string> NotReadyLocked(const std::string& id, int tasks,
+                                          const std::string& hash) const;
+  std::set<std::string> KnownWaitingIdsLocked() const;
+  bool DeclinedLocked(uint64_t session, std::string* who) const;
+  void RecordDeclineLocked(uint64_t session, const std::string& who);
+  void MaybeStartLocked();
+  void HandleStartLocked(int from, const StartMessage& st);
+  void HandleDeclineLocked(int from, const DeclineMessage& d);
+  void HandleReadyLocked(int from, const ReadyMessage& r);
+  void RestoreLocked(AuctionJob& job);
+  void CompleteLocked(AuctionJob& job, const AuctionRunReport& rep);
+  void ExpireLocked(Clock::time_point now);
+
+  // ---- no lock held ----
+  void Flush();
+  void ArmTick();
+  void Tick();
+  void WorkerLoop();
+  std::string LinkError(int core) const;
+
+  asio::io_context& io_;
+  net::PeerMesh& mesh_;
+  const DaemonConfig config_;
+  std::shared_ptr<spdlog::logger> log_;
+  std::vector<PeerRole> mesh_roles_;
+  PartyOrder order_;
+  const int self_;  // mesh index
+  const bool robot_;
+  net::TlsTransport transport_;
+  ProposalStash stash_;
+  asio::steady_timer tick_;
+
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  TimeoutConfig timeouts_;
+  std::map<std::string, Entry> entries_;
+  std::vector<std::map<std::string, ReadyEntry>> peer_ready_;  // by mesh index
+  std::deque<AuctionJob> jobs_;                                 // started, not yet on the worker
+  std::optional<std::string> running_;
+  uint64_t running_session_ = 0;
+  OrderedTransport* running_transport_ = nullptr;
+  std::atomic<bool> in_setup_{false};
+  std::deque<std::pair<uint64_t, std::string>> declines_;  // session, who declined
+  std::set<std::string> used_ids_;
+  std::deque<std::string> used_order_;
+  std::map<uint64_t, Waiter> waiters_;
+  uint64_t next_handle_ = 1;
+  std::function<void()> changed_;
+  bool change_pending_ = false;
+  std::vector<std::function<void()>> deferred_;
+  std::optional<LastAuction> last_;
+  bool shutting_down_ = false;
+  bool worker_stop_ = false;
+  std::thread worker_;
+};
+
+FleetService::FleetService(asio::io_context& io, net::PeerMesh& mesh, const DaemonConfig& config,
+                           std::shared_ptr<spdlog::logger> log)
+    : io_(io),
+      mesh_(mesh),
+      config_(config),
+      log_(std::move(log)),
+      self_(mesh.self_index()),
+      robot_(config.role == PeerRole::kRobot),
+      transport_(mesh, net::TlsTransport::kDefaultMaxParkedBytesPerPeer, /*attach=*/false),
+      tick_(io),
+      timeouts_(config.timeouts),
+      peer_ready_(mesh.parties()) {
+  for (const auto& id : mesh.fleet()) {
+    PeerRole role = PeerRole::kRobot;
+    if (id == config.self_id) role = config.role;
+    for (const auto& p : config.peers) {
+      if (p.id == id) role = p.role;
+    }
+    mesh_roles_.push_back(role);
+  }
+  order_ = PartyOrder::Make(mesh.fleet(), mesh_roles_);
+  mesh_.SetListener(this);
+  worker_ = std::thread([this] { WorkerLoop(); });
+  asio::post(io_, [this] { ArmTick(); });
+}
+
+FleetService::~FleetService() {
+  Shutdown();
+  mesh_.SetListener(nullptr);
+}
+
+// ---------------------------------------------------------------- API
+
+std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
+  std::vector<int64_t> values = std::move(request.values);
+  struct Wipe {
+    std::vector<int64_t>& v;
+    ~Wipe() { WipeRow(v); }
+  } wipe{values};
+  const std::string& id = request.auction;
+  std::unique_lock<std::mutex> lock(mu_);
+  if (shutting_down_) return Error(ApiErrorCode::kShuttingDown, "the daemon is stopping");
+  if (!IsValidFleetAuctionId(id)) {
+    return Error(ApiErrorCode::kBadAuctionId,
+                 "an auction id is 1 to 64 characters of [A-Za-z0-9._-]");
+  }
+  if (!robot_) {
+    return Error(ApiErrorCode::kNotARobot,
+                 "this daemon (" + config_.self_id + ") is a helper: it has no row to submit");
+  }
+  auto it = entries_.find(id);
+  if (used_ids_.count(id) || (it != entries_.end() && it->second.phase == Phase::kFinal)) {
+    return Error(ApiErrorCode::kAuctionFinished,
+                 "auction " + id + " has finished or aborted; submit again under a new id");
+  }
+  if (it != entries_.end()) {
+    if (it->second.phase == Phase::kWaiting) {
+      return Error(ApiErrorCode::kAlreadySubmitted, "auction " + id + ": already submitted");
+    }
+    return Error(ApiErrorCode::kAuctionRunning, "auction " + id + " has started");
+  }
+  const size_t m = values.size();
+  const size_t max_tasks = static_cast<size_t>(config_.auction.max_tasks);
+  if (m == 0 || m > max_tasks) {
+    return Error(ApiErrorCode::kWrongLength, "values: " + std::to_string(m) +
+                                                 " values; a task list has 1 to " +
+                                                 std::to_string(max_tasks) + " tasks");
+  }
+  if (!request.task_names.empty() && request.task_names.size() != m) {
+    return Error(ApiErrorCode::kWrongLength,
+                 "tasks: " + std::to_string(request.task_names.size()) + " names for " +
+                     std::to_string(m) + " values (one name per value)");
+  }
+  for (size_t k = 0; k < request.task_names.size(); ++k) {
+    const std::string& name = request.task_names[k];
+    const bool printable = std::all_of(name.begin(), name.end(), [](char c) {
+      return static_cast<unsigned char>(c) >= 0x20 && c != 0x7f;
+    });
+    if (name.empty() || name.size() > kMaxTaskNameBytes || !printable) {
+      return Error(ApiErrorCode::kBadRequest,
+                   "tasks: name " + std::to_string(k + 1) + " of " + std::to_string(m) +
+                       " must be 1 to " + std::to_string(kMaxTaskNameBytes) +
+                       " bytes without control characters");
+    }
+  }
+  const int bits = config_.auction.value_bits;
+  const int64_t lo = -(int64_t{1} << (bits - 1)), hi = int64_t{1} << (bits - 1);
+  for (size_t k = 0; k < m; ++k) {
+    if (values[k] < lo || values[k] >= hi) {
+      return Error(ApiErrorCode::kOutOfRange,
+                   "value " + std::to_string(k + 1) + " of " + std::to_string(m) +
+                       " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                       ") (value_bits " + std::to_string(bits) + ")");
+    }
+  }
+  const std::string hash = FleetTaskListHash(static_cast<int>(m), request.task_names);
+  for (size_t p = 0; p < peer_ready_.size(); ++p) {
+    if (static_cast<int>(p) == self_ || mesh_roles_[p] != PeerRole::kRobot) continue;
+    auto a = peer_ready_[p].find(id);
+    if (a != peer_ready_[p].end() && (a->second.tasks != static_cast<int>(m) ||
+                                      a->second.task_hash != hash)) {
+      return Error(ApiErrorCode::kTaskListMismatch,
+                   "robot " + mesh_.fleet()[p] + " announced another task list for auction " +
+                       id + " (" + std::to_string(a->second.tasks) + " tasks" +
+                       (a->second.tasks == static_cast<int>(m) ? ", other names" : "") + ")");
+    }
+  }
+  size_t waiting = 0;
+  for (const auto& [k, e] : entries_) waiting += e.phase == Phase::kWaiting ? 1 : 0;
+  if (waiting >= kMaxWaiting) {
+    return Error(ApiErrorCode::kBusy, std::to_string(waiting) +
+                                          " submissions are already waiting; try again later");
+  }
+  Entry& e = entries_[id];
+  e.tasks = static_cast<int>(m);
+  e.names = std::move(request.task_names);
+  e.hash = hash;
+  e.row = std::move(values);
+  e.deadline = Clock::now() + timeouts_.submit;
+  log_->info("auction {}: submission accepted ({} tasks; client pid {} uid {})", id, m,
+             request.client.pid, request.client.uid);
+  BroadcastReadyLocked();
+  MaybeStartLocked();
+  ChangedLocked();
+  lock.unlock();
+  Flush();
+  return std::nullopt;
+}
+
+std::optional<ApiError> FleetService::Withdraw(const std::string& id) {
+  std::unique_lock<std::mutex> lock(mu_);
+  if (shutting_down_) return Error(ApiErrorCode::kShuttingDown, "the daemon is stopping");
+  if (!IsValidFleetAuctionId(id)) {
+    return Error(ApiErrorCode::kBadAuctionId,
+                 "an auction id is 1 to 64 characters of [A-Za-z0-9._-]");
+  }
+  if (!robot_) {
+    return Error(ApiErrorCode::kNotARobot,
+                 "this daemon (" + config_.self_id + ") is a helper: it holds no submission");
+  }
+  auto it = entries_.find(id);
+  if (it == entries_.end()) {
+    if (used_ids_.count(id)) {
+      return Error(ApiErrorCode::kAuctionFinished, "auction " + id + " has finished or aborted");
+    }
+    return Error(ApiErrorCode::kUnknownAuction, "no submission for auction " + id);
+  }
+  switch (it->second.phase) {
+    case Phase::kStarting:
+    case Phase::kRunning:
+      return Error(ApiErrorCode::kAuctionRunning,
+                   "auction " + id + " has started; it can no longer be withdrawn");
+    case Phase::kFinal:
+      return Error(ApiErrorCode::kAuctionFinished, "auction " + id + " has finished or aborted");
+    case Phase::kWaiting:
+      break;
+  }
+  WipeRow(it->second.row);
+  AuctionResult r;
+  r.state = AuctionResult::State::kAborted;
+  r.reason = "withdrawn";
+  ResolveWaitersLocked(id, r);
+  entries_.erase(it);
+  log_->info("auction {}: submission withdrawn", id);
+  BroadcastReadyLocked();
+  ChangedLocked();
+  lock.unlock();
+  Flush();
+  return std::nullopt;
+}
+
+std::variant<AuctionResult, ApiError> FleetService::Result(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!IsValidFleetAuctionId(id)) {
+    return Error(ApiErrorCode::kBadAuctionId,
+                 "an auction id is 1 to 64 characters of [A-Za-z0-9._-]");
+  }
+  auto it = entries_.find(id);
+  if (it == entries_.end()) {
+    return Error(ApiErrorCode::kUnknownAuction, "this daemon holds nothing for auction " + id);
+  }
+  return it->second.result;
+}
+
+uint64_t FleetService::OnFinal(const std::string& id,
+                               std::function<void(const AuctionResult&)> done) {
+  std::unique_lock<std::mutex> lock(mu_);
+  auto it = entries_.find(id);
+  if (it == entries_.end() || !done) return 0;
+  const uint64_t handle = next_handle_++;
+  if (it->second.phase == Phase::kFinal) {
+    deferred_.push_back([done = std::move(done), r = it->second.result] { done(r); });
+  } else {
+    waiters_[handle] = Waiter{id, std::move(done)};
+  }
+  lock.unlock();
+  Flush();
+  return handle;
+}
+
+void FleetService::CancelOnFinal(uint64_t handle) {
+  std::lock_guard<std::mutex> lock(mu_);
+  waiters_.erase(handle);
+}
+
+ServiceStatus FleetService::Status() const {
+  const std::vector<net::LinkInfo> links = mesh_.Links();
+  std::lock_guard<std::mutex> lock(mu_);
+  ServiceStatus st;
+  st.self_id = config_.self_id;
+  st.role = config_.role;
+  for (int p = 0; p < mesh_.parties(); ++p) {
+    if (p == self_) continue;
+    st.peers.push_back(PeerStatus{mesh_.fleet()[p], mesh_roles_[p], links[p].up,
+                                  links[p].last_error});
+  }
+  if (running_) st.running = AuctionSummary{*running_, entries_.at(*running_).tasks, {}};
+  for (const auto& job : jobs_) st.queued.push_back(AuctionSummary{job.auction, job.tasks, {}});
+  for (const auto& id : KnownWaitingIdsLocked()) {
+    int tasks = 0;
+    std::string hash;
+    if (!ReferenceLocked(id, &tasks, &hash)) continue;
+    AuctionSummary s{id, tasks, NotReadyLocked(id, tasks, hash)};
+    (s.not_ready.empty() ? st.queued : st.waiting).push_back(std::move(s));
+  }
+  st.last = last_;
+  return st;
+}
+
+void FleetService::SetChangeCallback(std::function<void()> changed) {
+  std::lock_guard<std::mutex> lock(mu_);
+  changed_ = std::move(changed);
+}
+
+void FleetService::UpdateTimeouts(const TimeoutConfig& timeouts) {
+  std::lock_guard<std::mutex> lock(mu_);
+  timeouts_ = timeouts;
+}
+
+void FleetService::Shutdown() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!shutting_down_) {
+      shutting_down_ = true;
+      AuctionResult stopping;
+      stopping.state = AuctionResult::State::kAborted;
+      stopping.reason = "daemon stopping";
+      for (auto& job : jobs_) WipeRow(job.row);
+      jobs_.clear();
+      for (auto& [id, e] : entries_) {
+        if (e.phase == Phase::kWaiting || e.phase == Phase::kStarting) {
+          FinalizeLocked(id, e, stopping);
+        }
+      }
+      if (running_transport_ != nullptr) running_transport_->Cancel();
+      BroadcastReadyLocked();
+      ChangedLocked();
+      if (!entries_.empty()) log_->info("auction service stopping");
+    }
+    worker_stop_ = true;
+  }
+  cv_.notify_all();
+  Flush();
+  if (worker_.joinable()) worker_.join();
+  Flush();
+}
+
+// ---------------------------------------------------------------- mesh side
+
+void FleetService::OnMeshFrame(int peer, net::LinkFrame frame) {
+  if (frame.type != net::LinkFrameType::kControl) {
+    transport_.OnMeshFrame(peer, std::move(frame));
+    return;
+  }
+  privauction::Result<ControlMessage> m = DecodeControl(frame.payload);
+  if (!m.ok()) {
+    log_->warn("peer {}: {}", mesh_.fleet()[peer], m.status().message());
+    mesh_.Disconnect(peer, "out of protocol: " + m.status().message());
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (auto* r = std::get_if<ReadyMessage>(&*m)) HandleReadyLocked(peer, *r);
+    if (auto* s = std::get_if<StartMessage>(&*m)) HandleStartLocked(peer, *s);
+    if (auto* d = std::get_if<DeclineMessage>(&*m)) HandleDeclineLocked(peer, *d);
+  }
+  Flush();
+}
+
+void FleetService::OnLinkState(int peer, bool up) {
+  transport_.OnLinkState(peer, up);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (up) {
+      SendControlLocked(peer, ReadySetLocked());
+    } else {
+      peer_ready_[peer].clear();  // it says again what it is ready for when it is back
+    }
+    MaybeStartLocked();
+    ChangedLocked();
+  }
+  Flush();
+}
+
+void FleetService::HandleReadyLocked(int from, const ReadyMessage& r) {
+  std::map<std::string, ReadyEntry> set;
+  for (const auto& e : r.entries) set[e.auction] = e;
+  peer_ready_[from] = std::move(set);
+  MaybeStartLocked();
+  ChangedLocked();
+}
+
+void FleetService::HandleStartLocked(int from, const StartMessage& st) {
+  if (from != 0) {
+    log_->warn("peer {}: sent a start for auction {} but is not the coordinator ({})",
+               mesh_.fleet()[from], st.auction, mesh_.fleet()[0]);
+    return;
+  }
+  if (DeclinedLocked(st.session, nullptr)) return;  // a robot already declined it
+  std::string why;
+  auto it = entries_.find(st.auction);
+  if (shutting_down_) {
+    why = "this daemon is stopping";
+  } else if (robot_) {
+    if (it == entries_.end()) {
+      why = "no submission (withdrawn)";
+    } else if (it->second.phase == Phase::kFinal) {
+      why = "it has already ended here (e.g. its submit timeout passed)";
+    } else if (it->second.phase != Phase::kWaiting) {
+      why = "it has already started here";
+    } else if (it->second.tasks != st.tasks || it->second.hash != st.task_hash) {
+      why = "another task list";
+    }
+  } else if (it != entries_.end() || used_ids_.count(st.auction)) {
+    why = "it has already started or ended here";
+  }
+  if (!why.empty()) {
+    log_->info("auction {}: declining the start of session {:016x}: {}", st.auction, st.session,
+               why);
+    RecordDeclineLocked(st.session, config_.self_id);
+    BroadcastControlLocked(DeclineMessage{st.auction, st.session});
+    return;
+  }
+  if (!robot_) {
+    Entry& e = entries_[st.auction];
+    e.tasks = st.tasks;
+    e.hash = st.task_hash;
+  }
+  Entry& e = entries_[st.auction];
+  e.phase = Phase::kStarting;
+  e.session = st.session;
+  jobs_.push_back(AuctionJob{st.auction, st.session, st.tasks, st.task_hash, std::move(e.row)});
+  e.row.clear();
+  cv_.notify_all();
+  BroadcastReadyLocked();
+  ChangedLocked();
+}
+
+void FleetService::HandleDeclineLocked(int from, const DeclineMessage& d) {
+  const std::string& who = mesh_.fleet()[from];
+  log_->info("auction {}: peer {} declined session {:016x}", d.auction, who, d.session);
+  RecordDeclineLocked(d.session, who);
+  if (running_session_ == d.session && in_setup_ && running_transport_ != nullptr) {
+    running_transport_->Cancel();  // the set-up cannot succeed; end it now
+  }
+  for (auto it = jobs_.begin(); it != jobs_.end();) {
+    if (it->session == d.session) {
+      RestoreLocked(*it);
+      it = jobs_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+// A start that was declined somewhere: back to waiting (a helper forgets it).
+void FleetService::RestoreLocked(AuctionJob& job) {
+  auto it = entries_.find(job.auction);
+  if (it == entries_.end()) return;
+  if (robot_ && !shutting_down_) {
+    it->second.phase = Phase::kWaiting;
+    it->second.session = 0;
+    it->second.row = std::move(job.row);
+    job.row.clear();
+  } else if (!robot_) {
+    entries_.erase(it);
+  }
+  BroadcastReadyLocked();
+  MaybeStartLocked();
+  ChangedLocked();
+}
+
+void FleetService::MaybeStartLocked() {
+  if (self_ != 0 || shutting_down_ || running_ || !jobs_.empty()) return;
+  for (const auto& [id, e] : entries_) {
+    if (e.phase == Phase::kStarting || e.phase == Phase::kRunning) return;
+  }
+  if (!AllLinksUp()) return;
+  for (const auto& id : KnownWaitingIdsLocked()) {  // in id order: the documented start order
+    int tasks = 0;
+    std::string hash;
+    if (!ReferenceLocked(id, &tasks, &hash) || !NotReadyLocked(id, tasks, hash).empty()) continue;
+    const uint64_t session = NewSessionId();
+    if (session == 0) {
+      log_->error("auction {}: the system CSPRNG failed; cannot draw a session id", id);
+      return;
+    }
+    log_->info("auction {}: every robot is ready; starting it as session {:016x}", id, session);
+    const StartMessage st{id, session, tasks, hash};
+    BroadcastControlLocked(st);
+    HandleStartLocked(self_, st);
+    return;
+  }
+}
+
+// ---------------------------------------------------------------- readiness
+
+ReadyMessage FleetService::ReadySetLocked() const {
+  ReadyMessage m;
+  for (const auto& [id, e] : entries_) {
+    if (robot_ && e.phase == Phase::kWaiting) m.entries.push_back(ReadyEntry{id, e.tasks, e.hash});
+  }
+  return m;
+}
+
+void FleetService::SendControlLocked(int peer, const ControlMessage& m) {
+  const Bytes payload = EncodeControl(m);
+  mesh_.Send(peer, std::make_shared<const Bytes>(net::EncodeLinkFrame(
+                       net::LinkFrameType::kControl, 0, 0, static_cast<uint32_t>(self_),
+                       payload.data(), payload.size())));
+}
+
+void FleetService::BroadcastControlLocked(const ControlMessage& m) {
+  for (int p = 0; p < mesh_.parties(); ++p) {
+    if (p != self_) SendControlLocked(p, m);
+  }
+}
+
+bool FleetService::AllLinksUp() const {
+  for (int p = 0; p < mesh_.parties(); ++p) {
+    if (p != self_ && !mesh_.IsUp(p)) return false;
+  }
+  return true;
+}
+
+// The task list an auction id is waiting with: this robot's own, else the first robot's (by id)
+// that announced it.
+bool FleetService::ReferenceLocked(const std::string& id, int* tasks, std::string* hash) const {
+  auto it = entries_.find(id);
+  if (it != entries_.end() && it->second.phase == Phase::kWaiting) {
+    *tasks = it->second.tasks;
+    *hash = it->second.hash;
+    return true;
+  }
+  for (size_t p = 0; p < peer_ready_.size(); ++p) {
+    if (mesh_roles_[p] != PeerRole::kRobot) continue;
+    auto a = peer_ready_[p].find(id);
+    if (a != peer_ready_[p].end()) {
+      *tasks = a->second.tasks;
+      *hash = a->second.task_hash;
+      return true;
+    }
+  }
+  return false;
+}
+
+std::vector<std::string> FleetService::NotReadyLocked(const std::string& id, int tasks,
+                                                      const std::string& hash) const {
+  std::vector<std::string> out;
+  for (int p = 0; p < mesh_.parties(); ++p) {
+    if (mesh_roles_[p] != PeerRole::kRobot) continue;
+    bool ready = false;
+    if (p == self_) {
+      auto it = entries_.find(id);
+      ready = it != entries_.end() && it->second.phase == Phase::kWaiting &&
+              it->second.tasks == tasks && it->second.hash == hash;
+    } else {
+      auto a = peer_ready_[p].find(id);
+      ready = a != peer_ready_[p].end() && a->second.tasks == tasks && a->second.task_hash == hash;
+    }
+    if (!ready) out.push_back(mesh_.fleet()[p]);
+  }
+  return out;
+}
+
+std::set<std::string> FleetService::KnownWaitingIdsLocked() const {
+  std::set<std::string> ids;
+  for (const auto& [id, e] : entries_) {
+    if (e.phase == Phase::kWaiting) ids.insert(id);
+  }
+  for (size_t p = 0; p < peer_ready_.size(); ++p) {
+    if (mesh_roles_[p] != PeerRole::kRobot) continue;
+    for (const auto& [id, a] : peer_ready_[p]) {
+      auto it = entries_.find(id);
+      if ((it == entries_.end() || it->second.phase == Phase::kWaiting) && !used_ids_.count(id)) {
+        ids.insert(id);
+      }
+    }
+  }
+  return ids;
+}
+
+bool FleetService::DeclinedLocked(uint64_t session, std::string* who) const {
+  for (const auto& [s, w] : declines_) {
+    if (s == session) {
+      if (who != nullptr) *who = w;
+      return true;
+    }
+  }
+  return false;
+}
+
+void FleetService::RecordDeclineLocked(uint64_t session, const std::string& who) {
+  declines_.emplace_back(session, who);
+  while (declines_.size() > kMaxDeclines) declines_.pop_front();
+}
+
+// ---------------------------------------------------------------- results
+
+void FleetService::ResolveWaitersLocked(const std::string& id, const AuctionResult& r) {
+  for (auto it = waiters_.begin(); it != waiters_.end();) {
+    if (it->second.auction == id) {
+      deferred_.push_back([done = std::move(it->second.done), r] { done(r); });
+      it = waiters_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+void FleetService::FinalizeLocked(const std::string& id, Entry& e, AuctionResult r) {
+  WipeRow(e.row);
+  e.phase = Phase::kFinal;
+  e.result = std::move(r);
+  e.final_at = Clock::now();
+  RememberIdLocked(id);
+  ResolveWaitersLocked(id, e.result);
+  ChangedLocked();
+}
+
+void FleetService::RememberIdLocked(const std::string& id) {
+  if (!used_ids_.insert(id).second) return;
+  used_order_.push_back(id);
+  while (used_order_.size() > kMaxRememberedIds) {
+    used_ids_.erase(used_order_.front());
+    used_order_.pop_front();
+  }
+}
+
+void FleetService::ExpireLocked(Clock::time_point now) {
+  std::vector<std::pair<Clock::time_point, std::string>> finals;
+  for (auto it = entries_.begin(); it != entries_.end();) {
+    if (it->second.phase == Phase::kFinal && now - it->second.final_at >= config_.results.keep) {
+      it = entries_.erase(it);
+      continue;
+    }
+    if (it->second.phase == Phase::kFinal) finals.emplace_back(it->second.final_at, it->first);
+    ++it;
+  }
+  const size_t keep = static_cast<size_t>(std::max(0, config_.results.keep_count));
+  if (finals.size() <= keep) return;
+  std::sort(finals.begin(), finals.end());
+  for (size_t i = 0; i + keep < finals.size(); ++i) entries_.erase(finals[i].second);
+}
+
+void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) {
+  auto it = entries_.find(job.auction);
+  std::string who;
+  if (rep.setup_failed && DeclinedLocked(job.session, &who) && !shutting_down_) {
+    log_->info("auction {}: start of session {:016x} cancelled ({} declined it); waiting again",
+               job.auction, job.session, who);
+    RestoreLocked(job);
+    return;
+  }
+  AuctionResult r;
+  LastAuction last{job.auction, "finished", rep.iterations, rep.rounds, rep.bytes_sent,
+                   rep.duration_ms, {}};
+  if (rep.status.ok()) {
+    const Entry& e = it->second;
+    if (rep.task) {
+      r.state = AuctionResult::State::kAssigned;
+      r.task = *rep.task;
+      if (*rep.task >= 0 && static_cast<size_t>(*rep.task) < e.names.size()) {
+        r.task_name = e.names[*rep.task];
+      }
+    } else {
+      r.state = AuctionResult::State::kUnassigned;  // also every helper's result
+    }
+    log_->info("auction {}: finished ({} iterations, {} rounds, {} bytes sent, {:.1f} ms)",
+               job.auction, rep.iterations, rep.rounds, rep.bytes_sent, rep.duration_ms);
+  } else {
+    r.state = AuctionResult::State::kAborted;
+    r.reason = shutting_down_ ? "daemon stopping" : rep.reason;
+    last.state = "aborted";
+    last.reason = r.reason;
+    const int c = rep.culprit_core;
+    log_->warn("auction {}: aborted: {} (cause {}, culprit {}; {} rounds, {:.1f} ms)",
+               job.auction, r.reason,
+               rep.status.abort_info() ? privauction::StatusCodeName(rep.status.abort_info()->cause)
+                                       : privauction::StatusCodeName(rep.status.code()),
+               c >= 0 && c < static_cast<int>(order_.ids.size()) ? order_.ids[c] : "none",
+               rep.rounds, rep.duration_ms);
+  }
+  WipeRow(job.row);
+  last_ = last;
+  if (it != entries_.end()) FinalizeLocked(job.auction, it->second, r);
+}
+
+// ---------------------------------------------------------------- threads
+
+void FleetService::Flush() {
+  std::vector<std::function<void()>> run;
+  std::function<void()> changed;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    run.swap(deferred_);
+    if (change_pending_) {
+      change_pending_ = false;
+      changed = changed_;
+    }
+  }
+  for (auto& f : run) f();
+  if (changed) changed();
+}
+
+void FleetService::ArmTick() {
+  tick_.expires_after(kTick);
+  tick_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec) Tick();
+  });
+}
+
+void FleetService::Tick() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (shutting_down_) return;
+    const auto now = Clock::now();
+    bool timed_out = false;
+    for (auto& [id, e] : entries_) {
+      if (!robot_ || e.phase != Phase::kWaiting || now < e.deadline) continue;
+      std::vector<std::string> missing;
+      for (const auto& p : NotReadyLocked(id, e.tasks, e.hash)) {
+        if (p != config_.self_id) missing.push_back(p);
+      }
+      AuctionResult r;
+      r.state = AuctionResult::State::kAborted;
+      r.reason = "submit timeout (" + std::to_string(timeouts_.submit.count()) +
+                 " s): robots never ready: " + Join(missing);
+      log_->warn("auction {}: aborted: {}", id, r.reason);
+      FinalizeLocked(id, e, r);
+      timed_out = true;
+    }
+    if (timed_out) BroadcastReadyLocked();
+    ExpireLocked(now);
+    MaybeStartLocked();
+  }
+  Flush();
+  ArmTick();
+}
+
+std::string FleetService::LinkError(int core) const {
+  const int mesh_index = order_.to_mesh[core];
+  const auto links = mesh_.Links();
+  return mesh_index >= 0 && mesh_index < static_cast<int>(links.size())
+             ? links[mesh_index].last_error
+             : std::string();
+}
+
+void FleetService::WorkerLoop() {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (true) {
+    cv_.wait(lock, [&] { return worker_stop_ || !jobs_.empty(); });
+    if (jobs_.empty()) return;
+    AuctionJob job = std::move(jobs_.front());
+    jobs_.pop_front();
+    auto it = entries_.find(job.auction);
+    if (it == entries_.end()) {
+      WipeRow(job.row);
+      continue;
+    }
+    it->second.phase = Phase::kRunning;
+    running_ = job.auction;
+    running_session_ = job.session;
+    OrderedTransport ordered(transport_, order_, job.session, stash_);
+    running_transport_ = &ordered;
+    in_setup_ = true;
+    const TimeoutConfig timeouts = timeouts_;
+    ChangedLocked();
+    lock.unlock();
+    Flush();
+    log_->info("auction {}: started (session {:016x}; {} robots, {} helpers, {} tasks)",
+               job.auction, job.session, order_.robots, order_.helpers, job.tasks);
+    const AuctionRunReport rep =
+        RunFleetAuction(ordered, order_, config_.auction, timeouts, job, in_setup_,
+                        [this](int core) { return LinkError(core); });
+    lock.lock();
+    running_transport_ = nullptr;
+    running_.reset();
+    running_session_ = 0;
+    CompleteLocked(job, rep);
+    MaybeStartLocked();
+    lock.unlock();
+    Flush();
+    lock.lock();
+  }
+}
+
+}  // namespace
+
+std::unique_ptr<AuctionService> MakeFleetService(boost::asio::io_context& io, net::PeerMesh& mesh,
+                                                 const DaemonConfig& config,
+                                                 std::shared_ptr<spdlog::logger> log) {
+  return std::make_unique<FleetService>(io, mesh, config, std::move(log));
+}
+
+}  // namespace privauctiond

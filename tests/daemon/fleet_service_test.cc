@@ -1,0 +1,631 @@
+// Tests of the fleet's AuctionService (fleet_service.h, doc/daemon.md "Auction lifecycle"): N
+// services in one process, each with its own PeerMesh over real TLS on 127.0.0.1 with throwaway
+// certificates. Results are checked against an independent exact optimum (Hungarian); every
+// API error path; waiting, timeouts, withdrawal, queueing, a peer killed mid-auction and its
+// restart. Instances are small (3x3 .. 5x5) and timeouts short.
+#include "privauctiond/fleet_service.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <future>
+#include <mutex>
+#include <random>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "../core/exact_solver.h"
+#include "privauction/auction_plain.h"
+#include "privauction/testkit/captured_log.h"
+#include "privauction/testkit/pki.h"
+#include "privauctiond/control_message.h"
+#include "privauctiond/net/tls_identity.h"
+
+namespace privauctiond {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using State = AuctionResult::State;
+using Values = std::vector<std::vector<int64_t>>;
+using privauction::testkit::CapturedLog;
+using privauction::testkit::TestPki;
+
+struct FleetOptions {
+  int robots = 3;
+  int helpers = 0;
+  AuctionConfig auction;
+  TimeoutConfig timeouts;
+};
+
+TimeoutConfig ShortTimeouts() {
+  TimeoutConfig t;
+  t.submit = std::chrono::seconds(60);
+  t.receive = std::chrono::milliseconds(10000);
+  t.dead_after = std::chrono::milliseconds(2000);
+  t.heartbeat = std::chrono::milliseconds(250);
+  t.handshake = std::chrono::milliseconds(5000);
+  t.setup = std::chrono::milliseconds(10000);
+  return t;
+}
+
+// N daemons' services in one process: robots "r00".., helpers "h00".. (so a helper, if any, is
+// the coordinator: the least id). Node i can be killed (as a crashed process: links drop, no
+// goodbye) and restarted (a new mesh and service under the same id and port).
+class ServiceFleet {
+ public:
+  struct Node {
+    DaemonConfig config;
+    net::TlsCredentials credentials;
+    uint16_t port = 0;
+    std::unique_ptr<net::IoThread> io;
+    std::unique_ptr<net::PeerMesh> mesh;
+    std::unique_ptr<AuctionService> service;
+  };
+
+  explicit ServiceFleet(const FleetOptions& o) {
+    auto pki = TestPki::Create("fleet service test CA");
+    EXPECT_TRUE(pki.ok()) << pki.status().ToString();
+    std::vector<std::pair<std::string, PeerRole>> ids;
+    for (int i = 0; i < o.helpers; ++i) ids.emplace_back(Id("h", i), PeerRole::kHelper);
+    for (int i = 0; i < o.robots; ++i) ids.emplace_back(Id("r", i), PeerRole::kRobot);
+    std::sort(ids.begin(), ids.end());
+    for (const auto& [id, role] : ids) {
+      auto node = std::make_unique<Node>();
+      auto cred = pki->Issue(id);
+      EXPECT_TRUE(cred.ok()) << cred.status().ToString();
+      node->credentials = net::TlsCredentials{pki->ca_cert_pem(), cred->cert_pem, cred->key_pem};
+      node->config.self_id = id;
+      node->config.role = role;
+      node->config.listen_host = "127.0.0.1";
+      node->config.auction = o.auction;
+      node->config.timeouts = o.timeouts;
+      for (const auto& [pid, prole] : ids) {
+        if (pid != id) node->config.peers.push_back(PeerEntry{pid, prole, "127.0.0.1", 0});
+      }
+      nodes_.push_back(std::move(node));
+    }
+    for (size_t i = 0; i < nodes_.size(); ++i) StartNode(i);
+    for (size_t i = 0; i < nodes_.size(); ++i) Dial(i);
+    EXPECT_TRUE(WaitLinked()) << log.Dump();
+  }
+
+  ~ServiceFleet() {
+    for (size_t i = 0; i < nodes_.size(); ++i) {
+      if (nodes_[i]->service) nodes_[i]->service->Shutdown();
+    }
+    for (size_t i = 0; i < nodes_.size(); ++i) StopNode(i);
+  }
+
+  int size() const { return static_cast<int>(nodes_.size()); }
+  const std::string& id(int i) const { return nodes_[i]->config.self_id; }
+  bool robot(int i) const { return nodes_[i]->config.role == PeerRole::kRobot; }
+  AuctionService& service(int i) { return *nodes_[i]->service; }
+  int index_of(const std::string& id) const {
+    for (int i = 0; i < size(); ++i) {
+      if (this->id(i) == id) return i;
+    }
+    return -1;
+  }
+  std::vector<int> robots() const {
+    std::vector<int> r;
+    for (int i = 0; i < size(); ++i) {
+      if (robot(i)) r.push_back(i);
+    }
+    return r;
+  }
+
+  // A crash: the listener and links close at once, the io thread stops; then the service
+  // (whose worker may still wait on a receive) is shut down and everything is destroyed.
+  void Kill(int i) {
+    nodes_[i]->mesh->Stop();
+    nodes_[i]->io->Stop();
+    nodes_[i]->service->Shutdown();
+    StopNode(i);
+  }
+  void Restart(int i) {
+    StartNode(i);
+    Dial(i);
+  }
+
+  bool WaitLinked(std::chrono::milliseconds within = std::chrono::milliseconds(20000)) {
+    const auto until = Clock::now() + within;
+    for (auto& n : nodes_) {
+      if (n->mesh && !n->mesh->WaitAllUp(until)) return false;
+    }
+    return true;
+  }
+
+  CapturedLog log;
+
+ private:
+  static std::string Id(const char* prefix, int i) {
+    char buf[16];
+    std::snprintf(buf, sizeof(buf), "%s%02d", prefix, i);
+    return buf;
+  }
+
+  void StartNode(size_t i) {
+    Node& n = *nodes_[i];
+    auto tls = net::MakeMeshTlsContext(n.credentials);
+    ASSERT_TRUE(tls.ok()) << tls.status().ToString();
+    net::MeshOptions mo;
+    mo.self_id = n.config.self_id;
+    mo.listen_host = "127.0.0.1";
+    mo.listen_port = n.port;
+    mo.backoff_initial = std::chrono::milliseconds(20);
+    mo.backoff_max = std::chrono::milliseconds(300);
+    mo.timing.dead_after = n.config.timeouts.dead_after;
+    mo.timing.heartbeat_interval = n.config.timeouts.heartbeat;
+    mo.timing.handshake_timeout = n.config.timeouts.handshake;
+    for (const auto& p : n.config.peers) mo.peers.push_back(net::PeerAddress{p.id, p.host, 0});
+    auto logger = std::make_shared<spdlog::logger>(n.config.self_id, log.sink);
+    logger->set_level(spdlog::level::debug);
+    n.io = std::make_unique<net::IoThread>();
+    auto mesh = net::PeerMesh::Create(n.io->io(), mo, *tls, logger);
+    ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
+    n.mesh = std::move(mesh).value();
+    n.service = MakeFleetService(n.io->io(), *n.mesh, n.config, logger);
+    const privauction::Status s = n.mesh->Listen();
+    ASSERT_TRUE(s.ok()) << s.ToString();
+    n.port = n.mesh->listen_port();
+  }
+
+  void Dial(size_t i) {
+    Node& n = *nodes_[i];
+    for (const auto& other : nodes_) {
+      if (other.get() != &n) n.mesh->SetPeerAddress(other->config.self_id, "127.0.0.1", other->port);
+    }
+    n.mesh->StartDialing();
+  }
+
+  void StopNode(size_t i) {
+    Node& n = *nodes_[i];
+    if (!n.mesh) return;
+    n.mesh->Stop();
+    n.io->Stop();
+    n.service.reset();
+    n.mesh.reset();
+    n.io.reset();
+  }
+
+  std::vector<std::unique_ptr<Node>> nodes_;
+};
+
+// ------------------------------------------------------------------ helpers
+
+const char* StateName(State s) {
+  switch (s) {
+    case State::kPending: return "pending";
+    case State::kAssigned: return "assigned";
+    case State::kUnassigned: return "unassigned";
+    case State::kAborted: return "aborted";
+  }
+  return "?";
+}
+
+std::optional<ApiErrorCode> Submit(AuctionService& s, const std::string& auction,
+                                   std::vector<int64_t> values,
+                                   std::vector<std::string> names = {}) {
+  SubmitRequest r;
+  r.auction = auction;
+  r.values = std::move(values);
+  r.task_names = std::move(names);
+  r.client = ClientCredentials{1234, 1000, 1000};
+  auto e = s.Submit(std::move(r));
+  if (e) return e->code;
+  return std::nullopt;
+}
+
+// Waits (bounded) until `auction` is no longer pending on `s`, through OnFinal.
+AuctionResult WaitFinal(AuctionService& s, const std::string& auction,
+                        std::chrono::seconds within = std::chrono::seconds(60)) {
+  auto promise = std::make_shared<std::promise<AuctionResult>>();
+  auto future = promise->get_future();
+  const uint64_t h = s.OnFinal(auction, [promise](const AuctionResult& r) { promise->set_value(r); });
+  if (h == 0) {
+    AuctionResult unknown;
+    unknown.state = State::kAborted;
+    unknown.reason = "(test) unknown auction";
+    return unknown;
+  }
+  if (future.wait_for(within) != std::future_status::ready) {
+    s.CancelOnFinal(h);
+    AuctionResult timeout;
+    timeout.reason = "(test) still pending";
+    return timeout;
+  }
+  return future.get();
+}
+
+template <typename Pred>
+bool WaitUntil(Pred pred, std::chrono::milliseconds within = std::chrono::milliseconds(10000)) {
+  const auto until = Clock::now() + within;
+  while (!pred()) {
+    if (Clock::now() >= until) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return true;
+}
+
+Values RandomValues(uint64_t seed, int n, int m, int64_t lo = 1000, int64_t hi = 9000) {
+  std::mt19937_64 g(seed);
+  Values v(n, std::vector<int64_t>(m));
+  for (auto& row : v) {
+    for (auto& x : row) x = lo + static_cast<int64_t>(g() % static_cast<uint64_t>(hi - lo + 1));
+  }
+  return v;
+}
+
+privauction::i128 Optimum(const Values& v) {
+  int M = 0;
+  Values sq = privauction::PadToSquare(v, &M);
+  std::vector<int> r2c;
+  return privauction::testing_exact::HungarianMax(sq, &r2c);
+}
+
+// Submits row k of `v` on the k-th robot, waits for every robot's result, and checks that the
+// assignment is an exact optimum (distinct tasks; unassigned only when n > m). Returns results.
+std::vector<AuctionResult> RunAndCheck(ServiceFleet& f, const std::string& auction,
+                                       const Values& v) {
+  const std::vector<int> robots = f.robots();
+  for (size_t k = 0; k < robots.size(); ++k) {
+    EXPECT_EQ(Submit(f.service(robots[k]), auction, v[k]), std::nullopt) << f.id(robots[k]);
+  }
+  std::vector<AuctionResult> results;
+  privauction::i128 total = 0;
+  std::set<int> used;
+  const int m = static_cast<int>(v[0].size());
+  for (size_t k = 0; k < robots.size(); ++k) {
+    AuctionResult r = WaitFinal(f.service(robots[k]), auction);
+    EXPECT_TRUE(r.state == State::kAssigned || r.state == State::kUnassigned)
+        << f.id(robots[k]) << ": " << StateName(r.state) << " " << r.reason;
+    if (r.state == State::kAssigned) {
+      EXPECT_TRUE(r.task && *r.task >= 0 && *r.task < m);
+      if (r.task) {
+        EXPECT_TRUE(used.insert(*r.task).second) << "task " << *r.task << " assigned twice";
+        total += v[k][*r.task];
+      }
+    }
+    results.push_back(r);
+  }
+  const int assigned = static_cast<int>(used.size());
+  EXPECT_EQ(assigned, std::min<int>(m, static_cast<int>(robots.size())));
+  EXPECT_TRUE(total == Optimum(v)) << "not an exact optimum";
+  return results;
+}
+
+// No log line of the fleet contains any submitted value (values are 4-5 digit numbers here).
+void ExpectNoValuesLogged(const ServiceFleet& f, const Values& v) {
+  const std::string dump = f.log.Dump();
+  for (const auto& row : v) {
+    for (int64_t x : row) {
+      EXPECT_EQ(dump.find(std::to_string(x)), std::string::npos) << "value logged: " << x;
+    }
+  }
+}
+
+// ------------------------------------------------------------------ tests
+
+TEST(FleetServiceTest, ThreeRobotsEachGetTheirOwnOptimalTask) {
+  FleetOptions o;
+  o.timeouts = ShortTimeouts();
+  ServiceFleet f(o);
+  const Values v = RandomValues(1, 3, 3, 10000, 30000);
+  const auto t0 = Clock::now();
+  const auto results = RunAndCheck(f, "first-3x3", v);
+  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(results[i].state, State::kAssigned);
+  for (int i = 0; i < f.size(); ++i) {
+    const ServiceStatus st = f.service(i).Status();
+    ASSERT_TRUE(st.last.has_value());
+    EXPECT_EQ(st.last->id, "first-3x3");
+    EXPECT_EQ(st.last->state, "finished");
+    EXPECT_GT(st.last->rounds, 0u);
+    EXPECT_GT(st.last->bytes_sent, 0u);
+    EXPECT_GT(st.last->iterations, 0);
+    EXPECT_FALSE(st.running.has_value());
+    EXPECT_EQ(st.peers.size(), 2u);
+    for (const auto& p : st.peers) EXPECT_TRUE(p.link_up) << p.id;
+    std::printf("[ figures ] %s: 3x3 over TLS, submit to last result %.0f ms; %d iterations, "
+                "%llu rounds, %llu bytes sent, %.0f ms in the auction\n",
+                f.id(i).c_str(), ms, st.last->iterations,
+                static_cast<unsigned long long>(st.last->rounds),
+                static_cast<unsigned long long>(st.last->bytes_sent), st.last->duration_ms);
+  }
+  // A daemon holds only its own robot's task: the result of the id is this robot's only.
+  EXPECT_TRUE(f.log.WaitFor({"first-3x3", "finished"}));
+  ExpectNoValuesLogged(f, v);
+}
+
+TEST(FleetServiceTest, FourRobotsAndAHelper) {
+  FleetOptions o;
+  o.robots = 4;
+  o.helpers = 1;
+  o.timeouts = ShortTimeouts();
+  ServiceFleet f(o);
+  ASSERT_EQ(f.id(0), "h00");  // the helper sorts first: it is the coordinator
+  const Values v = RandomValues(2, 4, 4);
+  const auto results = RunAndCheck(f, "helped", v);
+  for (const auto& r : results) EXPECT_EQ(r.state, State::kAssigned);
+  // The helper took part and holds no task.
+  auto hr = f.service(0).Result("helped");
+  ASSERT_TRUE(std::holds_alternative<AuctionResult>(hr));
+  EXPECT_EQ(std::get<AuctionResult>(hr).state, State::kUnassigned);
+  EXPECT_FALSE(std::get<AuctionResult>(hr).task.has_value());
+}
+
+TEST(FleetServiceTest, MoreRobotsThanTasksLeavesSomeUnassigned) {
+  FleetOptions o;
+  o.robots = 4;
+  o.timeouts = ShortTimeouts();
+  ServiceFleet f(o);
+  const Values v = RandomValues(3, 4, 2);
+  const auto results = RunAndCheck(f, "few-tasks", v);
+  int unassigned = 0;
+  for (const auto& r : results) unassigned += r.state == State::kUnassigned ? 1 : 0;
+  EXPECT_EQ(unassigned, 2);
+}
+
+TEST(FleetServiceTest, NamedTasksComeBackByName) {
+  FleetOptions o;
+  o.timeouts = ShortTimeouts();
+  ServiceFleet f(o);
+  const std::vector<std::string> names = {"ride-a", "ride-b", "ride-c"};
+  const Values v = {{9, 1, 1}, {1, 9, 1}, {1, 1, 9}};
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(Submit(f.service(k), "named", v[k], names), std::nullopt);
+  }
+  for (int k = 0; k < 3; ++k) {
+    const AuctionResult r = WaitFinal(f.service(k), "named");
+    ASSERT_EQ(r.state, State::kAssigned) << r.reason;
+    EXPECT_EQ(r.task, k);
+    EXPECT_EQ(r.task_name, names[k]);
+  }
+}
+
+TEST(FleetServiceTest, ARobotThatNeverSubmitsKeepsTheAuctionWaitingAndIsNamed) {
+  FleetOptions o;
+  o.timeouts = ShortTimeouts();
+  ServiceFleet f(o);
+  const Values v = RandomValues(4, 3, 3);
+  EXPECT_EQ(Submit(f.service(0), "lazy", v[0]), std::nullopt);
+  EXPECT_EQ(Submit(f.service(1), "lazy", v[1]), std::nullopt);
+  // Every daemon (the lazy one too) names r02 as not ready.
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_TRUE(WaitUntil([&] {
+      const ServiceStatus st = f.service(i).Status();
+      return st.waiting.size() == 1 && st.waiting[0].id == "lazy" &&
+             st.waiting[0].not_ready == std::vector<std::string>{"r02"} && st.waiting[0].tasks == 3;
+    })) << f.id(i);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  for (int i = 0; i < 2; ++i) {
+    auto r = f.service(i).Result("lazy");
+    ASSERT_TRUE(std::holds_alternative<AuctionResult>(r));
+    EXPECT_EQ(std::get<AuctionResult>(r).state, State::kPending);
+  }
+  EXPECT_FALSE(f.service(0).Status().running.has_value());
+  // Once it submits, the auction runs.
+  EXPECT_EQ(Submit(f.service(2), "lazy", v[2]), std::nullopt);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(WaitFinal(f.service(i), "lazy").state, State::kAssigned);
+}
+
+TEST(FleetServiceTest, SubmitTimeoutAbortsNamingTheRobotsNeverReady) {
+  FleetOptions o;
+  o.timeouts = ShortTimeouts();
+  o.timeouts.submit = std::chrono::seconds(1);
+  ServiceFleet f(o);
+  const auto t0 = Clock::now();
+  EXPECT_EQ(Submit(f.service(1), "alone", {1, 2, 3}), std::nullopt);
+  const AuctionResult r = WaitFinal(f.service(1), "alone", std::chrono::seconds(10));
+  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  ASSERT_EQ(r.state, State::kAborted);
+  EXPECT_NE(r.reason.find("submit timeout"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("r00"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("r02"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.reason.find("r01"), std::string::npos) << r.reason;
+  EXPECT_GE(ms, 900);
+  // The id is final; the others forget the announcement.
+  EXPECT_EQ(Submit(f.service(1), "alone", {1, 2, 3}), ApiErrorCode::kAuctionFinished);
+  EXPECT_TRUE(WaitUntil([&] { return f.service(0).Status().waiting.empty(); }));
+  std::printf("[ figures ] submit timeout 1 s: aborted after %.0f ms\n", ms);
+}
+
+TEST(FleetServiceTest, WithdrawBeforeStart) {
+  FleetOptions o;
+  o.timeouts = ShortTimeouts();
+  ServiceFleet f(o);
+  const Values v = RandomValues(5, 3, 3);
+  EXPECT_EQ(Submit(f.service(2), "w", v[2]), std::nullopt);
+  EXPECT_EQ(f.service(2).Withdraw("w"), std::nullopt);
+  auto r = f.service(2).Result("w");
+  ASSERT_TRUE(std::holds_alternative<ApiError>(r));
+  EXPECT_EQ(std::get<ApiError>(r).code, ApiErrorCode::kUnknownAuction);
+  EXPECT_EQ(f.service(2).Withdraw("w")->code, ApiErrorCode::kUnknownAuction);
+  EXPECT_EQ(Submit(f.service(0), "w", v[0]), std::nullopt);
+  EXPECT_EQ(Submit(f.service(1), "w", v[1]), std::nullopt);
+  EXPECT_TRUE(WaitUntil([&] {
+    const ServiceStatus st = f.service(0).Status();
+    return st.waiting.size() == 1 && st.waiting[0].not_ready == std::vector<std::string>{"r02"};
+  }));
+  // Withdrawn ids are not final: it may submit again, and the auction runs.
+  EXPECT_EQ(Submit(f.service(2), "w", v[2]), std::nullopt);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(WaitFinal(f.service(i), "w").state, State::kAssigned);
+}
+
+TEST(FleetServiceTest, EveryApiErrorPath) {
+  FleetOptions o;
+  o.robots = 3;
+  o.helpers = 1;
+  o.auction.value_bits = 8;
+  o.auction.max_tasks = 4;
+  o.timeouts = ShortTimeouts();
+  ServiceFleet f(o);
+  AuctionService& helper = f.service(0);
+  AuctionService& a = f.service(1);
+  AuctionService& b = f.service(2);
+  AuctionService& c = f.service(3);
+  EXPECT_EQ(Submit(a, "", {1}), ApiErrorCode::kBadAuctionId);
+  EXPECT_EQ(Submit(a, std::string(65, 'x'), {1}), ApiErrorCode::kBadAuctionId);
+  EXPECT_EQ(Submit(a, "a b", {1}), ApiErrorCode::kBadAuctionId);
+  EXPECT_EQ(Submit(a, "ok", {}), ApiErrorCode::kWrongLength);
+  EXPECT_EQ(Submit(a, "ok", {1, 2, 3, 4, 5}), ApiErrorCode::kWrongLength);
+  EXPECT_EQ(Submit(a, "ok", {1, 2}, {"only-one"}), ApiErrorCode::kWrongLength);
+  EXPECT_EQ(Submit(a, "ok", {1, 2}, {"x", ""}), ApiErrorCode::kBadRequest);
+  EXPECT_EQ(Submit(a, "ok", {1, 128}), ApiErrorCode::kOutOfRange);
+  EXPECT_EQ(Submit(a, "ok", {-129, 1}), ApiErrorCode::kOutOfRange);
+  {
+    SubmitRequest r;
+    r.auction = "ok";
+    r.values = {5, 127, 4242};
+    const auto e = a.Submit(r);
+    ASSERT_TRUE(e.has_value());
+    EXPECT_EQ(e->code, ApiErrorCode::kOutOfRange);
+    EXPECT_NE(e->message.find("value 3 of 3"), std::string::npos) << e->message;
+    EXPECT_EQ(e->message.find("4242"), std::string::npos) << "the message echoes the value";
+  }
+  EXPECT_EQ(Submit(helper, "ok", {1, 2}), ApiErrorCode::kNotARobot);
+  EXPECT_EQ(helper.Withdraw("ok")->code, ApiErrorCode::kNotARobot);
+  EXPECT_EQ(a.Withdraw("nothing")->code, ApiErrorCode::kUnknownAuction);
+  EXPECT_EQ(a.Withdraw("bad id")->code, ApiErrorCode::kBadAuctionId);
+  EXPECT_EQ(std::get<ApiError>(a.Result("nothing")).code, ApiErrorCode::kUnknownAuction);
+  EXPECT_EQ(std::get<ApiError>(a.Result("bad id!")).code, ApiErrorCode::kBadAuctionId);
+  EXPECT_EQ(a.OnFinal("nothing", [](const AuctionResult&) {}), 0u);
+
+  // Task lists: b must submit what a announced.
+  EXPECT_EQ(Submit(a, "t", {1, 2, 3}, {"x", "y", "z"}), std::nullopt);
+  EXPECT_EQ(Submit(a, "t", {1, 2, 3}, {"x", "y", "z"}), ApiErrorCode::kAlreadySubmitted);
+  ASSERT_TRUE(WaitUntil([&] { return b.Status().waiting.size() == 1; }));
+  EXPECT_EQ(Submit(b, "t", {1, 2}), ApiErrorCode::kTaskListMismatch);
+  EXPECT_EQ(Submit(b, "t", {1, 2, 3}), ApiErrorCode::kTaskListMismatch);
+  EXPECT_EQ(Submit(b, "t", {1, 2, 3}, {"x", "y", "w"}), ApiErrorCode::kTaskListMismatch);
+  EXPECT_EQ(Submit(b, "t", {3, 1, 2}, {"x", "y", "z"}), std::nullopt);
+  // While it runs, nothing can change it; after, the id is final.
+  EXPECT_EQ(Submit(c, "t", {2, 3, 1}, {"x", "y", "z"}), std::nullopt);
+  bool saw_running = false;
+  WaitUntil([&] {
+    if (!a.Status().running) return false;
+    saw_running = true;
+    auto w = a.Withdraw("t");
+    EXPECT_TRUE(w.has_value());
+    if (w && w->code == ApiErrorCode::kAuctionRunning) {
+      EXPECT_EQ(Submit(a, "t", {1, 2, 3}, {"x", "y", "z"}), ApiErrorCode::kAuctionRunning);
+    }
+    return true;
+  });
+  EXPECT_TRUE(saw_running) << "never saw the auction running";
+  EXPECT_EQ(WaitFinal(a, "t").state, State::kAssigned);
+  EXPECT_EQ(Submit(a, "t", {1, 2, 3}, {"x", "y", "z"}), ApiErrorCode::kAuctionFinished);
+  EXPECT_EQ(a.Withdraw("t")->code, ApiErrorCode::kAuctionFinished);
+  EXPECT_EQ(WaitFinal(helper, "t").state, State::kUnassigned);
+
+  // Busy: too many waiting submissions.
+  int accepted = 0;
+  std::optional<ApiErrorCode> last;
+  for (int i = 0; i < 100 && !last; ++i) {
+    last = Submit(c, "many-" + std::to_string(i), {1, 2});
+    if (!last) ++accepted;
+  }
+  EXPECT_EQ(last, ApiErrorCode::kBusy);
+  EXPECT_EQ(accepted, 64);
+
+  // Shutting down: pending submissions end aborted "daemon stopping"; new work is refused.
+  c.Shutdown();
+  EXPECT_EQ(Submit(c, "late", {1, 2}), ApiErrorCode::kShuttingDown);
+  EXPECT_EQ(c.Withdraw("many-0")->code, ApiErrorCode::kShuttingDown);
+  const AuctionResult stopped = WaitFinal(c, "many-0", std::chrono::seconds(5));
+  EXPECT_EQ(stopped.state, State::kAborted);
+  EXPECT_EQ(stopped.reason, "daemon stopping");
+}
+
+TEST(FleetServiceTest, TwoAuctionsQueueAndFinishInIdOrder) {
+  FleetOptions o;
+  o.timeouts = ShortTimeouts();
+  ServiceFleet f(o);
+  std::mutex mu;
+  std::vector<std::vector<std::string>> order(3);
+  auto watch = [&](int i, const std::string& id) {
+    f.service(i).OnFinal(id, [&, i, id](const AuctionResult&) {
+      std::lock_guard<std::mutex> lock(mu);
+      order[i].push_back(id);
+    });
+  };
+  const Values v0 = RandomValues(6, 3, 4), va = RandomValues(7, 3, 3), vb = RandomValues(8, 3, 3);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(Submit(f.service(i), "x0", v0[i]), std::nullopt);
+  for (int i = 0; i < 3; ++i) watch(i, "x0");
+  // While x0 runs, "b" then "a" become ready everywhere: they queue, and start in id order.
+  ASSERT_TRUE(WaitUntil([&] { return f.service(0).Status().running.has_value(); }));
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(Submit(f.service(i), "b", vb[i]), std::nullopt);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(Submit(f.service(i), "a", va[i]), std::nullopt);
+  for (int i = 0; i < 3; ++i) {
+    watch(i, "a");
+    watch(i, "b");
+  }
+  bool saw_queue = false;
+  {
+    const ServiceStatus st = f.service(0).Status();
+    if (st.running && st.running->id == "x0" && st.queued.size() == 2) {
+      saw_queue = true;
+      EXPECT_EQ(st.queued[0].id, "a");
+      EXPECT_EQ(st.queued[1].id, "b");
+    }
+  }
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(WaitFinal(f.service(i), "b").state, State::kAssigned);
+    EXPECT_EQ(WaitFinal(f.service(i), "a").state, State::kAssigned);
+  }
+  ASSERT_TRUE(WaitUntil([&] {
+    std::lock_guard<std::mutex> lock(mu);
+    return order[0].size() == 3 && order[1].size() == 3 && order[2].size() == 3;
+  }));
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(order[i], (std::vector<std::string>{"x0", "a", "b"})) << f.id(i);
+  }
+  std::printf("[ note ] status showed both queued behind x0: %s\n", saw_queue ? "yes" : "no");
+}
+
+TEST(FleetServiceTest, APeerKilledMidAuctionAbortsEverySurvivorAndTheNextAuctionSucceeds) {
+  FleetOptions o;
+  o.robots = 4;
+  o.timeouts = ShortTimeouts();
+  ServiceFleet f(o);
+  const int victim = f.index_of("r02");
+  const Values v = RandomValues(9, 4, 5);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(Submit(f.service(i), "doomed", v[i]), std::nullopt);
+  ASSERT_TRUE(WaitUntil([&] { return f.service(victim).Status().running.has_value(); }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  const auto t0 = Clock::now();
+  f.Kill(victim);
+  for (int i = 0; i < 4; ++i) {
+    if (i == victim) continue;
+    const AuctionResult r = WaitFinal(f.service(i), "doomed", std::chrono::seconds(30));
+    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    EXPECT_EQ(r.state, State::kAborted) << f.id(i) << " " << StateName(r.state);
+    EXPECT_NE(r.reason.find("r02"), std::string::npos) << f.id(i) << ": " << r.reason;
+    std::printf("[ figures ] %s: aborted %.0f ms after the kill: %s\n", f.id(i).c_str(), ms,
+                r.reason.c_str());
+    const ServiceStatus st = f.service(i).Status();
+    ASSERT_TRUE(st.last.has_value());
+    EXPECT_EQ(st.last->state, "aborted");
+    // The status shows the dead link.
+    for (const auto& p : st.peers) {
+      if (p.id == "r02") {
+        EXPECT_FALSE(p.link_up);
+      }
+    }
+  }
+  // The id is final everywhere that knows it.
+  EXPECT_EQ(Submit(f.service(0), "doomed", v[0]), ApiErrorCode::kAuctionFinished);
+  // The peer restarts (remembering nothing) and the next auction succeeds.
+  f.Restart(victim);
+  ASSERT_TRUE(f.WaitLinked()) << f.log.Dump();
+  const Values w = RandomValues(10, 4, 4);
+  RunAndCheck(f, "after", w);
+}
+
+}  // namespace
+}  // namespace privauctiond
