@@ -8,8 +8,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <future>
 #include <mutex>
 #include <random>
@@ -39,6 +41,7 @@ struct FleetOptions {
   int helpers = 0;
   AuctionConfig auction;
   TimeoutConfig timeouts;
+  ResultsConfig results;
 };
 
 TimeoutConfig ShortTimeouts() {
@@ -83,6 +86,7 @@ class ServiceFleet {
       node->config.listen_host = "127.0.0.1";
       node->config.auction = o.auction;
       node->config.timeouts = o.timeouts;
+      node->config.results = o.results;
       for (const auto& [pid, prole] : ids) {
         if (pid != id) node->config.peers.push_back(PeerEntry{pid, prole, "127.0.0.1", 0});
       }
@@ -565,11 +569,18 @@ TEST(FleetServiceTest, TwoAuctionsQueueAndFinishInIdOrder) {
     watch(i, "a");
     watch(i, "b");
   }
-  bool saw_queue = false;
+  // r00's status shows both queued behind x0, in start order (once every robot's readiness has
+  // reached it; x0 is still running then unless the machine is very slow).
+  bool saw_queue = WaitUntil([&] {
+    const ServiceStatus st = f.service(0).Status();
+    if (!st.running || st.running->id != "x0") return true;
+    return st.queued.size() == 2;
+  });
   {
     const ServiceStatus st = f.service(0).Status();
-    if (st.running && st.running->id == "x0" && st.queued.size() == 2) {
-      saw_queue = true;
+    saw_queue = saw_queue && st.running && st.running->id == "x0";
+    if (saw_queue) {
+      ASSERT_EQ(st.queued.size(), 2u);
       EXPECT_EQ(st.queued[0].id, "a");
       EXPECT_EQ(st.queued[1].id, "b");
     }
@@ -586,6 +597,7 @@ TEST(FleetServiceTest, TwoAuctionsQueueAndFinishInIdOrder) {
     EXPECT_EQ(order[i], (std::vector<std::string>{"x0", "a", "b"})) << f.id(i);
   }
   std::printf("[ note ] status showed both queued behind x0: %s\n", saw_queue ? "yes" : "no");
+  if (std::getenv("FLEET_TEST_LOG")) std::printf("%s", f.log.Dump().c_str());
 }
 
 TEST(FleetServiceTest, APeerKilledMidAuctionAbortsEverySurvivorAndTheNextAuctionSucceeds) {
@@ -598,15 +610,25 @@ TEST(FleetServiceTest, APeerKilledMidAuctionAbortsEverySurvivorAndTheNextAuction
   for (int i = 0; i < 4; ++i) EXPECT_EQ(Submit(f.service(i), "doomed", v[i]), std::nullopt);
   ASSERT_TRUE(WaitUntil([&] { return f.service(victim).Status().running.has_value(); }));
   std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  std::mutex mu;
+  std::vector<Clock::time_point> ended(4);
+  for (int i = 0; i < 4; ++i) {
+    if (i == victim) continue;
+    f.service(i).OnFinal("doomed", [&, i](const AuctionResult&) {
+      std::lock_guard<std::mutex> lock(mu);
+      ended[i] = Clock::now();
+    });
+  }
   const auto t0 = Clock::now();
   f.Kill(victim);
   for (int i = 0; i < 4; ++i) {
     if (i == victim) continue;
     const AuctionResult r = WaitFinal(f.service(i), "doomed", std::chrono::seconds(30));
-    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     EXPECT_EQ(r.state, State::kAborted) << f.id(i) << " " << StateName(r.state);
     EXPECT_NE(r.reason.find("r02"), std::string::npos) << f.id(i) << ": " << r.reason;
-    std::printf("[ figures ] %s: aborted %.0f ms after the kill: %s\n", f.id(i).c_str(), ms,
+    std::lock_guard<std::mutex> lock(mu);
+    std::printf("[ figures ] %s: aborted %.0f ms after the kill: %s\n", f.id(i).c_str(),
+                std::chrono::duration<double, std::milli>(ended[i] - t0).count(),
                 r.reason.c_str());
     const ServiceStatus st = f.service(i).Status();
     ASSERT_TRUE(st.last.has_value());
@@ -618,6 +640,7 @@ TEST(FleetServiceTest, APeerKilledMidAuctionAbortsEverySurvivorAndTheNextAuction
       }
     }
   }
+  EXPECT_TRUE(f.log.WaitFor({"[r00]", "doomed: aborted", "culprit r02"})) << f.log.Dump();
   // The id is final everywhere that knows it.
   EXPECT_EQ(Submit(f.service(0), "doomed", v[0]), ApiErrorCode::kAuctionFinished);
   // The peer restarts (remembering nothing) and the next auction succeeds.
@@ -625,6 +648,93 @@ TEST(FleetServiceTest, APeerKilledMidAuctionAbortsEverySurvivorAndTheNextAuction
   ASSERT_TRUE(f.WaitLinked()) << f.log.Dump();
   const Values w = RandomValues(10, 4, 4);
   RunAndCheck(f, "after", w);
+}
+
+TEST(FleetServiceTest, ResultsAreKeptForKeepCountAndIdsStayFinal) {
+  FleetOptions o;
+  o.timeouts = ShortTimeouts();
+  o.results.keep_count = 1;
+  ServiceFleet f(o);
+  RunAndCheck(f, "k1", RandomValues(13, 3, 3));
+  EXPECT_TRUE(std::holds_alternative<AuctionResult>(f.service(0).Result("k1")));
+  RunAndCheck(f, "k2", RandomValues(14, 3, 3));
+  // The older result is dropped at the next tick; its id stays final.
+  EXPECT_TRUE(WaitUntil([&] {
+    auto r = f.service(0).Result("k1");
+    return std::holds_alternative<ApiError>(r) &&
+           std::get<ApiError>(r).code == ApiErrorCode::kUnknownAuction;
+  }));
+  EXPECT_TRUE(std::holds_alternative<AuctionResult>(f.service(0).Result("k2")));
+  EXPECT_EQ(Submit(f.service(0), "k1", {1, 2, 3}), ApiErrorCode::kAuctionFinished);
+}
+
+TEST(FleetServiceTest, ShutdownMidAuctionTellsItsClientsAndThePeers) {
+  FleetOptions o;
+  o.timeouts = ShortTimeouts();
+  ServiceFleet f(o);
+  const Values v = RandomValues(11, 3, 4);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(Submit(f.service(i), "stop", v[i]), std::nullopt);
+  ASSERT_TRUE(WaitUntil([&] { return f.service(1).Status().running.has_value(); }));
+  const auto t0 = Clock::now();
+  f.service(1).Shutdown();
+  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  const AuctionResult own = WaitFinal(f.service(1), "stop", std::chrono::seconds(1));
+  EXPECT_EQ(own.state, State::kAborted);
+  EXPECT_EQ(own.reason, "daemon stopping");
+  for (int i : {0, 2}) {
+    const AuctionResult r = WaitFinal(f.service(i), "stop", std::chrono::seconds(30));
+    EXPECT_EQ(r.state, State::kAborted) << StateName(r.state);
+    EXPECT_NE(r.reason.find("r01"), std::string::npos) << r.reason;
+  }
+  std::printf("[ figures ] Shutdown() with an auction running returned after %.0f ms\n", ms);
+}
+
+// A withdraw racing the coordinator's start: either it wins (the start is declined, every daemon
+// goes back to waiting, and nothing is final) or it loses with auction_running (the auction
+// runs). Both are consistent on every daemon.
+TEST(FleetServiceTest, AWithdrawRacingTheStartIsConsistentEverywhere) {
+  FleetOptions o;
+  o.timeouts = ShortTimeouts();
+  ServiceFleet f(o);
+  const Values v = RandomValues(12, 3, 3);
+  EXPECT_EQ(Submit(f.service(2), "race", v[2]), std::nullopt);
+  EXPECT_EQ(Submit(f.service(1), "race", v[1]), std::nullopt);
+  ASSERT_TRUE(WaitUntil([&] {
+    const ServiceStatus st = f.service(0).Status();
+    return st.waiting.size() == 1 && st.waiting[0].not_ready == std::vector<std::string>{"r00"};
+  }));
+  // r00 is the coordinator: its submit starts the auction at once, while r02 withdraws.
+  std::atomic<bool> go{false};
+  std::optional<ApiError> w;
+  std::thread withdrawer([&] {
+    while (!go) std::this_thread::yield();
+    w = f.service(2).Withdraw("race");
+  });
+  go = true;
+  EXPECT_EQ(Submit(f.service(0), "race", v[0]), std::nullopt);
+  withdrawer.join();
+  if (w) {
+    EXPECT_EQ(w->code, ApiErrorCode::kAuctionRunning);
+    std::printf("[ note ] the withdraw lost the race (auction_running)\n");
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(WaitFinal(f.service(i), "race").state, State::kAssigned);
+    return;
+  }
+  std::printf("[ note ] the withdraw won the race; %s\n",
+              f.log.Dump().find("declining the start") != std::string::npos
+                  ? "the start was declined"
+                  : "the coordinator knew before it could start");
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_TRUE(WaitUntil([&] {
+      const ServiceStatus st = f.service(i).Status();
+      return !st.running && st.queued.empty() && st.waiting.size() == 1 &&
+             st.waiting[0].not_ready == std::vector<std::string>{"r02"};
+    })) << f.id(i);
+    auto r = f.service(i).Result("race");
+    ASSERT_TRUE(std::holds_alternative<AuctionResult>(r));
+    EXPECT_EQ(std::get<AuctionResult>(r).state, State::kPending);
+  }
+  EXPECT_EQ(Submit(f.service(2), "race", v[2]), std::nullopt);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(WaitFinal(f.service(i), "race").state, State::kAssigned);
 }
 
 }  // namespace
