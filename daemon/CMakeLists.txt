@@ -7,7 +7,9 @@ add_library(privauctiond_lib STATIC
   src/auction_run.cc
   src/control_message.cc
   src/fleet_service.cc
-  src/party_order.cc)
+  src/party_order.cc
+  src/readiness.cc
+  src/submission_check.cc)
 target_include_directories(privauctiond_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(privauctiond_lib PUBLIC privauctiond_net privauction_core spdlog::spdlog
                       Boost::headers OpenSSL::Crypto Threads::Threads)

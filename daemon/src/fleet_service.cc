@@ -24,6 +24,8 @@
 #include "privauctiond/control_message.h"
 #include "privauctiond/net/tls_transport.h"
 #include "privauctiond/party_order.h"
+#include "privauctiond/readiness.h"
+#include "privauctiond/submission_check.h"
 
 namespace privauctiond {
 namespace {
@@ -36,7 +38,6 @@ constexpr auto kTick = std::chrono::milliseconds(100);
 constexpr size_t kMaxWaiting = 64;  // waiting submissions of one robot (busy beyond)
 constexpr size_t kMaxRememberedIds = 100000;
 constexpr size_t kMaxDeclines = 64;
-constexpr size_t kMaxTaskNameBytes = 128;
 
 std::string Join(const std::vector<std::string>& v) {
   std::string out;
@@ -48,6 +49,19 @@ void WipeRow(std::vector<int64_t>& row) {
   if (!row.empty()) privauction::SecureWipe(row.data(), row.size() * sizeof(int64_t));
   row.clear();
   row.shrink_to_fit();
+}
+
+std::vector<PeerRole> RolesOf(const net::PeerMesh& mesh, const DaemonConfig& config) {
+  std::vector<PeerRole> roles;
+  for (const auto& id : mesh.fleet()) {
+    PeerRole role = PeerRole::kRobot;
+    if (id == config.self_id) role = config.role;
+    for (const auto& p : config.peers) {
+      if (p.id == id) role = p.role;
+    }
+    roles.push_back(role);
+  }
+  return roles;
 }
 
 ApiError Error(ApiErrorCode code, std::string message) { return ApiError{code, std::move(message)}; }
@@ -106,11 +120,14 @@ class FleetService final : public AuctionService, public net::MeshListener {
   void SendControlLocked(int peer, const ControlMessage& m);
   void BroadcastControlLocked(const ControlMessage& m);
   ReadyMessage ReadySetLocked() const;
+  ReadySet OwnSetLocked() const;
   void BroadcastReadyLocked() { BroadcastControlLocked(ReadySetLocked()); }
   bool AllLinksUp() const;
   bool ReferenceLocked(const std::string& id, int* tasks, std::string* hash) const;
   std::vector<std::string> NotReadyLocked(const std::string& id, int tasks,
-                                          const std::string& hash) const;
+                                          const std::string& hash) const {
+    return readiness_.NotReady(id, tasks, hash, OwnSetLocked());
+  }
   std::set<std::string> KnownWaitingIdsLocked() const;
   bool DeclinedLocked(uint64_t session, std::string* who) const;
   void RecordDeclineLocked(uint64_t session, const std::string& who);
@@ -133,8 +150,8 @@ class FleetService final : public AuctionService, public net::MeshListener {
   net::PeerMesh& mesh_;
   const DaemonConfig config_;
   std::shared_ptr<spdlog::logger> log_;
-  std::vector<PeerRole> mesh_roles_;
-  PartyOrder order_;
+  const std::vector<PeerRole> mesh_roles_;
+  const PartyOrder order_;
   const int self_;  // mesh index
   const bool robot_;
   net::TlsTransport transport_;
@@ -145,7 +162,7 @@ class FleetService final : public AuctionService, public net::MeshListener {
   std::condition_variable cv_;
   TimeoutConfig timeouts_;
   std::map<std::string, Entry> entries_;
-  std::vector<std::map<std::string, ReadyEntry>> peer_ready_;  // by mesh index
+  ReadinessTable readiness_;
   std::deque<AuctionJob> jobs_;                                 // started, not yet on the worker
   std::optional<std::string> running_;
   uint64_t running_session_ = 0;
@@ -171,21 +188,14 @@ FleetService::FleetService(asio::io_context& io, net::PeerMesh& mesh, const Daem
       mesh_(mesh),
       config_(config),
       log_(std::move(log)),
+      mesh_roles_(RolesOf(mesh, config)),
+      order_(PartyOrder::Make(mesh.fleet(), mesh_roles_)),
       self_(mesh.self_index()),
       robot_(config.role == PeerRole::kRobot),
       transport_(mesh, net::TlsTransport::kDefaultMaxParkedBytesPerPeer, /*attach=*/false),
       tick_(io),
       timeouts_(config.timeouts),
-      peer_ready_(mesh.parties()) {
-  for (const auto& id : mesh.fleet()) {
-    PeerRole role = PeerRole::kRobot;
-    if (id == config.self_id) role = config.role;
-    for (const auto& p : config.peers) {
-      if (p.id == id) role = p.role;
-    }
-    mesh_roles_.push_back(role);
-  }
-  order_ = PartyOrder::Make(mesh.fleet(), mesh_roles_);
+      readiness_(mesh.fleet(), mesh_roles_, mesh.self_index()) {
   mesh_.SetListener(this);
   worker_ = std::thread([this] { WorkerLoop(); });
   asio::post(io_, [this] { ArmTick(); });
@@ -226,51 +236,15 @@ std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
     }
     return Error(ApiErrorCode::kAuctionRunning, "auction " + id + " has started");
   }
-  const size_t m = values.size();
-  const size_t max_tasks = static_cast<size_t>(config_.auction.max_tasks);
-  if (m == 0 || m > max_tasks) {
-    return Error(ApiErrorCode::kWrongLength, "values: " + std::to_string(m) +
-                                                 " values; a task list has 1 to " +
-                                                 std::to_string(max_tasks) + " tasks");
-  }
-  if (!request.task_names.empty() && request.task_names.size() != m) {
-    return Error(ApiErrorCode::kWrongLength,
-                 "tasks: " + std::to_string(request.task_names.size()) + " names for " +
-                     std::to_string(m) + " values (one name per value)");
-  }
-  for (size_t k = 0; k < request.task_names.size(); ++k) {
-    const std::string& name = request.task_names[k];
-    const bool printable = std::all_of(name.begin(), name.end(), [](char c) {
-      return static_cast<unsigned char>(c) >= 0x20 && c != 0x7f;
-    });
-    if (name.empty() || name.size() > kMaxTaskNameBytes || !printable) {
-      return Error(ApiErrorCode::kBadRequest,
-                   "tasks: name " + std::to_string(k + 1) + " of " + std::to_string(m) +
-                       " must be 1 to " + std::to_string(kMaxTaskNameBytes) +
-                       " bytes without control characters");
-    }
-  }
-  const int bits = config_.auction.value_bits;
-  const int64_t lo = -(int64_t{1} << (bits - 1)), hi = int64_t{1} << (bits - 1);
-  for (size_t k = 0; k < m; ++k) {
-    if (values[k] < lo || values[k] >= hi) {
-      return Error(ApiErrorCode::kOutOfRange,
-                   "value " + std::to_string(k + 1) + " of " + std::to_string(m) +
-                       " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                       ") (value_bits " + std::to_string(bits) + ")");
-    }
-  }
-  const std::string hash = FleetTaskListHash(static_cast<int>(m), request.task_names);
-  for (size_t p = 0; p < peer_ready_.size(); ++p) {
-    if (static_cast<int>(p) == self_ || mesh_roles_[p] != PeerRole::kRobot) continue;
-    auto a = peer_ready_[p].find(id);
-    if (a != peer_ready_[p].end() && (a->second.tasks != static_cast<int>(m) ||
-                                      a->second.task_hash != hash)) {
-      return Error(ApiErrorCode::kTaskListMismatch,
-                   "robot " + mesh_.fleet()[p] + " announced another task list for auction " +
-                       id + " (" + std::to_string(a->second.tasks) + " tasks" +
-                       (a->second.tasks == static_cast<int>(m) ? ", other names" : "") + ")");
-    }
+  if (auto e = CheckRow(config_.auction, values, request.task_names)) return e;
+  const int m = static_cast<int>(values.size());
+  const std::string hash = FleetTaskListHash(m, request.task_names);
+  std::string robot;
+  if (auto other = readiness_.Clash(id, m, hash, &robot)) {
+    return Error(ApiErrorCode::kTaskListMismatch,
+                 "robot " + robot + " announced another task list for auction " + id + " (" +
+                     std::to_string(other->tasks) + " tasks" +
+                     (other->tasks == m ? ", other names" : "") + ")");
   }
   size_t waiting = 0;
   for (const auto& [k, e] : entries_) waiting += e.phase == Phase::kWaiting ? 1 : 0;
@@ -279,7 +253,7 @@ std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
                                           " submissions are already waiting; try again later");
   }
   Entry& e = entries_[id];
-  e.tasks = static_cast<int>(m);
+  e.tasks = m;
   e.names = std::move(request.task_names);
   e.hash = hash;
   e.row = std::move(values);
@@ -461,7 +435,7 @@ void FleetService::OnLinkState(int peer, bool up) {
     if (up) {
       SendControlLocked(peer, ReadySetLocked());
     } else {
-      peer_ready_[peer].clear();  // it says again what it is ready for when it is back
+      readiness_.ClearPeer(peer);  // it says again what it is ready for when it is back
     }
     MaybeStartLocked();
     ChangedLocked();
@@ -470,9 +444,7 @@ void FleetService::OnLinkState(int peer, bool up) {
 }
 
 void FleetService::HandleReadyLocked(int from, const ReadyMessage& r) {
-  std::map<std::string, ReadyEntry> set;
-  for (const auto& e : r.entries) set[e.auction] = e;
-  peer_ready_[from] = std::move(set);
+  readiness_.SetPeer(from, r);
   MaybeStartLocked();
   ChangedLocked();
 }
@@ -610,58 +582,30 @@ bool FleetService::AllLinksUp() const {
   return true;
 }
 
-// The task list an auction id is waiting with: this robot's own, else the first robot's (by id)
-// that announced it.
+ReadySet FleetService::OwnSetLocked() const {
+  ReadySet own;
+  for (auto& e : ReadySetLocked().entries) own[e.auction] = e;
+  return own;
+}
+
 bool FleetService::ReferenceLocked(const std::string& id, int* tasks, std::string* hash) const {
-  auto it = entries_.find(id);
-  if (it != entries_.end() && it->second.phase == Phase::kWaiting) {
-    *tasks = it->second.tasks;
-    *hash = it->second.hash;
-    return true;
-  }
-  for (size_t p = 0; p < peer_ready_.size(); ++p) {
-    if (mesh_roles_[p] != PeerRole::kRobot) continue;
-    auto a = peer_ready_[p].find(id);
-    if (a != peer_ready_[p].end()) {
-      *tasks = a->second.tasks;
-      *hash = a->second.task_hash;
-      return true;
-    }
-  }
-  return false;
+  const std::optional<ReadyEntry> ref = readiness_.Reference(id, OwnSetLocked());
+  if (!ref) return false;
+  *tasks = ref->tasks;
+  *hash = ref->task_hash;
+  return true;
 }
 
-std::vector<std::string> FleetService::NotReadyLocked(const std::string& id, int tasks,
-                                                      const std::string& hash) const {
-  std::vector<std::string> out;
-  for (int p = 0; p < mesh_.parties(); ++p) {
-    if (mesh_roles_[p] != PeerRole::kRobot) continue;
-    bool ready = false;
-    if (p == self_) {
-      auto it = entries_.find(id);
-      ready = it != entries_.end() && it->second.phase == Phase::kWaiting &&
-              it->second.tasks == tasks && it->second.hash == hash;
-    } else {
-      auto a = peer_ready_[p].find(id);
-      ready = a != peer_ready_[p].end() && a->second.tasks == tasks && a->second.task_hash == hash;
-    }
-    if (!ready) out.push_back(mesh_.fleet()[p]);
-  }
-  return out;
-}
-
+// Every id waiting here or announced by a robot, unless it has started or ended here.
 std::set<std::string> FleetService::KnownWaitingIdsLocked() const {
   std::set<std::string> ids;
   for (const auto& [id, e] : entries_) {
     if (e.phase == Phase::kWaiting) ids.insert(id);
   }
-  for (size_t p = 0; p < peer_ready_.size(); ++p) {
-    if (mesh_roles_[p] != PeerRole::kRobot) continue;
-    for (const auto& [id, a] : peer_ready_[p]) {
-      auto it = entries_.find(id);
-      if ((it == entries_.end() || it->second.phase == Phase::kWaiting) && !used_ids_.count(id)) {
-        ids.insert(id);
-      }
+  for (const auto& id : readiness_.AnnouncedIds()) {
+    auto it = entries_.find(id);
+    if ((it == entries_.end() || it->second.phase == Phase::kWaiting) && !used_ids_.count(id)) {
+      ids.insert(id);
     }
   }
   return ids;

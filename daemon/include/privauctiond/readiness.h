@@ -1,0 +1,50 @@
+// Readiness of a fleet's robots (doc/daemon.md "Readiness"): the ready set each peer last
+// announced, and the rules built on it: which robots are not ready for an auction, which task
+// list an auction waits with, whether a task list clashes with another robot's. Public metadata
+// only. This robot's own ready set is passed in by the caller (it lives with its submissions).
+//
+// Thread-compatible: the service calls it under its own lock.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "privauctiond/config.h"
+#include "privauctiond/control_message.h"
+
+namespace privauctiond {
+
+using ReadySet = std::map<std::string, ReadyEntry>;  // by auction id
+
+class ReadinessTable {
+ public:
+  // `ids` is the mesh's sorted fleet, `roles` one per id, `self` this daemon's mesh index.
+  ReadinessTable(std::vector<std::string> ids, std::vector<PeerRole> roles, int self);
+
+  void SetPeer(int peer, const ReadyMessage& m);  // replaces what `peer` announced
+  void ClearPeer(int peer);                       // its link went down
+
+  // Robots (ids, in mesh order; this one too, judged by `own`) not ready for `auction` with
+  // this task list: never announced it, or announced another list.
+  std::vector<std::string> NotReady(const std::string& auction, int tasks,
+                                    const std::string& hash, const ReadySet& own) const;
+  // The task list `auction` waits with: this robot's own, else the first robot's (mesh order)
+  // that announced it; nullopt if nobody did.
+  std::optional<ReadyEntry> Reference(const std::string& auction, const ReadySet& own) const;
+  // Every id some robot peer announced.
+  std::set<std::string> AnnouncedIds() const;
+  // The first robot peer that announced `auction` with another task list, if any.
+  std::optional<ReadyEntry> Clash(const std::string& auction, int tasks, const std::string& hash,
+                                  std::string* robot) const;
+
+ private:
+  std::vector<std::string> ids_;
+  std::vector<PeerRole> roles_;
+  int self_;
+  std::vector<ReadySet> peers_;  // by mesh index
+};
+
+}  // namespace privauctiond

@@ -1,0 +1,46 @@
+#include "privauctiond/submission_check.h"
+
+#include <algorithm>
+
+namespace privauctiond {
+
+std::optional<ApiError> CheckRow(const AuctionConfig& config, const std::vector<int64_t>& values,
+                                 const std::vector<std::string>& task_names) {
+  const size_t m = values.size();
+  const size_t max_tasks = static_cast<size_t>(config.max_tasks);
+  if (m == 0 || m > max_tasks) {
+    return ApiError{ApiErrorCode::kWrongLength, "values: " + std::to_string(m) +
+                                                    " values; a task list has 1 to " +
+                                                    std::to_string(max_tasks) + " tasks"};
+  }
+  if (!task_names.empty() && task_names.size() != m) {
+    return ApiError{ApiErrorCode::kWrongLength,
+                    "tasks: " + std::to_string(task_names.size()) + " names for " +
+                        std::to_string(m) + " values (one name per value)"};
+  }
+  for (size_t k = 0; k < task_names.size(); ++k) {
+    const std::string& name = task_names[k];
+    const bool printable = std::all_of(name.begin(), name.end(), [](char c) {
+      return static_cast<unsigned char>(c) >= 0x20 && c != 0x7f;
+    });
+    if (name.empty() || name.size() > kMaxTaskNameBytes || !printable) {
+      return ApiError{ApiErrorCode::kBadRequest,
+                      "tasks: name " + std::to_string(k + 1) + " of " + std::to_string(m) +
+                          " must be 1 to " + std::to_string(kMaxTaskNameBytes) +
+                          " bytes without control characters"};
+    }
+  }
+  const int bits = config.value_bits;
+  const int64_t lo = -(int64_t{1} << (bits - 1)), hi = int64_t{1} << (bits - 1);
+  for (size_t k = 0; k < m; ++k) {
+    if (values[k] < lo || values[k] >= hi) {
+      return ApiError{ApiErrorCode::kOutOfRange,
+                      "value " + std::to_string(k + 1) + " of " + std::to_string(m) +
+                          " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                          ") (value_bits " + std::to_string(bits) + ")"};
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace privauctiond
