@@ -7,6 +7,7 @@ add_library(privauctiond_lib STATIC
   src/auction_run.cc
   src/control_message.cc
   src/fleet_service.cc
+  src/fleet_service_lifecycle.cc
   src/party_order.cc
   src/readiness.cc
   src/submission_check.cc)

@@ -1,0 +1,195 @@
+// Internals of the fleet's AuctionService (fleet_service.h): the FleetService class, shared by
+// fleet_service.cc (construction, the API, shutdown) and fleet_service_lifecycle.cc (the mesh
+// side: readiness, starts and declines; results; the tick and the worker). Not installed.
+//
+// Locking: one mutex guards all state. Mesh callbacks (io threads), API calls (any thread), the
+// tick timer (io) and the worker take it briefly; nothing blocks under it (mesh sends only
+// queue). Callbacks to the outside (OnFinal, the change callback) are collected under the lock
+// and run after it is released (Flush). Methods named ...Locked need mu_ held.
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <openssl/rand.h>
+#include <spdlog/logger.h>
+
+#include "privauction/random.h"
+#include "privauctiond/auction_run.h"
+#include "privauctiond/auction_service.h"
+#include "privauctiond/control_message.h"
+#include "privauctiond/net/peer_mesh.h"
+#include "privauctiond/net/tls_transport.h"
+#include "privauctiond/party_order.h"
+#include "privauctiond/readiness.h"
+
+namespace privauctiond::fleet_detail {
+
+namespace asio = boost::asio;
+using Clock = std::chrono::steady_clock;
+using privauction::Bytes;
+
+inline constexpr auto kTick = std::chrono::milliseconds(100);
+inline constexpr size_t kMaxWaiting = 64;  // waiting submissions of one robot (busy beyond)
+inline constexpr size_t kMaxRememberedIds = 100000;
+inline constexpr size_t kMaxDeclines = 64;
+
+inline std::string Join(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ", ") + s;
+  return out.empty() ? "none" : out;
+}
+
+inline void WipeRow(std::vector<int64_t>& row) {
+  if (!row.empty()) privauction::SecureWipe(row.data(), row.size() * sizeof(int64_t));
+  row.clear();
+  row.shrink_to_fit();
+}
+
+inline std::vector<PeerRole> RolesOf(const net::PeerMesh& mesh, const DaemonConfig& config) {
+  std::vector<PeerRole> roles;
+  for (const auto& id : mesh.fleet()) {
+    PeerRole role = PeerRole::kRobot;
+    if (id == config.self_id) role = config.role;
+    for (const auto& p : config.peers) {
+      if (p.id == id) role = p.role;
+    }
+    roles.push_back(role);
+  }
+  return roles;
+}
+
+inline ApiError Error(ApiErrorCode code, std::string message) { return ApiError{code, std::move(message)}; }
+
+inline uint64_t NewSessionId() {
+  uint64_t id = 0;
+  for (int i = 0; i < 8 && id == 0; ++i) {
+    if (RAND_bytes(reinterpret_cast<unsigned char*>(&id), sizeof(id)) != 1) id = 0;
+  }
+  return id;
+}
+
+class FleetService final : public AuctionService, public net::MeshListener {
+ public:
+  FleetService(asio::io_context& io, net::PeerMesh& mesh, const DaemonConfig& config,
+               std::shared_ptr<spdlog::logger> log);
+  ~FleetService() override;
+
+  std::optional<ApiError> Submit(SubmitRequest request) override;
+  std::optional<ApiError> Withdraw(const std::string& auction) override;
+  std::variant<AuctionResult, ApiError> Result(const std::string& auction) const override;
+  uint64_t OnFinal(const std::string& auction,
+                   std::function<void(const AuctionResult&)> done) override;
+  void CancelOnFinal(uint64_t handle) override;
+  ServiceStatus Status() const override;
+  void SetChangeCallback(std::function<void()> changed) override;
+  void UpdateTimeouts(const TimeoutConfig& timeouts) override;
+  void Shutdown() override;
+
+  void OnMeshFrame(int peer, net::LinkFrame frame) override;
+  void OnLinkState(int peer, bool up) override;
+
+ private:
+  enum class Phase { kWaiting, kStarting, kRunning, kFinal };
+  struct Entry {  // robot: its submission; helper: an auction it was told to start
+    int tasks = 0;
+    std::vector<std::string> names;
+    std::string hash;
+    std::vector<int64_t> row;  // robot, until the auction ends
+    Phase phase = Phase::kWaiting;
+    Clock::time_point deadline;  // robot: submit timeout
+    uint64_t session = 0;
+    AuctionResult result;
+    Clock::time_point final_at;
+  };
+  struct Waiter {
+    std::string auction;
+    std::function<void(const AuctionResult&)> done;
+  };
+
+  // ---- under mu_ ----
+  void ChangedLocked() { change_pending_ = true; }
+  void FinalizeLocked(const std::string& id, Entry& e, AuctionResult r);
+  void ResolveWaitersLocked(const std::string& id, const AuctionResult& r);
+  void RememberIdLocked(const std::string& id);
+  void SendControlLocked(int peer, const ControlMessage& m);
+  void BroadcastControlLocked(const ControlMessage& m);
+  ReadyMessage ReadySetLocked() const;
+  ReadySet OwnSetLocked() const;
+  void BroadcastReadyLocked() { BroadcastControlLocked(ReadySetLocked()); }
+  bool AllLinksUp() const;
+  bool ReferenceLocked(const std::string& id, int* tasks, std::string* hash) const;
+  std::vector<std::string> NotReadyLocked(const std::string& id, int tasks,
+                                          const std::string& hash) const {
+    return readiness_.NotReady(id, tasks, hash, OwnSetLocked());
+  }
+  std::set<std::string> KnownWaitingIdsLocked() const;
+  bool DeclinedLocked(uint64_t session, std::string* who) const;
+  void RecordDeclineLocked(uint64_t session, const std::string& who);
+  void MaybeStartLocked();
+  void HandleStartLocked(int from, const StartMessage& st);
+  void HandleDeclineLocked(int from, const DeclineMessage& d);
+  void HandleReadyLocked(int from, const ReadyMessage& r);
+  void RestoreLocked(AuctionJob& job);
+  void CompleteLocked(AuctionJob& job, const AuctionRunReport& rep);
+  void ExpireLocked(Clock::time_point now);
+
+  // ---- no lock held ----
+  void Flush();
+  void ArmTick();
+  void Tick();
+  void WorkerLoop();
+  std::string LinkError(int core) const;
+
+  asio::io_context& io_;
+  net::PeerMesh& mesh_;
+  const DaemonConfig config_;
+  std::shared_ptr<spdlog::logger> log_;
+  const std::vector<PeerRole> mesh_roles_;
+  const PartyOrder order_;
+  const int self_;  // mesh index
+  const bool robot_;
+  net::TlsTransport transport_;
+  ProposalStash stash_;
+  asio::steady_timer tick_;
+
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  TimeoutConfig timeouts_;
+  std::map<std::string, Entry> entries_;
+  ReadinessTable readiness_;
+  std::deque<AuctionJob> jobs_;                                 // started, not yet on the worker
+  std::optional<std::string> running_;
+  uint64_t running_session_ = 0;
+  OrderedTransport* running_transport_ = nullptr;
+  std::atomic<bool> in_setup_{false};
+  std::deque<std::pair<uint64_t, std::string>> declines_;  // session, who declined
+  std::set<std::string> used_ids_;
+  std::deque<std::string> used_order_;
+  std::map<uint64_t, Waiter> waiters_;
+  uint64_t next_handle_ = 1;
+  std::function<void()> changed_;
+  bool change_pending_ = false;
+  std::vector<std::function<void()>> deferred_;
+  std::optional<LastAuction> last_;
+  bool shutting_down_ = false;
+  bool worker_stop_ = false;
+  std::thread worker_;
+};
+
+
+}  // namespace privauctiond::fleet_detail

@@ -1,0 +1,420 @@
+// The fleet's AuctionService, its moving parts: control messages from the mesh (readiness,
+// starts, declines), the coordinator's choice of the next auction, results and their expiry, the
+// tick and the worker thread (fleet_service_impl.h; doc/daemon.md "Auction lifecycle").
+#include <boost/asio/post.hpp>
+
+#include "fleet_service_impl.h"
+
+namespace privauctiond::fleet_detail {
+
+// ---------------------------------------------------------------- mesh side
+
+void FleetService::OnMeshFrame(int peer, net::LinkFrame frame) {
+  if (frame.type != net::LinkFrameType::kControl) {
+    transport_.OnMeshFrame(peer, std::move(frame));
+    return;
+  }
+  privauction::Result<ControlMessage> m = DecodeControl(frame.payload);
+  if (!m.ok()) {
+    log_->warn("peer {}: {}", mesh_.fleet()[peer], m.status().message());
+    mesh_.Disconnect(peer, "out of protocol: " + m.status().message());
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (auto* r = std::get_if<ReadyMessage>(&*m)) HandleReadyLocked(peer, *r);
+    if (auto* s = std::get_if<StartMessage>(&*m)) HandleStartLocked(peer, *s);
+    if (auto* d = std::get_if<DeclineMessage>(&*m)) HandleDeclineLocked(peer, *d);
+  }
+  Flush();
+}
+
+void FleetService::OnLinkState(int peer, bool up) {
+  transport_.OnLinkState(peer, up);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (up) {
+      SendControlLocked(peer, ReadySetLocked());
+    } else {
+      readiness_.ClearPeer(peer);  // it says again what it is ready for when it is back
+    }
+    MaybeStartLocked();
+    ChangedLocked();
+  }
+  Flush();
+}
+
+void FleetService::HandleReadyLocked(int from, const ReadyMessage& r) {
+  readiness_.SetPeer(from, r);
+  MaybeStartLocked();
+  ChangedLocked();
+}
+
+void FleetService::HandleStartLocked(int from, const StartMessage& st) {
+  if (from != 0) {
+    log_->warn("peer {}: sent a start for auction {} but is not the coordinator ({})",
+               mesh_.fleet()[from], st.auction, mesh_.fleet()[0]);
+    return;
+  }
+  if (DeclinedLocked(st.session, nullptr)) return;  // a robot already declined it
+  std::string why;
+  auto it = entries_.find(st.auction);
+  if (shutting_down_) {
+    why = "this daemon is stopping";
+  } else if (robot_) {
+    if (it == entries_.end()) {
+      why = "no submission (withdrawn)";
+    } else if (it->second.phase == Phase::kFinal) {
+      why = "it has already ended here (e.g. its submit timeout passed)";
+    } else if (it->second.phase != Phase::kWaiting) {
+      why = "it has already started here";
+    } else if (it->second.tasks != st.tasks || it->second.hash != st.task_hash) {
+      why = "another task list";
+    }
+  } else if (it != entries_.end() || used_ids_.count(st.auction)) {
+    why = "it has already started or ended here";
+  }
+  if (!why.empty()) {
+    log_->info("auction {}: declining the start of session {:016x}: {}", st.auction, st.session,
+               why);
+    RecordDeclineLocked(st.session, config_.self_id);
+    BroadcastControlLocked(DeclineMessage{st.auction, st.session});
+    return;
+  }
+  if (!robot_) {
+    Entry& e = entries_[st.auction];
+    e.tasks = st.tasks;
+    e.hash = st.task_hash;
+  }
+  Entry& e = entries_[st.auction];
+  e.phase = Phase::kStarting;
+  e.session = st.session;
+  jobs_.push_back(AuctionJob{st.auction, st.session, st.tasks, st.task_hash, std::move(e.row)});
+  e.row.clear();
+  cv_.notify_all();
+  BroadcastReadyLocked();
+  ChangedLocked();
+}
+
+void FleetService::HandleDeclineLocked(int from, const DeclineMessage& d) {
+  const std::string& who = mesh_.fleet()[from];
+  log_->info("auction {}: peer {} declined session {:016x}", d.auction, who, d.session);
+  RecordDeclineLocked(d.session, who);
+  if (running_session_ == d.session && in_setup_ && running_transport_ != nullptr) {
+    running_transport_->Cancel();  // the set-up cannot succeed; end it now
+  }
+  for (auto it = jobs_.begin(); it != jobs_.end();) {
+    if (it->session == d.session) {
+      RestoreLocked(*it);
+      it = jobs_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+// A start that was declined somewhere: back to waiting (a helper forgets it).
+void FleetService::RestoreLocked(AuctionJob& job) {
+  auto it = entries_.find(job.auction);
+  if (it == entries_.end()) return;
+  if (robot_ && !shutting_down_) {
+    it->second.phase = Phase::kWaiting;
+    it->second.session = 0;
+    it->second.row = std::move(job.row);
+    job.row.clear();
+  } else if (!robot_) {
+    entries_.erase(it);
+  }
+  BroadcastReadyLocked();
+  MaybeStartLocked();
+  ChangedLocked();
+}
+
+void FleetService::MaybeStartLocked() {
+  if (self_ != 0 || shutting_down_ || running_ || !jobs_.empty()) return;
+  for (const auto& [id, e] : entries_) {
+    if (e.phase == Phase::kStarting || e.phase == Phase::kRunning) return;
+  }
+  if (!AllLinksUp()) return;
+  for (const auto& id : KnownWaitingIdsLocked()) {  // in id order: the documented start order
+    int tasks = 0;
+    std::string hash;
+    if (!ReferenceLocked(id, &tasks, &hash) || !NotReadyLocked(id, tasks, hash).empty()) continue;
+    const uint64_t session = NewSessionId();
+    if (session == 0) {
+      log_->error("auction {}: the system CSPRNG failed; cannot draw a session id", id);
+      return;
+    }
+    log_->info("auction {}: every robot is ready; starting it as session {:016x}", id, session);
+    const StartMessage st{id, session, tasks, hash};
+    BroadcastControlLocked(st);
+    HandleStartLocked(self_, st);
+    return;
+  }
+}
+
+// ---------------------------------------------------------------- readiness
+
+ReadyMessage FleetService::ReadySetLocked() const {
+  ReadyMessage m;
+  for (const auto& [id, e] : entries_) {
+    if (robot_ && e.phase == Phase::kWaiting) m.entries.push_back(ReadyEntry{id, e.tasks, e.hash});
+  }
+  return m;
+}
+
+void FleetService::SendControlLocked(int peer, const ControlMessage& m) {
+  const Bytes payload = EncodeControl(m);
+  mesh_.Send(peer, std::make_shared<const Bytes>(net::EncodeLinkFrame(
+                       net::LinkFrameType::kControl, 0, 0, static_cast<uint32_t>(self_),
+                       payload.data(), payload.size())));
+}
+
+void FleetService::BroadcastControlLocked(const ControlMessage& m) {
+  for (int p = 0; p < mesh_.parties(); ++p) {
+    if (p != self_) SendControlLocked(p, m);
+  }
+}
+
+bool FleetService::AllLinksUp() const {
+  for (int p = 0; p < mesh_.parties(); ++p) {
+    if (p != self_ && !mesh_.IsUp(p)) return false;
+  }
+  return true;
+}
+
+ReadySet FleetService::OwnSetLocked() const {
+  ReadySet own;
+  for (auto& e : ReadySetLocked().entries) own[e.auction] = e;
+  return own;
+}
+
+bool FleetService::ReferenceLocked(const std::string& id, int* tasks, std::string* hash) const {
+  const std::optional<ReadyEntry> ref = readiness_.Reference(id, OwnSetLocked());
+  if (!ref) return false;
+  *tasks = ref->tasks;
+  *hash = ref->task_hash;
+  return true;
+}
+
+// Every id waiting here or announced by a robot, unless it has started or ended here.
+std::set<std::string> FleetService::KnownWaitingIdsLocked() const {
+  std::set<std::string> ids;
+  for (const auto& [id, e] : entries_) {
+    if (e.phase == Phase::kWaiting) ids.insert(id);
+  }
+  for (const auto& id : readiness_.AnnouncedIds()) {
+    auto it = entries_.find(id);
+    if ((it == entries_.end() || it->second.phase == Phase::kWaiting) && !used_ids_.count(id)) {
+      ids.insert(id);
+    }
+  }
+  return ids;
+}
+
+bool FleetService::DeclinedLocked(uint64_t session, std::string* who) const {
+  for (const auto& [s, w] : declines_) {
+    if (s == session) {
+      if (who != nullptr) *who = w;
+      return true;
+    }
+  }
+  return false;
+}
+
+void FleetService::RecordDeclineLocked(uint64_t session, const std::string& who) {
+  declines_.emplace_back(session, who);
+  while (declines_.size() > kMaxDeclines) declines_.pop_front();
+}
+
+// ---------------------------------------------------------------- results
+
+void FleetService::ResolveWaitersLocked(const std::string& id, const AuctionResult& r) {
+  for (auto it = waiters_.begin(); it != waiters_.end();) {
+    if (it->second.auction == id) {
+      deferred_.push_back([done = std::move(it->second.done), r] { done(r); });
+      it = waiters_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+void FleetService::FinalizeLocked(const std::string& id, Entry& e, AuctionResult r) {
+  WipeRow(e.row);
+  e.phase = Phase::kFinal;
+  e.result = std::move(r);
+  e.final_at = Clock::now();
+  RememberIdLocked(id);
+  ResolveWaitersLocked(id, e.result);
+  ChangedLocked();
+}
+
+void FleetService::RememberIdLocked(const std::string& id) {
+  if (!used_ids_.insert(id).second) return;
+  used_order_.push_back(id);
+  while (used_order_.size() > kMaxRememberedIds) {
+    used_ids_.erase(used_order_.front());
+    used_order_.pop_front();
+  }
+}
+
+void FleetService::ExpireLocked(Clock::time_point now) {
+  std::vector<std::pair<Clock::time_point, std::string>> finals;
+  for (auto it = entries_.begin(); it != entries_.end();) {
+    if (it->second.phase == Phase::kFinal && now - it->second.final_at >= config_.results.keep) {
+      it = entries_.erase(it);
+      continue;
+    }
+    if (it->second.phase == Phase::kFinal) finals.emplace_back(it->second.final_at, it->first);
+    ++it;
+  }
+  const size_t keep = static_cast<size_t>(std::max(0, config_.results.keep_count));
+  if (finals.size() <= keep) return;
+  std::sort(finals.begin(), finals.end());
+  for (size_t i = 0; i + keep < finals.size(); ++i) entries_.erase(finals[i].second);
+}
+
+void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) {
+  auto it = entries_.find(job.auction);
+  std::string who;
+  if (rep.setup_failed && DeclinedLocked(job.session, &who) && !shutting_down_) {
+    log_->info("auction {}: start of session {:016x} cancelled ({} declined it); waiting again",
+               job.auction, job.session, who);
+    RestoreLocked(job);
+    return;
+  }
+  AuctionResult r;
+  LastAuction last{job.auction, "finished", rep.iterations, rep.rounds, rep.bytes_sent,
+                   rep.duration_ms, {}};
+  if (rep.status.ok()) {
+    const Entry& e = it->second;
+    if (rep.task) {
+      r.state = AuctionResult::State::kAssigned;
+      r.task = *rep.task;
+      if (*rep.task >= 0 && static_cast<size_t>(*rep.task) < e.names.size()) {
+        r.task_name = e.names[*rep.task];
+      }
+    } else {
+      r.state = AuctionResult::State::kUnassigned;  // also every helper's result
+    }
+    log_->info("auction {}: finished ({} iterations, {} rounds, {} bytes sent, {:.1f} ms)",
+               job.auction, rep.iterations, rep.rounds, rep.bytes_sent, rep.duration_ms);
+  } else {
+    r.state = AuctionResult::State::kAborted;
+    r.reason = shutting_down_ ? "daemon stopping" : rep.reason;
+    last.state = "aborted";
+    last.reason = r.reason;
+    const int c = rep.culprit_core;
+    log_->warn("auction {}: aborted: {} (cause {}, culprit {}; {} rounds, {:.1f} ms)",
+               job.auction, r.reason,
+               rep.status.abort_info() ? privauction::StatusCodeName(rep.status.abort_info()->cause)
+                                       : privauction::StatusCodeName(rep.status.code()),
+               c >= 0 && c < static_cast<int>(order_.ids.size()) ? order_.ids[c] : "none",
+               rep.rounds, rep.duration_ms);
+  }
+  WipeRow(job.row);
+  last_ = last;
+  if (it != entries_.end()) FinalizeLocked(job.auction, it->second, r);
+}
+
+// ---------------------------------------------------------------- threads
+
+void FleetService::Flush() {
+  std::vector<std::function<void()>> run;
+  std::function<void()> changed;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    run.swap(deferred_);
+    if (change_pending_) {
+      change_pending_ = false;
+      changed = changed_;
+    }
+  }
+  for (auto& f : run) f();
+  if (changed) changed();
+}
+
+void FleetService::ArmTick() {
+  tick_.expires_after(kTick);
+  tick_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec) Tick();
+  });
+}
+
+void FleetService::Tick() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (shutting_down_) return;
+    const auto now = Clock::now();
+    bool timed_out = false;
+    for (auto& [id, e] : entries_) {
+      if (!robot_ || e.phase != Phase::kWaiting || now < e.deadline) continue;
+      std::vector<std::string> missing;
+      for (const auto& p : NotReadyLocked(id, e.tasks, e.hash)) {
+        if (p != config_.self_id) missing.push_back(p);
+      }
+      AuctionResult r;
+      r.state = AuctionResult::State::kAborted;
+      r.reason = "submit timeout (" + std::to_string(timeouts_.submit.count()) +
+                 " s): robots never ready: " + Join(missing);
+      log_->warn("auction {}: aborted: {}", id, r.reason);
+      FinalizeLocked(id, e, r);
+      timed_out = true;
+    }
+    if (timed_out) BroadcastReadyLocked();
+    ExpireLocked(now);
+    MaybeStartLocked();
+  }
+  Flush();
+  ArmTick();
+}
+
+std::string FleetService::LinkError(int core) const {
+  const int mesh_index = order_.to_mesh[core];
+  const auto links = mesh_.Links();
+  return mesh_index >= 0 && mesh_index < static_cast<int>(links.size())
+             ? links[mesh_index].last_error
+             : std::string();
+}
+
+void FleetService::WorkerLoop() {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (true) {
+    cv_.wait(lock, [&] { return worker_stop_ || !jobs_.empty(); });
+    if (jobs_.empty()) return;
+    AuctionJob job = std::move(jobs_.front());
+    jobs_.pop_front();
+    auto it = entries_.find(job.auction);
+    if (it == entries_.end()) {
+      WipeRow(job.row);
+      continue;
+    }
+    it->second.phase = Phase::kRunning;
+    running_ = job.auction;
+    running_session_ = job.session;
+    OrderedTransport ordered(transport_, order_, job.session, stash_);
+    running_transport_ = &ordered;
+    in_setup_ = true;
+    const TimeoutConfig timeouts = timeouts_;
+    ChangedLocked();
+    lock.unlock();
+    Flush();
+    log_->info("auction {}: started (session {:016x}; {} robots, {} helpers, {} tasks)",
+               job.auction, job.session, order_.robots, order_.helpers, job.tasks);
+    const AuctionRunReport rep =
+        RunFleetAuction(ordered, order_, config_.auction, timeouts, job, in_setup_,
+                        [this](int core) { return LinkError(core); });
+    lock.lock();
+    running_transport_ = nullptr;
+    running_.reset();
+    running_session_ = 0;
+    CompleteLocked(job, rep);
+    MaybeStartLocked();
+    lock.unlock();
+    Flush();
+    lock.lock();
+  }
+}
+
+}  // namespace privauctiond::fleet_detail
