@@ -33,6 +33,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using State = AuctionResult::State;
 using Values = std::vector<std::vector<int64_t>>;
+using privauction::Bytes;
 using privauction::testkit::CapturedLog;
 using privauction::testkit::TestPki;
 
@@ -108,6 +109,7 @@ class ServiceFleet {
   const std::string& id(int i) const { return nodes_[i]->config.self_id; }
   bool robot(int i) const { return nodes_[i]->config.role == PeerRole::kRobot; }
   AuctionService& service(int i) { return *nodes_[i]->service; }
+  net::PeerMesh& mesh(int i) { return *nodes_[i]->mesh; }
   int index_of(const std::string& id) const {
     for (int i = 0; i < size(); ++i) {
       if (this->id(i) == id) return i;
@@ -666,6 +668,30 @@ TEST(FleetServiceTest, ResultsAreKeptForKeepCountAndIdsStayFinal) {
   }));
   EXPECT_TRUE(std::holds_alternative<AuctionResult>(f.service(0).Result("k2")));
   EXPECT_EQ(Submit(f.service(0), "k1", {1, 2, 3}), ApiErrorCode::kAuctionFinished);
+}
+
+// Bad control frames from a peer: a malformed one closes that link as out of protocol (it comes
+// back), a start from a peer that is not the coordinator is ignored; the fleet keeps working.
+TEST(FleetServiceTest, BadControlFramesCloseTheLinkAndChangeNothing) {
+  FleetOptions o;
+  o.timeouts = ShortTimeouts();
+  ServiceFleet f(o);
+  auto control = [&](int from, const Bytes& payload) {
+    return std::make_shared<const Bytes>(net::EncodeLinkFrame(
+        net::LinkFrameType::kControl, 0, 0, static_cast<uint32_t>(from), payload.data(),
+        payload.size()));
+  };
+  EXPECT_TRUE(f.mesh(1).Send(0, control(1, Bytes{2, 1, 'x'})));  // a truncated start
+  EXPECT_TRUE(f.log.WaitFor({"[r00]", "link down", "out of protocol: control message: truncated"}))
+      << f.log.Dump();
+  ASSERT_TRUE(f.WaitLinked());
+  ASSERT_TRUE(WaitUntil([&] { return f.mesh(2).IsUp(1); }));
+  // r02 claims to start an auction nobody submitted: ignored (it is not the coordinator).
+  EXPECT_TRUE(f.mesh(2).Send(1, control(2, EncodeControl(StartMessage{
+                                               "forged", 99, 3, std::string(64, 'a')}))));
+  EXPECT_TRUE(f.log.WaitFor({"[r01]", "r02", "not the coordinator"})) << f.log.Dump();
+  EXPECT_TRUE(std::holds_alternative<ApiError>(f.service(1).Result("forged")));
+  RunAndCheck(f, "still-fine", RandomValues(15, 3, 3));
 }
 
 TEST(FleetServiceTest, ShutdownMidAuctionTellsItsClientsAndThePeers) {

@@ -1,0 +1,161 @@
+// Tests of the fleet service's stateless pieces: the control-message codec (round trips, every
+// malformed field, seeded mutation fuzzing that never crashes and never echoes payload bytes),
+// the canonical task list and its hash, the party order for the core, the readiness rules.
+#include <gtest/gtest.h>
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "privauctiond/control_message.h"
+#include "privauctiond/party_order.h"
+#include "privauctiond/readiness.h"
+
+namespace privauctiond {
+namespace {
+
+using privauction::Bytes;
+
+const std::string kHashA(64, 'a');
+const std::string kHashB = std::string(63, 'b') + "0";
+
+TEST(ControlMessage, RoundTrips) {
+  const ReadyMessage ready{{ReadyEntry{"a1", 3, kHashA}, ReadyEntry{std::string(64, 'Z'), 65535, kHashB}}};
+  auto r = DecodeControl(EncodeControl(ready));
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_TRUE(std::holds_alternative<ReadyMessage>(*r));
+  EXPECT_EQ(std::get<ReadyMessage>(*r).entries, ready.entries);
+
+  auto empty = DecodeControl(EncodeControl(ReadyMessage{}));
+  ASSERT_TRUE(empty.ok());
+  EXPECT_TRUE(std::get<ReadyMessage>(*empty).entries.empty());
+
+  const StartMessage start{"job-7.x_y", 0x0123456789abcdefULL, 5, kHashB};
+  auto s = DecodeControl(EncodeControl(start));
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  const auto& gs = std::get<StartMessage>(*s);
+  EXPECT_EQ(gs.auction, start.auction);
+  EXPECT_EQ(gs.session, start.session);
+  EXPECT_EQ(gs.tasks, 5);
+  EXPECT_EQ(gs.task_hash, kHashB);
+
+  auto d = DecodeControl(EncodeControl(DeclineMessage{"a1", 42}));
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(std::get<DeclineMessage>(*d).auction, "a1");
+  EXPECT_EQ(std::get<DeclineMessage>(*d).session, 42u);
+}
+
+void ExpectDataLoss(const Bytes& b, const std::string& needle) {
+  auto r = DecodeControl(b);
+  ASSERT_FALSE(r.ok()) << "accepted: " << needle;
+  EXPECT_EQ(r.status().code(), privauction::StatusCode::kDataLoss);
+  EXPECT_NE(r.status().message().find(needle), std::string::npos) << r.status().message();
+}
+
+TEST(ControlMessage, RefusesEveryMalformedField) {
+  ExpectDataLoss({}, "truncated at kind");
+  ExpectDataLoss({9}, "unknown kind 9");
+  Bytes start = EncodeControl(StartMessage{"a1", 7, 3, kHashA});
+  for (size_t cut = 1; cut < start.size(); ++cut) {
+    ExpectDataLoss(Bytes(start.begin(), start.begin() + static_cast<std::ptrdiff_t>(cut)),
+                   "truncated");
+  }
+  Bytes trailing = start;
+  trailing.push_back(0);
+  ExpectDataLoss(trailing, "trailing bytes");
+  ExpectDataLoss(EncodeControl(StartMessage{"a1", 0, 3, kHashA}), "session is 0");
+  ExpectDataLoss(EncodeControl(StartMessage{"a b", 7, 3, kHashA}), "not a valid auction id");
+  ExpectDataLoss(EncodeControl(StartMessage{"", 7, 3, kHashA}), "not a valid auction id");
+  ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 0, kHashA}), "tasks is 0");
+  ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 3, std::string(64, 'A')}), "lowercase hex");
+  ExpectDataLoss(EncodeControl(ReadyMessage{{ReadyEntry{"a\n", 1, kHashA}}}),
+                 "not a valid auction id");
+  Bytes many = {1, 0x01, 0x04};  // 1025 entries announced
+  ExpectDataLoss(many, "more than 1024 entries");
+}
+
+TEST(ControlMessage, MutationFuzzNeverCrashesOrEchoes) {
+  std::mt19937_64 g(99);
+  const std::vector<Bytes> seeds = {
+      EncodeControl(ReadyMessage{{ReadyEntry{"secret-id", 3, kHashA}, ReadyEntry{"b", 2, kHashB}}}),
+      EncodeControl(StartMessage{"secret-id", 77, 4, kHashB}),
+      EncodeControl(DeclineMessage{"secret-id", 5})};
+  int accepted = 0;
+  for (int i = 0; i < 20000; ++i) {
+    Bytes b = seeds[g() % seeds.size()];
+    const int edits = 1 + static_cast<int>(g() % 4);
+    for (int k = 0; k < edits; ++k) {
+      switch (g() % 3) {
+        case 0: if (!b.empty()) b[g() % b.size()] = static_cast<uint8_t>(g()); break;
+        case 1: if (!b.empty()) b.erase(b.begin() + static_cast<std::ptrdiff_t>(g() % b.size())); break;
+        default: b.insert(b.begin() + static_cast<std::ptrdiff_t>(g() % (b.size() + 1)),
+                          static_cast<uint8_t>(g()));
+      }
+    }
+    auto r = DecodeControl(b);
+    if (r.ok()) {
+      ++accepted;
+      EXPECT_EQ(DecodeControl(EncodeControl(*r)).ok(), true);
+    } else {
+      EXPECT_EQ(r.status().message().find("secret"), std::string::npos);
+    }
+  }
+  std::printf("[ figures ] %d of 20000 mutated control messages still parse\n", accepted);
+}
+
+TEST(ControlMessage, AuctionIdRuleAndTaskListHash) {
+  EXPECT_TRUE(IsValidFleetAuctionId("A-z_0.9"));
+  EXPECT_TRUE(IsValidFleetAuctionId(std::string(64, 'x')));
+  EXPECT_FALSE(IsValidFleetAuctionId(std::string(65, 'x')));
+  EXPECT_FALSE(IsValidFleetAuctionId(""));
+  EXPECT_FALSE(IsValidFleetAuctionId("a/b"));
+  EXPECT_FALSE(IsValidFleetAuctionId("\xc3\xa9"));
+  EXPECT_EQ(CanonicalTaskList(2, {}), "tasks 2\n");
+  EXPECT_EQ(CanonicalTaskList(2, {"a:b", "c"}), "tasks 2\n3:a:b\n1:c\n");
+  // Unambiguous: names cannot shift into each other.
+  EXPECT_NE(FleetTaskListHash(2, {"a\n1:b", "c"}), FleetTaskListHash(2, {"a", "b\n1:c"}));
+  EXPECT_NE(FleetTaskListHash(2, {}), FleetTaskListHash(3, {}));
+  EXPECT_EQ(FleetTaskListHash(3, {}).size(), kTaskHashChars);
+}
+
+TEST(PartyOrder, RobotsSortedThenHelpersSorted) {
+  // Mesh order is the sorted ids: a-helper, b-robot, c-helper, d-robot.
+  const PartyOrder o = PartyOrder::Make({"a-helper", "b-robot", "c-helper", "d-robot"},
+                                        {PeerRole::kHelper, PeerRole::kRobot, PeerRole::kHelper,
+                                         PeerRole::kRobot});
+  EXPECT_EQ(o.ids, (std::vector<std::string>{"b-robot", "d-robot", "a-helper", "c-helper"}));
+  EXPECT_EQ(o.to_mesh, (std::vector<int>{1, 3, 0, 2}));
+  EXPECT_EQ(o.to_core, (std::vector<int>{2, 0, 3, 1}));
+  EXPECT_EQ(o.robots, 2);
+  EXPECT_EQ(o.helpers, 2);
+  for (int c = 0; c < 4; ++c) EXPECT_EQ(o.to_core[o.to_mesh[c]], c);
+}
+
+TEST(Readiness, NotReadyReferenceAndClash) {
+  // Mesh: h (helper), r1 (this robot), r2, r3.
+  ReadinessTable t({"h", "r1", "r2", "r3"},
+                   {PeerRole::kHelper, PeerRole::kRobot, PeerRole::kRobot, PeerRole::kRobot}, 1);
+  ReadySet own;
+  EXPECT_FALSE(t.Reference("x", own).has_value());
+  t.SetPeer(2, ReadyMessage{{ReadyEntry{"x", 3, kHashA}}});
+  ASSERT_TRUE(t.Reference("x", own).has_value());
+  EXPECT_EQ(t.Reference("x", own)->task_hash, kHashA);
+  EXPECT_EQ(t.NotReady("x", 3, kHashA, own), (std::vector<std::string>{"r1", "r3"}));
+  own["x"] = ReadyEntry{"x", 3, kHashA};
+  t.SetPeer(3, ReadyMessage{{ReadyEntry{"x", 3, kHashB}}});
+  EXPECT_EQ(t.NotReady("x", 3, kHashA, own), (std::vector<std::string>{"r3"}));  // other list
+  std::string who;
+  ASSERT_TRUE(t.Clash("x", 3, kHashA, &who).has_value());
+  EXPECT_EQ(who, "r3");
+  t.SetPeer(3, ReadyMessage{{ReadyEntry{"x", 3, kHashA}}});
+  EXPECT_TRUE(t.NotReady("x", 3, kHashA, own).empty());
+  EXPECT_FALSE(t.Clash("x", 3, kHashA, nullptr).has_value());
+  // A helper's announcements count for nothing; a peer whose link went down is not ready.
+  t.SetPeer(0, ReadyMessage{{ReadyEntry{"y", 1, kHashA}}});
+  EXPECT_EQ(t.AnnouncedIds(), (std::set<std::string>{"x"}));
+  t.ClearPeer(2);
+  EXPECT_EQ(t.NotReady("x", 3, kHashA, own), (std::vector<std::string>{"r2"}));
+}
+
+}  // namespace
+}  // namespace privauctiond
