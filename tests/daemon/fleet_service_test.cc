@@ -321,6 +321,8 @@ TEST(FleetServiceTest, ThreeRobotsEachGetTheirOwnOptimalTask) {
   o.timeouts = ShortTimeouts();
   ServiceFleet f(o);
   const Values v = RandomValues(1, 3, 3, 10000, 30000);
+  auto changes = std::make_shared<std::atomic<int>>(0);
+  f.service(1).SetChangeCallback([changes] { ++*changes; });
   const auto t0 = Clock::now();
   const auto results = RunAndCheck(f, "first-3x3", v);
   const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -342,7 +344,7 @@ TEST(FleetServiceTest, ThreeRobotsEachGetTheirOwnOptimalTask) {
                 static_cast<unsigned long long>(st.last->rounds),
                 static_cast<unsigned long long>(st.last->bytes_sent), st.last->duration_ms);
   }
-  // A daemon holds only its own robot's task: the result of the id is this robot's only.
+  EXPECT_GE(changes->load(), 3);  // submitted, running, finished at least
   EXPECT_TRUE(f.log.WaitFor({"first-3x3", "finished"}));
   ExpectNoValuesLogged(f, v);
 }
