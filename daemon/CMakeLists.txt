@@ -10,14 +10,22 @@ pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 add_library(privauctiond_lib STATIC
   src/api_protocol.cc
   src/api_server.cc
+  src/auction_run.cc
   src/config.cc
+  src/control_message.cc
   src/daemon_args.cc
+  src/fleet_service.cc
+  src/fleet_service_lifecycle.cc
   src/logging.cc
-  src/notify.cc)
+  src/notify.cc
+  src/party_order.cc
+  src/readiness.cc
+  src/status_line.cc
+  src/submission_check.cc)
 target_include_directories(privauctiond_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(privauctiond_lib PUBLIC privauctiond_net privauction_core spdlog::spdlog
-                      nlohmann_json::nlohmann_json Boost::headers PkgConfig::SYSTEMD
-                      Threads::Threads
+                      nlohmann_json::nlohmann_json Boost::headers OpenSSL::Crypto
+                      PkgConfig::SYSTEMD Threads::Threads
                       PRIVATE tomlplusplus::tomlplusplus CLI11::CLI11)
 target_compile_definitions(privauctiond_lib PRIVATE
                            PRIVAUCTIOND_VERSION="${PROJECT_VERSION}")
@@ -41,3 +49,8 @@ add_executable(privauctionctl ctl/main.cc)
 target_link_libraries(privauctionctl PRIVATE privauctionctl_lib CLI11::CLI11)
 target_compile_definitions(privauctionctl PRIVATE
                            PRIVAUCTIOND_VERSION="${PROJECT_VERSION}")
+
+# privauctiond: the daemon, a thin composition of privauctiond_lib (never links the testkit).
+add_executable(privauctiond main.cc)
+target_link_libraries(privauctiond PRIVATE privauctiond_lib)
+target_compile_definitions(privauctiond PRIVATE PRIVAUCTIOND_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,245 @@
+// The fleet's AuctionService: construction, the API calls, shutdown (fleet_service_impl.h says
+// how the pieces share the state; doc/daemon.md "Auction lifecycle" what they do).
+#include "privauctiond/fleet_service.h"
+
+#include <boost/asio/post.hpp>
+
+#include "fleet_service_impl.h"
+#include "privauctiond/submission_check.h"
+
+namespace privauctiond {
+namespace fleet_detail {
+
+FleetService::FleetService(asio::io_context& io, net::PeerMesh& mesh, const DaemonConfig& config,
+                           std::shared_ptr<spdlog::logger> log)
+    : io_(io),
+      mesh_(mesh),
+      config_(config),
+      log_(std::move(log)),
+      mesh_roles_(RolesOf(mesh, config)),
+      order_(PartyOrder::Make(mesh.fleet(), mesh_roles_)),
+      self_(mesh.self_index()),
+      robot_(config.role == PeerRole::kRobot),
+      transport_(mesh, net::TlsTransport::kDefaultMaxParkedBytesPerPeer, /*attach=*/false),
+      tick_(io),
+      timeouts_(config.timeouts),
+      readiness_(mesh.fleet(), mesh_roles_, mesh.self_index()) {
+  mesh_.SetListener(this);
+  worker_ = std::thread([this] { WorkerLoop(); });
+  asio::post(io_, [this] { ArmTick(); });
+}
+
+FleetService::~FleetService() {
+  Shutdown();
+  mesh_.SetListener(nullptr);
+}
+
+// ---------------------------------------------------------------- API
+
+std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
+  std::vector<int64_t> values = std::move(request.values);
+  struct Wipe {
+    std::vector<int64_t>& v;
+    ~Wipe() { WipeRow(v); }
+  } wipe{values};
+  const std::string& id = request.auction;
+  std::unique_lock<std::mutex> lock(mu_);
+  if (shutting_down_) return Error(ApiErrorCode::kShuttingDown, "the daemon is stopping");
+  if (!IsValidFleetAuctionId(id)) {
+    return Error(ApiErrorCode::kBadAuctionId,
+                 "an auction id is 1 to 64 characters of [A-Za-z0-9._-]");
+  }
+  if (!robot_) {
+    return Error(ApiErrorCode::kNotARobot,
+                 "this daemon (" + config_.self_id + ") is a helper: it has no row to submit");
+  }
+  auto it = entries_.find(id);
+  if (used_ids_.count(id) || (it != entries_.end() && it->second.phase == Phase::kFinal)) {
+    return Error(ApiErrorCode::kAuctionFinished,
+                 "auction " + id + " has finished or aborted; submit again under a new id");
+  }
+  if (it != entries_.end()) {
+    if (it->second.phase == Phase::kWaiting) {
+      return Error(ApiErrorCode::kAlreadySubmitted, "auction " + id + ": already submitted");
+    }
+    return Error(ApiErrorCode::kAuctionRunning, "auction " + id + " has started");
+  }
+  if (auto e = CheckRow(config_.auction, values, request.task_names)) return e;
+  const int m = static_cast<int>(values.size());
+  const std::string hash = FleetTaskListHash(m, request.task_names);
+  std::string robot;
+  if (auto other = readiness_.Clash(id, m, hash, &robot)) {
+    return Error(ApiErrorCode::kTaskListMismatch,
+                 "robot " + robot + " announced another task list for auction " + id + " (" +
+                     std::to_string(other->tasks) + " tasks" +
+                     (other->tasks == m ? ", other names" : "") + ")");
+  }
+  size_t waiting = 0;
+  for (const auto& [k, e] : entries_) waiting += e.phase == Phase::kWaiting ? 1 : 0;
+  if (waiting >= kMaxWaiting) {
+    return Error(ApiErrorCode::kBusy, std::to_string(waiting) +
+                                          " submissions are already waiting; try again later");
+  }
+  Entry& e = entries_[id];
+  e.tasks = m;
+  e.names = std::move(request.task_names);
+  e.hash = hash;
+  e.row = std::move(values);
+  e.deadline = Clock::now() + timeouts_.submit;
+  log_->info("auction {}: submission accepted ({} tasks; client pid {} uid {})", id, m,
+             request.client.pid, request.client.uid);
+  BroadcastReadyLocked();
+  MaybeStartLocked();
+  ChangedLocked();
+  lock.unlock();
+  Flush();
+  return std::nullopt;
+}
+
+std::optional<ApiError> FleetService::Withdraw(const std::string& id) {
+  std::unique_lock<std::mutex> lock(mu_);
+  if (shutting_down_) return Error(ApiErrorCode::kShuttingDown, "the daemon is stopping");
+  if (!IsValidFleetAuctionId(id)) {
+    return Error(ApiErrorCode::kBadAuctionId,
+                 "an auction id is 1 to 64 characters of [A-Za-z0-9._-]");
+  }
+  if (!robot_) {
+    return Error(ApiErrorCode::kNotARobot,
+                 "this daemon (" + config_.self_id + ") is a helper: it holds no submission");
+  }
+  auto it = entries_.find(id);
+  if (it == entries_.end()) {
+    if (used_ids_.count(id)) {
+      return Error(ApiErrorCode::kAuctionFinished, "auction " + id + " has finished or aborted");
+    }
+    return Error(ApiErrorCode::kUnknownAuction, "no submission for auction " + id);
+  }
+  switch (it->second.phase) {
+    case Phase::kStarting:
+    case Phase::kRunning:
+      return Error(ApiErrorCode::kAuctionRunning,
+                   "auction " + id + " has started; it can no longer be withdrawn");
+    case Phase::kFinal:
+      return Error(ApiErrorCode::kAuctionFinished, "auction " + id + " has finished or aborted");
+    case Phase::kWaiting:
+      break;
+  }
+  WipeRow(it->second.row);
+  AuctionResult r;
+  r.state = AuctionResult::State::kAborted;
+  r.reason = "withdrawn";
+  ResolveWaitersLocked(id, r);
+  entries_.erase(it);
+  log_->info("auction {}: submission withdrawn", id);
+  BroadcastReadyLocked();
+  ChangedLocked();
+  lock.unlock();
+  Flush();
+  return std::nullopt;
+}
+
+std::variant<AuctionResult, ApiError> FleetService::Result(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!IsValidFleetAuctionId(id)) {
+    return Error(ApiErrorCode::kBadAuctionId,
+                 "an auction id is 1 to 64 characters of [A-Za-z0-9._-]");
+  }
+  auto it = entries_.find(id);
+  if (it == entries_.end()) {
+    return Error(ApiErrorCode::kUnknownAuction, "this daemon holds nothing for auction " + id);
+  }
+  return it->second.result;
+}
+
+uint64_t FleetService::OnFinal(const std::string& id,
+                               std::function<void(const AuctionResult&)> done) {
+  std::unique_lock<std::mutex> lock(mu_);
+  auto it = entries_.find(id);
+  if (it == entries_.end() || !done) return 0;
+  const uint64_t handle = next_handle_++;
+  if (it->second.phase == Phase::kFinal) {
+    deferred_.push_back([done = std::move(done), r = it->second.result] { done(r); });
+  } else {
+    waiters_[handle] = Waiter{id, std::move(done)};
+  }
+  lock.unlock();
+  Flush();
+  return handle;
+}
+
+void FleetService::CancelOnFinal(uint64_t handle) {
+  std::lock_guard<std::mutex> lock(mu_);
+  waiters_.erase(handle);
+}
+
+ServiceStatus FleetService::Status() const {
+  const std::vector<net::LinkInfo> links = mesh_.Links();
+  std::lock_guard<std::mutex> lock(mu_);
+  ServiceStatus st;
+  st.self_id = config_.self_id;
+  st.role = config_.role;
+  for (int p = 0; p < mesh_.parties(); ++p) {
+    if (p == self_) continue;
+    st.peers.push_back(PeerStatus{mesh_.fleet()[p], mesh_roles_[p], links[p].up,
+                                  links[p].last_error});
+  }
+  if (running_) st.running = AuctionSummary{*running_, entries_.at(*running_).tasks, {}};
+  for (const auto& job : jobs_) st.queued.push_back(AuctionSummary{job.auction, job.tasks, {}});
+  for (const auto& id : KnownWaitingIdsLocked()) {
+    int tasks = 0;
+    std::string hash;
+    if (!ReferenceLocked(id, &tasks, &hash)) continue;
+    AuctionSummary s{id, tasks, NotReadyLocked(id, tasks, hash)};
+    (s.not_ready.empty() ? st.queued : st.waiting).push_back(std::move(s));
+  }
+  st.last = last_;
+  return st;
+}
+
+void FleetService::SetChangeCallback(std::function<void()> changed) {
+  std::lock_guard<std::mutex> lock(mu_);
+  changed_ = std::move(changed);
+}
+
+void FleetService::UpdateTimeouts(const TimeoutConfig& timeouts) {
+  std::lock_guard<std::mutex> lock(mu_);
+  timeouts_ = timeouts;
+}
+
+void FleetService::Shutdown() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!shutting_down_) {
+      shutting_down_ = true;
+      AuctionResult stopping;
+      stopping.state = AuctionResult::State::kAborted;
+      stopping.reason = "daemon stopping";
+      for (auto& job : jobs_) WipeRow(job.row);
+      jobs_.clear();
+      for (auto& [id, e] : entries_) {
+        if (e.phase == Phase::kWaiting || e.phase == Phase::kStarting) {
+          FinalizeLocked(id, e, stopping);
+        }
+      }
+      if (running_transport_ != nullptr) running_transport_->Cancel();
+      BroadcastReadyLocked();
+      ChangedLocked();
+      if (!entries_.empty()) log_->info("auction service stopping");
+    }
+    worker_stop_ = true;
+  }
+  cv_.notify_all();
+  Flush();
+  if (worker_.joinable()) worker_.join();
+  Flush();
+}
+
+}  // namespace fleet_detail
+
+std::unique_ptr<AuctionService> MakeFleetService(boost::asio::io_context& io, net::PeerMesh& mesh,
+                                                 const DaemonConfig& config,
+                                                 std::shared_ptr<spdlog::logger> log) {
+  return std::make_unique<fleet_detail::FleetService>(io, mesh, config, std::move(log));
+}
+
+}  // namespace privauctiond
