@@ -12,6 +12,7 @@ add_library(privauctiond_lib STATIC
   src/api_server.cc
   src/auction_run.cc
   src/config.cc
+  src/config_summary.cc
   src/control_message.cc
   src/daemon_args.cc
   src/fleet_service.cc
@@ -20,7 +21,6 @@ add_library(privauctiond_lib STATIC
   src/notify.cc
   src/party_order.cc
   src/readiness.cc
-  src/status_line.cc
   src/submission_check.cc)
 target_include_directories(privauctiond_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(privauctiond_lib PUBLIC privauctiond_net privauction_core spdlog::spdlog
@@ -53,4 +53,3 @@ target_compile_definitions(privauctionctl PRIVATE
 # privauctiond: the daemon, a thin composition of privauctiond_lib (never links the testkit).
 add_executable(privauctiond main.cc)
 target_link_libraries(privauctiond PRIVATE privauctiond_lib)
-target_compile_definitions(privauctiond PRIVATE PRIVAUCTIOND_VERSION="${PROJECT_VERSION}")

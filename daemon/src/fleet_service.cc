@@ -144,6 +144,9 @@ std::variant<AuctionResult, ApiError> FleetService::Result(const std::string& id
     return Error(ApiErrorCode::kBadAuctionId,
                  "an auction id is 1 to 64 characters of [A-Za-z0-9._-]");
   }
+  if (!robot_) {
+    return Error(ApiErrorCode::kNotARobot, "this daemon is a helper: it has no task of its own");
+  }
   auto it = entries_.find(id);
   if (it == entries_.end()) {
     return Error(ApiErrorCode::kUnknownAuction, "this daemon holds nothing for auction " + id);

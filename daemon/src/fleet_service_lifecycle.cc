@@ -59,8 +59,14 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
   if (DeclinedLocked(st.session, nullptr)) return;  // a robot already declined it
   std::string why;
   auto it = entries_.find(st.auction);
+  std::string down;  // a link of this daemon that is down: set-up could not reach that peer
+  for (int i = 0; i < mesh_.parties(); ++i) {
+    if (i != mesh_.self_index() && !mesh_.IsUp(i) && down.empty()) down = mesh_.fleet()[i];
+  }
   if (shutting_down_) {
     why = "this daemon is stopping";
+  } else if (!down.empty()) {
+    why = "its link to " + down + " is down";
   } else if (robot_) {
     if (it == entries_.end()) {
       why = "no submission (withdrawn)";

@@ -359,11 +359,10 @@ TEST(FleetServiceTest, FourRobotsAndAHelper) {
   const Values v = RandomValues(2, 4, 4);
   const auto results = RunAndCheck(f, "helped", v);
   for (const auto& r : results) EXPECT_EQ(r.state, State::kAssigned);
-  // The helper took part and holds no task.
+  // The helper took part and holds no task: it has no result to read.
   auto hr = f.service(0).Result("helped");
-  ASSERT_TRUE(std::holds_alternative<AuctionResult>(hr));
-  EXPECT_EQ(std::get<AuctionResult>(hr).state, State::kUnassigned);
-  EXPECT_FALSE(std::get<AuctionResult>(hr).task.has_value());
+  ASSERT_TRUE(std::holds_alternative<ApiError>(hr));
+  EXPECT_EQ(std::get<ApiError>(hr).code, ApiErrorCode::kNotARobot);
 }
 
 TEST(FleetServiceTest, MoreRobotsThanTasksLeavesSomeUnassigned) {

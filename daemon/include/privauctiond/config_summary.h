@@ -1,0 +1,18 @@
+// Public summaries of a configuration for the daemon's log lines: the fleet at start-up, and
+// what a SIGHUP reload could not apply. Pure functions; configurations hold nothing secret.
+#pragma once
+
+#include <string>
+
+#include "privauctiond/config.h"
+
+namespace privauctiond {
+
+// "robot-01 (robot), robot-02 (robot), helper-01 (helper)": the whole fleet, this peer first.
+std::string FleetList(const DaemonConfig& config);
+
+// The sections of `next` that differ from `current` and that only a restart applies
+// ("[peer], [auction]"); empty when only the log level and [timeouts] changed.
+std::string RestartOnlyChanges(const DaemonConfig& current, const DaemonConfig& next);
+
+}  // namespace privauctiond

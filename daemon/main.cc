@@ -1,0 +1,180 @@
+// privauctiond: one robot's (or helper's) daemon of a privacy-preserving task-allocation fleet.
+//
+// A thin composition, in the manner of mavlink-router's main(): parse the command line, load the
+// configuration, build the peer mesh, the auction service and the local API server on one
+// io_context, tell systemd when ready, and run until SIGTERM. SIGHUP reloads what can change
+// safely. Everything else lives in privauctiond_lib and privauctiond_net (doc/daemon.md).
+#include <cerrno>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <spdlog/spdlog.h>
+
+#include "privauction/random.h"
+#include "privauctiond/api_server.h"
+#include "privauctiond/config.h"
+#include "privauctiond/daemon_args.h"
+#include "privauctiond/fleet_service.h"
+#include "privauctiond/logging.h"
+#include "privauctiond/net/peer_mesh.h"
+#include "privauctiond/net/tls_identity.h"
+#include "privauctiond/notify.h"
+#include "privauctiond/config_summary.h"
+
+namespace privauctiond {
+namespace {
+
+namespace asio = boost::asio;
+using privauction::Result;
+using privauction::Status;
+
+net::MeshOptions MeshOptionsFor(const DaemonConfig& c) {
+  net::MeshOptions o;
+  o.self_id = c.self_id;
+  o.listen_host = c.listen_host;
+  o.listen_port = c.listen_port;
+  for (const PeerEntry& p : c.peers) o.peers.push_back({p.id, p.host, p.port});
+  o.timing.handshake_timeout = c.timeouts.handshake;
+  o.timing.heartbeat_interval = c.timeouts.heartbeat;
+  o.timing.dead_after = c.timeouts.dead_after;
+  return o;
+}
+
+Result<std::shared_ptr<asio::ssl::context>> TlsFor(const DaemonConfig& c) {
+  net::TlsCredentials cred;
+  PA_ASSIGN_OR_RETURN(cred.ca_pem, net::ReadTextFile(c.ca_path));
+  PA_ASSIGN_OR_RETURN(cred.cert_pem, net::ReadTextFile(c.cert_path));
+  PA_ASSIGN_OR_RETURN(cred.key_pem, net::ReadTextFile(c.key_path));
+  auto tls = net::MakeMeshTlsContext(cred);
+  privauction::SecureWipe(cred.key_pem.data(), cred.key_pem.size());
+  return tls;
+}
+
+Result<std::unique_ptr<ApiServer>> OpenApi(asio::io_context& io, AuctionService& service,
+                                           const DaemonConfig& c,
+                                           const std::shared_ptr<spdlog::logger>& log) {
+  PA_ASSIGN_OR_RETURN(std::optional<int> fd, ActivatedApiSocket());
+  if (fd) return ApiServer::Adopt(io, service, *fd, c.api, PrivauctiondVersion(), log);
+  return ApiServer::Bind(io, service, c.api, PrivauctiondVersion(), log);
+}
+
+// SIGHUP: re-read the file; apply the log level and the timeouts, name what needs a restart.
+void Reload(const std::string& path, DaemonConfig& current, AuctionService& service,
+            spdlog::logger& log) {
+  Result<DaemonConfig> next = LoadConfig(path);
+  if (!next.ok()) {
+    log.error("reload: {} (keeping the running configuration)", next.status().message());
+    return;
+  }
+  if (Status s = SetLogLevel(log, next->log_level); !s.ok()) log.error("reload: {}", s.message());
+  service.UpdateTimeouts(next->timeouts);
+  const std::string not_applied = RestartOnlyChanges(current, *next);
+  current.log_level = next->log_level;
+  current.timeouts = next->timeouts;
+  log.info("reload: log level {}, timeouts applied to the next auction{}", current.log_level,
+           not_applied.empty() ? "" : "; not applied (restart to change): " + not_applied);
+}
+
+// Stops everything in order on SIGTERM: API, the auction (its clients read `aborted`), mesh.
+// Shutdown waits for the worker, which may need the io thread, so it runs on its own thread.
+void Stop(asio::io_context& io, Notifier& notifier, ApiServer& api, AuctionService& service,
+          net::PeerMesh& mesh, spdlog::logger& log, std::thread& stopper) {
+  log.info("stopping (SIGTERM)");
+  notifier.Stopping();
+  notifier.StopWatchdog();
+  stopper = std::thread([&io, &api, &service, &mesh] {
+    service.Shutdown();
+    api.Stop();
+    mesh.Stop();
+    io.stop();
+  });
+}
+
+int Fatal(Notifier* notifier, spdlog::logger* log, const std::string& what) {
+  if (log != nullptr) {
+    log->critical("{}", what);
+  } else {
+    std::fprintf(stderr, "privauctiond: %s\n", what.c_str());
+  }
+  if (notifier != nullptr) notifier->Fatal(what, EINVAL);
+  return 1;
+}
+
+int Run(const DaemonArgs& args) {
+  Result<DaemonConfig> loaded = LoadConfig(args.config_path);
+  if (!loaded.ok()) return Fatal(nullptr, nullptr, loaded.status().message());
+  DaemonConfig config = std::move(*loaded);
+  if (args.check) {
+    const std::vector<std::string> problems = CheckSetup(config);
+    for (const std::string& p : problems) std::fprintf(stderr, "privauctiond: %s\n", p.c_str());
+    if (problems.empty()) std::printf("%s: configuration, certificate and key are usable\n",
+                                      config.path.c_str());
+    return problems.empty() ? 0 : 1;
+  }
+  LoggerOptions lo;
+  lo.level = config.log_level;
+  Result<std::shared_ptr<spdlog::logger>> made = MakeLogger(lo);
+  if (!made.ok()) return Fatal(nullptr, nullptr, made.status().message());
+  std::shared_ptr<spdlog::logger> log = *made;
+
+  asio::io_context io(1);
+  Notifier notifier(io, log);
+  auto tls = TlsFor(config);
+  if (!tls.ok()) return Fatal(&notifier, log.get(), tls.status().message());
+  auto mesh = net::PeerMesh::Create(io, MeshOptionsFor(config), *tls, log);
+  if (!mesh.ok()) return Fatal(&notifier, log.get(), mesh.status().message());
+  std::unique_ptr<AuctionService> service = MakeFleetService(io, **mesh, config, log);
+  if (Status s = (*mesh)->Listen(); !s.ok()) return Fatal(&notifier, log.get(), s.message());
+  auto api = OpenApi(io, *service, config, log);
+  if (!api.ok()) return Fatal(&notifier, log.get(), api.status().message());
+
+  log->info("privauctiond {} starting: peer {} ({}), fleet of {}: {}; peers on {}:{}; API on {}",
+            PrivauctiondVersion(), config.self_id, PeerRoleName(config.role),
+            config.peers.size() + 1, FleetList(config), config.listen_host,
+            (*mesh)->listen_port(), (*api)->path());
+  service->SetChangeCallback([&io, &notifier, s = service.get()] {
+    asio::post(io, [&notifier, s] { notifier.Status(SystemdStatusLine(s->Status())); });
+  });
+  (*api)->Start();
+  (*mesh)->StartDialing();
+  notifier.Ready();
+  notifier.Status(SystemdStatusLine(service->Status()));
+  notifier.StartWatchdog();
+
+  std::thread stopper;
+  asio::signal_set signals(io, SIGTERM, SIGINT, SIGHUP);
+  std::function<void(const boost::system::error_code&, int)> on_signal =
+      [&](const boost::system::error_code& ec, int sig) {
+        if (ec) return;
+        if (sig == SIGHUP) {
+          notifier.Reloading();
+          Reload(args.config_path, config, *service, *log);
+          notifier.Ready();
+          signals.async_wait(on_signal);
+          return;
+        }
+        Stop(io, notifier, **api, *service, **mesh, *log, stopper);
+      };
+  signals.async_wait(on_signal);
+  io.run();
+  if (stopper.joinable()) stopper.join();
+  log->info("stopped");
+  return 0;
+}
+
+}  // namespace
+}  // namespace privauctiond
+
+int main(int argc, char** argv) {
+  auto parsed = privauctiond::ParseDaemonArgs(argc, argv, privauctiond::PrivauctiondVersion());
+  if (auto* exit = std::get_if<privauctiond::DaemonArgsExit>(&parsed)) {
+    std::fputs(exit->out.c_str(), stdout);
+    std::fputs(exit->err.c_str(), stderr);
+    return exit->code;
+  }
+  return privauctiond::Run(std::get<privauctiond::DaemonArgs>(parsed));
+}

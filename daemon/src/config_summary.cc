@@ -1,0 +1,62 @@
+#include "privauctiond/config_summary.h"
+
+#include <vector>
+
+namespace privauctiond {
+namespace {
+
+std::string Join(const std::vector<std::string>& items, const char* sep) {
+  std::string out;
+  for (const std::string& s : items) out += (out.empty() ? "" : sep) + s;
+  return out;
+}
+
+bool SamePeers(const std::vector<PeerEntry>& a, const std::vector<PeerEntry>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (a[i].id != b[i].id || a[i].role != b[i].role || a[i].host != b[i].host ||
+        a[i].port != b[i].port) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool SameAuction(const AuctionConfig& a, const AuctionConfig& b) {
+  return a.algorithm == b.algorithm && a.value_bits == b.value_bits && a.kappa == b.kappa &&
+         a.epsilon == b.epsilon && a.match == b.match && a.sz_trials == b.sz_trials &&
+         a.max_iterations == b.max_iterations && a.fixed_iterations == b.fixed_iterations &&
+         a.max_tasks == b.max_tasks;
+}
+
+}  // namespace
+
+std::string FleetList(const DaemonConfig& c) {
+  std::vector<std::string> all = {c.self_id + " (" + PeerRoleName(c.role) + ")"};
+  for (const PeerEntry& p : c.peers) all.push_back(p.id + " (" + PeerRoleName(p.role) + ")");
+  return Join(all, ", ");
+}
+
+std::string RestartOnlyChanges(const DaemonConfig& a, const DaemonConfig& b) {
+  std::vector<std::string> changed;
+  if (a.self_id != b.self_id || a.role != b.role || a.listen_host != b.listen_host ||
+      a.listen_port != b.listen_port) {
+    changed.push_back("[peer]");
+  }
+  if (!SamePeers(a.peers, b.peers)) changed.push_back("[[peers]]");
+  if (a.ca_path != b.ca_path || a.cert_path != b.cert_path || a.key_path != b.key_path) {
+    changed.push_back("[tls]");
+  }
+  if (a.api.socket != b.api.socket || a.api.group != b.api.group || a.api.mode != b.api.mode ||
+      a.api.max_request_bytes != b.api.max_request_bytes ||
+      a.api.max_clients != b.api.max_clients) {
+    changed.push_back("[api]");
+  }
+  if (!SameAuction(a.auction, b.auction)) changed.push_back("[auction]");
+  if (a.results.keep != b.results.keep || a.results.keep_count != b.results.keep_count) {
+    changed.push_back("[results]");
+  }
+  return Join(changed, ", ");
+}
+
+}  // namespace privauctiond

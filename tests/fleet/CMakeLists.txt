@@ -1,0 +1,16 @@
+# Real privauctiond processes on 127.0.0.1, driven through privauctionctl and the raw API socket
+# (tests/fleet/fleet_test.py says what each scenario shows).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+set(FLEET ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fleet_test.py
+    $<TARGET_FILE:privauctiond> $<TARGET_FILE:privauctionctl>)
+foreach(shape "3 0 3" "5 0 5" "6 1 6" "4 1 3")
+  string(REPLACE " " "_" name "${shape}")
+  separate_arguments(args UNIX_COMMAND "${shape}")
+  add_test(NAME fleet.solve_${name} COMMAND ${FLEET} solve ${args})
+endforeach()
+foreach(scenario waiting kill api group notify secrets)
+  add_test(NAME fleet.${scenario} COMMAND ${FLEET} ${scenario})
+endforeach()
+set_tests_properties(fleet.solve_3_0_3 fleet.solve_5_0_5 fleet.solve_6_1_6 fleet.solve_4_1_3
+                     fleet.waiting fleet.kill fleet.api fleet.group fleet.notify fleet.secrets
+                     PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS")

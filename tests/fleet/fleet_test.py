@@ -1,0 +1,566 @@
+#!/usr/bin/env python3
+"""Real privauctiond processes on loopback, driven through privauctionctl and the raw socket.
+
+usage: fleet_test.py PRIVAUCTIOND PRIVAUCTIONCTL SCENARIO [ARGS...]
+
+Scenarios (each one ctest test, see CMakeLists.txt):
+  solve ROBOTS HELPERS TASKS  every robot's own result; together an exact optimum (brute force
+                              over all assignments, independent of the daemon)
+  waiting                     a robot that never submits keeps the auction waiting; every
+                              daemon's status names it
+  kill                        a daemon killed mid-auction: every other robot reads `aborted`
+                              naming it; after it restarts the next auction succeeds
+  api                         malformed, oversized, out-of-order and 10^5 fuzzed requests get
+                              errors, change nothing, and the daemon keeps serving
+  group                       a process outside the socket's group cannot connect; one inside can
+  notify                      READY=1 only once the API socket accepts; STATUS= and WATCHDOG=1
+  secrets                     no submitted value appears in any log line of a whole fleet run
+
+Every wait is bounded; every daemon is stopped (SIGTERM, then SIGKILL) on the way out. Valuations
+are test data generated here; they are never printed.
+"""
+import itertools
+import json
+import os
+import random
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+DAEMON, CTL = sys.argv[1], sys.argv[2]
+
+
+class Fail(Exception):
+    pass
+
+
+def check(cond, msg):
+    if not cond:
+        raise Fail(msg)
+
+
+def free_base_port(count):
+    """A base port P such that P..P+count are free on 127.0.0.1 (probed, bounded tries)."""
+    rng = random.Random(os.getpid() ^ int(time.time()))
+    for _ in range(200):
+        base = rng.randrange(20000, 60000 - count - 1)
+        socks = []
+        try:
+            for k in range(count + 1):
+                s = socket.socket()
+                s.bind(("127.0.0.1", base + k))
+                socks.append(s)
+            return base
+        except OSError:
+            continue
+        finally:
+            for s in socks:
+                s.close()
+    raise Fail("no free port range found")
+
+
+def ctl(*args, timeout=60):
+    return subprocess.run([CTL, *args], capture_output=True, text=True, timeout=timeout)
+
+
+def ctl_json(sock, *args, timeout=60):
+    r = ctl(*args, "--socket", sock, "--json", timeout=timeout)
+    try:
+        return r.returncode, json.loads(r.stdout)
+    except json.JSONDecodeError:
+        raise Fail(f"privauctionctl {args[0]} printed no JSON (exit {r.returncode}): "
+                   f"{r.stderr.strip()[:300]}")
+
+
+def request(sock_path, obj_or_line, timeout=10):
+    """One raw request line on a fresh connection; returns the decoded response."""
+    line = obj_or_line if isinstance(obj_or_line, (bytes, str)) else json.dumps(obj_or_line)
+    if isinstance(line, str):
+        line = line.encode()
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+        s.settimeout(timeout)
+        s.connect(sock_path)
+        s.sendall(line + b"\n")
+        return json.loads(read_line(s))
+
+
+def read_line(s):
+    buf = b""
+    while not buf.endswith(b"\n"):
+        chunk = s.recv(65536)
+        if not chunk:
+            raise Fail("connection closed before a response line")
+        buf += chunk
+    return buf
+
+
+class Fleet:
+    def __init__(self, tmp, robots, helpers, extra_auction=None, log_level="info"):
+        self.dir = os.path.join(tmp, "fleet")
+        base = free_base_port(robots + helpers)
+        r = ctl("fleet-init", "--dir", self.dir, "--robots", str(robots), "--helpers",
+                str(helpers), "--base-port", str(base))
+        check(r.returncode == 0, f"fleet-init failed: {r.stderr.strip()}")
+        self.peers = []  # (id, config, socket)
+        for line in r.stdout.strip().splitlines():
+            pid, cfg, sock = line.split()
+            self.peers.append((pid, cfg, sock))
+        check(len(self.peers) == robots + helpers, "fleet-init printed one line per peer")
+        for _, cfg, _ in self.peers:
+            edit_config(cfg, extra_auction or {}, log_level)
+        self.procs = {}
+        self.logs = {}
+
+    def robots(self):
+        return [p for p in self.peers if p[0].startswith("robot-")]
+
+    def start(self, pid, env=None):
+        _, cfg, sock = self.peer(pid)
+        log = open(os.path.join(self.dir, pid + ".log"), "ab")
+        self.logs[pid] = log.name
+        self.procs[pid] = subprocess.Popen([DAEMON, "--config", cfg], stdout=log,
+                                           stderr=subprocess.STDOUT, env=env)
+
+    def start_all(self):
+        for pid, _, _ in self.peers:
+            self.start(pid)
+        for pid, _, sock in self.peers:
+            wait_for(lambda: ctl("status", "--socket", sock).returncode == 0, 30,
+                     f"{pid}'s API socket never answered")
+
+    def peer(self, pid):
+        return next(p for p in self.peers if p[0] == pid)
+
+    def kill(self, pid, sig=signal.SIGKILL):
+        p = self.procs.pop(pid)
+        p.send_signal(sig)
+        p.wait(timeout=30)
+
+    def stop_all(self):
+        for pid, p in list(self.procs.items()):
+            p.send_signal(signal.SIGTERM)
+        for pid, p in list(self.procs.items()):
+            try:
+                rc = p.wait(timeout=20)
+                check(rc == 0, f"{pid} exited {rc} on SIGTERM")
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+                raise Fail(f"{pid} did not stop within 20 s of SIGTERM")
+        self.procs.clear()
+
+    def cleanup(self):
+        for p in self.procs.values():
+            p.kill()
+            p.wait()
+        self.procs.clear()
+
+
+def edit_config(path, auction, log_level):
+    """Sets keys of [auction] and [log] in a fleet-init config (TOML written by privauctionctl)."""
+    text = open(path).read()
+    for key, value in auction.items():
+        text = set_key(text, "auction", key, value)
+    text = set_key(text, "log", "level", json.dumps(log_level))
+    text = set_key(text, "timeouts", "receive_ms", "20000")
+    open(path, "w").write(text)
+
+
+def set_key(text, section, key, value):
+    lines = text.splitlines()
+    start = next((i for i, l in enumerate(lines) if l.strip() == f"[{section}]"), None)
+    if start is None:
+        lines += ["", f"[{section}]", f"{key} = {value}"]
+        return "\n".join(lines) + "\n"
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].lstrip().startswith("[")),
+               len(lines))
+    for i in range(start + 1, end):
+        if re.match(rf"\s*#?\s*{re.escape(key)}\s*=", lines[i]):
+            lines[i] = f"{key} = {value}"
+            return "\n".join(lines) + "\n"
+    lines.insert(end, f"{key} = {value}")
+    return "\n".join(lines) + "\n"
+
+
+def wait_for(pred, seconds, msg):
+    until = time.monotonic() + seconds
+    while time.monotonic() < until:
+        if pred():
+            return
+        time.sleep(0.1)
+    raise Fail(msg)
+
+
+def ride_share(n, m, seed):
+    rng = random.Random(seed)
+    robots = [(rng.randint(0, 100), rng.randint(0, 100)) for _ in range(n)]
+    rides = [(rng.randint(0, 100), rng.randint(0, 100)) for _ in range(m)]
+    return [[round(((rx - cx) ** 2 + (ry - cy) ** 2) ** 0.5) for cx, cy in rides]
+            for rx, ry in robots]
+
+
+def optimum(values):
+    """Brute force over all assignments of robots to distinct tasks (or none when n > m)."""
+    n, m = len(values), len(values[0])
+    best = None
+    if n <= m:
+        for perm in itertools.permutations(range(m), n):
+            s = sum(values[i][perm[i]] for i in range(n))
+            best = s if best is None else max(best, s)
+    else:
+        for robots in itertools.permutations(range(n), m):
+            s = sum(values[robots[j]][j] for j in range(m))
+            best = s if best is None else max(best, s)
+    return best
+
+
+def submit_all(fleet, auction, values, names=None):
+    for (pid, _, sock), row in zip(fleet.robots(), values):
+        args = ["submit", "--socket", sock, "--auction", auction,
+                "--values", ",".join(map(str, row))]
+        if names:
+            args += ["--tasks", ",".join(names)]
+        r = ctl(*args)
+        check(r.returncode == 0, f"{pid}: submit failed: {r.stderr.strip()}")
+
+
+def results(fleet, auction, wait=180):
+    out = {}
+    for pid, _, sock in fleet.robots():
+        rc, d = ctl_json(sock, "result", "--auction", auction, "--wait", str(wait),
+                         timeout=wait + 30)
+        out[pid] = (rc, d)
+    return out
+
+
+def check_optimal(values, res):
+    n, m = len(values), len(values[0])
+    taken, total = set(), 0
+    for i, (pid, (rc, d)) in enumerate(sorted(res.items())):
+        check(set(d) >= {"auction", "state", "task"}, f"{pid}: result fields {sorted(d)}")
+        if d["state"] == "assigned":
+            check(rc == 0, f"{pid}: exit {rc} for assigned")
+            t = d["task"]
+            check(isinstance(t, int) and 0 <= t < m and t not in taken, f"{pid}: task {t}")
+            taken.add(t)
+            total += values[i][t]
+        else:
+            check(d["state"] == "unassigned" and d["task"] is None and rc == 0,
+                  f"{pid}: state {d['state']} exit {rc}")
+    check(len(taken) == min(n, m), f"{len(taken)} robots assigned, expected {min(n, m)}")
+    check(total == optimum(values), "the assignment is not an optimum")
+
+
+# ---- scenarios --------------------------------------------------------------------------------
+
+def scenario_solve(tmp, robots, helpers, tasks):
+    robots, helpers, tasks = int(robots), int(helpers), int(tasks)
+    fleet = Fleet(tmp, robots, helpers)
+    try:
+        fleet.start_all()
+        values = ride_share(robots, tasks, 100 * robots + tasks)
+        t0 = time.monotonic()
+        submit_all(fleet, "solve-1", values, [f"ride-{j}" for j in range(tasks)])
+        res = results(fleet, "solve-1")
+        wall = time.monotonic() - t0
+        check_optimal(values, res)
+        for pid, (rc, d) in res.items():
+            if d["state"] == "assigned":
+                check(d.get("task_name") == f"ride-{d['task']}", f"{pid}: task_name")
+        # A helper holds no result; a robot's daemon answers only for itself.
+        for pid, _, sock in fleet.peers:
+            if pid.startswith("helper-"):
+                rc, d = ctl_json(sock, "result", "--auction", "solve-1")
+                check(rc == 1, f"{pid}: a helper has no result (exit {rc})")
+        _, st = ctl_json(fleet.peers[0][2], "status")
+        last = st.get("last_auction") or {}
+        check(last.get("id") == "solve-1" and last.get("state") == "finished",
+              f"status last_auction {last}")
+        print(f"{robots} robots + {helpers} helpers, {tasks} tasks: submit to last result "
+              f"{wall:.2f} s; {last.get('iterations')} iterations, {last.get('rounds')} rounds, "
+              f"{last.get('bytes_sent', 0) / 1e6:.2f} MB sent by {fleet.peers[0][0]}")
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
+def scenario_waiting(tmp):
+    fleet = Fleet(tmp, 3, 0)
+    try:
+        fleet.start_all()
+        values = ride_share(3, 3, 7)
+        lazy = fleet.robots()[2][0]
+        for (pid, _, sock), row in zip(fleet.robots()[:2], values):
+            check(ctl("submit", "--socket", sock, "--auction", "w1", "--values",
+                      ",".join(map(str, row))).returncode == 0, f"{pid}: submit")
+
+        def everyone_names_lazy():
+            for pid, _, sock in fleet.peers:
+                _, st = ctl_json(sock, "status")
+                waiting = {a["id"]: a["not_ready"] for a in st.get("waiting", [])}
+                if waiting.get("w1") != [lazy]:
+                    return False
+            return True
+        wait_for(everyone_names_lazy, 20, f"not every status names {lazy} as not ready")
+        rc, d = ctl_json(fleet.robots()[0][2], "result", "--auction", "w1", "--wait", "1")
+        check(rc == 4 and d["state"] == "pending", f"result while waiting: exit {rc}, {d}")
+        # The lazy robot submits: the auction runs and finishes.
+        sock = fleet.peer(lazy)[2]
+        check(ctl("submit", "--socket", sock, "--auction", "w1", "--values",
+                  ",".join(map(str, values[2]))).returncode == 0, "late submit")
+        check_optimal(values, results(fleet, "w1"))
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
+def scenario_kill(tmp):
+    # Fixed-iteration mode keeps the auction running long enough to kill a daemon inside it.
+    fleet = Fleet(tmp, 3, 1, extra_auction={"fixed_iterations": "400"})
+    try:
+        fleet.start_all()
+        values = ride_share(3, 3, 11)
+        submit_all(fleet, "k1", values)
+        first = fleet.robots()[0][2]
+
+        def running():
+            _, st = ctl_json(first, "status")
+            return (st.get("running") or {}).get("id") == "k1"
+        wait_for(running, 30, "the auction never started")
+        victim = fleet.robots()[2][0]
+        t_kill = time.monotonic()
+        fleet.kill(victim)
+        for pid, _, sock in fleet.robots()[:2]:
+            rc, d = ctl_json(sock, "result", "--auction", "k1", "--wait", "60", timeout=90)
+            check(rc == 3 and d["state"] == "aborted", f"{pid}: exit {rc}, {d}")
+            check(victim in d.get("reason", ""), f"{pid}: reason does not name {victim}: {d}")
+        print(f"abort seen by every survivor {time.monotonic() - t_kill:.1f} s after the kill")
+        fleet.start(victim)
+        wait_for(lambda: ctl("status", "--socket", fleet.peer(victim)[2]).returncode == 0, 30,
+                 "restarted daemon never answered")
+        submit_all(fleet, "k2", values)
+        check_optimal(values, results(fleet, "k2", wait=240))
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
+def scenario_api(tmp):
+    fleet = Fleet(tmp, 3, 0)
+    try:
+        fleet.start_all()
+        sock = fleet.robots()[0][2]
+        bad = [b"", b"not json", b"[1,2]", b"{}", b'{"op":"frobnicate"}', b'{"op":17}',
+               b'{"op":"submit"}', b'{"op":"submit","auction":"a b","values":[1]}',
+               b'{"op":"submit","auction":"x","values":"1,2"}',
+               b'{"op":"submit","auction":"x","values":[1,2.5,3]}',
+               b'{"op":"submit","auction":"x","values":[1,2,99999999999]}',
+               b'{"op":"submit","auction":"x","values":[]}',
+               b'{"op":"submit","auction":"x","values":[1,2],"tasks":["a"]}',
+               b'{"op":"result","auction":"never-submitted"}',
+               b'{"op":"withdraw","auction":"never-submitted"}',
+               b'{"op":"result","auction":"x","wait":-1}', b"\xff\xfe{", b'{"op":"status"' ]
+        for line in bad:
+            d = request(sock, line)
+            check(d.get("ok") is False and "code" in d.get("error", {}),
+                  f"no error response to a bad request ({line[:40]!r}): {d}")
+        d = request(sock, b'{"op":"submit","auction":"big","values":[' + b"1," * 40000 + b"1]}")
+        check(d.get("error", {}).get("code") == "too_large", f"oversized: {d}")
+        # Out of order: a second submit, a withdraw, then a result that still says pending.
+        ok = request(sock, {"op": "submit", "auction": "o1", "values": [1, 2, 3]})
+        check(ok.get("ok") is True, f"submit: {ok}")
+        d = request(sock, {"op": "submit", "auction": "o1", "values": [1, 2, 3]})
+        check(d["error"]["code"] == "already_submitted", f"second submit: {d}")
+        d = request(sock, {"op": "result", "auction": "o1"})
+        check(d.get("state") == "pending", f"result: {d}")
+        # 10^5 fuzzed lines, pipelined on a few connections; one response line each.
+        rng = random.Random(5)
+        seeds = [l for l in bad if l] + [b'{"op":"submit","auction":"f1","values":[1,2,3]}',
+                                         b'{"op":"status"}', b'{"op":"result","auction":"o1"}']
+        sent = answered = 0
+        for _ in range(10):
+            with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+                s.settimeout(60)
+                s.connect(sock)
+                batch = []
+                for _ in range(10000):
+                    line = bytearray(rng.choice(seeds))
+                    for _ in range(rng.randint(0, 4)):
+                        if line and rng.random() < 0.7:
+                            line[rng.randrange(len(line))] = rng.randrange(256)
+                        else:
+                            line.insert(rng.randrange(len(line) + 1), rng.randrange(256))
+                    batch.append(bytes(line).replace(b"\n", b" "))
+                payload = b"\n".join(batch) + b"\n"
+                # Send and read at once: the daemon answers in order and stops reading while
+                # its answers are not read.
+                writer = threading.Thread(target=s.sendall, args=(payload,))
+                writer.start()
+                sent += len(batch)
+                buf = b""
+                while buf.count(b"\n") < len(batch):
+                    chunk = s.recv(1 << 20)
+                    if not chunk:
+                        break
+                    buf += chunk
+                writer.join(timeout=60)
+                answered += buf.count(b"\n")
+        check(answered == sent, f"{sent} fuzzed requests, {answered} responses")
+        check(fleet.procs[fleet.robots()[0][0]].poll() is None, "the daemon died")
+        d = request(sock, {"op": "status"})
+        check(d.get("ok") is True, "status after fuzzing")
+        # Nothing changed: o1 is still pending with this robot's row and can still run.
+        d = request(sock, {"op": "withdraw", "auction": "o1"})
+        check(d.get("ok") is True, f"withdraw o1: {d}")
+        values = ride_share(3, 3, 3)
+        submit_all(fleet, "after-fuzz", values)
+        check_optimal(values, results(fleet, "after-fuzz"))
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
+def scenario_group(tmp):
+    if os.geteuid() != 0:
+        print("SKIP: needs root to drop privileges")
+        return
+    import grp
+    fleet = Fleet(tmp, 3, 0)
+    try:
+        group = grp.getgrnam("nogroup")
+        for _, cfg, _ in fleet.peers:
+            text = set_key(open(cfg).read(), "api", "group", json.dumps(group.gr_name))
+            open(cfg, "w").write(set_key(text, "api", "mode", '"0660"'))
+        os.chmod(tmp, 0o755)
+        os.chmod(fleet.dir, 0o755)
+        for root, dirs, _ in os.walk(fleet.dir):
+            for d in dirs:
+                os.chmod(os.path.join(root, d), 0o755)
+        fleet.start_all()
+        sock = fleet.robots()[0][2]
+        st = os.stat(sock)
+        check(st.st_mode & 0o777 == 0o660, f"socket mode {oct(st.st_mode & 0o777)}")
+        check(st.st_gid == group.gr_gid, "socket group")
+
+        def try_as(uid, gid):
+            pid = os.fork()
+            if pid == 0:
+                try:
+                    os.setgroups([])
+                    os.setgid(gid)
+                    os.setuid(uid)
+                    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+                    s.connect(sock)
+                    os._exit(0)
+                except PermissionError:
+                    os._exit(13)
+                except Exception:
+                    os._exit(1)
+            return os.waitpid(pid, 0)[1] >> 8
+        check(try_as(65534, 65533 if group.gr_gid != 65533 else 65532) == 13,
+              "a user outside the group connected")
+        check(try_as(65534, group.gr_gid) == 0, "a user in the group could not connect")
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
+def scenario_notify(tmp):
+    fleet = Fleet(tmp, 3, 0)
+    try:
+        note = os.path.join(tmp, "notify.sock")
+        ns = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+        ns.bind(note)
+        ns.settimeout(1)
+        for pid, _, _ in fleet.peers[1:]:
+            fleet.start(pid)
+        pid0, _, sock0 = fleet.peers[0]
+        env = dict(os.environ, NOTIFY_SOCKET=note, WATCHDOG_USEC="1000000")
+        fleet.start(pid0, env=env)
+        env_pid = fleet.procs[pid0].pid
+        seen, ready_checked = [], False
+        until = time.monotonic() + 30
+        while time.monotonic() < until and not (ready_checked and any(
+                m.startswith("WATCHDOG=1") for m in seen) and any(
+                "STATUS=" in m and "linked" in m for m in seen)):
+            try:
+                msg = ns.recv(4096).decode()
+            except socket.timeout:
+                continue
+            seen.append(msg)
+            if "READY=1" in msg and not ready_checked:
+                with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+                    s.connect(sock0)  # must accept at once: READY=1 means the API is up
+                ready_checked = True
+        check(ready_checked, f"no READY=1 from pid {env_pid}: {seen[:5]}")
+        check(any("WATCHDOG=1" in m for m in seen), "no WATCHDOG=1")
+        check(any("STATUS=" in m for m in seen), "no STATUS=")
+        fleet.kill(pid0, signal.SIGTERM)
+        stopping = False
+        try:
+            while True:
+                if "STOPPING=1" in ns.recv(4096).decode():
+                    stopping = True
+        except socket.timeout:
+            pass
+        check(stopping, "no STOPPING=1 on SIGTERM")
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
+def scenario_secrets(tmp):
+    fleet = Fleet(tmp, 3, 1, log_level="trace")
+    try:
+        fleet.start_all()
+        rng = random.Random(99)
+        # Distinctive values (five digits) so that a leak cannot hide among ports and counts.
+        values = [[rng.randint(10000, 32000) for _ in range(3)] for _ in range(3)]
+        submit_all(fleet, "s1", values)
+        check_optimal(values, results(fleet, "s1"))
+        fleet.stop_all()
+        pattern = re.compile(r"(?<!\d)(" + "|".join(str(v) for row in values for v in row) +
+                             r")(?!\d)")
+        lines = 0
+        for pid, path in fleet.logs.items():
+            for line in open(path, errors="replace"):
+                lines += 1
+                check(not pattern.search(line), f"a submitted value in {pid}'s log")
+        check(lines > 10, f"only {lines} log lines: is anything logged?")
+        print(f"{lines} log lines of 4 daemons at trace level: no submitted value")
+    finally:
+        fleet.cleanup()
+
+
+SCENARIOS = {"solve": scenario_solve, "waiting": scenario_waiting, "kill": scenario_kill,
+             "api": scenario_api, "group": scenario_group, "notify": scenario_notify,
+             "secrets": scenario_secrets}
+
+
+def main():
+    name, args = sys.argv[3], sys.argv[4:]
+    tmp = tempfile.mkdtemp(prefix="privauction-fleet-")
+    try:
+        SCENARIOS[name](tmp, *args)
+    except Fail as e:
+        print(f"FAIL: {e}")
+        for log in sorted(os.listdir(os.path.join(tmp, "fleet"))) if os.path.isdir(
+                os.path.join(tmp, "fleet")) else []:
+            if log.endswith(".log") and name != "secrets":
+                print(f"--- {log} (last lines)")
+                print("".join(open(os.path.join(tmp, "fleet", log), errors="replace")
+                              .readlines()[-15:]))
+        sys.exit(1)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    print("PASS")
+
+
+if __name__ == "__main__":
+    main()
