@@ -53,3 +53,10 @@ target_compile_definitions(privauctionctl PRIVATE
 # privauctiond: the daemon, a thin composition of privauctiond_lib (never links the testkit).
 add_executable(privauctiond main.cc)
 target_link_libraries(privauctiond PRIVATE privauctiond_lib)
+
+include(GNUInstallDirs)
+install(TARGETS privauctiond RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
+install(TARGETS privauctionctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/systemd/privauctiond.service DESTINATION lib/systemd/system)
+install(FILES ${PROJECT_SOURCE_DIR}/etc/privauctiond.conf
+        DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/privauctiond)
