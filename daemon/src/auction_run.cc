@@ -24,7 +24,6 @@ std::string Join(const std::vector<std::string>& v) {
   return out;
 }
 
-const char* RoleText(PeerRole r) { return r == PeerRole::kRobot ? "robot" : "helper"; }
 
 std::string WhatHappened(StatusCode cause) {
   switch (cause) {
@@ -38,29 +37,16 @@ std::string WhatHappened(StatusCode cause) {
 
 }  // namespace
 
-AuctionParams FleetAuctionParams(const AuctionConfig& c) {
-  AuctionParams p;
-  p.algorithm = c.algorithm;
-  p.ell = c.value_bits;
-  p.kappa = c.kappa;
-  p.epsilon = c.epsilon;
-  p.match = c.match;
-  p.sz_trials = c.sz_trials;
-  p.max_iterations = c.max_iterations;
-  p.fixed_iterations = c.fixed_iterations;
-  return p;
-}
-
 net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig& config,
                                    const AuctionJob& job) {
-  const AuctionParams params = FleetAuctionParams(config);
+  const AuctionParams params = AuctionParamsFor(config);
   const int n = order.robots, m = job.tasks, M = std::max(n, m);
   net::SessionProposal p;
   p.session_id = job.session;
   p.parties = order.ids;
   auto add = [&](const std::string& k, const std::string& v) { p.params.emplace_back(k, v); };
   std::vector<std::string> roles;
-  for (PeerRole r : order.roles) roles.push_back(RoleText(r));
+  for (PeerRole r : order.roles) roles.push_back(PeerRoleName(r));
   add("auction", job.auction);
   add("roles", Join(roles));
   add("algorithm", params.algorithm == privauction::AuctionAlgorithm::kBertsekas ? "bertsekas"
@@ -149,7 +135,7 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
   privauction::AuctionOutcome outcome;
   if (s.ok()) {
     auto out = privauction::RunAuction(engine, privauction::AuctionShape{order.robots, job.tasks},
-                                       FleetAuctionParams(config), job.row);
+                                       AuctionParamsFor(config), job.row);
     if (out.ok()) outcome = std::move(out).value();
     s = out.status();
   }

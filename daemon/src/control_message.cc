@@ -1,5 +1,7 @@
 #include "privauctiond/control_message.h"
 
+#include "privauctiond/api_protocol.h"
+
 #include <type_traits>
 
 #include "privauction/wire.h"
@@ -99,15 +101,7 @@ class Reader {
 
 }  // namespace
 
-bool IsValidFleetAuctionId(const std::string& id) {
-  if (id.empty() || id.size() > 64) return false;
-  for (char c : id) {
-    const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
-                    c == '.' || c == '_' || c == '-';
-    if (!ok) return false;
-  }
-  return true;
-}
+bool IsValidFleetAuctionId(const std::string& id) { return !ValidateAuctionId(id).has_value(); }
 
 std::string CanonicalTaskList(int tasks, const std::vector<std::string>& names) {
   std::string out = "tasks " + std::to_string(tasks) + "\n";

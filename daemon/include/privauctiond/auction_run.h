@@ -44,8 +44,6 @@ struct AuctionRunReport {
   int culprit_core = -1;        // !ok and an agreed abort: the blamed party (core index)
 };
 
-// The core's parameters for this fleet's [auction] section (no test hook is ever set).
-privauction::AuctionParams FleetAuctionParams(const AuctionConfig& c);
 
 // The set-up proposal every party of `job` must agree on.
 net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig& config,
