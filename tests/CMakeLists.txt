@@ -8,7 +8,8 @@ function(privauction_test name source)
                        PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(t auction_plain_test auction_test build_config_test determinant_test engine_test field_test
+foreach(t auction_output_test auction_plain_test auction_test build_config_test determinant_test
+          engine_test field_test
           protocols_test prss_test random_test shamir_test)
   privauction_test(${t} core/${t}.cc privauction_core privauction_testkit)
 endforeach()

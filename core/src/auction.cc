@@ -855,17 +855,21 @@ Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const Au
                                                             : nullptr));
   }
 
-  // Private outputs: robot i learns sum_j j * A[i][j], nobody else does.
+  // Private outputs: robot i learns sum_{j<m} j * A[i][j] + m * sum_{j>=m} A[i][j], nobody
+  // else does. Every padding column maps to the one public value m ("no task"): which padding
+  // column a robot got depends on the other robots' rows and must not reach it.
   std::vector<Shares> per(e.parties());
+  const Fp no_task = f.FromInt(m);
   for (int i = 0; i < n; ++i) {
     Fp task = f.Zero();
-    for (int j = 1; j < M; ++j) task = f.Add(task, f.Mul(f.FromInt(j), A[i][j]));
+    for (int j = 1; j < m; ++j) task = f.Add(task, f.Mul(f.FromInt(j), A[i][j]));
+    for (int j = m; j < M; ++j) task = f.Add(task, f.Mul(no_task, A[i][j]));
     per[i] = {task};
   }
   PA_ASSIGN_OR_RETURN(std::vector<Fp> my_task, e.OpenToEach(per, "assignment"));
   if (robot) {
     const i128 j = f.ToSigned(my_task[0]);
-    if (j < 0 || j >= M) return Status::Internal("assignment out of range");
+    if (j < 0 || j > m) return Status::Internal("assignment out of range");
     if (j < m) out.task = static_cast<int>(j);
   }
   return out;
