@@ -61,9 +61,11 @@ std::vector<int64_t> BertsekasSchedule(const AuctionRunOptions& o, int M, int el
 }
 
 // The public description of this auction that every party checks at session set-up.
-privauctiond::net::SessionProposal ProposalFor(const AuctionRunOptions& o, const AuctionParams& params,
-                                          const std::vector<std::string>& ids, int n, int m,
-                                          uint64_t session) {
+Result<privauctiond::net::SessionProposal> ProposalFor(const AuctionRunOptions& o,
+                                                       const AuctionParams& params,
+                                                       const std::vector<std::string>& ids,
+                                                       int n, int m, uint64_t session) {
+  PA_RETURN_IF_ERROR(privauctiond::net::RefuseTestHooks(params));
   privauctiond::net::SessionProposal p;
   p.session_id = session;
   p.parties = ids;
@@ -132,8 +134,8 @@ Result<std::vector<PartyOutcome>> RunOverLoopbackTls(const AuctionRunOptions& o,
   PA_ASSIGN_OR_RETURN(auto fleet, privauction::testkit::LoopbackFleet::Start(fo));
   const double start_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  const privauctiond::net::SessionProposal proposal =
-      ProposalFor(o, params, fleet->ids(), n, m, copts.engine.session);
+  PA_ASSIGN_OR_RETURN(const privauctiond::net::SessionProposal proposal,
+                      ProposalFor(o, params, fleet->ids(), n, m, copts.engine.session));
   std::vector<double> setup_ms(copts.parties, 0);
   auto setup = [&](int party, Transport& t) -> Status {
     const auto s0 = std::chrono::steady_clock::now();
@@ -175,7 +177,7 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   const int m = static_cast<int>(o.values[0].size());
   const bool want_reference = o.check_reference;
   if (params.algorithm == AuctionAlgorithm::kPaper && want_reference) {
-    params.reveal_perturbation_for_tests = true;
+    params.test_hooks.reveal_perturbation = true;
   }
   if (o.helpers < 0 || o.helpers > 32) return Status::InvalidArgument("--helpers must be 0..32");
 

@@ -44,9 +44,11 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o);
 Result<AuctionParams> PrepareParams(const AuctionRunOptions& o);
 
 // What every party checks at session set-up: the public parameters, the ordered ids, the
-// number of tasks (the simulator's tasks are anonymous).
-privauctiond::net::SessionProposal ProposalFor(const AuctionRunOptions& o, const AuctionParams& params,
-                                          const std::vector<std::string>& ids, int n, int m,
-                                          uint64_t session);
+// number of tasks (the simulator's tasks are anonymous). InvalidArgument when `params` has a
+// test hook set (privauctiond::net::RefuseTestHooks).
+Result<privauctiond::net::SessionProposal> ProposalFor(const AuctionRunOptions& o,
+                                                       const AuctionParams& params,
+                                                       const std::vector<std::string>& ids,
+                                                       int n, int m, uint64_t session);
 
 }  // namespace privauction::sim

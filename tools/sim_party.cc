@@ -78,9 +78,11 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
                                            std::to_string(o.connect_timeout_ms) + " ms"));
   }
   const uint64_t session = o.auction.seed;
+  Result<privauctiond::net::SessionProposal> proposal =
+      ProposalFor(o.auction, params, mesh->fleet(), n, m, session);
+  if (!proposal.ok()) return finish(proposal.status());
   Status s = privauctiond::net::AgreeOnSession(
-      transport, ProposalFor(o.auction, params, mesh->fleet(), n, m, session),
-      std::chrono::steady_clock::now() + std::chrono::seconds(20));
+      transport, *proposal, std::chrono::steady_clock::now() + std::chrono::seconds(20));
   if (!s.ok()) return finish(s);
 
   const Field& field = Field::Mersenne127();

@@ -593,7 +593,7 @@ Result<PaperStep> PaperIteration(Ctx& c, PrepSupply& prep, const Shares& prices,
     PA_ASSIGN_OR_RETURN(std::vector<Fp> opened, e.Open(rho, "perturbation (test only)"));
     std::vector<std::vector<int64_t>> m(M, std::vector<int64_t>(M));
     for (int k = 0; k < M * M; ++k) m[k / M][k % M] = static_cast<int64_t>(f.ToSigned(opened[k]));
-    if (c.p.test_noise_sink) c.p.test_noise_sink(m);
+    if (c.p.test_hooks.noise_sink) c.p.test_hooks.noise_sink(m);
     revealed_noise->push_back(std::move(m));
   }
   Matrix u(M, Shares(M));
@@ -761,6 +761,11 @@ int AuctionDiffBits(const AuctionParams& p, int M) {
   return p.ell + p.perturbation_bits + CeilLog2(M) + CeilLog2(p.epsilon + 1) + 4;
 }
 
+bool HasTestHooks(const AuctionParams& p) {
+  return p.test_hooks.reveal_perturbation || p.test_hooks.noise_sink != nullptr ||
+         p.test_hooks.allow_small_kappa;
+}
+
 Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const AuctionParams& p) {
   if (e.threshold() < 1) {
     return Status::InvalidArgument(
@@ -850,7 +855,7 @@ Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const Au
     for (int i = 0; i < n; ++i) {
       for (int j = 0; j < m; ++j) c.V[i][j] = f.Mul(rows[i][j], S);
     }
-    PA_ASSIGN_OR_RETURN(A, RunPaper(c, &out.iterations, p.reveal_perturbation_for_tests
+    PA_ASSIGN_OR_RETURN(A, RunPaper(c, &out.iterations, p.test_hooks.reveal_perturbation
                                                             ? &out.perturbations
                                                             : nullptr));
   }

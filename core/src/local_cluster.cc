@@ -60,8 +60,12 @@ Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOp
                                      std::to_string(i) + " of " + std::to_string(n));
     }
   }
+  if (before_setup && options.test_hooks.allow_t0) {
+    return Status::InvalidArgument(
+        "test hook allow_t0 is set: a session with a set-up never runs with t = 0");
+  }
   const int t = options.threshold >= 0 ? options.threshold : (n - 1) / 2;
-  PA_ASSIGN_OR_RETURN(Shamir shamir, Shamir::Create(field, n, t, options.allow_t0));
+  PA_ASSIGN_OR_RETURN(Shamir shamir, Shamir::Create(field, n, t, options.test_hooks.allow_t0));
   if (!options.faults.empty() && static_cast<int>(options.faults.size()) != n) {
     return Status::InvalidArgument("fault plans must be given for every party or none");
   }

@@ -55,8 +55,8 @@ MpcRun RunMpc(const Values& v, int helpers, AuctionParams params, uint64_t seed)
     Engine& e = ctx.engine();
     const std::vector<int64_t> row = e.self() < n ? v[e.self()] : std::vector<int64_t>{};
     AuctionParams mine = params;
-    if (e.self() == 0 && params.reveal_perturbation_for_tests) {
-      mine.test_noise_sink = [&](const std::vector<std::vector<int64_t>>& noise) {
+    if (e.self() == 0 && params.test_hooks.reveal_perturbation) {
+      mine.test_hooks.noise_sink = [&](const std::vector<std::vector<int64_t>>& noise) {
         run.perturbations.push_back(noise);
       };
     }
@@ -181,7 +181,7 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint
       if (k % 4 == 3) p.bertsekas = BertsekasTuning{false, 3, 2};
     } else {
       p.max_iterations = 25;
-      p.reveal_perturbation_for_tests = true;
+      p.test_hooks.reveal_perturbation = true;
     }
     MpcRun run = RunMpc(v, h, p, seed + k);
     Result<PlainAuctionResult> ref =

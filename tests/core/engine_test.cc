@@ -144,8 +144,23 @@ TEST(Engine, RefusesThresholdZeroUnlessAllowed) {
   auto r = RunLocalCluster(kField, o, [](PartyContext&) { return Status::Ok(); });
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
-  o.allow_t0 = true;
+  o.test_hooks.allow_t0 = true;
   EXPECT_TRUE(RunLocalCluster(kField, o, [](PartyContext&) { return Status::Ok(); }).ok());
+}
+
+TEST(Engine, TestHookAllowT0IsRefusedWithASessionSetUp) {
+  // RunParties with a set-up step is how real sessions (e.g. over the TLS mesh) run.
+  ClusterOptions o;
+  o.parties = 2;
+  o.test_hooks.allow_t0 = true;
+  InMemoryNetwork net(2);
+  std::vector<Transport*> transports = {&net.endpoint(0), &net.endpoint(1)};
+  auto r = RunParties(kField, o, transports, [](PartyContext&) { return Status::Ok(); },
+                      [](int, Transport&) { return Status::Ok(); });
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("test hook allow_t0"), std::string::npos)
+      << r.status().message();
 }
 
 TEST(Engine, PrssAndInteractiveGiveConsistentRandomness) {

@@ -176,6 +176,46 @@ TEST(SessionSetup, DifferentSessionIdOrTasksAreNamed) {
   }
 }
 
+TEST(SessionSetup, TestHooksAreRefused) {
+  privauction::AuctionParams params;
+  EXPECT_TRUE(RefuseTestHooks(params).ok());
+  for (int hook = 0; hook < 3; ++hook) {
+    privauction::AuctionParams p;
+    if (hook == 0) p.test_hooks.reveal_perturbation = true;
+    if (hook == 1) p.test_hooks.noise_sink = [](const std::vector<std::vector<int64_t>>&) {};
+    if (hook == 2) p.test_hooks.allow_small_kappa = true;
+    const Status s = RefuseTestHooks(p);
+    EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << hook;
+    EXPECT_NE(s.message().find("test hook"), std::string::npos) << s.message();
+    // The simulator builds its proposals through the same check.
+    privauction::sim::AuctionRunOptions o;
+    auto proposal = privauction::sim::ProposalFor(o, p, {"p00", "p01", "p02"}, 3, 3, 1);
+    EXPECT_EQ(proposal.status().code(), StatusCode::kInvalidArgument) << hook;
+  }
+  auto fleet = StartFleet(3);
+  ASSERT_NE(fleet, nullptr);
+  SessionProposal base;
+  base.session_id = 4;
+  base.parties = fleet->ids();
+  base.params = {{"algorithm", "bertsekas"}};
+  base.task_hash = TaskListHash("tasks:3");
+  SessionProposal hooked = base;
+  hooked.params.emplace_back("test_hooks.reveal_perturbation", "1");
+  // Ours: refused before anything is sent.
+  const Status ours = AgreeOnSession(fleet->transport(0), hooked,
+                                     std::chrono::steady_clock::now() + std::chrono::seconds(5));
+  EXPECT_EQ(ours.code(), StatusCode::kInvalidArgument) << ours.ToString();
+  EXPECT_NE(ours.message().find("reserved for test hooks"), std::string::npos) << ours.message();
+  // A peer's (party 1 sends one bypassing AgreeOnSession): refused, naming the peer.
+  ASSERT_TRUE(fleet->transport(1).Send(0, 0, kSetupStep, EncodeProposal(hooked)).ok());
+  const Status theirs = AgreeOnSession(fleet->transport(0), base,
+                                       std::chrono::steady_clock::now() + std::chrono::seconds(5));
+  EXPECT_EQ(theirs.code(), StatusCode::kFailedPrecondition) << theirs.ToString();
+  EXPECT_NE(theirs.message().find("party 1 (p01) proposes parameter 'test_hooks."),
+            std::string::npos)
+      << theirs.message();
+}
+
 // ---------------------------------------------------------------- outside peers
 
 // A TLS client that is not part of the fleet (or pretends to be).

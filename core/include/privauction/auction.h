@@ -42,12 +42,20 @@ struct AuctionParams {
   int perturbation_bits = 8;  // paper: fresh random tie-breaking noise in [0, 2^r) per iteration
   int max_iterations = 10000;
   int fixed_iterations = 0;  // > 0: run exactly this many iterations, open no done bits
-  // Tests only: open the paper's secret tie-breaking noise of every iteration (a logged reveal)
-  // so that a plaintext reference can replay the run.
-  bool reveal_perturbation_for_tests = false;
-  // With reveal_perturbation_for_tests: called with each iteration's opened noise as soon as it
-  // is opened, so that a test can replay even a run that fails (e.g. at the iteration cap).
-  std::function<void(const std::vector<std::vector<int64_t>>&)> test_noise_sink;
+  // Test hooks, LevelDB style: for tests and privauction-sim only, never set from any
+  // configuration. A session between daemons refuses parameters with any hook set
+  // (HasTestHooks; privauctiond::net::RefuseTestHooks at session set-up).
+  struct TestHooks {
+    // Open the paper's secret tie-breaking noise of every iteration (a logged reveal) so that a
+    // plaintext reference can replay the run.
+    bool reveal_perturbation = false;
+    // With reveal_perturbation: called with each iteration's opened noise as soon as it is
+    // opened, so that a test can replay even a run that fails (e.g. at the iteration cap).
+    std::function<void(const std::vector<std::vector<int64_t>>&)> noise_sink;
+    // Accept kappa below kMinKappa (tests of small fields only).
+    bool allow_small_kappa = false;
+  };
+  TestHooks test_hooks;
 };
 
 struct AuctionShape {
@@ -60,9 +68,12 @@ struct AuctionOutcome {
   // Helpers: always nullopt.
   std::optional<int> task;
   int iterations = 0;
-  // paper with reveal_perturbation_for_tests: the noise matrix of every iteration.
+  // paper with test_hooks.reveal_perturbation: the noise matrix of every iteration.
   std::vector<std::vector<std::vector<int64_t>>> perturbations;
 };
+
+// True when any of p.test_hooks is set.
+bool HasTestHooks(const AuctionParams& p);
 
 // Public checks, before anything is shared: shape, parameters, field size. InvalidArgument
 // with a message naming the problem (e.g. t = 0: add a helper peer).

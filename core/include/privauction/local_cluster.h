@@ -19,11 +19,16 @@ namespace privauction {
 struct ClusterOptions {
   int parties = 3;
   int threshold = -1;      // -1: floor((parties - 1) / 2)
-  bool allow_t0 = false;   // tests only
   uint64_t seed = 1;       // per-party Prg = Prg::FromSeed(seed, party)
   bool system_randomness = false;  // seed the parties' Prgs from RAND_bytes instead
   EngineOptions engine;
   std::vector<FaultPlan> faults;  // per party; empty: no faults
+  // Test hooks (LevelDB style): tests only, refused where a session set-up runs (RunParties
+  // with `before_setup`).
+  struct TestHooks {
+    bool allow_t0 = false;  // t = 0: every party sees every secret
+  };
+  TestHooks test_hooks;
 };
 
 // What a party's body may record about itself.
@@ -57,14 +62,15 @@ struct PartyOutcome {
 using PartyBody = std::function<Status(PartyContext&)>;
 
 // Runs Setup, the body and Finish on every party; returns one outcome per party. Errors only for
-// bad options (e.g. t = 0 without allow_t0); protocol failures are in the outcomes.
+// bad options (e.g. t = 0 without test_hooks.allow_t0); protocol failures are in the outcomes.
 Result<std::vector<PartyOutcome>> RunLocalCluster(const Field& field, const ClusterOptions& options,
                                                   const PartyBody& body);
 
 // The same over transports the caller made (one per party, e.g. the TLS endpoints of a loopback
 // fleet); options.parties must equal transports.size() and transports[i]->self() must be i.
 // `before_setup`, if set, runs on each party's thread first (e.g. the session set-up exchange);
-// an error there is that party's outcome.
+// an error there is that party's outcome. A session set-up is for real sessions: with
+// `before_setup`, options.test_hooks must be unset (InvalidArgument otherwise).
 using PartyHook = std::function<Status(int party, Transport& transport)>;
 Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOptions& options,
                                              const std::vector<Transport*>& transports,

@@ -38,7 +38,26 @@ bool CleanText(const std::string& s, bool allow_equals) {
   return true;
 }
 
+// The first parameter with a reserved name ("test..."), or empty.
+std::string ReservedParam(const SessionProposal& p) {
+  for (const auto& kv : p.params) {
+    if (kv.first.rfind("test", 0) == 0) return kv.first;
+  }
+  return "";
+}
+
 }  // namespace
+
+Status RefuseTestHooks(const privauction::AuctionParams& params) {
+  const auto& h = params.test_hooks;
+  const char* hook = h.reveal_perturbation ? "reveal_perturbation"
+                     : h.noise_sink        ? "noise_sink"
+                     : h.allow_small_kappa ? "allow_small_kappa"
+                                           : nullptr;
+  if (hook == nullptr) return Status::Ok();
+  return Status::InvalidArgument(std::string("session set-up: test hook ") + hook +
+                                 " is set; test hooks never run in a session between peers");
+}
 
 Bytes EncodeProposal(const SessionProposal& p) {
   std::string text = std::string(kMagic) + "\n";
@@ -144,6 +163,10 @@ Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& 
                                    std::to_string(mine.parties.size()) + " entries for " +
                                    std::to_string(n) + " parties");
   }
+  if (const std::string reserved = ReservedParam(mine); !reserved.empty()) {
+    return Status::InvalidArgument("session set-up: parameter '" + reserved +
+                                   "' is reserved for test hooks, which never run in a session");
+  }
   const Bytes encoded = EncodeProposal(mine);
   for (int p = 0; p < n; ++p) {
     if (p == transport.self()) continue;
@@ -165,6 +188,10 @@ Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& 
     if (!theirs.ok()) {
       return Status::DataLoss("session set-up: malformed proposal from " + who + ": " +
                               theirs.status().message());
+    }
+    if (const std::string reserved = ReservedParam(*theirs); !reserved.empty()) {
+      return Status::FailedPrecondition("session set-up: " + who + " proposes parameter '" +
+                                        reserved + "', reserved for test hooks");
     }
     const FieldDifference d = FirstDifference(mine, *theirs);
     if (!d.field.empty()) {

@@ -8,12 +8,17 @@
 // the party and the field. Everything in a proposal is public; nothing secret is sent.
 //
 // The PRSS keys are agreed afterwards by Engine::Setup, over the same links.
+//
+// Test hooks of the core (AuctionParams::TestHooks, ClusterOptions::TestHooks) never run in a
+// session: build a proposal only from parameters that pass RefuseTestHooks, and parameter names
+// beginning with "test" are reserved: a proposal carrying one, ours or a peer's, is refused.
 #pragma once
 
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "privauction/auction.h"
 #include "privauction/status.h"
 #include "privauction/transport.h"
 
@@ -43,10 +48,16 @@ FieldDifference FirstDifference(const SessionProposal& ours, const SessionPropos
 // Hex SHA-256 of a public task list (its canonical text form, e.g. the JSON array of tasks).
 std::string TaskListHash(const std::string& canonical_task_list);
 
+// InvalidArgument naming the hook when `params` has any test hook set (HasTestHooks): such
+// parameters must never reach a session between daemons.
+privauction::Status RefuseTestHooks(const privauction::AuctionParams& params);
+
 // Runs the set-up exchange over `transport`: sends `mine` to all, waits until `deadline` for
 // every other party's proposal and checks them. Also checks that mine.parties has one entry per
-// party of the transport. Errors: FailedPrecondition naming party and field; DeadlineExceeded
-// or Unavailable naming the party that did not answer.
+// party of the transport and that `mine` carries no reserved "test..." parameter
+// (InvalidArgument, nothing sent). Errors: FailedPrecondition naming party and field, or a
+// peer's reserved parameter; DeadlineExceeded or Unavailable naming the party that did not
+// answer.
 privauction::Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& mine,
                                    privauction::Clock::time_point deadline);
 
