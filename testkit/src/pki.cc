@@ -15,6 +15,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
@@ -73,7 +74,36 @@ struct CertSpec {
   int64_t not_before = 0;  // seconds from now
   int64_t not_after = 0;
   std::vector<std::pair<int, std::string>> extensions;  // (NID, X509V3 config value)
+  std::vector<std::string> dns_names;  // nonempty: a subjectAltName of these DNS names, raw
 };
+
+using GeneralNamesPtr = privauctiond::net::OpensslPtr<GENERAL_NAMES, GENERAL_NAMES_free>;
+
+// A subjectAltName of raw DNS names (not through the X509V3 config syntax, which would read
+// commas and escapes in them).
+Status AddDnsNames(X509* cert, const std::vector<std::string>& names, const std::string& owner) {
+  GeneralNamesPtr sans(GENERAL_NAMES_new());
+  if (sans == nullptr) return SslError("cannot build subjectAltName for " + owner);
+  for (const std::string& n : names) {
+    GENERAL_NAME* g = GENERAL_NAME_new();
+    ASN1_IA5STRING* s = ASN1_IA5STRING_new();
+    if (g == nullptr || s == nullptr ||
+        ASN1_STRING_set(s, n.data(), static_cast<int>(n.size())) != 1) {
+      GENERAL_NAME_free(g);
+      ASN1_IA5STRING_free(s);
+      return SslError("cannot build subjectAltName for " + owner);
+    }
+    GENERAL_NAME_set0_value(g, GEN_DNS, s);
+    if (sk_GENERAL_NAME_push(sans.get(), g) <= 0) {
+      GENERAL_NAME_free(g);
+      return SslError("cannot build subjectAltName for " + owner);
+    }
+  }
+  if (X509_add1_ext_i2d(cert, NID_subject_alt_name, sans.get(), 0, X509V3_ADD_DEFAULT) != 1) {
+    return SslError("cannot add subjectAltName to certificate for " + owner);
+  }
+  return Status::Ok();
+}
 
 Status SetRandomSerial(X509* cert, const std::string& owner) {
   unsigned char bytes[16];
@@ -128,6 +158,7 @@ Result<X509Ptr> BuildCert(const CertSpec& spec) {
                       owner);
     }
   }
+  if (!spec.dns_names.empty()) PA_RETURN_IF_ERROR(AddDnsNames(cert.get(), spec.dns_names, owner));
   if (X509_sign(cert.get(), spec.issuer_key, EVP_sha256()) <= 0) {
     return SslError("cannot sign certificate for " + owner);
   }
@@ -248,6 +279,15 @@ Result<PemCredential> TestPki::Issue(const std::string& peer_id, const IssueOpti
   if (!opts.expired && (opts.valid_days < 1 || opts.valid_days > kMaxValidDays)) {
     return Status::InvalidArgument("pki: valid_days for " + peer_id + " must be 1 to 3650");
   }
+  for (const std::string& n : opts.extra_dns_names) {
+    const bool ascii = std::all_of(n.begin(), n.end(), [](char c) {
+      return static_cast<unsigned char>(c) < 0x80;
+    });
+    if (n.empty() || n.size() > 253 || !ascii) {
+      return Status::InvalidArgument("pki: an extra DNS name for " + peer_id +
+                                     " must be 1 to 253 bytes of 7-bit ASCII");
+    }
+  }
   PA_ASSIGN_OR_RETURN(KeyPtr key, GenerateKey(peer_id));
   CertSpec spec;
   spec.owner = peer_id;
@@ -262,7 +302,11 @@ Result<PemCredential> TestPki::Issue(const std::string& peer_id, const IssueOpti
                      {NID_ext_key_usage, "serverAuth,clientAuth"},
                      {NID_subject_key_identifier, "hash"},
                      {NID_authority_key_identifier, "keyid:always"}};
-  if (opts.dns_san) spec.extensions.emplace_back(NID_subject_alt_name, "DNS:" + peer_id);
+  if (opts.dns_san) {
+    spec.dns_names.push_back(peer_id);
+    spec.dns_names.insert(spec.dns_names.end(), opts.extra_dns_names.begin(),
+                          opts.extra_dns_names.end());
+  }
   PA_ASSIGN_OR_RETURN(X509Ptr cert, BuildCert(spec));
   PemCredential cred;
   PA_ASSIGN_OR_RETURN(cred.cert_pem, CertToPem(cert.get(), peer_id));

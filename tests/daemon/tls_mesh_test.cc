@@ -353,7 +353,32 @@ TEST_F(OutsidePeerTest, CommonNameWithoutSanIsRefused) {
 
 TEST_F(OutsidePeerTest, PeerOwnNameIsRefused) {
   // Party 1's own certificate presented back to it.
-  ExpectRefused({fleet_->credentials(1), false}, "certificate names no peer of this fleet");
+  ExpectRefused({fleet_->credentials(1), false}, "certificate names this peer itself ('p01')");
+}
+
+TEST_F(OutsidePeerTest, CertificateNamingThisPeerAndAnotherIsRefused) {
+  // p00 dials p01 by the rule, so p01 would otherwise take this as p00 (it skipped its own name).
+  IssueOptions io;
+  io.extra_dns_names = {"p01"};
+  auto cred = fleet_->pki().Issue("p00", io);
+  ASSERT_TRUE(cred.ok()) << cred.status().ToString();
+  ExpectRefused({TlsCredentials{"", cred->cert_pem, cred->key_pem}, false},
+                "certificate names more than one peer of this fleet (its DNS names: p00, p01)");
+}
+
+TEST_F(OutsidePeerTest, DnsNamesAreEscapedInLogLines) {
+  IssueOptions io;
+  io.extra_dns_names = {"x\nFAKE: link up\x1b[31m\\"};
+  auto cred = fleet_->pki().Issue("p07", io);
+  ASSERT_TRUE(cred.ok()) << cred.status().ToString();
+  ExpectRefused({TlsCredentials{"", cred->cert_pem, cred->key_pem}, false},
+                "(its DNS names: p07, x\\x0aFAKE: link up\\x1b[31m\\x5c)");
+  const std::string dump = log_.Dump();
+  EXPECT_EQ(dump.find('\x1b'), std::string::npos);
+  for (const auto& line : log_.sink->last_formatted()) {
+    const std::string body = line.substr(0, line.size() - 1);  // the formatter's own newline
+    EXPECT_EQ(body.find('\n'), std::string::npos) << "a certificate split a log line";
+  }
 }
 
 TEST_F(OutsidePeerTest, ExpiredCertificateIsRefused) {
@@ -402,6 +427,42 @@ TEST(DialingRule, DialedImpostorIsRefused) {
                            "peer 'p01' (its DNS names: p02)"}));
   EXPECT_FALSE((*mesh)->IsUp(1));
   (*mesh)->Stop();
+}
+
+TEST(DialingRule, DialedPeerWhoseCertificateNamesTwoPeersIsRefused) {
+  // p00 dials p01; the listener there has a certificate naming p01 and p02.
+  CapturedLog log;
+  auto fleet = StartFleet(3, &log);
+  ASSERT_NE(fleet, nullptr);
+  IssueOptions two;
+  two.extra_dns_names = {"p02"};
+  auto cred = fleet->pki().Issue("p01", two);
+  ASSERT_TRUE(cred.ok()) << cred.status().ToString();
+  IoThread io;
+  MeshOptions lo;
+  lo.self_id = "p01";
+  lo.peers = {{"p00", "127.0.0.1", 1}};  // p00 dials p01: never dialed
+  auto listener_tls = MakeMeshTlsContext(
+      TlsCredentials{fleet->pki().ca_cert_pem(), cred->cert_pem, cred->key_pem});
+  ASSERT_TRUE(listener_tls.ok()) << listener_tls.status().ToString();
+  auto listener = PeerMesh::Create(io.io(), lo, *listener_tls, log.logger);
+  ASSERT_TRUE(listener.ok());
+  ASSERT_TRUE((*listener)->Listen().ok());
+  MeshOptions mo;
+  mo.self_id = "p00";
+  mo.peers = {{"p01", "127.0.0.1", (*listener)->listen_port()},
+              {"p02", "127.0.0.1", 1}};  // in the fleet, never reached
+  mo.backoff_initial = std::chrono::milliseconds(50);
+  auto tls = MakeMeshTlsContext(fleet->credentials(0));
+  ASSERT_TRUE(tls.ok());
+  auto mesh = PeerMesh::Create(io.io(), mo, *tls, log.logger);
+  ASSERT_TRUE(mesh.ok());
+  (*mesh)->StartDialing();
+  EXPECT_TRUE(log.WaitFor({"peer p01: link to 127.0.0.1", "certificate names more than one peer "
+                           "of this fleet (its DNS names: p01, p02)"}));
+  EXPECT_FALSE((*mesh)->IsUp(1));
+  (*mesh)->Stop();
+  (*listener)->Stop();
 }
 
 // ---------------------------------------------------------------- reconnects and queues

@@ -22,13 +22,6 @@ std::string Describe(const error_code& ec) {
   return ec.message();
 }
 
-std::string JoinNames(const std::vector<std::string>& names) {
-  if (names.empty()) return "none";
-  std::string out;
-  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
-  return out;
-}
-
 }  // namespace
 
 PeerLink::PeerLink(asio::ip::tcp::socket socket, asio::ssl::context& ctx, Role role,
@@ -87,9 +80,9 @@ void PeerLink::OnHandshake(const error_code& ec) {
     return;
   }
   if (role_ == Role::kDialer) {
-    if (!CertificateNamesPeer(cert, owner_->PeerId(peer_))) {
-      CloseOnStrand("certificate does not name the expected peer '" + owner_->PeerId(peer_) +
-                    "' (its DNS names: " + JoinNames(CertificateDnsNames(cert)) + ")");
+    std::string reason;
+    if (!owner_->CheckDialedPeer(cert, peer_, &reason)) {
+      CloseOnStrand(reason);
       return;
     }
   } else {

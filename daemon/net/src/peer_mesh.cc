@@ -62,30 +62,41 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
   }
 
   // ---- LinkOwner (called on link strands) ----
+  // The one fleet peer (possibly this one) that `cert` names, or -1 with `reason` set.
+  int NamedPeer(X509* cert, std::string* reason) const {
+    const std::vector<int> named = FleetPeersNamed(cert, fleet_);
+    if (named.size() == 1) return named[0];
+    *reason = std::string(named.empty() ? "certificate names no peer of this fleet"
+                                        : "certificate names more than one peer of this fleet") +
+              " (its DNS names: " + DescribeDnsNames(cert) + ")";
+    return -1;
+  }
+
   int IdentifyAcceptedPeer(X509* cert, std::string* reason) override {
-    std::vector<int> named;
-    for (size_t p = 0; p < fleet_.size(); ++p) {
-      if (static_cast<int>(p) != self_index_ && CertificateNamesPeer(cert, fleet_[p])) {
-        named.push_back(static_cast<int>(p));
-      }
-    }
-    if (named.empty()) {
-      std::string names;
-      for (const auto& n : CertificateDnsNames(cert)) names += (names.empty() ? "" : ", ") + n;
-      *reason = "certificate names no peer of this fleet (its DNS names: " +
-                (names.empty() ? std::string("none") : names) + ")";
+    const int p = NamedPeer(cert, reason);
+    if (p < 0) return -1;
+    if (p == self_index_) {
+      *reason = "certificate names this peer itself ('" + fleet_[p] + "')";
       return -1;
     }
-    if (named.size() > 1) {
-      *reason = "certificate names more than one peer of this fleet";
-      return -1;
-    }
-    if (peers_[named[0]].we_dial) {
-      *reason = "peer '" + fleet_[named[0]] + "' dialed us, but by the dialing rule this peer ('" +
+    if (peers_[p].we_dial) {
+      *reason = "peer '" + fleet_[p] + "' dialed us, but by the dialing rule this peer ('" +
                 fleet_[self_index_] + "') dials it";
       return -1;
     }
-    return named[0];
+    return p;
+  }
+
+  bool CheckDialedPeer(X509* cert, int expected, std::string* reason) override {
+    const std::vector<int> named = FleetPeersNamed(cert, fleet_);
+    if (named.size() == 1 && named[0] == expected) return true;
+    const bool names_expected = std::find(named.begin(), named.end(), expected) != named.end();
+    *reason = names_expected
+                  ? "certificate names more than one peer of this fleet (its DNS names: " +
+                        DescribeDnsNames(cert) + ")"
+                  : "certificate does not name the expected peer '" + PeerId(expected) +
+                        "' (its DNS names: " + DescribeDnsNames(cert) + ")";
+    return false;
   }
 
   const std::string& PeerId(int index) const override {

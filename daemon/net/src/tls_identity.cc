@@ -79,6 +79,45 @@ bool CertificateNamesPeer(X509* cert, const std::string& peer_id) {
   return X509_check_host(cert, peer_id.data(), peer_id.size(), flags, nullptr) == 1;
 }
 
+std::vector<int> FleetPeersNamed(X509* cert, const std::vector<std::string>& fleet) {
+  std::vector<int> named;
+  for (size_t p = 0; p < fleet.size(); ++p) {
+    if (CertificateNamesPeer(cert, fleet[p])) named.push_back(static_cast<int>(p));
+  }
+  return named;
+}
+
+std::string EscapeForLog(std::string_view text) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    const auto b = static_cast<unsigned char>(c);
+    if (b >= 0x20 && b < 0x7f && b != '\\') {
+      out += c;
+    } else {
+      out += "\\x";
+      out += kHex[b >> 4];
+      out += kHex[b & 0xf];
+    }
+  }
+  return out;
+}
+
+std::string DescribeDnsNames(X509* cert) {
+  constexpr size_t kMaxNames = 8, kMaxBytes = 64;
+  const std::vector<std::string> names = CertificateDnsNames(cert);
+  if (names.empty()) return "none";
+  std::string out;
+  for (size_t i = 0; i < names.size() && i < kMaxNames; ++i) {
+    if (i > 0) out += ", ";
+    out += EscapeForLog(std::string_view(names[i]).substr(0, kMaxBytes));
+    if (names[i].size() > kMaxBytes) out += "...";
+  }
+  if (names.size() > kMaxNames) out += ", ... (" + std::to_string(names.size()) + " names)";
+  return out;
+}
+
 Result<std::string> ReadTextFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status::InvalidArgument("cannot read " + path);

@@ -40,6 +40,10 @@ struct IssueOptions {
   bool dns_san = true;      // put subjectAltName DNS:<peer id>; false: no SAN at all
   int valid_days = 30;      // 1 to 3650, counted from now; ignored when `expired`
   bool expired = false;     // notBefore = now-2d, notAfter = now-1d
+  // More subjectAltName DNS entries after DNS:<peer id> (with dns_san), taken byte for byte (no
+  // peer-id rule: tests use them for certificates naming several peers or odd bytes). Each is
+  // 1 to 253 bytes of 7-bit ASCII (an IA5String).
+  std::vector<std::string> extra_dns_names;
 };
 
 class TestPki {
@@ -63,7 +67,8 @@ class TestPki {
   const std::string& ca_cert_pem() const;
 
   // A leaf for peer_id, signed by the CA with SHA-256: a new EC P-256 key, subject
-  // CN=opts.common_name (or peer_id), subjectAltName DNS:peer_id (unless !opts.dns_san),
+  // CN=opts.common_name (or peer_id), subjectAltName DNS:peer_id (unless !opts.dns_san) and
+  // DNS:<each of opts.extra_dns_names>,
   // basicConstraints critical CA:FALSE, keyUsage critical digitalSignature, extendedKeyUsage
   // serverAuth,clientAuth, subjectKeyIdentifier and authorityKeyIdentifier (the CA's key id),
   // a random 128-bit serial, notBefore an hour ago and notAfter opts.valid_days from now (or

@@ -45,6 +45,9 @@ class LinkOwner {
   // Acceptor side: the index of the peer this certificate identifies and that is expected to
   // dial us, or -1 with `reason` set.
   virtual int IdentifyAcceptedPeer(X509* cert, std::string* reason) = 0;
+  // Dialer side: true when this certificate identifies exactly the peer `expected` (it names
+  // no other peer of the fleet, this one included); else false with `reason` set.
+  virtual bool CheckDialedPeer(X509* cert, int expected, std::string* reason) = 0;
   virtual const std::string& PeerId(int index) const = 0;
   virtual void LinkUp(const std::shared_ptr<PeerLink>& link) = 0;
   virtual void LinkFrameIn(const std::shared_ptr<PeerLink>& link, LinkFrame frame) = 0;

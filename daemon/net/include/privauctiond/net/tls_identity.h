@@ -13,6 +13,7 @@
 
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <boost/asio/ssl/context.hpp>
@@ -41,6 +42,17 @@ privauction::Result<std::shared_ptr<boost::asio::ssl::context>> MakeMeshTlsConte
 std::vector<std::string> CertificateDnsNames(X509* cert);
 // True when `cert` names `peer_id` in a DNS SAN (exact, no wildcards, CN ignored).
 bool CertificateNamesPeer(X509* cert, const std::string& peer_id);
+// The indices of the `fleet` ids (this peer's included) that `cert` names, increasing. A
+// certificate identifies a peer only when this is exactly one index: one that names two fleet
+// peers, or this peer and another, is refused on both sides of a link.
+std::vector<int> FleetPeersNamed(X509* cert, const std::vector<std::string>& fleet);
+
+// `text` safe for one log line: printable ASCII is kept, every other byte and the backslash
+// become \xNN, so a certificate cannot forge log lines or terminal escapes.
+std::string EscapeForLog(std::string_view text);
+// The certificate's DNS names for a log line or error message: escaped, comma-separated, at
+// most 8 names of at most 64 bytes each ("..." marks a cut), or "none".
+std::string DescribeDnsNames(X509* cert);
 
 // Reads a whole file (for PEM paths from the configuration); errors name the path.
 privauction::Result<std::string> ReadTextFile(const std::string& path);
