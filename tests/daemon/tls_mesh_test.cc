@@ -241,8 +241,13 @@ class OutsidePeer {
 
   // Connects and handshakes; returns the handshake's error (TLS 1.3 rejections often show only
   // on the first read).
-  boost::system::error_code Connect(uint16_t port) {
+  boost::system::error_code Connect(uint16_t port, const char* source = nullptr) {
     boost::system::error_code ec;
+    if (source != nullptr) {
+      stream_->lowest_layer().open(tcp::v4(), ec);
+      if (!ec) stream_->lowest_layer().bind(tcp::endpoint(asio::ip::make_address(source), 0), ec);
+      if (ec) return ec;
+    }
     stream_->lowest_layer().connect(tcp::endpoint(asio::ip::address_v4::loopback(), port), ec);
     if (ec) return ec;
     SetTimeout(5);
@@ -463,6 +468,54 @@ TEST(DialingRule, DialedPeerWhoseCertificateNamesTwoPeersIsRefused) {
   EXPECT_FALSE((*mesh)->IsUp(1));
   (*mesh)->Stop();
   (*listener)->Stop();
+}
+
+// ---------------------------------------------------------------- handshake slots
+
+// Opens `count` idle TCP connections to 127.0.0.1:port, from the loopback addresses `sources`
+// in turn, that never start a TLS handshake.
+std::vector<std::unique_ptr<tcp::socket>> IdleConnections(asio::io_context& io, uint16_t port,
+                                                           int count,
+                                                           const std::vector<std::string>& sources) {
+  std::vector<std::unique_ptr<tcp::socket>> out;
+  for (int i = 0; i < count; ++i) {
+    auto s = std::make_unique<tcp::socket>(io);
+    boost::system::error_code ec;
+    s->open(tcp::v4(), ec);
+    if (!ec) s->bind(tcp::endpoint(asio::ip::make_address(sources[i % sources.size()]), 0), ec);
+    if (!ec) s->connect(tcp::endpoint(asio::ip::address_v4::loopback(), port), ec);
+    EXPECT_FALSE(ec) << ec.message();
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+// A fleet of two; an attacker holds idle connections to p01; p00's certificate, presented from
+// another loopback address, must still link (its hello comes back).
+void ExpectPeerLinksDespiteIdleConnections(const std::vector<std::string>& attacker_sources,
+                                           int idle_count, const char* peer_source) {
+  CapturedLog log;
+  auto fleet = StartFleet(2, &log);
+  ASSERT_NE(fleet, nullptr);
+  asio::io_context io;
+  auto idle = IdleConnections(io, fleet->mesh(1).listen_port(), idle_count, attacker_sources);
+  // Let p01 accept them all before the peer knocks (ordering only, not a timing assertion).
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  OutsidePeer peer({fleet->credentials(0), false});
+  const auto ec = peer.Connect(fleet->mesh(1).listen_port(), peer_source);
+  EXPECT_FALSE(ec) << ec.message();
+  EXPECT_TRUE(peer.ReadHello()) << "idle connections locked the peer out; log:\n" << log.Dump();
+}
+
+TEST(HandshakeSlots, IdleConnectionsFromOneAddressDoNotLockOutAPeer) {
+  ExpectPeerLinksDespiteIdleConnections({"127.0.0.1"}, 40, "127.0.0.2");
+}
+
+TEST(HandshakeSlots, IdleConnectionsFromManyAddressesDoNotLockOutAPeer) {
+  // 8 addresses x 4 slots exceed the global bound of 16: the oldest are closed for newer ones.
+  ExpectPeerLinksDespiteIdleConnections({"127.0.0.2", "127.0.0.3", "127.0.0.4", "127.0.0.5",
+                                         "127.0.0.6", "127.0.0.7", "127.0.0.8", "127.0.0.9"},
+                                        40, "127.0.0.10");
 }
 
 // ---------------------------------------------------------------- reconnects and queues

@@ -205,24 +205,50 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
           if (self->stopping_ || ec == asio::error::operation_aborted) return;
           if (ec) {
             self->log_->warn("accepting a peer connection failed: {}", ec.message());
-          } else if (static_cast<int>(self->pending_.size()) >= self->options_.max_pending_handshakes) {
-            error_code ignored;
-            const auto remote = s.remote_endpoint(ignored);
-            self->log_->warn("connection from {} refused: {} handshakes already pending",
-                             remote.address().to_string(), self->pending_.size());
           } else {
             error_code ignored;
+            const auto remote = s.remote_endpoint(ignored);
+            const std::string address = remote.address().to_string();
+            self->MakeRoomForHandshake(address);
             s.set_option(tcp::no_delay(true), ignored);
             auto link = std::make_shared<PeerLink>(std::move(s), *self->tls_,
                                                    PeerLink::Role::kAcceptor, self->self_index_,
                                                    self->fleet_[self->self_index_], -1,
                                                    self->options_.timing, self);
-            self->pending_.insert(link.get());
+            self->pending_[link.get()] = Pending{address, ++self->pending_serial_, link};
             self->all_[link.get()] = link;
             link->Start();
           }
           self->Accept();
         });
+  }
+
+  // Closes the oldest pending handshake from `address` when that address has used its slots,
+  // then the oldest of all when every slot is taken (mesh strand).
+  void MakeRoomForHandshake(const std::string& address) {
+    auto evict_oldest = [&](bool same_address, const char* why) {
+      auto oldest = pending_.end();
+      for (auto it = pending_.begin(); it != pending_.end(); ++it) {
+        if (same_address && it->second.address != address) continue;
+        if (oldest == pending_.end() || it->second.serial < oldest->second.serial) oldest = it;
+      }
+      if (oldest == pending_.end()) return;
+      std::shared_ptr<PeerLink> victim = oldest->second.link.lock();
+      pending_.erase(oldest);
+      if (victim) victim->Close(why);
+    };
+    int from_address = 0;
+    for (const auto& [ptr, p] : pending_) from_address += p.address == address;
+    if (from_address >= std::max(1, options_.max_pending_per_address)) {
+      log_->debug("connection from {}: {} handshakes pending from that address, closing its oldest",
+                  address, from_address);
+      evict_oldest(true, "handshake slot taken by a newer connection from the same address");
+    }
+    if (static_cast<int>(pending_.size()) >= std::max(1, options_.max_pending_handshakes)) {
+      log_->warn("connection from {}: {} handshakes pending, closing the oldest", address,
+                 pending_.size());
+      evict_oldest(false, "handshake slot taken by a newer connection");
+    }
   }
 
   void StartDialing() {
@@ -323,7 +349,13 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
   std::atomic<uint16_t> listen_port_{0};
   std::atomic<MeshListener*> listener_{nullptr};
   bool stopping_ = false;  // strand
-  std::set<PeerLink*> pending_;  // strand: accepted, not yet identified
+  struct Pending {
+    std::string address;  // source IP address
+    uint64_t serial = 0;  // acceptance order: lowest is oldest
+    std::weak_ptr<PeerLink> link;
+  };
+  std::map<PeerLink*, Pending> pending_;  // strand: accepted, not yet identified
+  uint64_t pending_serial_ = 0;           // strand
   std::map<PeerLink*, std::weak_ptr<PeerLink>> all_;  // strand: every started link
   std::mt19937_64 jitter_;
 

@@ -45,7 +45,12 @@ struct MeshOptions {
   LinkTiming timing;
   std::chrono::milliseconds backoff_initial{100};
   std::chrono::milliseconds backoff_max{10000};
-  int max_pending_handshakes = 16;  // unauthenticated connections at once
+  // Unauthenticated connections (accepted, handshake and hello not done) at once, in all and
+  // per source address. A new connection is always taken: when a bound is hit, the oldest
+  // pending connection (of that address, or of all) is closed to make room, so idle connections
+  // from one address cannot lock every peer out; they cost each other their slots.
+  int max_pending_handshakes = 16;
+  int max_pending_per_address = 4;
 };
 
 // Receives what arrives on the mesh. Called on io threads; must not block.
