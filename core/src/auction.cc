@@ -647,7 +647,7 @@ Result<PaperStep> PaperIteration(Ctx& c, PrepSupply& prep, const Shares& prices,
       PA_ASSIGN_OR_RETURN(std::vector<bool> nz, OpenIsNonzero(e, {z}, "match"));
       *matched = nz[0];
     } else {
-      PA_ASSIGN_OR_RETURN(Shares nz, IsNonzeroShared(e, {z}));
+      PA_ASSIGN_OR_RETURN(Shares nz, IsNonzeroShared(e, {z}, c.p.kappa));
       step.match = nz[0];
     }
   }
@@ -782,6 +782,11 @@ Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const Aucti
     return Status::InvalidArgument("at most 256 robots and 256 tasks");
   }
   if (p.ell < 2 || p.ell > 62) return Status::InvalidArgument("ell must be in [2, 62]");
+  if (p.kappa < kMinKappa && !p.test_hooks.allow_small_kappa) {
+    return Status::InvalidArgument("kappa must be at least " + std::to_string(kMinKappa) +
+                                   " (statistical security of every masked opening), got " +
+                                   std::to_string(p.kappa));
+  }
   if (p.max_iterations < 1) return Status::InvalidArgument("max_iterations must be >= 1");
   if (p.fixed_iterations < 0) return Status::InvalidArgument("fixed_iterations must be >= 0");
   if (p.epsilon < 1 || p.epsilon > (int64_t{1} << 20)) {

@@ -13,7 +13,6 @@ namespace privauction {
 
 namespace {
 
-constexpr int kNonzeroKappa = 40;  // statistical security of IsNonzeroShared's second mask
 constexpr int kMaxTrials = 64;
 
 int CeilLog2(size_t n) {
@@ -491,23 +490,27 @@ Result<std::vector<bool>> OpenIsNonzero(Engine& e, const Shares& x, std::string_
   return out;
 }
 
-Result<Shares> IsNonzeroShared(Engine& e, const Shares& x) {
+Result<Shares> IsNonzeroShared(Engine& e, const Shares& x, int kappa) {
   const Field& f = e.field();
   const int bits = f.bits();     // K: bits of the first mask
   const int m = BitLength(bits);  // the Hamming distance h <= K has m bits
   PA_RETURN_IF_ERROR(CheckSquareTrick(f, "IsNonzeroShared"));
   const u128 gap = (static_cast<u128>(1) << bits) - f.modulus();
-  if (bits <= kNonzeroKappa || gap > (static_cast<u128>(1) << (bits - kNonzeroKappa))) {
+  if (kappa < 1 || kappa > 100) {
+    return Status::InvalidArgument("IsNonzeroShared: kappa must be in [1, 100], got " +
+                                   std::to_string(kappa));
+  }
+  if (bits <= kappa || gap > (static_cast<u128>(1) << (bits - kappa))) {
     return Status::FailedPrecondition(
-        "IsNonzeroShared needs p > 2^bits(p) (1 - 2^-40) (e.g. a Mersenne prime): a mask of "
+        "IsNonzeroShared needs p > 2^bits(p) (1 - 2^-kappa) (e.g. a Mersenne prime): a mask of "
         "bits(p) random bits must hide x");
   }
-  PA_RETURN_IF_ERROR(CheckMaskBound(e, m, kNonzeroKappa));
+  PA_RETURN_IF_ERROR(CheckMaskBound(e, m, kappa));
   if (x.empty()) return Shares{};
   const size_t n = x.size(), per = static_cast<size_t>(bits + m);
 
   // Round 1: reshare r^2; round 2: open r^2 (square trick for all n (K + m) bits).
-  PA_ASSIGN_OR_RETURN(auto rnd, e.RandomElementsAndIntegers(n * per, n, kNonzeroKappa));
+  PA_ASSIGN_OR_RETURN(auto rnd, e.RandomElementsAndIntegers(n * per, n, kappa));
   SquareBits sq(std::move(rnd.first));
   Shares local;
   sq.EmitSquares(f, &local);

@@ -162,5 +162,48 @@ TEST(AuctionOutput, RobotWithoutTaskReceivesOnePublicValueWhateverTheOtherRows) 
                              << seen.size() << " different values";
 }
 
+// ---------------------------------------------------------------- kappa
+
+// CheckAuctionSetup on an engine of `parties` parties (nothing runs).
+Status CheckSetup(int parties, const AuctionShape& shape, const AuctionParams& p) {
+  Result<Shamir> shamir = Shamir::Create(Field::Mersenne127(), parties, (parties - 1) / 2);
+  if (!shamir.ok()) return shamir.status();
+  InMemoryNetwork net(parties);
+  Prg rng = Prg::FromSeed(0);
+  Engine e(*shamir, net.endpoint(0), rng, EngineOptions{});
+  return CheckAuctionSetup(e, shape, p);
+}
+
+TEST(AuctionSetup, KappaBelowFortyIsRefusedOutsideTests) {
+  AuctionParams p;
+  p.ell = 16;
+  p.kappa = 39;
+  const Status s = CheckSetup(3, AuctionShape{3, 3}, p);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("kappa must be at least 40"), std::string::npos) << s.message();
+  p.test_hooks.allow_small_kappa = true;
+  EXPECT_TRUE(CheckSetup(3, AuctionShape{3, 3}, p).ok());
+  p = AuctionParams{};
+  p.kappa = kMinKappa;
+  EXPECT_TRUE(CheckSetup(3, AuctionShape{3, 3}, p).ok());
+}
+
+TEST(AuctionSetup, DefaultKappaFitsTheFieldForDefaultShapes) {
+  // p = 2^127 - 1 must hold the compared values plus the kappa-bit masks (and the PRSS slack)
+  // for fleets up to 12 parties, at the daemon's default 16 value bits and the core's 32.
+  EXPECT_GE(kDefaultKappa, kMinKappa);
+  for (AuctionAlgorithm alg : {AuctionAlgorithm::kBertsekas, AuctionAlgorithm::kPaper}) {
+    for (int ell : {16, 32}) {
+      for (int n : {3, 5, 7, 10, 12}) {
+        AuctionParams p;
+        p.algorithm = alg;
+        p.ell = ell;
+        const Status s = CheckSetup(n, AuctionShape{n, n}, p);
+        EXPECT_TRUE(s.ok()) << "n = " << n << ", ell = " << ell << ": " << s.ToString();
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace privauction

@@ -360,7 +360,7 @@ TEST(ZeroTests, IsNonzeroSharedOnBoundaryAndRandomValues) {
     const std::vector<Fp> v = ZeroTestValues(f, gen);
     RunResult r = RunParties(f, c.n, v, [&](Engine& e, const Shares& s, PartyContext& ctx) {
       ctx.BeginOp();
-      auto out = IsNonzeroShared(e, s);
+      auto out = IsNonzeroShared(e, s, 40);
       ctx.EndOp();
       return out;
     }, c.mode);
@@ -390,11 +390,28 @@ TEST(ZeroTests, IsNonzeroSharedRejectsFieldsItCannotMask) {
   }
   for (const Field& f : fields) {
     RunResult r = RunParties(f, 3, {f.One()}, [&](Engine& e, const Shares& s, PartyContext&) -> Result<Shares> {
-      EXPECT_EQ(IsNonzeroShared(e, s).status().code(), StatusCode::kFailedPrecondition);
+      EXPECT_EQ(IsNonzeroShared(e, s, 40).status().code(), StatusCode::kFailedPrecondition);
       return Shares{};
     });
     ExpectAllOk(r);
   }
+}
+
+TEST(ZeroTests, IsNonzeroSharedUsesTheGivenKappa) {
+  // p = 2^89 - 1: a 40-bit second mask fits (7 + 40 + slack + 1 bits), an 85-bit one does not
+  // (CheckMaskBound: InvalidArgument).
+  // The kappa used to be fixed at 40 whatever the session's was.
+  const Field f = *Field::FromModulus((static_cast<u128>(1) << 89) - 1);
+  RunResult r = RunParties(f, 3, {f.Zero(), f.One()},
+                           [&](Engine& e, const Shares& s, PartyContext&) -> Result<Shares> {
+    EXPECT_EQ(IsNonzeroShared(e, s, 85).status().code(), StatusCode::kInvalidArgument);
+    EXPECT_EQ(IsNonzeroShared(e, s, 0).status().code(), StatusCode::kInvalidArgument);
+    return IsNonzeroShared(e, s, 40);
+  });
+  ExpectAllOk(r);
+  ASSERT_EQ(r.opened[0].size(), 2u);
+  EXPECT_EQ(r.opened[0][0], f.Zero());
+  EXPECT_EQ(r.opened[0][1], f.One());
 }
 
 // One-hot-row 0/1 matrices: permutations and non-permutations.
@@ -522,7 +539,7 @@ TEST(SchwartzZippel, MatchBitPipelineLogsOnlyTheMatchReveal) {
         combined.push_back(v);
       }
       PA_ASSIGN_OR_RETURN(Shares dets, SecureDeterminants(e, mats));
-      PA_ASSIGN_OR_RETURN(Shares shared_bits, IsNonzeroShared(e, combined));
+      PA_ASSIGN_OR_RETURN(Shares shared_bits, IsNonzeroShared(e, combined, 40));
       EXPECT_TRUE(e.reveals().empty());
       PA_ASSIGN_OR_RETURN(match[e.self()], OpenIsNonzero(e, combined, "match"));
       EXPECT_EQ(e.reveals().size(), 1u);

@@ -24,10 +24,17 @@ namespace privauction {
 enum class AuctionAlgorithm { kBertsekas, kPaper };
 enum class MatchTest { kExact, kSchwartzZippel };
 
+// Statistical security of the masked openings: every one is within 2^-kappa of independent of
+// the inputs, and an auction makes many (doc/threat-model.md, "Statistical distance per
+// auction"). kMinKappa is the floor outside tests; kDefaultKappa keeps a 10 x 10 bertsekas
+// auction run to the default iteration cap within 2^-40 in total.
+inline constexpr int kMinKappa = 40;
+inline constexpr int kDefaultKappa = 65;
+
 struct AuctionParams {
   AuctionAlgorithm algorithm = AuctionAlgorithm::kBertsekas;
   int ell = 32;    // valuations are signed ell-bit integers (public)
-  int kappa = 40;  // statistical security of masked openings
+  int kappa = kDefaultKappa;  // statistical security of masked openings, >= kMinKappa
   // bertsekas: epsilon scaling. If `epsilon_scaled` is nonempty it is used as the schedule
   // (scaled units, last entry 1), else EpsilonSchedule(M, ell, schedule).
   EpsilonScheduleParams schedule;
@@ -75,8 +82,10 @@ struct AuctionOutcome {
 // True when any of p.test_hooks is set.
 bool HasTestHooks(const AuctionParams& p);
 
-// Public checks, before anything is shared: shape, parameters, field size. InvalidArgument
-// with a message naming the problem (e.g. t = 0: add a helper peer).
+// Public checks, before anything is shared: shape, parameters (kappa >= kMinKappa unless
+// test_hooks.allow_small_kappa), field size (p > 2^(bits + kappa + 2) for the compared bit
+// length, and room for the masks). InvalidArgument with a message naming the problem (e.g.
+// t = 0: add a helper peer).
 Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const AuctionParams& p);
 
 // Runs the whole auction on every party. `my_row` is this robot's row of m valuations (empty

@@ -19,7 +19,7 @@
 //     independent of the bit produced;
 //   - IsNonzeroShared: c = x + r with r uniform on [0, 2^bits(p)) from random bits (hides x up to
 //     statistical distance (2^bits(p) - p) / 2^bits(p), 2^-127 for p = 2^127 - 1), and
-//     d = h + r' with a (7 + kappa)-bit statistical mask, kappa = 40 (see IsNonzeroShared).
+//     d = h + r' with a (7 + kappa)-bit statistical mask (see IsNonzeroShared).
 // OpenIsNonzero is the one reveal here: it opens x_k * r_k under the caller's label.
 //
 // Failure: the rare events that make a step unusable (lambda_q an eigenvalue of X, probability
@@ -84,11 +84,13 @@ Result<std::vector<bool>> OpenIsNonzero(Engine& e, const Shares& x, std::string_
 //      is reported as nonzero).
 //   2. The Hamming distance h = sum_i (c_i xor r_i) in [0, K] is linear in the shared bits; h = 0
 //      iff x = 0. h + r' is opened, r' = sum_{i < m} 2^i r'_i + 2^m r'' with m = bit length of K
-//      and r'' a random integer of kappa = 40 bits (statistical distance 2^-40), and
+//      and r'' a random integer of kappa bits (statistical distance 2^-kappa), and
 //      [h == 0] = prod_{i < m} (1 - (d_i xor r'_i)) over the low m bits d_i of the opening.
-// Needs p = 3 mod 4 (square trick), (2^K - p) / 2^K <= 2^-40 (p close to a power of two, e.g.
-// a Mersenne prime), and p > 2^(m + kappa + slack + 1); FailedPrecondition otherwise.
-Result<Shares> IsNonzeroShared(Engine& e, const Shares& x);
+// `kappa` is the session's statistical security (AuctionParams::kappa; InvalidArgument outside
+// [1, 100]). Needs p = 3 mod 4 (square trick), (2^K - p) / 2^K <= 2^-kappa (p close to a power
+// of two, e.g. a Mersenne prime), and p > 2^(m + kappa + slack + 1); FailedPrecondition
+// otherwise.
+Result<Shares> IsNonzeroShared(Engine& e, const Shares& x, int kappa);
 
 struct SzOptions {
   int trials = 1;                   // k >= 1 (at most 64)
