@@ -4,4 +4,5 @@ target_include_directories(privauction_sim_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(privauction_sim_lib PUBLIC privauction_core privauctiond_net privauction_testkit
                       nlohmann_json::nlohmann_json)
 add_executable(privauction-sim privauction_sim.cc)
-target_link_libraries(privauction-sim PRIVATE privauction_sim_lib)
+find_package(CLI11 2.1 REQUIRED)
+target_link_libraries(privauction-sim PRIVATE privauction_sim_lib CLI11::CLI11)

@@ -10,17 +10,25 @@
 //                       [--sz-entries small|full] [--max-iterations M] [--fixed-iterations R]
 //                       [--seed S] [--ell BITS] [--randomness ...] [--check-reference] --json
 //
-// Exit codes: 0 success, 1 the run failed (or reported mismatches), 2 bad arguments or input.
+//   privauction-sim party --fleet-dir DIR --id ID --listen-port P --peers ID=PORT,... (auction
+//                       options) --json     one party of a TLS fleet (multi-process tests)
+//   privauction-sim pki --dir DIR --ids ID,...   throwaway fleet certificates
+//
+// Options are parsed with CLI11: `privauction-sim --help` and `privauction-sim CMD --help`
+// list them with their ranges. Exit codes: 0 success, 1 the run failed (or reported
+// mismatches), 2 bad arguments or input, with a one-line reason on stderr.
 #include <malloc.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <CLI/CLI.hpp>
 
 #include "sim_auction.h"
 #include "sim_party.h"
@@ -32,96 +40,150 @@ using privauction::RandomnessMode;
 using privauction::Status;
 using privauction::StatusCode;
 
-const char* kHelp =
-    "usage: privauction-sim ops --op mul|compare|equal|argmax --parties N [--threshold T]\n"
-    "                           --count K [--length L] [--seed S] [--ell BITS] [--kappa K]\n"
-    "                           [--randomness auto|prss|interactive] [--prime P] --json\n"
-    "       privauction-sim auction --input FILE|- [--algorithm bertsekas|paper] [--helpers H]\n"
-    "                           [--epsilon E] [--theta T] [--reverse-after T|auto]\n"
-    "                           [--start-sweeps K|auto] [--mean-start on|off]\n"
-    "                           [--match exact|schwartz-zippel] [--k K]\n"
-    "                           [--sz-entries small|full] [--max-iterations M]\n"
-    "                           [--fixed-iterations R] [--seed S] [--ell BITS]\n"
-    "                           [--randomness auto|prss|interactive] [--check-reference]\n"
-    "                           [--transport memory|tls] [--delay-ms D] [--jitter-ms J] --json\n"
-    "       privauction-sim party --fleet-dir DIR --id ID --listen-port P --peers ID=PORT,...\n"
-    "                           [--receive-timeout-ms T] (auction options) --json\n"
-    "             one party of a TLS fleet in this process (for multi-process tests)\n"
-    "       privauction-sim pki --dir DIR --ids ID,...   throwaway fleet certificates\n";
-
-// Thrown only inside argument parsing and caught in main: a one-line usage error.
+// Thrown only while turning parsed options into run options and caught in main: a one-line
+// usage error (exit 2), like CLI11's own parse errors.
 struct UsageError {
   std::string message;
 };
 
-class Args {
- public:
-  Args(const std::vector<std::string>& a, const std::vector<std::string>& flags) {
-    for (size_t i = 0; i < a.size(); ++i) {
-      const std::string& k = a[i];
-      if (k.rfind("--", 0) != 0) throw UsageError{"unexpected argument '" + k + "'"};
-      if (std::find(flags.begin(), flags.end(), k) != flags.end()) {
-        values_[k] = "";
-        continue;
-      }
-      if (i + 1 >= a.size()) throw UsageError{"option " + k + " needs a value"};
-      values_[k] = a[++i];
-    }
-  }
-  bool Has(const std::string& k) const { return values_.count(k) > 0; }
-  std::string Str(const std::string& k, const std::string& def = "") {
-    used_.push_back(k);
-    return Has(k) ? values_.at(k) : def;
-  }
-  uint64_t U64(const std::string& k, uint64_t def, uint64_t max) {
-    used_.push_back(k);
-    if (!Has(k)) return def;
-    const std::string& v = values_.at(k);
-    bool digits = !v.empty() && v.size() <= 19;
-    for (char c : v) digits = digits && c >= '0' && c <= '9';
-    if (!digits) throw UsageError{k + " needs a non-negative integer, got '" + v + "'"};
-    const uint64_t n = std::stoull(v);
-    if (n > max) throw UsageError{k + " must be at most " + std::to_string(max)};
-    return n;
-  }
-  double Double(const std::string& k, double def, double min, double max) {
-    used_.push_back(k);
-    if (!Has(k)) return def;
-    const std::string& v = values_.at(k);
-    size_t pos = 0;
-    double d = 0;
-    try {
-      d = std::stod(v, &pos);
-    } catch (const std::exception&) {
-      pos = 0;
-    }
-    if (pos == 0 || pos != v.size() || !(d >= min && d <= max)) {
-      throw UsageError{k + " needs a number from " + std::to_string(static_cast<int64_t>(min)) +
-                       " to " + std::to_string(static_cast<int64_t>(max)) + ", got '" + v + "'"};
-    }
-    return d;
-  }
-  void Require(const std::string& k) {
-    if (!Has(k)) throw UsageError{k + " is required"};
-  }
-  void CheckAllUsed() const {
-    for (const auto& [k, v] : values_) {
-      if (std::find(used_.begin(), used_.end(), k) == used_.end()) {
-        throw UsageError{"unknown option '" + k + "'"};
-      }
-    }
-  }
-
- private:
-  std::map<std::string, std::string> values_;
-  std::vector<std::string> used_;
-};
-
 RandomnessMode ParseRandomness(const std::string& v) {
-  if (v == "auto") return RandomnessMode::kAuto;
   if (v == "prss") return RandomnessMode::kPrss;
   if (v == "interactive") return RandomnessMode::kInteractive;
-  throw UsageError{"--randomness must be auto, prss or interactive"};
+  return RandomnessMode::kAuto;  // CLI11 has checked it is one of the three
+}
+
+const std::vector<std::string> kRandomness = {"auto", "prss", "interactive"};
+
+// "auto" or an integer in [0, max].
+CLI::Validator AutoOrRange(int max) {
+  return CLI::Validator(
+      [max](std::string& v) -> std::string {
+        if (v == "auto") return "";
+        const bool digits = !v.empty() && v.size() <= 9 &&
+                            v.find_first_not_of("0123456789") == std::string::npos;
+        if (digits && std::stoi(v) <= max) return "";
+        return "must be auto or an integer from 0 to " + std::to_string(max) + ", got '" + v + "'";
+      },
+      "auto|0.." + std::to_string(max));
+}
+
+// A number in [min, max] (CLI::Range would print the bounds with six decimals).
+CLI::Validator NumberRange(double min, double max) {
+  return CLI::Validator(
+      [min, max](std::string& v) -> std::string {
+        size_t pos = 0;
+        double d = 0;
+        try {
+          d = std::stod(v, &pos);
+        } catch (const std::exception&) {
+          pos = 0;
+        }
+        if (pos != 0 && pos == v.size() && d >= min && d <= max) return "";
+        return "needs a number from " + std::to_string(static_cast<int64_t>(min)) + " to " +
+               std::to_string(static_cast<int64_t>(max)) + ", got '" + v + "'";
+      },
+      "NUMBER in [" + std::to_string(static_cast<int64_t>(min)) + ", " +
+          std::to_string(static_cast<int64_t>(max)) + "]");
+}
+
+// The options `auction` and `party` share, as parsed; turned into run options after parsing.
+struct AuctionArgs {
+  std::string input, algorithm = "bertsekas", reverse_after = "auto", start_sweeps = "auto";
+  std::string mean_start = "on", match = "exact", sz_entries = "small", randomness = "auto";
+  std::string transport = "memory";
+  int helpers = 0, k = 1, max_iterations = 10000, fixed_iterations = 0, ell = 32;
+  int64_t epsilon = 1, theta = 6;
+  uint64_t seed = 1;
+  double delay_ms = 0, jitter_ms = 0;
+  bool check_reference = false, json = false;
+  CLI::Option* epsilon_opt = nullptr;
+  CLI::Option* theta_opt = nullptr;
+  CLI::Option* ell_opt = nullptr;
+};
+
+void AddAuctionOptions(CLI::App* app, AuctionArgs* a) {
+  app->add_option("--input", a->input, "JSON {\"values\": [[...], ...]}, or - for stdin")
+      ->required();
+  app->add_option("--algorithm", a->algorithm)->check(CLI::IsMember({"bertsekas", "paper"}));
+  app->add_option("--helpers", a->helpers, "compute-only parties")->check(CLI::Range(0, 32));
+  a->epsilon_opt = app->add_option("--epsilon", a->epsilon,
+                                   "bertsekas: first epsilon (scaled); paper: the increment")
+                       ->check(CLI::Range(int64_t{1}, int64_t{1} << 62));
+  a->theta_opt = app->add_option("--theta", a->theta, "bertsekas: epsilon-scaling divisor")
+                     ->check(CLI::Range(int64_t{2}, int64_t{1} << 20));
+  app->add_option("--reverse-after", a->reverse_after)->check(AutoOrRange(64));
+  app->add_option("--start-sweeps", a->start_sweeps)->check(AutoOrRange(8));
+  app->add_option("--mean-start", a->mean_start)->check(CLI::IsMember({"on", "off"}));
+  app->add_option("--match", a->match)->check(CLI::IsMember({"exact", "schwartz-zippel"}));
+  app->add_option("--k", a->k, "Schwartz-Zippel trials")->check(CLI::Range(1, 64));
+  app->add_option("--sz-entries", a->sz_entries)->check(CLI::IsMember({"small", "full"}));
+  app->add_option("--max-iterations", a->max_iterations)->check(CLI::Range(1, 10'000'000));
+  app->add_option("--fixed-iterations", a->fixed_iterations)->check(CLI::Range(0, 10'000'000));
+  app->add_option("--seed", a->seed)->check(CLI::Range(uint64_t{0}, ~uint64_t{0} >> 1));
+  a->ell_opt = app->add_option("--ell", a->ell, "value bits (default: what the values need)")
+                   ->check(CLI::Range(2, 62));
+  app->add_option("--randomness", a->randomness)->check(CLI::IsMember(kRandomness));
+  app->add_flag("--check-reference", a->check_reference,
+                "paper: compare with the plaintext reference (bertsekas always does)");
+  app->add_option("--transport", a->transport)->check(CLI::IsMember({"memory", "tls"}));
+  app->add_option("--delay-ms", a->delay_ms, "tls: one-way delay per link")
+      ->check(NumberRange(0, 10000));
+  app->add_option("--jitter-ms", a->jitter_ms, "tls: extra uniform delay per chunk")
+      ->check(NumberRange(0, 10000));
+  app->add_flag("--json", a->json, "print one JSON object (the only output format)")->required();
+}
+
+std::string ReadInput(const std::string& input) {
+  std::stringstream ss;
+  if (input == "-") {
+    ss << std::cin.rdbuf();
+  } else {
+    std::ifstream in(input);
+    if (!in) throw UsageError{"cannot read input file '" + input + "'"};
+    ss << in.rdbuf();
+  }
+  return ss.str();
+}
+
+privauction::sim::AuctionRunOptions ToAuctionOptions(const AuctionArgs& a) {
+  privauction::sim::AuctionRunOptions o;
+  const std::string text = ReadInput(a.input);
+  const bool bertsekas = a.algorithm == "bertsekas";
+  o.params.algorithm = bertsekas ? privauction::AuctionAlgorithm::kBertsekas
+                                 : privauction::AuctionAlgorithm::kPaper;
+  o.helpers = a.helpers;
+  if (a.epsilon_opt->count() > 0) {
+    if (bertsekas) o.epsilon_start = a.epsilon;
+    else o.params.epsilon = a.epsilon;
+  }
+  if (a.theta_opt->count() > 0) o.theta = a.theta;
+  // "auto" (the default) lets the auction pick by the shape (privauction::ResolveTuning).
+  auto auto_or_int = [](const std::string& v) {
+    return v == "auto" ? privauction::BertsekasTuning::kAuto : std::stoi(v);
+  };
+  o.params.bertsekas.reverse_after = auto_or_int(a.reverse_after);
+  o.params.bertsekas.start_sweeps = auto_or_int(a.start_sweeps);
+  o.params.bertsekas.mean_start = a.mean_start == "on";
+  o.params.match = a.match == "exact" ? privauction::MatchTest::kExact
+                                      : privauction::MatchTest::kSchwartzZippel;
+  o.params.sz_trials = a.k;
+  o.params.sz_full_field = a.sz_entries == "full";
+  o.params.max_iterations = a.max_iterations;
+  o.params.fixed_iterations = a.fixed_iterations;
+  o.seed = a.seed;
+  if (a.ell_opt->count() > 0) o.ell = a.ell;
+  o.randomness = ParseRandomness(a.randomness);
+  o.check_reference = bertsekas || a.check_reference;
+  o.transport = a.transport;
+  o.delay_ms = a.delay_ms;
+  o.jitter_ms = a.jitter_ms;
+  if ((o.delay_ms > 0 || o.jitter_ms > 0) && o.transport != "tls") {
+    throw UsageError{"--delay-ms and --jitter-ms need --transport tls"};
+  }
+  auto values = privauction::sim::ParseAuctionInput(text);
+  if (!values.ok()) throw UsageError{values.status().message()};
+  o.values = std::move(values).value();
+  return o;
 }
 
 int Report(const privauction::Result<nlohmann::json>& r, const char* ok_field) {
@@ -136,110 +198,41 @@ int Report(const privauction::Result<nlohmann::json>& r, const char* ok_field) {
   return v.get<uint64_t>() == 0 ? 0 : 1;
 }
 
-int Ops(Args& a) {
+struct OpsArgs {
   privauction::sim::OpsOptions o;
-  a.Require("--op");
-  a.Require("--parties");
-  a.Require("--count");
-  if (!a.Has("--json")) throw UsageError{"--json is required (the only output format)"};
-  a.Str("--json");
-  o.op = a.Str("--op");
-  o.parties = static_cast<int>(a.U64("--parties", 3, 1000));
-  o.threshold = a.Has("--threshold") ? static_cast<int>(a.U64("--threshold", 0, 1000)) : -1;
-  o.count = a.U64("--count", 1, 100'000'000);
-  o.length = a.U64("--length", 10, 1'000'000);
-  o.seed = a.U64("--seed", 1, ~uint64_t{0} >> 1);
-  o.ell = static_cast<int>(a.U64("--ell", 32, 1000));
-  o.kappa = static_cast<int>(a.U64("--kappa", 40, 1000));
-  o.randomness = ParseRandomness(a.Str("--randomness", "auto"));
-  o.prime = a.Str("--prime");
-  a.CheckAllUsed();
-  return Report(privauction::sim::RunOps(o), "mismatches");
+  std::string randomness = "auto";
+  bool json = false;
+  CLI::Option* threshold_opt = nullptr;
+};
+
+void AddOpsOptions(CLI::App* app, OpsArgs* a) {
+  app->add_option("--op", a->o.op, "mul, compare, equal, argmax or argmax-pairwise")->required();
+  app->add_option("--parties", a->o.parties)->required()->check(CLI::Range(0, 1000));
+  a->threshold_opt = app->add_option("--threshold", a->o.threshold, "default: floor((N - 1) / 2)")
+                         ->check(CLI::Range(0, 1000));
+  app->add_option("--count", a->o.count)->required()->check(CLI::Range(size_t{0}, size_t{100'000'000}));
+  app->add_option("--length", a->o.length, "argmax vector length")
+      ->check(CLI::Range(size_t{0}, size_t{1'000'000}));
+  app->add_option("--seed", a->o.seed)->check(CLI::Range(uint64_t{0}, ~uint64_t{0} >> 1));
+  app->add_option("--ell", a->o.ell)->check(CLI::Range(0, 1000));
+  app->add_option("--kappa", a->o.kappa)->check(CLI::Range(0, 1000));
+  app->add_option("--randomness", a->randomness)->check(CLI::IsMember(kRandomness));
+  app->add_option("--prime", a->o.prime, "the field's prime (default 2^127 - 1)");
+  app->add_flag("--json", a->json, "print one JSON object (the only output format)")->required();
 }
 
-// The options `auction` and `party` share; marks them used, checks all options last.
-privauction::sim::AuctionRunOptions ParseAuctionOptions(Args& a) {
-  privauction::sim::AuctionRunOptions o;
-  a.Require("--input");
-  if (!a.Has("--json")) throw UsageError{"--json is required (the only output format)"};
-  a.Str("--json");
-  const std::string input = a.Str("--input");
-  std::string text;
-  if (input == "-") {
-    std::stringstream ss;
-    ss << std::cin.rdbuf();
-    text = ss.str();
-  } else {
-    std::ifstream in(input);
-    if (!in) throw UsageError{"cannot read input file '" + input + "'"};
-    std::stringstream ss;
-    ss << in.rdbuf();
-    text = ss.str();
-  }
-  const std::string alg = a.Str("--algorithm", "bertsekas");
-  if (alg == "bertsekas") o.params.algorithm = privauction::AuctionAlgorithm::kBertsekas;
-  else if (alg == "paper") o.params.algorithm = privauction::AuctionAlgorithm::kPaper;
-  else throw UsageError{"--algorithm must be bertsekas or paper"};
-  o.helpers = static_cast<int>(a.U64("--helpers", 0, 32));
-  if (a.Has("--epsilon")) {
-    const int64_t e = static_cast<int64_t>(a.U64("--epsilon", 1, int64_t{1} << 62));
-    if (e < 1) throw UsageError{"--epsilon must be >= 1"};
-    if (o.params.algorithm == privauction::AuctionAlgorithm::kBertsekas) o.epsilon_start = e;
-    else o.params.epsilon = e;
-  }
-  if (a.Has("--theta")) {
-    o.theta = static_cast<int64_t>(a.U64("--theta", 6, 1 << 20));
-    if (o.theta < 2) throw UsageError{"--theta must be >= 2"};
-  }
-  // "auto" (the default) lets the auction pick by the shape (privauction::ResolveTuning).
-  auto auto_or_int = [&a](const std::string& flag, int max) {
-    if (a.Has(flag) && a.Str(flag) == "auto") return privauction::BertsekasTuning::kAuto;
-    return a.Has(flag) ? static_cast<int>(a.U64(flag, 0, static_cast<uint64_t>(max)))
-                       : privauction::BertsekasTuning::kAuto;
-  };
-  o.params.bertsekas.reverse_after = auto_or_int("--reverse-after", 64);
-  o.params.bertsekas.start_sweeps = auto_or_int("--start-sweeps", 8);
-  const std::string mean_start = a.Str("--mean-start", "on");
-  if (mean_start != "on" && mean_start != "off") throw UsageError{"--mean-start must be on or off"};
-  o.params.bertsekas.mean_start = mean_start == "on";
-  const std::string match = a.Str("--match", "exact");
-  if (match == "exact") o.params.match = privauction::MatchTest::kExact;
-  else if (match == "schwartz-zippel") o.params.match = privauction::MatchTest::kSchwartzZippel;
-  else throw UsageError{"--match must be exact or schwartz-zippel"};
-  o.params.sz_trials = static_cast<int>(a.U64("--k", 1, 64));
-  if (o.params.sz_trials < 1) throw UsageError{"--k must be >= 1"};
-  const std::string entries = a.Str("--sz-entries", "small");
-  if (entries != "small" && entries != "full") throw UsageError{"--sz-entries must be small or full"};
-  o.params.sz_full_field = entries == "full";
-  o.params.max_iterations = static_cast<int>(a.U64("--max-iterations", 10000, 10'000'000));
-  if (o.params.max_iterations < 1) throw UsageError{"--max-iterations must be >= 1"};
-  o.params.fixed_iterations = static_cast<int>(a.U64("--fixed-iterations", 0, 10'000'000));
-  o.seed = a.U64("--seed", 1, ~uint64_t{0} >> 1);
-  if (a.Has("--ell")) o.ell = static_cast<int>(a.U64("--ell", 32, 62));
-  o.randomness = ParseRandomness(a.Str("--randomness", "auto"));
-  o.check_reference = o.params.algorithm == privauction::AuctionAlgorithm::kBertsekas ||
-                      a.Has("--check-reference");
-  a.Str("--check-reference");
-  o.transport = a.Str("--transport", "memory");
-  if (o.transport != "memory" && o.transport != "tls") {
-    throw UsageError{"--transport must be memory or tls"};
-  }
-  o.delay_ms = a.Double("--delay-ms", 0, 0, 10000);
-  o.jitter_ms = a.Double("--jitter-ms", 0, 0, 10000);
-  if ((o.delay_ms > 0 || o.jitter_ms > 0) && o.transport != "tls") {
-    throw UsageError{"--delay-ms and --jitter-ms need --transport tls"};
-  }
-  a.CheckAllUsed();
-  auto values = privauction::sim::ParseAuctionInput(text);
-  if (!values.ok()) throw UsageError{values.status().message()};
-  o.values = std::move(values).value();
-  return o;
-}
+struct PartyArgs {
+  privauction::sim::PartyRunOptions p;
+  int listen_port = 0;
+  std::string peers;
+};
 
-int Auction(Args& a) {
-  const privauction::sim::AuctionRunOptions o = ParseAuctionOptions(a);
-  return Report(privauction::sim::RunAuctionSim(o),
-                o.check_reference ? "reference_match" : nullptr);
+void AddPartyOptions(CLI::App* app, PartyArgs* a) {
+  app->add_option("--fleet-dir", a->p.fleet_dir, "certificates written by `pki`")->required();
+  app->add_option("--id", a->p.id, "this party's peer id")->required();
+  app->add_option("--listen-port", a->listen_port)->required()->check(CLI::Range(1, 65535));
+  app->add_option("--peers", a->peers, "every other party, ID=PORT,... on 127.0.0.1")->required();
+  app->add_option("--receive-timeout-ms", a->p.receive_timeout_ms)->check(CLI::Range(0, 600000));
 }
 
 std::vector<std::string> SplitCommas(const std::string& s) {
@@ -262,43 +255,30 @@ uint16_t ParsePort(const std::string& what, const std::string& v) {
   return static_cast<uint16_t>(std::stoul(v));
 }
 
-int Pki(Args& a) {
-  a.Require("--dir");
-  a.Require("--ids");
-  const std::string dir = a.Str("--dir");
-  const std::vector<std::string> ids = SplitCommas(a.Str("--ids"));
-  a.CheckAllUsed();
-  const Status s = privauction::sim::WriteTestFleet(dir, ids);
-  if (!s.ok()) {
-    std::fprintf(stderr, "privauction-sim: %s\n", s.message().c_str());
-    return 2;
-  }
-  return 0;
-}
-
-int Party(Args& a) {
-  privauction::sim::PartyRunOptions p;
-  a.Require("--fleet-dir");
-  a.Require("--id");
-  a.Require("--listen-port");
-  a.Require("--peers");
-  p.fleet_dir = a.Str("--fleet-dir");
-  p.id = a.Str("--id");
-  p.listen_port = ParsePort("--listen-port", a.Str("--listen-port"));
-  for (const std::string& entry : SplitCommas(a.Str("--peers"))) {
+int RunParty(PartyArgs& a, const AuctionArgs& auction) {
+  a.p.listen_port = static_cast<uint16_t>(a.listen_port);
+  for (const std::string& entry : SplitCommas(a.peers)) {
     const size_t eq = entry.find('=');
     if (eq == std::string::npos) throw UsageError{"--peers entries are ID=PORT, got '" + entry + "'"};
-    p.peers.push_back({entry.substr(0, eq), "127.0.0.1", ParsePort("--peers", entry.substr(eq + 1))});
+    a.p.peers.push_back({entry.substr(0, eq), "127.0.0.1", ParsePort("--peers", entry.substr(eq + 1))});
   }
-  p.receive_timeout_ms = static_cast<int>(a.U64("--receive-timeout-ms", 5000, 600000));
-  p.auction = ParseAuctionOptions(a);
-  auto r = privauction::sim::RunParty(p);
+  a.p.auction = ToAuctionOptions(auction);
+  auto r = privauction::sim::RunParty(a.p);
   if (!r.ok()) {
     std::fprintf(stderr, "privauction-sim: %s\n", r.status().message().c_str());
     return 2;
   }
   std::printf("%s\n", r->dump().c_str());
   return (*r)["status"] == "ok" ? 0 : 1;
+}
+
+int RunPki(const std::string& dir, const std::string& ids) {
+  const Status s = privauction::sim::WriteTestFleet(dir, SplitCommas(ids));
+  if (!s.ok()) {
+    std::fprintf(stderr, "privauction-sim: %s\n", s.message().c_str());
+    return 2;
+  }
+  return 0;
 }
 
 }  // namespace
@@ -308,34 +288,55 @@ int main(int argc, char** argv) {
   // instead of mapping fresh (page-faulting) memory every round.
   mallopt(M_MMAP_THRESHOLD, 512 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
-  std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty()) {
-    std::fprintf(stderr, "privauction-sim: missing command (see privauction-sim --help)\n");
+  CLI::App app{"privauction-sim: MPC operations and whole auctions among N parties in one "
+               "process (in memory or over TLS on loopback); prints one JSON object. Exit codes: "
+               "0 success, 1 the run failed (or reported mismatches), 2 bad arguments or input."};
+  app.require_subcommand(1);
+  OpsArgs ops;
+  AddOpsOptions(app.add_subcommand("ops", "run one MPC operation many times and check it"), &ops);
+  AuctionArgs auction;
+  AddAuctionOptions(app.add_subcommand("auction", "run a whole auction"), &auction);
+  CLI::App* party_cmd = app.add_subcommand(
+      "party", "one party of a TLS fleet in this process (for multi-process tests)");
+  PartyArgs party;
+  AuctionArgs party_auction;
+  AddPartyOptions(party_cmd, &party);
+  AddAuctionOptions(party_cmd, &party_auction);
+  CLI::App* pki_cmd = app.add_subcommand("pki", "write throwaway fleet certificates");
+  std::string pki_dir, pki_ids;
+  pki_cmd->add_option("--dir", pki_dir)->required();
+  pki_cmd->add_option("--ids", pki_ids, "peer ids, ID,...")->required();
+  // CLI11 would say only "A subcommand is required" for a mistyped command.
+  const std::vector<std::string> commands = {"ops", "auction", "party", "pki"};
+  if (argc > 1 && argv[1][0] != '-' &&
+      std::find(commands.begin(), commands.end(), argv[1]) == commands.end()) {
+    std::fprintf(stderr, "privauction-sim: unknown command '%s' (see privauction-sim --help)\n",
+                 argv[1]);
     return 2;
   }
-  if (args[0] == "--help" || args[0] == "-h") {
-    std::fputs(kHelp, stdout);
-    return 0;
-  }
   try {
-    std::vector<std::string> rest(args.begin() + 1, args.end());
-    if (args[0] == "ops") {
-      Args a(rest, {"--json"});
-      return Ops(a);
+    app.parse(argc, argv);
+    if (app.got_subcommand("ops")) {
+      if (ops.threshold_opt->count() == 0) ops.o.threshold = -1;
+      ops.o.randomness = ParseRandomness(ops.randomness);
+      return Report(privauction::sim::RunOps(ops.o), "mismatches");
     }
-    if (args[0] == "auction") {
-      Args a(rest, {"--json", "--check-reference"});
-      return Auction(a);
+    if (app.got_subcommand("auction")) {
+      const privauction::sim::AuctionRunOptions o = ToAuctionOptions(auction);
+      return Report(privauction::sim::RunAuctionSim(o),
+                    o.check_reference ? "reference_match" : nullptr);
     }
-    if (args[0] == "party") {
-      Args a(rest, {"--json", "--check-reference"});
-      return Party(a);
+    if (app.got_subcommand("party")) return RunParty(party, party_auction);
+    return RunPki(pki_dir, pki_ids);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help();
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) {  // --help of a subcommand
+      return app.exit(e);
     }
-    if (args[0] == "pki") {
-      Args a(rest, {});
-      return Pki(a);
-    }
-    throw UsageError{"unknown command '" + args[0] + "'"};
+    std::fprintf(stderr, "privauction-sim: %s (see privauction-sim --help)\n", e.what());
+    return 2;
   } catch (const UsageError& u) {
     std::fprintf(stderr, "privauction-sim: %s (see privauction-sim --help)\n", u.message.c_str());
     return 2;

@@ -2,6 +2,7 @@
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 set(SIM $<TARGET_FILE:privauction-sim>)
 set(CHECK ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_json.py ${SIM})
+set(CHECK_HELP ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_help.py)
 
 add_test(NAME sim.001_compare_5_parties_10000
          COMMAND ${CHECK} "d['mismatches'] == 0" "d['rounds'] <= 10" "d['count'] == 10000"
@@ -22,22 +23,34 @@ add_test(NAME sim.006_argmax_many_parties
          COMMAND ${CHECK} "d['mismatches'] == 0"
                  -- ops --op argmax --parties 11 --count 20 --length 7 --json)
 
-# Bad arguments: a one-line error and exit code 2.
+# Bad arguments: exit code 2 and a one-line error giving the reason ("ARGS => REASON").
 foreach(bad
-    "ops --op divide --parties 3 --count 1 --json"
-    "ops --op mul --parties 3 --json"
-    "ops --op mul --parties x --count 1 --json"
-    "ops --op mul --parties 3 --count 1"
-    "ops --op mul --parties 2 --count 1 --json"
-    "ops --op compare --parties 3 --count 1 --ell 90 --json"
-    "ops --op compare --parties 3 --count 1 --prime 2305843009213693951 --json"
-    "ops --op mul --parties 3 --count 1 --threshold 2 --json"
-    "frobnicate")
-  string(MAKE_C_IDENTIFIER "${bad}" name)
-  separate_arguments(args UNIX_COMMAND "${bad}")
+    "ops --op divide --parties 3 --count 1 --json => --op must be one of mul, compare"
+    "ops --op mul --parties 3 --json => --count is required"
+    "ops --op mul --parties x --count 1 --json => --parties: Value x not in range 0 to 1000"
+    "ops --op mul --parties 3 --count 1 => --json is required"
+    "ops --op mul --parties 2 --count 1 --json => t >= 1 needs N >= 3 parties"
+    "ops --op compare --parties 3 --count 1 --ell 90 --json => --ell must be 2..62"
+    "ops --op compare --parties 3 --count 1 --prime 2305843009213693951 --json => field too small for comparisons"
+    "ops --op mul --parties 3 --count 1 --threshold 2 --json => cannot tolerate threshold t = 2"
+    "ops --op mul --parties 3 --count 1 --json --bogus => The following argument was not expected: --bogus"
+    "frobnicate => unknown command 'frobnicate'")
+  string(REPLACE " => " ";" pair "${bad}")
+  list(GET pair 0 bad_args)
+  list(GET pair 1 reason)
+  string(MAKE_C_IDENTIFIER "${bad_args}" name)
+  separate_arguments(args UNIX_COMMAND "${bad_args}")
   add_test(NAME sim.bad_args.${name}
-           COMMAND ${CMAKE_COMMAND} -DSIM=${SIM} "-DARGS=${args}"
+           COMMAND ${CMAKE_COMMAND} -DSIM=${SIM} "-DARGS=${args}" "-DREASON=${reason}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
+endforeach()
+add_test(NAME sim.bad_args.no_command
+         COMMAND ${CMAKE_COMMAND} -DSIM=${SIM} "-DARGS=" "-DREASON=A subcommand is required"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
+# Generated help: every command's, exit code 0.
+add_test(NAME sim.help.main COMMAND ${CHECK_HELP} ${SIM} --help)
+foreach(cmd ops auction party pki)
+  add_test(NAME sim.help.${cmd} COMMAND ${CHECK_HELP} ${SIM} ${cmd} --help)
 endforeach()
 
 add_test(NAME sim.007_argmax_pairwise_fewer_rounds
@@ -92,31 +105,36 @@ add_test(NAME sim.017_kill_one_party_process
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_kill.py ${SIM})
 set_tests_properties(sim.017_kill_one_party_process PROPERTIES TIMEOUT 300)
 # Two robots and no helper (t = 0), a ragged matrix, no tasks, not JSON, values outside --ell,
-# an unknown algorithm, a missing file.
+# an unknown algorithm, a missing file, ... ("ARGS => REASON", as above).
 foreach(bad
-    "auction --input @IN@/two_robots.json --json"
-    "auction --input @IN@/ragged.json --json"
-    "auction --input @IN@/empty_tasks.json --json"
-    "auction --input @IN@/not_json.txt --json"
-    "auction --input @IN@/three_robots.json --ell 4 --json"
-    "auction --input @IN@/three_robots.json --algorithm greedy --json"
-    "auction --input @IN@/three_robots.json --reverse-after 65 --json"
-    "auction --input @IN@/three_robots.json --start-sweeps 9 --json"
-    "auction --input @IN@/three_robots.json --mean-start maybe --json"
-    "auction --input /nonexistent.json --json"
-    "auction --input @IN@/three_robots.json --transport carrier-pigeon --json"
-    "auction --input @IN@/three_robots.json --delay-ms 5 --json"
-    "auction --input @IN@/three_robots.json --transport tls --delay-ms -1 --json"
-    "auction --input @IN@/three_robots.json --transport tls --delay-ms lots --json"
-    "auction --input @IN@/two_robots.json --transport tls --json"
-    "party --fleet-dir /nonexistent --id p00 --listen-port 1 --peers p01=2 --input @IN@/three_robots.json --json"
-    "party --fleet-dir /tmp --id p00 --listen-port 0 --peers p01=2 --input @IN@/three_robots.json --json"
-    "party --fleet-dir /tmp --id p00 --listen-port 5 --peers p01 --input @IN@/three_robots.json --json"
-    "pki --ids p00")
-  string(MAKE_C_IDENTIFIER "${bad}" name)
-  string(REPLACE "@IN@" "${CMAKE_CURRENT_SOURCE_DIR}/inputs" bad "${bad}")
-  separate_arguments(args UNIX_COMMAND "${bad}")
+    "auction --input @IN@/two_robots.json --json => add a helper peer"
+    "auction --input @IN@/ragged.json --json => row 1 has 2 values, expected 3"
+    "auction --input @IN@/empty_tasks.json --json => no tasks"
+    "auction --input @IN@/not_json.txt --json => input is not valid JSON"
+    "auction --input @IN@/three_robots.json --ell 4 --json => outside the signed 4-bit range"
+    "auction --input @IN@/three_robots.json --algorithm greedy --json => --algorithm: greedy not in {bertsekas,paper}"
+    "auction --input @IN@/three_robots.json --reverse-after 65 --json => --reverse-after: must be auto or an integer from 0 to 64"
+    "auction --input @IN@/three_robots.json --start-sweeps 9 --json => --start-sweeps: must be auto or an integer from 0 to 8"
+    "auction --input @IN@/three_robots.json --mean-start maybe --json => --mean-start: maybe not in {on,off}"
+    "auction --input /nonexistent.json --json => cannot read input file '/nonexistent.json'"
+    "auction --input @IN@/three_robots.json --transport carrier-pigeon --json => --transport: carrier-pigeon not in {memory,tls}"
+    "auction --input @IN@/three_robots.json --delay-ms 5 --json => --delay-ms and --jitter-ms need --transport tls"
+    "auction --input @IN@/three_robots.json --transport tls --delay-ms -1 --json => --delay-ms: needs a number from 0 to 10000, got '-1'"
+    "auction --input @IN@/three_robots.json --transport tls --delay-ms lots --json => --delay-ms: needs a number from 0 to 10000, got 'lots'"
+    "auction --input @IN@/two_robots.json --transport tls --json => add a helper peer"
+    "auction --input @IN@/three_robots.json --algorithm paper --check-reference --transport tls --json => test hook reveal_perturbation is set"
+    "auction --input @IN@/three_robots.json --k 0 --json => --k: Value 0 not in range 1 to 64"
+    "party --fleet-dir /nonexistent --id p00 --listen-port 1 --peers p01=2 --input @IN@/three_robots.json --json => the fleet has 2 parties, the auction needs 3"
+    "party --fleet-dir /tmp --id p00 --listen-port 0 --peers p01=2 --input @IN@/three_robots.json --json => --listen-port: Value 0 not in range 1 to 65535"
+    "party --fleet-dir /tmp --id p00 --listen-port 5 --peers p01 --input @IN@/three_robots.json --json => --peers entries are ID=PORT, got 'p01'"
+    "pki --ids p00 => --dir is required")
+  string(REPLACE " => " ";" pair "${bad}")
+  list(GET pair 0 bad_args)
+  list(GET pair 1 reason)
+  string(MAKE_C_IDENTIFIER "${bad_args}" name)
+  string(REPLACE "@IN@" "${CMAKE_CURRENT_SOURCE_DIR}/inputs" bad_args "${bad_args}")
+  separate_arguments(args UNIX_COMMAND "${bad_args}")
   add_test(NAME sim.bad_auction.${name}
-           COMMAND ${CMAKE_COMMAND} -DSIM=${SIM} "-DARGS=${args}"
+           COMMAND ${CMAKE_COMMAND} -DSIM=${SIM} "-DARGS=${args}" "-DREASON=${reason}"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
 endforeach()

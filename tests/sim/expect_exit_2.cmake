@@ -1,4 +1,5 @@
-# Runs ${SIM} ${ARGS}; passes when it exits with 2 and prints exactly one line on stderr.
+# Runs ${SIM} ${ARGS}; passes when it exits with 2 and prints exactly one line on stderr that
+# contains ${REASON} (the reason the case must give, not only some error).
 execute_process(COMMAND ${SIM} ${ARGS} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err
                 TIMEOUT 60)
 string(STRIP "${err}" err_stripped)
@@ -9,5 +10,12 @@ if(NOT rc EQUAL 2)
 endif()
 if(err_stripped STREQUAL "" OR NOT extra_lines EQUAL 0)
   message(FATAL_ERROR "expected a one-line error, got: ${err}")
+endif()
+if(NOT DEFINED REASON OR REASON STREQUAL "")
+  message(FATAL_ERROR "the test gives no REASON to look for")
+endif()
+string(FIND "${err_stripped}" "${REASON}" at)
+if(at EQUAL -1)
+  message(FATAL_ERROR "the error does not give the reason '${REASON}': ${err_stripped}")
 endif()
 message(STATUS "exit 2: ${err_stripped}")
