@@ -161,9 +161,20 @@ Status Engine::SetupPrss() {
     }
   }
   const PartySet others = AllParties(n) & ~Bit(me);
+  // The key frames move into the transport, which wipes what it releases (Transport::Send);
+  // `out` is empty after this, so there is nothing left here to wipe.
   auto in = ExchangeBytes(std::move(out), others, others);
-  for (auto& b : out) SecureWipe(b.data(), b.size());
   if (!in.ok()) return in.status();
+  // Every exit from here on wipes the received key frames and the keys gathered so far
+  // (Prss::Create wipes the map it is given).
+  struct Wiper {
+    std::vector<Bytes>& frames;
+    std::map<PartySet, Prg::Seed>& keys;
+    ~Wiper() {
+      for (auto& b : frames) SecureWipe(b.data(), b.size());
+      for (auto& [T, key] : keys) SecureWipe(key.data(), key.size());
+    }
+  } wiper{*in, keys};
   for (int j = 0; j < n; ++j) {
     if (j == me) continue;
     Bytes& b = (*in)[j];
@@ -178,10 +189,9 @@ Status Engine::SetupPrss() {
       if (!valid) return Fail(Status::DataLoss("PRSS key frame names a wrong subset"), j);
       std::copy(b.begin() + 24 * k + 8, b.begin() + 24 * k + 24, keys[T].begin());
     }
-    SecureWipe(b.data(), b.size());
   }
   Result<Prss> prss = Prss::Create(shamir_, me, std::move(keys));
-  for (auto& [T, key] : keys) SecureWipe(key.data(), key.size());
+  keys.clear();  // moved from; Prss::Create wiped its copy
   if (!prss.ok()) return Fail(prss.status(), -1);
   prss_.emplace(std::move(prss).value());
   return Status::Ok();

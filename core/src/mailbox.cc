@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "privauction/random.h"
 #include "privauction/wire.h"
 
 namespace privauction {
@@ -13,7 +14,10 @@ constexpr size_t kEndedSessionsKept = 64;
 bool Mailbox::Deliver(Frame frame) {
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (std::find(ended_.begin(), ended_.end(), frame.session) != ended_.end()) return true;
+    if (std::find(ended_.begin(), ended_.end(), frame.session) != ended_.end()) {
+      SecureWipe(frame.payload.data(), frame.payload.size());
+      return true;
+    }
     const uint64_t size = frame.payload.size();
     const bool known_sender = frame.from >= 0 && frame.from < parties_;
     if (known_sender && max_parked_ > 0 && parked_bytes_[frame.from] + size > max_parked_) {
@@ -26,6 +30,7 @@ bool Mailbox::Deliver(Frame frame) {
           data_.try_emplace(Key{frame.session, frame.step, frame.from}, std::move(frame.payload));
       if (!inserted) {
         ++duplicates_;
+        SecureWipe(frame.payload.data(), frame.payload.size());
         return true;
       }
     }
@@ -102,8 +107,10 @@ std::vector<std::pair<int, Bytes>> Mailbox::CollectAborts(uint64_t session, int 
 
 void Mailbox::EndSession(uint64_t session) {
   std::lock_guard<std::mutex> lock(mu_);
-  auto release = [&](int sender, const Bytes& payload) {
+  // Parked payloads may hold shares or keys: wiped, not just freed.
+  auto release = [&](int sender, Bytes& payload) {
     if (sender >= 0 && sender < parties_) parked_bytes_[sender] -= payload.size();
+    SecureWipe(payload.data(), payload.size());
   };
   for (auto it = data_.lower_bound(Key{session, 0, -1});
        it != data_.end() && std::get<0>(it->first) == session;) {
@@ -111,7 +118,7 @@ void Mailbox::EndSession(uint64_t session) {
     it = data_.erase(it);
   }
   if (auto ab = aborts_.find(session); ab != aborts_.end()) {
-    for (const auto& [sender, payload] : ab->second) release(sender, payload);
+    for (auto& [sender, payload] : ab->second) release(sender, payload);
     aborts_.erase(ab);
   }
   ended_.push_back(session);
@@ -126,7 +133,12 @@ uint64_t Mailbox::duplicates() const {
 void Mailbox::DropSender(int sender) {
   std::lock_guard<std::mutex> lock(mu_);
   for (auto it = data_.begin(); it != data_.end();) {
-    it = std::get<2>(it->first) == sender ? data_.erase(it) : std::next(it);
+    if (std::get<2>(it->first) != sender) {
+      ++it;
+      continue;
+    }
+    SecureWipe(it->second.data(), it->second.size());
+    it = data_.erase(it);
   }
   for (auto& [session, list] : aborts_) {
     std::erase_if(list, [&](const auto& entry) { return entry.first == sender; });

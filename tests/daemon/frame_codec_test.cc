@@ -539,5 +539,40 @@ TEST(SessionSetupFuzz, MutatedProposals) {
   EXPECT_LT(accepted, kInputs / 2);
 }
 
+// Frames carry PRSS keys at set-up: what the decoder has handed out must not linger in it.
+TEST(FrameDecoder, WipesWhatItHasHandedOut) {
+  const Bytes key_bytes(100, 0xab), more(100, 0xcd);
+  const Bytes first = EncodeLinkFrame(LinkFrameType::kData, 1, 1, 0, key_bytes.data(),
+                                      key_bytes.size());
+  const Bytes second = EncodeLinkFrame(LinkFrameType::kData, 1, 2, 0, more.data(), more.size());
+  Bytes stream = first;
+  stream.insert(stream.end(), second.begin(), second.begin() + 60);  // and part of the next
+  FrameDecoder d;
+  ASSERT_TRUE(d.Feed(stream.data(), stream.size()).ok());
+  auto f = d.Next();
+  ASSERT_TRUE(f.has_value());
+  EXPECT_EQ(f->payload, key_bytes);
+  EXPECT_EQ(d.buffered_bytes(), 60u);
+  auto contains_run = [](std::span<const uint8_t> s, uint8_t byte) {
+    int run = 0;
+    for (const uint8_t b : s) {
+      run = b == byte ? run + 1 : 0;
+      if (run >= 8) return true;
+    }
+    return false;
+  };
+  EXPECT_FALSE(contains_run(d.storage_for_tests(), 0xab)) << "a handed-out payload lingers";
+  // Growing past the first storage, then draining everything, leaves only zeros behind.
+  const Bytes big(8000, 0xcd);
+  const Bytes third = EncodeLinkFrame(LinkFrameType::kData, 1, 3, 0, big.data(), big.size());
+  Bytes rest(second.begin() + 60, second.end());
+  rest.insert(rest.end(), third.begin(), third.end());
+  ASSERT_TRUE(d.Feed(rest.data(), rest.size()).ok());
+  ASSERT_TRUE(d.Next().has_value());
+  ASSERT_TRUE(d.Next().has_value());
+  EXPECT_EQ(d.buffered_bytes(), 0u);
+  for (const uint8_t b : d.storage_for_tests()) ASSERT_EQ(b, 0) << "storage not wiped";
+}
+
 }  // namespace
 }  // namespace privauctiond::net

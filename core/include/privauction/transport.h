@@ -43,7 +43,10 @@ class Transport {
   virtual int self() const = 0;
   virtual int parties() const = 0;
 
-  // Queue a data frame for party `to` (to != self). Does not block on the receiver. Errors:
+  // Queue a data frame for party `to` (to != self). Does not block on the receiver. The
+  // transport owns `payload` from here: payloads carry shares and, at set-up, PRSS keys, so an
+  // implementation wipes every copy it makes or drops (encoded frames once written, read
+  // buffers, parked frames it discards); the receiver wipes what it takes. Errors:
   // Unavailable when the link is down or its bounded queue is full; InvalidArgument for a bad
   // party index. On error nothing was sent.
   virtual Status Send(int to, uint64_t session, uint64_t step, Bytes payload) = 0;

@@ -1,7 +1,9 @@
 #include "privauctiond/net/frame_codec.h"
 
+#include <algorithm>
 #include <cstring>
 
+#include "privauction/random.h"
 #include "privauction/wire.h"
 
 namespace privauctiond::net {
@@ -44,20 +46,38 @@ Bytes EncodeLinkFrame(const LinkFrame& frame) {
                          frame.payload.data(), frame.payload.size());
 }
 
+FrameDecoder::~FrameDecoder() { privauction::SecureWipe(storage_.get(), capacity_); }
+
+void FrameDecoder::Compact() {
+  if (consumed_ == 0) return;
+  const size_t pending = end_ - consumed_;
+  std::memmove(storage_.get(), storage_.get() + consumed_, pending);
+  privauction::SecureWipe(storage_.get() + pending, end_ - pending);
+  end_ = pending;
+  consumed_ = 0;
+}
+
 Status FrameDecoder::Feed(const uint8_t* data, size_t size) {
   if (!error_.ok()) return error_;
-  if (consumed_ > 0) {
-    buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(consumed_));
-    consumed_ = 0;
+  if (end_ + size > capacity_) {
+    // Grow by hand (not std::vector) so that the old storage is wiped before it is freed.
+    const size_t capacity = std::max({capacity_ * 2, end_ + size, size_t{4096}});
+    auto grown = std::make_unique<uint8_t[]>(capacity);
+    if (end_ > 0) std::memcpy(grown.get(), storage_.get(), end_);
+    privauction::SecureWipe(storage_.get(), capacity_);
+    storage_ = std::move(grown);
+    capacity_ = capacity;
   }
-  buffer_.insert(buffer_.end(), data, data + size);
+  if (size > 0) std::memcpy(storage_.get() + end_, data, size);
+  end_ += size;
   error_ = Parse();
+  Compact();
   return error_;
 }
 
 Status FrameDecoder::Parse() {
-  while (buffer_.size() - consumed_ >= kLengthBytes) {
-    const uint8_t* p = buffer_.data() + consumed_;
+  while (end_ - consumed_ >= kLengthBytes) {
+    const uint8_t* p = storage_.get() + consumed_;
     const uint32_t length = GetU32(p);
     if (length < kLinkHeaderBytes) {
       return Status::DataLoss("link frame: length " + std::to_string(length) +
@@ -70,7 +90,7 @@ Status FrameDecoder::Parse() {
                               std::to_string(max_frame_bytes_));
     }
     // The header can be checked as soon as it is here, before the whole payload arrives.
-    const size_t available = buffer_.size() - consumed_ - kLengthBytes;
+    const size_t available = end_ - consumed_ - kLengthBytes;
     if (available < kLinkHeaderBytes) return Status::Ok();
     const uint8_t* h = p + kLengthBytes;
     if (h[0] != kLinkVersion) {

@@ -7,6 +7,7 @@
 #include <openssl/ssl.h>
 #include <openssl/x509.h>
 
+#include "privauction/random.h"
 #include "privauctiond/net/tls_identity.h"
 
 namespace privauctiond::net {
@@ -115,6 +116,7 @@ void PeerLink::ReadMore() {
         self->bytes_received_ += n;
         self->last_read_ = std::chrono::steady_clock::now();
         const privauction::Status s = self->decoder_.Feed(self->read_buffer_.data(), n);
+        privauction::SecureWipe(self->read_buffer_.data(), n);  // frames may carry keys
         while (auto frame = self->decoder_.Next()) {
           self->OnFrame(std::move(*frame));
           if (self->closed_) return;

@@ -2,6 +2,8 @@
 
 #include <string>
 
+#include "privauction/random.h"
+
 namespace privauctiond::net {
 
 using privauction::Clock;
@@ -25,8 +27,17 @@ Status TlsTransport::Send(int to, uint64_t session, uint64_t step, Bytes payload
     return Status::InvalidArgument("no such peer " + std::to_string(to));
   }
   const LinkFrameType type = step == kSetupStep ? LinkFrameType::kSetup : LinkFrameType::kData;
-  auto frame = std::make_shared<const Bytes>(EncodeLinkFrame(
-      type, session, step, static_cast<uint32_t>(self()), payload.data(), payload.size()));
+  // Payloads may carry keys (the PRSS set-up) or shares: the encoded frame is wiped when the
+  // link has written it and let go of it, and the payload as soon as it is encoded.
+  std::shared_ptr<const Bytes> frame(
+      new Bytes(EncodeLinkFrame(type, session, step, static_cast<uint32_t>(self()),
+                                payload.data(), payload.size())),
+      [](const Bytes* b) {
+        Bytes* owned = const_cast<Bytes*>(b);  // created non-const just above
+        privauction::SecureWipe(owned->data(), owned->size());
+        delete owned;
+      });
+  privauction::SecureWipe(payload.data(), payload.size());
   if (!mesh_.Send(to, std::move(frame))) {
     return Status::Unavailable("link to party " + std::to_string(to) + " (" +
                                mesh_.fleet()[to] + ") is down or its send queue is full");

@@ -7,14 +7,18 @@
 // The decoder is fed whatever bytes a read returned and yields whole frames. Anything malformed
 // (bad version, unknown type, reserved bits set, a length below the header or above the limit)
 // is a DataLoss error that names the field and never echoes payload bytes; after an error the
-// decoder stays failed (the link must be closed). Not thread-safe: one decoder per link, used on
-// that link's strand.
+// decoder stays failed (the link must be closed). Frames may carry keys (the PRSS set-up) and
+// shares, so the decoder wipes every byte it no longer needs: parsed frames as soon as they are
+// copied out, its old storage when it grows, and everything when destroyed. Not thread-safe:
+// one decoder per link, used on that link's strand.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <optional>
+#include <span>
 #include <string>
 
 #include "privauction/status.h"
@@ -60,6 +64,9 @@ class FrameDecoder {
  public:
   explicit FrameDecoder(size_t max_frame_bytes = kDefaultMaxFrameBytes)
       : max_frame_bytes_(max_frame_bytes) {}
+  FrameDecoder(const FrameDecoder&) = delete;
+  FrameDecoder& operator=(const FrameDecoder&) = delete;
+  ~FrameDecoder();
 
   // Appends bytes read from the link. Returns the first error met (and keeps failing after it).
   // Bytes beyond a complete frame stay buffered for the next one.
@@ -68,14 +75,20 @@ class FrameDecoder {
   std::optional<LinkFrame> Next();
 
   bool failed() const { return !error_.ok(); }
-  size_t buffered_bytes() const { return buffer_.size(); }
+  size_t buffered_bytes() const { return end_; }
+  // Tests: the decoder's whole storage; every byte past buffered_bytes() is zero.
+  std::span<const uint8_t> storage_for_tests() const { return {storage_.get(), capacity_}; }
 
  private:
   privauction::Status Parse();
+  // Moves the unparsed bytes [consumed_, end_) to the front and wipes the rest.
+  void Compact();
 
   size_t max_frame_bytes_;
-  Bytes buffer_;          // bytes not yet part of a complete frame
-  size_t consumed_ = 0;   // prefix of buffer_ already parsed into frames
+  std::unique_ptr<uint8_t[]> storage_;  // [0, end_) holds bytes not yet handed out
+  size_t capacity_ = 0;
+  size_t end_ = 0;
+  size_t consumed_ = 0;   // prefix of storage_ already parsed into frames
   std::deque<LinkFrame> ready_;
   privauction::Status error_;
 };
