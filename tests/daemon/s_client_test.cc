@@ -110,7 +110,7 @@ TEST_F(SClientTest, NameOutsideTheFleetIsRefused) {
 TEST_F(SClientTest, TheListenersOwnNameIsRefused) {
   // Another peer's name: p01's own certificate presented back to p01.
   SClient("-tls1_3 -cert " + dir_ + "/fleet/p01.pem -key " + dir_ + "/fleet/p01.key");
-  EXPECT_TRUE(Logged({"refused", "certificate names no peer of this fleet (its DNS names: p01)"}))
+  EXPECT_TRUE(Logged({"refused", "certificate names this peer itself ('p01')"}))
       << Log();
 }
 
