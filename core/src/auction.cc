@@ -591,7 +591,7 @@ Result<Shares> PaperNoise(Ctx& c, PrepSupply& prep,
     PA_ASSIGN_OR_RETURN(std::vector<Fp> opened, c.e.Open(rho, "perturbation (test only)"));
     std::vector<std::vector<int64_t>> m(M, std::vector<int64_t>(M));
     for (int k = 0; k < M * M; ++k) m[k / M][k % M] = static_cast<int64_t>(f.ToSigned(opened[k]));
-    if (c.p.test_noise_sink) c.p.test_noise_sink(m);
+    if (c.p.test_hooks.noise_sink) c.p.test_hooks.noise_sink(m);
     revealed_noise->push_back(std::move(m));
   }
   return rho;
@@ -670,7 +670,7 @@ Result<Fp> PaperMatch(Ctx& c, PrepSupply& prep, const PaperBids& b, bool open_ma
     *matched = nz[0];
     return f.Zero();  // unused
   }
-  PA_ASSIGN_OR_RETURN(Shares nz, IsNonzeroShared(e, {z}));
+  PA_ASSIGN_OR_RETURN(Shares nz, IsNonzeroShared(e, {z}, c.p.kappa));
   return nz[0];
 }
 
@@ -803,6 +803,11 @@ int AuctionDiffBits(const AuctionParams& p, int M) {
   return PaperCompareBits(p.ell, p.perturbation_bits, p.epsilon);
 }
 
+bool HasTestHooks(const AuctionParams& p) {
+  return p.test_hooks.reveal_perturbation || p.test_hooks.noise_sink != nullptr ||
+         p.test_hooks.allow_small_kappa;
+}
+
 Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const AuctionParams& p) {
   if (e.threshold() < 1) {
     return Status::InvalidArgument(
@@ -819,6 +824,11 @@ Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const Aucti
     return Status::InvalidArgument("at most 256 robots and 256 tasks");
   }
   if (p.ell < 2 || p.ell > 62) return Status::InvalidArgument("ell must be in [2, 62]");
+  if (p.kappa < kMinKappa && !p.test_hooks.allow_small_kappa) {
+    return Status::InvalidArgument("kappa must be at least " + std::to_string(kMinKappa) +
+                                   " (statistical security of every masked opening), got " +
+                                   std::to_string(p.kappa));
+  }
   if (p.max_iterations < 1) return Status::InvalidArgument("max_iterations must be >= 1");
   if (p.fixed_iterations < 0) return Status::InvalidArgument("fixed_iterations must be >= 0");
   if (p.epsilon < 1 || p.epsilon > (int64_t{1} << 20)) {
@@ -891,22 +901,26 @@ Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const Au
     for (int i = 0; i < n; ++i) {
       for (int j = 0; j < m; ++j) c.V[i][j] = rows[i][j];
     }
-    PA_ASSIGN_OR_RETURN(A, RunPaper(c, &out.iterations, p.reveal_perturbation_for_tests
+    PA_ASSIGN_OR_RETURN(A, RunPaper(c, &out.iterations, p.test_hooks.reveal_perturbation
                                                             ? &out.perturbations
                                                             : nullptr));
   }
 
-  // Private outputs: robot i learns sum_j j * A[i][j], nobody else does.
+  // Private outputs: robot i learns sum_{j<m} j * A[i][j] + m * sum_{j>=m} A[i][j], nobody
+  // else does. Every padding column maps to the one public value m ("no task"): which padding
+  // column a robot got depends on the other robots' rows and must not reach it.
   std::vector<Shares> per(e.parties());
+  const Fp no_task = f.FromInt(m);
   for (int i = 0; i < n; ++i) {
     Fp task = f.Zero();
-    for (int j = 1; j < M; ++j) task = f.Add(task, f.Mul(f.FromInt(j), A[i][j]));
+    for (int j = 1; j < m; ++j) task = f.Add(task, f.Mul(f.FromInt(j), A[i][j]));
+    for (int j = m; j < M; ++j) task = f.Add(task, f.Mul(no_task, A[i][j]));
     per[i] = {task};
   }
   PA_ASSIGN_OR_RETURN(std::vector<Fp> my_task, e.OpenToEach(per, "assignment"));
   if (robot) {
     const i128 j = f.ToSigned(my_task[0]);
-    if (j < 0 || j >= M) return Status::Internal("assignment out of range");
+    if (j < 0 || j > m) return Status::Internal("assignment out of range");
     if (j < m) out.task = static_cast<int>(j);
   }
   return out;

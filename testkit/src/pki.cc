@@ -2,6 +2,7 @@
 // options and the flat fleet directory are here; every OpenSSL call is in fleet_pki.cc.
 #include "privauction/testkit/pki.h"
 
+#include <algorithm>
 #include <set>
 #include <utility>
 
@@ -54,6 +55,16 @@ Result<PemCredential> TestPki::Issue(const std::string& peer_id, const IssueOpti
   privauctiond::LeafSpec spec = privauctiond::FleetLeafSpec(peer_id, opts.valid_days);
   spec.common_name = opts.common_name;
   spec.dns_san = opts.dns_san;
+  for (const std::string& n : opts.extra_dns_names) {
+    const bool ascii = std::all_of(n.begin(), n.end(), [](char c) {
+      return static_cast<unsigned char>(c) < 0x80;
+    });
+    if (n.empty() || n.size() > 253 || !ascii) {
+      return Status::InvalidArgument("pki: an extra DNS name for " + peer_id +
+                                     " must be 1 to 253 bytes of 7-bit ASCII");
+    }
+  }
+  spec.extra_dns_names = opts.extra_dns_names;
   if (opts.expired) {
     spec.not_before_s = -2 * kDay;
     spec.not_after_s = -kDay;

@@ -56,8 +56,8 @@ MpcRun RunMpc(const Values& v, int helpers, AuctionParams params, uint64_t seed)
     Engine& e = ctx.engine();
     const std::vector<int64_t> row = e.self() < n ? v[e.self()] : std::vector<int64_t>{};
     AuctionParams mine = params;
-    if (e.self() == 0 && params.reveal_perturbation_for_tests) {
-      mine.test_noise_sink = [&](const std::vector<std::vector<int64_t>>& noise) {
+    if (e.self() == 0 && params.test_hooks.reveal_perturbation) {
+      mine.test_hooks.noise_sink = [&](const std::vector<std::vector<int64_t>>& noise) {
         run.perturbations.push_back(noise);
       };
     }
@@ -184,7 +184,7 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint
       if (k % 4 == 3) p.bertsekas = BertsekasTuning{false, 3, 2};
     } else {
       p.max_iterations = 25;
-      p.reveal_perturbation_for_tests = true;
+      p.test_hooks.reveal_perturbation = true;
     }
     MpcRun run = RunMpc(v, h, p, seed + k);
     Result<PlainAuctionResult> ref =
@@ -253,7 +253,7 @@ TEST(Auction, PaperIssueInstanceFinishesForEverySeed) {
     p.algorithm = AuctionAlgorithm::kPaper;
     p.ell = TightBits(v);
     p.max_iterations = 400;
-    p.reveal_perturbation_for_tests = true;
+    p.test_hooks.reveal_perturbation = true;
     MpcRun run = RunMpc(v, 0, p, static_cast<uint64_t>(seed));
     ASSERT_TRUE(run.status.ok()) << "seed " << seed << ": " << run.status.ToString();
     auto ref = PlainPaper(v, p.ell, run.perturbations, p.perturbation_bits, p.epsilon,

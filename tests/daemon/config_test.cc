@@ -86,7 +86,7 @@ TEST(ConfigTest, Defaults) {
   EXPECT_EQ(c->api.max_clients, 64);
   EXPECT_EQ(c->auction.algorithm, privauction::AuctionAlgorithm::kBertsekas);
   EXPECT_EQ(c->auction.value_bits, 16);
-  EXPECT_EQ(c->auction.kappa, 40);
+  EXPECT_EQ(c->auction.kappa, 65);
   EXPECT_EQ(c->auction.fixed_iterations, 0);
   EXPECT_EQ(c->timeouts.submit, std::chrono::seconds(600));
   EXPECT_EQ(c->timeouts.dead_after, std::chrono::milliseconds(10000));
@@ -146,8 +146,9 @@ TEST(ConfigTest, EveryKeyIsRead) {
   EXPECT_EQ(p.sz_trials, 3);
   EXPECT_EQ(p.max_iterations, 500);
   EXPECT_EQ(p.fixed_iterations, 100);
-  EXPECT_FALSE(p.reveal_perturbation_for_tests);
-  EXPECT_FALSE(p.test_noise_sink);
+  EXPECT_FALSE(p.test_hooks.reveal_perturbation);
+  EXPECT_FALSE(p.test_hooks.noise_sink);
+  EXPECT_FALSE(p.test_hooks.allow_small_kappa);
 }
 
 TEST(ConfigTest, SyntaxErrorNamesLine) {

@@ -176,6 +176,46 @@ TEST(SessionSetup, DifferentSessionIdOrTasksAreNamed) {
   }
 }
 
+TEST(SessionSetup, TestHooksAreRefused) {
+  privauction::AuctionParams params;
+  EXPECT_TRUE(RefuseTestHooks(params).ok());
+  for (int hook = 0; hook < 3; ++hook) {
+    privauction::AuctionParams p;
+    if (hook == 0) p.test_hooks.reveal_perturbation = true;
+    if (hook == 1) p.test_hooks.noise_sink = [](const std::vector<std::vector<int64_t>>&) {};
+    if (hook == 2) p.test_hooks.allow_small_kappa = true;
+    const Status s = RefuseTestHooks(p);
+    EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << hook;
+    EXPECT_NE(s.message().find("test hook"), std::string::npos) << s.message();
+    // The simulator builds its proposals through the same check.
+    privauction::sim::AuctionRunOptions o;
+    auto proposal = privauction::sim::ProposalFor(o, p, {"p00", "p01", "p02"}, 3, 3, 1);
+    EXPECT_EQ(proposal.status().code(), StatusCode::kInvalidArgument) << hook;
+  }
+  auto fleet = StartFleet(3);
+  ASSERT_NE(fleet, nullptr);
+  SessionProposal base;
+  base.session_id = 4;
+  base.parties = fleet->ids();
+  base.params = {{"algorithm", "bertsekas"}};
+  base.task_hash = TaskListHash("tasks:3");
+  SessionProposal hooked = base;
+  hooked.params.emplace_back("test_hooks.reveal_perturbation", "1");
+  // Ours: refused before anything is sent.
+  const Status ours = AgreeOnSession(fleet->transport(0), hooked,
+                                     std::chrono::steady_clock::now() + std::chrono::seconds(5));
+  EXPECT_EQ(ours.code(), StatusCode::kInvalidArgument) << ours.ToString();
+  EXPECT_NE(ours.message().find("reserved for test hooks"), std::string::npos) << ours.message();
+  // A peer's (party 1 sends one bypassing AgreeOnSession): refused, naming the peer.
+  ASSERT_TRUE(fleet->transport(1).Send(0, 0, kSetupStep, EncodeProposal(hooked)).ok());
+  const Status theirs = AgreeOnSession(fleet->transport(0), base,
+                                       std::chrono::steady_clock::now() + std::chrono::seconds(5));
+  EXPECT_EQ(theirs.code(), StatusCode::kFailedPrecondition) << theirs.ToString();
+  EXPECT_NE(theirs.message().find("party 1 (p01) proposes parameter 'test_hooks."),
+            std::string::npos)
+      << theirs.message();
+}
+
 // ---------------------------------------------------------------- outside peers
 
 // A TLS client that is not part of the fleet (or pretends to be).
@@ -201,8 +241,13 @@ class OutsidePeer {
 
   // Connects and handshakes; returns the handshake's error (TLS 1.3 rejections often show only
   // on the first read).
-  boost::system::error_code Connect(uint16_t port) {
+  boost::system::error_code Connect(uint16_t port, const char* source = nullptr) {
     boost::system::error_code ec;
+    if (source != nullptr) {
+      stream_->lowest_layer().open(tcp::v4(), ec);
+      if (!ec) stream_->lowest_layer().bind(tcp::endpoint(asio::ip::make_address(source), 0), ec);
+      if (ec) return ec;
+    }
     stream_->lowest_layer().connect(tcp::endpoint(asio::ip::address_v4::loopback(), port), ec);
     if (ec) return ec;
     SetTimeout(5);
@@ -313,7 +358,32 @@ TEST_F(OutsidePeerTest, CommonNameWithoutSanIsRefused) {
 
 TEST_F(OutsidePeerTest, PeerOwnNameIsRefused) {
   // Party 1's own certificate presented back to it.
-  ExpectRefused({fleet_->credentials(1), false}, "certificate names no peer of this fleet");
+  ExpectRefused({fleet_->credentials(1), false}, "certificate names this peer itself ('p01')");
+}
+
+TEST_F(OutsidePeerTest, CertificateNamingThisPeerAndAnotherIsRefused) {
+  // p00 dials p01 by the rule, so p01 would otherwise take this as p00 (it skipped its own name).
+  IssueOptions io;
+  io.extra_dns_names = {"p01"};
+  auto cred = fleet_->pki().Issue("p00", io);
+  ASSERT_TRUE(cred.ok()) << cred.status().ToString();
+  ExpectRefused({TlsCredentials{"", cred->cert_pem, cred->key_pem}, false},
+                "certificate names more than one peer of this fleet (its DNS names: p00, p01)");
+}
+
+TEST_F(OutsidePeerTest, DnsNamesAreEscapedInLogLines) {
+  IssueOptions io;
+  io.extra_dns_names = {"x\nFAKE: link up\x1b[31m\\"};
+  auto cred = fleet_->pki().Issue("p07", io);
+  ASSERT_TRUE(cred.ok()) << cred.status().ToString();
+  ExpectRefused({TlsCredentials{"", cred->cert_pem, cred->key_pem}, false},
+                "(its DNS names: p07, x\\x0aFAKE: link up\\x1b[31m\\x5c)");
+  const std::string dump = log_.Dump();
+  EXPECT_EQ(dump.find('\x1b'), std::string::npos);
+  for (const auto& line : log_.sink->last_formatted()) {
+    const std::string body = line.substr(0, line.size() - 1);  // the formatter's own newline
+    EXPECT_EQ(body.find('\n'), std::string::npos) << "a certificate split a log line";
+  }
 }
 
 TEST_F(OutsidePeerTest, ExpiredCertificateIsRefused) {
@@ -362,6 +432,90 @@ TEST(DialingRule, DialedImpostorIsRefused) {
                            "peer 'p01' (its DNS names: p02)"}));
   EXPECT_FALSE((*mesh)->IsUp(1));
   (*mesh)->Stop();
+}
+
+TEST(DialingRule, DialedPeerWhoseCertificateNamesTwoPeersIsRefused) {
+  // p00 dials p01; the listener there has a certificate naming p01 and p02.
+  CapturedLog log;
+  auto fleet = StartFleet(3, &log);
+  ASSERT_NE(fleet, nullptr);
+  IssueOptions two;
+  two.extra_dns_names = {"p02"};
+  auto cred = fleet->pki().Issue("p01", two);
+  ASSERT_TRUE(cred.ok()) << cred.status().ToString();
+  IoThread io;
+  MeshOptions lo;
+  lo.self_id = "p01";
+  lo.peers = {{"p00", "127.0.0.1", 1}};  // p00 dials p01: never dialed
+  auto listener_tls = MakeMeshTlsContext(
+      TlsCredentials{fleet->pki().ca_cert_pem(), cred->cert_pem, cred->key_pem});
+  ASSERT_TRUE(listener_tls.ok()) << listener_tls.status().ToString();
+  auto listener = PeerMesh::Create(io.io(), lo, *listener_tls, log.logger);
+  ASSERT_TRUE(listener.ok());
+  ASSERT_TRUE((*listener)->Listen().ok());
+  MeshOptions mo;
+  mo.self_id = "p00";
+  mo.peers = {{"p01", "127.0.0.1", (*listener)->listen_port()},
+              {"p02", "127.0.0.1", 1}};  // in the fleet, never reached
+  mo.backoff_initial = std::chrono::milliseconds(50);
+  auto tls = MakeMeshTlsContext(fleet->credentials(0));
+  ASSERT_TRUE(tls.ok());
+  auto mesh = PeerMesh::Create(io.io(), mo, *tls, log.logger);
+  ASSERT_TRUE(mesh.ok());
+  (*mesh)->StartDialing();
+  EXPECT_TRUE(log.WaitFor({"peer p01: link to 127.0.0.1", "certificate names more than one peer "
+                           "of this fleet (its DNS names: p01, p02)"}));
+  EXPECT_FALSE((*mesh)->IsUp(1));
+  (*mesh)->Stop();
+  (*listener)->Stop();
+}
+
+// ---------------------------------------------------------------- handshake slots
+
+// Opens `count` idle TCP connections to 127.0.0.1:port, from the loopback addresses `sources`
+// in turn, that never start a TLS handshake.
+std::vector<std::unique_ptr<tcp::socket>> IdleConnections(asio::io_context& io, uint16_t port,
+                                                           int count,
+                                                           const std::vector<std::string>& sources) {
+  std::vector<std::unique_ptr<tcp::socket>> out;
+  for (int i = 0; i < count; ++i) {
+    auto s = std::make_unique<tcp::socket>(io);
+    boost::system::error_code ec;
+    s->open(tcp::v4(), ec);
+    if (!ec) s->bind(tcp::endpoint(asio::ip::make_address(sources[i % sources.size()]), 0), ec);
+    if (!ec) s->connect(tcp::endpoint(asio::ip::address_v4::loopback(), port), ec);
+    EXPECT_FALSE(ec) << ec.message();
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+// A fleet of two; an attacker holds idle connections to p01; p00's certificate, presented from
+// another loopback address, must still link (its hello comes back).
+void ExpectPeerLinksDespiteIdleConnections(const std::vector<std::string>& attacker_sources,
+                                           int idle_count, const char* peer_source) {
+  CapturedLog log;
+  auto fleet = StartFleet(2, &log);
+  ASSERT_NE(fleet, nullptr);
+  asio::io_context io;
+  auto idle = IdleConnections(io, fleet->mesh(1).listen_port(), idle_count, attacker_sources);
+  // Let p01 accept them all before the peer knocks (ordering only, not a timing assertion).
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  OutsidePeer peer({fleet->credentials(0), false});
+  const auto ec = peer.Connect(fleet->mesh(1).listen_port(), peer_source);
+  EXPECT_FALSE(ec) << ec.message();
+  EXPECT_TRUE(peer.ReadHello()) << "idle connections locked the peer out; log:\n" << log.Dump();
+}
+
+TEST(HandshakeSlots, IdleConnectionsFromOneAddressDoNotLockOutAPeer) {
+  ExpectPeerLinksDespiteIdleConnections({"127.0.0.1"}, 40, "127.0.0.2");
+}
+
+TEST(HandshakeSlots, IdleConnectionsFromManyAddressesDoNotLockOutAPeer) {
+  // 8 addresses x 4 slots exceed the global bound of 16: the oldest are closed for newer ones.
+  ExpectPeerLinksDespiteIdleConnections({"127.0.0.2", "127.0.0.3", "127.0.0.4", "127.0.0.5",
+                                         "127.0.0.6", "127.0.0.7", "127.0.0.8", "127.0.0.9"},
+                                        40, "127.0.0.10");
 }
 
 // ---------------------------------------------------------------- reconnects and queues

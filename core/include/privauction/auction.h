@@ -24,10 +24,17 @@ namespace privauction {
 enum class AuctionAlgorithm { kBertsekas, kPaper };
 enum class MatchTest { kExact, kSchwartzZippel };
 
+// Statistical security of the masked openings: every one is within 2^-kappa of independent of
+// the inputs, and an auction makes many (doc/threat-model.md, "Statistical distance per
+// auction"). kMinKappa is the floor outside tests; kDefaultKappa keeps a 10 x 10 bertsekas
+// auction run to the default iteration cap within 2^-40 in total.
+inline constexpr int kMinKappa = 40;
+inline constexpr int kDefaultKappa = 65;
+
 struct AuctionParams {
   AuctionAlgorithm algorithm = AuctionAlgorithm::kBertsekas;
   int ell = 32;    // valuations are signed ell-bit integers (public)
-  int kappa = 40;  // statistical security of masked openings
+  int kappa = kDefaultKappa;  // statistical security of masked openings, >= kMinKappa
   // bertsekas: epsilon scaling. If `epsilon_scaled` is nonempty it is used as the schedule
   // (scaled units, last entry 1), else EpsilonSchedule(M, ell, schedule).
   EpsilonScheduleParams schedule;
@@ -42,12 +49,20 @@ struct AuctionParams {
   int perturbation_bits = 8;  // paper: fresh random tie-breaking noise in [0, 2^r) per iteration
   int max_iterations = 10000;
   int fixed_iterations = 0;  // > 0: run exactly this many iterations, open no done bits
-  // Tests only: open the paper's secret tie-breaking noise of every iteration (a logged reveal)
-  // so that a plaintext reference can replay the run.
-  bool reveal_perturbation_for_tests = false;
-  // With reveal_perturbation_for_tests: called with each iteration's opened noise as soon as it
-  // is opened, so that a test can replay even a run that fails (e.g. at the iteration cap).
-  std::function<void(const std::vector<std::vector<int64_t>>&)> test_noise_sink;
+  // Test hooks, LevelDB style: for tests and privauction-sim only, never set from any
+  // configuration. A session between daemons refuses parameters with any hook set
+  // (HasTestHooks; privauctiond::net::RefuseTestHooks at session set-up).
+  struct TestHooks {
+    // Open the paper's secret tie-breaking noise of every iteration (a logged reveal) so that a
+    // plaintext reference can replay the run.
+    bool reveal_perturbation = false;
+    // With reveal_perturbation: called with each iteration's opened noise as soon as it is
+    // opened, so that a test can replay even a run that fails (e.g. at the iteration cap).
+    std::function<void(const std::vector<std::vector<int64_t>>&)> noise_sink;
+    // Accept kappa below kMinKappa (tests of small fields only).
+    bool allow_small_kappa = false;
+  };
+  TestHooks test_hooks;
 };
 
 struct AuctionShape {
@@ -60,12 +75,17 @@ struct AuctionOutcome {
   // Helpers: always nullopt.
   std::optional<int> task;
   int iterations = 0;
-  // paper with reveal_perturbation_for_tests: the noise matrix of every iteration.
+  // paper with test_hooks.reveal_perturbation: the noise matrix of every iteration.
   std::vector<std::vector<std::vector<int64_t>>> perturbations;
 };
 
-// Public checks, before anything is shared: shape, parameters, field size. InvalidArgument
-// with a message naming the problem (e.g. t = 0: add a helper peer).
+// True when any of p.test_hooks is set.
+bool HasTestHooks(const AuctionParams& p);
+
+// Public checks, before anything is shared: shape, parameters (kappa >= kMinKappa unless
+// test_hooks.allow_small_kappa), field size (p > 2^(bits + kappa + 2) for the compared bit
+// length, and room for the masks). InvalidArgument with a message naming the problem (e.g.
+// t = 0: add a helper peer).
 Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const AuctionParams& p);
 
 // Runs the whole auction on every party. `my_row` is this robot's row of m valuations (empty

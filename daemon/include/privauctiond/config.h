@@ -8,8 +8,8 @@
 //
 // Errors: LoadConfig/ParseConfig return InvalidArgument with "FILE:LINE: key: why" for a syntax
 // error, an unknown key, a missing required key, a wrong type or a value out of range. No
-// configuration can reach a test hook of the core (reveal_perturbation_for_tests, allow_t0,
-// test_noise_sink): AuctionParamsFor never sets them.
+// configuration can reach a test hook of the core (AuctionParams::test_hooks,
+// ClusterOptions::test_hooks): AuctionParamsFor never sets them.
 #pragma once
 
 #include <chrono>
@@ -37,7 +37,7 @@ struct PeerEntry {
 struct AuctionConfig {
   privauction::AuctionAlgorithm algorithm = privauction::AuctionAlgorithm::kBertsekas;
   int value_bits = 16;  // ell: a valuation is an integer in [-2^(ell-1), 2^(ell-1))
-  int kappa = 40;       // statistical security of masked openings; >= 40
+  int kappa = 65;       // statistical security of masked openings; >= 40 (doc/threat-model.md)
   int64_t epsilon = 1;  // paper: the increment replacing a gap <= 1
   privauction::MatchTest match = privauction::MatchTest::kExact;  // paper
   int sz_trials = 1;                                               // paper, schwartz-zippel

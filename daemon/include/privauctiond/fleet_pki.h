@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "privauction/status.h"
 
@@ -50,6 +51,9 @@ struct LeafSpec {
   std::string peer_id;             // must pass ValidatePeerId
   std::string common_name;         // subject CN; empty: peer_id; at most 64 bytes
   bool dns_san = true;             // subjectAltName DNS:<peer_id>; false: no SAN at all
+  // With dns_san, more DNS entries after DNS:<peer_id>, byte for byte (tests: certificates
+  // naming several peers, or odd bytes); the caller checks them.
+  std::vector<std::string> extra_dns_names;
   int64_t not_before_s = -3600;    // validity window, in seconds from now
   int64_t not_after_s = 30 * 86400;
 };

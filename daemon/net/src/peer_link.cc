@@ -7,6 +7,7 @@
 #include <openssl/ssl.h>
 #include <openssl/x509.h>
 
+#include "privauction/random.h"
 #include "privauctiond/net/tls_identity.h"
 
 namespace privauctiond::net {
@@ -20,13 +21,6 @@ std::string Describe(const error_code& ec) {
   if (ec == asio::error::eof) return "peer closed the connection";
   if (ec == asio::ssl::error::stream_truncated) return "peer closed the connection (TLS stream truncated)";
   return ec.message();
-}
-
-std::string JoinNames(const std::vector<std::string>& names) {
-  if (names.empty()) return "none";
-  std::string out;
-  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
-  return out;
 }
 
 }  // namespace
@@ -87,9 +81,9 @@ void PeerLink::OnHandshake(const error_code& ec) {
     return;
   }
   if (role_ == Role::kDialer) {
-    if (!CertificateNamesPeer(cert, owner_->PeerId(peer_))) {
-      CloseOnStrand("certificate does not name the expected peer '" + owner_->PeerId(peer_) +
-                    "' (its DNS names: " + JoinNames(CertificateDnsNames(cert)) + ")");
+    std::string reason;
+    if (!owner_->CheckDialedPeer(cert, peer_, &reason)) {
+      CloseOnStrand(reason);
       return;
     }
   } else {
@@ -122,6 +116,7 @@ void PeerLink::ReadMore() {
         self->bytes_received_ += n;
         self->last_read_ = std::chrono::steady_clock::now();
         const privauction::Status s = self->decoder_.Feed(self->read_buffer_.data(), n);
+        privauction::SecureWipe(self->read_buffer_.data(), n);  // frames may carry keys
         while (auto frame = self->decoder_.Next()) {
           self->OnFrame(std::move(*frame));
           if (self->closed_) return;

@@ -62,30 +62,41 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
   }
 
   // ---- LinkOwner (called on link strands) ----
+  // The one fleet peer (possibly this one) that `cert` names, or -1 with `reason` set.
+  int NamedPeer(X509* cert, std::string* reason) const {
+    const std::vector<int> named = FleetPeersNamed(cert, fleet_);
+    if (named.size() == 1) return named[0];
+    *reason = std::string(named.empty() ? "certificate names no peer of this fleet"
+                                        : "certificate names more than one peer of this fleet") +
+              " (its DNS names: " + DescribeDnsNames(cert) + ")";
+    return -1;
+  }
+
   int IdentifyAcceptedPeer(X509* cert, std::string* reason) override {
-    std::vector<int> named;
-    for (size_t p = 0; p < fleet_.size(); ++p) {
-      if (static_cast<int>(p) != self_index_ && CertificateNamesPeer(cert, fleet_[p])) {
-        named.push_back(static_cast<int>(p));
-      }
-    }
-    if (named.empty()) {
-      std::string names;
-      for (const auto& n : CertificateDnsNames(cert)) names += (names.empty() ? "" : ", ") + n;
-      *reason = "certificate names no peer of this fleet (its DNS names: " +
-                (names.empty() ? std::string("none") : names) + ")";
+    const int p = NamedPeer(cert, reason);
+    if (p < 0) return -1;
+    if (p == self_index_) {
+      *reason = "certificate names this peer itself ('" + fleet_[p] + "')";
       return -1;
     }
-    if (named.size() > 1) {
-      *reason = "certificate names more than one peer of this fleet";
-      return -1;
-    }
-    if (peers_[named[0]].we_dial) {
-      *reason = "peer '" + fleet_[named[0]] + "' dialed us, but by the dialing rule this peer ('" +
+    if (peers_[p].we_dial) {
+      *reason = "peer '" + fleet_[p] + "' dialed us, but by the dialing rule this peer ('" +
                 fleet_[self_index_] + "') dials it";
       return -1;
     }
-    return named[0];
+    return p;
+  }
+
+  bool CheckDialedPeer(X509* cert, int expected, std::string* reason) override {
+    const std::vector<int> named = FleetPeersNamed(cert, fleet_);
+    if (named.size() == 1 && named[0] == expected) return true;
+    const bool names_expected = std::find(named.begin(), named.end(), expected) != named.end();
+    *reason = names_expected
+                  ? "certificate names more than one peer of this fleet (its DNS names: " +
+                        DescribeDnsNames(cert) + ")"
+                  : "certificate does not name the expected peer '" + PeerId(expected) +
+                        "' (its DNS names: " + DescribeDnsNames(cert) + ")";
+    return false;
   }
 
   const std::string& PeerId(int index) const override {
@@ -194,24 +205,50 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
           if (self->stopping_ || ec == asio::error::operation_aborted) return;
           if (ec) {
             self->log_->warn("accepting a peer connection failed: {}", ec.message());
-          } else if (static_cast<int>(self->pending_.size()) >= self->options_.max_pending_handshakes) {
-            error_code ignored;
-            const auto remote = s.remote_endpoint(ignored);
-            self->log_->warn("connection from {} refused: {} handshakes already pending",
-                             remote.address().to_string(), self->pending_.size());
           } else {
             error_code ignored;
+            const auto remote = s.remote_endpoint(ignored);
+            const std::string address = remote.address().to_string();
+            self->MakeRoomForHandshake(address);
             s.set_option(tcp::no_delay(true), ignored);
             auto link = std::make_shared<PeerLink>(std::move(s), *self->tls_,
                                                    PeerLink::Role::kAcceptor, self->self_index_,
                                                    self->fleet_[self->self_index_], -1,
                                                    self->options_.timing, self);
-            self->pending_.insert(link.get());
+            self->pending_[link.get()] = Pending{address, ++self->pending_serial_, link};
             self->all_[link.get()] = link;
             link->Start();
           }
           self->Accept();
         });
+  }
+
+  // Closes the oldest pending handshake from `address` when that address has used its slots,
+  // then the oldest of all when every slot is taken (mesh strand).
+  void MakeRoomForHandshake(const std::string& address) {
+    auto evict_oldest = [&](bool same_address, const char* why) {
+      auto oldest = pending_.end();
+      for (auto it = pending_.begin(); it != pending_.end(); ++it) {
+        if (same_address && it->second.address != address) continue;
+        if (oldest == pending_.end() || it->second.serial < oldest->second.serial) oldest = it;
+      }
+      if (oldest == pending_.end()) return;
+      std::shared_ptr<PeerLink> victim = oldest->second.link.lock();
+      pending_.erase(oldest);
+      if (victim) victim->Close(why);
+    };
+    int from_address = 0;
+    for (const auto& [ptr, p] : pending_) from_address += p.address == address;
+    if (from_address >= std::max(1, options_.max_pending_per_address)) {
+      log_->debug("connection from {}: {} handshakes pending from that address, closing its oldest",
+                  address, from_address);
+      evict_oldest(true, "handshake slot taken by a newer connection from the same address");
+    }
+    if (static_cast<int>(pending_.size()) >= std::max(1, options_.max_pending_handshakes)) {
+      log_->warn("connection from {}: {} handshakes pending, closing the oldest", address,
+                 pending_.size());
+      evict_oldest(false, "handshake slot taken by a newer connection");
+    }
   }
 
   void StartDialing() {
@@ -312,7 +349,13 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
   std::atomic<uint16_t> listen_port_{0};
   std::atomic<MeshListener*> listener_{nullptr};
   bool stopping_ = false;  // strand
-  std::set<PeerLink*> pending_;  // strand: accepted, not yet identified
+  struct Pending {
+    std::string address;  // source IP address
+    uint64_t serial = 0;  // acceptance order: lowest is oldest
+    std::weak_ptr<PeerLink> link;
+  };
+  std::map<PeerLink*, Pending> pending_;  // strand: accepted, not yet identified
+  uint64_t pending_serial_ = 0;           // strand
   std::map<PeerLink*, std::weak_ptr<PeerLink>> all_;  // strand: every started link
   std::mt19937_64 jitter_;
 
