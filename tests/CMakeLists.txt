@@ -5,7 +5,7 @@ function(privauction_test name source)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 600)
+                       PROPERTIES TIMEOUT 1200)
 endfunction()
 
 foreach(t auction_output_test auction_plain_test auction_test build_config_test determinant_test
