@@ -21,4 +21,4 @@ ensure_packages() {
 # What the core, the daemon, privauctionctl, the simulator and the tests need.
 BUILD_PACKAGES=(build-essential cmake ninja-build pkgconf libgmp-dev libssl-dev
   nlohmann-json3-dev libboost-dev libspdlog-dev libgtest-dev libgmock-dev libbenchmark-dev python3 openssl
-  libcli11-dev libtomlplusplus-dev libsystemd-dev)
+  libcli11-dev libtomlplusplus-dev libsystemd-dev ccache)
