@@ -162,6 +162,11 @@ int Run(const DaemonArgs& args) {
   signals.async_wait(on_signal);
   io.run();
   if (stopper.joinable()) stopper.join();
+  // Let the closes that Stop() posted run (links, their TLS streams and the mesh hold each
+  // other until then), bounded in time.
+  signals.cancel();
+  io.restart();
+  io.run_for(std::chrono::milliseconds(500));
   log->info("stopped");
   return 0;
 }
