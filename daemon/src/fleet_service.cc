@@ -2,6 +2,8 @@
 // how the pieces share the state; doc/daemon.md "Auction lifecycle" what they do).
 #include "privauctiond/fleet_service.h"
 
+#include "privauctiond/api_protocol.h"
+
 #include <boost/asio/post.hpp>
 
 #include "fleet_service_impl.h"
@@ -45,10 +47,7 @@ std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
   const std::string& id = request.auction;
   std::unique_lock<std::mutex> lock(mu_);
   if (shutting_down_) return Error(ApiErrorCode::kShuttingDown, "the daemon is stopping");
-  if (!IsValidFleetAuctionId(id)) {
-    return Error(ApiErrorCode::kBadAuctionId,
-                 "an auction id is 1 to 64 characters of [A-Za-z0-9._-]");
-  }
+  if (auto bad = ValidateAuctionId(id)) return *bad;
   if (!robot_) {
     return Error(ApiErrorCode::kNotARobot,
                  "this daemon (" + config_.self_id + ") is a helper: it has no row to submit");
@@ -99,10 +98,7 @@ std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
 std::optional<ApiError> FleetService::Withdraw(const std::string& id) {
   std::unique_lock<std::mutex> lock(mu_);
   if (shutting_down_) return Error(ApiErrorCode::kShuttingDown, "the daemon is stopping");
-  if (!IsValidFleetAuctionId(id)) {
-    return Error(ApiErrorCode::kBadAuctionId,
-                 "an auction id is 1 to 64 characters of [A-Za-z0-9._-]");
-  }
+  if (auto bad = ValidateAuctionId(id)) return *bad;
   if (!robot_) {
     return Error(ApiErrorCode::kNotARobot,
                  "this daemon (" + config_.self_id + ") is a helper: it holds no submission");
@@ -140,10 +136,7 @@ std::optional<ApiError> FleetService::Withdraw(const std::string& id) {
 
 std::variant<AuctionResult, ApiError> FleetService::Result(const std::string& id) const {
   std::lock_guard<std::mutex> lock(mu_);
-  if (!IsValidFleetAuctionId(id)) {
-    return Error(ApiErrorCode::kBadAuctionId,
-                 "an auction id is 1 to 64 characters of [A-Za-z0-9._-]");
-  }
+  if (auto bad = ValidateAuctionId(id)) return *bad;
   if (!robot_) {
     return Error(ApiErrorCode::kNotARobot, "this daemon is a helper: it has no task of its own");
   }

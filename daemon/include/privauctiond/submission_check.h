@@ -8,12 +8,11 @@
 #include <string>
 #include <vector>
 
+#include "privauctiond/api_protocol.h"  // kMaxTaskNameBytes: one limit for the API and the service
 #include "privauctiond/api_types.h"
 #include "privauctiond/config.h"
 
 namespace privauctiond {
-
-inline constexpr size_t kMaxTaskNameBytes = 128;
 
 std::optional<ApiError> CheckRow(const AuctionConfig& config, const std::vector<int64_t>& values,
                                  const std::vector<std::string>& task_names);
