@@ -157,14 +157,16 @@ void RandomShape(std::mt19937_64& g, int index, int* n, int* m, int* helpers) {
   *helpers = *n == 2 ? 1 : static_cast<int>(g() % 4 == 0);
 }
 
-// Runs `count` random instances of one algorithm, each checked against its plaintext
-// reference (assignment and iteration count) and the Hungarian optimum; at least
-// `min_finished` of them must finish (paper may hit its cap, bertsekas never does).
-void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint64_t seed,
-                          int min_finished) {
-  std::mt19937_64 g(seed);
+// Runs random instances `first` .. `first + count - 1` of one algorithm, each checked against
+// its plaintext reference (assignment and iteration count) and the Hungarian optimum; at least
+// `min_finished` of them must finish (paper may hit its cap, bertsekas never does). The
+// instance index picks the shape and the parameters, so a range split into shards covers the
+// same mix as one run.
+void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int first, int count,
+                          uint64_t seed, int min_finished) {
+  std::mt19937_64 g(seed + static_cast<uint64_t>(first));
   int checked = 0, capped = 0, with_reverse = 0;
-  for (int k = 0; k < count; ++k) {
+  for (int k = first; k < first + count; ++k) {
     int n, m, h;
     RandomShape(g, k, &n, &m, &h);
     Values v = RandomInstance(g, n, m, /*narrow=*/n >= 6);
@@ -221,21 +223,27 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int count, uint
   EXPECT_GE(checked, min_finished) << capped << " of " << count << " hit the cap";
 }
 
-TEST(Auction, BertsekasEqualsReferenceAndOptimum) {
-  const int count = InstanceBudget(1200);
-  CheckRandomInstances(AuctionAlgorithm::kBertsekas, MatchTest::kExact, count, 2026, count);
+// 1200 instances in four shards of 300, so that ctest runs them beside each other.
+class BertsekasShard : public ::testing::TestWithParam<int> {};
+
+TEST_P(BertsekasShard, EqualsReferenceAndOptimum) {
+  const int count = InstanceBudget(300);
+  CheckRandomInstances(AuctionAlgorithm::kBertsekas, MatchTest::kExact, GetParam() * 300, count,
+                       2026, count);
 }
+
+INSTANTIATE_TEST_SUITE_P(Auction, BertsekasShard, ::testing::Range(0, 4));
 
 // paper, cap 25: on these wide-ranged random instances about 3/4 finish (measured: 292 and 283
 // of 400 before the sanitizer scaling), so at least half must.
 TEST(Auction, PaperExactEqualsReferenceOrHitsCap) {
   const int count = InstanceBudget(400);
-  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kExact, count, 31, count / 2);
+  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kExact, 0, count, 31, count / 2);
 }
 
 TEST(Auction, PaperSchwartzZippelEqualsReferenceOrHitsCap) {
   const int count = InstanceBudget(400);
-  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kSchwartzZippel, count, 4242,
+  CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kSchwartzZippel, 0, count, 4242,
                        count / 2);
 }
 
