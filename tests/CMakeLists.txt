@@ -25,7 +25,7 @@ foreach(t api_protocol_test api_server_test config_test daemon_args_test logging
   privauction_test(${t} daemon/${t}.cc privauctiond_lib privauction_testkit GTest::gmock)
 endforeach()
 target_compile_definitions(config_test PRIVATE PRIVAUCTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-privauction_test(fleet_parts_test daemon/fleet_parts_test.cc privauctiond_lib)
+privauction_test(fleet_parts_test daemon/fleet_parts_test.cc privauctiond_lib privauction_testkit)
 privauction_test(fleet_service_test daemon/fleet_service_test.cc privauctiond_lib privauction_testkit)
 add_subdirectory(sim)
 add_subdirectory(ctl)

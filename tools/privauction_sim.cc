@@ -232,7 +232,24 @@ void AddPartyOptions(CLI::App* app, PartyArgs* a) {
   app->add_option("--id", a->p.id, "this party's peer id")->required();
   app->add_option("--listen-port", a->listen_port)->required()->check(CLI::Range(1, 65535));
   app->add_option("--peers", a->peers, "every other party, ID=PORT,... on 127.0.0.1")->required();
-  app->add_option("--receive-timeout-ms", a->p.receive_timeout_ms)->check(CLI::Range(0, 600000));
+  app->add_option("--receive-timeout-ms", a->p.receive_timeout_ms,
+                  "outer ceiling on one wait for a peer (failures are found by the bounds below)")
+      ->check(CLI::Range(0, 86400000))
+      ->capture_default_str();
+  app->add_option("--dead-after-ms", a->p.dead_after_ms,
+                  "a link on which nothing arrives for this long is down")
+      ->check(CLI::Range(100, 600000))
+      ->capture_default_str();
+  app->add_option("--heartbeat-ms", a->p.heartbeat_ms, "heartbeat period, less than dead-after")
+      ->check(CLI::Range(10, 60000))
+      ->capture_default_str();
+  app->add_option("--progress-ms", a->p.progress_ms,
+                  "a live peer stuck at one step this long is cut off (0: no bound)")
+      ->check(CLI::Range(0, 86400000))
+      ->capture_default_str();
+  app->add_option("--test-stall-at-step", a->p.test_stall_at_step,
+                  "test hook: hang from this engine step on, links up, sending nothing")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{1} << 40));
 }
 
 std::vector<std::string> SplitCommas(const std::string& s) {

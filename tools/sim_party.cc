@@ -6,6 +6,7 @@
 #include <spdlog/sinks/stdout_sinks.h>
 
 #include "privauction/auction.h"
+#include "privauction/faulty_transport.h"
 #include "privauction/random.h"
 #include "privauction/shamir.h"
 #include "privauction/testkit/pki.h"
@@ -24,6 +25,11 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
   const int n = static_cast<int>(o.auction.values.size());
   const int m = static_cast<int>(o.auction.values[0].size());
   const int parties = n + o.auction.helpers;
+  if (o.heartbeat_ms >= o.dead_after_ms) {
+    return Status::InvalidArgument("--heartbeat-ms (" + std::to_string(o.heartbeat_ms) +
+                                   ") must be less than --dead-after-ms (" +
+                                   std::to_string(o.dead_after_ms) + ")");
+  }
   if (static_cast<int>(o.peers.size()) + 1 != parties) {
     return Status::InvalidArgument("the fleet has " + std::to_string(o.peers.size() + 1) +
                                    " parties, the auction needs " + std::to_string(parties));
@@ -43,11 +49,15 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
   mo.peers = o.peers;
   mo.backoff_initial = std::chrono::milliseconds(20);
   mo.backoff_max = std::chrono::milliseconds(500);
-  mo.timing.dead_after = std::chrono::milliseconds(2000);
-  mo.timing.heartbeat_interval = std::chrono::milliseconds(250);
+  mo.timing.dead_after = std::chrono::milliseconds(o.dead_after_ms);
+  mo.timing.heartbeat_interval = std::chrono::milliseconds(o.heartbeat_ms);
   privauctiond::net::IoThread io;
   PA_ASSIGN_OR_RETURN(auto mesh, privauctiond::net::PeerMesh::Create(io.io(), mo, tls, log));
-  privauctiond::net::TlsTransport transport(*mesh);
+  privauctiond::net::TlsTransport tls_transport(*mesh);
+  tls_transport.SetProgressBound(std::chrono::milliseconds(o.progress_ms));
+  FaultPlan stall;
+  if (o.test_stall_at_step > 0) stall.stall_at_step = o.test_stall_at_step;
+  FaultyTransport transport(tls_transport, stall);
   // On every way out, the mesh and its io thread stop before `transport` is destroyed.
   struct StopFirst {
     privauctiond::net::PeerMesh& mesh;
@@ -82,7 +92,7 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
       ProposalFor(o.auction, params, mesh->fleet(), n, m, session);
   if (!proposal.ok()) return finish(proposal.status());
   Status s = privauctiond::net::AgreeOnSession(
-      transport, *proposal, std::chrono::steady_clock::now() + std::chrono::seconds(20));
+      tls_transport, *proposal, std::chrono::steady_clock::now() + std::chrono::seconds(20));
   if (!s.ok()) return finish(s);
 
   const Field& field = Field::Mersenne127();

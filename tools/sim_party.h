@@ -24,7 +24,16 @@ struct PartyRunOptions {
   uint16_t listen_port = 0;
   std::vector<privauctiond::net::PeerAddress> peers;  // every other party, with its port
   int connect_timeout_ms = 20000;
-  int receive_timeout_ms = 5000;
+  // Failure detection as in the daemon (doc/threat-model.md, "Failures"): a link silent for
+  // dead_after is down; a live peer stuck at one step for progress is cut off; the receive
+  // timeout is only the outer ceiling on one wait.
+  int receive_timeout_ms = 3600000;
+  int dead_after_ms = 10000;
+  int heartbeat_ms = 1000;
+  int progress_ms = 300000;
+  // Test hook: from this engine step on, this party hangs with its links up (sends nothing,
+  // keeps heartbeating) until the others abort. 0: off.
+  uint64_t test_stall_at_step = 0;
 };
 
 // Runs this party: mesh up, session set-up, the auction. The JSON always has "id", "party" and

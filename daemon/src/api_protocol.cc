@@ -32,6 +32,14 @@ const char* ApiErrorName(ApiErrorCode code) {
   return "bad_request";
 }
 
+std::string DescribeWait(const PeerWait& w) {
+  std::string s = "step " + std::to_string(w.step) + ": waiting for " + w.peer + " for " +
+                  std::to_string(static_cast<int64_t>(w.waited_s)) + " s (" +
+                  (w.peer_alive ? "alive" : "link down");
+  if (w.peer_step) s += ", at step " + std::to_string(*w.peer_step);
+  return s + ")";
+}
+
 const char* AuctionStateName(AuctionResult::State state) {
   switch (state) {
     case AuctionResult::State::kPending: return "pending";
@@ -122,6 +130,15 @@ std::variant<ApiRequest, ApiError> ParseResult(const Json& request) {
 
 OrderedJson SummaryJson(const AuctionSummary& s) {
   OrderedJson j = {{"id", s.id}, {"tasks", s.tasks}, {"not_ready", s.not_ready}};
+  if (s.waiting_for) {
+    const PeerWait& w = *s.waiting_for;
+    j["waiting_for"] = {{"peer", w.peer},
+                        {"step", w.step},
+                        {"for_s", std::floor(w.waited_s)},
+                        {"peer_alive", w.peer_alive},
+                        {"peer_step", w.peer_step ? OrderedJson(*w.peer_step) : OrderedJson()},
+                        {"text", DescribeWait(w)}};
+  }
   return j;
 }
 

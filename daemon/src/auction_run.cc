@@ -28,7 +28,9 @@ std::string Join(const std::vector<std::string>& v) {
 std::string WhatHappened(StatusCode cause) {
   switch (cause) {
     case StatusCode::kUnavailable: return "lost (link down or peer stopped)";
-    case StatusCode::kDeadlineExceeded: return "did not answer within the receive timeout";
+    case StatusCode::kDeadlineExceeded:
+      return "made no progress within the progress bound (alive but stuck), or the receive "
+             "ceiling passed";
     case StatusCode::kDataLoss: return "sent a malformed or inconsistent message";
     case StatusCode::kInvalidArgument: return "refused its input or the parameters";
     default: return std::string("failed (") + privauction::StatusCodeName(cause) + ")";

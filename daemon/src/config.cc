@@ -306,7 +306,8 @@ void ReadAuction(Section s, AuctionConfig& a) {
 void ReadTimeouts(Section s, TimeoutConfig& t) {
   using std::chrono::milliseconds;
   if (auto v = s.Int("submit_s", 1, 7 * 86400)) t.submit = std::chrono::seconds(*v);
-  if (auto v = s.Int("receive_ms", 100, 3600000)) t.receive = milliseconds(*v);
+  if (auto v = s.Int("receive_ms", 100, 86400000)) t.receive = milliseconds(*v);
+  if (auto v = s.Int("progress_ms", 1000, 86400000)) t.progress = milliseconds(*v);
   if (auto v = s.Int("dead_after_ms", 100, 600000)) t.dead_after = milliseconds(*v);
   if (auto v = s.Int("heartbeat_ms", 10, 60000)) t.heartbeat = milliseconds(*v);
   if (auto v = s.Int("handshake_ms", 100, 600000)) t.handshake = milliseconds(*v);

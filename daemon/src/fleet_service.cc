@@ -27,6 +27,7 @@ FleetService::FleetService(asio::io_context& io, net::PeerMesh& mesh, const Daem
       timeouts_(config.timeouts),
       readiness_(mesh.fleet(), mesh_roles_, mesh.self_index()) {
   mesh_.SetListener(this);
+  transport_.SetProgressBound(timeouts_.progress);
   worker_ = std::thread([this] { WorkerLoop(); });
   asio::post(io_, [this] { ArmTick(); });
 }
@@ -179,17 +180,35 @@ ServiceStatus FleetService::Status() const {
     st.peers.push_back(PeerStatus{mesh_.fleet()[p], mesh_roles_[p], links[p].up,
                                   links[p].last_error});
   }
-  if (running_) st.running = AuctionSummary{*running_, entries_.at(*running_).tasks, {}};
-  for (const auto& job : jobs_) st.queued.push_back(AuctionSummary{job.auction, job.tasks, {}});
+  if (running_) {
+    st.running = AuctionSummary{*running_, entries_.at(*running_).tasks, {}, {}};
+    std::optional<PeerWait> w = CurrentWait();
+    if (w && w->waited_s >= 1) st.running->waiting_for = std::move(w);
+  }
+  for (const auto& job : jobs_) {
+    st.queued.push_back(AuctionSummary{job.auction, job.tasks, {}, {}});
+  }
   for (const auto& id : KnownWaitingIdsLocked()) {
     int tasks = 0;
     std::string hash;
     if (!ReferenceLocked(id, &tasks, &hash)) continue;
-    AuctionSummary s{id, tasks, NotReadyLocked(id, tasks, hash)};
+    AuctionSummary s{id, tasks, NotReadyLocked(id, tasks, hash), {}};
     (s.not_ready.empty() ? st.queued : st.waiting).push_back(std::move(s));
   }
   st.last = last_;
   return st;
+}
+
+std::optional<PeerWait> FleetService::CurrentWait() const {
+  const net::TlsTransport::WaitState w = transport_.Waiting();
+  if (!w.waiting) return std::nullopt;
+  PeerWait p;
+  p.peer = w.peer_id;
+  p.step = w.step;
+  p.waited_s = std::chrono::duration<double>(Clock::now() - w.since).count();
+  p.peer_alive = w.peer_up;
+  if (w.peer_progress_known) p.peer_step = w.peer_step;
+  return p;
 }
 
 void FleetService::SetChangeCallback(std::function<void()> changed) {
@@ -200,6 +219,7 @@ void FleetService::SetChangeCallback(std::function<void()> changed) {
 void FleetService::UpdateTimeouts(const TimeoutConfig& timeouts) {
   std::lock_guard<std::mutex> lock(mu_);
   timeouts_ = timeouts;
+  transport_.SetProgressBound(timeouts.progress);
 }
 
 void FleetService::Shutdown() {

@@ -44,6 +44,8 @@ using Clock = std::chrono::steady_clock;
 using privauction::Bytes;
 
 inline constexpr auto kTick = std::chrono::milliseconds(100);
+inline constexpr auto kWaitLogAfter = std::chrono::seconds(10);
+inline constexpr auto kWaitLogEvery = std::chrono::seconds(30);
 inline constexpr size_t kMaxWaiting = 64;  // waiting submissions of one robot (busy beyond)
 inline constexpr size_t kMaxRememberedIds = 100000;
 inline constexpr size_t kMaxDeclines = 64;
@@ -152,6 +154,9 @@ class FleetService final : public AuctionService, public net::MeshListener {
   void Flush();
   void ArmTick();
   void Tick();
+  // Logs a wait of the running auction that has lasted kWaitLogAfter, then every kWaitLogEvery.
+  void LogLongWait();
+  std::optional<PeerWait> CurrentWait() const;
   void WorkerLoop();
   std::string LinkError(int core) const;
 
@@ -183,6 +188,9 @@ class FleetService final : public AuctionService, public net::MeshListener {
   std::map<uint64_t, Waiter> waiters_;
   uint64_t next_handle_ = 1;
   std::function<void()> changed_;
+  // The last wait logged (step, peer) and when (io thread only).
+  std::pair<uint64_t, std::string> wait_logged_;
+  Clock::time_point wait_logged_at_{};
   bool change_pending_ = false;
   std::vector<std::function<void()>> deferred_;
   std::optional<LastAuction> last_;

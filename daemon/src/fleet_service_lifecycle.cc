@@ -373,7 +373,24 @@ void FleetService::Tick() {
     MaybeStartLocked();
   }
   Flush();
+  LogLongWait();
   ArmTick();
+}
+
+void FleetService::LogLongWait() {
+  const std::optional<PeerWait> w = CurrentWait();
+  if (!w || w->waited_s < std::chrono::duration<double>(kWaitLogAfter).count()) return;
+  const auto now = Clock::now();
+  std::pair<uint64_t, std::string> key{w->step, w->peer};
+  if (key == wait_logged_ && now - wait_logged_at_ < kWaitLogEvery) return;
+  wait_logged_ = std::move(key);
+  wait_logged_at_ = now;
+  std::string auction;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (running_) auction = *running_;
+  }
+  log_->info("auction {}: {}", auction, DescribeWait(*w));
 }
 
 std::string FleetService::LinkError(int core) const {

@@ -85,8 +85,11 @@ Result<Bytes> OrderedTransport::Receive(int from, uint64_t session, uint64_t ste
     const auto slice_end = std::min(deadline, Clock::now() + kSlice);
     Result<Bytes> r = base_.Receive(mesh_from, session, step, slice_end);
     if (!r.ok()) {
-      if (r.status().code() == privauction::StatusCode::kDeadlineExceeded &&
-          Clock::now() < deadline) {
+      // The slice ran out (not the base's own bound, such as the TLS transport's progress
+      // bound, which ends a wait before its deadline): wait on.
+      const auto now = Clock::now();
+      if (r.status().code() == privauction::StatusCode::kDeadlineExceeded && now >= slice_end &&
+          now < deadline) {
         continue;
       }
       return r;

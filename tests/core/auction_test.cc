@@ -223,26 +223,28 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int first, int 
   EXPECT_GE(checked, min_finished) << capped << " of " << count << " hit the cap";
 }
 
-// 1200 instances in four shards of 300, so that ctest runs them beside each other.
+// 600 instances (0..599 of RandomShape's mix, so n = 10 once and n >= 6 nine times) in four
+// shards of 150, so that ctest runs them beside each other. CI time bounds the count: 1200
+// took 380 s of one core, most of the test stage.
 class BertsekasShard : public ::testing::TestWithParam<int> {};
 
 TEST_P(BertsekasShard, EqualsReferenceAndOptimum) {
-  const int count = InstanceBudget(300);
-  CheckRandomInstances(AuctionAlgorithm::kBertsekas, MatchTest::kExact, GetParam() * 300, count,
+  const int count = InstanceBudget(150);
+  CheckRandomInstances(AuctionAlgorithm::kBertsekas, MatchTest::kExact, GetParam() * 150, count,
                        2026, count);
 }
 
 INSTANTIATE_TEST_SUITE_P(Auction, BertsekasShard, ::testing::Range(0, 4));
 
 // paper, cap 25: on these wide-ranged random instances about 3/4 finish (measured: 292 and 283
-// of 400 before the sanitizer scaling), so at least half must.
+// of 400 before the sanitizer scaling), so at least half must. 240 instances each (CI time).
 TEST(Auction, PaperExactEqualsReferenceOrHitsCap) {
-  const int count = InstanceBudget(400);
+  const int count = InstanceBudget(240);
   CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kExact, 0, count, 31, count / 2);
 }
 
 TEST(Auction, PaperSchwartzZippelEqualsReferenceOrHitsCap) {
-  const int count = InstanceBudget(400);
+  const int count = InstanceBudget(240);
   CheckRandomInstances(AuctionAlgorithm::kPaper, MatchTest::kSchwartzZippel, 0, count, 4242,
                        count / 2);
 }

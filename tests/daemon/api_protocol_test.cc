@@ -134,8 +134,8 @@ TEST(ApiProtocolTest, EncodeStatus) {
   s.self_id = "robot-01";
   s.peers.push_back({"robot-02", PeerRole::kRobot, true, ""});
   s.peers.push_back({"helper-01", PeerRole::kHelper, false, "connection refused"});
-  s.running = AuctionSummary{"a7", 5, {}};
-  s.waiting.push_back({"a9", 5, {"robot-03"}});
+  s.running = AuctionSummary{"a7", 5, {}, PeerWait{"robot-04", 303, 12.7, true, 301}};
+  s.waiting.push_back({"a9", 5, {"robot-03"}, {}});
   s.last = LastAuction{"a6", "finished", 9, 180, 1234567, 812.5, ""};
   const std::string line = EncodeStatus(s, "0.1.0");
   ASSERT_EQ(line.back(), '\n');
@@ -150,6 +150,14 @@ TEST(ApiProtocolTest, EncodeStatus) {
   EXPECT_EQ(j["peers"][1]["role"], "helper");
   EXPECT_EQ(j["peers"][1]["last_error"], "connection refused");
   EXPECT_EQ(j["running"]["id"], "a7");
+  EXPECT_EQ(j["running"]["waiting_for"]["peer"], "robot-04");
+  EXPECT_EQ(j["running"]["waiting_for"]["step"], 303);
+  EXPECT_EQ(j["running"]["waiting_for"]["for_s"], 12);
+  EXPECT_EQ(j["running"]["waiting_for"]["peer_alive"], true);
+  EXPECT_EQ(j["running"]["waiting_for"]["peer_step"], 301);
+  EXPECT_EQ(j["running"]["waiting_for"]["text"],
+            "step 303: waiting for robot-04 for 12 s (alive, at step 301)");
+  EXPECT_FALSE(j["waiting"][0].contains("waiting_for"));
   EXPECT_TRUE(j["queued"].is_array());
   EXPECT_EQ(j["waiting"][0]["not_ready"][0], "robot-03");
   EXPECT_EQ(j["last_auction"]["rounds"], 180);
@@ -161,6 +169,13 @@ TEST(ApiProtocolTest, EncodeStatus) {
   const Json e = Json::parse(EncodeStatus(empty, "x"));
   EXPECT_TRUE(e["running"].is_null());
   EXPECT_TRUE(e["last_auction"].is_null());
+}
+
+TEST(ApiProtocolTest, DescribeWait) {
+  EXPECT_EQ(DescribeWait(PeerWait{"p00", 303, 12.2, true, 301}),
+            "step 303: waiting for p00 for 12 s (alive, at step 301)");
+  EXPECT_EQ(DescribeWait(PeerWait{"robot-02", 7, 0.4, false, std::nullopt}),
+            "step 7: waiting for robot-02 for 0 s (link down)");
 }
 
 TEST(ApiProtocolTest, Names) {

@@ -3,10 +3,14 @@
 // the canonical task list and its hash, the party order for the core, the readiness rules.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <random>
+#include <thread>
 #include <string>
 #include <vector>
 
+#include "privauction/testkit/loopback_fleet.h"
 #include "privauctiond/control_message.h"
 #include "privauctiond/party_order.h"
 #include "privauctiond/readiness.h"
@@ -129,6 +133,46 @@ TEST(PartyOrder, RobotsSortedThenHelpersSorted) {
   EXPECT_EQ(o.robots, 2);
   EXPECT_EQ(o.helpers, 2);
   for (int c = 0; c < 4; ++c) EXPECT_EQ(o.to_core[o.to_mesh[c]], c);
+}
+
+// The daemon waits through OrderedTransport, in 50 ms slices: the TLS transport's progress
+// bound must still end a wait for a live peer that never sends (not be taken for the end of a
+// slice and waited through until the ceiling), and the wait must show in Waiting() meanwhile.
+TEST(OrderedTransport, PassesOnTheProgressBoundOfTheTlsTransport) {
+  privauction::testkit::LoopbackFleetOptions fo;
+  fo.parties = 2;
+  fo.timing.heartbeat_interval = std::chrono::milliseconds(100);
+  fo.timing.dead_after = std::chrono::milliseconds(5000);
+  auto fleet = privauction::testkit::LoopbackFleet::Start(fo);
+  ASSERT_TRUE(fleet.ok()) << fleet.status().ToString();
+  net::TlsTransport& tls = (*fleet)->transport(0);
+  tls.SetProgressBound(std::chrono::milliseconds(800));
+  const PartyOrder order = PartyOrder::Make((*fleet)->ids(), {PeerRole::kRobot, PeerRole::kRobot});
+  ProposalStash stash;
+  OrderedTransport ordered(tls, order, 9, stash);
+  std::atomic<bool> saw_wait{false};
+  std::thread watch([&] {
+    for (int i = 0; i < 100 && !saw_wait; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      const net::TlsTransport::WaitState w = tls.Waiting();
+      // One wait across the slices: its start stays put while the slices come and go.
+      if (w.waiting && w.step == 5 &&
+          std::chrono::steady_clock::now() - w.since > std::chrono::milliseconds(400)) {
+        saw_wait = true;
+      }
+    }
+  });
+  const auto start = std::chrono::steady_clock::now();
+  auto r = ordered.Receive(order.to_core[1], 9, 5, start + std::chrono::seconds(20));
+  const auto took = std::chrono::steady_clock::now() - start;
+  watch.join();
+  ASSERT_EQ(r.status().code(), privauction::StatusCode::kDeadlineExceeded) << r.status().ToString();
+  EXPECT_NE(r.status().message().find("made no progress"), std::string::npos)
+      << r.status().message();
+  EXPECT_GE(took, std::chrono::milliseconds(800));
+  EXPECT_LT(took, std::chrono::seconds(5));
+  EXPECT_TRUE(saw_wait);
+  EXPECT_TRUE((*fleet)->mesh(0).IsUp(1));  // alive all along: not the dead-link rule
 }
 
 TEST(Readiness, NotReadyReferenceAndClash) {

@@ -15,6 +15,7 @@
 
 #include "privauction/testkit/captured_log.h"
 #include "privauction/auction.h"
+#include "privauction/auction_plain.h"
 #include "privauction/local_cluster.h"
 #include "privauction/wire.h"
 #include "privauction/testkit/loopback_fleet.h"
@@ -711,14 +712,19 @@ struct LossRun {
 
 // Runs a long fixed-iteration auction on `fleet` and applies `fault` to party `victim` once
 // the auction is under way.
+// Failure detection as in the daemon (doc/threat-model.md, "Failures"), with short bounds: the
+// fleet's dead-after (StartFleet: 1.5 s), `progress` for a live peer stuck at one step, and a
+// receive ceiling of 60 s that none of these tests should reach.
 LossRun RunWithFault(LoopbackFleet& fleet, int robots, int victim,
                      const std::function<void()>& fault,
-                     std::vector<privauction::FaultPlan> plans = {}) {
+                     std::vector<privauction::FaultPlan> plans = {},
+                     std::chrono::milliseconds progress = std::chrono::milliseconds(2000)) {
   const int parties = fleet.parties();
+  for (int i = 0; i < parties; ++i) fleet.transport(i).SetProgressBound(progress);
   privauction::ClusterOptions copts;
   copts.faults = std::move(plans);
   copts.parties = parties;
-  copts.engine.receive_timeout = std::chrono::milliseconds(3000);
+  copts.engine.receive_timeout = std::chrono::milliseconds(60000);
   copts.engine.session = 77;
   privauction::AuctionParams params;
   params.ell = 11;
@@ -782,12 +788,14 @@ TEST(PartyLoss, KilledPartyEndsTheAuctionEverywhereWithOneAbort) {
   ASSERT_NE(fleet, nullptr);
   const int victim = 2;
   LossRun run = RunWithFault(*fleet, 3, victim, [&] { fleet->Kill(victim); });
-  // Receive timeout 3 s + abort grace; a closed TCP link is noticed at once.
-  ExpectSameAbortWithinDeadline(run, victim, 3000 + 1000);
+  // A closed TCP link is noticed at once: the abort grace and some scheduling slack.
+  ExpectSameAbortWithinDeadline(run, victim, 1500);
+  EXPECT_EQ(run.outcomes[0].status.abort_info()->cause, StatusCode::kUnavailable);
 }
 
-TEST(PartyLoss, SilentPartyIsDetectedByTheDeadline) {
-  // Party 2 stays connected but stops answering: every byte to and from it is held back.
+TEST(PartyLoss, SilentPartyIsDeadAfterTheDeadLinkDeadline) {
+  // Party 2 stays connected but stops answering, as a process stopped with SIGSTOP: every byte
+  // to and from it is held back.
   RelayOptions relay;
   auto fleet = StartFleet(4, nullptr, relay);
   ASSERT_NE(fleet, nullptr);
@@ -798,9 +806,10 @@ TEST(PartyLoss, SilentPartyIsDetectedByTheDeadline) {
     for (int j = 0; j < fleet->parties(); ++j) {
       if (j != victim) fleet->relay(j, victim)->SetOptions(stall);
     }
-  });
-  // Dead-link deadline 1.5 s or receive timeout 3 s, plus the abort grace.
-  ExpectSameAbortWithinDeadline(run, victim, 3000 + 1000);
+  }, {}, std::chrono::milliseconds(10000));
+  // Dead-link deadline 1.5 s, plus the abort grace and slack; not the progress bound (2 s).
+  ExpectSameAbortWithinDeadline(run, victim, 1500 + 1000);
+  EXPECT_EQ(run.outcomes[0].status.abort_info()->cause, StatusCode::kUnavailable);
 }
 
 TEST(PartyLoss, CorruptedTlsRecordsEndTheAuctionWithOneAbort) {
@@ -844,6 +853,100 @@ TEST(PartyLoss, FramesDroppedAboveTlsEndWithOneAbort) {
   EXPECT_EQ(agreed->culprit, 1);
   EXPECT_EQ(agreed->step, 40u);
   EXPECT_EQ(agreed->cause, StatusCode::kDeadlineExceeded);
+}
+
+// Party 1 hangs at step 40 with its process and links alive: it keeps heartbeating (so it is
+// not dead) but never sends that step's data. Everyone, party 1 included, ends with one abort
+// blaming it at the progress bound; while they wait, the transport says for whom and that the
+// peer is alive at an earlier step.
+TEST(PartyLoss, StuckPeerWithLinksUpIsCutOffAtTheProgressBound) {
+  auto fleet = StartFleet(4);
+  ASSERT_NE(fleet, nullptr);
+  std::vector<privauction::FaultPlan> plans(4);
+  plans[1].stall_at_step = 40;
+  const auto progress = std::chrono::milliseconds(2500);
+  std::atomic<bool> seen_wait{false};
+  std::atomic<bool> done{false};
+  std::thread watcher([&] {
+    for (int i = 0; i < 1000 && !done; ++i) {  // at most 10 s
+      const TlsTransport::WaitState w = fleet->transport(0).Waiting();
+      if (w.waiting && w.peer == 1 && w.step == 40 &&
+          std::chrono::steady_clock::now() - w.since > std::chrono::milliseconds(1000)) {
+        EXPECT_TRUE(w.peer_up);
+        EXPECT_EQ(w.peer_id, fleet->id(1));
+        EXPECT_TRUE(w.peer_progress_known);
+        EXPECT_LT(w.peer_step, 40u);  // its last step with data: it never entered step 40's send
+        seen_wait = true;
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  });
+  const auto start = std::chrono::steady_clock::now();
+  LossRun run = RunWithFault(*fleet, 3, -1, [] {}, plans, progress);
+  const double total_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  done = true;
+  watcher.join();
+  EXPECT_TRUE(seen_wait);
+  std::optional<privauction::AbortInfo> agreed;
+  for (int i = 0; i < 4; ++i) {
+    const Status& s = run.outcomes[i].status;
+    ASSERT_EQ(s.code(), StatusCode::kAborted) << "party " << i << ": " << s.ToString();
+    if (!agreed) agreed = *s.abort_info();
+    EXPECT_EQ(*s.abort_info(), *agreed) << "party " << i;
+  }
+  EXPECT_EQ(agreed->culprit, 1);
+  EXPECT_EQ(agreed->step, 40u);
+  EXPECT_EQ(agreed->cause, StatusCode::kDeadlineExceeded);
+  EXPECT_GE(total_ms, progress.count());  // not before the bound
+  EXPECT_LT(total_ms, 30000);             // long before the 60 s ceiling
+  std::printf("stuck peer cut off %.0f ms after the start (progress bound %lld ms)\n", total_ms,
+              static_cast<long long>(progress.count()));
+}
+
+// Slow is not dead: party 2 spends 4 s in one step (a long local computation), longer than the
+// dead-link deadline (1.5 s), while its io thread keeps heartbeating. The auction finishes.
+TEST(PartyLoss, PeerBusyLongerThanDeadAfterIsNotDead) {
+  auto fleet = StartFleet(4);
+  ASSERT_NE(fleet, nullptr);
+  std::vector<privauction::FaultPlan> plans(4);
+  plans[2].pause_at_step = 30;
+  plans[2].pause_for = std::chrono::milliseconds(4000);
+  privauction::ClusterOptions copts;
+  copts.faults = plans;
+  copts.parties = 4;
+  copts.engine.receive_timeout = std::chrono::milliseconds(60000);
+  copts.engine.session = 78;
+  for (int i = 0; i < 4; ++i) fleet->transport(i).SetProgressBound(std::chrono::seconds(20));
+  privauction::AuctionParams params;
+  params.ell = 11;
+  const auto values = RandomValues(3, 3, 6);
+  std::vector<std::optional<int>> tasks(3);
+  auto body = [&](privauction::PartyContext& ctx) -> Status {
+    auto& e = ctx.engine();
+    const auto row = e.self() < 3 ? values[e.self()] : std::vector<int64_t>{};
+    auto out = privauction::RunAuction(e, privauction::AuctionShape{3, 3}, params, row);
+    if (out.ok() && e.self() < 3) tasks[e.self()] = out->task;
+    return out.status();
+  };
+  const auto start = std::chrono::steady_clock::now();
+  auto outs = privauction::RunParties(privauction::Field::Mersenne127(), copts,
+                                      fleet->transports(), body);
+  ASSERT_TRUE(outs.ok());
+  for (const auto& o : *outs) ASSERT_TRUE(o.status.ok()) << o.status.ToString();
+  EXPECT_GE(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(4000));
+  auto ref = privauction::PlainBertsekas(values, params.ell, params.schedule, params.max_iterations,
+                                         params.bertsekas);
+  ASSERT_TRUE(ref.ok());
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(tasks[i].value_or(-1), ref->assignment[i]);
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      if (i != j) {
+        EXPECT_TRUE(fleet->mesh(i).IsUp(j)) << i << " -> " << j;
+      }
+    }
+  }
 }
 
 }  // namespace

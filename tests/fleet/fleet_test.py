@@ -10,6 +10,9 @@ Scenarios (each one ctest test, see CMakeLists.txt):
                               daemon's status names it
   kill                        a daemon killed mid-auction: every other robot reads `aborted`
                               naming it; after it restarts the next auction succeeds
+  stop                        a daemon stopped (SIGSTOP) mid-auction: status and the journal
+                              say the others wait for it; they abort at dead-after naming it;
+                              after SIGCONT the next auction succeeds
   api                         malformed, oversized, out-of-order and 10^5 fuzzed requests get
                               errors, change nothing, and the daemon keeps serving
   group                       a process outside the socket's group cannot connect; one inside can
@@ -19,7 +22,6 @@ Scenarios (each one ctest test, see CMakeLists.txt):
 Every wait is bounded; every daemon is stopped (SIGTERM, then SIGKILL) on the way out. Valuations
 are test data generated here; they are never printed.
 """
-import itertools
 import json
 import os
 import random
@@ -101,7 +103,8 @@ def read_line(s):
 
 
 class Fleet:
-    def __init__(self, tmp, robots, helpers, extra_auction=None, log_level="info"):
+    def __init__(self, tmp, robots, helpers, extra_auction=None, log_level="info",
+                 timeouts=None):
         self.dir = os.path.join(tmp, "fleet")
         base = free_base_port(robots + helpers)
         r = ctl("fleet-init", "--dir", self.dir, "--robots", str(robots), "--helpers",
@@ -113,9 +116,10 @@ class Fleet:
             self.peers.append((pid, cfg, sock))
         check(len(self.peers) == robots + helpers, "fleet-init printed one line per peer")
         for _, cfg, _ in self.peers:
-            edit_config(cfg, extra_auction or {}, log_level)
+            edit_config(cfg, extra_auction or {}, log_level, timeouts)
         self.procs = {}
         self.logs = {}
+        self.rusage = {}
 
     def robots(self):
         return [p for p in self.peers if p[0].startswith("robot-")]
@@ -143,16 +147,24 @@ class Fleet:
         p.wait(timeout=30)
 
     def stop_all(self):
+        """SIGTERM to every daemon; each must exit 0 within 20 s. Keeps each one's resource
+        usage (CPU time, peak RSS) in self.rusage."""
         for pid, p in list(self.procs.items()):
             p.send_signal(signal.SIGTERM)
         for pid, p in list(self.procs.items()):
-            try:
-                rc = p.wait(timeout=20)
-                check(rc == 0, f"{pid} exited {rc} on SIGTERM")
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
-                raise Fail(f"{pid} did not stop within 20 s of SIGTERM")
+            until = time.monotonic() + 20
+            while True:
+                done, status, usage = os.wait4(p.pid, os.WNOHANG)
+                if done:
+                    p.returncode = os.waitstatus_to_exitcode(status)
+                    self.rusage[pid] = usage
+                    break
+                if time.monotonic() > until:
+                    p.kill()
+                    p.wait()
+                    raise Fail(f"{pid} did not stop within 20 s of SIGTERM")
+                time.sleep(0.05)
+            check(p.returncode == 0, f"{pid} exited {p.returncode} on SIGTERM")
         self.procs.clear()
 
     def cleanup(self):
@@ -162,13 +174,15 @@ class Fleet:
         self.procs.clear()
 
 
-def edit_config(path, auction, log_level):
-    """Sets keys of [auction] and [log] in a fleet-init config (TOML written by privauctionctl)."""
+def edit_config(path, auction, log_level, timeouts=None):
+    """Sets keys of [auction], [log] and [timeouts] in a fleet-init config (TOML written by
+    privauctionctl). Failure detection keeps its defaults unless `timeouts` says otherwise."""
     text = open(path).read()
     for key, value in auction.items():
         text = set_key(text, "auction", key, value)
     text = set_key(text, "log", "level", json.dumps(log_level))
-    text = set_key(text, "timeouts", "receive_ms", "20000")
+    for key, value in (timeouts or {}).items():
+        text = set_key(text, "timeouts", key, value)
     open(path, "w").write(text)
 
 
@@ -206,18 +220,23 @@ def ride_share(n, m, seed):
 
 
 def optimum(values):
-    """Brute force over all assignments of robots to distinct tasks (or none when n > m)."""
+    """Exact optimum by dynamic programming over subsets (robots to distinct tasks, or none when
+    n > m): best[mask] is the best total of giving the first popcount(mask) rows of the smaller
+    side one distinct column each from `mask`. Independent of the daemon's algorithms."""
     n, m = len(values), len(values[0])
-    best = None
-    if n <= m:
-        for perm in itertools.permutations(range(m), n):
-            s = sum(values[i][perm[i]] for i in range(n))
-            best = s if best is None else max(best, s)
-    else:
-        for robots in itertools.permutations(range(n), m):
-            s = sum(values[robots[j]][j] for j in range(m))
-            best = s if best is None else max(best, s)
-    return best
+    rows = values if n <= m else [[values[i][j] for i in range(n)] for j in range(m)]
+    r, c = len(rows), len(rows[0])
+    best = {0: 0}
+    for i in range(r):
+        nxt = {}
+        for mask, v in best.items():
+            for j in range(c):
+                if not mask >> j & 1:
+                    k, s = mask | 1 << j, v + rows[i][j]
+                    if nxt.get(k, s - 1) < s:
+                        nxt[k] = s
+        best = nxt
+    return max(best.values())
 
 
 def submit_all(fleet, auction, values, names=None):
@@ -267,7 +286,7 @@ def scenario_solve(tmp, robots, helpers, tasks):
         values = ride_share(robots, tasks, 100 * robots + tasks)
         t0 = time.monotonic()
         submit_all(fleet, "solve-1", values, [f"ride-{j}" for j in range(tasks)])
-        res = results(fleet, "solve-1")
+        res = results(fleet, "solve-1", wait=1200 if robots >= 8 else 180)
         wall = time.monotonic() - t0
         check_optimal(values, res)
         for pid, (rc, d) in res.items():
@@ -286,6 +305,10 @@ def scenario_solve(tmp, robots, helpers, tasks):
               f"{wall:.2f} s; {last.get('iterations')} iterations, {last.get('rounds')} rounds, "
               f"{last.get('bytes_sent', 0) / 1e6:.2f} MB sent by {fleet.peers[0][0]}")
         fleet.stop_all()
+        cpu = [u.ru_utime + u.ru_stime for u in fleet.rusage.values()]
+        rss = [u.ru_maxrss / 1024 for u in fleet.rusage.values()]
+        print(f"per daemon: CPU {min(cpu):.1f}..{max(cpu):.1f} s, peak RSS "
+              f"{min(rss):.0f}..{max(rss):.0f} MB")
     finally:
         fleet.cleanup()
 
@@ -340,12 +363,66 @@ def scenario_kill(tmp):
             rc, d = ctl_json(sock, "result", "--auction", "k1", "--wait", "60", timeout=90)
             check(rc == 3 and d["state"] == "aborted", f"{pid}: exit {rc}, {d}")
             check(victim in d.get("reason", ""), f"{pid}: reason does not name {victim}: {d}")
-        print(f"abort seen by every survivor {time.monotonic() - t_kill:.1f} s after the kill")
+        elapsed = time.monotonic() - t_kill
+        # The kernel closes a killed daemon's connections: seen at once, long before dead-after.
+        check(elapsed < 10, f"the abort took {elapsed:.1f} s after the kill")
+        print(f"abort seen by every survivor {elapsed:.1f} s after the kill")
         fleet.start(victim)
         wait_for(lambda: ctl("status", "--socket", fleet.peer(victim)[2]).returncode == 0, 30,
                  "restarted daemon never answered")
         submit_all(fleet, "k2", values)
         check_optimal(values, results(fleet, "k2", wait=240))
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
+def scenario_stop(tmp):
+    """SIGSTOP of a daemon mid-auction (TCP stays open, nothing is sent): while the others wait,
+    status and the journal say for whom; they abort at dead-after naming it; after SIGCONT it
+    reconnects and the next auction succeeds."""
+    dead_after = 15
+    fleet = Fleet(tmp, 3, 1, extra_auction={"fixed_iterations": "400"},
+                  timeouts={"dead_after_ms": str(dead_after * 1000)})
+    try:
+        fleet.start_all()
+        values = ride_share(3, 3, 12)
+        submit_all(fleet, "s1", values)
+        first = fleet.robots()[0][2]
+
+        def running():
+            _, st = ctl_json(first, "status")
+            return (st.get("running") or {}).get("id") == "s1"
+        wait_for(running, 30, "the auction never started")
+        victim = fleet.robots()[2][0]
+        t_stop = time.monotonic()
+        fleet.procs[victim].send_signal(signal.SIGSTOP)
+
+        def waits_for_victim():
+            _, st = ctl_json(first, "status")
+            w = (st.get("running") or {}).get("waiting_for") or {}
+            return w.get("peer") == victim and w.get("peer_alive") is True and w["for_s"] >= 2
+        wait_for(waits_for_victim, 10, f"status never said it waits for {victim}")
+        text = ctl("status", "--socket", first).stdout
+        check(f"waiting for {victim} for " in text and "(alive" in text,
+              f"privauctionctl status does not say whom it waits for:\n{text}")
+        for pid, _, sock in fleet.robots()[:2]:
+            rc, d = ctl_json(sock, "result", "--auction", "s1", "--wait", "60", timeout=90)
+            check(rc == 3 and d["state"] == "aborted", f"{pid}: exit {rc}, {d}")
+            check(victim in d.get("reason", ""), f"{pid}: reason does not name {victim}: {d}")
+        elapsed = time.monotonic() - t_stop
+        check(0.8 * dead_after <= elapsed <= dead_after + 5,
+              f"the abort came {elapsed:.1f} s after SIGSTOP; dead-after is {dead_after} s")
+        log = open(fleet.logs[fleet.robots()[0][0]], errors="replace").read()
+        check(re.search(rf"auction s1: step \d+: waiting for {victim} for 1\d s \(alive", log),
+              "the journal has no line saying whom the auction waits for")
+        print(f"abort seen by every survivor {elapsed:.1f} s after SIGSTOP "
+              f"(dead_after_ms = {dead_after * 1000})")
+        fleet.procs[victim].send_signal(signal.SIGCONT)
+        wait_for(lambda: ctl("status", "--socket", fleet.peer(victim)[2]).returncode == 0, 30,
+                 "the continued daemon never answered")
+        submit_all(fleet, "s2", values)
+        check_optimal(values, results(fleet, "s2", wait=240))
         fleet.stop_all()
     finally:
         fleet.cleanup()
@@ -539,6 +616,7 @@ def scenario_secrets(tmp):
 
 
 SCENARIOS = {"solve": scenario_solve, "waiting": scenario_waiting, "kill": scenario_kill,
+             "stop": scenario_stop,
              "api": scenario_api, "group": scenario_group, "notify": scenario_notify,
              "secrets": scenario_secrets}
 

@@ -99,11 +99,17 @@ add_test(NAME sim.016_tls_link_figures
                  "d['reference_match']"
                  -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json
                  --transport tls --delay-ms 2 --json)
-# A fleet of separate processes (privauction-sim party) over TLS; one is killed with SIGKILL
-# mid-auction and every other party must report the same abort within the deadline.
+# A fleet of separate processes (privauction-sim party) over TLS; one fails mid-auction (killed,
+# stopped, or stuck with its links up) and every party that can must report the same abort
+# within the bound of that failure (doc/threat-model.md, "Failures").
 add_test(NAME sim.017_kill_one_party_process
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_kill.py ${SIM})
-set_tests_properties(sim.017_kill_one_party_process PROPERTIES TIMEOUT 300)
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_kill.py ${SIM} kill)
+add_test(NAME sim.018_stop_one_party_process
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_kill.py ${SIM} stop)
+add_test(NAME sim.019_stalled_party_hits_the_progress_bound
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_kill.py ${SIM} stall)
+set_tests_properties(sim.017_kill_one_party_process sim.018_stop_one_party_process
+                     sim.019_stalled_party_hits_the_progress_bound PROPERTIES TIMEOUT 300)
 # Two robots and no helper (t = 0), a ragged matrix, no tasks, not JSON, values outside --ell,
 # an unknown algorithm, a missing file, ... ("ARGS => REASON", as above).
 foreach(bad

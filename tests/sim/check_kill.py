@@ -1,10 +1,20 @@
 #!/usr/bin/env python3
 """A fleet of N separate processes (privauction-sim party) runs one auction over TLS on
-loopback; one process is killed with SIGKILL mid-auction. Every other party must end with the
-same agreed abort (same step, culprit = the killed party, same cause) within the deadline.
-A run without the kill is the positive control: every party ends "ok" with its own task.
+loopback with the default failure detection (doc/threat-model.md, "Failures"), except a short
+dead-after and progress bound so that the test is quick. One party fails mid-auction:
 
-usage: check_kill.py SIM
+  kill   SIGKILL: its TCP connections close; the others abort at once (cause UNAVAILABLE)
+  stop   SIGSTOP: its TCP connections stay open and nothing arrives; the others abort after
+         dead-after (UNAVAILABLE)
+  stall  the test hook --test-stall-at-step: its process and links stay alive and keep
+         heartbeating, it never sends that step's data; everyone, the stalled party included,
+         aborts at the progress bound (DEADLINE_EXCEEDED)
+
+Every party that can still report must end with the same agreed abort (same step, culprit =
+the failed party, same cause) within its bound. A run without a fault is the positive control:
+every party ends "ok" with its own task.
+
+usage: check_kill.py SIM [kill|stop|stall]
 """
 import json
 import os
@@ -18,7 +28,10 @@ import time
 
 ROBOTS, HELPERS, VICTIM = 3, 1, 2
 VALUES = {"values": [[5, 3, 1], [2, 8, 4], [7, 1, 9]]}
-RECEIVE_TIMEOUT_MS = 3000
+DEAD_AFTER_MS = 3000
+PROGRESS_MS = 4000
+STALL_AT_STEP = 40
+GRACE_S = 2.0  # abort grace, process start-up and polling
 
 
 def free_ports(n):
@@ -31,7 +44,7 @@ def free_ports(n):
     return ports
 
 
-def start_fleet(sim, tmp, fixed_iterations):
+def start_fleet(sim, tmp, fixed_iterations, stall=False):
     ids = [f"p{i:02d}" for i in range(ROBOTS + HELPERS)]
     fleet = os.path.join(tmp, "fleet")
     subprocess.run([sim, "pki", "--dir", fleet, "--ids", ",".join(ids)], check=True)
@@ -43,7 +56,10 @@ def start_fleet(sim, tmp, fixed_iterations):
         peers = ",".join(f"{q}={ports[j]}" for j, q in enumerate(ids) if j != i)
         args = [sim, "party", "--fleet-dir", fleet, "--id", pid, "--listen-port", str(ports[i]),
                 "--peers", peers, "--input", inp, "--helpers", str(HELPERS),
-                "--receive-timeout-ms", str(RECEIVE_TIMEOUT_MS), "--json"]
+                "--dead-after-ms", str(DEAD_AFTER_MS), "--heartbeat-ms", "500",
+                "--progress-ms", str(PROGRESS_MS), "--json"]
+        if stall and i == VICTIM:
+            args += ["--test-stall-at-step", str(STALL_AT_STEP)]
         if fixed_iterations:
             args += ["--fixed-iterations", str(fixed_iterations)]
         procs.append(subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -68,8 +84,76 @@ def collect(procs, timeout):
     return outs
 
 
+def same_abort(outs, cause):
+    """Every output is ABORTED with one agreed abort naming VICTIM with `cause`, else None."""
+    statuses = [o.get("status") for o in outs]
+    if any(s != "ABORTED" for s in statuses):
+        print("not every party aborted:", statuses, outs)
+        return None
+    aborts = [o["abort"] for o in outs]
+    if any(a != aborts[0] for a in aborts) or aborts[0]["culprit"] != VICTIM:
+        print("the parties disagree or blame the wrong party:", aborts)
+        return None
+    if aborts[0]["cause"] != cause:
+        print(f"cause {aborts[0]['cause']}, expected {cause}")
+        return None
+    return aborts[0]
+
+
+def check_signal(sim, tmp, sig):
+    # A long fixed-iteration auction; party VICTIM gets `sig` after a second.
+    procs = start_fleet(sim, tmp, 3000)
+    time.sleep(1.0)
+    if any(p.poll() is not None for p in procs):
+        print("a party ended before the fault:", [p.poll() for p in procs])
+        return 1
+    fault_at = time.monotonic()
+    procs[VICTIM].send_signal(sig)
+    survivors = [p for i, p in enumerate(procs) if i != VICTIM]
+    outs = collect(survivors, timeout=60)
+    elapsed = time.monotonic() - fault_at
+    procs[VICTIM].kill()  # a stopped process is killed too (SIGKILL ends it while stopped)
+    procs[VICTIM].wait()
+    abort = same_abort(outs, "UNAVAILABLE")
+    if abort is None:
+        return 1
+    bound = DEAD_AFTER_MS / 1000 + GRACE_S
+    if elapsed > bound:
+        print(f"survivors took {elapsed:.1f} s, bound {bound} s")
+        return 1
+    if sig == signal.SIGSTOP and elapsed < 0.8 * DEAD_AFTER_MS / 1000:
+        print(f"aborted {elapsed:.1f} s after SIGSTOP: before dead-after, so not by that rule")
+        return 1
+    name = "SIGKILL" if sig == signal.SIGKILL else "SIGSTOP"
+    print(f"all {len(outs)} survivors aborted with {abort} {elapsed:.2f} s after {name} "
+          f"(dead-after {DEAD_AFTER_MS} ms)")
+    return 0
+
+
+def check_stall(sim, tmp):
+    # Party VICTIM hangs at step STALL_AT_STEP with its links up; everyone else waits for it.
+    started = time.monotonic()
+    procs = start_fleet(sim, tmp, 3000, stall=True)
+    outs = collect(procs, timeout=120)
+    elapsed = time.monotonic() - started
+    abort = same_abort(outs, "DEADLINE_EXCEEDED")
+    if abort is None:
+        return 1
+    if abort["step"] < STALL_AT_STEP:
+        print(f"aborted at step {abort['step']}, before the stall at {STALL_AT_STEP}")
+        return 1
+    bound = PROGRESS_MS / 1000
+    if not bound <= elapsed <= bound + 20:
+        print(f"ended {elapsed:.1f} s after the start; progress bound {bound} s")
+        return 1
+    print(f"all {len(outs)} parties (the stalled one too) aborted with {abort} {elapsed:.2f} s "
+          f"after the start (progress bound {PROGRESS_MS} ms, stall at step {STALL_AT_STEP})")
+    return 0
+
+
 def main():
     sim = sys.argv[1]
+    mode = sys.argv[2] if len(sys.argv) > 2 else "kill"
     tmp = tempfile.mkdtemp(prefix="privauction-kill-")
     try:
         # Positive control: no kill, every party finishes with its own task.
@@ -83,32 +167,9 @@ def main():
             return 1
         shutil.rmtree(os.path.join(tmp, "fleet"))
 
-        # The kill: a long fixed-iteration auction, party VICTIM killed after a second.
-        procs = start_fleet(sim, tmp, 3000)
-        time.sleep(1.0)
-        if any(p.poll() is not None for p in procs):
-            print("a party ended before the kill:", [p.poll() for p in procs])
-            return 1
-        killed_at = time.monotonic()
-        procs[VICTIM].send_signal(signal.SIGKILL)
-        survivors = [p for i, p in enumerate(procs) if i != VICTIM]
-        outs = collect(survivors, timeout=30)
-        elapsed = time.monotonic() - killed_at
-        procs[VICTIM].wait()
-        statuses = [o.get("status") for o in outs]
-        if any(s != "ABORTED" for s in statuses):
-            print("survivors did not all abort:", statuses, outs)
-            return 1
-        aborts = [o["abort"] for o in outs]
-        if any(a != aborts[0] for a in aborts) or aborts[0]["culprit"] != VICTIM:
-            print("survivors disagree or blame the wrong party:", aborts)
-            return 1
-        deadline = RECEIVE_TIMEOUT_MS / 1000 + 2
-        if elapsed > deadline:
-            print(f"survivors took {elapsed:.1f} s, deadline {deadline} s")
-            return 1
-        print(f"all {len(outs)} survivors aborted with {aborts[0]} {elapsed:.2f} s after the kill")
-        return 0
+        if mode == "stall":
+            return check_stall(sim, tmp)
+        return check_signal(sim, tmp, signal.SIGKILL if mode == "kill" else signal.SIGSTOP)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -45,6 +45,11 @@ enum class RandomnessMode {
 
 struct EngineOptions {
   uint64_t session = 1;
+  // Ceiling on one round's wait for a peer. It is not the failure detector: a transport that
+  // can see its peers (the TLS mesh) ends a wait sooner, with Unavailable when the peer is dead
+  // (link down, or silent past dead_after) and DeadlineExceeded when it is alive but stuck at
+  // one step past the progress bound (doc/threat-model.md, "Failures"). The in-memory transport
+  // has no such signals, so there this is what ends a wait for a frame that never comes.
   std::chrono::milliseconds receive_timeout{10000};
   std::chrono::milliseconds abort_grace{200};
   RandomnessMode randomness = RandomnessMode::kAuto;

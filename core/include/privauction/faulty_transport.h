@@ -3,6 +3,7 @@
 // passed through. Thread-compatible like the wrapped transport.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <limits>
 
@@ -19,6 +20,15 @@ struct FaultPlan {
   uint64_t corrupt_at_step = kNever;
   // Behave like a crashed process once dropping starts: send no abort frames either.
   bool silent = false;
+  // Hang at this step, links up (a stuck peer): the first Send of a data frame with step >=
+  // stall_at_step sends nothing and blocks until an abort of the session arrives (it then
+  // returns that abort, which the engine adopts) or stall_limit passes.
+  uint64_t stall_at_step = kNever;
+  std::chrono::milliseconds stall_limit{600000};
+  // A slow party: before its first data frame of this step, sleep `pause_for` once (as a long
+  // local computation would), then go on normally.
+  uint64_t pause_at_step = kNever;
+  std::chrono::milliseconds pause_for{0};
 };
 
 class FaultyTransport final : public Transport {
@@ -43,12 +53,15 @@ class FaultyTransport final : public Transport {
 
   uint64_t dropped() const { return dropped_; }
   uint64_t corrupted() const { return corrupted_; }
+  bool stalled() const { return stalled_; }
 
  private:
   Transport& inner_;
   FaultPlan plan_;
   uint64_t dropped_ = 0;
   uint64_t corrupted_ = 0;
+  bool stalled_ = false;
+  bool paused_ = false;
 };
 
 }  // namespace privauction

@@ -54,10 +54,22 @@ struct PeerStatus {
   std::string last_error;  // why the last link ended (empty if never)
 };
 
+// What a running auction is waiting for (public protocol positions only).
+struct PeerWait {
+  std::string peer;          // the peer id whose data this daemon waits for
+  uint64_t step = 0;         // the step it waits at
+  double waited_s = 0;       // how long, so far
+  bool peer_alive = false;   // its link is up
+  std::optional<uint64_t> peer_step;  // the step the peer last said it is at, if known
+};
+// "step 303: waiting for robot-04 for 12 s (alive, at step 301)"
+std::string DescribeWait(const PeerWait& w);
+
 struct AuctionSummary {
   std::string id;
   int tasks = 0;
   std::vector<std::string> not_ready;  // peer ids (robots) that have not submitted
+  std::optional<PeerWait> waiting_for;  // the running auction only, after a wait of 1 s
 };
 
 struct LastAuction {

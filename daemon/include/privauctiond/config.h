@@ -49,8 +49,12 @@ struct AuctionConfig {
 // [timeouts]
 struct TimeoutConfig {
   std::chrono::seconds submit{600};  // a submission waits this long for the other robots
-  std::chrono::milliseconds receive{120000};  // per protocol receive, during an auction
-  std::chrono::milliseconds dead_after{10000};  // a link silent this long is down
+  // Failure detection (doc/threat-model.md, "Failures"): a link silent for dead_after is down
+  // (its peer dead); a live peer stuck at one step for `progress` is cut off; `receive` is only
+  // the outer ceiling on one wait.
+  std::chrono::milliseconds receive{3600000};
+  std::chrono::milliseconds progress{300000};
+  std::chrono::milliseconds dead_after{10000};
   std::chrono::milliseconds heartbeat{1000};
   std::chrono::milliseconds handshake{10000};
   std::chrono::milliseconds setup{30000};  // session set-up exchange

@@ -8,7 +8,10 @@
 //    an earlier set-up that failed part-way, or a later one from a peer already ahead), so they
 //    never fail this session's set-up and a later set-up still finds its own;
 //  - waits in short slices so that Cancel() (daemon stopping) ends a blocked receive at once
-//    with an abort blamed on this party (the peers then read that this daemon stopped).
+//    with an abort blamed on this party (the peers then read that this daemon stopped). A
+//    DeadlineExceeded that the base returns before the slice's end is the base's own verdict
+//    (the TLS transport's progress bound) and is passed on; the base sees the repeated calls
+//    as one wait (TlsTransport::Receive).
 //
 // Thread-safety: Send/Receive/... from the auction's worker thread; Cancel from any thread.
 #pragma once

@@ -162,9 +162,11 @@ void PeerLink::OnFrame(LinkFrame frame) {
       CloseOnStrand("out of protocol: second hello");
       return;
     case LinkFrameType::kHeartbeat:
-      if (frame.session != 0 || frame.step != 0 || !frame.payload.empty()) {
-        CloseOnStrand("out of protocol: heartbeat with a session, step or payload");
+      if (!frame.payload.empty()) {
+        CloseOnStrand("out of protocol: heartbeat with a payload");
+        return;
       }
+      owner_->LinkFrameIn(shared_from_this(), std::move(frame));
       return;
     case LinkFrameType::kControl:
       if (frame.session != 0 || frame.step != 0) {
@@ -183,7 +185,8 @@ void PeerLink::ArmHeartbeat() {
   heartbeat_timer_.async_wait([self = shared_from_this()](const error_code& ec) {
     if (ec || self->closed_) return;
     if (!self->writing_) {
-      Bytes hb = EncodeLinkFrame(LinkFrameType::kHeartbeat, 0, 0,
+      const auto [session, step] = self->owner_->LocalProgress();
+      Bytes hb = EncodeLinkFrame(LinkFrameType::kHeartbeat, session, step,
                                  static_cast<uint32_t>(self->self_index_), nullptr, 0);
       self->Enqueue(std::make_shared<const Bytes>(std::move(hb)));
     }
@@ -195,13 +198,31 @@ void PeerLink::ArmLiveness() {
   liveness_timer_.expires_at(last_read_ + timing_.dead_after);
   liveness_timer_.async_wait([self = shared_from_this()](const error_code& ec) {
     if (ec || self->closed_) return;
-    if (std::chrono::steady_clock::now() - self->last_read_ >= self->timing_.dead_after) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - self->last_read_ >= self->timing_.dead_after && self->BytesWaiting()) {
+      // The peer did send: this process was too busy to read it yet. Look again shortly.
+      self->liveness_timer_.expires_at(now + std::min(self->timing_.dead_after,
+                                                      std::chrono::milliseconds(500)));
+      self->liveness_timer_.async_wait([self](const error_code& e) {
+        if (e || self->closed_) return;
+        self->ArmLiveness();
+      });
+      return;
+    }
+    if (now - self->last_read_ >= self->timing_.dead_after) {
       self->CloseOnStrand("no data for " + std::to_string(self->timing_.dead_after.count()) +
                           " ms (dead-link deadline)");
       return;
     }
     self->ArmLiveness();
   });
+}
+
+bool PeerLink::BytesWaiting() {
+  error_code ec;
+  const size_t in_socket = stream_.lowest_layer().available(ec);
+  if (!ec && in_socket > 0) return true;
+  return SSL_pending(stream_.native_handle()) > 0;
 }
 
 bool PeerLink::TrySend(std::shared_ptr<const Bytes> frame) {

@@ -104,6 +104,15 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
     return index >= 0 && index < static_cast<int>(fleet_.size()) ? fleet_[index] : kUnknown;
   }
 
+  std::pair<uint64_t, uint64_t> LocalProgress() const override {
+    std::lock_guard<std::mutex> lock(progress_mu_);
+    return progress_;
+  }
+  void SetLocalProgress(uint64_t session, uint64_t step) {
+    std::lock_guard<std::mutex> lock(progress_mu_);
+    progress_ = {session, step};
+  }
+
   void LinkUp(const std::shared_ptr<PeerLink>& link) override {
     asio::post(strand_, [self = shared_from_this(), link] { self->OnLinkUp(link); });
   }
@@ -348,6 +357,8 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
   tcp::acceptor acceptor_;
   std::atomic<uint16_t> listen_port_{0};
   std::atomic<MeshListener*> listener_{nullptr};
+  mutable std::mutex progress_mu_;
+  std::pair<uint64_t, uint64_t> progress_{0, 0};  // guarded by progress_mu_
   bool stopping_ = false;  // strand
   struct Pending {
     std::string address;  // source IP address
@@ -458,6 +469,10 @@ std::vector<LinkInfo> PeerMesh::Links() const {
 }
 
 void PeerMesh::Stop() { impl_->Stop(); }
+
+void PeerMesh::SetLocalProgress(uint64_t session, uint64_t step) {
+  impl_->SetLocalProgress(session, step);
+}
 
 IoThread::IoThread()
     : work_(std::make_unique<asio::executor_work_guard<asio::io_context::executor_type>>(

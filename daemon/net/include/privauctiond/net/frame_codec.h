@@ -40,7 +40,7 @@ enum class LinkFrameType : uint8_t {
   kData = 1,       // protocol payload for (session, step): Transport::Send
   kAbort = 2,      // the sender aborts `session`; payload is an encoded AbortInfo
   kHello = 3,      // first frame on a link, both directions: payload = the sender's peer id
-  kHeartbeat = 4,  // keeps the link alive; session = step = 0, empty payload
+  kHeartbeat = 4,  // keeps the link alive; session, step = where the sender is; empty payload
   kSetup = 5,      // a session set-up proposal (session_setup.h) for `session`
   kControl = 6,    // a daemon control message (readiness, start; privauctiond/control_message.h);
                    // session = step = 0

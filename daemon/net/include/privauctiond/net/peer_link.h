@@ -5,8 +5,11 @@
 // expected to dial us (acceptor side) -> both sides send a hello frame carrying their peer id,
 // which must match the certificate -> up. While up, frames are checked against the protocol
 // (sender index, heartbeat shape, no second hello), heartbeats are sent every interval and the
-// link is declared dead when nothing at all arrives within the dead-after deadline. Any failure
-// closes the link once, with one reason, reported to the owner.
+// link is declared dead when nothing at all arrives within the dead-after deadline. Heartbeats
+// carry the sender's progress (the session and step its party is at, LinkOwner::LocalProgress)
+// and are passed to the owner like any other frame. Bytes already waiting in this end's socket
+// or TLS buffers count as arrived: a peer is not declared dead because this process was too
+// busy to read it. Any failure closes the link once, with one reason, reported to the owner.
 //
 // Threading: every handler runs on the link's strand. TrySend may be called from any thread;
 // it never blocks. One async_write is in flight at a time; the queue is bounded in bytes.
@@ -18,6 +21,7 @@
 #include <deque>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/ssl/stream.hpp>
@@ -31,7 +35,9 @@ namespace privauctiond::net {
 struct LinkTiming {
   std::chrono::milliseconds handshake_timeout{5000};
   std::chrono::milliseconds heartbeat_interval{1000};
-  std::chrono::milliseconds dead_after{5000};
+  // A link on which nothing at all arrives for this long is closed (its peer is presumed dead:
+  // killed, stopped, hung or cut off). The io thread sends heartbeats while the party computes.
+  std::chrono::milliseconds dead_after{10000};
   size_t max_frame_bytes = kDefaultMaxFrameBytes;
   size_t max_queue_bytes = size_t{256} << 20;
 };
@@ -49,6 +55,8 @@ class LinkOwner {
   // no other peer of the fleet, this one included); else false with `reason` set.
   virtual bool CheckDialedPeer(X509* cert, int expected, std::string* reason) = 0;
   virtual const std::string& PeerId(int index) const = 0;
+  // (session, step) this party is at, for the heartbeats; (0, 0) between sessions. Any thread.
+  virtual std::pair<uint64_t, uint64_t> LocalProgress() const = 0;
   virtual void LinkUp(const std::shared_ptr<PeerLink>& link) = 0;
   virtual void LinkFrameIn(const std::shared_ptr<PeerLink>& link, LinkFrame frame) = 0;
   // Called once per link that was started, whether or not it ever came up.
@@ -90,6 +98,8 @@ class PeerLink : public std::enable_shared_from_this<PeerLink> {
   void WriteNext();
   void ArmHeartbeat();
   void ArmLiveness();
+  // Bytes from the peer that have arrived but not been read (socket or TLS record buffer).
+  bool BytesWaiting();
   void CloseOnStrand(const std::string& reason);
   void Enqueue(std::shared_ptr<const Bytes> frame);
 

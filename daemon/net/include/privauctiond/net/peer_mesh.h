@@ -53,7 +53,8 @@ struct MeshOptions {
   int max_pending_per_address = 4;
 };
 
-// Receives what arrives on the mesh. Called on io threads; must not block.
+// Receives what arrives on the mesh (data, abort, setup, control and heartbeat frames; hellos
+// stay in the link). Called on io threads; must not block.
 class MeshListener {
  public:
   virtual ~MeshListener() = default;
@@ -103,6 +104,9 @@ class PeerMesh {
   // Waits until every link is up; false if `deadline` passes first.
   bool WaitAllUp(std::chrono::steady_clock::time_point deadline) const;
   std::vector<LinkInfo> Links() const;  // indexed by party; the self entry is empty
+  // The (session, step) this party is at, sent in every heartbeat so that peers waiting for it
+  // can tell "behind but moving" from "stuck" (TlsTransport keeps it current). Any thread.
+  void SetLocalProgress(uint64_t session, uint64_t step);
 
   // Closes the listener and every link, stops reconnecting. Idempotent, any thread; does not
   // wait for the io_context.

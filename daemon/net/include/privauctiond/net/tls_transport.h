@@ -3,12 +3,29 @@
 //
 // Frames from the mesh are parked in a Mailbox keyed by (session, step, sender); a link that goes
 // down marks its peer lost, so a receiver waiting on it returns Unavailable at once (the engine
-// turns that into the session's agreed abort). Send copies the payload into one link frame and
+// turns that into the session's agreed abort).
+//
+// Failure detection (doc/threat-model.md, "Failures"): a peer is dead when its link is down,
+// which the link decides (closed by the peer, or nothing at all received for dead_after; the io
+// threads send heartbeats, so a computing peer keeps its link alive). A live peer that makes no
+// progress is a separate, longer bound: every heartbeat and data frame tells this party which
+// (session, step) its sender is at, and a Receive waiting for a peer whose step has not moved
+// for the progress bound (measured from the later of the wait's start and the peer's last
+// move) ends with DeadlineExceeded. The engine's deadline stays as an outer ceiling. A Receive
+// of the same frame right after one that ended at its caller's deadline continues that wait
+// (callers that wait in slices, to stay cancellable, keep the progress clock running). The
+// progress bound is checked on entry and between the transport's own slices, so it ends a wait
+// before the caller's deadline: that is how such a caller tells the two apart. Send copies the payload into one link frame and
 // never blocks: a down link or a full queue is Unavailable. Set-up proposals (session_setup.h)
 // use the reserved step kSetupStep and travel as kSetup frames.
 //
 // Thread-safety: Send/Receive/... from the party's thread; the mesh side from io threads.
 #pragma once
+
+#include <chrono>
+#include <mutex>
+#include <string>
+#include <vector>
 
 #include "privauction/mailbox.h"
 #include "privauction/transport.h"
@@ -49,11 +66,49 @@ class TlsTransport final : public privauction::Transport, public MeshListener {
 
   privauction::Mailbox& mailbox() { return mailbox_; }
 
+  static constexpr std::chrono::milliseconds kDefaultProgressBound{300000};
+  // How long a live peer may stay at one step while this party waits for it (0: no bound, only
+  // the engine's ceiling). Any thread; applies from the next check of a waiting Receive.
+  void SetProgressBound(std::chrono::milliseconds bound);
+
+  // What the party thread is waiting for right now, for status lines. Any thread.
+  struct WaitState {
+    bool waiting = false;
+    uint64_t session = 0;
+    uint64_t step = 0;
+    int peer = -1;  // mesh index
+    std::string peer_id;
+    privauction::Clock::time_point since{};  // the wait's start
+    bool peer_up = false;
+    bool peer_progress_known = false;  // a heartbeat or frame of this session came from it
+    uint64_t peer_step = 0;
+    privauction::Clock::time_point peer_moved{};  // when its step last changed
+  };
+  WaitState Waiting() const;
+
  private:
+  struct PeerProgress {
+    uint64_t session = 0;
+    uint64_t step = 0;
+    privauction::Clock::time_point moved{};
+  };
+  // A heartbeat or data frame said `peer` is at (session, step).
+  void NotePeerProgress(int peer, uint64_t session, uint64_t step);
+  void NoteLocalProgress(uint64_t session, uint64_t step);
+  // DeadlineExceeded when peer `from` has not moved for the progress bound during a wait for
+  // its (session, step) that began at `wait_start`.
+  privauction::Status CheckProgress(int from, uint64_t session, uint64_t step,
+                                    privauction::Clock::time_point wait_start) const;
+
   PeerMesh& mesh_;
   privauction::Mailbox mailbox_;
   uint64_t max_parked_;
   bool attached_;
+  mutable std::mutex mu_;
+  std::chrono::milliseconds progress_bound_{kDefaultProgressBound};  // mu_
+  std::vector<PeerProgress> progress_;                                // mu_, per mesh index
+  WaitState wait_;                                                    // mu_
+  bool wait_resumable_ = false;  // mu_: the last wait ended at its caller's deadline
 };
 
 }  // namespace privauctiond::net
