@@ -90,6 +90,8 @@ TEST(ConfigTest, Defaults) {
   EXPECT_EQ(c->auction.fixed_iterations, 0);
   EXPECT_EQ(c->timeouts.submit, std::chrono::seconds(600));
   EXPECT_EQ(c->timeouts.dead_after, std::chrono::milliseconds(10000));
+  EXPECT_EQ(c->timeouts.progress, std::chrono::milliseconds(300000));  // slow is not dead
+  EXPECT_EQ(c->timeouts.receive, std::chrono::milliseconds(3600000));  // only a ceiling
   EXPECT_EQ(c->results.keep, std::chrono::seconds(3600));
   EXPECT_EQ(c->log_level, "info");
   ASSERT_EQ(c->peers.size(), 2u);
@@ -107,7 +109,7 @@ TEST(ConfigTest, EveryKeyIsRead) {
                                "[auction]\nalgorithm = \"paper\"\nvalue_bits = 20\nkappa = 48\n"
                                "epsilon = 2\nmatch = \"schwartz-zippel\"\nsz_trials = 3\n"
                                "max_iterations = 500\nfixed_iterations = 100\nmax_tasks = 10\n"
-                               "[timeouts]\nsubmit_s = 5\nreceive_ms = 1000\n"
+                               "[timeouts]\nsubmit_s = 5\nreceive_ms = 1000\nprogress_ms = 1500\n"
                                "dead_after_ms = 2000\nheartbeat_ms = 100\nhandshake_ms = 300\n"
                                "setup_ms = 400\n[results]\nkeep_s = 9\nkeep_count = 7\n"
                                "[log]\nlevel = \"debug\"\n"),
@@ -129,6 +131,7 @@ TEST(ConfigTest, EveryKeyIsRead) {
   EXPECT_EQ(c->auction.max_tasks, 10);
   EXPECT_EQ(c->timeouts.submit, std::chrono::seconds(5));
   EXPECT_EQ(c->timeouts.receive, std::chrono::milliseconds(1000));
+  EXPECT_EQ(c->timeouts.progress, std::chrono::milliseconds(1500));
   EXPECT_EQ(c->timeouts.dead_after, std::chrono::milliseconds(2000));
   EXPECT_EQ(c->timeouts.heartbeat, std::chrono::milliseconds(100));
   EXPECT_EQ(c->timeouts.handshake, std::chrono::milliseconds(300));
@@ -191,6 +194,8 @@ TEST(ConfigTest, BadValues) {
   EXPECT_ERROR(Minimal("[auction]\nvalue_bits = 1\n"), "auction.value_bits: must be in [2, 40]");
   EXPECT_ERROR(Minimal("[auction]\nkappa = 39\n"), "test.conf:15: auction.kappa: must be in [40, 80]");
   EXPECT_ERROR(Minimal("[auction]\nkappa = 81\n"), "auction.kappa: must be in [40, 80]");
+  EXPECT_ERROR(Minimal("[timeouts]\nprogress_ms = 999\n"),
+               "timeouts.progress_ms: must be in [1000, 86400000]");
   EXPECT_ERROR(Minimal("[auction]\nalgorithm = \"greedy\"\n"),
                "test.conf:15: auction.algorithm: must be one of bertsekas | paper");
   EXPECT_ERROR(Minimal("[auction]\nmatch = \"fast\"\n"), "auction.match: must be one of");
