@@ -110,6 +110,15 @@ add_test(NAME sim.019_stalled_party_hits_the_progress_bound
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_kill.py ${SIM} stall)
 set_tests_properties(sim.017_kill_one_party_process sim.018_stop_one_party_process
                      sim.019_stalled_party_hits_the_progress_bound PROPERTIES TIMEOUT 300)
+# Four robot processes with every option at its default (CI), and ten: each process then has
+# about a fifth of this 2-core machine, as on a slow single-board computer (minutes: `long`).
+add_test(NAME sim.020_four_party_processes_with_defaults
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_kill.py ${SIM} defaults 4)
+add_test(NAME sim.021_ten_party_processes_with_defaults
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_kill.py ${SIM} defaults 10)
+set_tests_properties(sim.020_four_party_processes_with_defaults PROPERTIES TIMEOUT 300)
+set_tests_properties(sim.021_ten_party_processes_with_defaults PROPERTIES TIMEOUT 1800
+                     LABELS long RUN_SERIAL TRUE)
 # Two robots and no helper (t = 0), a ragged matrix, no tasks, not JSON, values outside --ell,
 # an unknown algorithm, a missing file, ... ("ARGS => REASON", as above).
 foreach(bad

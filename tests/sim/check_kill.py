@@ -14,10 +14,16 @@ Every party that can still report must end with the same agreed abort (same step
 the failed party, same cause) within its bound. A run without a fault is the positive control:
 every party ends "ok" with its own task.
 
-usage: check_kill.py SIM [kill|stop|stall]
+  defaults N   no fault: N robot processes, an N x N ride-share instance (robots and rides
+         on a 0..100 grid, value = rounded distance), every option at its default; all must
+         finish with one distinct task each, together an exact optimum; prints the wall time and
+         each process's CPU time and peak resident memory
+
+usage: check_kill.py SIM [kill|stop|stall|defaults N]
 """
 import json
 import os
+import random
 import shutil
 import signal
 import socket
@@ -151,6 +157,74 @@ def check_stall(sim, tmp):
     return 0
 
 
+def ride_share(n, seed):
+    rng = random.Random(seed)
+    robots = [(rng.randint(0, 100), rng.randint(0, 100)) for _ in range(n)]
+    rides = [(rng.randint(0, 100), rng.randint(0, 100)) for _ in range(n)]
+    return [[round(((rx - cx) ** 2 + (ry - cy) ** 2) ** 0.5) for cx, cy in rides]
+            for rx, ry in robots]
+
+
+def optimum(values):
+    """Exact optimum of a square instance, by dynamic programming over subsets of tasks."""
+    best = {0: 0}
+    for row in values:
+        nxt = {}
+        for mask, v in best.items():
+            for j, x in enumerate(row):
+                if not mask >> j & 1 and nxt.get(mask | 1 << j, v + x - 1) < v + x:
+                    nxt[mask | 1 << j] = v + x
+        best = nxt
+    return max(best.values())
+
+
+def check_defaults(sim, tmp, n):
+    values = ride_share(n, 1000 + n)
+    ids = [f"p{i:02d}" for i in range(n)]
+    fleet = os.path.join(tmp, "fleet")
+    subprocess.run([sim, "pki", "--dir", fleet, "--ids", ",".join(ids)], check=True)
+    inp = os.path.join(tmp, "values.json")
+    json.dump({"values": values}, open(inp, "w"))
+    ports = free_ports(n)
+    started = time.monotonic()
+    procs = []
+    for i, pid in enumerate(ids):
+        peers = ",".join(f"{q}={ports[j]}" for j, q in enumerate(ids) if j != i)
+        procs.append(subprocess.Popen(
+            [sim, "party", "--fleet-dir", fleet, "--id", pid, "--listen-port", str(ports[i]),
+             "--peers", peers, "--input", inp, "--json"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+    outs, usage = [], []
+    for p in procs:  # bounded: the default ceiling is an hour; ctest's timeout is shorter
+        out = p.stdout.read()
+        p.stderr.read()
+        _, status, ru = os.wait4(p.pid, 0)
+        p.returncode = os.waitstatus_to_exitcode(status)
+        usage.append(ru)
+        try:
+            outs.append(json.loads(out))
+        except json.JSONDecodeError:
+            outs.append({"status": f"exit {p.returncode}"})
+    wall = time.monotonic() - started
+    statuses = [o.get("status") for o in outs]
+    if any(s != "ok" for s in statuses):
+        print("not every party finished:", statuses, [o.get("abort") for o in outs])
+        return 1
+    tasks = [o["task"] for o in outs]
+    if sorted(tasks) != list(range(n)):
+        print("not one distinct task per robot")
+        return 1
+    if sum(values[i][tasks[i]] for i in range(n)) != optimum(values):
+        print("the assignment is not an optimum")
+        return 1
+    cpu = [u.ru_utime + u.ru_stime for u in usage]
+    rss = [u.ru_maxrss / 1024 for u in usage]
+    print(f"{n} party processes, {n}x{n} ride-share, defaults: wall {wall:.1f} s, "
+          f"{outs[0]['iterations']} iterations, {outs[0]['rounds']} rounds; per process CPU "
+          f"{min(cpu):.1f}..{max(cpu):.1f} s, peak RSS {min(rss):.0f}..{max(rss):.0f} MB")
+    return 0
+
+
 def main():
     sim = sys.argv[1]
     mode = sys.argv[2] if len(sys.argv) > 2 else "kill"
@@ -167,6 +241,8 @@ def main():
             return 1
         shutil.rmtree(os.path.join(tmp, "fleet"))
 
+        if mode == "defaults":
+            return check_defaults(sim, tmp, int(sys.argv[3]))
         if mode == "stall":
             return check_stall(sim, tmp)
         return check_signal(sim, tmp, signal.SIGKILL if mode == "kill" else signal.SIGSTOP)
