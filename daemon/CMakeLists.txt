@@ -57,6 +57,14 @@ target_link_libraries(privauctiond PRIVATE privauctiond_lib)
 include(GNUInstallDirs)
 install(TARGETS privauctiond RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
 install(TARGETS privauctionctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES ${PROJECT_SOURCE_DIR}/systemd/privauctiond.service DESTINATION lib/systemd/system)
+# Debian bookworm keeps units in /lib/systemd/system (the package sets that); a plain install
+# puts them under the prefix.
+set(PRIVAUCTION_SYSTEMD_UNIT_DIR lib/systemd/system CACHE STRING "where the systemd units go")
+install(FILES ${PROJECT_SOURCE_DIR}/systemd/privauctiond.service
+              ${PROJECT_SOURCE_DIR}/systemd/privauctiond.socket
+        DESTINATION ${PRIVAUCTION_SYSTEMD_UNIT_DIR})
 install(FILES ${PROJECT_SOURCE_DIR}/etc/privauctiond.conf
         DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/privauctiond)
+install(FILES ${PROJECT_SOURCE_DIR}/doc/man/privauctiond.8 DESTINATION ${CMAKE_INSTALL_MANDIR}/man8)
+install(FILES ${PROJECT_SOURCE_DIR}/doc/man/privauctionctl.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(FILES ${PROJECT_SOURCE_DIR}/doc/man/privauctiond.conf.5 DESTINATION ${CMAKE_INSTALL_MANDIR}/man5)

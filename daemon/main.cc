@@ -94,26 +94,43 @@ void Stop(asio::io_context& io, Notifier& notifier, ApiServer& api, AuctionServi
   });
 }
 
-int Fatal(Notifier* notifier, spdlog::logger* log, const std::string& what) {
+// Exit statuses: kExitConfig (EX_CONFIG of sysexits.h) when the configuration, the certificates
+// or the key are missing or unusable: restarting cannot help, so the unit does not restart on
+// it (RestartPreventExitStatus=78) and a fresh install without certificates fails once, saying
+// what to provision. 1 for anything else (a port in use, ...), which systemd restarts.
+constexpr int kExitConfig = 78;
+
+int Fatal(Notifier* notifier, spdlog::logger* log, const std::string& what, int code = 1) {
   if (log != nullptr) {
     log->critical("{}", what);
   } else {
     std::fprintf(stderr, "privauctiond: %s\n", what.c_str());
   }
   if (notifier != nullptr) notifier->Fatal(what, EINVAL);
-  return 1;
+  return code;
+}
+
+// The problems of CheckSetup, one line each, then what to do about them.
+int NotProvisioned(const DaemonConfig& config, const std::vector<std::string>& problems) {
+  for (const std::string& p : problems) std::fprintf(stderr, "privauctiond: %s\n", p.c_str());
+  std::fprintf(stderr,
+               "privauctiond: %s is not usable as it is: provision this peer's certificate and "
+               "key from the fleet CA (privauctionctl cert request / cert sign; README, "
+               "\"Provisioning a fleet\") and name them in [tls]\n",
+               config.path.c_str());
+  return kExitConfig;
 }
 
 int Run(const DaemonArgs& args) {
   Result<DaemonConfig> loaded = LoadConfig(args.config_path);
-  if (!loaded.ok()) return Fatal(nullptr, nullptr, loaded.status().message());
+  if (!loaded.ok()) return Fatal(nullptr, nullptr, loaded.status().message(), kExitConfig);
   DaemonConfig config = std::move(*loaded);
+  if (const std::vector<std::string> problems = CheckSetup(config); !problems.empty()) {
+    return NotProvisioned(config, problems);
+  }
   if (args.check) {
-    const std::vector<std::string> problems = CheckSetup(config);
-    for (const std::string& p : problems) std::fprintf(stderr, "privauctiond: %s\n", p.c_str());
-    if (problems.empty()) std::printf("%s: configuration, certificate and key are usable\n",
-                                      config.path.c_str());
-    return problems.empty() ? 0 : 1;
+    std::printf("%s: configuration, certificate and key are usable\n", config.path.c_str());
+    return 0;
   }
   LoggerOptions lo;
   lo.level = config.log_level;

@@ -21,4 +21,19 @@ ensure_packages() {
 # What the core, the daemon, privauctionctl, the simulator and the tests need.
 BUILD_PACKAGES=(build-essential cmake ninja-build pkgconf libgmp-dev libssl-dev
   nlohmann-json3-dev libboost-dev libspdlog-dev libgtest-dev libgmock-dev libbenchmark-dev python3 openssl
-  libcli11-dev libtomlplusplus-dev libsystemd-dev ccache)
+  libcli11-dev libtomlplusplus-dev libsystemd-dev ccache systemd)
+
+# Cross compilers, the target's -dev libraries (Debian multiarch) and qemu for running the
+# target's binaries, for ARCH (arm64 or armhf).
+ensure_cross_packages() {
+  local arch=$1
+  if ! dpkg --print-foreign-architectures | grep -qx "$arch"; then
+    local sudo=""
+    if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+    $sudo dpkg --add-architecture "$arch"
+    $sudo apt-get update -qq
+  fi
+  local libs=(libgmp-dev libssl-dev libspdlog-dev libfmt-dev libgtest-dev libgmock-dev
+    libsystemd-dev libbenchmark-dev)
+  ensure_packages "crossbuild-essential-$arch" qemu-user-static "${libs[@]/%/:$arch}"
+}

@@ -8,12 +8,12 @@ foreach(shape "3 0 3" "5 0 5" "6 1 6" "4 1 3")
   separate_arguments(args UNIX_COMMAND "${shape}")
   add_test(NAME fleet.solve_${name} COMMAND ${FLEET} solve ${args})
 endforeach()
-foreach(scenario waiting kill stop api group notify secrets)
+foreach(scenario waiting kill stop unprovisioned api group notify secrets)
   add_test(NAME fleet.${scenario} COMMAND ${FLEET} ${scenario})
 endforeach()
 set_tests_properties(fleet.solve_3_0_3 fleet.solve_5_0_5 fleet.solve_6_1_6 fleet.solve_4_1_3
-                     fleet.waiting fleet.kill fleet.stop fleet.api fleet.group fleet.notify
-                     fleet.secrets
+                     fleet.waiting fleet.kill fleet.stop fleet.unprovisioned fleet.api
+                     fleet.group fleet.notify fleet.secrets
                      PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS")
 # Ten robots with the default configuration, each daemon with about a fifth of this 2-core
 # machine: minutes, so labelled `long` (scripts/test --long runs it; CI does not).

@@ -13,6 +13,8 @@ Scenarios (each one ctest test, see CMakeLists.txt):
   stop                        a daemon stopped (SIGSTOP) mid-auction: status and the journal
                               say the others wait for it; they abort at dead-after naming it;
                               after SIGCONT the next auction succeeds
+  unprovisioned               certificates not provisioned (a fresh install) or a broken config:
+                              --check and a start exit 78, naming what is missing
   api                         malformed, oversized, out-of-order and 10^5 fuzzed requests get
                               errors, change nothing, and the daemon keeps serving
   group                       a process outside the socket's group cannot connect; one inside can
@@ -428,6 +430,32 @@ def scenario_stop(tmp):
         fleet.cleanup()
 
 
+def scenario_unprovisioned(tmp):
+    """A fresh install: the packaged config names certificates that do not exist yet. --check and
+    a start both exit 78 (EX_CONFIG: the unit's RestartPreventExitStatus, so no restart loop),
+    naming every missing file and what to provision; a config that does not parse is 78 too."""
+    conf = os.path.join(tmp, "privauctiond.conf")
+    shipped = open(os.path.join(os.path.dirname(__file__), "..", "..", "etc",
+                                "privauctiond.conf")).read()
+    missing = os.path.join(tmp, "nothing-here")
+    text = shipped.replace("/etc/privauctiond/", missing + "/")
+    text = set_key(text, "api", "socket", json.dumps(os.path.join(tmp, "api.sock")))
+    open(conf, "w").write(text)
+    for args in (["--check", "--config", conf], ["--config", conf]):
+        r = subprocess.run([DAEMON] + args, capture_output=True, text=True, timeout=30)
+        check(r.returncode == 78, f"privauctiond {' '.join(args)}: exit {r.returncode}, not 78")
+        for what in ("tls.ca", "tls.certificate", "tls.key", "provision this peer's certificate"):
+            check(what in r.stderr, f"privauctiond {' '.join(args)} does not name {what}:\n"
+                                    f"{r.stderr}")
+    check(not os.path.exists(os.path.join(tmp, "api.sock")), "an unprovisioned start made a socket")
+    open(conf, "w").write("[peer\nid = 1\n")
+    r = subprocess.run([DAEMON, "--check", "--config", conf], capture_output=True, text=True,
+                       timeout=30)
+    check(r.returncode == 78 and conf in r.stderr, f"a broken config: exit {r.returncode}, "
+                                                   f"{r.stderr.strip()}")
+    print("unprovisioned and broken configurations exit 78, naming what is missing")
+
+
 def scenario_api(tmp):
     fleet = Fleet(tmp, 3, 0)
     try:
@@ -616,7 +644,7 @@ def scenario_secrets(tmp):
 
 
 SCENARIOS = {"solve": scenario_solve, "waiting": scenario_waiting, "kill": scenario_kill,
-             "stop": scenario_stop,
+             "stop": scenario_stop, "unprovisioned": scenario_unprovisioned,
              "api": scenario_api, "group": scenario_group, "notify": scenario_notify,
              "secrets": scenario_secrets}
 
