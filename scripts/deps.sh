@@ -34,6 +34,6 @@ ensure_cross_packages() {
     $sudo apt-get update -qq
   fi
   local libs=(libgmp-dev libssl-dev libspdlog-dev libfmt-dev libgtest-dev libgmock-dev
-    libsystemd-dev libbenchmark-dev)
+    libsystemd-dev libbenchmark-dev libtomlplusplus-dev)
   ensure_packages "crossbuild-essential-$arch" qemu-user-static "${libs[@]/%/:$arch}"
 }
