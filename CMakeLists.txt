@@ -13,10 +13,17 @@ option(PRIVAUCTION_BUILD_TESTS "Build the test suite" ON)
 option(PRIVAUCTION_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(PRIVAUCTION_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PRIVAUCTION_WERROR "Treat warnings as errors" OFF)
+# u128/i128 (core/include/privauction/uint128.h) are the native __int128 types where the compiler
+# has them; armhf has none and always uses the portable classes. ON forces the classes everywhere,
+# so the portable path is built and tested on amd64. Global: every translation unit must agree.
+option(PRIVAUCTION_PORTABLE_INT128 "Use the portable 128-bit integer classes even with __int128" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(PRIVAUCTION_WERROR)
   add_compile_options(-Werror)
+endif()
+if(PRIVAUCTION_PORTABLE_INT128)
+  add_compile_definitions(PRIVAUCTION_PORTABLE_INT128=1)
 endif()
 if(PRIVAUCTION_SANITIZE)
   # Sanitizer builds run every assert, whatever the build type: no NDEBUG.

@@ -13,6 +13,8 @@ foreach(t auction_output_test auction_plain_test auction_test build_config_test 
           protocols_test prss_test random_test shamir_test)
   privauction_test(${t} core/${t}.cc privauction_core privauction_testkit)
 endforeach()
+# The portable 128-bit classes against the native __int128 (header only; core for the include path).
+privauction_test(uint128_test core/uint128_test.cc privauction_core)
 foreach(t delay_relay_test frame_codec_test pki_test s_client_test tls_mesh_test)
   privauction_test(${t} daemon/${t}.cc privauctiond_net privauction_testkit privauction_sim_lib)
 endforeach()

@@ -572,7 +572,7 @@ Result<PlainAuctionResult> PlainPaper(
     for (size_t j = 0; j < static_cast<size_t>(M); ++j) {
       if (count[j] <= 1) continue;
       i128 sum = 0;
-      if (__builtin_add_overflow(price[j], inc, &sum) || sum > (static_cast<i128>(1) << 90)) {
+      if (AddOverflow(price[j], inc, &sum) || sum > (static_cast<i128>(1) << 90)) {
         return Status::OutOfRange("paper auction prices exceed 90 bits");
       }
       price[j] = sum;

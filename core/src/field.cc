@@ -12,13 +12,48 @@
 
 namespace privauction {
 
-static_assert(GMP_NUMB_BITS == 64 && GMP_NAIL_BITS == 0, "field.cc assumes 64-bit GMP limbs");
-static_assert(sizeof(mp_limb_t) == 8, "field.cc assumes 64-bit GMP limbs");
+// GMP limbs are 64 bits on amd64 and arm64, 32 bits on armhf; u128 values move to and from limbs
+// through ToLimbs / FromLimbs, so both work.
+static_assert(GMP_NAIL_BITS == 0, "field.cc assumes GMP limbs without nails");
+static_assert(GMP_NUMB_BITS == 64 || GMP_NUMB_BITS == 32, "field.cc assumes 32- or 64-bit limbs");
 
 namespace {
 
 constexpr u128 kOne = 1;
 constexpr u128 kMersenne127 = (kOne << 127) - 1;
+constexpr int kLimbBits = GMP_NUMB_BITS;
+constexpr int kLimbs = 128 / kLimbBits;  // limbs of one u128
+constexpr mp_limb_t kLimbLow = GMP_NUMB_MAX >> 1;  // all but a limb's top bit
+
+// x as kLimbs little-endian limbs.
+void ToLimbs(u128 x, mp_limb_t* out) {
+  for (int i = 0; i < kLimbs; ++i) out[i] = static_cast<mp_limb_t>(x >> (i * kLimbBits));
+}
+
+// n <= kLimbs little-endian limbs as a u128.
+u128 FromLimbs(const mp_limb_t* limbs, int n) {
+  u128 r = 0;
+  for (int i = n; i-- > 0;) r = (r << kLimbBits) | limbs[i];
+  return r;
+}
+
+// The number of limbs of a nonzero divisor, without leading zero limbs (mpn_tdiv_qr needs them).
+mp_size_t DivisorLimbs(const mp_limb_t* d) {
+  mp_size_t n = kLimbs;
+  while (n > 1 && d[n - 1] == 0) --n;
+  return n;
+}
+
+// (x[0..xn) mod p), for p < 2^127 and xn >= kLimbs.
+u128 ModLimbs(const mp_limb_t* x, mp_size_t xn, u128 p) {
+  mp_limb_t d[kLimbs];
+  ToLimbs(p, d);
+  const mp_size_t dn = DivisorLimbs(d);
+  mp_limb_t q[2 * kLimbs + 1];
+  mp_limb_t r[kLimbs] = {};
+  mpn_tdiv_qr(q, r, 0, x, xn, d, dn);
+  return FromLimbs(r, static_cast<int>(dn));
+}
 
 // Owns an mpz_t.
 class Mpz {
@@ -35,14 +70,17 @@ class Mpz {
 };
 
 void SetU128(mpz_ptr z, u128 x) {
-  const mp_limb_t limbs[2] = {static_cast<mp_limb_t>(x), static_cast<mp_limb_t>(x >> 64)};
-  mpz_import(z, 2, -1, sizeof(mp_limb_t), 0, 0, limbs);
+  mp_limb_t limbs[kLimbs];
+  ToLimbs(x, limbs);
+  mpz_import(z, kLimbs, -1, sizeof(mp_limb_t), 0, 0, limbs);
 }
 
 // z must be in [0, 2^128).
 u128 GetU128(mpz_srcptr z) {
   assert(mpz_sgn(z) >= 0 && mpz_sizeinbase(z, 2) <= 128);
-  return static_cast<u128>(mpz_getlimbn(z, 0)) | (static_cast<u128>(mpz_getlimbn(z, 1)) << 64);
+  mp_limb_t limbs[kLimbs];
+  for (int i = 0; i < kLimbs; ++i) limbs[i] = mpz_getlimbn(z, i);  // 0 beyond z's size
+  return FromLimbs(limbs, kLimbs);
 }
 
 int BitLength(u128 x) {
@@ -233,24 +271,17 @@ Fp Field::PowerOfTwo(int k) const {
 }
 
 Fp Field::FromUniform256(const uint8_t* bytes32) const {
-  mp_limb_t x[4];
-  for (int i = 0; i < 4; ++i) {
-    uint64_t w = 0;
-    for (int j = 7; j >= 0; --j) w = (w << 8) | bytes32[8 * i + j];
-    x[i] = w;
-  }
+  u128 low = 0, high = 0;
+  for (int j = 15; j >= 0; --j) low = (low << 8) | bytes32[j];
+  for (int j = 31; j >= 16; --j) high = (high << 8) | bytes32[j];
   if (mersenne_) {
-    const u128 low = static_cast<u128>(x[0]) | (static_cast<u128>(x[1]) << 64);
-    const u128 high = static_cast<u128>(x[2]) | (static_cast<u128>(x[3]) << 64);
     // ReduceMersenne256 needs high < 2^127: high * 2^128 = (high mod p) * 2^128 (mod p).
     return ReduceMersenne256(low, FromU128(high).v);
   }
-  const mp_limb_t d[2] = {static_cast<mp_limb_t>(p_), static_cast<mp_limb_t>(p_ >> 64)};
-  const mp_size_t dn = d[1] != 0 ? 2 : 1;
-  mp_limb_t q[4];
-  mp_limb_t r[2] = {0, 0};
-  mpn_tdiv_qr(q, r, 0, x, 4, d, dn);
-  return Fp{static_cast<u128>(r[0]) | (static_cast<u128>(r[1]) << 64)};
+  mp_limb_t x[2 * kLimbs];
+  ToLimbs(low, x);
+  ToLimbs(high, x + kLimbs);
+  return Fp{ModLimbs(x, 2 * kLimbs, p_)};
 }
 
 void Field::Serialize(Fp a, uint8_t* out) const {
@@ -269,37 +300,37 @@ Result<Fp> Field::Deserialize(const uint8_t* in) const {
 }
 
 Fp Field::MulGeneric(Fp a, Fp b) const {
-  const mp_limb_t x[2] = {static_cast<mp_limb_t>(a.v), static_cast<mp_limb_t>(a.v >> 64)};
-  const mp_limb_t y[2] = {static_cast<mp_limb_t>(b.v), static_cast<mp_limb_t>(b.v >> 64)};
-  mp_limb_t prod[4];
-  mpn_mul_n(prod, x, y, 2);
-  const mp_limb_t d[2] = {static_cast<mp_limb_t>(p_), static_cast<mp_limb_t>(p_ >> 64)};
-  // The divisor's top limb must be nonzero: a one-limb p is divided as one limb.
-  const mp_size_t dn = d[1] != 0 ? 2 : 1;
-  mp_limb_t q[4];
-  mp_limb_t r[2] = {0, 0};
-  mpn_tdiv_qr(q, r, 0, prod, 4, d, dn);
-  return Fp{static_cast<u128>(r[0]) | (static_cast<u128>(r[1]) << 64)};
+  mp_limb_t x[kLimbs], y[kLimbs];
+  ToLimbs(a.v, x);
+  ToLimbs(b.v, y);
+  mp_limb_t prod[2 * kLimbs];
+  mpn_mul_n(prod, x, y, kLimbs);
+  return Fp{ModLimbs(prod, 2 * kLimbs, p_)};
 }
 
 Fp Field::MulMersenne127Gmp(Fp a, Fp b) {
-  const mp_limb_t x[2] = {static_cast<mp_limb_t>(a.v), static_cast<mp_limb_t>(a.v >> 64)};
-  const mp_limb_t y[2] = {static_cast<mp_limb_t>(b.v), static_cast<mp_limb_t>(b.v >> 64)};
-  mp_limb_t prod[4];
-  mpn_mul_n(prod, x, y, 2);  // < 2^254
+  mp_limb_t x[kLimbs], y[kLimbs];
+  ToLimbs(a.v, x);
+  ToLimbs(b.v, y);
+  mp_limb_t prod[2 * kLimbs];
+  mpn_mul_n(prod, x, y, kLimbs);  // < 2^254
   // prod = A * 2^127 + B, A = prod >> 127 (< 2^127), B = prod mod 2^127; A + B = prod (mod p).
-  mp_limb_t hi[3];
-  mpn_rshift(hi, prod + 1, 3, 63);  // hi[2] == 0
-  const mp_limb_t lo[2] = {prod[0], prod[1] & 0x7fffffffffffffffULL};
-  mp_limb_t s[2];
-  mpn_add_n(s, hi, lo, 2);  // < 2^128, no carry out
+  constexpr int kSkip = 127 / kLimbBits, kBits = 127 % kLimbBits;  // 1 limb + 63 bits, or 3 + 31
+  mp_limb_t hi[2 * kLimbs];
+  mpn_rshift(hi, prod + kSkip, 2 * kLimbs - kSkip, kBits);  // hi[kLimbs..] == 0
+  mp_limb_t lo[kLimbs];
+  for (int i = 0; i < kLimbs; ++i) lo[i] = prod[i];
+  lo[kLimbs - 1] &= kLimbLow;
+  mp_limb_t s[kLimbs];
+  mpn_add_n(s, hi, lo, kLimbs);  // < 2^128, no carry out
   // Fold bit 127 once more: s = (s mod 2^127) + (s >> 127) <= 2^127.
-  const mp_limb_t top = s[1] >> 63;
-  s[1] &= 0x7fffffffffffffffULL;
-  mpn_add_1(s, s, 2, top);
-  static const mp_limb_t kP[2] = {~0ULL, 0x7fffffffffffffffULL};
-  if (mpn_cmp(s, kP, 2) >= 0) mpn_sub_n(s, s, kP, 2);
-  return Fp{static_cast<u128>(s[0]) | (static_cast<u128>(s[1]) << 64)};
+  const mp_limb_t top = s[kLimbs - 1] >> (kLimbBits - 1);
+  s[kLimbs - 1] &= kLimbLow;
+  mpn_add_1(s, s, kLimbs, top);
+  mp_limb_t p[kLimbs];
+  ToLimbs(kMersenne127, p);
+  if (mpn_cmp(s, p, kLimbs) >= 0) mpn_sub_n(s, s, p, kLimbs);
+  return Fp{FromLimbs(s, kLimbs)};
 }
 
 }  // namespace privauction

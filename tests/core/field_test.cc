@@ -26,15 +26,18 @@ class Mpz {
   Mpz(const Mpz&) = delete;
   Mpz& operator=(const Mpz&) = delete;
   mpz_ptr get() { return z_; }
+  // Through 64-bit words, whatever GMP's limb size (64 bits on amd64 and arm64, 32 on armhf).
   void Set(u128 x) {
-    mpz_set_ui(z_, static_cast<unsigned long>(x >> 64));
-    mpz_mul_2exp(z_, z_, 64);
-    mpz_add_ui(z_, z_, static_cast<unsigned long>(static_cast<uint64_t>(x)));
+    const uint64_t words[2] = {static_cast<uint64_t>(x), static_cast<uint64_t>(x >> 64)};
+    mpz_import(z_, 2, -1, sizeof(uint64_t), 0, 0, words);
   }
   u128 Get() const {
     EXPECT_GE(mpz_sgn(z_), 0);
     EXPECT_LE(mpz_sizeinbase(z_, 2), 128u);
-    return static_cast<u128>(mpz_getlimbn(z_, 0)) | (static_cast<u128>(mpz_getlimbn(z_, 1)) << 64);
+    uint64_t words[2] = {0, 0};
+    size_t count = 0;
+    mpz_export(words, &count, -1, sizeof(uint64_t), 0, 0, z_);
+    return (static_cast<u128>(words[1]) << 64) | words[0];
   }
 
  private:

@@ -14,11 +14,9 @@
 #include <string>
 
 #include "privauction/status.h"
+#include "privauction/uint128.h"
 
 namespace privauction {
-
-__extension__ typedef unsigned __int128 u128;
-__extension__ typedef __int128 i128;
 
 // A field element, always reduced into [0, p).
 struct Fp {
