@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 
 #include <spdlog/sinks/stdout_sinks.h>
 
@@ -94,6 +95,9 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
   Status s = privauctiond::net::AgreeOnSession(
       tls_transport, *proposal, std::chrono::steady_clock::now() + std::chrono::seconds(20));
   if (!s.ok()) return finish(s);
+  // For tests that must fault a party inside the auction, not before it (check_kill.py).
+  std::fprintf(stderr, "%s: session set up, auction running\n", o.id.c_str());
+  std::fflush(stderr);
 
   const Field& field = Field::Mersenne127();
   PA_ASSIGN_OR_RETURN(Shamir shamir, Shamir::Create(field, parties, (parties - 1) / 2));

@@ -30,6 +30,7 @@ import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 ROBOTS, HELPERS, VICTIM = 3, 1, 2
@@ -90,6 +91,39 @@ def collect(procs, timeout):
     return outs
 
 
+def watch_stderr(procs):
+    """Reads every party's stderr in the background; an Event per party is set once it says its
+    session is set up (the auction is running)."""
+    started = [threading.Event() for _ in procs]
+
+    def read(i, p):
+        for line in p.stderr:
+            if "session set up, auction running" in line:
+                started[i].set()
+    for i, p in enumerate(procs):
+        threading.Thread(target=read, args=(i, p), daemon=True).start()
+    return started
+
+
+def collect_watched(procs, timeout):
+    """As collect(), for parties whose stderr watch_stderr() reads."""
+    outs = []
+    until = time.monotonic() + timeout
+    for p in procs:
+        try:
+            p.wait(timeout=max(0.1, until - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+            outs.append({"status": "HUNG"})
+            continue
+        try:
+            outs.append(json.loads(p.stdout.read()))
+        except json.JSONDecodeError:
+            outs.append({"status": f"exit {p.returncode}"})
+    return outs
+
+
 def same_abort(outs, cause):
     """Every output is ABORTED with one agreed abort naming VICTIM with `cause`, else None."""
     statuses = [o.get("status") for o in outs]
@@ -107,16 +141,26 @@ def same_abort(outs, cause):
 
 
 def check_signal(sim, tmp, sig):
-    # A long fixed-iteration auction; party VICTIM gets `sig` after a second.
+    # A long fixed-iteration auction; party VICTIM gets `sig` half a second after every party
+    # has set up the session (a loaded machine can take many seconds to get there).
     procs = start_fleet(sim, tmp, 3000)
-    time.sleep(1.0)
+    started = watch_stderr(procs)
+    until = time.monotonic() + 120
+    for e in started:
+        e.wait(timeout=max(0.1, until - time.monotonic()))
+    if not all(e.is_set() for e in started):
+        print("not every party set up the session within 120 s")
+        for p in procs:
+            p.kill()
+        return 1
+    time.sleep(0.5)
     if any(p.poll() is not None for p in procs):
         print("a party ended before the fault:", [p.poll() for p in procs])
         return 1
     fault_at = time.monotonic()
     procs[VICTIM].send_signal(sig)
     survivors = [p for i, p in enumerate(procs) if i != VICTIM]
-    outs = collect(survivors, timeout=60)
+    outs = collect_watched(survivors, timeout=60)
     elapsed = time.monotonic() - fault_at
     procs[VICTIM].kill()  # a stopped process is killed too (SIGKILL ends it while stopped)
     procs[VICTIM].wait()
