@@ -384,8 +384,11 @@ def scenario_stop(tmp):
     status and the journal say for whom; they abort at dead-after naming it; after SIGCONT it
     reconnects and the next auction succeeds."""
     dead_after = 15
+    # progress_ms 20 s: the continued daemon's own wait in s1 (its peers' abort frames were lost
+    # with its links, and a link that is back at once can hide the loss) ends at that bound,
+    # not the default 300 s, before s2's set-up gives up (30 s). See the closing note.
     fleet = Fleet(tmp, 3, 1, extra_auction={"fixed_iterations": "400"},
-                  timeouts={"dead_after_ms": str(dead_after * 1000)})
+                  timeouts={"dead_after_ms": str(dead_after * 1000), "progress_ms": "20000"})
     try:
         fleet.start_all()
         values = ride_share(3, 3, 12)
