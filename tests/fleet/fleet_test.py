@@ -213,6 +213,14 @@ def wait_for(pred, seconds, msg):
     raise Fail(msg)
 
 
+def wait_running(sock, auction):
+    """Waits (at most 30 s) until the daemon at `sock` says `auction` is running."""
+    def running():
+        _, st = ctl_json(sock, "status")
+        return (st.get("running") or {}).get("id") == auction
+    wait_for(running, 30, f"auction {auction} never started")
+
+
 def ride_share(n, m, seed):
     rng = random.Random(seed)
     robots = [(rng.randint(0, 100), rng.randint(0, 100)) for _ in range(n)]
@@ -353,11 +361,7 @@ def scenario_kill(tmp):
         values = ride_share(3, 3, 11)
         submit_all(fleet, "k1", values)
         first = fleet.robots()[0][2]
-
-        def running():
-            _, st = ctl_json(first, "status")
-            return (st.get("running") or {}).get("id") == "k1"
-        wait_for(running, 30, "the auction never started")
+        wait_running(first, "k1")
         victim = fleet.robots()[2][0]
         t_kill = time.monotonic()
         fleet.kill(victim)
@@ -394,11 +398,7 @@ def scenario_stop(tmp):
         values = ride_share(3, 3, 12)
         submit_all(fleet, "s1", values)
         first = fleet.robots()[0][2]
-
-        def running():
-            _, st = ctl_json(first, "status")
-            return (st.get("running") or {}).get("id") == "s1"
-        wait_for(running, 30, "the auction never started")
+        wait_running(first, "s1")
         victim = fleet.robots()[2][0]
         t_stop = time.monotonic()
         fleet.procs[victim].send_signal(signal.SIGSTOP)
