@@ -63,6 +63,9 @@ set(PRIVAUCTION_SYSTEMD_UNIT_DIR lib/systemd/system CACHE STRING "where the syst
 install(FILES ${PROJECT_SOURCE_DIR}/systemd/privauctiond.service
               ${PROJECT_SOURCE_DIR}/systemd/privauctiond.socket
         DESTINATION ${PRIVAUCTION_SYSTEMD_UNIT_DIR})
+set(PRIVAUCTION_TMPFILES_DIR lib/tmpfiles.d CACHE STRING "where the tmpfiles.d entry goes")
+install(FILES ${PROJECT_SOURCE_DIR}/systemd/privauctiond.tmpfiles
+        DESTINATION ${PRIVAUCTION_TMPFILES_DIR} RENAME privauctiond.conf)
 install(FILES ${PROJECT_SOURCE_DIR}/etc/privauctiond.conf
         DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/privauctiond)
 install(FILES ${PROJECT_SOURCE_DIR}/doc/man/privauctiond.8 DESTINATION ${CMAKE_INSTALL_MANDIR}/man8)
