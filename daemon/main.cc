@@ -110,7 +110,8 @@ int Fatal(Notifier* notifier, spdlog::logger* log, const std::string& what, int 
   return code;
 }
 
-// The problems of CheckSetup, one line each, then what to do about them.
+// The problems of CheckSetup, one line each, then what to do about them: for files that do not
+// exist yet, the provisioning commands of this peer.
 int NotProvisioned(const DaemonConfig& config, const std::vector<std::string>& problems) {
   for (const std::string& p : problems) std::fprintf(stderr, "privauctiond: %s\n", p.c_str());
   std::fprintf(stderr,
@@ -118,6 +119,9 @@ int NotProvisioned(const DaemonConfig& config, const std::vector<std::string>& p
                "key from the fleet CA (privauctionctl cert request / cert sign; README, "
                "\"Provisioning a fleet\") and name them in [tls]\n",
                config.path.c_str());
+  for (const std::string& s : ProvisioningSteps(config)) {
+    std::fprintf(stderr, "privauctiond: %s\n", s.c_str());
+  }
   return kExitConfig;
 }
 

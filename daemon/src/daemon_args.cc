@@ -2,6 +2,8 @@
 // exceptions end here.
 #include "privauctiond/daemon_args.h"
 
+#include <algorithm>
+#include <cerrno>
 #include <cstdio>
 
 #include <grp.h>
@@ -31,7 +33,7 @@ std::variant<DaemonArgs, DaemonArgsExit> ParseDaemonArgs(int argc, const char* c
       ->capture_default_str();
   app.add_flag("--check", args.check,
                "validate the configuration, certificate, key and CA, print the problems, exit "
-               "0 (all well) or 1");
+               "0 (all well) or 78 (EX_CONFIG)");
   app.add_flag("--version", show_version, "print the version and exit");
   try {
     app.parse(argc, argv);
@@ -159,6 +161,66 @@ std::vector<std::string> CheckSetup(const DaemonConfig& config) {
     problems.push_back("api.group \"" + config.api.group + "\": no such group");
   }
   return problems;
+}
+
+namespace {
+
+bool Absent(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) != 0 && errno == ENOENT;
+}
+
+std::string DirectoryOf(const std::string& path) {
+  const size_t slash = path.rfind('/');
+  if (slash == std::string::npos) return ".";
+  return slash == 0 ? "/" : path.substr(0, slash);
+}
+
+// cert request writes DIR/ID.key and DIR/ID.csr; the key must end up readable by the daemon.
+void KeySteps(const DaemonConfig& c, std::vector<std::string>& steps) {
+  const std::string dir = DirectoryOf(c.key_path);
+  const std::string key = dir + "/" + c.self_id + ".key";
+  steps.push_back("  on this peer: privauctionctl cert request --id " + c.self_id + " --out " +
+                  dir + " (writes " + key + ", which never leaves this peer, and " + dir + "/" +
+                  c.self_id + ".csr)");
+  if (key != c.key_path) {
+    steps.push_back("  name " + key + " as [tls] key (now " + c.key_path + ")");
+  }
+  steps.push_back("  under the packaged unit, let the daemon read the key: chgrp privauctiond " +
+                  key + " && chmod 0640 " + key);
+}
+
+void CertificateSteps(const DaemonConfig& c, std::vector<std::string>& steps) {
+  steps.push_back("  on the CA host (privauctionctl cert init-ca --dir CA_DIR made the fleet CA): "
+                  "privauctionctl cert sign --ca CA_DIR --csr " + c.self_id + ".csr --out " +
+                  c.self_id + ".pem --id " + c.self_id);
+  steps.push_back("  copy " + c.self_id + ".pem back to " + c.cert_path);
+}
+
+// The shipped configuration's [[peers]] are documentation addresses (192.0.2.0/24, RFC 5737).
+bool ListsExamplePeers(const DaemonConfig& c) {
+  return std::any_of(c.peers.begin(), c.peers.end(),
+                     [](const PeerEntry& p) { return p.host.rfind("192.0.2.", 0) == 0; });
+}
+
+}  // namespace
+
+std::vector<std::string> ProvisioningSteps(const DaemonConfig& config) {
+  const bool key = Absent(config.key_path);
+  const bool cert = Absent(config.cert_path);
+  const bool ca = Absent(config.ca_path);
+  if (!key && !cert && !ca) return {};
+  std::vector<std::string> steps = {"to provision peer " + config.self_id + " (the [peer] id of " +
+                                    config.path + "; change it first if this is another peer):"};
+  if (key) KeySteps(config, steps);
+  if (key || cert) CertificateSteps(config, steps);
+  if (ca) steps.push_back("  copy the fleet CA's certificate CA_DIR/ca.pem to " + config.ca_path);
+  if (ListsExamplePeers(config)) {
+    steps.push_back("  list every other peer of the fleet in [[peers]] of " + config.path +
+                    " (it still holds the shipped examples, 192.0.2.x)");
+  }
+  steps.push_back("  then: privauctiond --check --config " + config.path);
+  return steps;
 }
 
 }  // namespace privauctiond

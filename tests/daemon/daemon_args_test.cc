@@ -136,6 +136,45 @@ TEST_F(CheckSetupTest, MissingFilesAreNamed) {
   const auto problems = CheckSetup(config_);
   EXPECT_TRUE(Mentions(problems, "tls.ca: cannot read " + dir_ + "/absent-ca.pem")) << Join(problems);
   EXPECT_TRUE(Mentions(problems, "tls.key: cannot read " + dir_ + "/absent.key")) << Join(problems);
+  // Missing, not merely unreadable: the reason is named.
+  EXPECT_TRUE(Mentions(problems, "absent-ca.pem: No such file or directory")) << Join(problems);
+}
+
+TEST_F(CheckSetupTest, NothingToProvisionWhenTheFilesExist) {
+  EXPECT_TRUE(ProvisioningSteps(config_).empty()) << Join(ProvisioningSteps(config_));
+}
+
+TEST_F(CheckSetupTest, ProvisioningStepsOfAFreshInstall) {
+  config_.path = dir_ + "/privauctiond.conf";
+  config_.ca_path = dir_ + "/new/ca.pem";
+  config_.cert_path = dir_ + "/new/robot-01.pem";
+  config_.key_path = dir_ + "/new/robot-01.key";
+  const auto steps = ProvisioningSteps(config_);
+  EXPECT_TRUE(Mentions(steps, "to provision peer robot-01")) << Join(steps);
+  EXPECT_TRUE(Mentions(steps, "privauctionctl cert request --id robot-01 --out " + dir_ + "/new"))
+      << Join(steps);
+  EXPECT_TRUE(Mentions(steps, "chgrp privauctiond " + config_.key_path)) << Join(steps);
+  EXPECT_TRUE(Mentions(steps, "privauctionctl cert sign --ca CA_DIR --csr robot-01.csr --out "
+                              "robot-01.pem --id robot-01"))
+      << Join(steps);
+  EXPECT_TRUE(Mentions(steps, "copy robot-01.pem back to " + config_.cert_path)) << Join(steps);
+  EXPECT_TRUE(Mentions(steps, "CA_DIR/ca.pem to " + config_.ca_path)) << Join(steps);
+  EXPECT_TRUE(Mentions(steps, "privauctiond --check --config " + config_.path)) << Join(steps);
+  EXPECT_FALSE(Mentions(steps, "[[peers]]")) << Join(steps);  // no example peers listed
+}
+
+TEST_F(CheckSetupTest, ProvisioningStepsForWhatIsMissing) {
+  config_.cert_path = dir_ + "/robot-01-new.pem";  // the key exists: no new key is asked for
+  auto steps = ProvisioningSteps(config_);
+  EXPECT_FALSE(Mentions(steps, "cert request")) << Join(steps);
+  EXPECT_TRUE(Mentions(steps, "cert sign")) << Join(steps);
+  EXPECT_FALSE(Mentions(steps, "ca.pem to")) << Join(steps);
+  config_.cert_path = dir_ + "/robot-01.pem";
+  config_.key_path = dir_ + "/keys/this-robot.key";  // cert request names the key after the id
+  config_.peers = {{"robot-02", PeerRole::kRobot, "192.0.2.12", 7300}};
+  steps = ProvisioningSteps(config_);
+  EXPECT_TRUE(Mentions(steps, "name " + dir_ + "/keys/robot-01.key as [tls] key")) << Join(steps);
+  EXPECT_TRUE(Mentions(steps, "[[peers]]")) << Join(steps);  // the shipped examples
 }
 
 TEST_F(CheckSetupTest, NotPem) {

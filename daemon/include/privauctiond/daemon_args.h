@@ -5,7 +5,8 @@
 // ParseDaemonArgs never throws and never exits: --help, --version and usage errors come back
 // as DaemonArgsExit with the text to print and the exit code (0, or 2 for a usage error with
 // its reason). CheckSetup reads the files the configuration names and returns every problem
-// found (empty: all well); it never prints key material.
+// found (empty: all well); it never prints key material. ProvisioningSteps says how to make
+// the files that do not exist yet.
 #pragma once
 
 #include <string>
@@ -23,7 +24,7 @@ inline constexpr const char* kDefaultConfigPath = "/etc/privauctiond/privauction
 
 struct DaemonArgs {
   std::string config_path = kDefaultConfigPath;
-  bool check = false;  // validate config, certificate, key and CA, then exit 0 or 1
+  bool check = false;  // validate config, certificate, key and CA, then exit 0 or 78
 };
 
 struct DaemonArgsExit {
@@ -41,5 +42,11 @@ std::variant<DaemonArgs, DaemonArgsExit> ParseDaemonArgs(int argc, const char* c
 // and is signed by the CA; the key file is not readable by others; [api] group exists. Returns
 // one sentence per problem, each naming the file or key concerned.
 std::vector<std::string> CheckSetup(const DaemonConfig& config);
+
+// For a peer whose key, certificate or CA file does not exist yet (a fresh install): what to
+// run where to provision it, one line each, with its peer id and the paths of [tls] filled in
+// (the CA's directory is written CA_DIR). Empty when all three files exist. Looks only at
+// whether the files exist, never at their contents.
+std::vector<std::string> ProvisioningSteps(const DaemonConfig& config);
 
 }  // namespace privauctiond

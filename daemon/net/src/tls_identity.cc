@@ -2,6 +2,8 @@
 
 #include "privauctiond/net/openssl_ptr.h"
 
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -119,8 +121,13 @@ std::string DescribeDnsNames(X509* cert) {
 }
 
 Result<std::string> ReadTextFile(const std::string& path) {
+  errno = 0;
   std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::InvalidArgument("cannot read " + path);
+  if (!in) {
+    const int err = errno;  // the failed open's: missing and unreadable files read differently
+    return Status::InvalidArgument("cannot read " + path +
+                                   (err != 0 ? std::string(": ") + std::strerror(err) : ""));
+  }
   std::ostringstream ss;
   ss << in.rdbuf();
   if (in.bad()) return Status::InvalidArgument("error reading " + path);

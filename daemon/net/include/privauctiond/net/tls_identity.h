@@ -54,7 +54,8 @@ std::string EscapeForLog(std::string_view text);
 // most 8 names of at most 64 bytes each ("..." marks a cut), or "none".
 std::string DescribeDnsNames(X509* cert);
 
-// Reads a whole file (for PEM paths from the configuration); errors name the path.
+// Reads a whole file (for PEM paths from the configuration); errors name the path and why
+// ("cannot read PATH: No such file or directory").
 privauction::Result<std::string> ReadTextFile(const std::string& path);
 
 }  // namespace privauctiond::net
