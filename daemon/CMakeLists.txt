@@ -36,15 +36,21 @@ add_library(privauctiond_pki STATIC src/fleet_pki.cc)
 target_include_directories(privauctiond_pki PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(privauctiond_pki PUBLIC privauction_core privauctiond_net OpenSSL::Crypto)
 
+include(GNUInstallDirs)
+
 # privauctionctl: the robot-side and operator tool (daemon/ctl/). Its pieces are a library so
-# that tests can reach them; it never links privauction_testkit.
+# that tests can reach them; it never links privauction_testkit. `status` runs the installed
+# privauctiond --check when the daemon cannot be reached (diagnose.h).
 add_library(privauctionctl_lib STATIC
   ctl/api_client.cc
   ctl/ctl_format.cc
+  ctl/diagnose.cc
   ctl/fleet_init.cc
   ctl/values.cc)
 target_include_directories(privauctionctl_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/ctl)
 target_link_libraries(privauctionctl_lib PUBLIC privauctiond_pki nlohmann_json::nlohmann_json)
+target_compile_definitions(privauctionctl_lib PRIVATE
+  PRIVAUCTIOND_INSTALLED_DAEMON="${CMAKE_INSTALL_FULL_SBINDIR}/privauctiond")
 add_executable(privauctionctl ctl/main.cc)
 target_link_libraries(privauctionctl PRIVATE privauctionctl_lib CLI11::CLI11)
 target_compile_definitions(privauctionctl PRIVATE
@@ -54,7 +60,6 @@ target_compile_definitions(privauctionctl PRIVATE
 add_executable(privauctiond main.cc)
 target_link_libraries(privauctiond PRIVATE privauctiond_lib)
 
-include(GNUInstallDirs)
 install(TARGETS privauctiond RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
 install(TARGETS privauctionctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # Debian bookworm keeps units in /lib/systemd/system (the package sets that); a plain install

@@ -3,7 +3,7 @@
 //   privauctionctl submit   --auction ID --values v1,v2,...|- [--tasks NAME,...]
 //   privauctionctl withdraw --auction ID
 //   privauctionctl result   --auction ID [--wait SECONDS] [--json]
-//   privauctionctl status   [--json]
+//   privauctionctl status   [--json] [--config FILE]
 //   privauctionctl fleet-init --dir DIR --robots N [--helpers H] [--base-port P] [--json]
 //   privauctionctl cert init-ca --dir DIR
 //   privauctionctl cert request --id ID --out DIR
@@ -13,6 +13,12 @@
 // $PRIVAUCTIOND_SOCKET). Exit codes: 0 success, 1 failure (daemon unreachable, an error
 // response, a file that cannot be written; the message on stderr says why), 2 usage (one line
 // on stderr with the reason); `result` also 3 aborted and 4 still pending.
+//
+// When `status` cannot reach the daemon it says why under its "cannot connect" line
+// (diagnose.h): the socket's group, or what the installed `privauctiond --check` finds in the
+// configuration (--config, $PRIVAUCTIOND_CONFIG; the default one for the default socket).
+// $PRIVAUCTIOND_DAEMON and $PRIVAUCTIOND_USER change which privauctiond runs the check, and as
+// whom.
 //
 // Secrets: a robot's values are read from --values or, with `--values -`, from stdin (the
 // command line of a process is visible to every local user: pipe them); they are sent to the
@@ -32,6 +38,7 @@
 
 #include "api_client.h"
 #include "ctl_format.h"
+#include "diagnose.h"
 #include "fleet_init.h"
 #include "privauctiond/fleet_pki.h"
 #include "privauctiond/net/tls_identity.h"
@@ -45,6 +52,7 @@ using privauction::Result;
 using privauction::Status;
 
 constexpr const char* kDefaultSocket = "/run/privauctiond/api.sock";
+constexpr const char* kDefaultConfig = "/etc/privauctiond/privauctiond.conf";  // the unit's
 constexpr std::chrono::seconds kCallTimeout{30};
 constexpr size_t kMaxStdinBytes = 1 << 20;
 
@@ -180,8 +188,29 @@ int RunResult(const AuctionOptions& o) {
   return view->exit_code;
 }
 
-int RunStatus(const ApiOptions& o) {
+struct StatusOptions {
+  ApiOptions api;
+  std::string config;  // for the diagnosis; empty: the default config for the default socket
+};
+
+// The daemon cannot be reached: the failure, then why and what to do (stderr, exit 1).
+int Unreachable(const StatusOptions& o, const Status& failure) {
+  DiagnoseOptions d;
+  d.socket = o.api.socket;
+  d.config = o.config.empty() && o.api.socket == kDefaultSocket ? kDefaultConfig : o.config;
+  d.daemon = InstalledDaemon();
+  d.daemon_user = DaemonUser();
+  const int code = Fail("status", failure.message());
+  for (const std::string& line : DiagnoseUnreachable(d)) std::cerr << line << "\n";
+  return code;
+}
+
+int RunStatus(const StatusOptions& s) {
+  const ApiOptions& o = s.api;
   Result<json> response = Call(o, {{"op", "status"}}, kCallTimeout);
+  if (!response.ok() && response.status().code() == privauction::StatusCode::kUnavailable) {
+    return Unreachable(s, response.status());
+  }
   if (!response.ok()) return Fail("status", response.status().message());
   if (!response->value("ok", false)) return Refused("status", o, *response);
   if (o.json) {
@@ -290,7 +319,7 @@ struct Cli {
   SubmitOptions submit;
   AuctionOptions withdraw;
   AuctionOptions result;
-  ApiOptions status;
+  StatusOptions status;
   FleetInitCli fleet;
   CertOptions cert;
 };
@@ -320,7 +349,12 @@ void AddApiCommands(CLI::App& app, Cli& c) {
   AddApiOptions(result, c.result.api);
 
   CLI::App* status = app.add_subcommand("status", "peers, links, auctions, last auction's figures");
-  AddApiOptions(status, c.status);
+  AddApiOptions(status, c.status.api);
+  status->add_option("--config", c.status.config,
+                     "when the daemon cannot be reached, check this configuration with "
+                     "privauctiond --check (default: " + std::string(kDefaultConfig) +
+                         " for the default socket)")
+      ->envname("PRIVAUCTIOND_CONFIG");
 }
 
 void AddFleetCommands(CLI::App& app, Cli& c) {

@@ -1,9 +1,11 @@
 #!/usr/bin/env python3
 """Contract tests of privauctionctl: usage errors, an unreachable daemon, the result exit codes
 and the requests sent, against a tiny fake privauctiond that answers canned JSON lines on a Unix
-socket; fleet-init's lines and files; the cert request/sign round trip.
+socket; fleet-init's lines and files; the cert request/sign round trip; what `status` says
+when the daemon cannot be reached (with the real privauctiond's --check).
 
 usage: check_ctl.py CTL usage|unreachable|api|fleet|cert
+       check_ctl.py CTL diagnose DAEMON
 Exits 0 when every check passes, else prints what failed and exits 1. Submitted values never
 appear in the output (the checks compare them silently).
 """
@@ -284,6 +286,145 @@ def openssl_verify(ca, cert, purpose):
     r = subprocess.run(["openssl", "verify", "-purpose", purpose, "-CAfile", ca, cert],
                        capture_output=True, text=True)
     return r.returncode == 0
+
+
+def diagnose_env(**extra):
+    """The daemon under test runs the check as the caller unless PRIVAUCTIOND_USER is given."""
+    env = dict(os.environ, PRIVAUCTIOND_DAEMON=sys.argv[3], PRIVAUCTIOND_USER="")
+    env.pop("PRIVAUCTIOND_CONFIG", None)
+    env.update(extra)
+    return env
+
+
+def unprovisioned_config(tmp, where):
+    """The shipped configuration with /etc/privauctiond/ moved to `where` (which stays empty)."""
+    shipped = open(os.path.join(os.path.dirname(__file__), "..", "..", "etc",
+                                "privauctiond.conf")).read()
+    os.makedirs(where, exist_ok=True)
+    conf = os.path.join(where, "privauctiond.conf")
+    with open(conf, "w") as f:
+        f.write(shipped.replace("/etc/privauctiond/", where + "/"))
+    return conf
+
+
+def check_diagnosis(r, name, wants):
+    check(r.returncode == 1, f"{name}: exit {r.returncode}, want 1")
+    check(r.stdout == "", f"{name}: printed on stdout: {r.stdout!r}")
+    for want in wants:
+        check(want in r.stderr, f"{name}: stderr lacks {want!r}:\n{r.stderr}")
+
+
+def case_diagnose(tmp):
+    sock = tmp + "/api.sock"
+    etc = tmp + "/etc"
+    conf = unprovisioned_config(tmp, etc)
+    first = f"privauctionctl status: cannot connect to {sock}: No such file or directory " \
+            "(is privauctiond running?)\n"
+    provision = [f"{etc}/ca.pem: No such file or directory", f"tls.certificate: cannot read "
+                 f"{etc}/robot-01.pem", f"tls.key: cannot read {etc}/robot-01.key", "exits 78",
+                 f"privauctionctl cert request --id robot-01 --out {etc}",
+                 "privauctionctl cert sign --ca CA_DIR --csr robot-01.csr --out robot-01.pem "
+                 "--id robot-01", f"copy robot-01.pem back to {etc}/robot-01.pem",
+                 "systemctl status privauctiond", "journalctl -u privauctiond"]
+    for json_flag in ([], ["--json"]):
+        r = run(["status", "--socket", sock, "--config", conf] + json_flag, env=diagnose_env())
+        check(r.stderr.startswith(first), f"status {json_flag}: first line changed: {r.stderr!r}")
+        check_diagnosis(r, f"unprovisioned {json_flag}", provision)
+    r = run(["status", "--socket", sock], env=diagnose_env(PRIVAUCTIOND_CONFIG=conf))
+    check_diagnosis(r, "PRIVAUCTIOND_CONFIG", provision)
+    # No configuration is known for a socket of one's own: none is checked.
+    r = run(["status", "--socket", sock], env=diagnose_env())
+    check_diagnosis(r, "no config", [f"no configuration is known for {sock}: --config FILE"])
+    check("--check" not in r.stderr, f"no config: a check ran: {r.stderr!r}")
+    r = run(["status", "--socket", sock, "--config", conf],
+            env=diagnose_env(PRIVAUCTIOND_DAEMON=tmp + "/no-daemon"))
+    check_diagnosis(r, "no daemon", [f"cannot run {tmp}/no-daemon: No such file or directory",
+                                     "journalctl -u privauctiond"])
+    diagnose_provisioned(tmp)
+    diagnose_closed(tmp, conf)
+    if os.geteuid() == 0:
+        diagnose_as_other_users(tmp, sock)
+    else:
+        diagnose_socket_mode(tmp)
+
+
+def diagnose_provisioned(tmp):
+    """A usable set-up whose daemon is not running."""
+    r = run(["fleet-init", "--dir", tmp + "/fleet", "--robots", "2", "--helpers", "1"])
+    peer, conf, sock = r.stdout.splitlines()[0].split(" ")
+    r = run(["status", "--socket", sock, "--config", conf], env=diagnose_env())
+    check_diagnosis(r, "provisioned", ["finds the configuration, certificate and key usable",
+                                       "sudo systemctl start privauctiond"])
+    check("exits 78" not in r.stderr, f"provisioned: {r.stderr!r}")
+
+
+def diagnose_closed(tmp, conf):
+    """A socket that accepts and hangs up (systemd's socket while the service fails to start)."""
+    path = tmp + "/closing.sock"
+    fake = FakeDaemon(path, lambda request: None)
+    try:
+        r = run(["status", "--socket", path, "--config", conf], env=diagnose_env())
+        check_diagnosis(r, "closed", [f"privauctiond on {path} closed the connection", "exits 78",
+                                      "privauctionctl cert request --id robot-01"])
+    finally:
+        fake.close()
+
+
+def as_nobody():
+    return {"user": "nobody", "group": "nogroup", "extra_groups": []}
+
+
+def diagnose_as_other_users(tmp, missing_sock):
+    """Root: the check runs as the daemon's user; other users hear about groups and sudo."""
+    open_dir = tmp + "/open"
+    os.makedirs(open_dir)
+    os.chmod(tmp, 0o755)
+    conf = unprovisioned_config(tmp, open_dir + "/etc")
+    r = run(["status", "--socket", missing_sock, "--config", conf],
+            env=diagnose_env(PRIVAUCTIOND_USER="nobody"))
+    check_diagnosis(r, "as nobody", [", as user nobody, exits 78", "robot-01.key: No such file"])
+    closed = tmp + "/closed"
+    os.makedirs(closed, mode=0o700)
+    conf_closed = unprovisioned_config(tmp, closed)
+    r = run(["status", "--socket", missing_sock, "--config", conf_closed],
+            env=diagnose_env(PRIVAUCTIOND_USER="nobody"))
+    check_diagnosis(r, "as nobody, closed dir", [f"cannot read {conf_closed}: Permission denied"])
+    # The caller is not root and may not read the configuration.
+    sock = open_dir + "/none.sock"
+    r = subprocess.run([CTL, "status", "--socket", sock, "--config", conf_closed],
+                       capture_output=True, text=True, timeout=60, env=diagnose_env(),
+                       **as_nobody())
+    check_diagnosis(r, "nobody, unreadable config", [f"user nobody may not read {conf_closed}",
+                                                     "run the same command with sudo"])
+    # The caller is not in the socket's group.
+    path = open_dir + "/api.sock"
+    fake = FakeDaemon(path, respond)
+    try:
+        os.chmod(path, 0o660)
+        r = subprocess.run([CTL, "status", "--socket", path, "--config", conf],
+                           capture_output=True, text=True, timeout=60, env=diagnose_env(),
+                           **as_nobody())
+        check_diagnosis(r, "nobody, socket", [
+            f"cannot connect to {path}: Permission denied",
+            f"user nobody may not connect to {path} (owner root, group root, mode 0660)",
+            "must be in the socket's group root (privauction under the package): "
+            "sudo adduser nobody root, then log in again"])
+        check("--check" not in r.stderr, f"nobody, socket: a check ran: {r.stderr!r}")
+    finally:
+        fake.close()
+
+
+def diagnose_socket_mode(tmp):
+    """Not root: a socket this user may not write to."""
+    path = tmp + "/mine.sock"
+    fake = FakeDaemon(path, respond)
+    try:
+        os.chmod(path, 0o400)
+        r = run(["status", "--socket", path], env=diagnose_env())
+        check_diagnosis(r, "socket mode", [f"may not connect to {path}", "must be in the "
+                                           "socket's group"])
+    finally:
+        fake.close()
 
 
 def case_fleet(tmp):
