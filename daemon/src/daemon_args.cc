@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
+#include <ctime>
 
 #include <grp.h>
 #include <sys/stat.h>
@@ -80,6 +81,22 @@ std::string VerifyAgainstCa(X509* cert, const std::string& ca_pem) {
   return X509_verify_cert_error_string(X509_STORE_CTX_get_error(ctx.get()));
 }
 
+// "Dec 16 00:00:00 2027 GMT", as `openssl x509 -dates` prints it.
+std::string TimeText(const ASN1_TIME* t) {
+  OpensslPtr<BIO, BIO_free> bio(BIO_new(BIO_s_mem()));
+  if (bio == nullptr || t == nullptr || ASN1_TIME_print(bio.get(), t) != 1) return "?";
+  char* data = nullptr;
+  const long n = BIO_get_mem_data(bio.get(), &data);
+  return n > 0 ? std::string(data, static_cast<size_t>(n)) : "?";
+}
+
+// The validity window against this machine's clock, which on a robot without a real-time clock
+// may be behind until it has synchronised (fake-hwclock, no network yet).
+std::string ClockText() {
+  OpensslPtr<ASN1_TIME, ASN1_TIME_free> now(ASN1_TIME_set(nullptr, std::time(nullptr)));
+  return "this machine's clock says " + TimeText(now.get()) + ": check it with timedatectl";
+}
+
 // An encrypted key is refused rather than prompting on a terminal.
 int NoPassword(char*, int, int, void*) { return 0; }
 
@@ -92,9 +109,11 @@ void CheckCertificate(X509* cert, const DaemonConfig& config, const std::string&
                        "\" in a DNS subjectAltName");
   }
   if (X509_cmp_current_time(X509_get0_notAfter(cert)) <= 0) {
-    problems.push_back(what + ": expired");
+    problems.push_back(what + ": expired on " + TimeText(X509_get0_notAfter(cert)) + " (" +
+                       ClockText() + ")");
   } else if (X509_cmp_current_time(X509_get0_notBefore(cert)) >= 0) {
-    problems.push_back(what + ": not valid yet");
+    problems.push_back(what + ": not valid yet: valid from " +
+                       TimeText(X509_get0_notBefore(cert)) + " (" + ClockText() + ")");
   }
   if (!ca_pem.empty()) {
     const std::string why = VerifyAgainstCa(cert, ca_pem);

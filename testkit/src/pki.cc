@@ -49,7 +49,7 @@ const std::string& TestPki::ca_cert_pem() const { return ca_.cert_pem(); }
 Result<PemCredential> TestPki::Issue(const std::string& peer_id, const IssueOptions& opts) const {
   PA_RETURN_IF_ERROR(privauctiond::net::ValidatePeerId(peer_id));
   if (ca_.cert_pem().empty()) return Status::FailedPrecondition("pki: TestPki was moved from");
-  if (!opts.expired && (opts.valid_days < 1 || opts.valid_days > kMaxValidDays)) {
+  if (!opts.expired && !opts.not_yet_valid && (opts.valid_days < 1 || opts.valid_days > kMaxValidDays)) {
     return Status::InvalidArgument("pki: valid_days for " + peer_id + " must be 1 to 3650");
   }
   privauctiond::LeafSpec spec = privauctiond::FleetLeafSpec(peer_id, opts.valid_days);
@@ -68,6 +68,10 @@ Result<PemCredential> TestPki::Issue(const std::string& peer_id, const IssueOpti
   if (opts.expired) {
     spec.not_before_s = -2 * kDay;
     spec.not_after_s = -kDay;
+  }
+  if (opts.not_yet_valid) {
+    spec.not_before_s = kDay;
+    spec.not_after_s = 2 * kDay;
   }
   return ca_.Issue(spec);
 }

@@ -208,7 +208,26 @@ TEST_F(CheckSetupTest, ExpiredCertificate) {
   config_.cert_path = dir_ + "/expired.pem";
   config_.key_path = dir_ + "/expired.key";
   const auto problems = CheckSetup(config_);
-  EXPECT_TRUE(Mentions(problems, "expired")) << Join(problems);
+  EXPECT_TRUE(Mentions(problems, "expired on ")) << Join(problems);
+  EXPECT_TRUE(Mentions(problems, "this machine's clock says ")) << Join(problems);
+}
+
+TEST_F(CheckSetupTest, NotYetValidNamesTheClock) {
+  privauction::testkit::IssueOptions o;
+  o.not_yet_valid = true;
+  auto leaf = pki_->Issue("robot-01", o);
+  ASSERT_TRUE(leaf.ok());
+  Write("expired.pem", leaf->cert_pem);
+  Write("expired.key", leaf->key_pem);
+  ::chmod((dir_ + "/expired.key").c_str(), 0600);
+  config_.cert_path = dir_ + "/expired.pem";
+  config_.key_path = dir_ + "/expired.key";
+  const auto problems = CheckSetup(config_);
+  EXPECT_TRUE(Mentions(problems, "tls.certificate " + config_.cert_path + ": not valid yet: valid "
+                                 "from "))
+      << Join(problems);
+  EXPECT_TRUE(Mentions(problems, " GMT (this machine's clock says ")) << Join(problems);
+  EXPECT_TRUE(Mentions(problems, "check it with timedatectl")) << Join(problems);
 }
 
 TEST_F(CheckSetupTest, WorldReadableKeyAndUnknownGroup) {

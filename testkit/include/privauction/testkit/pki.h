@@ -39,6 +39,7 @@ struct IssueOptions {
   bool dns_san = true;      // put subjectAltName DNS:<peer id>; false: no SAN at all
   int valid_days = 30;      // 1 to 3650, counted from now; ignored when `expired`
   bool expired = false;     // notBefore = now-2d, notAfter = now-1d
+  bool not_yet_valid = false;  // notBefore = now+1d, notAfter = now+2d (a clock behind)
   // More subjectAltName DNS entries after DNS:<peer id> (with dns_san), taken byte for byte (no
   // peer-id rule: tests use them for certificates naming several peers or odd bytes). Each is
   // 1 to 253 bytes of 7-bit ASCII (an IA5String).
