@@ -49,7 +49,8 @@ const std::string& TestPki::ca_cert_pem() const { return ca_.cert_pem(); }
 Result<PemCredential> TestPki::Issue(const std::string& peer_id, const IssueOptions& opts) const {
   PA_RETURN_IF_ERROR(privauctiond::net::ValidatePeerId(peer_id));
   if (ca_.cert_pem().empty()) return Status::FailedPrecondition("pki: TestPki was moved from");
-  if (!opts.expired && !opts.not_yet_valid && (opts.valid_days < 1 || opts.valid_days > kMaxValidDays)) {
+  const bool fixed_window = opts.expired || opts.not_yet_valid;
+  if (!fixed_window && (opts.valid_days < 1 || opts.valid_days > kMaxValidDays)) {
     return Status::InvalidArgument("pki: valid_days for " + peer_id + " must be 1 to 3650");
   }
   privauctiond::LeafSpec spec = privauctiond::FleetLeafSpec(peer_id, opts.valid_days);
