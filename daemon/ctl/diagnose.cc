@@ -61,8 +61,9 @@ std::optional<std::vector<std::string>> SocketPermission(const std::string& sock
   if (ListedIn(st.st_gid, user)) {
     line += user + " is in group " + group + " but this login is not yet: log in again";
   } else {
-    line += "robot software must be in the socket's group " + group + " (privauction under the "
-            "package): sudo adduser " + user + " " + group + ", then log in again";
+    line += "robot software must be in the socket's group " + group +
+            (group == "privauction" ? "" : " (privauction under the package)") +
+            ": sudo adduser " + user + " " + group + ", then log in again";
   }
   return std::vector<std::string>{line};
 }
@@ -186,6 +187,11 @@ std::vector<std::string> CheckVerdict(const DiagnoseOptions& o, const std::strin
   const std::string who = run.as.empty() ? "" : ", as user " + run.as + ",";
   const std::string command = o.daemon + " --check --config " + config;
   std::vector<std::string> lines;
+  if (run.exit_code == 0 && o.connected) {
+    lines.push_back(kPrefix + command + who + " finds the configuration, certificate and key "
+                    "usable; the daemon may be starting, restarting or hung");
+    return lines;
+  }
   if (run.exit_code == 0) {
     lines.push_back(kPrefix + command + who + " finds the configuration, certificate and key "
                     "usable, so the daemon is just not running: sudo systemctl start privauctiond");

@@ -22,6 +22,7 @@ namespace privauctiond::ctl {
 
 struct DiagnoseOptions {
   std::string socket;       // the API socket that could not be reached
+  bool connected = false;   // it accepted, but no answer came (systemd's socket, no daemon)
   std::string config;       // the configuration to check; empty: none is known for this socket
   std::string daemon;       // the privauctiond binary to run --check with
   std::string daemon_user;  // when the caller is root, run the check as this user (empty: as root)

@@ -194,9 +194,10 @@ struct StatusOptions {
 };
 
 // The daemon cannot be reached: the failure, then why and what to do (stderr, exit 1).
-int Unreachable(const StatusOptions& o, const Status& failure) {
+int Unreachable(const StatusOptions& o, const Status& failure, bool connected) {
   DiagnoseOptions d;
   d.socket = o.api.socket;
+  d.connected = connected;
   d.config = o.config.empty() && o.api.socket == kDefaultSocket ? kDefaultConfig : o.config;
   d.daemon = InstalledDaemon();
   d.daemon_user = DaemonUser();
@@ -205,11 +206,26 @@ int Unreachable(const StatusOptions& o, const Status& failure) {
   return code;
 }
 
+// The status request; `connected` is set once the socket accepts. A socket that systemd holds
+// accepts even while the daemon cannot start: then no answer comes, or the connection is reset
+// when systemd gives up.
+Result<json> CallStatus(const std::string& socket, bool& connected) {
+  PA_ASSIGN_OR_RETURN(ApiClient client, ApiClient::Connect(socket));
+  connected = true;
+  return client.Call({{"op", "status"}}, kCallTimeout);
+}
+
+bool CannotReach(const Status& s) {
+  return s.code() == privauction::StatusCode::kUnavailable ||
+         s.code() == privauction::StatusCode::kDeadlineExceeded;
+}
+
 int RunStatus(const StatusOptions& s) {
   const ApiOptions& o = s.api;
-  Result<json> response = Call(o, {{"op", "status"}}, kCallTimeout);
-  if (!response.ok() && response.status().code() == privauction::StatusCode::kUnavailable) {
-    return Unreachable(s, response.status());
+  bool connected = false;
+  Result<json> response = CallStatus(o.socket, connected);
+  if (!response.ok() && CannotReach(response.status())) {
+    return Unreachable(s, response.status(), connected);
   }
   if (!response.ok()) return Fail("status", response.status().message());
   if (!response->value("ok", false)) return Refused("status", o, *response);

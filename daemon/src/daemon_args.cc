@@ -9,6 +9,7 @@
 
 #include <grp.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <openssl/crypto.h>
@@ -189,6 +190,10 @@ bool Absent(const std::string& path) {
   return ::stat(path.c_str(), &st) != 0 && errno == ENOENT;
 }
 
+bool Unreadable(const std::string& path) {
+  return ::access(path.c_str(), R_OK) != 0 && errno == EACCES;
+}
+
 std::string DirectoryOf(const std::string& path) {
   const size_t slash = path.rfind('/');
   if (slash == std::string::npos) return ".";
@@ -225,6 +230,12 @@ bool ListsExamplePeers(const DaemonConfig& c) {
 }  // namespace
 
 std::vector<std::string> ProvisioningSteps(const DaemonConfig& config) {
+  if (Unreadable(config.key_path)) {
+    // Made by root with cert request (0600), not yet handed to the daemon's user.
+    return {"this user may not read [tls] key " + config.key_path + "; under the packaged unit "
+            "the daemon runs as user privauctiond: chgrp privauctiond " + config.key_path +
+            " && chmod 0640 " + config.key_path};
+  }
   const bool key = Absent(config.key_path);
   const bool cert = Absent(config.cert_path);
   const bool ca = Absent(config.ca_path);

@@ -17,6 +17,7 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
 import tomllib
 
 CTL = sys.argv[1]
@@ -342,6 +343,7 @@ def case_diagnose(tmp):
                                      "journalctl -u privauctiond"])
     diagnose_provisioned(tmp)
     diagnose_closed(tmp, conf)
+    diagnose_no_answer(tmp, conf)
     if os.geteuid() == 0:
         diagnose_as_other_users(tmp, sock)
     else:
@@ -356,6 +358,16 @@ def diagnose_provisioned(tmp):
     check_diagnosis(r, "provisioned", ["finds the configuration, certificate and key usable",
                                        "sudo systemctl start privauctiond"])
     check("exits 78" not in r.stderr, f"provisioned: {r.stderr!r}")
+    # Usable, but a socket accepted and hung up: not "just not running".
+    path = tmp + "/closing-provisioned.sock"
+    fake = FakeDaemon(path, lambda request: None)
+    try:
+        r = run(["status", "--socket", path, "--config", conf], env=diagnose_env())
+        check_diagnosis(r, "provisioned, closed", ["usable; the daemon may be starting, "
+                                                   "restarting or hung"])
+        check("just not running" not in r.stderr, f"provisioned, closed: {r.stderr!r}")
+    finally:
+        fake.close()
 
 
 def diagnose_closed(tmp, conf):
@@ -366,6 +378,19 @@ def diagnose_closed(tmp, conf):
         r = run(["status", "--socket", path, "--config", conf], env=diagnose_env())
         check_diagnosis(r, "closed", [f"privauctiond on {path} closed the connection", "exits 78",
                                       "privauctionctl cert request --id robot-01"])
+    finally:
+        fake.close()
+
+
+def diagnose_no_answer(tmp, conf):
+    """A socket that accepts and never answers (systemd's, while the unit restarts): after the
+    call timeout (30 s) the diagnosis still comes."""
+    path = tmp + "/silent.sock"
+    fake = FakeDaemon(path, lambda request: time.sleep(60))
+    try:
+        r = run(["status", "--socket", path, "--config", conf], env=diagnose_env(), timeout=90)
+        check_diagnosis(r, "no answer", [f"no answer from privauctiond on {path} in time",
+                                         "exits 78", "privauctionctl cert request --id robot-01"])
     finally:
         fake.close()
 
@@ -389,6 +414,19 @@ def diagnose_as_other_users(tmp, missing_sock):
     r = run(["status", "--socket", missing_sock, "--config", conf_closed],
             env=diagnose_env(PRIVAUCTIOND_USER="nobody"))
     check_diagnosis(r, "as nobody, closed dir", [f"cannot read {conf_closed}: Permission denied"])
+    # A key made by root (0600) that the daemon's user may not read: root's own check would pass.
+    r = run(["fleet-init", "--dir", open_dir + "/fleet", "--robots", "2", "--helpers", "1"])
+    peer, conf_fleet, sock_fleet = r.stdout.splitlines()[0].split(" ")
+    peer_dir = os.path.dirname(conf_fleet)
+    for d in (open_dir + "/fleet", peer_dir):
+        os.chmod(d, 0o755)
+    os.chmod(conf_fleet, 0o644)
+    key = f"{peer_dir}/{peer}.key"
+    r = run(["status", "--socket", sock_fleet, "--config", conf_fleet],
+            env=diagnose_env(PRIVAUCTIOND_USER="nobody"))
+    check_diagnosis(r, "as nobody, root's key", [
+        f"tls.key: cannot read {key}: Permission denied",
+        f"chgrp privauctiond {key} && chmod 0640 {key}"])
     # The caller is not root and may not read the configuration.
     sock = open_dir + "/none.sock"
     r = subprocess.run([CTL, "status", "--socket", sock, "--config", conf_closed],

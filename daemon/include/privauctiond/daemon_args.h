@@ -45,8 +45,9 @@ std::vector<std::string> CheckSetup(const DaemonConfig& config);
 
 // For a peer whose key, certificate or CA file does not exist yet (a fresh install): what to
 // run where to provision it, one line each, with its peer id and the paths of [tls] filled in
-// (the CA's directory is written CA_DIR). Empty when all three files exist. Looks only at
-// whether the files exist, never at their contents.
+// (the CA's directory is written CA_DIR); for a key this user may not read (made by root, not
+// yet given to the daemon's group), the chgrp and chmod. Empty when all three files exist and
+// the key is readable. Looks only at whether the files exist, never at their contents.
 std::vector<std::string> ProvisioningSteps(const DaemonConfig& config);
 
 }  // namespace privauctiond
