@@ -185,6 +185,11 @@ class FleetService final : public AuctionService, public net::MeshListener {
   std::deque<std::pair<uint64_t, std::string>> declines_;  // session, who declined
   std::set<std::string> used_ids_;
   std::deque<std::string> used_order_;
+  // This daemon's latest declines, sent again to a peer whose link comes up: a decline sent
+  // while that link was down is lost, and the peer would wait out its whole set-up timeout
+  // in a session that cannot start (and then end the auction as aborted).
+  std::deque<DeclineMessage> own_declines_;
+  static constexpr size_t kMaxOwnDeclines = 16;
   std::map<uint64_t, Waiter> waiters_;
   uint64_t next_handle_ = 1;
   std::function<void()> changed_;

@@ -35,6 +35,7 @@ void FleetService::OnLinkState(int peer, bool up) {
     std::lock_guard<std::mutex> lock(mu_);
     if (up) {
       SendControlLocked(peer, ReadySetLocked());
+      for (const DeclineMessage& d : own_declines_) SendControlLocked(peer, d);
     } else {
       readiness_.ClearPeer(peer);  // it says again what it is ready for when it is back
     }
@@ -84,7 +85,9 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
     log_->info("auction {}: declining the start of session {:016x}: {}", st.auction, st.session,
                why);
     RecordDeclineLocked(st.session, config_.self_id);
-    BroadcastControlLocked(DeclineMessage{st.auction, st.session});
+    own_declines_.push_back(DeclineMessage{st.auction, st.session});
+    if (own_declines_.size() > kMaxOwnDeclines) own_declines_.pop_front();
+    BroadcastControlLocked(own_declines_.back());
     return;
   }
   if (!robot_) {
