@@ -82,13 +82,24 @@ class CheckSetupTest : public ::testing::Test {
   }
   void TearDown() override {
     for (const char* f : {"ca.pem", "robot-01.pem", "robot-01.key", "robot-02.pem", "robot-02.key",
-                          "other.pem", "other-ca.pem", "expired.pem", "expired.key"}) {
+                          "other.pem", "other-ca.pem", "expired.pem", "expired.key", "future.pem",
+                          "future.key"}) {
       ::unlink((dir_ + "/" + f).c_str());
     }
     ::rmdir(dir_.c_str());
   }
   void Write(const std::string& name, const std::string& text) {
     std::ofstream(dir_ + "/" + name) << text;
+  }
+  // Issues a robot-01 leaf with `o`, writes it as NAME.pem and NAME.key and configures it.
+  void UseLeaf(const std::string& name, const privauction::testkit::IssueOptions& o) {
+    auto leaf = pki_->Issue("robot-01", o);
+    ASSERT_TRUE(leaf.ok());
+    Write(name + ".pem", leaf->cert_pem);
+    Write(name + ".key", leaf->key_pem);
+    ::chmod((dir_ + "/" + name + ".key").c_str(), 0600);
+    config_.cert_path = dir_ + "/" + name + ".pem";
+    config_.key_path = dir_ + "/" + name + ".key";
   }
   static bool Mentions(const std::vector<std::string>& problems, const std::string& needle) {
     for (const auto& p : problems) {
@@ -200,13 +211,7 @@ TEST_F(CheckSetupTest, CertificateOfAnotherCa) {
 TEST_F(CheckSetupTest, ExpiredCertificate) {
   privauction::testkit::IssueOptions o;
   o.expired = true;
-  auto leaf = pki_->Issue("robot-01", o);
-  ASSERT_TRUE(leaf.ok());
-  Write("expired.pem", leaf->cert_pem);
-  Write("expired.key", leaf->key_pem);
-  ::chmod((dir_ + "/expired.key").c_str(), 0600);
-  config_.cert_path = dir_ + "/expired.pem";
-  config_.key_path = dir_ + "/expired.key";
+  ASSERT_NO_FATAL_FAILURE(UseLeaf("expired", o));
   const auto problems = CheckSetup(config_);
   EXPECT_TRUE(Mentions(problems, "expired on ")) << Join(problems);
   EXPECT_TRUE(Mentions(problems, "this machine's clock says ")) << Join(problems);
@@ -215,13 +220,7 @@ TEST_F(CheckSetupTest, ExpiredCertificate) {
 TEST_F(CheckSetupTest, NotYetValidNamesTheClock) {
   privauction::testkit::IssueOptions o;
   o.not_yet_valid = true;
-  auto leaf = pki_->Issue("robot-01", o);
-  ASSERT_TRUE(leaf.ok());
-  Write("expired.pem", leaf->cert_pem);
-  Write("expired.key", leaf->key_pem);
-  ::chmod((dir_ + "/expired.key").c_str(), 0600);
-  config_.cert_path = dir_ + "/expired.pem";
-  config_.key_path = dir_ + "/expired.key";
+  ASSERT_NO_FATAL_FAILURE(UseLeaf("future", o));
   const auto problems = CheckSetup(config_);
   EXPECT_TRUE(Mentions(problems, "tls.certificate " + config_.cert_path + ": not valid yet: valid "
                                  "from "))
