@@ -43,8 +43,9 @@ def check(seed: int, n: int, files: list[str]) -> int:
         with open(path, encoding="utf-8") as f:
             got = json.load(f)
         if got.get("state") != "assigned" or got.get("task") != want[i]:
-            print(f"robot {i + 1}: expected task {want[i]}, got state {got.get('state')} "
-                  f"task {got.get('task')}", file=sys.stderr)
+            # Which task it got or should have got stays unprinted (an assignment is a secret).
+            print(f"robot {i + 1}: not its task of the optimum (state {got.get('state')})",
+                  file=sys.stderr)
             bad += 1
     if bad == 0:
         print(f"every robot got its task of the unique optimum ({n} robots)")
