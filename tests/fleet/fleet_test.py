@@ -403,12 +403,21 @@ def scenario_stop(tmp):
         t_stop = time.monotonic()
         fleet.procs[victim].send_signal(signal.SIGSTOP)
 
+        # Which survivor waits on the victim itself depends on the step: robot-01 may wait for
+        # robot-02, which waits for the victim. Some survivor must name it.
+        survivors = [sock for name, _, sock in fleet.peers if name != victim]
+        waiter = []
+
         def waits_for_victim():
-            _, st = ctl_json(first, "status")
-            w = (st.get("running") or {}).get("waiting_for") or {}
-            return w.get("peer") == victim and w.get("peer_alive") is True and w["for_s"] >= 2
-        wait_for(waits_for_victim, 10, f"status never said it waits for {victim}")
-        text = ctl("status", "--socket", first).stdout
+            for sock in survivors:
+                _, st = ctl_json(sock, "status")
+                w = (st.get("running") or {}).get("waiting_for") or {}
+                if w.get("peer") == victim and w.get("peer_alive") is True and w["for_s"] >= 2:
+                    waiter[:] = [sock]
+                    return True
+            return False
+        wait_for(waits_for_victim, 10, f"no survivor's status said it waits for {victim}")
+        text = ctl("status", "--socket", waiter[0]).stdout
         check(f"waiting for {victim} for " in text and "(alive" in text,
               f"privauctionctl status does not say whom it waits for:\n{text}")
         for pid, _, sock in fleet.robots()[:2]:
@@ -418,8 +427,9 @@ def scenario_stop(tmp):
         elapsed = time.monotonic() - t_stop
         check(0.8 * dead_after <= elapsed <= dead_after + 5,
               f"the abort came {elapsed:.1f} s after SIGSTOP; dead-after is {dead_after} s")
-        log = open(fleet.logs[fleet.robots()[0][0]], errors="replace").read()
-        check(re.search(rf"auction s1: step \d+: waiting for {victim} for 1\d s \(alive", log),
+        logs = "".join(open(fleet.logs[name], errors="replace").read()
+                       for name, _, _ in fleet.peers if name != victim)
+        check(re.search(rf"auction s1: step \d+: waiting for {victim} for 1\d s \(alive", logs),
               "the journal has no line saying whom the auction waits for")
         print(f"abort seen by every survivor {elapsed:.1f} s after SIGSTOP "
               f"(dead_after_ms = {dead_after * 1000})")
