@@ -6,4 +6,6 @@
 set(PRIVAUCTION_CROSS_TRIPLE aarch64-linux-gnu)
 set(CMAKE_SYSTEM_PROCESSOR aarch64)
 set(PRIVAUCTION_CROSS_QEMU qemu-aarch64-static)
+set(PRIVAUCTION_CROSS_DEB_ARCH arm64)
+set(PRIVAUCTION_CROSS_LOADER ld-linux-aarch64.so.1)
 include(${CMAKE_CURRENT_LIST_DIR}/debian-multiarch.cmake)

@@ -6,4 +6,6 @@
 set(PRIVAUCTION_CROSS_TRIPLE arm-linux-gnueabihf)
 set(CMAKE_SYSTEM_PROCESSOR arm)
 set(PRIVAUCTION_CROSS_QEMU qemu-arm-static)
+set(PRIVAUCTION_CROSS_DEB_ARCH armhf)
+set(PRIVAUCTION_CROSS_LOADER ld-linux-armhf.so.3)
 include(${CMAKE_CURRENT_LIST_DIR}/debian-multiarch.cmake)

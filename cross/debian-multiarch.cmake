@@ -12,4 +12,15 @@ set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/${PRIVAUCTION_CROSS_TRIPLE}/pkgconfig:/usr/share/pkgconfig)
 set(ENV{PKG_CONFIG_SYSROOT_DIR} "")
 # ctest and gtest_discover_tests (DISCOVERY_MODE PRE_TEST) run the target's binaries here.
-set(CMAKE_CROSSCOMPILING_EMULATOR ${PRIVAUCTION_CROSS_QEMU};-L;/usr/${PRIVAUCTION_CROSS_TRIPLE})
+# qemu runs them against the multiarch root, "-L /" (no prefix): the dynamic loader is then
+# /lib/<loader> from libc6:<arch>, the same package as the libc.so.6 it loads from
+# /lib/<triple>. Never "-L /usr/<triple>": that picks the cross toolchain's loader
+# (libc6-<arch>-cross, glibc 2.36-8cross1 in bookworm) while the loader still finds the
+# libraries, libc.so.6 included, of libc6:<arch> (2.36-9+deb12uN) in /lib/<triple>. The loader
+# and libc share private data (GLIBC_PRIVATE: the thread list, static TLS), so the mix breaks
+# pthread_create: SIGSEGV on armhf, a spin on arm64, in any program that starts a thread.
+if(NOT EXISTS /lib/${PRIVAUCTION_CROSS_LOADER})
+  message(FATAL_ERROR "/lib/${PRIVAUCTION_CROSS_LOADER} is missing: install libc6:${PRIVAUCTION_CROSS_DEB_ARCH} "
+                      "(scripts/deps.sh, ensure_cross_packages) to run the tests under qemu")
+endif()
+set(CMAKE_CROSSCOMPILING_EMULATOR ${PRIVAUCTION_CROSS_QEMU};-L;/)
