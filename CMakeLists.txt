@@ -22,6 +22,11 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 if(PRIVAUCTION_WERROR)
   add_compile_options(-Werror)
 endif()
+# 32-bit ARM: GCC notes that the passing of some aggregates changed in GCC 7.1 (-Wpsabi), a few
+# hundred times per build. Everything we link on bookworm is built by GCC 12, so the note is noise.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^arm")
+  add_compile_options(-Wno-psabi)
+endif()
 if(PRIVAUCTION_PORTABLE_INT128)
   add_compile_definitions(PRIVAUCTION_PORTABLE_INT128=1)
 endif()

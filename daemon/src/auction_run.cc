@@ -102,7 +102,8 @@ std::string FleetAbortReason(const Status& s, const PartyOrder& order, int self_
 AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& order,
                                  const AuctionConfig& config, const TimeoutConfig& timeouts,
                                  const AuctionJob& job, std::atomic<bool>& in_setup,
-                                 const std::function<std::string(int)>& link_error) {
+                                 const std::function<std::string(int)>& link_error,
+                                 const std::function<void()>& set_up) {
   AuctionRunReport rep;
   const auto t0 = std::chrono::steady_clock::now();
   auto fail = [&](const Status& s) {
@@ -136,6 +137,7 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
   s = engine.Setup();
   privauction::AuctionOutcome outcome;
   if (s.ok()) {
+    if (set_up) set_up();
     auto out = privauction::RunAuction(engine, privauction::AuctionShape{order.robots, job.tasks},
                                        AuctionParamsFor(config), job.row);
     if (out.ok()) outcome = std::move(out).value();

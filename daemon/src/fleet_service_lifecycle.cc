@@ -427,7 +427,8 @@ void FleetService::WorkerLoop() {
                job.auction, job.session, order_.robots, order_.helpers, job.tasks);
     const AuctionRunReport rep =
         RunFleetAuction(ordered, order_, config_.auction, timeouts, job, in_setup_,
-                        [this](int core) { return LinkError(core); });
+                        [this](int core) { return LinkError(core); },
+                        [&] { log_->debug("auction {}: session set up", job.auction); });
     lock.lock();
     running_transport_ = nullptr;
     running_.reset();

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <mutex>
 #include <random>
@@ -134,9 +135,24 @@ int InstanceBudget(int normal) {
 #endif
 }
 
+// The most robots RandomShape draws: 10; 5 under the sanitizers; PRIVAUCTION_AUCTION_MAX_ROBOTS
+// (2..10) where set (scripts/test-cross sets 5 under qemu, where one 10-robot auction takes
+// minutes). A drawn n above it becomes it, and m follows from that n, so the mix of shapes
+// below the cap is unchanged.
+int MaxRobots() {
+  if (const char* env = std::getenv("PRIVAUCTION_AUCTION_MAX_ROBOTS")) {
+    return std::clamp(std::atoi(env), 2, 10);
+  }
+#if defined(__SANITIZE_ADDRESS__)
+  return 5;
+#else
+  return 10;
+#endif
+}
+
 // n = 2..10 robots (one helper where n = 2, sometimes one otherwise), m = 1..10 tasks. The
 // cost of one in-process auction grows like N^2 M^3 per iteration, so most instances are small
-// and only a few reach n = 8..10; under the sanitizers n stays <= 5.
+// and only a few reach n = 8..10; n stays <= MaxRobots().
 void RandomShape(std::mt19937_64& g, int index, int* n, int* m, int* helpers) {
   // Out of every 1000 instances: n = 10 once, 9 once, 8 twice, 7 three times, ...
   static const int kBounds[][2] = {{10, 1}, {9, 1}, {8, 2}, {7, 3}, {6, 8}, {5, 35},
@@ -150,9 +166,7 @@ void RandomShape(std::mt19937_64& g, int index, int* n, int* m, int* helpers) {
     }
     k -= b[1];
   }
-#if defined(__SANITIZE_ADDRESS__)
-  *n = std::min(*n, 5);
-#endif
+  *n = std::min(*n, MaxRobots());
   *m = std::max(1, std::min(10, *n + static_cast<int>(g() % 5) - 2));
   *helpers = *n == 2 ? 1 : static_cast<int>(g() % 4 == 0);
 }

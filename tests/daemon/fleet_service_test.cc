@@ -611,8 +611,12 @@ TEST(FleetServiceTest, APeerKilledMidAuctionAbortsEverySurvivorAndTheNextAuction
   const int victim = f.index_of("r02");
   const Values v = RandomValues(9, 4, 5);
   for (int i = 0; i < 4; ++i) EXPECT_EQ(Submit(f.service(i), "doomed", v[i]), std::nullopt);
-  ASSERT_TRUE(WaitUntil([&] { return f.service(victim).Status().running.has_value(); }));
-  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  // Mid-auction: once every party has set up the session (on a slow run, e.g. under qemu, the
+  // set-up alone takes longer than a fixed sleep, and a kill there is a set-up failure).
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_TRUE(f.log.WaitFor({"[" + f.id(i) + "]", "auction doomed: session set up"}, 60000))
+        << f.log.Dump();
+  }
   std::mutex mu;
   std::vector<Clock::time_point> ended(4);
   for (int i = 0; i < 4; ++i) {

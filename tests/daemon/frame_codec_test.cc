@@ -120,7 +120,8 @@ TEST(FrameCodec, StreamsRandomFramesInRandomPiecesAndByteByByte) {
     std::vector<LinkFrame> got;
     ASSERT_TRUE(d.Feed(nullptr, 0).ok());
     for (size_t pos = 0; pos < stream.size();) {
-      const size_t n = std::min(stream.size() - pos, byte_by_byte ? 1 : 1 + rng() % 5000);
+      const size_t n =
+          std::min(stream.size() - pos, byte_by_byte ? 1 : 1 + static_cast<size_t>(rng() % 5000));
       ASSERT_TRUE(d.Feed(stream.data() + pos, n).ok());
       Drain(d, got);
       pos += n;
@@ -300,7 +301,7 @@ TEST(FrameCodecFuzz, MutatedStreamsInRandomPieces) {
     Decoded got;
     size_t largest = 0;
     for (size_t pos = 0; pos < in.size();) {
-      const size_t n = std::min(in.size() - pos, 1 + rng() % piece_bound);
+      const size_t n = std::min(in.size() - pos, 1 + static_cast<size_t>(rng() % piece_bound));
       largest = std::max(largest, n);
       got.status = d.Feed(in.data() + pos, n);
       ASSERT_LE(d.buffered_bytes(), kMax + kOverhead + largest);

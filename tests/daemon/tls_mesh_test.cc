@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <cstdlib>
 #include <random>
 #include <thread>
 
@@ -66,9 +68,16 @@ struct TlsCase {
 
 class AuctionOverTls : public ::testing::TestWithParam<TlsCase> {};
 
+// Two seeds per shape; one where PRIVAUCTION_AUCTION_SCALE is below 1 (scripts/test-cross
+// under qemu, where one 7-party auction over TLS takes half a minute).
+uint64_t TlsSeeds() {
+  const char* env = std::getenv("PRIVAUCTION_AUCTION_SCALE");
+  return env != nullptr && std::atof(env) < 1 ? 1 : 2;
+}
+
 TEST_P(AuctionOverTls, EqualsInMemory) {
   const TlsCase c = GetParam();
-  for (uint64_t seed = 1; seed <= 2; ++seed) {
+  for (uint64_t seed = 1; seed <= TlsSeeds(); ++seed) {
     privauction::sim::AuctionRunOptions o;
     o.values = RandomValues(c.robots, c.robots, seed * 31 + c.robots);
     o.helpers = c.helpers;
@@ -268,11 +277,15 @@ class OutsidePeer {
   }
 
   // Reads until the server closes or the read times out; true if the server closed (any
-  // error other than a timeout) without ever sending a hello frame.
+  // error other than a timeout) without ever sending a hello frame. Bounded by time, not by a
+  // count of reads: frames the server sent while the test was busy writing (a heartbeat every
+  // 200 ms, one TLS record each, hundreds of them while a slow run, e.g. under qemu, writes the
+  // 300 MiB flood) come first.
   bool ClosedWithoutHello() {
     FrameDecoder d;
     std::array<uint8_t, 4096> buf;
-    for (int i = 0; i < 100; ++i) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (std::chrono::steady_clock::now() < until) {
       boost::system::error_code ec;
       const size_t n = stream_->read_some(asio::buffer(buf), ec);
       if (ec) {

@@ -51,11 +51,13 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
 
 // Runs `job` over `transport` (the ordered transport of job.session). `link_error(core index)`
 // gives the mesh's last link error of that peer, for the reason of an abort. `in_setup` is true
-// until set-up has succeeded.
+// until set-up has succeeded. `set_up`, if given, is called (on this thread) once the session
+// is set up (proposals agreed, PRSS keys agreed) and the auction proper begins.
 AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& order,
                                  const AuctionConfig& config, const TimeoutConfig& timeouts,
                                  const AuctionJob& job, std::atomic<bool>& in_setup,
-                                 const std::function<std::string(int)>& link_error);
+                                 const std::function<std::string(int)>& link_error,
+                                 const std::function<void()>& set_up = {});
 
 // The public reason of a failed auction: the peer blamed and what happened.
 std::string FleetAbortReason(const privauction::Status& s, const PartyOrder& order, int self_core,

@@ -167,15 +167,21 @@ Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& 
     return Status::InvalidArgument("session set-up: parameter '" + reserved +
                                    "' is reserved for test hooks, which never run in a session");
   }
+  // Sent to every other party even when one send fails (a dead peer), so the others get our
+  // proposal, find the dead peer themselves and fail at once, instead of waiting for us until
+  // the set-up deadline.
   const Bytes encoded = EncodeProposal(mine);
+  Status unreachable = Status::Ok();
   for (int p = 0; p < n; ++p) {
     if (p == transport.self()) continue;
     Status s = transport.Send(p, 0, kSetupStep, encoded);
-    if (!s.ok()) {
-      return Status::Unavailable("session set-up: cannot reach party " + std::to_string(p) +
-                                 " (" + mine.parties[p] + "): " + s.message());
+    if (!s.ok() && unreachable.ok()) {
+      unreachable = Status::Unavailable("session set-up: cannot reach party " +
+                                        std::to_string(p) + " (" + mine.parties[p] +
+                                        "): " + s.message());
     }
   }
+  if (!unreachable.ok()) return unreachable;
   for (int p = 0; p < n; ++p) {
     if (p == transport.self()) continue;
     const std::string who = "party " + std::to_string(p) + " (" + mine.parties[p] + ")";

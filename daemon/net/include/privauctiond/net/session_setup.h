@@ -52,7 +52,8 @@ std::string TaskListHash(const std::string& canonical_task_list);
 // parameters must never reach a session between daemons.
 privauction::Status RefuseTestHooks(const privauction::AuctionParams& params);
 
-// Runs the set-up exchange over `transport`: sends `mine` to all, waits until `deadline` for
+// Runs the set-up exchange over `transport`: sends `mine` to all (to every reachable party even
+// when some send fails; then Unavailable naming the first unreachable one), waits until `deadline` for
 // every other party's proposal and checks them. Also checks that mine.parties has one entry per
 // party of the transport and that `mine` carries no reserved "test..." parameter
 // (InvalidArgument, nothing sent). Errors: FailedPrecondition naming party and field, or a
