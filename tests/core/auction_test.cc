@@ -271,7 +271,8 @@ TEST(Auction, PaperSchwartzZippelEqualsReferenceOrHitsCap) {
 TEST(Auction, PaperIssueInstanceFinishesForEverySeed) {
   const Values v = {{48, 74, 47, 30, 58}, {55, 81, 53, 36, 62}, {45, 67, 45, 28, 65},
                     {48, 30, 51, 57, 81}, {20, 41, 18, 30, 15}};
-  const int seeds = InstanceBudget(9) < 9 ? 3 : 9;
+  // 9 seeds; 3 at scale 0.1 (the sanitizers, the package build); 1 below 0.07 (qemu).
+  const int seeds = std::min(9, InstanceBudget(30));
   for (int seed = 1; seed <= seeds; ++seed) {
     AuctionParams p;
     p.algorithm = AuctionAlgorithm::kPaper;
