@@ -33,7 +33,9 @@ ensure_cross_packages() {
     $sudo dpkg --add-architecture "$arch"
     $sudo apt-get update -qq
   fi
+  # libboost-dev and pkgconf as :ARCH too: dpkg-checkbuilddeps wants the host architecture's
+  # (both are Multi-Arch: same; pkgconf:ARCH brings the <triple>-pkg-config that dh uses).
   local libs=(libgmp-dev libssl-dev libspdlog-dev libfmt-dev libgtest-dev libgmock-dev
-    libsystemd-dev libbenchmark-dev libtomlplusplus-dev)
+    libsystemd-dev libbenchmark-dev libtomlplusplus-dev libboost-dev pkgconf)
   ensure_packages "crossbuild-essential-$arch" qemu-user-static "${libs[@]/%/:$arch}"
 }
