@@ -24,7 +24,15 @@ bool Mailbox::Deliver(Frame frame) {
       return false;
     }
     if (frame.type == FrameType::kAbort) {
-      aborts_[frame.session].emplace_back(frame.from, std::move(frame.payload));
+      // One per sender and session: a peer sends its abort again when a link comes up.
+      auto& list = aborts_[frame.session];
+      if (std::any_of(list.begin(), list.end(),
+                      [&](const auto& entry) { return entry.first == frame.from; })) {
+        ++duplicates_;
+        SecureWipe(frame.payload.data(), frame.payload.size());
+        return true;
+      }
+      list.emplace_back(frame.from, std::move(frame.payload));
     } else {
       auto [it, inserted] =
           data_.try_emplace(Key{frame.session, frame.step, frame.from}, std::move(frame.payload));

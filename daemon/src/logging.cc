@@ -57,6 +57,36 @@ ParsedFields ParseFieldPrefix(std::string_view message) {
   return parsed;
 }
 
+namespace {
+
+// "KEY ID: ..." at the start of `line` gives ID; "" otherwise.
+std::string_view LeadingSubject(std::string_view line, std::string_view key) {
+  if (line.size() <= key.size() + 3 || line.substr(0, key.size()) != key ||
+      line[key.size()] != ' ') {
+    return {};
+  }
+  const std::string_view rest = line.substr(key.size() + 1);
+  const size_t colon = rest.find(": ");
+  if (colon == 0 || colon == std::string_view::npos) return {};
+  const std::string_view id = rest.substr(0, colon);
+  if (id.find_first_of(" =[]") != std::string_view::npos) return {};
+  return id;
+}
+
+}  // namespace
+
+ParsedFields ParseLineFields(std::string_view message) {
+  ParsedFields fields = ParseFieldPrefix(message);
+  std::string_view line = message;
+  if (const size_t end = line.find("] "); !line.empty() && line.front() == '[' &&
+                                          end != std::string_view::npos) {
+    line = line.substr(end + 2);
+  }
+  if (fields.auction.empty()) fields.auction = LeadingSubject(line, "auction");
+  if (fields.peer.empty()) fields.peer = LeadingSubject(line, "peer");
+  return fields;
+}
+
 bool FdIsJournalStream(const char* journal_stream, int fd) {
   if (journal_stream == nullptr) return false;
   unsigned long long dev = 0, ino = 0;  // NOLINT(runtime/int): the format's types
@@ -91,7 +121,7 @@ class JournalSink final : public spdlog::sinks::base_sink<std::mutex> {
  protected:
   void sink_it_(const spdlog::details::log_msg& msg) override {
     const std::string_view payload(msg.payload.data(), msg.payload.size());
-    const ParsedFields fields = ParseFieldPrefix(payload);
+    const ParsedFields fields = ParseLineFields(payload);
     std::vector<std::string> items;
     items.reserve(6);
     items.push_back("MESSAGE=" + std::string(payload));

@@ -68,6 +68,20 @@ TEST(Mailbox, BoundsWhatOneSenderCanPark) {
   EXPECT_TRUE(box.CollectAborts(2, 0, Clock::now()).empty());
 }
 
+TEST(Mailbox, KeepsOneAbortPerSenderAndSession) {
+  // A peer sends its latest aborts again whenever a link comes up.
+  Mailbox box(3);
+  const Bytes abort = EncodeAbort(AbortInfo{4, 11, 2, StatusCode::kDeadlineExceeded});
+  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 4, 0, 2, abort}));
+  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 4, 0, 2, abort}));
+  EXPECT_EQ(box.duplicates(), 1u);
+  EXPECT_EQ(box.parked_bytes(2), abort.size());
+  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 4, 0, 1, abort}));  // another sender
+  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 5, 0, 2, abort}));  // another session
+  EXPECT_EQ(box.CollectAborts(4, 0, Clock::now()).size(), 2u);
+  EXPECT_EQ(box.parked_bytes(2), 2 * abort.size());
+}
+
 TEST(Mailbox, EndedSessionDropsLateFrames) {
   Mailbox box(2);
   box.Deliver(Frame{FrameType::kData, 1, 1, 1, Bytes{1}});

@@ -97,6 +97,49 @@ TEST(LoggingTest, JournalSinkSendsFields) {
   EXPECT_FALSE(SetLogLevel(**log, "loud").ok());
 }
 
+TEST(LoggingTest, LineSubjectBecomesAField) {
+  ParsedFields f = ParseLineFields("auction a7: started (session 1f; 3 robots)");
+  EXPECT_EQ(f.auction, "a7");
+  EXPECT_EQ(f.peer, "");
+  f = ParseLineFields("peer robot-02: link up (dialed 10.0.0.2:7300)");
+  EXPECT_EQ(f.peer, "robot-02");
+  EXPECT_EQ(f.auction, "");
+  // The prefix wins; the subject fills what the prefix leaves out.
+  f = ParseLineFields("[auction=a7] peer robot-03: declined");
+  EXPECT_EQ(f.auction, "a7");
+  EXPECT_EQ(f.peer, "robot-03");
+  f = ParseLineFields("[auction=a7] auction b8: odd");
+  EXPECT_EQ(f.auction, "a7");
+  // Not a subject: no colon, an empty id, spaces or brackets in the id, another word.
+  for (const char* line : {"auction a7 started", "auction : x", "auction a b: x",
+                           "auction [a]: x", "auctions a7: x", "peer", "auction a7:x",
+                           "api: listening on /run/privauctiond/api.sock"}) {
+    f = ParseLineFields(line);
+    EXPECT_EQ(f.auction, "") << line;
+    EXPECT_EQ(f.peer, "") << line;
+  }
+}
+
+TEST(LoggingTest, JournalEntryOfAnUnprefixedLineCarriesItsSubject) {
+  std::vector<Entry> sent;
+  LoggerOptions o;
+  o.journal = true;
+  o.journal_send = [&sent](const struct iovec* iov, int n) {
+    Entry e;
+    for (int i = 0; i < n; ++i) e.items.emplace_back(static_cast<const char*>(iov[i].iov_base), iov[i].iov_len);
+    sent.push_back(std::move(e));
+    return 0;
+  };
+  auto log = MakeLogger(o);
+  ASSERT_TRUE(log.ok()) << log.status().message();
+  (*log)->info("auction s1: finished ({} rounds)", 12);
+  (*log)->warn("peer robot-03: link down: {}", "peer closed the connection");
+  ASSERT_EQ(sent.size(), 2u);
+  EXPECT_TRUE(sent[0].Has("AUCTION_ID=s1"));
+  EXPECT_TRUE(sent[1].Has("PEER_ID=robot-03"));
+  EXPECT_TRUE(sent[1].Has("MESSAGE=peer robot-03: link down: peer closed the connection"));
+}
+
 TEST(LoggingTest, StderrWhenNotTheJournal) {
   LoggerOptions o;
   o.journal = false;

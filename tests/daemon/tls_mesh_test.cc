@@ -592,6 +592,47 @@ TEST(Reconnect, DialerRetriesUntilThePeerIsUpAndAfterItRestarts) {
   a.mesh->Stop();
 }
 
+TEST(Reconnect, AnAbortSentWhileTheLinkWasDownArrivesOnceItIsUp) {
+  // A party stopped mid-auction (SIGSTOP) loses its links; the others abort without it. When it
+  // continues, its links may come back before it notices they were lost, so it must get the
+  // aborts again, or it waits in the dead session until the progress bound.
+  auto fleet = StartFleet(2);
+  ASSERT_NE(fleet, nullptr);
+  CapturedLog log;
+  const uint16_t port0 = FreePort(), port1 = FreePort();
+  StandaloneMesh a = MakeMesh(*fleet, 0, port0, port1, log);
+  TlsTransport ta(*a.mesh);
+  ASSERT_TRUE(a.mesh->Listen().ok());
+  a.mesh->StartDialing();
+  const uint64_t session = 77;
+  const privauction::Bytes abort = privauction::EncodeAbort(
+      privauction::AbortInfo{session, 12, 1, StatusCode::kUnavailable});
+  ta.SendAbort(session, abort);  // p01 is not up: this one is lost
+  StandaloneMesh b = MakeMesh(*fleet, 1, port1, port0, log);
+  TlsTransport tb(*b.mesh);
+  ASSERT_TRUE(b.mesh->Listen().ok());
+  b.mesh->StartDialing();
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  ASSERT_TRUE(b.mesh->WaitAllUp(until));
+  auto got = tb.CollectAborts(session, until);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].first, 0);
+  EXPECT_EQ(got[0].second, abort);
+  // The link comes up again (p00 restarts its side): sent again, but kept once.
+  a.mesh->Disconnect(1, "test: drop the link");
+  const auto again = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (a.mesh->Links()[1].links_established < 2 && std::chrono::steady_clock::now() < again) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_TRUE(b.mesh->WaitAllUp(again));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_EQ(tb.CollectAborts(session, std::chrono::steady_clock::now()).size(), 1u);
+  for (StandaloneMesh* m : {&a, &b}) {
+    m->mesh->Stop();
+    m->io->Stop();
+  }
+}
+
 TEST(SendQueue, IsBoundedAndAFullQueueIsUnavailable) {
   LoopbackFleetOptions o;
   o.parties = 2;

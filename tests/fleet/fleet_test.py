@@ -388,11 +388,11 @@ def scenario_stop(tmp):
     status and the journal say for whom; they abort at dead-after naming it; after SIGCONT it
     reconnects and the next auction succeeds."""
     dead_after = 15
-    # progress_ms 20 s: the continued daemon's own wait in s1 (its peers' abort frames were lost
-    # with its links, and a link that is back at once can hide the loss) ends at that bound,
-    # not the default 300 s, before s2's set-up gives up (30 s). See the closing note.
+    # progress_ms stays at its default (300 s): the continued daemon's wait in s1 must end
+    # because its peers send their aborts of s1 again when its links come back (the first ones
+    # were lost with the links), not at that bound, long after s2's set-up gave up (30 s).
     fleet = Fleet(tmp, 3, 1, extra_auction={"fixed_iterations": "400"},
-                  timeouts={"dead_after_ms": str(dead_after * 1000), "progress_ms": "20000"})
+                  timeouts={"dead_after_ms": str(dead_after * 1000)})
     try:
         fleet.start_all()
         values = ride_share(3, 3, 12)
@@ -436,6 +436,15 @@ def scenario_stop(tmp):
         fleet.procs[victim].send_signal(signal.SIGCONT)
         wait_for(lambda: ctl("status", "--socket", fleet.peer(victim)[2]).returncode == 0, 30,
                  "the continued daemon never answered")
+        t_cont = time.monotonic()
+        rc, d = ctl_json(fleet.peer(victim)[2], "result", "--auction", "s1", "--wait", "30",
+                         timeout=60)
+        took = time.monotonic() - t_cont
+        check(rc == 3 and d["state"] == "aborted",
+              f"{victim}: s1 after SIGCONT: exit {rc}, state {d.get('state')}")
+        check(took < 20, f"{victim} ended s1 {took:.1f} s after SIGCONT (its peers' aborts "
+                         "should reach it when its links come back)")
+        print(f"{victim} ended s1 as aborted {took:.1f} s after SIGCONT")
         submit_all(fleet, "s2", values)
         check_optimal(values, results(fleet, "s2", wait=240))
         fleet.stop_all()

@@ -67,6 +67,11 @@ struct ParsedFields {
   std::string auction, peer, round;
 };
 ParsedFields ParseFieldPrefix(std::string_view message);
+// What the journal sink attaches to a line: the prefix's fields, and where a field is not in
+// the prefix, the line's subject: most lines name it first, "auction a7: started ..." or
+// "peer robot-02: link up ...", and so carry AUCTION_ID=a7 or PEER_ID=robot-02 as well. The
+// subject is taken only when it is one token (no ' ', '=', '[' or ']') followed by ": ".
+ParsedFields ParseLineFields(std::string_view message);
 
 // True when `journal_stream` (the value of JOURNAL_STREAM, may be null) names the device and
 // inode of `fd`.

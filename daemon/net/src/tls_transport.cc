@@ -142,11 +142,16 @@ void TlsTransport::NoteLocalProgress(uint64_t session, uint64_t step) {
 }
 
 void TlsTransport::SendAbort(uint64_t session, const Bytes& encoded) {
+  auto frame = std::make_shared<const Bytes>(EncodeLinkFrame(
+      LinkFrameType::kAbort, session, 0, static_cast<uint32_t>(self()), encoded.data(),
+      encoded.size()));
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    recent_aborts_.push_back(frame);
+    if (recent_aborts_.size() > kRecentAborts) recent_aborts_.pop_front();
+  }
   for (int p = 0; p < parties(); ++p) {
-    if (p == self()) continue;
-    mesh_.Send(p, std::make_shared<const Bytes>(EncodeLinkFrame(
-                      LinkFrameType::kAbort, session, 0, static_cast<uint32_t>(self()),
-                      encoded.data(), encoded.size())));
+    if (p != self()) mesh_.Send(p, frame);
   }
 }
 
@@ -190,6 +195,15 @@ void TlsTransport::OnMeshFrame(int peer, LinkFrame frame) {
   }
 }
 
-void TlsTransport::OnLinkState(int peer, bool up) { mailbox_.SetLinkLost(peer, !up); }
+void TlsTransport::OnLinkState(int peer, bool up) {
+  mailbox_.SetLinkLost(peer, !up);
+  if (!up) return;
+  std::deque<std::shared_ptr<const Bytes>> again;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    again = recent_aborts_;
+  }
+  for (const auto& frame : again) mesh_.Send(peer, frame);
+}
 
 }  // namespace privauctiond::net

@@ -23,6 +23,8 @@
 #pragma once
 
 #include <chrono>
+#include <deque>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -55,7 +57,14 @@ class TlsTransport final : public privauction::Transport, public MeshListener {
   privauction::Status Send(int to, uint64_t session, uint64_t step, Bytes payload) override;
   privauction::Result<Bytes> Receive(int from, uint64_t session, uint64_t step,
                                      privauction::Clock::time_point deadline) override;
+  // Also kept (the latest kRecentAborts): a peer whose link comes up gets them again, since
+  // one sent while its link was down was lost. A peer stopped (SIGSTOP) mid-auction and then
+  // continued would otherwise wait for the aborted session until the progress bound: its links
+  // come back at once, so it may never see them lost. A peer that has ended the session, or
+  // never joins it, drops or parks the few bytes (Mailbox keeps one abort per sender and
+  // session).
   void SendAbort(uint64_t session, const Bytes& encoded_abort) override;
+  static constexpr size_t kRecentAborts = 4;
   std::vector<std::pair<int, Bytes>> CollectAborts(uint64_t session,
                                                    privauction::Clock::time_point until) override;
   void EndSession(uint64_t session) override;
@@ -109,6 +118,7 @@ class TlsTransport final : public privauction::Transport, public MeshListener {
   std::vector<PeerProgress> progress_;                                // mu_, per mesh index
   WaitState wait_;                                                    // mu_
   bool wait_resumable_ = false;  // mu_: the last wait ended at its caller's deadline
+  std::deque<std::shared_ptr<const Bytes>> recent_aborts_;  // mu_: encoded link frames
 };
 
 }  // namespace privauctiond::net
