@@ -11,6 +11,7 @@ add_library(privauction_core STATIC
   src/faulty_transport.cc
   src/field.cc
   src/in_memory_transport.cc
+  src/link_model.cc
   src/local_cluster.cc
   src/mailbox.cc
   src/preprocessing.cc

@@ -8,7 +8,9 @@
 //                       [--epsilon E] [--theta T] [--reverse-after T|auto] [--start-sweeps K|auto]
 //                       [--mean-start on|off] [--match exact|schwartz-zippel] [--k K]
 //                       [--sz-entries small|full] [--max-iterations M] [--fixed-iterations R]
-//                       [--seed S] [--ell BITS] [--randomness ...] [--check-reference] --json
+//                       [--seed S] [--ell BITS] [--randomness ...] [--check-reference]
+//                       [--link-rtt-ms R] [--link-mbit B] --json
+//                       (the JSON's modelled_s and bytes_total: doc/protocols.md, "Traffic")
 //
 //   privauction-sim party --fleet-dir DIR --id ID --listen-port P --peers ID=PORT,... (auction
 //                       options) --json     one party of a TLS fleet (multi-process tests)
@@ -95,6 +97,7 @@ struct AuctionArgs {
   int64_t epsilon = 1, theta = 6;
   uint64_t seed = 1;
   double delay_ms = 0, jitter_ms = 0;
+  double link_rtt_ms = privauction::LinkModel{}.rtt_ms, link_mbit = privauction::LinkModel{}.mbit;
   bool check_reference = false, json = false;
   CLI::Option* epsilon_opt = nullptr;
   CLI::Option* theta_opt = nullptr;
@@ -130,6 +133,13 @@ void AddAuctionOptions(CLI::App* app, AuctionArgs* a) {
       ->check(NumberRange(0, 10000));
   app->add_option("--jitter-ms", a->jitter_ms, "tls: extra uniform delay per chunk")
       ->check(NumberRange(0, 10000));
+  app->add_option("--link-rtt-ms", a->link_rtt_ms,
+                  "link model: round-trip time, for modelled_s (default 4: Wi-Fi)")
+      ->check(NumberRange(0, 10000));
+  app->add_option("--link-mbit", a->link_mbit,
+                  "link model: the channel all parties share, Mbit/s, for modelled_s "
+                  "(default 50: Wi-Fi)")
+      ->check(NumberRange(0, 1e6));
   app->add_flag("--json", a->json, "print one JSON object (the only output format)")->required();
 }
 
@@ -179,6 +189,10 @@ privauction::sim::AuctionRunOptions ToAuctionOptions(const AuctionArgs& a) {
   o.jitter_ms = a.jitter_ms;
   if ((o.delay_ms > 0 || o.jitter_ms > 0) && o.transport != "tls") {
     throw UsageError{"--delay-ms and --jitter-ms need --transport tls"};
+  }
+  o.link = privauction::LinkModel{a.link_rtt_ms, a.link_mbit};
+  if (const Status s = privauction::CheckLinkModel(o.link); !s.ok()) {
+    throw UsageError{"--link-rtt-ms/--link-mbit: " + s.message()};
   }
   auto values = privauction::sim::ParseAuctionInput(text);
   if (!values.ok()) throw UsageError{values.status().message()};

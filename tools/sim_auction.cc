@@ -236,17 +236,21 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   }
   j["assignment"] = assignment;
   j["iterations"] = iterations;
-  uint64_t rounds = 0, messages = 0, bytes = 0;
+  uint64_t rounds = 0, messages = 0, bytes = 0, bytes_total = 0;
   double ms = 0;
   for (const auto& out : outs) {
     rounds = std::max(rounds, out.total_stats.rounds);
     messages = std::max(messages, out.total_stats.messages_sent);
     bytes = std::max(bytes, out.total_stats.bytes_sent);
+    bytes_total += out.total_stats.bytes_sent;
     ms = std::max(ms, out.op_ms);
   }
   j["rounds"] = rounds;
   j["messages_per_party"] = messages;
-  j["bytes_per_party"] = bytes;
+  j["bytes_per_party"] = bytes;  // the most any one party sent
+  j["bytes_total"] = bytes_total;  // all parties together: what shares the channel
+  j["link"] = {{"rtt_ms", o.link.rtt_ms}, {"mbit", o.link.mbit}};
+  j["modelled_s"] = ModelledSeconds(o.link, rounds, bytes_total);
   j["wall_ms"] = ms;
   j["rounds_per_iteration"] = iterations > 0 ? static_cast<double>(rounds) / iterations : 0.0;
   j["algorithm"] = params.algorithm == AuctionAlgorithm::kBertsekas ? "bertsekas" : "paper";

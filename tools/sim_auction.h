@@ -11,6 +11,7 @@
 
 #include "privauction/auction.h"
 #include "privauction/engine.h"
+#include "privauction/link_model.h"
 #include "privauctiond/net/session_setup.h"
 
 namespace privauction::sim {
@@ -30,6 +31,7 @@ struct AuctionRunOptions {
   std::string transport = "memory";
   double delay_ms = 0;   // tls: one-way delay added to every link by a relay
   double jitter_ms = 0;  // tls: extra uniform delay per chunk (order kept)
+  LinkModel link;        // for the report's modelled_s (link_model.h)
 };
 
 // Parses {"values": [[...], ...]}: InvalidArgument with a one-line message on anything else.

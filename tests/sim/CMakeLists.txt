@@ -83,6 +83,24 @@ add_test(NAME sim.019_auction_forward_only
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
                  ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas
                  --reverse-after 0)
+# The link model (core/include/privauction/link_model.h): bytes_total sums every party's
+# bytes; modelled_s = rounds * RTT / 2 + bytes_total / bandwidth, at the default Wi-Fi link and
+# at a given one; a link that is not one is a usage error.
+add_test(NAME sim.022_auction_link_model
+         COMMAND ${CHECK} "d['bytes_total'] >= 3 * d['bytes_per_party'] / 2"
+                 "d['link'] == {'rtt_ms': 4.0, 'mbit': 50.0}"
+                 "abs(d['modelled_s'] - (d['rounds'] * 0.002 + d['bytes_total'] * 8 / 50e6)) < 1e-9"
+                 -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json --json)
+add_test(NAME sim.023_auction_link_model_lan
+         COMMAND ${CHECK} "d['link'] == {'rtt_ms': 0.5, 'mbit': 1000.0}"
+                 "abs(d['modelled_s'] - (d['rounds'] * 0.00025 + d['bytes_total'] * 8 / 1e9)) < 1e-9"
+                 -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json
+                 --link-rtt-ms 0.5 --link-mbit 1000 --json)
+add_test(NAME sim.bad_args.link_mbit_zero
+         COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
+                 "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json;--link-mbit;0;--json"
+                 "-DREASON=link bandwidth must be more than 0"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
 # The same contract over real TLS on loopback, plain and through delaying relays, with the link
 # figures of the "tls" object.
 add_test(NAME sim.014_auction_over_tls
