@@ -24,10 +24,13 @@ bool Mailbox::Deliver(Frame frame) {
       return false;
     }
     if (frame.type == FrameType::kAbort) {
-      // One per sender and session: a peer sends its abort again when a link comes up.
+      // A peer sends its latest abort again when a link comes up: an exact repeat is dropped.
+      // A new announcement from the same sender (it learned of an earlier abort, engine.cc's
+      // Fail) is kept: the flooding of the least abort depends on it.
       auto& list = aborts_[frame.session];
-      if (std::any_of(list.begin(), list.end(),
-                      [&](const auto& entry) { return entry.first == frame.from; })) {
+      if (std::any_of(list.begin(), list.end(), [&](const auto& entry) {
+            return entry.first == frame.from && entry.second == frame.payload;
+          })) {
         ++duplicates_;
         SecureWipe(frame.payload.data(), frame.payload.size());
         return true;

@@ -68,18 +68,23 @@ TEST(Mailbox, BoundsWhatOneSenderCanPark) {
   EXPECT_TRUE(box.CollectAborts(2, 0, Clock::now()).empty());
 }
 
-TEST(Mailbox, KeepsOneAbortPerSenderAndSession) {
-  // A peer sends its latest aborts again whenever a link comes up.
+TEST(Mailbox, DropsARepeatedAbortButKeepsANewAnnouncement) {
+  // A peer sends its latest abort again whenever a link comes up: the repeat is dropped. A
+  // party that learns of an earlier abort announces that one too, and it must be kept.
   Mailbox box(3);
   const Bytes abort = EncodeAbort(AbortInfo{4, 11, 2, StatusCode::kDeadlineExceeded});
+  const Bytes earlier = EncodeAbort(AbortInfo{4, 11, 1, StatusCode::kUnavailable});
   EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 4, 0, 2, abort}));
   EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 4, 0, 2, abort}));
   EXPECT_EQ(box.duplicates(), 1u);
   EXPECT_EQ(box.parked_bytes(2), abort.size());
-  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 4, 0, 1, abort}));  // another sender
-  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 5, 0, 2, abort}));  // another session
-  EXPECT_EQ(box.CollectAborts(4, 0, Clock::now()).size(), 2u);
-  EXPECT_EQ(box.parked_bytes(2), 2 * abort.size());
+  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 4, 0, 2, earlier}));  // a new announcement
+  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 4, 0, 1, abort}));    // another sender
+  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 5, 0, 2, abort}));    // another session
+  EXPECT_EQ(box.duplicates(), 1u);
+  const auto got = box.CollectAborts(4, 0, Clock::now());
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(got[1].second, earlier);
 }
 
 TEST(Mailbox, EndedSessionDropsLateFrames) {

@@ -147,7 +147,9 @@ void TlsTransport::SendAbort(uint64_t session, const Bytes& encoded) {
       encoded.size()));
   {
     std::lock_guard<std::mutex> lock(mu_);
-    recent_aborts_.push_back(frame);
+    // A later announcement for the same session (a least abort learned) replaces the earlier.
+    std::erase_if(recent_aborts_, [&](const auto& entry) { return entry.first == session; });
+    recent_aborts_.emplace_back(session, frame);
     if (recent_aborts_.size() > kRecentAborts) recent_aborts_.pop_front();
   }
   for (int p = 0; p < parties(); ++p) {
@@ -198,10 +200,10 @@ void TlsTransport::OnMeshFrame(int peer, LinkFrame frame) {
 void TlsTransport::OnLinkState(int peer, bool up) {
   mailbox_.SetLinkLost(peer, !up);
   if (!up) return;
-  std::deque<std::shared_ptr<const Bytes>> again;
+  std::vector<std::shared_ptr<const Bytes>> again;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    again = recent_aborts_;
+    for (const auto& entry : recent_aborts_) again.push_back(entry.second);
   }
   for (const auto& frame : again) mesh_.Send(peer, frame);
 }

@@ -57,12 +57,12 @@ class TlsTransport final : public privauction::Transport, public MeshListener {
   privauction::Status Send(int to, uint64_t session, uint64_t step, Bytes payload) override;
   privauction::Result<Bytes> Receive(int from, uint64_t session, uint64_t step,
                                      privauction::Clock::time_point deadline) override;
-  // Also kept (the latest kRecentAborts): a peer whose link comes up gets them again, since
-  // one sent while its link was down was lost. A peer stopped (SIGSTOP) mid-auction and then
+  // Also kept, the latest per session for the latest kRecentAborts sessions: a peer whose link
+  // comes up gets them again, since one sent while its link was down was lost. A peer stopped (SIGSTOP) mid-auction and then
   // continued would otherwise wait for the aborted session until the progress bound: its links
   // come back at once, so it may never see them lost. A peer that has ended the session, or
   // never joins it, drops or parks the few bytes (Mailbox keeps one abort per sender and
-  // session).
+  // session, and drops an exact repeat).
   void SendAbort(uint64_t session, const Bytes& encoded_abort) override;
   static constexpr size_t kRecentAborts = 4;
   std::vector<std::pair<int, Bytes>> CollectAborts(uint64_t session,
@@ -118,7 +118,8 @@ class TlsTransport final : public privauction::Transport, public MeshListener {
   std::vector<PeerProgress> progress_;                                // mu_, per mesh index
   WaitState wait_;                                                    // mu_
   bool wait_resumable_ = false;  // mu_: the last wait ended at its caller's deadline
-  std::deque<std::shared_ptr<const Bytes>> recent_aborts_;  // mu_: encoded link frames
+  // mu_: (session, encoded link frame), oldest first.
+  std::deque<std::pair<uint64_t, std::shared_ptr<const Bytes>>> recent_aborts_;
 };
 
 }  // namespace privauctiond::net
