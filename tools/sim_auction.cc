@@ -130,6 +130,9 @@ Result<std::vector<PartyOutcome>> RunOverLoopbackTls(const AuctionRunOptions& o,
     ro.seed = o.seed;
     fo.relay = ro;
   }
+  // Refused before the fleet starts: a fleet torn down at once logs its links going down, and
+  // the refusal must be the one line on stderr.
+  PA_RETURN_IF_ERROR(privauctiond::net::RefuseTestHooks(params));
   const auto t0 = std::chrono::steady_clock::now();
   PA_ASSIGN_OR_RETURN(auto fleet, privauction::testkit::LoopbackFleet::Start(fo));
   const double start_ms =
