@@ -59,17 +59,22 @@ struct Entry {
   }
 };
 
-TEST(LoggingTest, JournalSinkSendsFields) {
-  std::vector<Entry> sent;
+// Journal options whose entries land in *sent instead of the journal.
+LoggerOptions CapturingJournal(std::vector<Entry>* sent) {
   LoggerOptions o;
   o.journal = true;
-  o.journal_send = [&sent](const struct iovec* iov, int n) {
+  o.journal_send = [sent](const struct iovec* iov, int n) {
     Entry e;
     for (int i = 0; i < n; ++i) e.items.emplace_back(static_cast<const char*>(iov[i].iov_base), iov[i].iov_len);
-    sent.push_back(std::move(e));
+    sent->push_back(std::move(e));
     return 0;
   };
-  auto log = MakeLogger(o);
+  return o;
+}
+
+TEST(LoggingTest, JournalSinkSendsFields) {
+  std::vector<Entry> sent;
+  auto log = MakeLogger(CapturingJournal(&sent));
   ASSERT_TRUE(log.ok()) << log.status().message();
   LogFields f;
   f.auction = "a7";
@@ -122,15 +127,7 @@ TEST(LoggingTest, LineSubjectBecomesAField) {
 
 TEST(LoggingTest, JournalEntryOfAnUnprefixedLineCarriesItsSubject) {
   std::vector<Entry> sent;
-  LoggerOptions o;
-  o.journal = true;
-  o.journal_send = [&sent](const struct iovec* iov, int n) {
-    Entry e;
-    for (int i = 0; i < n; ++i) e.items.emplace_back(static_cast<const char*>(iov[i].iov_base), iov[i].iov_len);
-    sent.push_back(std::move(e));
-    return 0;
-  };
-  auto log = MakeLogger(o);
+  auto log = MakeLogger(CapturingJournal(&sent));
   ASSERT_TRUE(log.ok()) << log.status().message();
   (*log)->info("auction s1: finished ({} rounds)", 12);
   (*log)->warn("peer robot-03: link down: {}", "peer closed the connection");
