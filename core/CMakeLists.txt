@@ -15,6 +15,7 @@ add_library(privauction_core STATIC
   src/local_cluster.cc
   src/mailbox.cc
   src/preprocessing.cc
+  src/round_cost.cc
   src/prss.cc
   src/random.cc
   src/shamir.cc

@@ -6,6 +6,7 @@
 #include <thread>
 #include <tuple>
 
+#include "privauction/arith.h"
 #include "privauction/wire.h"
 
 namespace privauction {
@@ -227,54 +228,180 @@ Result<std::vector<Shares>> Engine::Input(const std::vector<size_t>& counts,
   return result;
 }
 
-Result<Engine::FusedResult> Engine::FusedRound(const Shares& local, const Shares& to_open) {
+std::vector<std::vector<Fp>> Engine::ReshareOut(const Shares& local) {
   const int n = parties(), t = threshold(), me = self();
-  const int resharers = 2 * t + 1;  // any 2t + 1 points determine a degree-2t polynomial
-  const bool reshare = !local.empty();
-  const bool open = !to_open.empty();
-  const PartySet resharer_set = FirstParties(resharers);
-  const bool i_reshare = reshare && me < resharers;
-  // Message to j: [my reshares of `local` for j (if I reshare)] ++ [my shares of `to_open`].
   std::vector<std::vector<Fp>> out(n);
+  if (local.empty() || me >= 2 * t + 1) return out;  // any 2t + 1 points fix a degree-2t poly
+  for (auto& v : out) v.resize(local.size());
   std::vector<Fp> shares(n);
-  for (int j = 0; j < n; ++j) out[j].reserve((i_reshare ? local.size() : 0) + to_open.size());
-  if (i_reshare) {
-    for (auto& v : out) v.resize(local.size());
-    for (size_t k = 0; k < local.size(); ++k) {
-      shamir_.Share(local[k], rng_, shares.data());
-      for (int j = 0; j < n; ++j) out[j][k] = shares[j];
+  for (size_t k = 0; k < local.size(); ++k) {
+    shamir_.Share(local[k], rng_, shares.data());
+    for (int j = 0; j < n; ++j) out[j][k] = shares[j];
+  }
+  return out;
+}
+
+Shares Engine::ReshareCombine(const std::vector<std::vector<Fp>>& in, size_t count) {
+  const int resharers = 2 * threshold() + 1;
+  const Field& f = field();
+  const auto weights = shamir_.LagrangeAtZero(FirstParties(resharers));
+  Shares products(count, f.Zero());
+  for (int j = 0; j < resharers; ++j) {
+    const Fp w = (*weights)[j];
+    const auto& v = in[j];
+    for (size_t k = 0; k < count; ++k) products[k] = f.Add(products[k], f.Mul(w, v[k]));
+  }
+  return products;
+}
+
+Shares Engine::ZeroSharings(size_t count) {
+  Shares z(count);
+  prss_->ZeroShares(prss_counter_, count, z.data());
+  prss_counter_ += prss_->ZeroCounters(count);
+  return z;
+}
+
+Shares Engine::PrssRandom(size_t count) {
+  Shares r(count);
+  prss_->RandomShares(prss_counter_, count, r.data());
+  prss_counter_ += Prss::RandomCounters(count);
+  return r;
+}
+
+Result<Engine::FusedResult> Engine::FusedRound(const Shares& local, const Shares& to_open,
+                                               const Shares& local_to_open) {
+  if (aborted_) return *aborted_;
+  if (!local_to_open.empty() && !can_open_products()) {
+    return Status::FailedPrecondition("opening degree-2t values needs PRSS zero sharings");
+  }
+  if (options_.relay == Relay::kKing) return KingRound(local, to_open, local_to_open);
+  return AllToAllRound(local, to_open, local_to_open);
+}
+
+// Message to j: [my reshares of `local` for j (if I reshare)] ++ [my shares of `to_open`] ++
+// [my re-randomised shares of `local_to_open`].
+Result<Engine::FusedResult> Engine::AllToAllRound(const Shares& local, const Shares& to_open,
+                                                  const Shares& local_to_open) {
+  const int n = parties(), t = threshold(), me = self();
+  const int resharers = 2 * t + 1;
+  const bool reshare = !local.empty();
+  const size_t opens = to_open.size() + local_to_open.size();
+  const bool i_reshare = reshare && me < resharers;
+  std::vector<std::vector<Fp>> out = ReshareOut(local);
+  if (opens > 0) {
+    Shares masked = local_to_open;
+    if (!masked.empty()) masked = AddShares(field(), ZeroSharings(masked.size()), masked);
+    for (auto& v : out) {
+      v.insert(v.end(), to_open.begin(), to_open.end());
+      v.insert(v.end(), masked.begin(), masked.end());
     }
   }
-  if (open) {
-    for (auto& v : out) v.insert(v.end(), to_open.begin(), to_open.end());
-  }
-  const PartySet send_to = (i_reshare || open) ? AllParties(n) : 0;
-  const PartySet recv_from = open ? AllParties(n) : (reshare ? resharer_set : 0);
+  const PartySet send_to = (i_reshare || opens > 0) ? AllParties(n) : 0;
+  const PartySet recv_from = opens > 0 ? AllParties(n) : (reshare ? FirstParties(resharers) : 0);
   std::vector<size_t> expected(n);
   for (int j = 0; j < n; ++j) {
-    expected[j] = ((reshare && j < resharers) ? local.size() : 0) + to_open.size();
+    expected[j] = ((reshare && j < resharers) ? local.size() : 0) + opens;
   }
   PA_ASSIGN_OR_RETURN(auto in, Exchange(out, send_to, recv_from, expected));
   FusedResult result;
-  const Field& f = field();
-  if (reshare) {
-    const auto weights = shamir_.LagrangeAtZero(resharer_set);
-    result.products.assign(local.size(), f.Zero());
-    for (int j = 0; j < resharers; ++j) {
-      const Fp w = (*weights)[j];
-      const auto& v = in[j];
-      for (size_t k = 0; k < local.size(); ++k) {
-        result.products[k] = f.Add(result.products[k], f.Mul(w, v[k]));
-      }
-    }
-  }
-  if (open) {
+  if (reshare) result.products = ReshareCombine(in, local.size());
+  if (opens > 0) {
     std::vector<std::vector<Fp>> opened_parts(n);
     for (int j = 0; j < n; ++j) {
       const size_t skip = (reshare && j < resharers) ? local.size() : 0;
       opened_parts[j].assign(in[j].begin() + skip, in[j].end());
     }
-    PA_ASSIGN_OR_RETURN(result.opened, Reconstruct(opened_parts, to_open.size()));
+    PA_ASSIGN_OR_RETURN(result.opened, ReconstructAt(opened_parts, 0, to_open.size(), false));
+    PA_ASSIGN_OR_RETURN(result.opened_products, ReconstructAt(opened_parts, to_open.size(),
+                                                              local_to_open.size(), true));
+  }
+  return result;
+}
+
+// Hop 1: every party sends to the king of each element its share of it: local products plus
+// [r]_2t (= [r]_t + PRZS zero sharing), shares to open, degree-2t values plus a zero sharing.
+// Hop 2: each king reconstructs its elements and sends the values to every party. Without PRSS
+// the products are reshared in hop 1 instead (as AllToAllRound) and only openings go to kings.
+Result<Engine::FusedResult> Engine::KingRound(const Shares& local, const Shares& to_open,
+                                              const Shares& local_to_open) {
+  const int n = parties(), t = threshold(), me = self();
+  const int resharers = 2 * t + 1;
+  const size_t P = use_prss_ ? local.size() : 0;  // products through the kings
+  const size_t reshared = use_prss_ ? 0 : local.size();
+  const size_t O = to_open.size(), Q = local_to_open.size(), total = P + O + Q;
+  Shares r_t, masked(total);
+  if (P + Q > 0) {
+    r_t = PrssRandom(P);
+    const Shares z = ZeroSharings(P + Q);
+    for (size_t k = 0; k < P; ++k) masked[k] = field().Add(field().Add(local[k], r_t[k]), z[k]);
+    for (size_t k = 0; k < Q; ++k) masked[P + O + k] = field().Add(local_to_open[k], z[P + k]);
+  }
+  std::copy(to_open.begin(), to_open.end(), masked.begin() + P);
+  const uint64_t rotation = king_rotation_;
+  king_rotation_ = (king_rotation_ + total) % static_cast<uint64_t>(n);
+  auto king = [&](size_t g) { return static_cast<int>((g + rotation) % n); };
+
+  // Hop 1.
+  std::vector<std::vector<Fp>> out = ReshareOut(Shares(local.begin(), local.begin() + reshared));
+  std::vector<size_t> mine(n, 0);  // elements each king handles
+  for (size_t g = 0; g < total; ++g) ++mine[king(g)];
+  for (size_t g = 0; g < total; ++g) out[king(g)].push_back(masked[g]);
+  PartySet send_to = 0, kings = 0;
+  for (int j = 0; j < n; ++j) {
+    if (mine[j] > 0) kings |= Bit(j);
+  }
+  // With reshares in this hop every party sends to every party (some frames carry nothing but
+  // their count), so the frame count does not depend on the rotation.
+  send_to = reshared > 0 ? AllParties(n) : kings;
+  const PartySet recv_from = (reshared > 0 || mine[me] > 0) ? AllParties(n) : 0;
+  std::vector<size_t> expected(n);
+  for (int j = 0; j < n; ++j) {
+    expected[j] = ((reshared > 0 && j < resharers) ? reshared : 0) + mine[me];
+  }
+  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, send_to, recv_from, expected));
+  FusedResult result;
+  if (reshared > 0) result.products = ReshareCombine(in, reshared);
+  if (total == 0) return result;
+
+  // As king: my elements, in order, are a run of products, one of openings, one of degree-2t
+  // openings.
+  size_t my_p = 0, my_o = 0, my_q = 0;
+  for (size_t g = 0; g < total; ++g) {
+    if (king(g) != me) continue;
+    (g < P ? my_p : g < P + O ? my_o : my_q) += 1;
+  }
+  std::vector<Fp> values;
+  if (mine[me] > 0) {
+    std::vector<std::vector<Fp>> shares(n);
+    for (int j = 0; j < n; ++j) {
+      const size_t skip = (reshared > 0 && j < resharers) ? reshared : 0;
+      shares[j].assign(in[j].begin() + skip, in[j].end());
+    }
+    PA_ASSIGN_OR_RETURN(values, ReconstructAt(shares, 0, my_p, true));
+    PA_ASSIGN_OR_RETURN(auto vo, ReconstructAt(shares, my_p, my_o, false));
+    PA_ASSIGN_OR_RETURN(auto vq, ReconstructAt(shares, my_p + my_o, my_q, true));
+    values.insert(values.end(), vo.begin(), vo.end());
+    values.insert(values.end(), vq.begin(), vq.end());
+  }
+
+  // Hop 2.
+  std::vector<std::vector<Fp>> out2(n, values);
+  PA_ASSIGN_OR_RETURN(auto from_kings,
+                      Exchange(out2, mine[me] > 0 ? AllParties(n) : 0, kings, mine));
+  std::vector<size_t> next(n, 0);
+  result.products.resize(reshared + P);
+  result.opened.resize(O);
+  result.opened_products.resize(Q);
+  for (size_t g = 0; g < total; ++g) {
+    const int k = king(g);
+    const Fp v = from_kings[k][next[k]++];
+    if (g < P) {
+      result.products[g] = field().Sub(v, r_t[g]);
+    } else if (g < P + O) {
+      result.opened[g - P] = v;
+    } else {
+      result.opened_products[g - P - O] = v;
+    }
   }
   return result;
 }
@@ -300,22 +427,31 @@ Result<Shares> Engine::Mul(const Shares& a, const Shares& b) {
 
 Result<std::vector<Fp>> Engine::Reconstruct(const std::vector<std::vector<Fp>>& from_all,
                                             size_t count) {
-  const int t = threshold(), n = parties();
+  return ReconstructAt(from_all, 0, count, false);
+}
+
+Result<std::vector<Fp>> Engine::ReconstructAt(const std::vector<std::vector<Fp>>& from_all,
+                                              size_t offset, size_t count, bool degree_2t) {
+  const int n = parties();
+  const int d = degree_2t ? 2 * threshold() : threshold();
   const Field& f = field();
-  const auto weights = shamir_.LagrangeAtZero(FirstParties(t + 1));
+  const auto weights = shamir_.LagrangeAtZero(FirstParties(d + 1));
   std::vector<Fp> values(count, f.Zero());
-  for (int j = 0; j <= t; ++j) {
+  for (int j = 0; j <= d; ++j) {
     const Fp w = (*weights)[j];
-    for (size_t k = 0; k < count; ++k) values[k] = f.Add(values[k], f.Mul(w, from_all[j][k]));
+    const Fp* v = from_all[j].data() + offset;
+    for (size_t k = 0; k < count; ++k) values[k] = f.Add(values[k], f.Mul(w, v[k]));
   }
-  if (options_.check_openings && n > t + 1) {
-    const auto& ext = shamir_.ExtrapolationMatrix();
-    for (int i = t + 1; i < n; ++i) {
-      const auto& row = ext[i - (t + 1)];
+  if (options_.check_openings && n > d + 1) {
+    const auto& ext = degree_2t ? shamir_.ExtrapolationMatrix2t() : shamir_.ExtrapolationMatrix();
+    for (int i = d + 1; i < n; ++i) {
+      const auto& row = ext[i - (d + 1)];
       for (size_t k = 0; k < count; ++k) {
         Fp predicted = f.Zero();
-        for (int j = 0; j <= t; ++j) predicted = f.Add(predicted, f.Mul(row[j], from_all[j][k]));
-        if (!(predicted == from_all[i][k])) {
+        for (int j = 0; j <= d; ++j) {
+          predicted = f.Add(predicted, f.Mul(row[j], from_all[j][offset + k]));
+        }
+        if (!(predicted == from_all[i][offset + k])) {
           return Fail(Status::DataLoss("opened shares are inconsistent"), -1);
         }
       }

@@ -31,7 +31,8 @@ Status RedoZeroSquares(Engine& e, std::vector<size_t> todo, Shares* bits) {
 }
 
 Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& mask_shapes,
-                                const std::vector<PowerShape>& power_shapes) {
+                                const std::vector<PowerShape>& power_shapes,
+                                SquareOpening squares) {
   const Field& f = e.field();
   size_t bit_count = 0, int_count = 0, rho_count = 0;
   int high_bits = 0;
@@ -87,19 +88,33 @@ Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& mask_sh
     have *= 2;
   };
 
-  // Round A: r^2 for the square trick, and the first power level.
-  Shares lhs = r, rhs = r;
+  std::vector<Fp> opened_squares;
+  Shares lhs, rhs;
   level_operands(&lhs, &rhs);
-  PA_ASSIGN_OR_RETURN(Shares prod_a, e.Mul(lhs, rhs));
-  Shares squares(prod_a.begin(), prod_a.begin() + bit_count);
-  level_apply(prod_a, bit_count);
-
-  // Round B: open the squares, fused with the second power level.
-  lhs.clear();
-  rhs.clear();
-  level_operands(&lhs, &rhs);
-  PA_ASSIGN_OR_RETURN(Engine::FusedResult round_b, e.MulAndOpenMasked(lhs, rhs, squares));
-  level_apply(round_b.products, 0);
+  if (squares == SquareOpening::kDirect && e.can_open_products()) {
+    // One round: the local squares r_i^2 opened at degree 2t, with the first power level.
+    Shares local_squares(bit_count), local_level(lhs.size());
+    for (size_t k = 0; k < bit_count; ++k) local_squares[k] = f.Mul(r[k], r[k]);
+    for (size_t k = 0; k < lhs.size(); ++k) local_level[k] = f.Mul(lhs[k], rhs[k]);
+    PA_ASSIGN_OR_RETURN(Engine::FusedResult round_a, e.FusedRound(local_level, {}, local_squares));
+    level_apply(round_a.products, 0);
+    opened_squares = std::move(round_a.opened_products);
+  } else {
+    // Round A: r^2 for the square trick, and the first power level.
+    Shares lhs_a = r, rhs_a = r;
+    lhs_a.insert(lhs_a.end(), lhs.begin(), lhs.end());
+    rhs_a.insert(rhs_a.end(), rhs.begin(), rhs.end());
+    PA_ASSIGN_OR_RETURN(Shares prod_a, e.Mul(lhs_a, rhs_a));
+    Shares sq(prod_a.begin(), prod_a.begin() + bit_count);
+    level_apply(prod_a, bit_count);
+    // Round B: open the squares, fused with the second power level.
+    lhs.clear();
+    rhs.clear();
+    level_operands(&lhs, &rhs);
+    PA_ASSIGN_OR_RETURN(Engine::FusedResult round_b, e.MulAndOpenMasked(lhs, rhs, sq));
+    level_apply(round_b.products, 0);
+    opened_squares = std::move(round_b.opened);
+  }
   while (have < max_degree) {
     lhs.clear();
     rhs.clear();
@@ -112,10 +127,10 @@ Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& mask_sh
   Shares bits(bit_count);
   std::vector<size_t> zero_squares;
   for (size_t k = 0; k < bit_count; ++k) {
-    if (round_b.opened[k] == f.Zero()) {
+    if (opened_squares[k] == f.Zero()) {
       zero_squares.push_back(k);
     } else {
-      bits[k] = BitFromSquare(f, r[k], round_b.opened[k]);
+      bits[k] = BitFromSquare(f, r[k], opened_squares[k]);
     }
   }
   PA_RETURN_IF_ERROR(RedoZeroSquares(e, std::move(zero_squares), &bits));

@@ -43,6 +43,22 @@ enum class RandomnessMode {
   kInteractive,  // t + 1 parties each share a random value, summed: one round per batch
 };
 
+// How shares travel in a round that reduces products or opens values (doc/protocols.md,
+// "Relay").
+enum class Relay {
+  // Every party sends its shares to every party (openings), and 2t + 1 parties reshare each
+  // product to all: one hop; N (N - 1) elements per opened value, (2t + 1) (N - 1) per product.
+  kAllToAll,
+  // Damgard-Nielsen (CRYPTO 2007): element g of a round has a king, party (g + rotation) mod N.
+  // Every party sends its share to the king; the king reconstructs and sends the value to every
+  // party: two hops, 2 (N - 1) elements per value. A product [xy] is opened as xy + r at degree
+  // 2t, with the double sharing ([r]_t, [r]_2t) made without communication from PRSS and a
+  // pseudo-random zero sharing (PRZS), and [xy]_t = (xy + r) - [r]_t. Without PRSS (interactive
+  // randomness) products are reshared as in kAllToAll, in the king round's first hop; openings
+  // still go through the kings.
+  kKing,
+};
+
 struct EngineOptions {
   uint64_t session = 1;
   // Ceiling on one round's wait for a peer. It is not the failure detector: a transport that
@@ -58,8 +74,10 @@ struct EngineOptions {
   // bytes per value per contributor. On a few-MB/s Wi-Fi link PRSS stays cheaper up to about
   // N = 12 (C(11, 5) = 462 keys) even on a Pi-class CPU; see doc/protocols.md.
   uint64_t prss_max_keys = 462;
-  // Check every opening against all N shares (detects corrupted shares when N > t + 1).
+  // Check every opening against all N shares (detects corrupted shares when N > t + 1; with
+  // the king relay the king checks, and products opened at degree 2t need N > 2t + 1).
   bool check_openings = true;
+  Relay relay = Relay::kAllToAll;
 };
 
 struct EngineStats {
@@ -91,6 +109,10 @@ class Engine {
   int threshold() const { return shamir_.threshold(); }
   uint64_t session() const { return options_.session; }
   bool uses_prss() const { return use_prss_; }
+  Relay relay() const { return options_.relay; }
+  // Whether FusedRound can open local degree-2t products directly (it needs the pseudo-random
+  // zero sharings of PRSS to re-randomise them).
+  bool can_open_products() const { return use_prss_; }
 
   // Session set-up: agrees the PRSS keys over the transport (one round; none when randomness
   // is interactive). Must be called once, by every party, before anything else.
@@ -107,13 +129,18 @@ class Engine {
   // products): one round, one reshare per value.
   Result<Shares> Reshare(const Shares& local_products);
 
-  // One round that does both: degree reduction of `local_products` (as Reshare) and a masked
-  // opening of `to_open` (as OpenMasked). Lets independent steps share a round.
+  // One round (two hops with the king relay) that does all three: degree reduction of
+  // `local_products` (as Reshare), a masked opening of `to_open` (as OpenMasked), and a masked
+  // opening of the local degree-2t values `local_to_open` (e.g. squares r_i^2), each first
+  // re-randomised with a PRZS zero sharing so that the opened polynomial says nothing beyond
+  // its value (needs can_open_products()). Lets independent steps share a round.
   struct FusedResult {
     Shares products;
     std::vector<Fp> opened;
+    std::vector<Fp> opened_products;
   };
-  Result<FusedResult> FusedRound(const Shares& local_products, const Shares& to_open);
+  Result<FusedResult> FusedRound(const Shares& local_products, const Shares& to_open,
+                                 const Shares& local_to_open = {});
   // Mul and OpenMasked in one round.
   Result<FusedResult> MulAndOpenMasked(const Shares& a, const Shares& b, const Shares& to_open);
 
@@ -162,6 +189,21 @@ class Engine {
   Result<std::vector<Bytes>> ExchangeBytes(std::vector<Bytes> out, PartySet send_to,
                                            PartySet recv_from);
   Result<std::vector<Fp>> Reconstruct(const std::vector<std::vector<Fp>>& from_all, size_t count);
+  // Values of `count` sharings of degree t (or 2t) whose shares are from_all[j][offset + k],
+  // checked against every share when check_openings is on.
+  Result<std::vector<Fp>> ReconstructAt(const std::vector<std::vector<Fp>>& from_all,
+                                        size_t offset, size_t count, bool degree_2t);
+  Result<FusedResult> AllToAllRound(const Shares& local, const Shares& to_open,
+                                    const Shares& local_to_open);
+  Result<FusedResult> KingRound(const Shares& local, const Shares& to_open,
+                                const Shares& local_to_open);
+  // This party's reshares of `local` (one vector per party), when it is one of the 2t + 1
+  // resharers; and the reduced shares from what resharers sent (in[j][offset ..]).
+  std::vector<std::vector<Fp>> ReshareOut(const Shares& local);
+  Shares ReshareCombine(const std::vector<std::vector<Fp>>& in, size_t count);
+  // PRSS zero sharings of degree 2t, and random sharings of degree t.
+  Shares ZeroSharings(size_t count);
+  Shares PrssRandom(size_t count);
   // Turns a failure into the session's agreed abort (see the header comment).
   Status Fail(const Status& local, int culprit);
   Status SetupPrss();
@@ -174,6 +216,7 @@ class Engine {
   bool setup_done_ = false;
   std::optional<Prss> prss_;
   uint64_t prss_counter_ = 0;
+  uint64_t king_rotation_ = 0;  // the king of element g of the next king round: (g + this) mod N
   uint64_t step_ = 0;
   EngineStats stats_;
   std::vector<RevealRecord> reveals_;

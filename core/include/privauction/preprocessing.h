@@ -48,10 +48,19 @@ struct Preprocessed {
   std::vector<PowerTuples> powers;  // one per PowerShape, in order
 };
 
-// Everything in one batch. Rounds: max(2, ceil(log2 max_degree)) with PRSS (one more with
-// interactive randomness); a rare (probability ~1/p per bit) redo adds 2.
+// How the square trick opens u = r^2. kReduced: [r^2] = Mul(r, r) (a degree reduction), then
+// a masked opening: two rounds, two elements per bit. kDirect: the local squares r_i^2 are
+// opened at degree 2t, re-randomised by a PRZS zero sharing (Engine::FusedRound): one round,
+// one element per bit; needs PRSS (Engine::can_open_products), else kReduced is used.
+enum class SquareOpening { kReduced, kDirect };
+
+// Everything in one batch. Rounds: max(2, ceil(log2 max_degree)) with PRSS and kReduced,
+// max(1, ceil(log2 max_degree)) with kDirect (one more with interactive randomness); a rare
+// (probability ~1/p per bit) redo adds 2. Rounds are engine rounds of the engine's relay
+// (a king round counts two).
 Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& masks,
-                                const std::vector<PowerShape>& powers);
+                                const std::vector<PowerShape>& powers,
+                                SquareOpening squares = SquareOpening::kReduced);
 
 // The square trick's last step: b = (r * u^((p-3)/4) + 1) / 2 for the opened nonzero square
 // u = r^2 (r * u^((p-3)/4) = +-1, each with probability 1/2; needs p = 3 mod 4).

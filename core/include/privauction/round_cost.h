@@ -1,0 +1,37 @@
+// The exact traffic of one Engine::FusedRound, from public sizes only: what the cost model of
+// the auction adds up (doc/protocols.md, "Relay"). Tests check it against the engine's counters.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "privauction/engine.h"
+
+namespace privauction {
+
+struct RoundCost {
+  uint64_t rounds = 0;    // engine rounds (a king round is two hops)
+  uint64_t messages = 0;  // frames sent, all parties together
+  uint64_t bytes = 0;     // payload bytes sent, all parties together (4-byte count per frame)
+};
+
+struct RoundShape {
+  size_t products = 0;      // P: local degree-2t values reduced to degree t
+  size_t opens = 0;         // O: degree-t values opened
+  size_t product_opens = 0; // Q: degree-2t values opened
+};
+
+// With w = element bytes, R = 2t + 1 resharers, T = P + O + Q, K = min(T, N):
+//   all-to-all, O + Q > 0:  1 round,  N (N - 1) frames,  4 N (N - 1) + w (N - 1) (R P + N (O + Q))
+//   all-to-all, only P:     1 round,  R (N - 1) frames,  R (N - 1) (4 + w P)
+//   king with PRSS:         2 rounds, 2 K (N - 1) frames, 2 (N - 1) (4 K + w T)
+//   king without PRSS (P reshared in the first hop, T = O + Q):
+//                           1 + [T > 0] rounds, N (N - 1) + K (N - 1) frames,
+//                           4 (N (N - 1) + K (N - 1)) + w (N - 1) (R P + 2 T)
+// An empty round (nothing at all) costs one round and no frames.
+RoundCost FusedRoundCost(Relay relay, bool prss, int n, int t, const RoundShape& shape,
+                         size_t element_bytes);
+
+RoundCost& operator+=(RoundCost& a, const RoundCost& b);
+
+}  // namespace privauction

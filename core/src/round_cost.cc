@@ -1,0 +1,45 @@
+#include "privauction/round_cost.h"
+
+#include <algorithm>
+
+namespace privauction {
+
+RoundCost& operator+=(RoundCost& a, const RoundCost& b) {
+  a.rounds += b.rounds;
+  a.messages += b.messages;
+  a.bytes += b.bytes;
+  return a;
+}
+
+RoundCost FusedRoundCost(Relay relay, bool prss, int n, int t, const RoundShape& s,
+                         size_t element_bytes) {
+  const uint64_t N = static_cast<uint64_t>(n), R = 2 * static_cast<uint64_t>(t) + 1;
+  const uint64_t w = element_bytes;
+  RoundCost c;
+  if (relay == Relay::kAllToAll) {
+    c.rounds = 1;
+    const uint64_t opens = s.opens + s.product_opens;
+    if (opens > 0) {
+      c.messages = N * (N - 1);
+      c.bytes = 4 * N * (N - 1) + w * (N - 1) * (R * s.products + N * opens);
+    } else if (s.products > 0) {
+      c.messages = R * (N - 1);
+      c.bytes = R * (N - 1) * (4 + w * s.products);
+    }
+    return c;
+  }
+  const uint64_t T = (prss ? s.products : 0) + s.opens + s.product_opens;
+  const uint64_t K = std::min<uint64_t>(T, N);
+  if (prss || s.products == 0) {
+    c.rounds = T > 0 ? 2 : 1;
+    c.messages = 2 * K * (N - 1);
+    c.bytes = 2 * (N - 1) * (4 * K + w * T);
+    return c;
+  }
+  c.rounds = 1 + (T > 0 ? 1 : 0);
+  c.messages = N * (N - 1) + K * (N - 1);
+  c.bytes = 4 * c.messages + w * (N - 1) * (R * s.products + 2 * T);
+  return c;
+}
+
+}  // namespace privauction
