@@ -6,6 +6,7 @@ add_library(privauction_core STATIC
   src/auction.cc
   src/auction_plain.cc
   src/comparison.cc
+  src/cost_model.cc
   src/determinant.cc
   src/engine.cc
   src/faulty_transport.cc

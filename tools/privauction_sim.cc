@@ -9,7 +9,9 @@
 //                       [--mean-start on|off] [--match exact|schwartz-zippel] [--k K]
 //                       [--sz-entries small|full] [--max-iterations M] [--fixed-iterations R]
 //                       [--seed S] [--ell BITS] [--randomness ...] [--check-reference]
-//                       [--link-rtt-ms R] [--link-mbit B] --json
+//                       [--link-rtt-ms R] [--link-mbit B]
+//                       [--relay auto|all-to-all|king] [--argmax auto|all-pairs|tournament]
+//                       [--squares auto|reduced|direct] --json
 //                       (the JSON's modelled_s and bytes_total: doc/protocols.md, "Traffic")
 //
 //   privauction-sim party --fleet-dir DIR --id ID --listen-port P --peers ID=PORT,... (auction
@@ -92,7 +94,7 @@ CLI::Validator NumberRange(double min, double max) {
 struct AuctionArgs {
   std::string input, algorithm = "bertsekas", reverse_after = "auto", start_sweeps = "auto";
   std::string mean_start = "on", match = "exact", sz_entries = "small", randomness = "auto";
-  std::string transport = "memory";
+  std::string transport = "memory", relay = "auto", argmax = "auto", squares = "auto";
   int helpers = 0, k = 1, max_iterations = 10000, fixed_iterations = 0, ell = 32;
   int64_t epsilon = 1, theta = 6;
   uint64_t seed = 1;
@@ -140,6 +142,12 @@ void AddAuctionOptions(CLI::App* app, AuctionArgs* a) {
                   "link model: the channel all parties share, Mbit/s, for modelled_s "
                   "(default 50: Wi-Fi)")
       ->check(NumberRange(0, 1e6));
+  app->add_option("--relay", a->relay, "bertsekas: auto (the cost model), all-to-all or king")
+      ->check(CLI::IsMember({"auto", "all-to-all", "king"}));
+  app->add_option("--argmax", a->argmax, "bertsekas: auto, all-pairs or tournament")
+      ->check(CLI::IsMember({"auto", "all-pairs", "tournament"}));
+  app->add_option("--squares", a->squares, "bertsekas: auto, reduced or direct (needs PRSS)")
+      ->check(CLI::IsMember({"auto", "reduced", "direct"}));
   app->add_flag("--json", a->json, "print one JSON object (the only output format)")->required();
 }
 
@@ -190,6 +198,9 @@ privauction::sim::AuctionRunOptions ToAuctionOptions(const AuctionArgs& a) {
   if ((o.delay_ms > 0 || o.jitter_ms > 0) && o.transport != "tls") {
     throw UsageError{"--delay-ms and --jitter-ms need --transport tls"};
   }
+  o.relay = a.relay;
+  o.argmax = a.argmax;
+  o.squares = a.squares;
   o.link = privauction::LinkModel{a.link_rtt_ms, a.link_mbit};
   if (const Status s = privauction::CheckLinkModel(o.link); !s.ok()) {
     throw UsageError{"--link-rtt-ms/--link-mbit: " + s.message()};

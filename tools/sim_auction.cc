@@ -5,6 +5,7 @@
 #include <mutex>
 
 #include "instances.h"
+#include "privauction/cost_model.h"
 #include "privauction/in_memory_transport.h"
 #include "privauction/local_cluster.h"
 #include "privauction/testkit/loopback_fleet.h"
@@ -173,6 +174,45 @@ Result<std::vector<PartyOutcome>> RunOverLoopbackTls(const AuctionRunOptions& o,
 
 }  // namespace
 
+Status ResolveVariants(const AuctionRunOptions& o, int parties, bool prss, AuctionParams* params,
+                       EngineOptions* engine, nlohmann::json* report) {
+  const int n = static_cast<int>(o.values.size()), m = static_cast<int>(o.values[0].size());
+  const int M = std::max(n, m);
+  CostShape shape;
+  shape.parties = parties;
+  shape.threshold = (parties - 1) / 2;
+  shape.M = M;
+  shape.reverse = ResolveTuning(params->bertsekas, n, m).reverse_after > 0;
+  shape.diff_bits = AuctionDiffBits(*params, M);
+  shape.prss = prss;
+  VariantChoice choice = ChooseVariants(shape, o.link);
+  if (o.relay == "all-to-all") choice.relay = Relay::kAllToAll;
+  else if (o.relay == "king") choice.relay = Relay::kKing;
+  else if (o.relay != "auto") return Status::InvalidArgument("--relay must be auto, all-to-all or king");
+  if (o.argmax == "all-pairs") choice.variants.argmax = ArgmaxMethod::kAllPairs;
+  else if (o.argmax == "tournament") choice.variants.argmax = ArgmaxMethod::kTournament;
+  else if (o.argmax != "auto") return Status::InvalidArgument("--argmax must be auto, all-pairs or tournament");
+  if (o.squares == "reduced") choice.variants.squares = SquareOpening::kReduced;
+  else if (o.squares == "direct") choice.variants.squares = SquareOpening::kDirect;
+  else if (o.squares != "auto") return Status::InvalidArgument("--squares must be auto, reduced or direct");
+  if (choice.variants.squares == SquareOpening::kDirect && !prss) {
+    return Status::InvalidArgument("--squares direct needs PRSS randomness");
+  }
+  engine->relay = choice.relay;
+  params->variants = choice.variants;
+  const IterationEstimate est = EstimateIteration(shape, choice.relay, choice.variants, o.link);
+  *report = {{"relay", RelayName(choice.relay)},
+             {"argmax", ArgmaxName(choice.variants.argmax)},
+             {"squares", SquaresName(choice.variants.squares)},
+             {"chosen_by", (o.relay == "auto" && o.argmax == "auto" && o.squares == "auto")
+                               ? "cost model" : "options"},
+             {"estimate_per_iteration", {{"comparisons", est.comparisons},
+                                         {"rounds", est.rounds},
+                                         {"bytes_total", est.bytes_total},
+                                         {"modelled_s", est.modelled_s}}}};
+  return Status::Ok();
+}
+
 Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   const int n = static_cast<int>(o.values.size());
   PA_ASSIGN_OR_RETURN(AuctionParams params, PrepareParams(o));
@@ -209,6 +249,7 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
     return Status::Ok();
   };
   // Check the whole setup once, publicly, before any party starts.
+  nlohmann::json variants;
   {
     PA_ASSIGN_OR_RETURN(Shamir shamir, Shamir::Create(Field::Mersenne127(), copts.parties,
                                                       (copts.parties - 1) / 2));
@@ -216,6 +257,10 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
     Prg rng = Prg::FromSeed(0);
     Engine probe(shamir, dummy_net.endpoint(0), rng, copts.engine);
     PA_RETURN_IF_ERROR(CheckAuctionSetup(probe, AuctionShape{n, m}, params));
+    if (params.algorithm == AuctionAlgorithm::kBertsekas) {
+      PA_RETURN_IF_ERROR(ResolveVariants(o, copts.parties, probe.uses_prss(), &params,
+                                         &copts.engine, &variants));
+    }
   }
   nlohmann::json tls_report;
   std::vector<PartyOutcome> outs;
@@ -264,6 +309,7 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   j["threshold"] = (n + o.helpers - 1) / 2;
   j["ell"] = ell;
   j["randomness"] = outs[0].uses_prss ? "prss" : "interactive";
+  if (!variants.is_null()) j["variants"] = variants;
   if (params.algorithm == AuctionAlgorithm::kBertsekas) {
     j["epsilon_schedule"] = params.epsilon_scaled;
     j["bertsekas"] = {{"mean_start", params.bertsekas.mean_start},

@@ -31,7 +31,11 @@ struct AuctionRunOptions {
   std::string transport = "memory";
   double delay_ms = 0;   // tls: one-way delay added to every link by a relay
   double jitter_ms = 0;  // tls: extra uniform delay per chunk (order kept)
-  LinkModel link;        // for the report's modelled_s (link_model.h)
+  LinkModel link;        // for the report's modelled_s (link_model.h) and ChooseVariants
+  // Protocol variants (cost_model.h): "auto" lets ChooseVariants pick on `link`.
+  std::string relay = "auto";    // auto, all-to-all, king
+  std::string argmax = "auto";   // auto, all-pairs, tournament
+  std::string squares = "auto";  // auto, reduced, direct
 };
 
 // Parses {"values": [[...], ...]}: InvalidArgument with a one-line message on anything else.
@@ -41,6 +45,11 @@ Result<std::vector<std::vector<int64_t>>> ParseAuctionInput(const std::string& t
 std::vector<int64_t> BertsekasSchedule(const AuctionRunOptions& o, int M, int ell);
 
 Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o);
+
+// The relay and variants for `o`: ChooseVariants on o.link, then o's explicit choices. `prss`
+// is whether the engines will use PRSS. Fills *report with the choice and the estimate.
+Status ResolveVariants(const AuctionRunOptions& o, int parties, bool prss, AuctionParams* params,
+                       EngineOptions* engine, nlohmann::json* report);
 
 // The auction parameters for `o` (ell, epsilon schedule), after checking the input.
 Result<AuctionParams> PrepareParams(const AuctionRunOptions& o);

@@ -15,10 +15,39 @@ struct Node {
   bool leaf;
 };
 
-// How many nodes remain after one level: pairs merge, an odd last node passes through.
-size_t NextWidth(size_t w) { return (w + 1) / 2; }
 
 }  // namespace
+
+// What a merge of A (left) and B (right) compares: c = [A.best wins] always; with the runner-up
+// tracked, d1 = [A.second wins over B.best] unless A is a leaf (no second: d1 = 0), and
+// d2 = [A.best wins over B.second] unless B is a leaf (d2 = 1). A leaf is a lone input value;
+// past the first level only the odd last node of a level can be one, always on the right.
+struct MergeKind {
+  bool d1;
+  bool d2;
+  int comparisons() const { return 1 + d1 + d2; }
+};
+MergeKind KindOf(bool a_leaf, bool b_leaf, bool need_second) {
+  return MergeKind{need_second && !a_leaf, need_second && !b_leaf};
+}
+
+size_t TournamentComparisons(const std::vector<size_t>& lengths, bool need_second) {
+  size_t comparisons = 0;
+  for (size_t len : lengths) {
+    // Simulate the levels: which nodes are still leaves.
+    std::vector<bool> leaf(len, true);
+    while (leaf.size() > 1) {
+      std::vector<bool> next;
+      for (size_t j = 0; j + 1 < leaf.size(); j += 2) {
+        comparisons += KindOf(leaf[j], leaf[j + 1], need_second).comparisons();
+        next.push_back(false);
+      }
+      if (leaf.size() % 2 == 1) next.push_back(leaf.back());
+      leaf = std::move(next);
+    }
+  }
+  return comparisons;
+}
 
 Result<std::vector<ArgBest>> ArgBestTopTwo(Engine& e, const std::vector<Shares>& vectors,
                                            Extremum kind, const ComparisonParams& params) {
@@ -27,21 +56,30 @@ Result<std::vector<ArgBest>> ArgBestTopTwo(Engine& e, const std::vector<Shares>&
   for (const Shares& v : vectors) {
     if (v.empty()) return Status::InvalidArgument("argmax of an empty vector");
   }
-  const bool is_max = kind == Extremum::kMax;
   const i128 half = static_cast<i128>(1) << (params.ell - 1);
-  const Fp sentinel = is_max ? f.FromI128(-half) : f.FromI128(half - 1);
+  const Fp sentinel = kind == Extremum::kMax ? f.FromI128(-half) : f.FromI128(half - 1);
   const int bits = params.ell + 1;  // differences of two ell-bit values
-
   // Count the comparisons of every level in advance, so all masks come from one batch.
-  size_t comparisons = 0;
-  for (const Shares& v : vectors) {
-    for (size_t w = v.size(), level = 0; w > 1; w = NextWidth(w), ++level) {
-      comparisons += (w / 2) * (level == 0 ? 1 : 3);
-    }
-  }
-  PA_ASSIGN_OR_RETURN(MaskBatch batch, PrepareLtzMasks(e, comparisons, bits, params.kappa));
+  std::vector<size_t> lengths;
+  for (const Shares& v : vectors) lengths.push_back(v.size());
+  PA_ASSIGN_OR_RETURN(MaskBatch batch, PrepareLtzMasks(e, TournamentComparisons(lengths, true),
+                                                       bits, params.kappa));
   MaskPool masks(std::move(batch));
+  return TournamentTopTwo(e, vectors, kind, bits, sentinel, masks, true);
+}
 
+Result<std::vector<ArgBest>> TournamentTopTwo(Engine& e, const std::vector<Shares>& vectors,
+                                              Extremum kind, int diff_bits, Fp sentinel,
+                                              MaskPool& masks, bool need_second,
+                                              const Shares& extra_ltz, Shares* extra_out) {
+  const Field& f = e.field();
+  for (const Shares& v : vectors) {
+    if (v.empty()) return Status::InvalidArgument("argmax of an empty vector");
+  }
+  const bool is_max = kind == Extremum::kMax;
+  const int bits = diff_bits;
+  bool extra_done = extra_ltz.empty();
+  if (extra_out != nullptr) extra_out->clear();
   std::vector<std::vector<Node>> nodes(vectors.size());
   for (size_t i = 0; i < vectors.size(); ++i) {
     for (const Fp& x : vectors[i]) nodes[i].push_back(Node{x, sentinel, Shares{f.One()}, true});
@@ -62,16 +100,18 @@ Result<std::vector<ArgBest>> ArgBestTopTwo(Engine& e, const std::vector<Shares>&
       for (size_t j = 0; j + 1 < v.size(); j += 2) {
         const Node& a = v[j];
         const Node& b = v[j + 1];
+        const MergeKind k = KindOf(a.leaf, b.leaf, need_second);
         diffs.push_back(diff_for(a.best, b.best));
-        if (!(a.leaf && b.leaf)) {
-          diffs.push_back(diff_for(a.second, b.best));
-          diffs.push_back(diff_for(a.best, b.second));
-        }
+        if (k.d1) diffs.push_back(diff_for(a.second, b.best));
+        if (k.d2) diffs.push_back(diff_for(a.best, b.second));
       }
     }
-    // Leaf pairs need one comparison, the others three; the mask count above assumed leaves
-    // exactly at level 0, which holds because every node is a leaf there and none later.
+    const size_t own = diffs.size();
+    if (!extra_done) diffs.insert(diffs.end(), extra_ltz.begin(), extra_ltz.end());
     PA_ASSIGN_OR_RETURN(Shares lt, LessThanZero(e, diffs, bits, masks));
+    if (!extra_done && extra_out != nullptr) extra_out->assign(lt.begin() + own, lt.end());
+    extra_done = true;
+    lt.resize(own);
     Shares wins = PublicMinus(f, f.One(), lt);
 
     // 2. First multiplication round: best, one-hot, and c * d1, c * d2.
@@ -86,13 +126,10 @@ Result<std::vector<ArgBest>> ArgBestTopTwo(Engine& e, const std::vector<Shares>&
         rhs.push_back(f.Sub(a.best, b.best));
         for (const Fp& o : a.onehot) { lhs.push_back(c); rhs.push_back(o); }
         for (const Fp& o : b.onehot) { lhs.push_back(c); rhs.push_back(o); }
-        if (!(a.leaf && b.leaf)) {
-          lhs.push_back(c); rhs.push_back(wins[w + 1]);
-          lhs.push_back(c); rhs.push_back(wins[w + 2]);
-          w += 3;
-        } else {
-          w += 1;
-        }
+        const MergeKind k = KindOf(a.leaf, b.leaf, need_second);
+        if (k.d1) { lhs.push_back(c); rhs.push_back(wins[w + 1]); }
+        if (k.d2) { lhs.push_back(c); rhs.push_back(wins[w + 1 + k.d1]); }
+        w += k.comparisons();
       }
     }
     PA_ASSIGN_OR_RETURN(Shares prod, e.Mul(lhs, rhs));
@@ -116,19 +153,25 @@ Result<std::vector<ArgBest>> ArgBestTopTwo(Engine& e, const std::vector<Shares>&
         merged.best = f.Add(prod[p++], b.best);
         for (size_t q = 0; q < a.onehot.size(); ++q) merged.onehot.push_back(prod[p++]);
         for (const Fp& o : b.onehot) merged.onehot.push_back(f.Sub(o, prod[p++]));
+        const MergeKind k = KindOf(a.leaf, b.leaf, need_second);
         if (a.leaf && b.leaf) {
           // second = the loser = A + B - best (linear).
           merged.second = f.Sub(f.Add(a.best, b.best), merged.best);
-          w += 1;
+        } else if (!need_second) {
+          merged.second = f.Zero();  // not tracked
         } else {
-          const Fp d2 = wins[w + 2];
-          const Fp cd1 = prod[p++], cd2 = prod[p++];
+          // A leaf's missing runner-up never counts: d1 = 0 for a leaf A, d2 = 1 for a leaf B,
+          // which zero its coefficient below.
+          const Fp zero = f.Zero(), one = f.One();
+          const Fp d2 = k.d2 ? wins[w + 1 + k.d1] : one;
+          const Fp cd1 = k.d1 ? prod[p++] : zero;
+          const Fp cd2 = k.d2 ? prod[p++] : c;
           ip_a.push_back({cd1, f.Sub(c, cd1), f.Sub(d2, cd2),
-                          f.Add(f.Sub(f.Sub(f.One(), c), d2), cd2)});
-          ip_b.push_back({a.second, b.best, a.best, b.second});
+                          f.Add(f.Sub(f.Sub(one, c), d2), cd2)});
+          ip_b.push_back({a.leaf ? zero : a.second, b.best, a.best, b.leaf ? zero : b.second});
           ip_target.emplace_back(i, next[i].size());
-          w += 3;
         }
+        w += k.comparisons();
         next[i].push_back(std::move(merged));
       }
       if (v.size() % 2 == 1) next[i].push_back(v.back());
@@ -142,6 +185,10 @@ Result<std::vector<ArgBest>> ArgBestTopTwo(Engine& e, const std::vector<Shares>&
     nodes = std::move(next);
   }
 
+  if (!extra_done) {  // every vector had length 1: no level ran
+    PA_ASSIGN_OR_RETURN(Shares lt, LessThanZero(e, extra_ltz, bits, masks));
+    if (extra_out != nullptr) *extra_out = std::move(lt);
+  }
   std::vector<ArgBest> out(vectors.size());
   for (size_t i = 0; i < vectors.size(); ++i) {
     Node& root = nodes[i][0];

@@ -21,9 +21,11 @@ using Matrix = std::vector<Shares>;  // rows of shares
 // two-or-more preprocessing rounds are amortised and little is wasted when the auction stops.
 class PrepSupply {
  public:
-  PrepSupply(Engine& e, int diff_bits, int kappa, int degree, size_t ltz_per_iter,
-             size_t powers_per_iter, size_t noise_per_iter = 0, int noise_bits = 0)
+  PrepSupply(Engine& e, SquareOpening squares, int diff_bits, int kappa, int degree,
+             size_t ltz_per_iter, size_t powers_per_iter, size_t noise_per_iter = 0,
+             int noise_bits = 0)
       : e_(e),
+        squares_(squares),
         diff_bits_(diff_bits),
         kappa_(kappa),
         degree_(degree),
@@ -50,7 +52,8 @@ class PrepSupply {
     std::vector<MaskShape> shapes = {MaskShape{ltz_per_iter_ * batch, diff_bits_ - 1, kappa_ + 1}};
     if (noise_per_iter_ > 0) shapes.push_back(MaskShape{noise_per_iter_ * batch, noise_bits_, kappa_ + 1});
     PA_ASSIGN_OR_RETURN(Preprocessed pre,
-                        Preprocess(e_, shapes, {PowerShape{powers_per_iter_ * batch, degree_}}));
+                        Preprocess(e_, shapes, {PowerShape{powers_per_iter_ * batch, degree_}},
+                                   squares_));
     ltz_ = MaskPool(std::move(pre.masks[0]));
     if (noise_per_iter_ > 0) noise_ = MaskPool(std::move(pre.masks[1]));
     powers_ = PowerPool(std::move(pre.powers[0]));
@@ -67,6 +70,7 @@ class PrepSupply {
 
  private:
   Engine& e_;
+  SquareOpening squares_;
   int diff_bits_, kappa_, degree_;
   size_t ltz_per_iter_, powers_per_iter_, noise_per_iter_;
   int noise_bits_;
@@ -111,20 +115,81 @@ struct BertsekasShape {
   bool reverse;  // reverse iterations on (reverse_after > 0)
   int T;         // reverse_after
   int D;         // power-tuple degree: ranks 0..M-1, counts 0..M, stall 0..T
+  bool tournament;  // ArgmaxMethod::kTournament
 };
 
-BertsekasShape ShapeOf(const BertsekasTuning& t, int M) {
+BertsekasShape ShapeOf(const BertsekasTuning& t, int M, ArgmaxMethod argmax) {
   const int T = t.reverse_after;
-  return BertsekasShape{M, T > 0, T, std::max(M, T)};
+  return BertsekasShape{M, T > 0, T, std::max(M, T), argmax == ArgmaxMethod::kTournament};
 }
 
+// Per side (forward; reverse doubles it): the row maxima with runner-up, the column maxima, and
+// one "no bid" test per column.
 size_t BertsekasLtzPerIter(const BertsekasShape& b) {
-  const size_t per_side = 2 * PairwiseComparisons(std::vector<size_t>(b.M, b.M)) + b.M;
+  const std::vector<size_t> lengths(b.M, b.M);
+  const size_t per_side =
+      b.tournament ? TournamentComparisons(lengths, true) + TournamentComparisons(lengths, false) + b.M
+                   : 2 * PairwiseComparisons(lengths) + b.M;
   return b.reverse ? 2 * per_side : per_side;
 }
+// Small-range evaluations: all pairs reads 2 M^2 ranks per side (best and runner-up rows, best
+// columns share one), tournaments none; then the stall and the two end-of-iteration tests
+// (reverse), or the done test.
 size_t BertsekasPowersPerIter(const BertsekasShape& b) {
   const size_t M = static_cast<size_t>(b.M);
-  return b.reverse ? 4 * M * M + 3 : 2 * M * M + 1;
+  const size_t ranks = b.tournament ? 0 : 2 * M * M;
+  return b.reverse ? 2 * ranks + 3 : ranks + 1;
+}
+
+// The maxima of a batch of vectors as one-hot positions (ties to the lowest index), the
+// maximum values and (need_second) the runner-up values, by either method. `extra_ltz` values
+// ride along in the comparison batch, their [x < 0] in *extra_out. All-pairs reads the one-hot
+// positions from ranks and leaves the values empty (the caller forms them as inner products).
+struct Maxima {
+  Shares best_onehot;    // vector-major
+  Shares second_onehot;  // all pairs with need_second only
+  Shares best;           // tournament only
+  Shares second;         // tournament with need_second only
+  Shares sr_extra;       // sr_table at each of the caller's sr_inputs
+};
+// `sr_inputs` are small-range values to evaluate with `sr_table` in the same step (all pairs
+// evaluates them with the ranks, in one round).
+Result<Maxima> FindMaxima(Engine& e, const BertsekasShape& b, int diff_bits, PrepSupply& prep,
+                          const std::vector<Shares>& vectors, bool need_second,
+                          const Shares& extra_ltz = {}, Shares* extra_out = nullptr,
+                          const Shares& sr_inputs = {}, const std::vector<Fp>& sr_table = {}) {
+  const Field& f = e.field();
+  const int M = b.M;
+  Maxima out;
+  if (b.tournament) {
+    PA_ASSIGN_OR_RETURN(std::vector<ArgBest> ab,
+                        TournamentTopTwo(e, vectors, Extremum::kMax, diff_bits, f.Zero(),
+                                         prep.ltz(), need_second, extra_ltz, extra_out));
+    for (const ArgBest& a : ab) {
+      out.best_onehot.insert(out.best_onehot.end(), a.onehot.begin(), a.onehot.end());
+      out.best.push_back(a.best);
+      if (need_second) out.second.push_back(M >= 2 ? a.second : a.best);
+    }
+    if (!sr_inputs.empty()) {
+      PA_ASSIGN_OR_RETURN(std::vector<Shares> sr, EvalSmallRange(e, sr_inputs, prep.powers(), {sr_table}));
+      out.sr_extra = std::move(sr[0]);
+    }
+    return out;
+  }
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> ranks, PairwiseRanks(e, vectors, Extremum::kMax, diff_bits,
+                                                               prep.ltz(), extra_ltz, extra_out));
+  std::vector<std::vector<Fp>> tables = {IndicatorTable(f, b.D, M - 1)};
+  if (need_second) tables.push_back(IndicatorTable(f, b.D, std::max(M - 2, 0)));
+  Shares sr_in = Flatten(ranks);
+  const size_t n_ranks = sr_in.size();
+  sr_in.insert(sr_in.end(), sr_inputs.begin(), sr_inputs.end());
+  if (!sr_inputs.empty()) tables.push_back(sr_table);
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> ind, EvalSmallRange(e, sr_in, prep.powers(), tables));
+  if (!sr_inputs.empty()) out.sr_extra.assign(ind.back().begin() + n_ranks, ind.back().end());
+  for (size_t k = 0; k < tables.size(); ++k) ind[k].resize(n_ranks);
+  out.best_onehot = std::move(ind[0]);
+  if (need_second) out.second_onehot = M >= 2 ? std::move(ind[1]) : out.best_onehot;
+  return out;
 }
 
 // One sweep of the start prices: profits = row maxima of V - p, then prices = column runners-up
@@ -133,32 +198,36 @@ Status StartSweep(Ctx& c, const BertsekasShape& b, PrepSupply& prep, BertsekasSt
   Engine& e = c.e;
   const Field& f = c.f;
   const int M = c.M;
-  const int D = b.D;
   PA_RETURN_IF_ERROR(prep.Ensure(1));
   Matrix u(M, Shares(M));
   for (int i = 0; i < M; ++i) {
     for (int j = 0; j < M; ++j) u[i][j] = f.Sub(c.V[i][j], s.prices[j]);
   }
-  PA_ASSIGN_OR_RETURN(Matrix ranks, PairwiseRanks(e, u, Extremum::kMax, c.diff_bits, prep.ltz()));
-  PA_ASSIGN_OR_RETURN(std::vector<Shares> best, EvalSmallRange(e, Flatten(ranks), prep.powers(),
-                                                               {IndicatorTable(f, D, M - 1)}));
-  Shares local(M, f.Zero());
-  for (int i = 0; i < M; ++i) {
-    for (int j = 0; j < M; ++j) local[i] = f.Add(local[i], f.Mul(best[0][i * M + j], u[i][j]));
+  PA_ASSIGN_OR_RETURN(Maxima rows, FindMaxima(e, b, c.diff_bits, prep, u, false));
+  if (b.tournament) {
+    s.profits = rows.best;
+  } else {
+    Shares local(M, f.Zero());
+    for (int i = 0; i < M; ++i) {
+      for (int j = 0; j < M; ++j) {
+        local[i] = f.Add(local[i], f.Mul(rows.best_onehot[i * M + j], u[i][j]));
+      }
+    }
+    PA_ASSIGN_OR_RETURN(s.profits, e.Reshare(local));
   }
-  PA_ASSIGN_OR_RETURN(s.profits, e.Reshare(local));
   Matrix r(M, Shares(M));  // r[j][i] = V[i][j] - pi_i
   for (int j = 0; j < M; ++j) {
     for (int i = 0; i < M; ++i) r[j][i] = f.Sub(c.V[i][j], s.profits[i]);
   }
-  PA_ASSIGN_OR_RETURN(Matrix cranks, PairwiseRanks(e, r, Extremum::kMax, c.diff_bits, prep.ltz()));
-  PA_ASSIGN_OR_RETURN(std::vector<Shares> second,
-                      EvalSmallRange(e, Flatten(cranks), prep.powers(),
-                                     {IndicatorTable(f, D, std::max(M - 2, 0))}));
+  PA_ASSIGN_OR_RETURN(Maxima cols, FindMaxima(e, b, c.diff_bits, prep, r, true));
+  if (b.tournament) {
+    s.prices = cols.second;
+    return Status::Ok();
+  }
   Shares local2(M, f.Zero());
   for (int j = 0; j < M; ++j) {
     for (int i = 0; i < M; ++i) {
-      local2[j] = f.Add(local2[j], f.Mul(second[0][j * M + i], r[j][i]));
+      local2[j] = f.Add(local2[j], f.Mul(cols.second_onehot[j * M + i], r[j][i]));
     }
   }
   PA_ASSIGN_OR_RETURN(s.prices, e.Reshare(local2));
@@ -219,22 +288,17 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
     }
   }
   // Each robot's best task and runner-up, and (reverse) each task's best robot and runner-up,
-  // by ranks of all pairwise comparisons, in one batch.
+  // in one batch; with reverse iterations the stall test [stall + 1 < T] rides along.
   std::vector<Shares> vectors = u;
   if (b.reverse) vectors.insert(vectors.end(), r.begin(), r.end());
-  PA_ASSIGN_OR_RETURN(Matrix ranks,
-                      PairwiseRanks(e, vectors, Extremum::kMax, c.diff_bits, prep.ltz()));
-  Shares sr_in = Flatten(ranks);
-  std::vector<std::vector<Fp>> tables = {IndicatorTable(f, D, M - 1),
-                                         IndicatorTable(f, D, std::max(M - 2, 0))};
-  if (b.reverse) {
-    sr_in.push_back(s.stall);
-    tables.push_back(StallTable(f, D, b.T));
-  }
-  PA_ASSIGN_OR_RETURN(std::vector<Shares> ind, EvalSmallRange(e, sr_in, prep.powers(), tables));
+  PA_ASSIGN_OR_RETURN(Maxima mx, FindMaxima(e, b, c.diff_bits, prep, vectors, true, {}, nullptr,
+                                            b.reverse ? Shares{s.stall} : Shares{},
+                                            b.reverse ? StallTable(f, D, b.T) : std::vector<Fp>{}));
   // Row-major best / runner-up for robots at [0, MM), task-major for tasks at [MM, 2 MM).
-  const Shares& best = ind[0];
-  const Shares& second = M >= 2 ? ind[1] : ind[0];  // M = 1: the runner-up is the best
+  // All pairs gives one-hot runners-up (their values are inner products in round 1), the
+  // tournament gives the values.
+  const Shares& best = mx.best_onehot;
+  const Shares& second = mx.second_onehot;
 
   // Round 1 (one reshare): forward x_i = V[i][j*], w1_i, w2_i, beta_ij = a_ij bidding_i;
   // reverse y_j = V[i*][j], b2_j, gamma_ji = c_ji offering_j; h = forward [stall + 1 < T].
@@ -245,8 +309,9 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
     for (int j = 0; j < M; ++j) {
       const Fp a = best[i * M + j];
       local[i] = f.Add(local[i], f.Mul(a, c.V[i][j]));
-      local[M + i] = f.Add(local[M + i], f.Mul(second[i * M + j], u[i][j]));
       local[2 * M + i * M + j] = f.Mul(a, bidding[i]);
+      if (b.tournament) continue;  // w2 and w1 come from the tournament
+      local[M + i] = f.Add(local[M + i], f.Mul(second[i * M + j], u[i][j]));
       if (b.reverse) local[o_w1 + i] = f.Add(local[o_w1 + i], f.Mul(a, u[i][j]));
     }
   }
@@ -255,20 +320,22 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
       for (int i = 0; i < M; ++i) {
         const Fp cj = best[MM + j * M + i];
         local[fwd_len + j] = f.Add(local[fwd_len + j], f.Mul(cj, c.V[i][j]));
-        local[fwd_len + M + j] =
-            f.Add(local[fwd_len + M + j], f.Mul(second[MM + j * M + i], r[j][i]));
+        if (!b.tournament) {
+          local[fwd_len + M + j] =
+              f.Add(local[fwd_len + M + j], f.Mul(second[MM + j * M + i], r[j][i]));
+        }
         local[fwd_len + 2 * M + j * M + i] = f.Mul(cj, offering[j]);
       }
     }
-    local.back() = f.Mul(s.forward, ind[2].back());
+    local.back() = f.Mul(s.forward, mx.sr_extra[0]);
   }
   PA_ASSIGN_OR_RETURN(Shares r1, e.Reshare(local));
   const Fp* x = &r1[0];
-  const Fp* w2 = &r1[M];
+  const Fp* w2 = b.tournament ? &mx.second[0] : &r1[M];
   const Fp* beta = &r1[2 * M];  // beta[i * M + j]
-  const Fp* w1 = b.reverse ? &r1[o_w1] : nullptr;
+  const Fp* w1 = !b.reverse ? nullptr : b.tournament ? &mx.best[0] : &r1[o_w1];
   const Fp* y = b.reverse ? &r1[fwd_len] : nullptr;
-  const Fp* b2 = b.reverse ? &r1[fwd_len + M] : nullptr;
+  const Fp* b2 = !b.reverse ? nullptr : b.tournament ? &mx.second[M] : &r1[fwd_len + M];
   const Fp* gamma = b.reverse ? &r1[fwd_len + 2 * M] : nullptr;  // gamma[j * M + i]
   const Fp h = b.reverse ? r1.back() : f.Zero();
 
@@ -343,12 +410,8 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
     extra.insert(extra.end(), offers_minus_one.begin(), offers_minus_one.end());
   }
   Shares none;
-  PA_ASSIGN_OR_RETURN(Matrix cranks, PairwiseRanks(e, rvec, Extremum::kMax, c.diff_bits,
-                                                   prep.ltz(), extra, &none));
-  PA_ASSIGN_OR_RETURN(std::vector<Shares> wins,
-                      EvalSmallRange(e, Flatten(cranks), prep.powers(),
-                                     {IndicatorTable(f, D, M - 1)}));
-  const Shares& win = wins[0];  // win[j * M + i] (forward), then acc[MM + i * M + j] (reverse)
+  PA_ASSIGN_OR_RETURN(Maxima cmx, FindMaxima(e, b, c.diff_bits, prep, rvec, false, extra, &none));
+  const Shares& win = cmx.best_onehot;  // win[j * M + i] (forward), then acc[MM + i * M + j] (reverse)
 
   // Round 3 (one reshare): the forward candidate (owner' = win beta + owner - has owner,
   // price'_j = sum_i win_ij B_ij, profit'_i = pi_i + L_i + sum_j win_ij Z_ij) and the reverse
@@ -364,7 +427,7 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
       const Fp w = win[j * M + i];
       local3[i * M + j] = f.Mul(w, beta[i * M + j]);
       local3[MM + i * M + j] = f.Mul(has, s.owner[i][j]);
-      local3[o_fp + j] = f.Add(local3[o_fp + j], f.Mul(w, cols[j][i]));
+      if (!b.tournament) local3[o_fp + j] = f.Add(local3[o_fp + j], f.Mul(w, cols[j][i]));
       if (b.reverse) local3[o_fpi + i] = f.Add(local3[o_fpi + i], f.Mul(w, Z[i * M + j]));
     }
   }
@@ -378,7 +441,9 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
         local3[base + MM + i * M + j] = f.Mul(has, s.owner[i][j]);
         local3[base + o_fp + j] =
             f.Add(local3[base + o_fp + j], f.Mul(a, m2[o_rev + 2 * j * M + M + i]));
-        local3[base + o_fpi + i] = f.Add(local3[base + o_fpi + i], f.Mul(a, offers[i][j]));
+        if (!b.tournament) {
+          local3[base + o_fpi + i] = f.Add(local3[base + o_fpi + i], f.Mul(a, offers[i][j]));
+        }
       }
     }
   }
@@ -389,7 +454,7 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
       fw.owner[i][j] = f.Sub(f.Add(r3[i * M + j], s.owner[i][j]), r3[MM + i * M + j]);
     }
   }
-  for (int j = 0; j < M; ++j) fw.prices[j] = r3[o_fp + j];
+  for (int j = 0; j < M; ++j) fw.prices[j] = b.tournament ? cmx.best[j] : r3[o_fp + j];
   if (!b.reverse) {
     Fp unassigned = f.FromInt(M);
     for (int i = 0; i < M; ++i) {
@@ -406,7 +471,7 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
     for (int j = 0; j < M; ++j) {
       rv.owner[i][j] = f.Sub(f.Add(r3[base + i * M + j], s.owner[i][j]), r3[base + MM + i * M + j]);
     }
-    rv.profits[i] = r3[base + o_fpi + i];
+    rv.profits[i] = b.tournament ? cmx.best[M + i] : r3[base + o_fpi + i];
   }
   for (int j = 0; j < M; ++j) rv.prices[j] = f.Add(s.prices[j], r3[base + o_fp + j]);
 
@@ -452,13 +517,14 @@ Result<Matrix> RunBertsekas(Ctx& c, int* iterations) {
   Engine& e = c.e;
   const Field& f = c.f;
   const int M = c.M;
-  const BertsekasShape b = ShapeOf(c.tuning, M);
+  const BertsekasShape b = ShapeOf(c.tuning, M, c.p.variants.argmax);
   const std::vector<int64_t> schedule =
       c.p.epsilon_scaled.empty() ? EpsilonSchedule(M, c.p.ell, c.p.schedule) : c.p.epsilon_scaled;
   // Epsilon in units of V: the schedule is in units of 1/(M+1), V = v M (M+1).
   std::vector<Fp> eps_v;
   for (int64_t x : schedule) eps_v.push_back(f.FromI128(static_cast<i128>(x) * M));
-  PrepSupply prep(e, c.diff_bits, c.p.kappa, b.D, BertsekasLtzPerIter(b), BertsekasPowersPerIter(b));
+  PrepSupply prep(e, c.p.variants.squares, c.diff_bits, c.p.kappa, b.D, BertsekasLtzPerIter(b),
+                  BertsekasPowersPerIter(b));
   PA_ASSIGN_OR_RETURN(BertsekasState s, BertsekasStart(c, b, prep));
   const int fixed = c.p.fixed_iterations;
   if (fixed == 0) {
@@ -737,7 +803,8 @@ Result<Matrix> RunPaper(Ctx& c, int* iterations,
   Engine& e = c.e;
   const Field& f = c.f;
   const int M = c.M;
-  PrepSupply prep(e, c.diff_bits, c.p.kappa, M, PaperLtzPerIter(M), PaperPowersPerIter(M),
+  PrepSupply prep(e, c.p.variants.squares, c.diff_bits, c.p.kappa, M, PaperLtzPerIter(M),
+                  PaperPowersPerIter(M),
                   static_cast<size_t>(M) * M, c.p.perturbation_bits);
   Shares prices(M, f.Zero());
   const int fixed = c.p.fixed_iterations;

@@ -30,6 +30,22 @@ enum class Extremum { kMax, kMin };
 Result<std::vector<ArgBest>> ArgBestTopTwo(Engine& e, const std::vector<Shares>& vectors,
                                            Extremum kind, const ComparisonParams& params);
 
+// The tournament with masks from `masks` (shape PrepareLtzMasks(diff_bits)), for callers that
+// preprocess for many steps at once: `diff_bits` is the bit length of the differences compared,
+// `sentinel` the runner-up of a vector of length 1. With need_second false the runner-up is not
+// tracked (`second` is meaningless) and a merge of inner nodes costs one comparison and one
+// multiplication round instead of three and two. `extra_ltz` values (differences of diff_bits
+// bits) ride along in the first level's comparison batch; their [x < 0] land in *extra_out.
+// Comparisons: TournamentComparisons(lengths, need_second).
+Result<std::vector<ArgBest>> TournamentTopTwo(Engine& e, const std::vector<Shares>& vectors,
+                                              Extremum kind, int diff_bits, Fp sentinel,
+                                              MaskPool& masks, bool need_second,
+                                              const Shares& extra_ltz = {},
+                                              Shares* extra_out = nullptr);
+// Per vector of length L: sum over levels of floor(w / 2) merges (w = L, ceil(L / 2), ...),
+// one comparison each at the first level or without need_second, three at later levels.
+size_t TournamentComparisons(const std::vector<size_t>& lengths, bool need_second);
+
 // The all-pairs alternative, for fewer rounds at more traffic: for every vector, all
 // L (L - 1) / 2 pairwise comparisons in one batched LessThanZero (with masks from `masks`,
 // shape PrepareLtzMasks(ell + 1)), then ranks W_j = the number of positions j beats, where on

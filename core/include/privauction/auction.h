@@ -18,6 +18,7 @@
 
 #include "privauction/auction_plain.h"
 #include "privauction/engine.h"
+#include "privauction/preprocessing.h"
 
 namespace privauction {
 
@@ -30,6 +31,24 @@ enum class MatchTest { kExact, kSchwartzZippel };
 // auction run to the default iteration cap within 2^-40 in total.
 inline constexpr int kMinKappa = 40;
 inline constexpr int kDefaultKappa = 65;
+
+// How each bertsekas iteration finds maxima (doc/auction.md, "Variants"). Both give the same
+// values, positions (ties to the lowest index) and reveal log.
+enum class ArgmaxMethod {
+  // Ranks from all pairwise comparisons in one batch, read by small-range evaluation:
+  // M (M - 1) / 2 comparisons per vector of length M and few rounds.
+  kAllPairs,
+  // Tournament trees (argmax.h, TournamentTopTwo): about M to 2M comparisons per vector, a
+  // comparison and one or two multiplication rounds per level.
+  kTournament,
+};
+
+// The protocol choices that change traffic but not results. ChooseVariants (cost_model.h)
+// picks them, with the engine's relay, from the public shape and the link.
+struct ProtocolVariants {
+  ArgmaxMethod argmax = ArgmaxMethod::kAllPairs;
+  SquareOpening squares = SquareOpening::kReduced;
+};
 
 struct AuctionParams {
   AuctionAlgorithm algorithm = AuctionAlgorithm::kBertsekas;
@@ -49,6 +68,7 @@ struct AuctionParams {
   int perturbation_bits = 8;  // paper: fresh random tie-breaking noise in [0, 2^r) per iteration
   int max_iterations = 10000;
   int fixed_iterations = 0;  // > 0: run exactly this many iterations, open no done bits
+  ProtocolVariants variants;
   // Test hooks, LevelDB style: for tests and privauction-sim only, never set from any
   // configuration. A session between daemons refuses parameters with any hook set
   // (HasTestHooks; privauctiond::net::RefuseTestHooks at session set-up).
