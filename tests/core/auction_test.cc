@@ -42,10 +42,12 @@ int TightBits(const Values& v) {
   return ell;
 }
 
-MpcRun RunMpc(const Values& v, int helpers, AuctionParams params, uint64_t seed) {
+MpcRun RunMpc(const Values& v, int helpers, AuctionParams params, uint64_t seed,
+              Relay relay = Relay::kAllToAll) {
   const int n = static_cast<int>(v.size());
   const int m = static_cast<int>(v[0].size());
   ClusterOptions o;
+  o.engine.relay = relay;
   o.parties = n + helpers;
   o.seed = seed;
   o.engine.session = seed;
@@ -202,7 +204,18 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int first, int 
       p.max_iterations = 25;
       p.test_hooks.reveal_perturbation = true;
     }
-    MpcRun run = RunMpc(v, h, p, seed + k);
+    // bertsekas: every fourth instance each of today's protocol, the tournament, the king relay
+    // with direct squares, and all of them together.
+    Relay relay = Relay::kAllToAll;
+    if (alg == AuctionAlgorithm::kBertsekas) {
+      const int variant = (k / 4) % 4;
+      if (variant & 1) p.variants.argmax = ArgmaxMethod::kTournament;
+      if (variant & 2) {
+        relay = Relay::kKing;
+        p.variants.squares = SquareOpening::kDirect;
+      }
+    }
+    MpcRun run = RunMpc(v, h, p, seed + k, relay);
     Result<PlainAuctionResult> ref =
         alg == AuctionAlgorithm::kBertsekas
             ? PlainBertsekasWithSchedule(v, p.ell, p.epsilon_scaled, p.max_iterations,
@@ -346,6 +359,53 @@ TEST(Auction, ReverseIterationsMatchReference) {
   }
   EXPECT_EQ(found, InstanceBudget(8)) << "only " << found << " of " << tried
                                       << " instances took a reverse iteration";
+}
+
+// Every combination of relay, argmax method and square opening gives the reference's assignment
+// and iteration count, and the very same reveal log on every party.
+TEST(Auction, EveryVariantGivesTheReferenceAndTheSameRevealLog) {
+  std::mt19937_64 g(4242);
+  const int count = std::max(2, InstanceBudget(6));
+  for (int k = 0; k < count; ++k) {
+    const int n = 3 + static_cast<int>(g() % 4), m = 2 + static_cast<int>(g() % 5);  // odd M too
+    Values v = RandomInstance(g, n, m, /*narrow=*/true);
+    AuctionParams p;
+    p.ell = TightBits(v);
+    if (k % 3 == 1) p.bertsekas = BertsekasTuning{false, 0, 0};  // forward only, no sweeps
+    if (k % 3 == 2) p.bertsekas.reverse_after = 1;
+    auto ref = PlainBertsekas(v, p.ell, p.schedule, p.max_iterations, p.bertsekas);
+    ASSERT_TRUE(ref.ok()) << ref.status().ToString();
+    std::vector<RevealRecord> first_log;
+    for (int variant = 0; variant < 8; ++variant) {
+      AuctionParams q = p;
+      q.variants.argmax = (variant & 1) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
+      q.variants.squares = (variant & 2) ? SquareOpening::kDirect : SquareOpening::kReduced;
+      const Relay relay = (variant & 4) ? Relay::kKing : Relay::kAllToAll;
+      MpcRun run = RunMpc(v, n == 3 ? 1 : 0, q, 500 + k, relay);
+      ASSERT_TRUE(run.status.ok()) << "instance " << k << " variant " << variant << ": "
+                                   << run.status.ToString();
+      EXPECT_EQ(run.iterations, ref->iterations) << "instance " << k << " variant " << variant;
+      for (int i = 0; i < n; ++i) {
+        EXPECT_EQ(run.tasks[i].value_or(-1), ref->assignment[i])
+            << "instance " << k << " variant " << variant << " robot " << i;
+      }
+      for (const auto& log : run.all_reveals) {
+        ASSERT_EQ(log.size(), run.reveals.size());
+        for (size_t r = 0; r < log.size(); ++r) {
+          EXPECT_EQ(log[r].label, run.reveals[r].label);
+          EXPECT_EQ(log[r].to, run.reveals[r].to);
+          EXPECT_EQ(log[r].count, run.reveals[r].count);
+        }
+      }
+      if (variant == 0) first_log = run.reveals;
+      ASSERT_EQ(run.reveals.size(), first_log.size()) << "variant " << variant;
+      for (size_t r = 0; r < first_log.size(); ++r) {
+        EXPECT_EQ(run.reveals[r].label, first_log[r].label) << "variant " << variant;
+        EXPECT_EQ(run.reveals[r].to, first_log[r].to) << "variant " << variant;
+        EXPECT_EQ(run.reveals[r].count, first_log[r].count) << "variant " << variant;
+      }
+    }
+  }
 }
 
 TEST(Auction, RevealsOnlyDoneBitsAndOwnAssignments) {

@@ -96,6 +96,33 @@ add_test(NAME sim.023_auction_link_model_lan
                  "abs(d['modelled_s'] - (d['rounds'] * 0.00025 + d['bytes_total'] * 8 / 1e9)) < 1e-9"
                  -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json
                  --link-rtt-ms 0.5 --link-mbit 1000 --json)
+# Protocol variants (cost_model.h): each chosen explicitly gives the reference's optimum, in
+# process and over TLS, and the report names it; by default the cost model chooses (at N = 3 on
+# Wi-Fi: all-to-all, all pairs, direct squares).
+add_test(NAME sim.024_auction_lean_variants
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas
+                 --relay king --argmax tournament --squares direct)
+add_test(NAME sim.025_auction_lean_variants_over_tls
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas --transport tls
+                 --relay king --argmax tournament --squares direct)
+add_test(NAME sim.026_auction_variants_report
+         COMMAND ${CHECK} "d['reference_match']"
+                 "d['variants']['relay'] == 'king' and d['variants']['argmax'] == 'tournament'"
+                 "d['variants']['squares'] == 'direct' and d['variants']['chosen_by'] == 'options'"
+                 "d['variants']['estimate_per_iteration']['comparisons'] > 0"
+                 -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json
+                 --relay king --argmax tournament --squares direct --json)
+add_test(NAME sim.027_auction_variants_chosen
+         COMMAND ${CHECK} "d['reference_match']" "d['variants']['chosen_by'] == 'cost model'"
+                 "d['variants']['squares'] == 'direct'"
+                 -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json --json)
+add_test(NAME sim.bad_args.squares_direct_interactive
+         COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
+                 "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json;--squares;direct;--randomness;interactive;--json"
+                 "-DREASON=--squares direct needs PRSS randomness"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
 add_test(NAME sim.bad_args.link_mbit_zero
          COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
                  "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json;--link-mbit;0;--json"
