@@ -346,13 +346,13 @@ Result<Engine::FusedResult> Engine::KingRound(const Shares& local, const Shares&
   std::vector<size_t> mine(n, 0);  // elements each king handles
   for (size_t g = 0; g < total; ++g) ++mine[king(g)];
   for (size_t g = 0; g < total; ++g) out[king(g)].push_back(masked[g]);
-  PartySet send_to = 0, kings = 0;
+  PartySet kings = 0;
   for (int j = 0; j < n; ++j) {
     if (mine[j] > 0) kings |= Bit(j);
   }
   // With reshares in this hop every party sends to every party (some frames carry nothing but
   // their count), so the frame count does not depend on the rotation.
-  send_to = reshared > 0 ? AllParties(n) : kings;
+  const PartySet send_to = reshared > 0 ? AllParties(n) : kings;
   const PartySet recv_from = (reshared > 0 || mine[me] > 0) ? AllParties(n) : 0;
   std::vector<size_t> expected(n);
   for (int j = 0; j < n; ++j) {
