@@ -27,6 +27,7 @@ std::string AuctionLine(const json& a) {
       line += (i == 0 ? " " : ", ") + ((*nr)[i].is_string() ? (*nr)[i].get<std::string>() : "?");
     }
   }
+  if (Str(a, "stage", "") == "setup") line += ", setting up";
   if (const auto w = a.find("waiting_for"); w != a.end() && w->is_object()) {
     line += "; " + Str(*w, "text", "waiting");
   }

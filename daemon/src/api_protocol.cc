@@ -130,6 +130,7 @@ std::variant<ApiRequest, ApiError> ParseResult(const Json& request) {
 
 OrderedJson SummaryJson(const AuctionSummary& s) {
   OrderedJson j = {{"id", s.id}, {"tasks", s.tasks}, {"not_ready", s.not_ready}};
+  if (!s.stage.empty()) j["stage"] = s.stage;
   if (s.waiting_for) {
     const PeerWait& w = *s.waiting_for;
     j["waiting_for"] = {{"peer", w.peer},

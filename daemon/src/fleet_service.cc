@@ -181,18 +181,19 @@ ServiceStatus FleetService::Status() const {
                                   links[p].last_error});
   }
   if (running_) {
-    st.running = AuctionSummary{*running_, entries_.at(*running_).tasks, {}, {}};
+    st.running = AuctionSummary{*running_, entries_.at(*running_).tasks, {}, {}, {}};
     std::optional<PeerWait> w = CurrentWait();
     if (w && w->waited_s >= 1) st.running->waiting_for = std::move(w);
+    st.running->stage = in_setup_ ? "setup" : "auction";
   }
   for (const auto& job : jobs_) {
-    st.queued.push_back(AuctionSummary{job.auction, job.tasks, {}, {}});
+    st.queued.push_back(AuctionSummary{job.auction, job.tasks, {}, {}, {}});
   }
   for (const auto& id : KnownWaitingIdsLocked()) {
     int tasks = 0;
     std::string hash;
     if (!ReferenceLocked(id, &tasks, &hash)) continue;
-    AuctionSummary s{id, tasks, NotReadyLocked(id, tasks, hash), {}};
+    AuctionSummary s{id, tasks, NotReadyLocked(id, tasks, hash), {}, {}};
     (s.not_ready.empty() ? st.queued : st.waiting).push_back(std::move(s));
   }
   st.last = last_;

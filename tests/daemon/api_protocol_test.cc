@@ -134,8 +134,9 @@ TEST(ApiProtocolTest, EncodeStatus) {
   s.self_id = "robot-01";
   s.peers.push_back({"robot-02", PeerRole::kRobot, true, ""});
   s.peers.push_back({"helper-01", PeerRole::kHelper, false, "connection refused"});
-  s.running = AuctionSummary{"a7", 5, {}, PeerWait{"robot-04", 303, 12.7, true, 301}};
-  s.waiting.push_back({"a9", 5, {"robot-03"}, {}});
+  s.running = AuctionSummary{"a7", 5, {}, PeerWait{"robot-04", 303, 12.7, true, 301},
+                             "auction"};
+  s.waiting.push_back({"a9", 5, {"robot-03"}, {}, {}});
   s.last = LastAuction{"a6", "finished", 9, 180, 1234567, 812.5, ""};
   const std::string line = EncodeStatus(s, "0.1.0");
   ASSERT_EQ(line.back(), '\n');
@@ -157,7 +158,9 @@ TEST(ApiProtocolTest, EncodeStatus) {
   EXPECT_EQ(j["running"]["waiting_for"]["peer_step"], 301);
   EXPECT_EQ(j["running"]["waiting_for"]["text"],
             "step 303: waiting for robot-04 for 12 s (alive, at step 301)");
+  EXPECT_EQ(j["running"]["stage"], "auction");
   EXPECT_FALSE(j["waiting"][0].contains("waiting_for"));
+  EXPECT_FALSE(j["waiting"][0].contains("stage"));
   EXPECT_TRUE(j["queued"].is_array());
   EXPECT_EQ(j["waiting"][0]["not_ready"][0], "robot-03");
   EXPECT_EQ(j["last_auction"]["rounds"], 180);

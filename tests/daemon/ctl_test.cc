@@ -149,5 +149,18 @@ TEST(FormatStatusTest, OddShapesGiveAnErrorNotACrash) {
             privauction::StatusCode::kDataLoss);
 }
 
+TEST(FormatStatusTest, RunningLineSaysWhenTheSessionIsBeingSetUp) {
+  const auto text = [](const char* stage) {
+    json s = json::parse(R"({"ok":true,"running":{"id":"a7","tasks":5,"not_ready":[]}})");
+    s["running"]["stage"] = stage;
+    const auto r = FormatStatus(s);
+    EXPECT_TRUE(r.ok());
+    return r.ok() ? *r : std::string();
+  };
+  EXPECT_NE(text("setup").find("running: a7 (5 tasks), setting up\n"), std::string::npos)
+      << text("setup");
+  EXPECT_NE(text("auction").find("running: a7 (5 tasks)\n"), std::string::npos) << text("auction");
+}
+
 }  // namespace
 }  // namespace privauctiond::ctl

@@ -214,10 +214,12 @@ def wait_for(pred, seconds, msg):
 
 
 def wait_running(sock, auction):
-    """Waits (at most 30 s) until the daemon at `sock` says `auction` is running."""
+    """Waits (at most 30 s) until the daemon at `sock` says `auction` is running past its set-up
+    (during set-up a peer can still decline the session and send it back to waiting)."""
     def running():
         _, st = ctl_json(sock, "status")
-        return (st.get("running") or {}).get("id") == auction
+        r = st.get("running") or {}
+        return r.get("id") == auction and r.get("stage") == "auction"
     wait_for(running, 30, f"auction {auction} never started")
 
 

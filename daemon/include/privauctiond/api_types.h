@@ -70,6 +70,7 @@ struct AuctionSummary {
   int tasks = 0;
   std::vector<std::string> not_ready;  // peer ids (robots) that have not submitted
   std::optional<PeerWait> waiting_for;  // the running auction only, after a wait of 1 s
+  std::string stage;  // the running auction only: "setup" (session set-up) or "auction"
 };
 
 struct LastAuction {
