@@ -561,8 +561,7 @@ Result<std::pair<Shares, Shares>> Engine::RandomElementsAndIntegers(size_t eleme
         secret = rng_.RandomElement(f);
       } else {
         rng_.Fill(raw.data(), raw.size());
-        u128 v = 0;
-        for (int i = 15; i >= 0; --i) v = (v << 8) | raw[i];
+        const u128 v = LoadLittleEndian128(raw.data());
         secret = f.FromU128(v & ((static_cast<u128>(1) << bits) - 1));
       }
       shamir_.Share(secret, rng_, shares.data());

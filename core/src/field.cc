@@ -271,9 +271,8 @@ Fp Field::PowerOfTwo(int k) const {
 }
 
 Fp Field::FromUniform256(const uint8_t* bytes32) const {
-  u128 low = 0, high = 0;
-  for (int j = 15; j >= 0; --j) low = (low << 8) | bytes32[j];
-  for (int j = 31; j >= 16; --j) high = (high << 8) | bytes32[j];
+  const u128 low = LoadLittleEndian128(bytes32);
+  const u128 high = LoadLittleEndian128(bytes32 + 16);
   if (mersenne_) {
     // ReduceMersenne256 needs high < 2^127: high * 2^128 = (high mod p) * 2^128 (mod p).
     return ReduceMersenne256(low, FromU128(high).v);
@@ -285,6 +284,7 @@ Fp Field::FromUniform256(const uint8_t* bytes32) const {
 }
 
 void Field::Serialize(Fp a, uint8_t* out) const {
+  if (bytes_ == 16) return StoreLittleEndian128(a.v, out);
   u128 v = a.v;
   for (size_t i = 0; i < bytes_; ++i) {
     out[i] = static_cast<uint8_t>(v);
@@ -294,7 +294,11 @@ void Field::Serialize(Fp a, uint8_t* out) const {
 
 Result<Fp> Field::Deserialize(const uint8_t* in) const {
   u128 v = 0;
-  for (size_t i = bytes_; i-- > 0;) v = (v << 8) | in[i];
+  if (bytes_ == 16) {
+    v = LoadLittleEndian128(in);
+  } else {
+    for (size_t i = bytes_; i-- > 0;) v = (v << 8) | in[i];
+  }
   if (v >= p_) return Status::DataLoss("field element out of range");
   return Fp{v};
 }

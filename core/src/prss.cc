@@ -138,30 +138,65 @@ void Prss::RandomIntegerShares(uint64_t counter, size_t count, int bits, Fp* out
   SecureWipe(tmp, sizeof(tmp));
 }
 
+namespace {
+
+// sum_l c[l] * xp[l] for l < t, as an exact integer of up to 192 bits (lo + hi * 2^128), for
+// c[l] < 2^127 and sum_l xp[l] < 2^64: word products and carries, reduced once by the caller.
+struct Wide {
+  u128 lo = 0;
+  uint64_t hi = 0;
+  void AddProduct(u128 c, uint64_t x) {
+    const u128 p0 = static_cast<u128>(static_cast<uint64_t>(c)) * x;
+    const u128 p1 = static_cast<u128>(static_cast<uint64_t>(c >> 64)) * x;  // < 2^127
+    const u128 mid = p1 << 64;
+    u128 s = lo + p0;
+    hi += (s < p0 ? 1 : 0) + static_cast<uint64_t>(p1 >> 64);
+    const u128 s2 = s + mid;
+    hi += (s2 < mid ? 1 : 0);
+    lo = s2;
+  }
+};
+
+}  // namespace
+
 void Prss::ZeroShares(uint64_t counter, size_t count, Fp* out) const {
   std::fill(out, out + count, field_.Zero());
   if (t_ == 0 || count == 0) return;
   const size_t t = static_cast<size_t>(t_);
-  // x^l for l = 1..t, x = self + 1.
-  const Fp x = field_.FromInt(self_ + 1);
-  std::vector<Fp> xpow(t);
-  xpow[0] = x;
-  for (size_t l = 1; l < t; ++l) xpow[l] = field_.Mul(xpow[l - 1], x);
-  std::vector<Fp> coef(t);
+  const uint64_t x = static_cast<uint64_t>(self_) + 1;
+  // x^l for l = 1..t as words, while their sum stays below 2^63 (N <= 28 for every t < N / 2);
+  // then sum_l PRF_l * x^l is one exact wide sum, reduced once. Otherwise Horner's rule in x.
+  std::vector<uint64_t> xp(t);
+  bool wide = field_.is_mersenne127();
+  u128 sum = 0;
+  for (size_t l = 0; l < t && wide; ++l) {
+    const u128 v = l == 0 ? static_cast<u128>(x) : static_cast<u128>(xp[l - 1]) * x;
+    sum += v;
+    if (v >= (static_cast<u128>(1) << 63) || sum >= (static_cast<u128>(1) << 63)) wide = false;
+    else xp[l] = static_cast<uint64_t>(v);
+  }
 
   // Output k of this chunk uses PRF counters counter + k*t + (l - 1), l = 1..t: a contiguous
-  // range per chunk of outputs.
+  // range per chunk of outputs. Term T adds w_T * sum_l PRF_l * x^l.
   const size_t per_chunk = std::max<size_t>(1, kChunk / t);
   Fp tmp[kChunk];
   for (size_t base = 0; base < count; base += per_chunk) {
     const size_t m = std::min(per_chunk, count - base);
     for (const Term& term : terms_) {
-      for (size_t l = 0; l < t; ++l) coef[l] = field_.Mul(xpow[l], term.weight);
       term.prf.ExpandElements(field_, counter + base * t, m * t, tmp);
       for (size_t k = 0; k < m; ++k) {
-        Fp acc = out[base + k];
-        for (size_t l = 0; l < t; ++l) acc = field_.Add(acc, field_.Mul(tmp[k * t + l], coef[l]));
-        out[base + k] = acc;
+        const Fp* c = tmp + k * t;
+        Fp h;
+        if (wide) {
+          Wide acc;
+          for (size_t l = 0; l < t; ++l) acc.AddProduct(c[l].v, xp[l]);
+          h = Field::ReduceMersenne256(acc.lo, static_cast<u128>(acc.hi));
+        } else {
+          h = c[t - 1];
+          for (size_t l = t - 1; l-- > 0;) h = field_.Add(field_.MulSmall(h, x), c[l]);
+          h = field_.MulSmall(h, x);
+        }
+        out[base + k] = field_.Add(out[base + k], field_.Mul(h, term.weight));
       }
     }
   }

@@ -11,6 +11,7 @@
 #include <openssl/sha.h>
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <cstdio>
 #include <cstdlib>
@@ -22,8 +23,8 @@ namespace privauction {
 namespace {
 
 constexpr size_t kPrgBufferBytes = 4096;   // keystream refilled 4 KiB at a time
-constexpr size_t kPrfChunkElements = 128;  // elements per EVP call in ExpandElements
-constexpr size_t kBytesPerElement = 32;    // FromUniform256 input
+constexpr size_t kPrfChunkBytes = 4096;  // keystream per EVP call in Prf::Expand
+constexpr size_t kBytesPerElement = 32;  // FromUniform256 input
 
 [[noreturn]] void CryptoFailure(const char* what) {
   // AES-CTR on a fixed-size key and IV can only fail on allocation failure or a broken
@@ -38,6 +39,19 @@ EVP_CIPHER_CTX* NewAesCtrCtx(const uint8_t key[16], const uint8_t iv[16]) {
   if (EVP_EncryptInit_ex2(ctx, EVP_aes_128_ctr(), key, iv, nullptr) != 1) {
     EVP_CIPHER_CTX_free(ctx);
     CryptoFailure("EVP_EncryptInit_ex2");
+  }
+  return ctx;
+}
+
+// AES-128 on whole blocks (no padding): the PRF encrypts its own counter blocks, which is the
+// CTR keystream of exactly the blocks it needs.
+EVP_CIPHER_CTX* NewAesEcbCtx(const uint8_t key[16]) {
+  EVP_CIPHER_CTX* ctx = EVP_CIPHER_CTX_new();
+  if (ctx == nullptr) CryptoFailure("EVP_CIPHER_CTX_new");
+  if (EVP_EncryptInit_ex2(ctx, EVP_aes_128_ecb(), key, nullptr, nullptr) != 1 ||
+      EVP_CIPHER_CTX_set_padding(ctx, 0) != 1) {
+    EVP_CIPHER_CTX_free(ctx);
+    CryptoFailure("EVP_EncryptInit_ex2(ecb)");
   }
   return ctx;
 }
@@ -59,10 +73,13 @@ void Keystream(EVP_CIPHER_CTX* ctx, uint8_t* buf, size_t len) {
 
 // The 16-byte big-endian encoding of a 128-bit block index (the CTR IV).
 void BigEndianIv(u128 block, uint8_t iv[16]) {
-  for (int i = 15; i >= 0; --i) {
-    iv[i] = static_cast<uint8_t>(block);
-    block >>= 8;
+  uint64_t hi = static_cast<uint64_t>(block >> 64), lo = static_cast<uint64_t>(block);
+  if constexpr (std::endian::native == std::endian::little) {
+    hi = __builtin_bswap64(hi);
+    lo = __builtin_bswap64(lo);
   }
+  std::memcpy(iv, &hi, 8);
+  std::memcpy(iv + 8, &lo, 8);
 }
 
 }  // namespace
@@ -168,7 +185,8 @@ uint64_t Prg::Uniform(uint64_t bound) {
 Fp Prg::RandomElement(const Field& f) {
   uint8_t b[kBytesPerElement];
   Fill(b, sizeof(b));
-  const Fp r = f.FromUniform256(b);
+  // GF(2^127 - 1) uses the first 16 bytes (as Prf::ExpandElements), any other field all 32.
+  const Fp r = f.is_mersenne127() ? f.FromU128(LoadLittleEndian128(b)) : f.FromUniform256(b);
   SecureWipe(b, sizeof(b));
   return r;
 }
@@ -198,57 +216,60 @@ struct Prf::Impl {
 
 Prf::Prf(const Prg::Seed& key) : impl_(std::make_unique<Impl>()) {
   impl_->key = key;
-  const uint8_t zero_iv[16] = {};
-  impl_->ctx = NewAesCtrCtx(key.data(), zero_iv);
+  impl_->ctx = NewAesEcbCtx(key.data());
 }
 
 Prf::Prf(Prf&&) noexcept = default;
 Prf& Prf::operator=(Prf&&) noexcept = default;
 Prf::~Prf() = default;
 
-void Prf::Expand(uint64_t counter, size_t n,
-                 const std::function<void(size_t, const uint8_t*)>& sink) const {
+void Prf::Expand(uint64_t counter, size_t n, size_t stride,
+                 const std::function<void(size_t, size_t, const uint8_t*)>& sink) const {
   if (n == 0) return;
-  uint8_t iv[16];
-  BigEndianIv(static_cast<u128>(counter) * 2, iv);
-
   std::unique_lock<std::mutex> lock(impl_->mu, std::try_to_lock);
-  EVP_CIPHER_CTX* ctx = nullptr;
-  bool own = false;
-  if (lock.owns_lock()) {
-    ctx = impl_->ctx;
-    // Same key and cipher: only the IV (and the CTR position) is reset.
-    if (EVP_EncryptInit_ex2(ctx, nullptr, nullptr, iv, nullptr) != 1) {
-      CryptoFailure("EVP_EncryptInit_ex2(iv)");
-    }
-  } else {
-    ctx = NewAesCtrCtx(impl_->key.data(), iv);
-    own = true;
-  }
+  EVP_CIPHER_CTX* ctx = lock.owns_lock() ? impl_->ctx : NewAesEcbCtx(impl_->key.data());
+  const bool own = !lock.owns_lock();
 
-  alignas(16) uint8_t buf[kPrfChunkElements * kBytesPerElement];
+  // Element i takes the first stride / 16 blocks of counter + i: 2 (counter + i) (+ 1).
+  const size_t blocks = stride / 16;
+  alignas(16) uint8_t buf[kPrfChunkBytes];
+  const size_t per_chunk = kPrfChunkBytes / stride;
   size_t done = 0;
   while (done < n) {
-    const size_t m = std::min(n - done, kPrfChunkElements);
-    Keystream(ctx, buf, m * kBytesPerElement);
-    for (size_t i = 0; i < m; ++i) sink(done + i, buf + i * kBytesPerElement);
+    const size_t m = std::min(n - done, per_chunk);
+    for (size_t i = 0; i < m; ++i) {
+      const u128 first = (static_cast<u128>(counter) + done + i) * 2;
+      for (size_t j = 0; j < blocks; ++j) BigEndianIv(first + j, buf + stride * i + 16 * j);
+    }
+    int outl = 0;
+    if (EVP_EncryptUpdate(ctx, buf, &outl, buf, static_cast<int>(m * stride)) != 1 ||
+        outl != static_cast<int>(m * stride)) {
+      CryptoFailure("EVP_EncryptUpdate(ecb)");
+    }
+    sink(done, m, buf);
     done += m;
   }
-  SecureWipe(buf, std::min(n, kPrfChunkElements) * kBytesPerElement);
+  SecureWipe(buf, std::min(n, per_chunk) * stride);
   if (own) EVP_CIPHER_CTX_free(ctx);
 }
 
 void Prf::ExpandElements(const Field& f, uint64_t counter, size_t n, Fp* out) const {
-  Expand(counter, n, [&](size_t i, const uint8_t* b) { out[i] = f.FromUniform256(b); });
+  if (f.is_mersenne127()) {
+    Expand(counter, n, 16, [&](size_t first, size_t m, const uint8_t* b) {
+      for (size_t i = 0; i < m; ++i) out[first + i] = f.FromU128(LoadLittleEndian128(b + 16 * i));
+    });
+    return;
+  }
+  Expand(counter, n, kBytesPerElement, [&](size_t first, size_t m, const uint8_t* b) {
+    for (size_t i = 0; i < m; ++i) out[first + i] = f.FromUniform256(b + kBytesPerElement * i);
+  });
 }
 
 void Prf::ExpandIntegers(uint64_t counter, size_t n, int bits, u128* out) const {
   assert(bits >= 1 && bits <= 127);
   const u128 mask = (static_cast<u128>(1) << bits) - 1;
-  Expand(counter, n, [&](size_t i, const uint8_t* b) {
-    u128 v = 0;
-    for (int k = 15; k >= 0; --k) v = (v << 8) | b[k];
-    out[i] = v & mask;
+  Expand(counter, n, 16, [&](size_t first, size_t m, const uint8_t* b) {
+    for (size_t i = 0; i < m; ++i) out[first + i] = LoadLittleEndian128(b + 16 * i) & mask;
   });
 }
 

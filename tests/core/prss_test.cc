@@ -183,6 +183,59 @@ TEST(PrssTest, RandomSharesAreConsistentDegreeTSharings) {
   }
 }
 
+// Party i's zero share is sum over T not containing i, l = 1..t of PRF(r_T, c t + l - 1) x^l
+// f_T(x), x = i + 1 (prss.h), computed here term by term with full field products. Covers both
+// arithmetic paths: the sum in words reduced once (GF(2^127 - 1)) and Horner's rule (any other
+// prime field; GF(2^127 - 1) too from N = 29 on, where x^t no longer fits a word).
+TEST(PrssTest, ZeroSharesFollowTheirFormulaOnEveryArithmeticPath) {
+  auto generic = Field::FromModulus((static_cast<u128>(1) << 126) + 7);
+  ASSERT_TRUE(generic.ok());
+  struct Case {
+    Field f;
+    int n, t;
+  };
+  const Case cases[] = {{Field::Mersenne127(), 10, 4}, {Field::Mersenne127(), 31, 1},
+                        {Field::Mersenne127(), 27, 2}, {*generic, 7, 3}};
+  Prg rng = Prg::FromSeed(31);
+  for (const Case& c : cases) {
+    const Field& f = c.f;
+    auto shamir = Shamir::Create(f, c.n, c.t);
+    ASSERT_TRUE(shamir.ok());
+    KeyMap all;
+    const auto keys = DealKeys(c.n, c.t, rng, &all);
+    for (int i : {0, c.n / 2, c.n - 1}) {
+      auto p = Prss::Create(*shamir, i, keys[static_cast<size_t>(i)]);
+      ASSERT_TRUE(p.ok());
+      constexpr size_t kCount = 5;
+      const uint64_t counter = 1000;
+      std::vector<Fp> got(kCount);
+      p->ZeroShares(counter, kCount, got.data());
+      const Fp x = shamir->Point(i);
+      for (size_t k = 0; k < kCount; ++k) {
+        Fp expect = f.Zero();
+        for (const auto& [mask, key] : all) {
+          if ((mask >> i & 1) != 0) continue;
+          Fp fx = f.One();  // f_T(x) = prod_{j in T} (x_j - x) / x_j
+          for (int j = 0; j < c.n; ++j) {
+            if ((mask >> j & 1) == 0) continue;
+            const Fp xj = shamir->Point(j);
+            fx = f.Mul(fx, f.Mul(f.Sub(xj, x), f.Inv(xj)));
+          }
+          std::vector<Fp> coef(static_cast<size_t>(c.t));
+          Prf(key).ExpandElements(f, counter + k * static_cast<uint64_t>(c.t),
+                                  static_cast<size_t>(c.t), coef.data());
+          Fp xl = f.One();
+          for (int l = 1; l <= c.t; ++l) {
+            xl = f.Mul(xl, x);
+            expect = f.Add(expect, f.Mul(coef[static_cast<size_t>(l - 1)], f.Mul(xl, fx)));
+          }
+        }
+        EXPECT_EQ(got[k], expect) << "n=" << c.n << " t=" << c.t << " party " << i;
+      }
+    }
+  }
+}
+
 TEST(PrssTest, LargeBatchesMatchSmallOnes) {
   // Crosses the internal chunking of RandomShares and ZeroShares.
   const Field f = Field::Mersenne127();

@@ -191,13 +191,18 @@ TEST(PrgTest, RandomElementIsReducedAndUniform) {
   EXPECT_LT(ChiSquareUniform(counts, kDraws), kChi2Df10);
 }
 
-TEST(PrgTest, RandomElementUses32BytesThroughFromUniform256) {
+TEST(PrgTest, RandomElementTakes32BytesAndReducesWhatTheFieldNeeds) {
+  // GF(2^127 - 1): the first 16 of the 32 bytes, reduced; any other field: all 32.
   const Field f = Field::Mersenne127();
+  auto g = Field::FromModulus((static_cast<u128>(1) << 126) + 7);
+  ASSERT_TRUE(g.ok());
   Prg a = Prg::FromSeed(14);
   Prg b = Prg::FromSeed(14);
   for (int i = 0; i < 10; ++i) {
     const auto bytes = Bytes(a, 32);
-    EXPECT_EQ(b.RandomElement(f), f.FromUniform256(bytes.data()));
+    EXPECT_EQ(b.RandomElement(f), f.FromU128(LoadLittleEndian128(bytes.data())));
+    const auto more = Bytes(a, 32);
+    EXPECT_EQ(b.RandomElement(*g), g->FromUniform256(more.data()));
   }
 }
 
@@ -259,21 +264,46 @@ TEST(PrfTest, CounterSeparated) {
   EXPECT_EQ(distinct.size(), whole.size());
 }
 
-TEST(PrfTest, ElementsComeFromBlocksTwoCounterAndTwoCounterPlusOne) {
+TEST(PrfTest, ElementsComeFromTheBlocksOfTheirCounters) {
   const Field f = Field::Mersenne127();
+  auto big = Field::FromString("170141183460469231731687303715884105727");  // 2^127 - 1, parsed
+  ASSERT_TRUE(big.ok());
+  auto generic = Field::FromModulus((static_cast<u128>(1) << 126) + 7);  // a prime, not Mersenne
+  ASSERT_TRUE(generic.ok());
   const Prg::Seed key = TestKey(4);
   Prf prf(key);
   const uint64_t counters[] = {0, 3, uint64_t{1} << 62, (uint64_t{1} << 63) + 5,
                                std::numeric_limits<uint64_t>::max() - 3};
   for (uint64_t c : counters) {
+    // GF(2^127 - 1): the first 16 bytes of each counter's 32.
     const auto got = Expand(prf, f, c, 3);
     const auto ks = ReferenceKeystream(key, static_cast<u128>(c) * 2, 3 * 32);
-    for (size_t i = 0; i < 3; ++i) EXPECT_EQ(got[i], f.FromUniform256(ks.data() + 32 * i)) << c;
+    for (size_t i = 0; i < 3; ++i) {
+      EXPECT_EQ(got[i], f.FromU128(LoadLittleEndian128(ks.data() + 32 * i))) << c;
+    }
+    EXPECT_EQ(Expand(prf, *big, c, 3), got) << "the Mersenne field however it is made";
+    // Any other field: 32 bytes per element.
+    const auto g = Expand(prf, *generic, c, 3);
+    for (size_t i = 0; i < 3; ++i) EXPECT_EQ(g[i], generic->FromUniform256(ks.data() + 32 * i));
   }
-  // Counter 0 is the Prg stream of the same key.
+  // Counter 0 is the Prg stream of the same key, in both layouts.
   Prg prg = Prg::FromKey(key);
   const auto got = Expand(prf, f, 0, 4);
   for (size_t i = 0; i < 4; ++i) EXPECT_EQ(got[i], prg.RandomElement(f));
+  Prg prg2 = Prg::FromKey(key);
+  const auto g = Expand(prf, *generic, 0, 4);
+  for (size_t i = 0; i < 4; ++i) EXPECT_EQ(g[i], prg2.RandomElement(*generic));
+}
+
+TEST(Uint128Test, LittleEndianLoadAndStore) {
+  uint8_t b[16];
+  for (int i = 0; i < 16; ++i) b[i] = static_cast<uint8_t>(0xa0 + i);
+  u128 want = 0;
+  for (int i = 15; i >= 0; --i) want = (want << 8) | b[i];
+  EXPECT_EQ(LoadLittleEndian128(b), want);
+  uint8_t back[16] = {};
+  StoreLittleEndian128(want, back);
+  EXPECT_EQ(0, std::memcmp(back, b, 16));
 }
 
 TEST(PrfTest, SmallFieldOutputsAreReduced) {

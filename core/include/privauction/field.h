@@ -55,6 +55,10 @@ class Field {
   Fp Neg(Fp a) const { return Fp{a.v == 0 ? 0 : p_ - a.v}; }
   Fp Mul(Fp a, Fp b) const { return mersenne_ ? MulMersenne127(a, b) : MulGeneric(a, b); }
   Fp Square(Fp a) const { return Mul(a, a); }
+  // a * b for a word b < min(p, 2^64): two word products instead of four in GF(2^127 - 1).
+  Fp MulSmall(Fp a, uint64_t b) const {
+    return mersenne_ ? MulMersenne127Small(a, b) : MulGeneric(a, Fp{static_cast<u128>(b)});
+  }
   // a^e for any e >= 0 (0^0 = 1).
   Fp Pow(Fp a, u128 e) const;
   // Multiplicative inverse; a must be nonzero (checked with assert; callers check first).
@@ -99,6 +103,15 @@ class Field {
     return ReduceMersenne256(low128, high128);
   }
   static Fp MulMersenne127Gmp(Fp a, Fp b);
+  static Fp MulMersenne127Small(Fp a, uint64_t b) {
+    const uint64_t a0 = static_cast<uint64_t>(a.v), a1 = static_cast<uint64_t>(a.v >> 64);
+    const u128 lo = static_cast<u128>(a0) * b;
+    const u128 hi = static_cast<u128>(a1) * b;  // < 2^127 since a1 < 2^63
+    // product = hi * 2^64 + lo < 2^191
+    const u128 low128 = lo + (hi << 64);
+    const u128 high128 = (hi >> 64) + (low128 < lo ? 1 : 0);
+    return ReduceMersenne256(low128, high128);
+  }
   // x = high * 2^128 + low, with x < 2^255; returns x mod (2^127 - 1).
   static Fp ReduceMersenne256(u128 low, u128 high) {
     constexpr u128 kP = (static_cast<u128>(1) << 127) - 1;

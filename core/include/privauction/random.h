@@ -44,8 +44,13 @@ class Prg {
   std::unique_ptr<Impl> impl_;
 };
 
-// A PRF from a 16-byte key: AES-128 in counter mode over block indices. Expand(counter, n)
-// returns n field elements, each from 32 bytes of output at blocks [2*(counter+i), 2*(counter+i)+1].
+// A PRF from a 16-byte key: AES-128 of block indices (the CTR keystream of the blocks used).
+// Counter c owns the two blocks 2c and 2c + 1. ExpandElements(counter, n) gives element i from
+// the 32 bytes of counter + i (FromUniform256), except in GF(2^127 - 1), where the first
+// 16 bytes suffice (2^128 mod p = 2: statistical distance 2^-127 from uniform) and only block
+// 2 (counter + i) is computed. ExpandIntegers also takes the first block of each counter. So
+// Expand(c, 2)[1] == Expand(c + 1, 1)[0], and calls on disjoint counter ranges never share
+// keystream.
 // Thread-compatible (const methods are safe to call concurrently).
 class Prf {
  public:
@@ -54,13 +59,15 @@ class Prf {
   Prf& operator=(Prf&&) noexcept;
   ~Prf();
   void ExpandElements(const Field& f, uint64_t counter, size_t n, Fp* out) const;
-  // n uniform integers in [0, 2^bits), 1 <= bits <= 127, from the same block layout (the first
-  // 16 bytes of each 32-byte slot, little-endian).
+  // n uniform integers in [0, 2^bits), 1 <= bits <= 127 (16 bytes each, little-endian).
   void ExpandIntegers(uint64_t counter, size_t n, int bits, u128* out) const;
 
  private:
-  void Expand(uint64_t counter, size_t n,
-              const std::function<void(size_t, const uint8_t*)>& sink) const;
+  // The first `stride` bytes (16 or 32) of the blocks of counters counter .. counter + n - 1,
+  // handed to `sink` a chunk at a time as (index of the chunk's first element, elements in it,
+  // their bytes).
+  void Expand(uint64_t counter, size_t n, size_t stride,
+              const std::function<void(size_t, size_t, const uint8_t*)>& sink) const;
 
   struct Impl;
   std::unique_ptr<Impl> impl_;
