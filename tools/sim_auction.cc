@@ -65,7 +65,8 @@ std::vector<int64_t> BertsekasSchedule(const AuctionRunOptions& o, int M, int el
 Result<privauctiond::net::SessionProposal> ProposalFor(const AuctionRunOptions& o,
                                                        const AuctionParams& params,
                                                        const std::vector<std::string>& ids,
-                                                       int n, int m, uint64_t session) {
+                                                       int n, int m, uint64_t session,
+                                                       Relay relay) {
   PA_RETURN_IF_ERROR(privauctiond::net::RefuseTestHooks(params));
   privauctiond::net::SessionProposal p;
   p.session_id = session;
@@ -90,6 +91,7 @@ Result<privauctiond::net::SessionProposal> ProposalFor(const AuctionRunOptions& 
   add("robots", std::to_string(n));
   add("helpers", std::to_string(o.helpers));
   add("randomness", std::to_string(static_cast<int>(o.randomness)));
+  add("variants", VariantsText(relay, params.variants));
   // The simulator's tasks are anonymous: the public task list is just their count.
   p.task_hash = privauctiond::net::TaskListHash("tasks:" + std::to_string(m));
   return p;
@@ -139,7 +141,8 @@ Result<std::vector<PartyOutcome>> RunOverLoopbackTls(const AuctionRunOptions& o,
   const double start_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   PA_ASSIGN_OR_RETURN(const privauctiond::net::SessionProposal proposal,
-                      ProposalFor(o, params, fleet->ids(), n, m, copts.engine.session));
+                      ProposalFor(o, params, fleet->ids(), n, m, copts.engine.session,
+                                  copts.engine.relay));
   std::vector<double> setup_ms(copts.parties, 0);
   auto setup = [&](int party, Transport& t) -> Status {
     const auto s0 = std::chrono::steady_clock::now();
@@ -177,35 +180,29 @@ Result<std::vector<PartyOutcome>> RunOverLoopbackTls(const AuctionRunOptions& o,
 Status ResolveVariants(const AuctionRunOptions& o, int parties, bool prss, AuctionParams* params,
                        EngineOptions* engine, nlohmann::json* report) {
   const int n = static_cast<int>(o.values.size()), m = static_cast<int>(o.values[0].size());
-  const int M = std::max(n, m);
-  CostShape shape;
-  shape.parties = parties;
-  shape.threshold = (parties - 1) / 2;
-  shape.M = M;
-  shape.reverse = ResolveTuning(params->bertsekas, n, m).reverse_after > 0;
-  shape.diff_bits = AuctionDiffBits(*params, M);
-  shape.prss = prss;
-  VariantChoice choice = ChooseVariants(shape, o.link);
-  if (o.relay == "all-to-all") choice.relay = Relay::kAllToAll;
-  else if (o.relay == "king") choice.relay = Relay::kKing;
-  else if (o.relay != "auto") return Status::InvalidArgument("--relay must be auto, all-to-all or king");
-  if (o.argmax == "all-pairs") choice.variants.argmax = ArgmaxMethod::kAllPairs;
-  else if (o.argmax == "tournament") choice.variants.argmax = ArgmaxMethod::kTournament;
-  else if (o.argmax != "auto") return Status::InvalidArgument("--argmax must be auto, all-pairs or tournament");
-  if (o.squares == "reduced") choice.variants.squares = SquareOpening::kReduced;
-  else if (o.squares == "direct") choice.variants.squares = SquareOpening::kDirect;
-  else if (o.squares != "auto") return Status::InvalidArgument("--squares must be auto, reduced or direct");
-  if (choice.variants.squares == SquareOpening::kDirect && !prss) {
+  VariantRequest request;
+  if (o.relay != "auto" && !(request.relay = RelayFromName(o.relay))) {
+    return Status::InvalidArgument("--relay must be auto, all-to-all or king");
+  }
+  if (o.argmax != "auto" && !(request.argmax = ArgmaxFromName(o.argmax))) {
+    return Status::InvalidArgument("--argmax must be auto, all-pairs or tournament");
+  }
+  if (o.squares != "auto" && !(request.squares = SquaresFromName(o.squares))) {
+    return Status::InvalidArgument("--squares must be auto, reduced or direct");
+  }
+  if (request.squares == SquareOpening::kDirect && !prss) {
     return Status::InvalidArgument("--squares direct needs PRSS randomness");
   }
+  PA_ASSIGN_OR_RETURN(const VariantChoice choice,
+                      privauction::ResolveVariants(AuctionCostShape(*params, n, m, parties, prss),
+                                                   o.link, request));
   engine->relay = choice.relay;
   params->variants = choice.variants;
-  const IterationEstimate est = EstimateIteration(shape, choice.relay, choice.variants, o.link);
+  const IterationEstimate& est = choice.per_iteration;
   *report = {{"relay", RelayName(choice.relay)},
              {"argmax", ArgmaxName(choice.variants.argmax)},
              {"squares", SquaresName(choice.variants.squares)},
-             {"chosen_by", (o.relay == "auto" && o.argmax == "auto" && o.squares == "auto")
-                               ? "cost model" : "options"},
+             {"chosen_by", request.automatic() ? "cost model" : "options"},
              {"estimate_per_iteration", {{"comparisons", est.comparisons},
                                          {"rounds", est.rounds},
                                          {"bytes_total", est.bytes_total},

@@ -60,6 +60,7 @@ Result<AuctionParams> PrepareParams(const AuctionRunOptions& o);
 Result<privauctiond::net::SessionProposal> ProposalFor(const AuctionRunOptions& o,
                                                        const AuctionParams& params,
                                                        const std::vector<std::string>& ids,
-                                                       int n, int m, uint64_t session);
+                                                       int n, int m, uint64_t session,
+                                                       Relay relay);
 
 }  // namespace privauction::sim

@@ -89,8 +89,19 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
                                            std::to_string(o.connect_timeout_ms) + " ms"));
   }
   const uint64_t session = o.auction.seed;
+  EngineOptions eo;
+  eo.session = session;
+  eo.randomness = o.auction.randomness;
+  eo.receive_timeout = std::chrono::milliseconds(o.receive_timeout_ms);
+  nlohmann::json variants;
+  if (params.algorithm == AuctionAlgorithm::kBertsekas) {
+    PA_RETURN_IF_ERROR(ResolveVariants(o.auction, parties,
+                                       Engine::WouldUsePrss(eo, parties, (parties - 1) / 2),
+                                       &params, &eo, &variants));
+    j["variants"] = variants;
+  }
   Result<privauctiond::net::SessionProposal> proposal =
-      ProposalFor(o.auction, params, mesh->fleet(), n, m, session);
+      ProposalFor(o.auction, params, mesh->fleet(), n, m, session, eo.relay);
   if (!proposal.ok()) return finish(proposal.status());
   Status s = privauctiond::net::AgreeOnSession(
       tls_transport, *proposal, std::chrono::steady_clock::now() + std::chrono::seconds(20));
@@ -102,10 +113,6 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
   const Field& field = Field::Mersenne127();
   PA_ASSIGN_OR_RETURN(Shamir shamir, Shamir::Create(field, parties, (parties - 1) / 2));
   PA_ASSIGN_OR_RETURN(Prg rng, Prg::FromSystem());
-  EngineOptions eo;
-  eo.session = session;
-  eo.randomness = o.auction.randomness;
-  eo.receive_timeout = std::chrono::milliseconds(o.receive_timeout_ms);
   Engine engine(shamir, transport, rng, eo);
   s = engine.Setup();
   const int self = mesh->self_index();
@@ -125,6 +132,7 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
     if (task) j["task"] = *task; else j["task"] = nullptr;
     j["iterations"] = iterations;
     j["rounds"] = engine.stats().rounds;
+    j["bytes_sent"] = engine.stats().bytes_sent;
   }
   return finish(s);
 }

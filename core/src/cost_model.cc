@@ -1,5 +1,6 @@
 #include "privauction/cost_model.h"
 
+#include <algorithm>
 #include <vector>
 
 #include "privauction/argmax.h"
@@ -63,6 +64,53 @@ VariantChoice ChooseVariants(const CostShape& s, const LinkModel& link) {
     }
   }
   return best;
+}
+
+CostShape AuctionCostShape(const AuctionParams& params, int n, int m, int parties, bool prss) {
+  const int M = std::max(n, m);
+  CostShape shape;
+  shape.parties = parties;
+  shape.threshold = (parties - 1) / 2;
+  shape.M = M;
+  shape.reverse = ResolveTuning(params.bertsekas, n, m).reverse_after > 0;
+  shape.diff_bits = AuctionDiffBits(params, M);
+  shape.prss = prss;
+  return shape;
+}
+
+Result<VariantChoice> ResolveVariants(const CostShape& shape, const LinkModel& link,
+                                      const VariantRequest& request) {
+  VariantChoice choice = ChooseVariants(shape, link);
+  if (request.relay) choice.relay = *request.relay;
+  if (request.argmax) choice.variants.argmax = *request.argmax;
+  if (request.squares) choice.variants.squares = *request.squares;
+  if (choice.variants.squares == SquareOpening::kDirect && !shape.prss) {
+    return Status::InvalidArgument(
+        "squares = direct needs PRSS randomness (C(N - 1, t) keys at most the PRSS limit)");
+  }
+  choice.per_iteration = EstimateIteration(shape, choice.relay, choice.variants, link);
+  return choice;
+}
+
+std::optional<Relay> RelayFromName(std::string_view name) {
+  if (name == "all-to-all") return Relay::kAllToAll;
+  if (name == "king") return Relay::kKing;
+  return std::nullopt;
+}
+std::optional<ArgmaxMethod> ArgmaxFromName(std::string_view name) {
+  if (name == "all-pairs") return ArgmaxMethod::kAllPairs;
+  if (name == "tournament") return ArgmaxMethod::kTournament;
+  return std::nullopt;
+}
+std::optional<SquareOpening> SquaresFromName(std::string_view name) {
+  if (name == "reduced") return SquareOpening::kReduced;
+  if (name == "direct") return SquareOpening::kDirect;
+  return std::nullopt;
+}
+
+std::string VariantsText(Relay relay, const ProtocolVariants& v) {
+  return "relay=" + RelayName(relay) + ",argmax=" + ArgmaxName(v.argmax) +
+         ",squares=" + SquaresName(v.squares);
 }
 
 std::string RelayName(Relay r) { return r == Relay::kKing ? "king" : "all-to-all"; }

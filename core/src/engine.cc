@@ -27,14 +27,16 @@ bool AbortBefore(const AbortInfo& a, const AbortInfo& b) {
 
 Engine::Engine(const Shamir& shamir, Transport& transport, Prg& rng, EngineOptions options)
     : shamir_(shamir), transport_(transport), rng_(rng), options_(options) {
-  const int n = shamir_.parties(), t = shamir_.threshold();
-  switch (options_.randomness) {
-    case RandomnessMode::kPrss: use_prss_ = true; break;
-    case RandomnessMode::kInteractive: use_prss_ = false; break;
-    case RandomnessMode::kAuto:
-      use_prss_ = Prss::CoalitionCount(n - 1, t) <= options_.prss_max_keys;
-      break;
+  use_prss_ = WouldUsePrss(options_, shamir_.parties(), shamir_.threshold());
+}
+
+bool Engine::WouldUsePrss(const EngineOptions& options, int parties, int t) {
+  switch (options.randomness) {
+    case RandomnessMode::kPrss: return true;
+    case RandomnessMode::kInteractive: return false;
+    case RandomnessMode::kAuto: break;
   }
+  return Prss::CoalitionCount(parties - 1, t) <= options.prss_max_keys;
 }
 
 Engine::~Engine() = default;

@@ -5,6 +5,7 @@
 #include <functional>
 
 #include "privauction/auction_plain.h"
+#include "privauction/cost_model.h"
 #include "privauction/engine.h"
 #include "privauction/field.h"
 #include "privauction/random.h"
@@ -39,8 +40,24 @@ std::string WhatHappened(StatusCode cause) {
 
 }  // namespace
 
+privauction::Result<privauction::VariantChoice> FleetVariants(const PartyOrder& order,
+                                                              const AuctionConfig& config,
+                                                              const AuctionJob& job) {
+  const AuctionParams params = AuctionParamsFor(config);
+  if (params.algorithm != privauction::AuctionAlgorithm::kBertsekas) {
+    return privauction::VariantChoice{};
+  }
+  const int parties = static_cast<int>(order.ids.size());
+  const bool prss = privauction::Engine::WouldUsePrss(privauction::EngineOptions{}, parties,
+                                                      (parties - 1) / 2);
+  return privauction::ResolveVariants(
+      privauction::AuctionCostShape(params, order.robots, job.tasks, parties, prss), config.link,
+      config.variants);
+}
+
 net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig& config,
-                                   const AuctionJob& job) {
+                                   const AuctionJob& job,
+                                   const privauction::VariantChoice& variants) {
   const AuctionParams params = AuctionParamsFor(config);
   const int n = order.robots, m = job.tasks, M = std::max(n, m);
   net::SessionProposal p;
@@ -76,6 +93,7 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
   add("helpers", std::to_string(order.helpers));
   add("task_count", std::to_string(m));
   add("randomness", "auto");
+  add("variants", privauction::VariantsText(variants.relay, variants.variants));
   p.task_hash = job.task_hash;
   return p;
 }
@@ -118,7 +136,13 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
     return rep;
   };
   in_setup = true;
-  Status s = net::AgreeOnSession(transport, FleetProposal(order, config, job), t0 + timeouts.setup);
+  auto variants = FleetVariants(order, config, job);
+  if (!variants.ok()) {
+    rep.setup_failed = true;
+    return fail(variants.status());
+  }
+  Status s = net::AgreeOnSession(transport, FleetProposal(order, config, job, *variants),
+                                 t0 + timeouts.setup);
   if (!s.ok()) {
     rep.setup_failed = true;
     return fail(s);
@@ -133,13 +157,17 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
   privauction::EngineOptions eo;
   eo.session = job.session;
   eo.receive_timeout = timeouts.receive;
+  eo.relay = variants->relay;
+  rep.variants = privauction::VariantsText(variants->relay, variants->variants);
   privauction::Engine engine(*shamir, transport, *rng, eo);
   s = engine.Setup();
   privauction::AuctionOutcome outcome;
   if (s.ok()) {
     if (set_up) set_up();
+    AuctionParams params = AuctionParamsFor(config);
+    params.variants = variants->variants;
     auto out = privauction::RunAuction(engine, privauction::AuctionShape{order.robots, job.tasks},
-                                       AuctionParamsFor(config), job.row);
+                                       params, job.row);
     if (out.ok()) outcome = std::move(out).value();
     s = out.status();
   }

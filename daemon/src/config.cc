@@ -7,10 +7,12 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <optional>
 #include <set>
+#include <string>
 #include <utility>
 
 #include <toml++/toml.h>
@@ -57,6 +59,12 @@ class Errors {
 // One table of the file: typed getters that record errors and remember which keys were read,
 // so that Finish() can name every unknown key. `prefix` names the table in messages
 // ("peer", "peers[2]"). A missing table behaves as an empty one.
+std::string FormatNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
 class Section {
  public:
   Section(const toml::table* table, std::string prefix, Errors& errors)
@@ -89,6 +97,20 @@ class Section {
     if (v < lo || v > hi) {
       return Bad(*n, key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
                               "], got " + std::to_string(v));
+    }
+    return v;
+  }
+
+  // A number (integer or float) in [lo, hi].
+  std::optional<double> Number(const std::string& key, double lo, double hi) {
+    const toml::node* n = Get(key, false);
+    if (n == nullptr) return std::nullopt;
+    if (!n->is_number()) return Bad(*n, key, "must be a number");
+    const double v = n->is_integer() ? static_cast<double>(n->as_integer()->get())
+                                     : n->as_floating_point()->get();
+    if (!(v >= lo && v <= hi)) {
+      return Bad(*n, key, "must be in [" + FormatNumber(lo) + ", " + FormatNumber(hi) + "], got " +
+                              FormatNumber(v));
     }
     return v;
   }
@@ -300,6 +322,26 @@ void ReadAuction(Section s, AuctionConfig& a) {
   if (auto v = s.Int("max_iterations", 1, 1000000)) a.max_iterations = static_cast<int>(*v);
   if (auto v = s.Int("fixed_iterations", 0, 1000000)) a.fixed_iterations = static_cast<int>(*v);
   if (auto v = s.Int("max_tasks", 1, 256)) a.max_tasks = static_cast<int>(*v);
+  using privauction::ArgmaxMethod;
+  using privauction::Relay;
+  using privauction::SquareOpening;
+  using R = std::optional<Relay>;
+  using A = std::optional<ArgmaxMethod>;
+  using Q = std::optional<SquareOpening>;
+  if (auto v = s.Enum<R>("relay", {{"auto", R()}, {"all-to-all", Relay::kAllToAll},
+                                   {"king", Relay::kKing}})) {
+    a.variants.relay = *v;
+  }
+  if (auto v = s.Enum<A>("argmax", {{"auto", A()}, {"all-pairs", ArgmaxMethod::kAllPairs},
+                                    {"tournament", ArgmaxMethod::kTournament}})) {
+    a.variants.argmax = *v;
+  }
+  if (auto v = s.Enum<Q>("squares", {{"auto", Q()}, {"reduced", SquareOpening::kReduced},
+                                     {"direct", SquareOpening::kDirect}})) {
+    a.variants.squares = *v;
+  }
+  if (auto v = s.Number("link_rtt_ms", 0, 10000)) a.link.rtt_ms = *v;
+  if (auto v = s.Number("link_mbit", 0.001, 1e6)) a.link.mbit = *v;
   s.Finish();
 }
 

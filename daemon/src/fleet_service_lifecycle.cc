@@ -307,8 +307,9 @@ void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) 
     } else {
       r.state = AuctionResult::State::kUnassigned;  // also every helper's result
     }
-    log_->info("auction {}: finished ({} iterations, {} rounds, {} bytes sent, {:.1f} ms)",
-               job.auction, rep.iterations, rep.rounds, rep.bytes_sent, rep.duration_ms);
+    log_->info("auction {}: finished ({} iterations, {} rounds, {} bytes sent, {:.1f} ms; {})",
+               job.auction, rep.iterations, rep.rounds, rep.bytes_sent, rep.duration_ms,
+               rep.variants);
   } else {
     r.state = AuctionResult::State::kAborted;
     r.reason = shutting_down_ ? "daemon stopping" : rep.reason;

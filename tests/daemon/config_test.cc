@@ -88,6 +88,9 @@ TEST(ConfigTest, Defaults) {
   EXPECT_EQ(c->auction.value_bits, 16);
   EXPECT_EQ(c->auction.kappa, 65);
   EXPECT_EQ(c->auction.fixed_iterations, 0);
+  EXPECT_TRUE(c->auction.variants.automatic());  // the cost model chooses
+  EXPECT_EQ(c->auction.link.rtt_ms, 4.0);          // a Wi-Fi channel
+  EXPECT_EQ(c->auction.link.mbit, 50.0);
   EXPECT_EQ(c->timeouts.submit, std::chrono::seconds(600));
   EXPECT_EQ(c->timeouts.dead_after, std::chrono::milliseconds(10000));
   EXPECT_EQ(c->timeouts.progress, std::chrono::milliseconds(300000));  // slow is not dead
@@ -109,6 +112,8 @@ TEST(ConfigTest, EveryKeyIsRead) {
                                "[auction]\nalgorithm = \"paper\"\nvalue_bits = 20\nkappa = 48\n"
                                "epsilon = 2\nmatch = \"schwartz-zippel\"\nsz_trials = 3\n"
                                "max_iterations = 500\nfixed_iterations = 100\nmax_tasks = 10\n"
+                               "relay = \"king\"\nargmax = \"tournament\"\nsquares = \"direct\"\n"
+                               "link_rtt_ms = 0.5\nlink_mbit = 1000\n"
                                "[timeouts]\nsubmit_s = 5\nreceive_ms = 1000\nprogress_ms = 1500\n"
                                "dead_after_ms = 2000\nheartbeat_ms = 100\nhandshake_ms = 300\n"
                                "setup_ms = 400\n[results]\nkeep_s = 9\nkeep_count = 7\n"
@@ -129,6 +134,11 @@ TEST(ConfigTest, EveryKeyIsRead) {
   EXPECT_EQ(c->auction.max_iterations, 500);
   EXPECT_EQ(c->auction.fixed_iterations, 100);
   EXPECT_EQ(c->auction.max_tasks, 10);
+  EXPECT_EQ(c->auction.variants.relay, privauction::Relay::kKing);
+  EXPECT_EQ(c->auction.variants.argmax, privauction::ArgmaxMethod::kTournament);
+  EXPECT_EQ(c->auction.variants.squares, privauction::SquareOpening::kDirect);
+  EXPECT_EQ(c->auction.link.rtt_ms, 0.5);
+  EXPECT_EQ(c->auction.link.mbit, 1000.0);
   EXPECT_EQ(c->timeouts.submit, std::chrono::seconds(5));
   EXPECT_EQ(c->timeouts.receive, std::chrono::milliseconds(1000));
   EXPECT_EQ(c->timeouts.progress, std::chrono::milliseconds(1500));
@@ -201,6 +211,17 @@ TEST(ConfigTest, BadValues) {
   EXPECT_ERROR(Minimal("[auction]\nmatch = \"fast\"\n"), "auction.match: must be one of");
   EXPECT_ERROR(Minimal("[auction]\nepsilon = 0\n"), "auction.epsilon: must be in");
   EXPECT_ERROR(Minimal("[auction]\nmax_tasks = 0\n"), "auction.max_tasks: must be in");
+  EXPECT_ERROR(Minimal("[auction]\nrelay = \"fast\"\n"),
+               "test.conf:15: auction.relay: must be one of auto | all-to-all | king, got \"fast\"");
+  EXPECT_ERROR(Minimal("[auction]\nargmax = \"sort\"\n"),
+               "auction.argmax: must be one of auto | all-pairs | tournament");
+  EXPECT_ERROR(Minimal("[auction]\nsquares = 1\n"), "auction.squares: must be a string");
+  EXPECT_ERROR(Minimal("[auction]\nlink_mbit = 0\n"),
+               "auction.link_mbit: must be in [0.001, 1e+06], got 0");
+  EXPECT_ERROR(Minimal("[auction]\nlink_rtt_ms = -1.5\n"),
+               "auction.link_rtt_ms: must be in [0, 10000], got -1.5");
+  EXPECT_ERROR(Minimal("[auction]\nlink_rtt_ms = \"4\"\n"), "auction.link_rtt_ms: must be a number");
+  EXPECT_ERROR(Minimal("[auction]\nlink_mbit = nan\n"), "auction.link_mbit: must be in");
   EXPECT_ERROR(Minimal("[api]\nmode = \"0666\"\n"), "test.conf:15: api.mode: must not grant access to others");
   EXPECT_ERROR(Minimal("[api]\nmode = \"rw\"\n"), "api.mode: must be an octal string");
   EXPECT_ERROR(Minimal("[api]\nmode = \"4660\"\n"), "api.mode: must be at most");

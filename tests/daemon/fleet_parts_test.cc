@@ -11,6 +11,9 @@
 #include <vector>
 
 #include "privauction/testkit/loopback_fleet.h"
+#include "privauction/cost_model.h"
+#include "privauctiond/auction_run.h"
+#include "privauctiond/config.h"
 #include "privauctiond/control_message.h"
 #include "privauctiond/party_order.h"
 #include "privauctiond/readiness.h"
@@ -133,6 +136,68 @@ TEST(PartyOrder, RobotsSortedThenHelpersSorted) {
   EXPECT_EQ(o.robots, 2);
   EXPECT_EQ(o.helpers, 2);
   for (int c = 0; c < 4; ++c) EXPECT_EQ(o.to_core[o.to_mesh[c]], c);
+}
+
+PartyOrder Robots(int robots, int helpers) {
+  std::vector<std::string> ids;
+  std::vector<PeerRole> roles;
+  for (int i = 0; i < robots + helpers; ++i) {
+    ids.push_back((i < robots ? "robot-" : "zhelper-") + std::to_string(10 + i));
+    roles.push_back(i < robots ? PeerRole::kRobot : PeerRole::kHelper);
+  }
+  return PartyOrder::Make(ids, roles);
+}
+
+// What the daemon runs: the cost model's choice on the configured link unless the config fixes
+// a variant; the choice is in the session proposal, so daemons configured differently fail at
+// set-up instead of running different protocols.
+TEST(FleetVariants, CostModelOnTheConfiguredLinkOrWhatTheConfigFixes) {
+  using privauction::ArgmaxMethod;
+  using privauction::Relay;
+  using privauction::SquareOpening;
+  AuctionConfig wifi;
+  const AuctionJob seven{"a1", 1, 7, kHashA, {}};
+  auto v = FleetVariants(Robots(7, 0), wifi, seven);
+  ASSERT_TRUE(v.ok()) << v.status().ToString();
+  // As ChooseVariants on the same shape (what privauction-sim auction reports).
+  const privauction::VariantChoice want = privauction::ChooseVariants(
+      privauction::AuctionCostShape(AuctionParamsFor(wifi), 7, 7, 7, true), wifi.link);
+  EXPECT_EQ(v->relay, want.relay);
+  EXPECT_EQ(v->variants.argmax, want.variants.argmax);
+  EXPECT_EQ(v->variants.squares, SquareOpening::kDirect);
+  EXPECT_EQ(v->relay, Relay::kKing);  // 7 robots on Wi-Fi: the lean protocol
+
+  AuctionConfig fixed;
+  fixed.variants.relay = Relay::kAllToAll;
+  fixed.variants.argmax = ArgmaxMethod::kAllPairs;
+  fixed.variants.squares = SquareOpening::kReduced;
+  v = FleetVariants(Robots(7, 0), fixed, seven);
+  ASSERT_TRUE(v.ok());
+  EXPECT_EQ(privauction::VariantsText(v->relay, v->variants),
+            "relay=all-to-all,argmax=all-pairs,squares=reduced");
+  const auto a = FleetProposal(Robots(7, 0), wifi, seven, *FleetVariants(Robots(7, 0), wifi, seven));
+  const auto b = FleetProposal(Robots(7, 0), fixed, seven, *v);
+  const net::FieldDifference d = net::FirstDifference(a, b);
+  EXPECT_EQ(d.field, "param.variants");
+
+  // 13 parties: no PRSS, so no direct squares; asking for them is a clear error.
+  AuctionConfig direct;
+  direct.variants.squares = SquareOpening::kDirect;
+  const auto bad = FleetVariants(Robots(10, 3), direct, AuctionJob{"a2", 2, 10, kHashA, {}});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("squares = direct needs PRSS"), std::string::npos)
+      << bad.status().message();
+  v = FleetVariants(Robots(10, 3), wifi, AuctionJob{"a2", 2, 10, kHashA, {}});
+  ASSERT_TRUE(v.ok());
+  EXPECT_EQ(v->variants.squares, SquareOpening::kReduced);
+  EXPECT_EQ(v->relay, Relay::kAllToAll);
+
+  // The paper's algorithm runs with the defaults.
+  AuctionConfig paper;
+  paper.algorithm = privauction::AuctionAlgorithm::kPaper;
+  v = FleetVariants(Robots(3, 0), paper, AuctionJob{"a3", 3, 3, kHashA, {}});
+  ASSERT_TRUE(v.ok());
+  EXPECT_EQ(v->relay, Relay::kAllToAll);
 }
 
 // The daemon waits through OrderedTransport, in 50 ms slices: the TLS transport's progress

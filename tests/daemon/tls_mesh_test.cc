@@ -199,7 +199,8 @@ TEST(SessionSetup, TestHooksAreRefused) {
     EXPECT_NE(s.message().find("test hook"), std::string::npos) << s.message();
     // The simulator builds its proposals through the same check.
     privauction::sim::AuctionRunOptions o;
-    auto proposal = privauction::sim::ProposalFor(o, p, {"p00", "p01", "p02"}, 3, 3, 1);
+    auto proposal = privauction::sim::ProposalFor(o, p, {"p00", "p01", "p02"}, 3, 3, 1,
+                                                  privauction::Relay::kAllToAll);
     EXPECT_EQ(proposal.status().code(), StatusCode::kInvalidArgument) << hook;
   }
   auto fleet = StartFleet(3);

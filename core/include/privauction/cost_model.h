@@ -14,7 +14,9 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "privauction/auction.h"
 #include "privauction/engine.h"
@@ -53,9 +55,32 @@ IterationEstimate EstimateIteration(const CostShape& shape, Relay relay,
 // with PRSS (without it products would still be reshared).
 VariantChoice ChooseVariants(const CostShape& shape, const LinkModel& link);
 
-// "all-to-all" / "king", "all-pairs" / "tournament", "reduced" / "direct".
+// The public shape of a bertsekas auction of n robots and m tasks among `parties` parties, as
+// the cost model sees it (the tuning resolved as the auction will resolve it).
+CostShape AuctionCostShape(const AuctionParams& params, int n, int m, int parties, bool prss);
+
+// What a caller asks for: each choice fixed, or nullopt for the cost model's choice ("auto").
+struct VariantRequest {
+  std::optional<Relay> relay;
+  std::optional<ArgmaxMethod> argmax;
+  std::optional<SquareOpening> squares;
+  bool automatic() const { return !relay && !argmax && !squares; }
+};
+
+// ChooseVariants, then the request's fixed choices over it; per_iteration is the estimate of
+// what was chosen. InvalidArgument for direct squares without PRSS.
+Result<VariantChoice> ResolveVariants(const CostShape& shape, const LinkModel& link,
+                                      const VariantRequest& request);
+
+// "all-to-all" / "king", "all-pairs" / "tournament", "reduced" / "direct"; and back (nullopt
+// for any other name).
 std::string RelayName(Relay r);
 std::string ArgmaxName(ArgmaxMethod a);
 std::string SquaresName(SquareOpening s);
+std::optional<Relay> RelayFromName(std::string_view name);
+std::optional<ArgmaxMethod> ArgmaxFromName(std::string_view name);
+std::optional<SquareOpening> SquaresFromName(std::string_view name);
+// "relay=king,argmax=tournament,squares=direct": how a session proposal names them.
+std::string VariantsText(Relay relay, const ProtocolVariants& v);
 
 }  // namespace privauction

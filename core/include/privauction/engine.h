@@ -109,6 +109,8 @@ class Engine {
   int threshold() const { return shamir_.threshold(); }
   uint64_t session() const { return options_.session; }
   bool uses_prss() const { return use_prss_; }
+  // Whether an engine with these options among `parties` parties at threshold t uses PRSS.
+  static bool WouldUsePrss(const EngineOptions& options, int parties, int t);
   Relay relay() const { return options_.relay; }
   // Whether FusedRound can open local degree-2t products directly (it needs the pseudo-random
   // zero sharings of PRSS to re-randomise them).

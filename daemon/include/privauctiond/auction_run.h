@@ -40,14 +40,24 @@ struct AuctionRunReport {
   uint64_t rounds = 0;
   uint64_t bytes_sent = 0;
   double duration_ms = 0;
+  std::string variants;         // what ran, as in the session proposal ("relay=...,...")
   std::string reason;           // !ok: public, names the peer and what happened
   int culprit_core = -1;        // !ok and an agreed abort: the blamed party (core index)
 };
 
 
-// The set-up proposal every party of `job` must agree on.
+// The relay and protocol variants of `job` (bertsekas): those fixed in the config, the rest
+// chosen by the cost model from the public shape and the configured link. The paper's
+// algorithm runs with the defaults. InvalidArgument when the config asks for what this fleet
+// cannot run (direct squares without PRSS).
+privauction::Result<privauction::VariantChoice> FleetVariants(const PartyOrder& order,
+                                                              const AuctionConfig& config,
+                                                              const AuctionJob& job);
+
+// The set-up proposal every party of `job` must agree on (with the variants it will run).
 net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig& config,
-                                   const AuctionJob& job);
+                                   const AuctionJob& job,
+                                   const privauction::VariantChoice& variants);
 
 // Runs `job` over `transport` (the ordered transport of job.session). `link_error(core index)`
 // gives the mesh's last link error of that peer, for the reason of an abort. `in_setup` is true

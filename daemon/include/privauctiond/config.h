@@ -19,6 +19,8 @@
 #include <vector>
 
 #include "privauction/auction.h"
+#include "privauction/cost_model.h"
+#include "privauction/link_model.h"
 #include "privauction/status.h"
 
 namespace privauctiond {
@@ -44,6 +46,10 @@ struct AuctionConfig {
   int max_iterations = 10000;
   int fixed_iterations = 0;  // > 0: fixed-iteration mode (the iteration count leaks nothing)
   int max_tasks = 64;        // longest task list a submit may carry
+  // bertsekas: the protocol variants (doc/protocols.md, "Choosing variants"): each fixed, or
+  // chosen by the cost model from the shape and this link (the fleet's channel).
+  privauction::VariantRequest variants;
+  privauction::LinkModel link;
 };
 
 // [timeouts]
