@@ -69,7 +69,7 @@ struct EngineOptions {
   std::chrono::milliseconds receive_timeout{10000};
   std::chrono::milliseconds abort_grace{200};
   RandomnessMode randomness = RandomnessMode::kAuto;
-  // Largest C(N - 1, t) for which kAuto uses PRSS. PRSS costs each party about 26 ns per key
+  // Largest C(N - 1, t) for which kAuto uses PRSS. PRSS costs each party about 16 ns per key
   // per random value (bench/prss_bench); interactive sharing costs a round and (N - 1) * 16
   // bytes per value per contributor. On a few-MB/s Wi-Fi link PRSS stays cheaper up to about
   // N = 12 (C(11, 5) = 462 keys) even on a Pi-class CPU; see doc/protocols.md.
