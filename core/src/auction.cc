@@ -17,8 +17,10 @@ namespace {
 using Matrix = std::vector<Shares>;  // rows of shares
 
 // Preprocessed material for the iterations, refilled in batches of a growing number of
-// iterations (1, 2, 4, ... capped by memory and by the iterations that can still come), so the
-// two-or-more preprocessing rounds are amortised and little is wasted when the auction stops.
+// iterations (1, 2, 4, ... capped by memory and by `iterations_left`), so the preprocessing
+// rounds are amortised. A bertsekas auction whose length is not known in advance asks for one
+// iteration at a time (Ensure(1)): nothing made is thrown away when it stops, for a few more
+// rounds (at m = 10, 18 % fewer bytes and 4 % more rounds than doubling; doc/auction.md).
 class PrepSupply {
  public:
   PrepSupply(Engine& e, SquareOpening squares, int diff_bits, int kappa, int degree,
@@ -538,7 +540,8 @@ Result<Matrix> RunBertsekas(Ctx& c, int* iterations) {
           return Status::ResourceExhausted("iteration cap of " +
                                            std::to_string(c.p.max_iterations) + " reached");
         }
-        PA_RETURN_IF_ERROR(prep.Ensure(c.p.max_iterations - it));
+        // One iteration's material at a time: the auction may stop after any iteration.
+        PA_RETURN_IF_ERROR(prep.Ensure(1));
         ++it;
         PA_ASSIGN_OR_RETURN(auto step, BertsekasIteration(c, b, prep, s, eps));
         s = std::move(step.first);
