@@ -190,12 +190,12 @@ Status ResolveVariants(const AuctionRunOptions& o, int parties, bool prss, Aucti
   if (o.squares != "auto" && !(request.squares = SquaresFromName(o.squares))) {
     return Status::InvalidArgument("--squares must be auto, reduced or direct");
   }
-  if (request.squares == SquareOpening::kDirect && !prss) {
-    return Status::InvalidArgument("--squares direct needs PRSS randomness");
+  auto resolved = privauction::ResolveVariants(AuctionCostShape(*params, n, m, parties, prss),
+                                               o.link, request);
+  if (!resolved.ok()) {
+    return Status::InvalidArgument("--squares direct needs PRSS randomness or --relay king");
   }
-  PA_ASSIGN_OR_RETURN(const VariantChoice choice,
-                      privauction::ResolveVariants(AuctionCostShape(*params, n, m, parties, prss),
-                                                   o.link, request));
+  const VariantChoice& choice = *resolved;
   engine->relay = choice.relay;
   params->variants = choice.variants;
   const IterationEstimate& est = choice.per_iteration;

@@ -21,11 +21,14 @@ IterationEstimate EstimateIteration(const CostShape& s, Relay relay, const Proto
                                     const LinkModel& link) {
   const uint64_t N = static_cast<uint64_t>(s.parties), R = 2 * static_cast<uint64_t>(s.threshold) + 1;
   const uint64_t M = static_cast<uint64_t>(s.M), b = static_cast<uint64_t>(s.diff_bits);
-  const bool king = relay == Relay::kKing && s.prss;
-  const bool direct = v.squares == SquareOpening::kDirect && s.prss;
-  const uint64_t per_product = king ? 2 * (N - 1) : R * (N - 1);
+  const bool king = relay == Relay::kKing;
+  const bool direct = v.squares == SquareOpening::kDirect && (s.prss || king);
+  // Without PRSS the king's double sharings are dealt: 2 (N - 1) elements per party per N - t.
+  const uint64_t T = static_cast<uint64_t>(s.threshold);
+  const uint64_t deal = king && !s.prss ? (2 * N * (N - 1) + (N - T) - 1) / (N - T) : 0;
+  const uint64_t per_product = king ? 2 * (N - 1) + deal : R * (N - 1);
   const uint64_t per_open = king ? 2 * (N - 1) : N * (N - 1);
-  const uint64_t per_bit = direct ? per_open : per_product + per_open;
+  const uint64_t per_bit = direct ? per_open + deal : per_product + per_open;
   const uint64_t per_comparison = (b - 1) * per_bit + per_open + (2 * b - 5) * per_product;
   const uint64_t sides = s.reverse ? 2 : 1;
   const std::vector<size_t> lengths(s.M, s.M);
@@ -41,7 +44,7 @@ IterationEstimate EstimateIteration(const CostShape& s, Relay relay, const Proto
     e.rounds = 2 * (ltz_rounds + 1);
   }
   e.rounds += 6;  // the iteration's own product rounds and its end-of-iteration tests
-  if (king) e.rounds *= 2;
+  if (king) e.rounds *= s.prss ? 2 : 3;  // two hops, and the dealing round without PRSS
   e.bytes_total = e.comparisons * per_comparison * s.element_bytes;
   e.modelled_s = ModelledSeconds(link, e.rounds, e.bytes_total);
   return e;
@@ -51,11 +54,11 @@ VariantChoice ChooseVariants(const CostShape& s, const LinkModel& link) {
   VariantChoice best;
   bool first = true;
   for (Relay relay : {Relay::kAllToAll, Relay::kKing}) {
-    if (relay == Relay::kKing && !s.prss) continue;
     for (ArgmaxMethod argmax : {ArgmaxMethod::kAllPairs, ArgmaxMethod::kTournament}) {
       ProtocolVariants v;
       v.argmax = argmax;
-      v.squares = s.prss ? SquareOpening::kDirect : SquareOpening::kReduced;
+      const bool can_open = s.prss || relay == Relay::kKing;
+      v.squares = can_open ? SquareOpening::kDirect : SquareOpening::kReduced;
       const IterationEstimate e = EstimateIteration(s, relay, v, link);
       if (first || e.modelled_s < best.per_iteration.modelled_s) {
         best = VariantChoice{relay, v, e};
@@ -84,9 +87,10 @@ Result<VariantChoice> ResolveVariants(const CostShape& shape, const LinkModel& l
   if (request.relay) choice.relay = *request.relay;
   if (request.argmax) choice.variants.argmax = *request.argmax;
   if (request.squares) choice.variants.squares = *request.squares;
-  if (choice.variants.squares == SquareOpening::kDirect && !shape.prss) {
+  if (choice.variants.squares == SquareOpening::kDirect && !shape.prss &&
+      choice.relay != Relay::kKing) {
     return Status::InvalidArgument(
-        "squares = direct needs PRSS randomness (C(N - 1, t) keys at most the PRSS limit)");
+        "squares = direct needs PRSS randomness (at most 12 parties) or relay = king");
   }
   choice.per_iteration = EstimateIteration(shape, choice.relay, choice.variants, link);
   return choice;

@@ -274,7 +274,8 @@ Result<Engine::FusedResult> Engine::FusedRound(const Shares& local, const Shares
                                                const Shares& local_to_open) {
   if (aborted_) return *aborted_;
   if (!local_to_open.empty() && !can_open_products()) {
-    return Status::FailedPrecondition("opening degree-2t values needs PRSS zero sharings");
+    return Status::FailedPrecondition(
+        "opening degree-2t values needs PRSS zero sharings or the king relay");
   }
   if (options_.relay == Relay::kKing) return KingRound(local, to_open, local_to_open);
   return AllToAllRound(local, to_open, local_to_open);
@@ -326,25 +327,35 @@ Result<Engine::FusedResult> Engine::AllToAllRound(const Shares& local, const Sha
 // the products are reshared in hop 1 instead (as AllToAllRound) and only openings go to kings.
 Result<Engine::FusedResult> Engine::KingRound(const Shares& local, const Shares& to_open,
                                               const Shares& local_to_open) {
-  const int n = parties(), t = threshold(), me = self();
-  const int resharers = 2 * t + 1;
-  const size_t P = use_prss_ ? local.size() : 0;  // products through the kings
-  const size_t reshared = use_prss_ ? 0 : local.size();
-  const size_t O = to_open.size(), Q = local_to_open.size(), total = P + O + Q;
+  const int n = parties(), me = self();
+  const size_t P = local.size(), O = to_open.size(), Q = local_to_open.size();
+  const size_t total = P + O + Q;
+  // [r]_t and [r]_2t for each product, and a degree-2t zero sharing for each degree-2t opening:
+  // from PRSS and PRZS without communication, else dealt in a round of their own.
   Shares r_t, masked(total);
   if (P + Q > 0) {
-    r_t = PrssRandom(P);
-    const Shares z = ZeroSharings(P + Q);
-    for (size_t k = 0; k < P; ++k) masked[k] = field().Add(field().Add(local[k], r_t[k]), z[k]);
-    for (size_t k = 0; k < Q; ++k) masked[P + O + k] = field().Add(local_to_open[k], z[P + k]);
+    Shares r_2t;  // products: r_2t = r_t + z; openings: the zero sharing z
+    if (use_prss_) {
+      r_t = PrssRandom(P);
+      r_2t = ZeroSharings(P + Q);
+      for (size_t k = 0; k < P; ++k) r_2t[k] = field().Add(r_2t[k], r_t[k]);
+    } else {
+      PA_ASSIGN_OR_RETURN(auto d, DealtDoubleSharings(P + Q));
+      r_t = std::move(d.first);
+      r_2t = std::move(d.second);
+      for (size_t k = P; k < P + Q; ++k) r_2t[k] = field().Sub(r_2t[k], r_t[k]);
+      r_t.resize(P);
+    }
+    for (size_t k = 0; k < P; ++k) masked[k] = field().Add(local[k], r_2t[k]);
+    for (size_t k = 0; k < Q; ++k) masked[P + O + k] = field().Add(local_to_open[k], r_2t[P + k]);
   }
   std::copy(to_open.begin(), to_open.end(), masked.begin() + P);
   const uint64_t rotation = king_rotation_;
   king_rotation_ = (king_rotation_ + total) % static_cast<uint64_t>(n);
   auto king = [&](size_t g) { return static_cast<int>((g + rotation) % n); };
 
-  // Hop 1.
-  std::vector<std::vector<Fp>> out = ReshareOut(Shares(local.begin(), local.begin() + reshared));
+  // Hop 1: every share to its element's king.
+  std::vector<std::vector<Fp>> out(n);
   std::vector<size_t> mine(n, 0);  // elements each king handles
   for (size_t g = 0; g < total; ++g) ++mine[king(g)];
   for (size_t g = 0; g < total; ++g) out[king(g)].push_back(masked[g]);
@@ -352,17 +363,9 @@ Result<Engine::FusedResult> Engine::KingRound(const Shares& local, const Shares&
   for (int j = 0; j < n; ++j) {
     if (mine[j] > 0) kings |= Bit(j);
   }
-  // With reshares in this hop every party sends to every party (some frames carry nothing but
-  // their count), so the frame count does not depend on the rotation.
-  const PartySet send_to = reshared > 0 ? AllParties(n) : kings;
-  const PartySet recv_from = (reshared > 0 || mine[me] > 0) ? AllParties(n) : 0;
-  std::vector<size_t> expected(n);
-  for (int j = 0; j < n; ++j) {
-    expected[j] = ((reshared > 0 && j < resharers) ? reshared : 0) + mine[me];
-  }
-  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, send_to, recv_from, expected));
+  const std::vector<size_t> expected(n, mine[me]);
+  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, kings, mine[me] > 0 ? AllParties(n) : 0, expected));
   FusedResult result;
-  if (reshared > 0) result.products = ReshareCombine(in, reshared);
   if (total == 0) return result;
 
   // As king: my elements, in order, are a run of products, one of openings, one of degree-2t
@@ -374,14 +377,9 @@ Result<Engine::FusedResult> Engine::KingRound(const Shares& local, const Shares&
   }
   std::vector<Fp> values;
   if (mine[me] > 0) {
-    std::vector<std::vector<Fp>> shares(n);
-    for (int j = 0; j < n; ++j) {
-      const size_t skip = (reshared > 0 && j < resharers) ? reshared : 0;
-      shares[j].assign(in[j].begin() + skip, in[j].end());
-    }
-    PA_ASSIGN_OR_RETURN(values, ReconstructAt(shares, 0, my_p, true));
-    PA_ASSIGN_OR_RETURN(auto vo, ReconstructAt(shares, my_p, my_o, false));
-    PA_ASSIGN_OR_RETURN(auto vq, ReconstructAt(shares, my_p + my_o, my_q, true));
+    PA_ASSIGN_OR_RETURN(values, ReconstructAt(in, 0, my_p, true));
+    PA_ASSIGN_OR_RETURN(auto vo, ReconstructAt(in, my_p, my_o, false));
+    PA_ASSIGN_OR_RETURN(auto vq, ReconstructAt(in, my_p + my_o, my_q, true));
     values.insert(values.end(), vo.begin(), vo.end());
     values.insert(values.end(), vq.begin(), vq.end());
   }
@@ -391,7 +389,7 @@ Result<Engine::FusedResult> Engine::KingRound(const Shares& local, const Shares&
   PA_ASSIGN_OR_RETURN(auto from_kings,
                       Exchange(out2, mine[me] > 0 ? AllParties(n) : 0, kings, mine));
   std::vector<size_t> next(n, 0);
-  result.products.resize(reshared + P);
+  result.products.resize(P);
   result.opened.resize(O);
   result.opened_products.resize(Q);
   for (size_t g = 0; g < total; ++g) {
@@ -406,6 +404,51 @@ Result<Engine::FusedResult> Engine::KingRound(const Shares& local, const Shares&
     }
   }
   return result;
+}
+
+// Damgard-Nielsen (CRYPTO 2007) random double sharings, one round: every party deals
+// B = ceil(count / (N - t)) random secrets s, each shared at degree t and at degree 2t; output
+// k of batch b is sum_i beta_i^k s_{i,b} (beta_i = i + 1, k < N - t), on both degrees. Any
+// N - t columns of that Vandermonde matrix are invertible, so the N - t outputs of a batch are
+// uniform and independent given what any t parties dealt or hold.
+Result<std::pair<Shares, Shares>> Engine::DealtDoubleSharings(size_t count) {
+  const Field& f = field();
+  const int n = parties(), t = threshold();
+  const size_t per = static_cast<size_t>(n - t);
+  const size_t batches = (count + per - 1) / per;
+  std::vector<std::vector<Fp>> out(n, std::vector<Fp>(2 * batches));
+  std::vector<Fp> st(n), s2t(n);
+  for (size_t b = 0; b < batches; ++b) {
+    Fp secret = rng_.RandomElement(f);
+    shamir_.ShareWithDegree(secret, t, rng_, st.data());
+    shamir_.ShareWithDegree(secret, 2 * t, rng_, s2t.data());
+    for (int j = 0; j < n; ++j) {
+      out[j][2 * b] = st[j];
+      out[j][2 * b + 1] = s2t[j];
+    }
+    SecureWipe(&secret, sizeof(secret));
+  }
+  SecureWipe(st.data(), st.size() * sizeof(Fp));
+  SecureWipe(s2t.data(), s2t.size() * sizeof(Fp));
+  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, AllParties(n), AllParties(n),
+                                        std::vector<size_t>(n, 2 * batches)));
+  for (auto& v : out) SecureWipe(v.data(), v.size() * sizeof(Fp));
+  // pw[k][i] = beta_i^k
+  std::vector<std::vector<Fp>> pw(per, std::vector<Fp>(n, f.One()));
+  for (size_t k = 1; k < per; ++k) {
+    for (int i = 0; i < n; ++i) pw[k][i] = f.Mul(pw[k - 1][i], shamir_.Point(i));
+  }
+  std::pair<Shares, Shares> d{Shares(count, f.Zero()), Shares(count, f.Zero())};
+  for (size_t g = 0; g < count; ++g) {
+    const size_t b = g / per, k = g % per;
+    for (int i = 0; i < n; ++i) {
+      d.first[g] = f.Add(d.first[g], f.Mul(pw[k][i], in[i][2 * b]));
+      d.second[g] = f.Add(d.second[g], f.Mul(pw[k][i], in[i][2 * b + 1]));
+    }
+  }
+  for (auto& v : in) SecureWipe(v.data(), v.size() * sizeof(Fp));
+  stats_.random_elements += count;
+  return d;
 }
 
 Result<Shares> Engine::Reshare(const Shares& local) {

@@ -28,17 +28,19 @@ RoundCost FusedRoundCost(Relay relay, bool prss, int n, int t, const RoundShape&
     }
     return c;
   }
-  const uint64_t T = (prss ? s.products : 0) + s.opens + s.product_opens;
+  const uint64_t T = s.products + s.opens + s.product_opens;
   const uint64_t K = std::min<uint64_t>(T, N);
-  if (prss || s.products == 0) {
-    c.rounds = T > 0 ? 2 : 1;
-    c.messages = 2 * K * (N - 1);
-    c.bytes = 2 * (N - 1) * (4 * K + w * T);
-    return c;
+  c.rounds = T > 0 ? 2 : 1;
+  c.messages = 2 * K * (N - 1);
+  c.bytes = 2 * (N - 1) * (4 * K + w * T);
+  const uint64_t D = s.products + s.product_opens;  // double sharings needed
+  if (!prss && D > 0) {
+    const uint64_t per = N - static_cast<uint64_t>(t);
+    const uint64_t B = (D + per - 1) / per;
+    c.rounds += 1;
+    c.messages += N * (N - 1);
+    c.bytes += N * (N - 1) * (4 + 2 * w * B);
   }
-  c.rounds = 1 + (T > 0 ? 1 : 0);
-  c.messages = N * (N - 1) + K * (N - 1);
-  c.bytes = 4 * c.messages + w * (N - 1) * (R * s.products + 2 * T);
   return c;
 }
 

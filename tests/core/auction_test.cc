@@ -43,11 +43,13 @@ int TightBits(const Values& v) {
 }
 
 MpcRun RunMpc(const Values& v, int helpers, AuctionParams params, uint64_t seed,
-              Relay relay = Relay::kAllToAll) {
+              Relay relay = Relay::kAllToAll,
+              RandomnessMode randomness = RandomnessMode::kAuto) {
   const int n = static_cast<int>(v.size());
   const int m = static_cast<int>(v[0].size());
   ClusterOptions o;
   o.engine.relay = relay;
+  o.engine.randomness = randomness;
   o.parties = n + helpers;
   o.seed = seed;
   o.engine.session = seed;
@@ -362,7 +364,8 @@ TEST(Auction, ReverseIterationsMatchReference) {
 }
 
 // Every combination of relay, argmax method and square opening gives the reference's assignment
-// and iteration count, and the very same reveal log on every party.
+// and iteration count, and the very same reveal log on every party; the king relay also with
+// interactive randomness (its double sharings dealt, variants 8 to 11).
 TEST(Auction, EveryVariantGivesTheReferenceAndTheSameRevealLog) {
   std::mt19937_64 g(4242);
   const int count = std::max(2, InstanceBudget(6));
@@ -376,12 +379,14 @@ TEST(Auction, EveryVariantGivesTheReferenceAndTheSameRevealLog) {
     auto ref = PlainBertsekas(v, p.ell, p.schedule, p.max_iterations, p.bertsekas);
     ASSERT_TRUE(ref.ok()) << ref.status().ToString();
     std::vector<RevealRecord> first_log;
-    for (int variant = 0; variant < 8; ++variant) {
+    for (int variant = 0; variant < 12; ++variant) {
       AuctionParams q = p;
       q.variants.argmax = (variant & 1) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
       q.variants.squares = (variant & 2) ? SquareOpening::kDirect : SquareOpening::kReduced;
-      const Relay relay = (variant & 4) ? Relay::kKing : Relay::kAllToAll;
-      MpcRun run = RunMpc(v, n == 3 ? 1 : 0, q, 500 + k, relay);
+      const Relay relay = (variant & 12) ? Relay::kKing : Relay::kAllToAll;
+      const RandomnessMode randomness =
+          variant >= 8 ? RandomnessMode::kInteractive : RandomnessMode::kAuto;
+      MpcRun run = RunMpc(v, n == 3 ? 1 : 0, q, 500 + k, relay, randomness);
       ASSERT_TRUE(run.status.ok()) << "instance " << k << " variant " << variant << ": "
                                    << run.status.ToString();
       EXPECT_EQ(run.iterations, ref->iterations) << "instance " << k << " variant " << variant;

@@ -129,11 +129,12 @@ TEST_P(RelayTest, RoundTrafficEqualsTheFormula) {
                                           {0, 0, 0}};
   for (const RoundShape& shape : shapes) {
     std::vector<RoundCost> measured(n);
-    bool prss = false;
+    bool prss = false, can_open = false;
     auto r = RunLocalCluster(kField, o, [&](PartyContext& ctx) -> Status {
       Engine& e = ctx.engine();
       prss = e.uses_prss();
-      if (shape.product_opens > 0 && !e.can_open_products()) return Status::Ok();
+      can_open = e.can_open_products();
+      if (shape.product_opens > 0 && !can_open) return Status::Ok();
       PA_ASSIGN_OR_RETURN(Shares s, e.Random(shape.products + shape.opens + shape.product_opens));
       const Shares p(s.begin(), s.begin() + shape.products);
       const Shares q(s.begin() + shape.products, s.begin() + shape.products + shape.opens);
@@ -146,7 +147,7 @@ TEST_P(RelayTest, RoundTrafficEqualsTheFormula) {
       return Status::Ok();
     });
     ASSERT_TRUE(r.ok());
-    if (shape.product_opens > 0 && !prss) continue;
+    if (shape.product_opens > 0 && !can_open) continue;
     RoundCost total;
     for (int i = 0; i < n; ++i) {
       ASSERT_TRUE((*r)[i].status.ok()) << (*r)[i].status.ToString();

@@ -180,17 +180,20 @@ TEST(FleetVariants, CostModelOnTheConfiguredLinkOrWhatTheConfigFixes) {
   const net::FieldDifference d = net::FirstDifference(a, b);
   EXPECT_EQ(d.field, "param.variants");
 
-  // 13 parties: no PRSS, so no direct squares; asking for them is a clear error.
+  // 13 parties: no PRSS, so no direct squares on the all-to-all relay; asking for them is a
+  // clear error.
   AuctionConfig direct;
   direct.variants.squares = SquareOpening::kDirect;
+  direct.variants.relay = Relay::kAllToAll;
   const auto bad = FleetVariants(Robots(10, 3), direct, AuctionJob{"a2", 2, 10, kHashA, {}});
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.status().message().find("squares = direct needs PRSS"), std::string::npos)
       << bad.status().message();
+  // Without PRSS the king relay deals its double sharings, and still wins on Wi-Fi.
   v = FleetVariants(Robots(10, 3), wifi, AuctionJob{"a2", 2, 10, kHashA, {}});
   ASSERT_TRUE(v.ok());
-  EXPECT_EQ(v->variants.squares, SquareOpening::kReduced);
-  EXPECT_EQ(v->relay, Relay::kAllToAll);
+  EXPECT_EQ(v->relay, Relay::kKing);
+  EXPECT_EQ(v->variants.squares, SquareOpening::kDirect);
 
   // The paper's algorithm runs with the defaults.
   AuctionConfig paper;

@@ -107,6 +107,16 @@ add_test(NAME sim.025_auction_lean_variants_over_tls
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
                  ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas --transport tls
                  --relay king --argmax tournament --squares direct)
+# The king relay without PRSS deals its double sharings (Damgard-Nielsen): in process and over
+# TLS, with direct squares (their zero sharings from the dealt pairs).
+add_test(NAME sim.028_auction_king_dealt_doubles
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas
+                 --randomness interactive --relay king --argmax tournament --squares direct)
+add_test(NAME sim.029_auction_king_dealt_doubles_over_tls
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas --transport tls
+                 --randomness interactive --relay king --argmax all-pairs --squares direct)
 add_test(NAME sim.026_auction_variants_report
          COMMAND ${CHECK} "d['reference_match']"
                  "d['variants']['relay'] == 'king' and d['variants']['argmax'] == 'tournament'"
@@ -120,8 +130,8 @@ add_test(NAME sim.027_auction_variants_chosen
                  -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json --json)
 add_test(NAME sim.bad_args.squares_direct_interactive
          COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
-                 "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json;--squares;direct;--randomness;interactive;--json"
-                 "-DREASON=--squares direct needs PRSS randomness"
+                 "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json;--squares;direct;--relay;all-to-all;--randomness;interactive;--json"
+                 "-DREASON=--squares direct needs PRSS randomness or --relay king"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
 add_test(NAME sim.bad_args.link_mbit_zero
          COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}

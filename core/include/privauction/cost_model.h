@@ -51,8 +51,9 @@ IterationEstimate EstimateIteration(const CostShape& shape, Relay relay,
                                     const ProtocolVariants& v, const LinkModel& link);
 
 // The variant of least modelled time per iteration on `link`. Squares are opened directly
-// whenever PRSS is on (fewer bytes and rounds on every link); the king relay is a candidate only
-// with PRSS (without it products would still be reshared).
+// whenever the engine can (PRSS, or the king relay: fewer bytes and rounds on every link).
+// Without PRSS the king relay deals its double sharings in one more round (2N(N - 1)/(N - t)
+// elements per product in all), which the estimate counts.
 VariantChoice ChooseVariants(const CostShape& shape, const LinkModel& link);
 
 // The public shape of a bertsekas auction of n robots and m tasks among `parties` parties, as
@@ -68,7 +69,7 @@ struct VariantRequest {
 };
 
 // ChooseVariants, then the request's fixed choices over it; per_iteration is the estimate of
-// what was chosen. InvalidArgument for direct squares without PRSS.
+// what was chosen. InvalidArgument for direct squares without PRSS on the all-to-all relay.
 Result<VariantChoice> ResolveVariants(const CostShape& shape, const LinkModel& link,
                                       const VariantRequest& request);
 

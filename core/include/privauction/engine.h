@@ -24,6 +24,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "privauction/field.h"
@@ -54,8 +55,9 @@ enum class Relay {
   // party: two hops, 2 (N - 1) elements per value. A product [xy] is opened as xy + r at degree
   // 2t, with the double sharing ([r]_t, [r]_2t) made without communication from PRSS and a
   // pseudo-random zero sharing (PRZS), and [xy]_t = (xy + r) - [r]_t. Without PRSS (interactive
-  // randomness) products are reshared as in kAllToAll, in the king round's first hop; openings
-  // still go through the kings.
+  // randomness, N >= 13) the double sharings are dealt in one more round before the two hops
+  // (Damgard-Nielsen: every party deals, a Vandermonde matrix extracts N - t per N dealt);
+  // a degree-2t opening then uses [r]_2t - [r]_t as its zero sharing.
   kKing,
 };
 
@@ -112,9 +114,9 @@ class Engine {
   // Whether an engine with these options among `parties` parties at threshold t uses PRSS.
   static bool WouldUsePrss(const EngineOptions& options, int parties, int t);
   Relay relay() const { return options_.relay; }
-  // Whether FusedRound can open local degree-2t products directly (it needs the pseudo-random
-  // zero sharings of PRSS to re-randomise them).
-  bool can_open_products() const { return use_prss_; }
+  // Whether FusedRound can open local degree-2t products directly (it re-randomises them with a
+  // zero sharing of degree 2t: PRSS's, or, with the king relay, one from dealt double sharings).
+  bool can_open_products() const { return use_prss_ || options_.relay == Relay::kKing; }
 
   // Session set-up: agrees the PRSS keys over the transport (one round; none when randomness
   // is interactive). Must be called once, by every party, before anything else.
@@ -206,6 +208,8 @@ class Engine {
   // PRSS zero sharings of degree 2t, and random sharings of degree t.
   Shares ZeroSharings(size_t count);
   Shares PrssRandom(size_t count);
+  // ([r]_t, [r]_2t) for `count` random r, dealt by every party in one round (no PRSS).
+  Result<std::pair<Shares, Shares>> DealtDoubleSharings(size_t count);
   // Turns a failure into the session's agreed abort (see the header comment).
   Status Fail(const Status& local, int culprit);
   Status SetupPrss();
