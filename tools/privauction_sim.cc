@@ -146,7 +146,8 @@ void AddAuctionOptions(CLI::App* app, AuctionArgs* a) {
       ->check(CLI::IsMember({"auto", "all-to-all", "king"}));
   app->add_option("--argmax", a->argmax, "bertsekas: auto, all-pairs or tournament")
       ->check(CLI::IsMember({"auto", "all-pairs", "tournament"}));
-  app->add_option("--squares", a->squares, "bertsekas: auto, reduced or direct (needs PRSS)")
+  app->add_option("--squares", a->squares,
+                  "bertsekas: auto, reduced or direct (needs PRSS or --relay king)")
       ->check(CLI::IsMember({"auto", "reduced", "direct"}));
   app->add_flag("--json", a->json, "print one JSON object (the only output format)")->required();
 }
