@@ -192,9 +192,10 @@ Status ResolveVariants(const AuctionRunOptions& o, int parties, bool prss, Aucti
   }
   auto resolved = privauction::ResolveVariants(AuctionCostShape(*params, n, m, parties, prss),
                                                o.link, request);
-  if (!resolved.ok()) {
+  if (!resolved.ok() && request.squares == SquareOpening::kDirect) {
     return Status::InvalidArgument("--squares direct needs PRSS randomness or --relay king");
   }
+  if (!resolved.ok()) return resolved.status();
   const VariantChoice& choice = *resolved;
   engine->relay = choice.relay;
   params->variants = choice.variants;
