@@ -17,6 +17,7 @@ add_library(privauction_core STATIC
   src/mailbox.cc
   src/preprocessing.cc
   src/round_cost.cc
+  src/seeded_sharing.cc
   src/prss.cc
   src/random.cc
   src/shamir.cc

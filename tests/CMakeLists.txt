@@ -10,7 +10,7 @@ endfunction()
 
 foreach(t auction_output_test auction_plain_test auction_test build_config_test determinant_test
           engine_test field_test link_model_test relay_test
-          protocols_test prss_test random_test shamir_test)
+          protocols_test prss_test random_test seeded_sharing_test shamir_test)
   privauction_test(${t} core/${t}.cc privauction_core privauction_testkit)
 endforeach()
 # The portable 128-bit classes against the native __int128 (header only; core for the include path).

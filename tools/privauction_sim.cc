@@ -147,7 +147,7 @@ void AddAuctionOptions(CLI::App* app, AuctionArgs* a) {
   app->add_option("--argmax", a->argmax, "bertsekas: auto, all-pairs or tournament")
       ->check(CLI::IsMember({"auto", "all-pairs", "tournament"}));
   app->add_option("--squares", a->squares,
-                  "bertsekas: auto, reduced or direct (needs PRSS or --relay king)")
+                  "bertsekas: auto, reduced or direct")
       ->check(CLI::IsMember({"auto", "reduced", "direct"}));
   app->add_flag("--json", a->json, "print one JSON object (the only output format)")->required();
 }

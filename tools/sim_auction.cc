@@ -190,13 +190,8 @@ Status ResolveVariants(const AuctionRunOptions& o, int parties, bool prss, Aucti
   if (o.squares != "auto" && !(request.squares = SquaresFromName(o.squares))) {
     return Status::InvalidArgument("--squares must be auto, reduced or direct");
   }
-  auto resolved = privauction::ResolveVariants(AuctionCostShape(*params, n, m, parties, prss),
-                                               o.link, request);
-  if (!resolved.ok() && request.squares == SquareOpening::kDirect) {
-    return Status::InvalidArgument("--squares direct needs PRSS randomness or --relay king");
-  }
-  if (!resolved.ok()) return resolved.status();
-  const VariantChoice& choice = *resolved;
+  const VariantChoice choice = privauction::ResolveVariants(
+      AuctionCostShape(*params, n, m, parties, prss), o.link, request);
   engine->relay = choice.relay;
   params->variants = choice.variants;
   const IterationEstimate& est = choice.per_iteration;

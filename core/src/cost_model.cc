@@ -22,13 +22,14 @@ IterationEstimate EstimateIteration(const CostShape& s, Relay relay, const Proto
   const uint64_t N = static_cast<uint64_t>(s.parties), R = 2 * static_cast<uint64_t>(s.threshold) + 1;
   const uint64_t M = static_cast<uint64_t>(s.M), b = static_cast<uint64_t>(s.diff_bits);
   const bool king = relay == Relay::kKing;
-  const bool direct = v.squares == SquareOpening::kDirect && (s.prss || king);
-  // Without PRSS the king's double sharings are dealt: 2 (N - 1) elements per party per N - t.
+  const bool direct = v.squares == SquareOpening::kDirect;
+  // Without PRSS the king's [r]_t are dealt, seeded: N - 1 - t elements per dealer per N - t.
+  // Zero sharings (degree N - 1, pairwise keys) cost no traffic.
   const uint64_t T = static_cast<uint64_t>(s.threshold);
-  const uint64_t deal = king && !s.prss ? (2 * N * (N - 1) + (N - T) - 1) / (N - T) : 0;
+  const uint64_t deal = king && !s.prss ? (N * (N - 1 - T) + (N - T) - 1) / (N - T) : 0;
   const uint64_t per_product = king ? 2 * (N - 1) + deal : R * (N - 1);
   const uint64_t per_open = king ? 2 * (N - 1) : N * (N - 1);
-  const uint64_t per_bit = direct ? per_open + deal : per_product + per_open;
+  const uint64_t per_bit = direct ? per_open : per_product + per_open;
   const uint64_t per_comparison = (b - 1) * per_bit + per_open + (2 * b - 5) * per_product;
   const uint64_t sides = s.reverse ? 2 : 1;
   const std::vector<size_t> lengths(s.M, s.M);
@@ -57,8 +58,7 @@ VariantChoice ChooseVariants(const CostShape& s, const LinkModel& link) {
     for (ArgmaxMethod argmax : {ArgmaxMethod::kAllPairs, ArgmaxMethod::kTournament}) {
       ProtocolVariants v;
       v.argmax = argmax;
-      const bool can_open = s.prss || relay == Relay::kKing;
-      v.squares = can_open ? SquareOpening::kDirect : SquareOpening::kReduced;
+      v.squares = SquareOpening::kDirect;
       const IterationEstimate e = EstimateIteration(s, relay, v, link);
       if (first || e.modelled_s < best.per_iteration.modelled_s) {
         best = VariantChoice{relay, v, e};
@@ -81,17 +81,12 @@ CostShape AuctionCostShape(const AuctionParams& params, int n, int m, int partie
   return shape;
 }
 
-Result<VariantChoice> ResolveVariants(const CostShape& shape, const LinkModel& link,
+VariantChoice ResolveVariants(const CostShape& shape, const LinkModel& link,
                                       const VariantRequest& request) {
   VariantChoice choice = ChooseVariants(shape, link);
   if (request.relay) choice.relay = *request.relay;
   if (request.argmax) choice.variants.argmax = *request.argmax;
   if (request.squares) choice.variants.squares = *request.squares;
-  if (choice.variants.squares == SquareOpening::kDirect && !shape.prss &&
-      choice.relay != Relay::kKing) {
-    return Status::InvalidArgument(
-        "squares = direct needs PRSS randomness (at most 12 parties) or relay = king");
-  }
   choice.per_iteration = EstimateIteration(shape, choice.relay, choice.variants, link);
   return choice;
 }

@@ -131,43 +131,37 @@ Result<std::vector<std::vector<Fp>>> Engine::Exchange(const std::vector<std::vec
   return result;
 }
 
+// Set-up, one round. The frame to each peer j holds, when PRSS is used, the PRSS keys this party
+// deals to j (for every coalition T, the lowest-indexed party outside T draws r_T and sends it
+// to the other parties outside T), then the 16-byte key for seeded dealing from this party to
+// j. Keys never leave the links.
 Status Engine::Setup() {
   if (setup_done_) return Status::FailedPrecondition("engine set-up already done");
   setup_done_ = true;
-  if (!use_prss_) return Status::Ok();
-  return SetupPrss();
-}
-
-// PRSS key agreement: for every coalition T, the lowest-indexed party outside T draws r_T and
-// sends it to the other parties outside T. One round; keys never leave the links.
-Status Engine::SetupPrss() {
   const int n = parties(), t = threshold(), me = self();
-  const std::vector<PartySet> coalitions = Prss::Coalitions(n, t);
-  std::map<PartySet, Prg::Seed> keys;
+  std::map<PartySet, Prg::Seed> prss_keys;
+  std::vector<size_t> prss_expected(n, 0);
   std::vector<Bytes> out(n);
-  std::vector<size_t> expected_from(n, 0);
-  for (PartySet T : coalitions) {
-    if (T & Bit(me)) continue;
-    const PartySet holders = AllParties(n) & ~T;
-    const int dealer = std::countr_zero(holders);
-    if (dealer == me) {
-      Prg::Seed key = rng_.NextKey();
-      keys[T] = key;
-      for (int j : Members(holders)) {
-        if (j == me) continue;
-        PutU64(out[j], T);
-        out[j].insert(out[j].end(), key.begin(), key.end());
-      }
-      SecureWipe(key.data(), key.size());
-    } else {
-      ++expected_from[dealer];
-    }
+  if (use_prss_) out = PrssKeyFrames(&prss_keys, &prss_expected);
+  deal_to_.clear();
+  deal_to_.resize(n);
+  deal_from_.clear();
+  deal_from_.resize(n);
+  for (int j = 0; j < n; ++j) {
+    if (j == me) continue;
+    Prg::Seed key = rng_.NextKey();
+    deal_to_[j].emplace(key);
+    out[j].insert(out[j].end(), key.begin(), key.end());
+    SecureWipe(key.data(), key.size());
   }
   const PartySet others = AllParties(n) & ~Bit(me);
   // The key frames move into the transport, which wipes what it releases (Transport::Send);
   // `out` is empty after this, so there is nothing left here to wipe.
   auto in = ExchangeBytes(std::move(out), others, others);
-  if (!in.ok()) return in.status();
+  if (!in.ok()) {
+    for (auto& [T, key] : prss_keys) SecureWipe(key.data(), key.size());
+    return in.status();
+  }
   // Every exit from here on wipes the received key frames and the keys gathered so far
   // (Prss::Create wipes the map it is given).
   struct Wiper {
@@ -177,27 +171,79 @@ Status Engine::SetupPrss() {
       for (auto& b : frames) SecureWipe(b.data(), b.size());
       for (auto& [T, key] : keys) SecureWipe(key.data(), key.size());
     }
-  } wiper{*in, keys};
+  } wiper{*in, prss_keys};
   for (int j = 0; j < n; ++j) {
     if (j == me) continue;
-    Bytes& b = (*in)[j];
-    if (b.size() != expected_from[j] * 24) {
-      return Fail(Status::DataLoss("PRSS key frame of wrong length"), j);
+    const Bytes& b = (*in)[j];
+    Prg::Seed key{};
+    if (b.size() != prss_expected[j] * 24 + key.size()) {
+      return Fail(Status::DataLoss(use_prss_ ? "PRSS key frame of wrong length"
+                                             : "pairwise key frame of wrong length"),
+                  j);
     }
-    for (size_t k = 0; k < expected_from[j]; ++k) {
-      const PartySet T = GetU64(b.data() + 24 * k);
-      const PartySet holders = AllParties(n) & ~T;
-      const bool valid = std::popcount(T) == t && (T & AllParties(n)) == T && !(T & Bit(me)) &&
-                         std::countr_zero(holders) == j && keys.count(T) == 0;
-      if (!valid) return Fail(Status::DataLoss("PRSS key frame names a wrong subset"), j);
-      std::copy(b.begin() + 24 * k + 8, b.begin() + 24 * k + 24, keys[T].begin());
-    }
+    if (use_prss_) PA_RETURN_IF_ERROR(ParsePrssKeys(j, b, prss_expected[j], &prss_keys));
+    std::copy(b.end() - key.size(), b.end(), key.begin());
+    deal_from_[j].emplace(key);
+    SecureWipe(key.data(), key.size());
   }
-  Result<Prss> prss = Prss::Create(shamir_, me, std::move(keys));
-  keys.clear();  // moved from; Prss::Create wiped its copy
+  deal_t_random_ = MakeSeededSharingMap(shamir_, me, t, false);
+  deal_t_given_ = MakeSeededSharingMap(shamir_, me, t, true);
+  if (!use_prss_) return Status::Ok();
+  Result<Prss> prss = Prss::Create(shamir_, me, std::move(prss_keys));
+  prss_keys.clear();  // moved from; Prss::Create wiped its copy
   if (!prss.ok()) return Fail(prss.status(), -1);
   prss_.emplace(std::move(prss).value());
   return Status::Ok();
+}
+
+std::vector<Bytes> Engine::PrssKeyFrames(std::map<PartySet, Prg::Seed>* keys,
+                                         std::vector<size_t>* expected_from) {
+  const int n = parties(), t = threshold(), me = self();
+  std::vector<Bytes> out(n);
+  for (PartySet T : Prss::Coalitions(n, t)) {
+    if (T & Bit(me)) continue;
+    const PartySet holders = AllParties(n) & ~T;
+    const int dealer = std::countr_zero(holders);
+    if (dealer == me) {
+      Prg::Seed key = rng_.NextKey();
+      (*keys)[T] = key;
+      for (int j : Members(holders)) {
+        if (j == me) continue;
+        PutU64(out[j], T);
+        out[j].insert(out[j].end(), key.begin(), key.end());
+      }
+      SecureWipe(key.data(), key.size());
+    } else {
+      ++(*expected_from)[dealer];
+    }
+  }
+  return out;
+}
+
+Status Engine::ParsePrssKeys(int from, const Bytes& frame, size_t count,
+                             std::map<PartySet, Prg::Seed>* keys) {
+  const int n = parties(), t = threshold(), me = self();
+  for (size_t k = 0; k < count; ++k) {
+    const PartySet T = GetU64(frame.data() + 24 * k);
+    const PartySet holders = AllParties(n) & ~T;
+    const bool valid = std::popcount(T) == t && (T & AllParties(n)) == T && !(T & Bit(me)) &&
+                       std::countr_zero(holders) == from && keys->count(T) == 0;
+    if (!valid) return Fail(Status::DataLoss("PRSS key frame names a wrong subset"), from);
+    std::copy(frame.begin() + 24 * k + 8, frame.begin() + 24 * k + 24, (*keys)[T].begin());
+  }
+  return Status::Ok();
+}
+
+Shares Engine::SeededFrom(int dealer, uint64_t counter, size_t count) const {
+  Shares v(count);
+  deal_from_[dealer]->ExpandElements(field(), counter, count, v.data());
+  return v;
+}
+
+Shares Engine::SeededTo(int peer, uint64_t counter, size_t count) const {
+  Shares v(count);
+  deal_to_[peer]->ExpandElements(field(), counter, count, v.data());
+  return v;
 }
 
 Result<std::vector<Shares>> Engine::Input(const std::vector<size_t>& counts,
@@ -256,10 +302,30 @@ Shares Engine::ReshareCombine(const std::vector<std::vector<Fp>>& in, size_t cou
   return products;
 }
 
+// Degree-(N - 1) sharings of zero from the pairwise keys, without communication: with
+// F_ij = PRF of the key party i dealt to party j (i < j), at counter c + k,
+//   a_i = sum_{j > i} F_ij - sum_{j < i} F_ji   (so sum_i a_i = 0),
+// and this party's share is a_i / lambda_i, lambda the Lagrange weights at 0 over all N points,
+// so that sum_i lambda_i z_i = 0. To any t parties the honest parties' a_h are uniform subject
+// to their sum (every honest pair's key is unknown to them).
 Shares Engine::ZeroSharings(size_t count) {
-  Shares z(count);
-  prss_->ZeroShares(prss_counter_, count, z.data());
-  prss_counter_ += prss_->ZeroCounters(count);
+  const Field& f = field();
+  const int n = parties(), me = self();
+  const uint64_t c = deal_counter_;
+  deal_counter_ += count;
+  Shares z(count, f.Zero()), v;
+  for (int j = 0; j < n; ++j) {
+    if (j == me) continue;
+    v = j > me ? SeededTo(j, c, count) : SeededFrom(j, c, count);
+    if (j > me) {
+      for (size_t k = 0; k < count; ++k) z[k] = f.Add(z[k], v[k]);
+    } else {
+      for (size_t k = 0; k < count; ++k) z[k] = f.Sub(z[k], v[k]);
+    }
+  }
+  SecureWipe(v.data(), v.size() * sizeof(Fp));
+  const Fp scale = f.Inv(shamir_.RecombinationVector()[me]);
+  for (Fp& x : z) x = f.Mul(x, scale);
   return z;
 }
 
@@ -273,10 +339,6 @@ Shares Engine::PrssRandom(size_t count) {
 Result<Engine::FusedResult> Engine::FusedRound(const Shares& local, const Shares& to_open,
                                                const Shares& local_to_open) {
   if (aborted_) return *aborted_;
-  if (!local_to_open.empty() && !can_open_products()) {
-    return Status::FailedPrecondition(
-        "opening degree-2t values needs PRSS zero sharings or the king relay");
-  }
   if (options_.relay == Relay::kKing) return KingRound(local, to_open, local_to_open);
   return AllToAllRound(local, to_open, local_to_open);
 }
@@ -314,9 +376,9 @@ Result<Engine::FusedResult> Engine::AllToAllRound(const Shares& local, const Sha
       const size_t skip = (reshare && j < resharers) ? local.size() : 0;
       opened_parts[j].assign(in[j].begin() + skip, in[j].end());
     }
-    PA_ASSIGN_OR_RETURN(result.opened, ReconstructAt(opened_parts, 0, to_open.size(), false));
-    PA_ASSIGN_OR_RETURN(result.opened_products, ReconstructAt(opened_parts, to_open.size(),
-                                                              local_to_open.size(), true));
+    PA_ASSIGN_OR_RETURN(result.opened, ReconstructAt(opened_parts, 0, to_open.size(), t));
+    PA_ASSIGN_OR_RETURN(result.opened_products,
+                        ReconstructAt(opened_parts, to_open.size(), local_to_open.size(), n - 1));
   }
   return result;
 }
@@ -330,24 +392,21 @@ Result<Engine::FusedResult> Engine::KingRound(const Shares& local, const Shares&
   const int n = parties(), me = self();
   const size_t P = local.size(), O = to_open.size(), Q = local_to_open.size();
   const size_t total = P + O + Q;
-  // [r]_t and [r]_2t for each product, and a degree-2t zero sharing for each degree-2t opening:
-  // from PRSS and PRZS without communication, else dealt in a round of their own.
+  // Each product is opened as xy + r at degree N - 1: [r]_t (PRSS, or interactive random
+  // sharings in a round of their own) plus a zero sharing of degree N - 1; each degree-2t
+  // opening adds a zero sharing of degree N - 1. Both zero sharings cost no communication.
   Shares r_t, masked(total);
-  if (P + Q > 0) {
-    Shares r_2t;  // products: r_2t = r_t + z; openings: the zero sharing z
+  if (P > 0) {
     if (use_prss_) {
       r_t = PrssRandom(P);
-      r_2t = ZeroSharings(P + Q);
-      for (size_t k = 0; k < P; ++k) r_2t[k] = field().Add(r_2t[k], r_t[k]);
     } else {
-      PA_ASSIGN_OR_RETURN(auto d, DealtDoubleSharings(P + Q));
-      r_t = std::move(d.first);
-      r_2t = std::move(d.second);
-      for (size_t k = P; k < P + Q; ++k) r_2t[k] = field().Sub(r_2t[k], r_t[k]);
-      r_t.resize(P);
+      PA_ASSIGN_OR_RETURN(r_t, Random(P));
     }
-    for (size_t k = 0; k < P; ++k) masked[k] = field().Add(local[k], r_2t[k]);
-    for (size_t k = 0; k < Q; ++k) masked[P + O + k] = field().Add(local_to_open[k], r_2t[P + k]);
+  }
+  if (P + Q > 0) {
+    const Shares z = ZeroSharings(P + Q);
+    for (size_t k = 0; k < P; ++k) masked[k] = field().Add(local[k], field().Add(r_t[k], z[k]));
+    for (size_t k = 0; k < Q; ++k) masked[P + O + k] = field().Add(local_to_open[k], z[P + k]);
   }
   std::copy(to_open.begin(), to_open.end(), masked.begin() + P);
   const uint64_t rotation = king_rotation_;
@@ -377,9 +436,9 @@ Result<Engine::FusedResult> Engine::KingRound(const Shares& local, const Shares&
   }
   std::vector<Fp> values;
   if (mine[me] > 0) {
-    PA_ASSIGN_OR_RETURN(values, ReconstructAt(in, 0, my_p, true));
-    PA_ASSIGN_OR_RETURN(auto vo, ReconstructAt(in, my_p, my_o, false));
-    PA_ASSIGN_OR_RETURN(auto vq, ReconstructAt(in, my_p + my_o, my_q, true));
+    PA_ASSIGN_OR_RETURN(values, ReconstructAt(in, 0, my_p, n - 1));
+    PA_ASSIGN_OR_RETURN(auto vo, ReconstructAt(in, my_p, my_o, threshold()));
+    PA_ASSIGN_OR_RETURN(auto vq, ReconstructAt(in, my_p + my_o, my_q, n - 1));
     values.insert(values.end(), vo.begin(), vo.end());
     values.insert(values.end(), vq.begin(), vq.end());
   }
@@ -406,49 +465,26 @@ Result<Engine::FusedResult> Engine::KingRound(const Shares& local, const Shares&
   return result;
 }
 
-// Damgard-Nielsen (CRYPTO 2007) random double sharings, one round: every party deals
-// B = ceil(count / (N - t)) random secrets s, each shared at degree t and at degree 2t; output
-// k of batch b is sum_i beta_i^k s_{i,b} (beta_i = i + 1, k < N - t), on both degrees. Any
-// N - t columns of that Vandermonde matrix are invertible, so the N - t outputs of a batch are
-// uniform and independent given what any t parties dealt or hold.
-Result<std::pair<Shares, Shares>> Engine::DealtDoubleSharings(size_t count) {
+// Damgard-Nielsen (CRYPTO 2007) extraction: every party dealt B random sharings; output k of
+// batch b is sum_i beta_i^k s_{i,b} (beta_i = i + 1, k < N - t). Any N - t columns of that
+// Vandermonde matrix are invertible, so the N - t outputs of a batch are uniform and
+// independent given what any t parties dealt or hold.
+Shares Engine::VandermondeExtract(const std::vector<std::vector<Fp>>& dealt, size_t offset,
+                                  size_t count) const {
   const Field& f = field();
-  const int n = parties(), t = threshold();
-  const size_t per = static_cast<size_t>(n - t);
-  const size_t batches = (count + per - 1) / per;
-  std::vector<std::vector<Fp>> out(n, std::vector<Fp>(2 * batches));
-  std::vector<Fp> st(n), s2t(n);
-  for (size_t b = 0; b < batches; ++b) {
-    Fp secret = rng_.RandomElement(f);
-    shamir_.ShareWithDegree(secret, t, rng_, st.data());
-    shamir_.ShareWithDegree(secret, 2 * t, rng_, s2t.data());
-    for (int j = 0; j < n; ++j) {
-      out[j][2 * b] = st[j];
-      out[j][2 * b + 1] = s2t[j];
-    }
-    SecureWipe(&secret, sizeof(secret));
-  }
-  SecureWipe(st.data(), st.size() * sizeof(Fp));
-  SecureWipe(s2t.data(), s2t.size() * sizeof(Fp));
-  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, AllParties(n), AllParties(n),
-                                        std::vector<size_t>(n, 2 * batches)));
-  for (auto& v : out) SecureWipe(v.data(), v.size() * sizeof(Fp));
+  const int n = parties();
+  const size_t per = static_cast<size_t>(n - threshold());
   // pw[k][i] = beta_i^k
-  std::vector<std::vector<Fp>> pw(per, std::vector<Fp>(n, f.One()));
-  for (size_t k = 1; k < per; ++k) {
+  std::vector<std::vector<Fp>> pw(std::min(per, count), std::vector<Fp>(n, f.One()));
+  for (size_t k = 1; k < pw.size(); ++k) {
     for (int i = 0; i < n; ++i) pw[k][i] = f.Mul(pw[k - 1][i], shamir_.Point(i));
   }
-  std::pair<Shares, Shares> d{Shares(count, f.Zero()), Shares(count, f.Zero())};
+  Shares r(count, f.Zero());
   for (size_t g = 0; g < count; ++g) {
     const size_t b = g / per, k = g % per;
-    for (int i = 0; i < n; ++i) {
-      d.first[g] = f.Add(d.first[g], f.Mul(pw[k][i], in[i][2 * b]));
-      d.second[g] = f.Add(d.second[g], f.Mul(pw[k][i], in[i][2 * b + 1]));
-    }
+    for (int i = 0; i < n; ++i) r[g] = f.Add(r[g], f.Mul(pw[k][i], dealt[i][offset + b]));
   }
-  for (auto& v : in) SecureWipe(v.data(), v.size() * sizeof(Fp));
-  stats_.random_elements += count;
-  return d;
+  return r;
 }
 
 Result<Shares> Engine::Reshare(const Shares& local) {
@@ -472,13 +508,12 @@ Result<Shares> Engine::Mul(const Shares& a, const Shares& b) {
 
 Result<std::vector<Fp>> Engine::Reconstruct(const std::vector<std::vector<Fp>>& from_all,
                                             size_t count) {
-  return ReconstructAt(from_all, 0, count, false);
+  return ReconstructAt(from_all, 0, count, threshold());
 }
 
 Result<std::vector<Fp>> Engine::ReconstructAt(const std::vector<std::vector<Fp>>& from_all,
-                                              size_t offset, size_t count, bool degree_2t) {
+                                              size_t offset, size_t count, int d) {
   const int n = parties();
-  const int d = degree_2t ? 2 * threshold() : threshold();
   const Field& f = field();
   const auto weights = shamir_.LagrangeAtZero(FirstParties(d + 1));
   std::vector<Fp> values(count, f.Zero());
@@ -487,8 +522,9 @@ Result<std::vector<Fp>> Engine::ReconstructAt(const std::vector<std::vector<Fp>>
     const Fp* v = from_all[j].data() + offset;
     for (size_t k = 0; k < count; ++k) values[k] = f.Add(values[k], f.Mul(w, v[k]));
   }
-  if (options_.check_openings && n > d + 1) {
-    const auto& ext = degree_2t ? shamir_.ExtrapolationMatrix2t() : shamir_.ExtrapolationMatrix();
+  // Degree-t openings are checked against every share; degree N - 1 ones have no redundancy.
+  if (options_.check_openings && d == threshold() && n > d + 1) {
+    const auto& ext = shamir_.ExtrapolationMatrix();
     for (int i = d + 1; i < n; ++i) {
       const auto& row = ext[i - (d + 1)];
       for (size_t k = 0; k < count; ++k) {
@@ -581,7 +617,6 @@ Result<std::pair<Shares, Shares>> Engine::RandomElementsAndIntegers(size_t eleme
   if (!setup_done_) return Status::FailedPrecondition("random sharing before Setup");
   if (bits < 1 || bits > 120) return Status::InvalidArgument("random integer width out of range");
   stats_.random_elements += elements + integers;
-  const Field& f = field();
   if (use_prss_) {
     Shares r(elements), z(integers);
     prss_->RandomShares(prss_counter_, elements, r.data());
@@ -590,37 +625,74 @@ Result<std::pair<Shares, Shares>> Engine::RandomElementsAndIntegers(size_t eleme
     prss_counter_ += Prss::RandomCounters(integers);
     return std::make_pair(std::move(r), std::move(z));
   }
-  // Interactive: parties 0..t each share random values (field elements, then integers of
-  // `bits` bits); the sums are random as long as one contributor is honest.
+  return InteractiveElementsAndIntegers(elements, integers, bits);
+}
+
+// One round. Elements: every party deals B = ceil(elements / (N - t)) seeded sharings anchored
+// at its own random share, and a Vandermonde matrix extracts N - t per N dealt (as
+// DealtDoubleSharings). Integers: parties 0..t each deal a seeded sharing of a random integer of
+// `bits` bits, anchored at the integer; the sums are random as long as one contributor is
+// honest. Counters: elements at c .. c + B - 1, integers at c + B .. c + B + integers - 1. The
+// frame to peer k > t holds its B element shares, then (from contributors) its integer shares.
+Result<std::pair<Shares, Shares>> Engine::InteractiveElementsAndIntegers(size_t elements,
+                                                                         size_t integers,
+                                                                         int bits) {
+  const Field& f = field();
   const int n = parties(), t = threshold(), me = self();
-  const size_t total = elements + integers;
-  const PartySet contributors = FirstParties(t + 1);
-  std::vector<std::vector<Fp>> out(n);
-  if (me <= t) {
-    for (auto& v : out) v.resize(total);
-    std::vector<Fp> shares(n);
-    Prg::Seed raw;
-    for (size_t k = 0; k < total; ++k) {
-      Fp secret;
-      if (k < elements) {
-        secret = rng_.RandomElement(f);
-      } else {
-        rng_.Fill(raw.data(), raw.size());
-        const u128 v = LoadLittleEndian128(raw.data());
-        secret = f.FromU128(v & ((static_cast<u128>(1) << bits) - 1));
-      }
-      shamir_.Share(secret, rng_, shares.data());
-      for (int j = 0; j < n; ++j) out[j][k] = shares[j];
+  const size_t per = static_cast<size_t>(n - t);
+  const size_t B = (elements + per - 1) / per;
+  const uint64_t c = deal_counter_;
+  deal_counter_ += B + integers;
+  const size_t mine = B + (me <= t ? integers : 0);  // values this party deals
+  std::vector<std::vector<Fp>> out(n), seeded(t);
+  for (int k = 1; k <= t; ++k) seeded[k - 1] = SeededTo(SeededPeer(me, k, n), c, mine);
+  for (int k = t + 1; k < n; ++k) out[SeededPeer(me, k, n)].resize(mine);
+  std::vector<Fp> dealt_me(mine), st(t), derived(n - t);
+  Prg::Seed raw;
+  for (size_t v = 0; v < mine; ++v) {
+    for (int k = 0; k < t; ++k) st[k] = seeded[k][v];
+    if (v < B) {
+      dealt_me[v] = rng_.RandomElement(f);
+      ApplySeededSharing(f, *deal_t_random_, dealt_me[v], st.data(), derived.data());
+    } else {
+      rng_.Fill(raw.data(), raw.size());
+      const Fp secret = f.FromU128(LoadLittleEndian128(raw.data()) &
+                                   ((static_cast<u128>(1) << bits) - 1));
+      ApplySeededSharing(f, *deal_t_given_, secret, st.data(), derived.data());
+      dealt_me[v] = derived[0];
     }
-    SecureWipe(raw.data(), raw.size());
+    for (int k = t + 1; k < n; ++k) out[SeededPeer(me, k, n)][v] = derived[k - t];
   }
-  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, me <= t ? AllParties(n) : 0, contributors,
-                                        std::vector<size_t>(n, total)));
-  Shares r(elements, f.Zero()), z(integers, f.Zero());
-  for (int j = 0; j <= t; ++j) {
-    for (size_t k = 0; k < elements; ++k) r[k] = f.Add(r[k], in[j][k]);
-    for (size_t k = 0; k < integers; ++k) z[k] = f.Add(z[k], in[j][elements + k]);
+  SecureWipe(raw.data(), raw.size());
+  for (auto* v : {&st, &derived}) SecureWipe(v->data(), v->size() * sizeof(Fp));
+  for (auto& v : seeded) SecureWipe(v.data(), v.size() * sizeof(Fp));
+  PartySet send_to = 0, recv_from = 0;
+  std::vector<size_t> expected(n, 0);
+  for (int j = 0; j < n; ++j) {
+    if (j == me) continue;
+    if (mine > 0 && SeededPosition(me, j, n) > t) send_to |= Bit(j);
+    if (SeededPosition(j, me, n) > t) expected[j] = B + (j <= t ? integers : 0);
+    if (expected[j] > 0) recv_from |= Bit(j);
   }
+  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, send_to, recv_from, expected));
+  for (auto& v : out) SecureWipe(v.data(), v.size() * sizeof(Fp));
+  std::vector<std::vector<Fp>> dealt(n);
+  for (int d = 0; d < n; ++d) {
+    const size_t count = B + (d <= t ? integers : 0);
+    if (d == me) {
+      dealt[d] = std::move(dealt_me);
+    } else if (SeededPosition(d, me, n) > t) {
+      dealt[d] = std::move(in[d]);
+    } else {
+      dealt[d] = SeededFrom(d, c, count);
+    }
+  }
+  Shares z(integers, f.Zero());
+  for (int d = 0; d <= t; ++d) {
+    for (size_t k = 0; k < integers; ++k) z[k] = f.Add(z[k], dealt[d][B + k]);
+  }
+  Shares r = VandermondeExtract(dealt, 0, elements);
+  for (auto& v : dealt) SecureWipe(v.data(), v.size() * sizeof(Fp));
   return std::make_pair(std::move(r), std::move(z));
 }
 

@@ -91,7 +91,7 @@ Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& mask_sh
   std::vector<Fp> opened_squares;
   Shares lhs, rhs;
   level_operands(&lhs, &rhs);
-  if (squares == SquareOpening::kDirect && e.can_open_products()) {
+  if (squares == SquareOpening::kDirect) {
     // One round: the local squares r_i^2 opened at degree 2t, with the first power level.
     Shares local_squares(bit_count), local_level(lhs.size());
     for (size_t k = 0; k < bit_count; ++k) local_squares[k] = f.Mul(r[k], r[k]);

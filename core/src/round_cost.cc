@@ -33,13 +33,12 @@ RoundCost FusedRoundCost(Relay relay, bool prss, int n, int t, const RoundShape&
   c.rounds = T > 0 ? 2 : 1;
   c.messages = 2 * K * (N - 1);
   c.bytes = 2 * (N - 1) * (4 * K + w * T);
-  const uint64_t D = s.products + s.product_opens;  // double sharings needed
-  if (!prss && D > 0) {
-    const uint64_t per = N - static_cast<uint64_t>(t);
-    const uint64_t B = (D + per - 1) / per;
+  if (!prss && s.products > 0) {  // [r]_t of the products: interactive random sharings
+    const uint64_t T1 = static_cast<uint64_t>(t);
+    const uint64_t B = (s.products + (N - T1) - 1) / (N - T1);
     c.rounds += 1;
-    c.messages += N * (N - 1);
-    c.bytes += N * (N - 1) * (4 + 2 * w * B);
+    c.messages += N * (N - 1 - T1);
+    c.bytes += N * (N - 1 - T1) * (4 + w * B);
   }
   return c;
 }

@@ -364,8 +364,8 @@ TEST(Auction, ReverseIterationsMatchReference) {
 }
 
 // Every combination of relay, argmax method and square opening gives the reference's assignment
-// and iteration count, and the very same reveal log on every party; the king relay also with
-// interactive randomness (its double sharings dealt, variants 8 to 11).
+// and iteration count, and the very same reveal log on every party; with PRSS (variants 0 to 7)
+// and with interactive randomness (8 to 15: seeded dealing, the king's double sharings dealt).
 TEST(Auction, EveryVariantGivesTheReferenceAndTheSameRevealLog) {
   std::mt19937_64 g(4242);
   const int count = std::max(2, InstanceBudget(6));
@@ -379,11 +379,11 @@ TEST(Auction, EveryVariantGivesTheReferenceAndTheSameRevealLog) {
     auto ref = PlainBertsekas(v, p.ell, p.schedule, p.max_iterations, p.bertsekas);
     ASSERT_TRUE(ref.ok()) << ref.status().ToString();
     std::vector<RevealRecord> first_log;
-    for (int variant = 0; variant < 12; ++variant) {
+    for (int variant = 0; variant < 16; ++variant) {
       AuctionParams q = p;
       q.variants.argmax = (variant & 1) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
       q.variants.squares = (variant & 2) ? SquareOpening::kDirect : SquareOpening::kReduced;
-      const Relay relay = (variant & 12) ? Relay::kKing : Relay::kAllToAll;
+      const Relay relay = (variant & 4) ? Relay::kKing : Relay::kAllToAll;
       const RandomnessMode randomness =
           variant >= 8 ? RandomnessMode::kInteractive : RandomnessMode::kAuto;
       MpcRun run = RunMpc(v, n == 3 ? 1 : 0, q, 500 + k, relay, randomness);

@@ -41,7 +41,8 @@ class RelayTest : public testing::TestWithParam<Case> {
 };
 
 // Party 0 inputs 2k values; the round reduces k products, opens k values and (PRSS) opens k
-// local degree-2t products; every result is checked against the plaintext.
+// local degree-2t products; every result is checked against the plaintext (and every opening
+// against all N shares, so a zero sharing of the wrong degree fails too).
 TEST_P(RelayTest, EveryKindOfRoundGivesThePlaintextResult) {
   const ClusterOptions o = Options();
   const int n = o.parties;
@@ -66,12 +67,11 @@ TEST_P(RelayTest, EveryKindOfRoundGivesThePlaintextResult) {
       Shares local(k), local2(k);
       for (size_t i = 0; i < k; ++i) local[i] = kField.Mul(a[i], b[i]);
       for (size_t i = 0; i < k; ++i) local2[i] = kField.Mul(a[i], a[i]);
-      const bool direct = e.can_open_products();
-      PA_ASSIGN_OR_RETURN(auto fused, e.FusedRound(local, b, direct ? local2 : Shares{}));
+      PA_ASSIGN_OR_RETURN(auto fused, e.FusedRound(local, b, local2));
       PA_ASSIGN_OR_RETURN(auto products, e.Open(fused.products, "products"));
       for (size_t i = 0; i < k; ++i) {
         if (products[i] != kField.Mul(a_plain[i], b_plain[i]) || fused.opened[i] != b_plain[i] ||
-            (direct && fused.opened_products[i] != kField.Mul(a_plain[i], a_plain[i]))) {
+            fused.opened_products[i] != kField.Mul(a_plain[i], a_plain[i])) {
           bad[e.self()] = Status::Internal("wrong value at " + std::to_string(i));
         }
       }
@@ -129,12 +129,10 @@ TEST_P(RelayTest, RoundTrafficEqualsTheFormula) {
                                           {0, 0, 0}};
   for (const RoundShape& shape : shapes) {
     std::vector<RoundCost> measured(n);
-    bool prss = false, can_open = false;
+    bool prss = false;
     auto r = RunLocalCluster(kField, o, [&](PartyContext& ctx) -> Status {
       Engine& e = ctx.engine();
       prss = e.uses_prss();
-      can_open = e.can_open_products();
-      if (shape.product_opens > 0 && !can_open) return Status::Ok();
       PA_ASSIGN_OR_RETURN(Shares s, e.Random(shape.products + shape.opens + shape.product_opens));
       const Shares p(s.begin(), s.begin() + shape.products);
       const Shares q(s.begin() + shape.products, s.begin() + shape.products + shape.opens);
@@ -147,7 +145,6 @@ TEST_P(RelayTest, RoundTrafficEqualsTheFormula) {
       return Status::Ok();
     });
     ASSERT_TRUE(r.ok());
-    if (shape.product_opens > 0 && !can_open) continue;
     RoundCost total;
     for (int i = 0; i < n; ++i) {
       ASSERT_TRUE((*r)[i].status.ok()) << (*r)[i].status.ToString();

@@ -180,15 +180,15 @@ TEST(FleetVariants, CostModelOnTheConfiguredLinkOrWhatTheConfigFixes) {
   const net::FieldDifference d = net::FirstDifference(a, b);
   EXPECT_EQ(d.field, "param.variants");
 
-  // 13 parties: no PRSS, so no direct squares on the all-to-all relay; asking for them is a
-  // clear error.
+  // 13 parties: no PRSS, and direct squares still run on the all-to-all relay (zero sharings
+  // come from the engine's pool in every mode); what the config fixes is what runs.
   AuctionConfig direct;
   direct.variants.squares = SquareOpening::kDirect;
   direct.variants.relay = Relay::kAllToAll;
-  const auto bad = FleetVariants(Robots(10, 3), direct, AuctionJob{"a2", 2, 10, kHashA, {}});
-  ASSERT_FALSE(bad.ok());
-  EXPECT_NE(bad.status().message().find("squares = direct needs PRSS"), std::string::npos)
-      << bad.status().message();
+  const auto fixed13 = FleetVariants(Robots(10, 3), direct, AuctionJob{"a2", 2, 10, kHashA, {}});
+  ASSERT_TRUE(fixed13.ok()) << fixed13.status().ToString();
+  EXPECT_EQ(fixed13->relay, Relay::kAllToAll);
+  EXPECT_EQ(fixed13->variants.squares, SquareOpening::kDirect);
   // Without PRSS the king relay deals its double sharings, and still wins on Wi-Fi.
   v = FleetVariants(Robots(10, 3), wifi, AuctionJob{"a2", 2, 10, kHashA, {}});
   ASSERT_TRUE(v.ok());

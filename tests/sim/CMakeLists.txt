@@ -128,11 +128,12 @@ add_test(NAME sim.027_auction_variants_chosen
          COMMAND ${CHECK} "d['reference_match']" "d['variants']['chosen_by'] == 'cost model'"
                  "d['variants']['squares'] == 'direct'"
                  -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json --json)
-add_test(NAME sim.bad_args.squares_direct_interactive
-         COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
-                 "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json;--squares;direct;--relay;all-to-all;--randomness;interactive;--json"
-                 "-DREASON=--squares direct needs PRSS randomness or --relay king"
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
+# Direct squares on the all-to-all relay without PRSS: zero sharings from the engine's pool.
+add_test(NAME sim.030_direct_squares_all_to_all_interactive
+         COMMAND ${CHECK} "d['reference_match']" "d['randomness'] == 'interactive'"
+                 "d['variants']['squares'] == 'direct'" "d['variants']['relay'] == 'all-to-all'"
+                 -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json
+                 --squares direct --relay all-to-all --randomness interactive --json)
 add_test(NAME sim.bad_args.link_mbit_zero
          COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
                  "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json;--link-mbit;0;--json"

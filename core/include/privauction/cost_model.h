@@ -50,10 +50,10 @@ struct VariantChoice {
 IterationEstimate EstimateIteration(const CostShape& shape, Relay relay,
                                     const ProtocolVariants& v, const LinkModel& link);
 
-// The variant of least modelled time per iteration on `link`. Squares are opened directly
-// whenever the engine can (PRSS, or the king relay: fewer bytes and rounds on every link).
-// Without PRSS the king relay deals its double sharings in one more round (2N(N - 1)/(N - t)
-// elements per product in all), which the estimate counts.
+// The variant of least modelled time per iteration on `link`. Squares are always opened
+// directly (fewer bytes and rounds on every link). Without PRSS the king relay deals the
+// products' [r]_t in one more round (N (N - 1 - t) / (N - t) elements per product in all),
+// which the estimate counts.
 VariantChoice ChooseVariants(const CostShape& shape, const LinkModel& link);
 
 // The public shape of a bertsekas auction of n robots and m tasks among `parties` parties, as
@@ -69,8 +69,9 @@ struct VariantRequest {
 };
 
 // ChooseVariants, then the request's fixed choices over it; per_iteration is the estimate of
-// what was chosen. InvalidArgument for direct squares without PRSS on the all-to-all relay.
-Result<VariantChoice> ResolveVariants(const CostShape& shape, const LinkModel& link,
+// what was chosen. Every combination runs (degree-2t openings take their zero sharings from
+// the engine's pool in every mode).
+VariantChoice ResolveVariants(const CostShape& shape, const LinkModel& link,
                                       const VariantRequest& request);
 
 // "all-to-all" / "king", "all-pairs" / "tournament", "reduced" / "direct"; and back (nullopt

@@ -20,6 +20,7 @@
 #pragma once
 
 #include <chrono>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -30,6 +31,7 @@
 #include "privauction/field.h"
 #include "privauction/prss.h"
 #include "privauction/random.h"
+#include "privauction/seeded_sharing.h"
 #include "privauction/shamir.h"
 #include "privauction/status.h"
 #include "privauction/transport.h"
@@ -52,12 +54,11 @@ enum class Relay {
   kAllToAll,
   // Damgard-Nielsen (CRYPTO 2007): element g of a round has a king, party (g + rotation) mod N.
   // Every party sends its share to the king; the king reconstructs and sends the value to every
-  // party: two hops, 2 (N - 1) elements per value. A product [xy] is opened as xy + r at degree
-  // 2t, with the double sharing ([r]_t, [r]_2t) made without communication from PRSS and a
-  // pseudo-random zero sharing (PRZS), and [xy]_t = (xy + r) - [r]_t. Without PRSS (interactive
-  // randomness, N >= 13) the double sharings are dealt in one more round before the two hops
-  // (Damgard-Nielsen: every party deals, a Vandermonde matrix extracts N - t per N dealt);
-  // a degree-2t opening then uses [r]_2t - [r]_t as its zero sharing.
+  // party: two hops, 2 (N - 1) elements per value. A product [xy] is opened as xy + r from
+  // all N shares of xy + [r]_t + [0]_(N-1), with [r]_t random (PRSS; without PRSS, N >= 13,
+  // interactive random sharings in one more round before the two hops) and [0]_(N-1) a zero
+  // sharing of degree N - 1 from the pairwise keys (no communication); then
+  // [xy]_t = (xy + r) - [r]_t.
   kKing,
 };
 
@@ -76,8 +77,9 @@ struct EngineOptions {
   // bytes per value per contributor. On a few-MB/s Wi-Fi link PRSS stays cheaper up to about
   // N = 12 (C(11, 5) = 462 keys) even on a Pi-class CPU; see doc/protocols.md.
   uint64_t prss_max_keys = 462;
-  // Check every opening against all N shares (detects corrupted shares when N > t + 1; with
-  // the king relay the king checks, and products opened at degree 2t need N > 2t + 1).
+  // Check every degree-t opening against all N shares (detects corrupted shares when
+  // N > t + 1; with the king relay the king checks). Openings of degree-2t values are made at
+  // degree N - 1 and have no redundant share to check.
   bool check_openings = true;
   Relay relay = Relay::kAllToAll;
 };
@@ -114,12 +116,9 @@ class Engine {
   // Whether an engine with these options among `parties` parties at threshold t uses PRSS.
   static bool WouldUsePrss(const EngineOptions& options, int parties, int t);
   Relay relay() const { return options_.relay; }
-  // Whether FusedRound can open local degree-2t products directly (it re-randomises them with a
-  // zero sharing of degree 2t: PRSS's, or, with the king relay, one from dealt double sharings).
-  bool can_open_products() const { return use_prss_ || options_.relay == Relay::kKing; }
-
-  // Session set-up: agrees the PRSS keys over the transport (one round; none when randomness
-  // is interactive). Must be called once, by every party, before anything else.
+  // Session set-up, one round: agrees the PRSS keys over the transport (when PRSS is used) and
+  // gives every ordered pair of parties a key for seeded dealing (seeded_sharing.h). Must be
+  // called once, by every party, before anything else.
   Status Setup();
 
   // Every party secret-shares its own private values in one round. counts[i] is how many values
@@ -136,8 +135,8 @@ class Engine {
   // One round (two hops with the king relay) that does all three: degree reduction of
   // `local_products` (as Reshare), a masked opening of `to_open` (as OpenMasked), and a masked
   // opening of the local degree-2t values `local_to_open` (e.g. squares r_i^2), each first
-  // re-randomised with a PRZS zero sharing so that the opened polynomial says nothing beyond
-  // its value (needs can_open_products()). Lets independent steps share a round.
+  // re-randomised with a zero sharing of degree N - 1 so that the N opened shares say nothing
+  // beyond the value. Lets independent steps share a round.
   struct FusedResult {
     Shares products;
     std::vector<Fp> opened;
@@ -160,11 +159,12 @@ class Engine {
   Result<std::vector<Fp>> OpenMasked(const Shares& a);
 
   // Shares of `count` uniformly random field elements (PRSS: no communication; interactive:
-  // one round).
+  // one round in which every party deals ceil(count / (N - t)) seeded sharings and a
+  // Vandermonde matrix extracts N - t per N dealt: Damgard-Nielsen).
   Result<Shares> Random(size_t count);
   // Shares of `count` random integers: uniform in a window of 2^bits values to any coalition of
   // t parties, and in [0, 2^(bits + RandomIntegerSlackBits())) as integers (PRSS: sum over
-  // C(N, t) coalitions; interactive: sum over t + 1 contributors).
+  // C(N, t) coalitions; interactive: sum over t + 1 contributors, each a seeded sharing).
   Result<Shares> RandomIntegers(size_t count, int bits);
   // Both at once: one round for both in interactive mode, none with PRSS.
   Result<std::pair<Shares, Shares>> RandomElementsAndIntegers(size_t elements, size_t integers,
@@ -193,10 +193,10 @@ class Engine {
   Result<std::vector<Bytes>> ExchangeBytes(std::vector<Bytes> out, PartySet send_to,
                                            PartySet recv_from);
   Result<std::vector<Fp>> Reconstruct(const std::vector<std::vector<Fp>>& from_all, size_t count);
-  // Values of `count` sharings of degree t (or 2t) whose shares are from_all[j][offset + k],
+  // Values of `count` sharings of degree d (t, or N - 1) whose shares are from_all[j][offset + k],
   // checked against every share when check_openings is on.
   Result<std::vector<Fp>> ReconstructAt(const std::vector<std::vector<Fp>>& from_all,
-                                        size_t offset, size_t count, bool degree_2t);
+                                        size_t offset, size_t count, int d);
   Result<FusedResult> AllToAllRound(const Shares& local, const Shares& to_open,
                                     const Shares& local_to_open);
   Result<FusedResult> KingRound(const Shares& local, const Shares& to_open,
@@ -205,14 +205,27 @@ class Engine {
   // resharers; and the reduced shares from what resharers sent (in[j][offset ..]).
   std::vector<std::vector<Fp>> ReshareOut(const Shares& local);
   Shares ReshareCombine(const std::vector<std::vector<Fp>>& in, size_t count);
-  // PRSS zero sharings of degree 2t, and random sharings of degree t.
+  // `count` sharings of zero of degree N - 1 from the pairwise keys: no communication.
   Shares ZeroSharings(size_t count);
+  // PRSS random sharings of degree t.
   Shares PrssRandom(size_t count);
-  // ([r]_t, [r]_2t) for `count` random r, dealt by every party in one round (no PRSS).
-  Result<std::pair<Shares, Shares>> DealtDoubleSharings(size_t count);
+  // Output k of batch b: sum_i beta_i^k dealt[i][offset + b] (beta_i = i + 1, k < N - t).
+  Shares VandermondeExtract(const std::vector<std::vector<Fp>>& dealt, size_t offset,
+                            size_t count) const;
+  // This party's seeded shares from `dealer` for `count` counters from `counter` (its
+  // pairwise key's PRF), or, as dealer, the shares of its peer at position k.
+  Shares SeededFrom(int dealer, uint64_t counter, size_t count) const;
+  Shares SeededTo(int peer, uint64_t counter, size_t count) const;
+  Result<std::pair<Shares, Shares>> InteractiveElementsAndIntegers(size_t elements,
+                                                                   size_t integers, int bits);
   // Turns a failure into the session's agreed abort (see the header comment).
   Status Fail(const Status& local, int culprit);
-  Status SetupPrss();
+  // Set-up's PRSS part: the key frames this party deals (keys it keeps go to `keys`; how many
+  // keys each peer deals to it to `expected_from`), and the check of one received frame.
+  std::vector<Bytes> PrssKeyFrames(std::map<PartySet, Prg::Seed>* keys,
+                                   std::vector<size_t>* expected_from);
+  Status ParsePrssKeys(int from, const Bytes& frame, size_t count,
+                       std::map<PartySet, Prg::Seed>* keys);
 
   const Shamir& shamir_;
   Transport& transport_;
@@ -222,6 +235,12 @@ class Engine {
   bool setup_done_ = false;
   std::optional<Prss> prss_;
   uint64_t prss_counter_ = 0;
+  // Interactive randomness: PRFs of the pairwise keys (deal_to_[j]: this party deals to j;
+  // deal_from_[j]: j deals to it), the next unused counter (the same on every party), and this
+  // party's seeded-sharing maps as a dealer.
+  std::vector<std::optional<Prf>> deal_to_, deal_from_;
+  uint64_t deal_counter_ = 0;
+  std::optional<SeededSharingMap> deal_t_random_, deal_t_given_;
   uint64_t king_rotation_ = 0;  // the king of element g of the next king round: (g + this) mod N
   uint64_t step_ = 0;
   EngineStats stats_;

@@ -50,9 +50,8 @@ struct Preprocessed {
 
 // How the square trick opens u = r^2. kReduced: [r^2] = Mul(r, r) (a degree reduction), then
 // a masked opening: two rounds, two elements per bit. kDirect: the local squares r_i^2 are
-// opened at degree 2t, re-randomised by a zero sharing of degree 2t (Engine::FusedRound: PRSS's,
-// or from dealt double sharings on the king relay): one round, one element per bit; needs
-// Engine::can_open_products, else kReduced is used.
+// opened from all N shares, re-randomised by a pairwise zero sharing of degree N - 1
+// (Engine::FusedRound): one round, one element per bit, with either relay and randomness.
 enum class SquareOpening { kReduced, kDirect };
 
 // Everything in one batch. Rounds: max(2, ceil(log2 max_degree)) with PRSS and kReduced,

@@ -25,8 +25,10 @@ struct RoundShape {
 //   all-to-all, O + Q > 0:  1 round,  N (N - 1) frames,  4 N (N - 1) + w (N - 1) (R P + N (O + Q))
 //   all-to-all, only P:     1 round,  R (N - 1) frames,  R (N - 1) (4 + w P)
 //   king with PRSS:         2 rounds, 2 K (N - 1) frames, 2 (N - 1) (4 K + w T)
-//   king without PRSS, D = P + Q > 0 (the double sharings dealt first, B = ceil(D / (N - t))
-//   per party): the above plus 1 round, N (N - 1) frames, N (N - 1) (4 + 2 w B)
+//   king without PRSS, P > 0 (the products' [r]_t dealt first as interactive random sharings,
+//   B = ceil(P / (N - t)) per party, seeded: a dealer sends B shares to N - 1 - t peers): the
+//   above plus 1 round, N (N - 1 - t) frames, N (N - 1 - t) (4 + w B)
+// Zero sharings (degree N - 1, from the pairwise keys) cost nothing.
 // An empty round (nothing at all) costs one round and no frames.
 RoundCost FusedRoundCost(Relay relay, bool prss, int n, int t, const RoundShape& shape,
                          size_t element_bytes);
