@@ -72,6 +72,7 @@ Result<privauctiond::net::SessionProposal> ProposalFor(const AuctionRunOptions& 
   p.session_id = session;
   p.parties = ids;
   auto add = [&](const std::string& k, const std::string& v) { p.params.emplace_back(k, v); };
+  add("engine", std::to_string(kEngineRevision));
   add("algorithm", params.algorithm == AuctionAlgorithm::kBertsekas ? "bertsekas" : "paper");
   add("p", Field::Mersenne127().ToDecimal());
   add("ell", std::to_string(params.ell));

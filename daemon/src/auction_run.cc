@@ -66,6 +66,7 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
   auto add = [&](const std::string& k, const std::string& v) { p.params.emplace_back(k, v); };
   std::vector<std::string> roles;
   for (PeerRole r : order.roles) roles.push_back(PeerRoleName(r));
+  add("engine", std::to_string(privauction::kEngineRevision));
   add("auction", job.auction);
   add("roles", Join(roles));
   add("algorithm", params.algorithm == privauction::AuctionAlgorithm::kBertsekas ? "bertsekas"

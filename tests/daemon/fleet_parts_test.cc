@@ -179,6 +179,14 @@ TEST(FleetVariants, CostModelOnTheConfiguredLinkOrWhatTheConfigFixes) {
   const auto b = FleetProposal(Robots(7, 0), fixed, seven, *v);
   const net::FieldDifference d = net::FirstDifference(a, b);
   EXPECT_EQ(d.field, "param.variants");
+  // A peer of another engine revision is refused on the very first parameter.
+  ASSERT_FALSE(a.params.empty());
+  EXPECT_EQ(a.params.front().first, "engine");
+  EXPECT_EQ(a.params.front().second, std::to_string(privauction::kEngineRevision));
+  net::SessionProposal older = a;
+  older.params.front().second = "1";
+  older.params.pop_back();  // and differing later too: the engine field is what is named
+  EXPECT_EQ(net::FirstDifference(a, older).field, "param.engine");
 
   // 13 parties: no PRSS, and direct squares still run on the all-to-all relay (zero sharings
   // come from the engine's pool in every mode); what the config fixes is what runs.

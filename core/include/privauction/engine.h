@@ -40,6 +40,13 @@ namespace privauction {
 
 using Shares = std::vector<Fp>;
 
+// The revision of what the engine sends (set-up frames, seeded dealing, zero sharings, round
+// layouts). Session proposals carry it (`param.engine`), so that parties of different versions
+// refuse the session at set-up, naming the field, instead of failing inside the engine. Bump it
+// with every change to the engine's frames or protocols. 2: pairwise keys in the set-up frame,
+// degree-(N - 1) zero sharings, seeded interactive randomness.
+inline constexpr int kEngineRevision = 2;
+
 enum class RandomnessMode {
   kAuto,         // PRSS while each party holds at most prss_max_keys keys, else interactive
   kPrss,         // pseudo-random secret sharing: no communication per random value
