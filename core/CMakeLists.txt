@@ -12,6 +12,7 @@ add_library(privauction_core STATIC
   src/faulty_transport.cc
   src/field.cc
   src/in_memory_transport.cc
+  src/iteration_cost.cc
   src/link_model.cc
   src/local_cluster.cc
   src/mailbox.cc

@@ -7,46 +7,18 @@
 
 namespace privauction {
 
-namespace {
-
-int CeilLog2(int x) {
-  int l = 0;
-  while ((1 << l) < x) ++l;
-  return l;
-}
-
-}  // namespace
-
 IterationEstimate EstimateIteration(const CostShape& s, Relay relay, const ProtocolVariants& v,
                                     const LinkModel& link) {
-  const uint64_t N = static_cast<uint64_t>(s.parties), R = 2 * static_cast<uint64_t>(s.threshold) + 1;
-  const uint64_t M = static_cast<uint64_t>(s.M), b = static_cast<uint64_t>(s.diff_bits);
-  const bool king = relay == Relay::kKing;
-  const bool direct = v.squares == SquareOpening::kDirect;
-  // Without PRSS the king's [r]_t are dealt, seeded: N - 1 - t elements per dealer per N - t.
-  // Zero sharings (degree N - 1, pairwise keys) cost no traffic.
-  const uint64_t T = static_cast<uint64_t>(s.threshold);
-  const uint64_t deal = king && !s.prss ? (N * (N - 1 - T) + (N - T) - 1) / (N - T) : 0;
-  const uint64_t per_product = king ? 2 * (N - 1) + deal : R * (N - 1);
-  const uint64_t per_open = king ? 2 * (N - 1) : N * (N - 1);
-  const uint64_t per_bit = direct ? per_open : per_product + per_open;
-  const uint64_t per_comparison = (b - 1) * per_bit + per_open + (2 * b - 5) * per_product;
-  const uint64_t sides = s.reverse ? 2 : 1;
+  const uint64_t M = static_cast<uint64_t>(s.M), sides = s.reverse ? 2 : 1;
   const std::vector<size_t> lengths(s.M, s.M);
   IterationEstimate e;
-  const uint64_t ltz_rounds = 1 + static_cast<uint64_t>(CeilLog2(s.diff_bits - 1));
-  if (v.argmax == ArgmaxMethod::kTournament) {
-    e.comparisons = sides * (TournamentComparisons(lengths, true) +
-                             TournamentComparisons(lengths, false) + M);
-    const uint64_t levels = static_cast<uint64_t>(CeilLog2(s.M));
-    e.rounds = levels * (ltz_rounds + 2) + levels * (ltz_rounds + 1) + (s.reverse ? 1 : 0);
-  } else {
-    e.comparisons = sides * (2 * PairwiseComparisons(lengths) + M);
-    e.rounds = 2 * (ltz_rounds + 1);
-  }
-  e.rounds += 6;  // the iteration's own product rounds and its end-of-iteration tests
-  if (king) e.rounds *= s.prss ? 2 : 3;  // two hops, and the dealing round without PRSS
-  e.bytes_total = e.comparisons * per_comparison * s.element_bytes;
+  e.comparisons = v.argmax == ArgmaxMethod::kTournament
+                      ? sides * (TournamentComparisons(lengths, true) +
+                                 TournamentComparisons(lengths, false) + M)
+                      : sides * (2 * PairwiseComparisons(lengths) + M);
+  const RoundCost exact = BertsekasIterationCost(s, relay, v);
+  e.rounds = exact.rounds;
+  e.bytes_total = exact.bytes;
   e.modelled_s = ModelledSeconds(link, e.rounds, e.bytes_total);
   return e;
 }
@@ -75,7 +47,8 @@ CostShape AuctionCostShape(const AuctionParams& params, int n, int m, int partie
   shape.parties = parties;
   shape.threshold = (parties - 1) / 2;
   shape.M = M;
-  shape.reverse = ResolveTuning(params.bertsekas, n, m).reverse_after > 0;
+  shape.reverse_after = ResolveTuning(params.bertsekas, n, m).reverse_after;
+  shape.reverse = shape.reverse_after > 0;
   shape.diff_bits = AuctionDiffBits(params, M);
   shape.prss = prss;
   return shape;

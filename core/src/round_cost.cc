@@ -11,6 +11,24 @@ RoundCost& operator+=(RoundCost& a, const RoundCost& b) {
   return a;
 }
 
+RoundCost InteractiveRandomCost(int n, int t, size_t elements, size_t integers,
+                                size_t element_bytes) {
+  const uint64_t N = static_cast<uint64_t>(n), T = static_cast<uint64_t>(t);
+  const uint64_t w = element_bytes, peers = N - 1 - T;
+  const uint64_t B = (elements + (N - T) - 1) / (N - T), I = integers;
+  RoundCost c;
+  c.rounds = 1;
+  if (B + I > 0) {  // parties 0..t
+    c.messages += (T + 1) * peers;
+    c.bytes += (T + 1) * peers * (4 + w * (B + I));
+  }
+  if (B > 0) {  // parties t + 1..N - 1
+    c.messages += (N - 1 - T) * peers;
+    c.bytes += (N - 1 - T) * peers * (4 + w * B);
+  }
+  return c;
+}
+
 RoundCost FusedRoundCost(Relay relay, bool prss, int n, int t, const RoundShape& s,
                          size_t element_bytes) {
   const uint64_t N = static_cast<uint64_t>(n), R = 2 * static_cast<uint64_t>(t) + 1;

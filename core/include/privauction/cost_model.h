@@ -1,14 +1,9 @@
 // The cost model that chooses the protocol variants of a bertsekas auction (doc/protocols.md,
-// "Choosing variants"): an estimate of one iteration's traffic and rounds for each variant,
+// "Choosing variants"): one iteration's traffic and rounds for each variant,
 // from the public shape only, priced on the link (link_model.h), and the cheapest picked.
 //
-// The estimate counts what dominates: the comparisons. Per comparison of b-bit differences,
-// b - 1 mask bits (square trick), one masked opening and 2b - 5 carry-tree products; per
-// element, FusedRoundCost's payload for its relay (all-to-all: (2t + 1)(N - 1) per product,
-// N (N - 1) per opening; king: 2 (N - 1) for either). Rounds: every comparison batch costs
-// 1 + ceil(log2(b - 1)) online rounds, all pairs two batches and a small-range round per side,
-// the tournament ceil(log2 M) levels per side with one or two merge rounds each, plus about six
-// rounds of the iteration's own products; a king round is two hops. The iteration count is the
+// The traffic and rounds of an iteration are exact (BertsekasIterationCost: the engine rounds
+// one steady-state iteration runs, each priced by FusedRoundCost). The iteration count is the
 // same for every variant (they compute the same thing), so the cheapest iteration is the
 // cheapest auction.
 #pragma once
@@ -21,6 +16,7 @@
 #include "privauction/auction.h"
 #include "privauction/engine.h"
 #include "privauction/link_model.h"
+#include "privauction/round_cost.h"
 
 namespace privauction {
 
@@ -29,6 +25,7 @@ struct CostShape {
   int threshold = 1;  // t
   int M = 1;          // padded square size
   bool reverse = true;
+  int reverse_after = 0;  // T (with reverse on): the power tuples have degree D = max(M, T)
   int diff_bits = 20;  // AuctionDiffBits
   bool prss = true;    // the engine will use PRSS (Engine::uses_prss)
   size_t element_bytes = 16;
@@ -47,13 +44,19 @@ struct VariantChoice {
   IterationEstimate per_iteration;
 };
 
+// The exact traffic of one steady-state bertsekas iteration (preprocessing, the iteration's
+// rounds and the opening of [done]) in an auction that stops when done (fixed_iterations = 0):
+// engine rounds (a king round counts two), frames and payload bytes of all parties together.
+// The formula is in iteration_cost.cc and doc/protocols.md ("Choosing variants"); tests check
+// it against the engine's counters (tests/core/iteration_cost_test.cc).
+RoundCost BertsekasIterationCost(const CostShape& shape, Relay relay, const ProtocolVariants& v);
+
 IterationEstimate EstimateIteration(const CostShape& shape, Relay relay,
                                     const ProtocolVariants& v, const LinkModel& link);
 
 // The variant of least modelled time per iteration on `link`. Squares are always opened
 // directly (fewer bytes and rounds on every link). Without PRSS the king relay deals the
-// products' [r]_t in one more round (N (N - 1 - t) / (N - t) elements per product in all),
-// which the estimate counts.
+// products' [r]_t in one more round, which the exact cost counts.
 VariantChoice ChooseVariants(const CostShape& shape, const LinkModel& link);
 
 // The public shape of a bertsekas auction of n robots and m tasks among `parties` parties, as

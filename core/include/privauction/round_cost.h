@@ -33,6 +33,14 @@ struct RoundShape {
 RoundCost FusedRoundCost(Relay relay, bool prss, int n, int t, const RoundShape& shape,
                          size_t element_bytes);
 
+// One round of interactive random sharings (Engine::RandomElementsAndIntegers without PRSS):
+// with B = ceil(E / (N - t)), every party deals B seeded sharings and parties 0..t also
+// `integers` (I); a dealer of k > 0 values sends one frame of k shares to each of its N - 1 - t
+// unseeded peers: 1 round, (N - 1 - t) [(t + 1) [B + I > 0] + (N - 1 - t) [B > 0]] frames,
+// (N - 1 - t) [(t + 1) (4 + w (B + I)) [B + I > 0] + (N - 1 - t) (4 + w B) [B > 0]] bytes.
+RoundCost InteractiveRandomCost(int n, int t, size_t elements, size_t integers,
+                                size_t element_bytes);
+
 RoundCost& operator+=(RoundCost& a, const RoundCost& b);
 
 }  // namespace privauction

@@ -1,0 +1,156 @@
+// The exact traffic of one steady-state bertsekas iteration (cost_model.h,
+// BertsekasIterationCost): the sequence of engine rounds that auction.cc runs, each priced by
+// FusedRoundCost (round_cost.h), plus the interactive random sharings of the preprocessing.
+//
+// Notation: N parties, t threshold, M padded size, S = 2 with reverse iterations (else 1),
+// V = S M vectors of length M per argmax batch, D = max(M, T) the power-tuple degree (T =
+// reverse_after, 0 without reverse), m = b - 1 mask bits for b = diff_bits. A round of shape
+// (P, O, Q) reduces P products, opens O degree-t and Q degree-2t values. LTZ(n) is a
+// comparison batch of n values: (0, n, 0), then the carry tree of BitLessThanPublic, one round
+// per level of widths m, ceil(m / 2), ... > 1: (n floor(w / 2) (2, or 1 at the last level), 0, 0).
+//
+// Per iteration, C comparisons (BertsekasLtzPerIter) and R small-range inputs
+// (BertsekasPowersPerIter: all pairs 2 S M^2, tournament 0; plus 3 with reverse, else 1):
+//  1. preprocessing (PrepSupply::Ensure(1) makes exactly one iteration's material):
+//     interactive randomness only: one random round, E = C m + R elements, I = C integers;
+//     power levels h = 1, 2, 4, ... < D, R min(h, D - h) products each;
+//     direct squares: (R min(1, D - 1), 0, C m), then the levels h >= 2 as (products, 0, 0);
+//     reduced squares: (C m + R min(1, D - 1), 0, 0), (R max(0, min(2, D - 2)), C m, 0), then
+//     the levels h >= 4.
+//  2. best and runner-up of V vectors; all pairs: LTZ(V M (M - 1) / 2), then (0, V M + S - 1, 0);
+//     tournament: per level LTZ(V c_l), (V p_l, 0, 0), and (V i_l, 0, 0) when i_l > 0 (c_l
+//     comparisons, p_l products, i_l inner merges of one tree at level l), then with reverse
+//     (0, 1, 0) for the stall test.
+//  3. round 1: (2 M + M^2, 0, 0); with reverse (5 M + 2 M^2 + 1, 0, 0).
+//  4. round 2: (M^2, 0, 0); with reverse (4 M^2 + M, 0, 0).
+//  5. best of V vectors with V "no bid" tests riding along: all pairs LTZ(V M (M - 1) / 2 + V),
+//     then (0, V M, 0); tournament as in 2 without runner-up (no inner merges), the V tests in
+//     the first level's LTZ.
+//  6. round 3: (S (2 M^2 + S M), 0, 0).
+//  7. forward only: (0, 1, 0) [done]; with reverse (M^2 + 2 M, 0, 0), (0, 2, 0), (2, 0, 0).
+//  8. the opening of [done]: (0, 1, 0).
+// Rounds, frames and bytes are the sums over these rounds of FusedRoundCost and, without PRSS,
+// InteractiveRandomCost.
+#include <algorithm>
+#include <vector>
+
+#include "privauction/argmax.h"
+#include "privauction/cost_model.h"
+
+namespace privauction {
+
+namespace {
+
+// Adds up the rounds of one iteration.
+struct IterationCounter {
+  Relay relay;
+  bool prss;
+  int n, t;
+  size_t w;
+  int mask_bits;  // m = b - 1
+  RoundCost total;
+
+  void Round(size_t products, size_t opens, size_t product_opens = 0) {
+    total += FusedRoundCost(relay, prss, n, t, RoundShape{products, opens, product_opens}, w);
+  }
+  void Random(size_t elements, size_t integers) {
+    if (!prss) total += InteractiveRandomCost(n, t, elements, integers, w);
+  }
+  // LessThanZero: the masked opening, then BitLessThanPublic's carry tree.
+  void Ltz(size_t count) {
+    Round(0, count);
+    for (size_t width = static_cast<size_t>(mask_bits); width > 1; width = (width + 1) / 2) {
+      const bool last = (width + 1) / 2 == 1;
+      Round(count * (width / 2) * (last ? 1 : 2), 0);
+    }
+  }
+  // TournamentTopTwo on `vectors` vectors of length `len`, `extra` LTZ values riding along.
+  void Tournament(size_t vectors, size_t len, bool need_second, size_t extra) {
+    std::vector<bool> leaf(len, true);
+    std::vector<size_t> width(len, 1);  // one-hot length of each node
+    bool extra_done = extra == 0;
+    while (leaf.size() > 1) {
+      size_t comparisons = 0, products = 0, inner = 0;
+      std::vector<bool> next_leaf;
+      std::vector<size_t> next_width;
+      for (size_t j = 0; j + 1 < leaf.size(); j += 2) {
+        const bool d1 = need_second && !leaf[j], d2 = need_second && !leaf[j + 1];
+        comparisons += 1 + d1 + d2;
+        products += 1 + width[j] + width[j + 1] + d1 + d2;
+        if (need_second && !(leaf[j] && leaf[j + 1])) ++inner;
+        next_leaf.push_back(false);
+        next_width.push_back(width[j] + width[j + 1]);
+      }
+      if (leaf.size() % 2 == 1) {
+        next_leaf.push_back(leaf.back());
+        next_width.push_back(width.back());
+      }
+      Ltz(vectors * comparisons + (extra_done ? 0 : extra));
+      extra_done = true;
+      Round(vectors * products, 0);
+      if (inner > 0) Round(vectors * inner, 0);
+      leaf = std::move(next_leaf);
+      width = std::move(next_width);
+    }
+    if (!extra_done) Ltz(extra);
+  }
+};
+
+}  // namespace
+
+RoundCost BertsekasIterationCost(const CostShape& s, Relay relay, const ProtocolVariants& v) {
+  IterationCounter c{relay, s.prss, s.parties, s.threshold, s.element_bytes, s.diff_bits - 1, {}};
+  const size_t M = static_cast<size_t>(s.M), MM = M * M, S = s.reverse ? 2 : 1, V = S * M;
+  const size_t D = std::max<size_t>(M, s.reverse ? static_cast<size_t>(s.reverse_after) : 0);
+  const bool tournament = v.argmax == ArgmaxMethod::kTournament;
+  const size_t m = static_cast<size_t>(c.mask_bits);
+  const std::vector<size_t> lengths(M, M);
+  const size_t C = S * (tournament ? TournamentComparisons(lengths, true) +
+                                         TournamentComparisons(lengths, false) + M
+                                   : 2 * PairwiseComparisons(lengths) + M);
+  const size_t R = (tournament ? 0 : 2 * S * MM) + (s.reverse ? 3 : 1);
+  // 1. Preprocessing: random values, power levels, the squares of the mask bits.
+  c.Random(C * m + R, C);
+  auto level = [&](size_t h) { return h < D ? R * std::min(h, D - h) : 0; };
+  size_t h = 2;
+  if (v.squares == SquareOpening::kDirect) {
+    c.Round(level(1), 0, C * m);
+  } else {
+    c.Round(C * m + level(1), 0);
+    c.Round(level(2), C * m);
+    h = 4;
+  }
+  for (; h < D; h *= 2) c.Round(level(h), 0);
+  // 2. Best and runner-up of every row (and column, with reverse); the stall test rides along.
+  const size_t pairs = V * (M * (M - 1) / 2);
+  if (tournament) {
+    c.Tournament(V, M, true, 0);
+    if (s.reverse) c.Round(0, 1);
+  } else {
+    c.Ltz(pairs);
+    c.Round(0, V * M + (s.reverse ? 1 : 0));
+  }
+  // 3, 4. Rounds 1 and 2.
+  c.Round(s.reverse ? 5 * M + 2 * MM + 1 : 2 * M + MM, 0);
+  c.Round(s.reverse ? 4 * MM + M : MM, 0);
+  // 5. Best bid (and offer) with the "no bid" tests.
+  if (tournament) {
+    c.Tournament(V, M, false, V);
+  } else {
+    c.Ltz(pairs + V);
+    c.Round(0, V * M);
+  }
+  // 6. Round 3; 7. the end-of-iteration tests; 8. the opening of [done].
+  c.Round(S * (2 * MM + S * M), 0);
+  if (s.reverse) {
+    c.Round(MM + 2 * M, 0);
+    c.Round(0, 2);
+    c.Round(2, 0);
+  } else {
+    c.Round(0, 1);
+  }
+  c.Round(0, 1);
+  return c.total;
+}
+
+}  // namespace privauction

@@ -1,0 +1,130 @@
+// The exact per-iteration traffic of a bertsekas auction (cost_model.h,
+// BertsekasIterationCost) against the engine's counters: the same instance is run with an
+// iteration cap of k and of k + 1 (the run stops at the cap with all counters intact), and the
+// difference, one steady-state iteration, must equal the formula exactly: rounds, frames and
+// bytes of all parties, for every relay, argmax method, square opening and randomness, with and
+// without reverse iterations.
+#include <gtest/gtest.h>
+
+#include <random>
+#include <string>
+
+#include "privauction/auction.h"
+#include "privauction/cost_model.h"
+#include "privauction/local_cluster.h"
+
+namespace privauction {
+namespace {
+
+using Values = std::vector<std::vector<int64_t>>;
+
+struct Counters {
+  Status status;
+  RoundCost cost;  // rounds of party 0; frames and bytes of all parties
+  bool prss = false;
+};
+
+Counters RunCapped(const Values& v, int parties, AuctionParams p, int cap, Relay relay,
+                   RandomnessMode randomness) {
+  const int n = static_cast<int>(v.size()), m = static_cast<int>(v[0].size());
+  p.max_iterations = cap;
+  ClusterOptions o;
+  o.parties = parties;
+  o.engine.relay = relay;
+  o.engine.randomness = randomness;
+  o.engine.receive_timeout = std::chrono::milliseconds(60000);
+  auto r = RunLocalCluster(Field::Mersenne127(), o, [&](PartyContext& ctx) -> Status {
+    Engine& e = ctx.engine();
+    const std::vector<int64_t> row = e.self() < n ? v[e.self()] : std::vector<int64_t>{};
+    return RunAuction(e, AuctionShape{n, m}, p, row).status();
+  });
+  Counters c;
+  if (!r.ok()) {
+    c.status = r.status();
+    return c;
+  }
+  c.status = (*r)[0].status;
+  c.prss = (*r)[0].uses_prss;
+  c.cost.rounds = (*r)[0].total_stats.rounds;
+  for (const PartyOutcome& out : *r) {
+    c.cost.messages += out.total_stats.messages_sent;
+    c.cost.bytes += out.total_stats.bytes_sent;
+  }
+  return c;
+}
+
+RoundCost Minus(const RoundCost& a, const RoundCost& b) {
+  return RoundCost{a.rounds - b.rounds, a.messages - b.messages, a.bytes - b.bytes};
+}
+
+// An M x M instance the plaintext auction needs more than `iterations` iterations for.
+Values SlowInstance(int M, const AuctionParams& p, int iterations, uint64_t seed) {
+  std::mt19937_64 g(seed);
+  for (;;) {
+    Values v(M, std::vector<int64_t>(M));
+    for (auto& row : v) {
+      for (auto& x : row) x = static_cast<int64_t>(g() % 401) - 200;
+    }
+    auto ref = PlainBertsekas(v, p.ell, p.schedule, 1000, p.bertsekas);
+    if (ref.ok() && ref->iterations > iterations) return v;
+  }
+}
+
+struct Case {
+  int parties;
+  int M;
+};
+
+class IterationCostTest : public testing::TestWithParam<Case> {};
+
+TEST_P(IterationCostTest, OneIterationEqualsTheFormula) {
+  const int N = GetParam().parties, M = GetParam().M;
+  for (int reverse_after : {0, 12}) {
+    AuctionParams p;
+    p.ell = 10;
+    p.bertsekas.reverse_after = reverse_after;
+    p.bertsekas.start_sweeps = 1;
+    const Values v = SlowInstance(M, p, 3, 1000 * N + M);
+    for (int k = 0; k < 16; ++k) {
+      const Relay relay = (k & 1) ? Relay::kKing : Relay::kAllToAll;
+      p.variants.argmax = (k & 2) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
+      p.variants.squares = (k & 4) ? SquareOpening::kDirect : SquareOpening::kReduced;
+      const RandomnessMode randomness =
+          (k & 8) ? RandomnessMode::kInteractive : RandomnessMode::kPrss;
+      const std::string name = "N=" + std::to_string(N) + " M=" + std::to_string(M) +
+                               " reverse_after=" + std::to_string(reverse_after) + " " +
+                               VariantsText(relay, p.variants) +
+                               ((k & 8) ? " interactive" : " prss");
+      const Counters one = RunCapped(v, N, p, 1, relay, randomness);
+      const Counters two = RunCapped(v, N, p, 2, relay, randomness);
+      ASSERT_EQ(one.status.code(), StatusCode::kResourceExhausted) << name << one.status.ToString();
+      ASSERT_EQ(two.status.code(), StatusCode::kResourceExhausted) << name << two.status.ToString();
+      ASSERT_EQ(one.prss, (k & 8) == 0) << name;
+      const RoundCost measured = Minus(two.cost, one.cost);
+      const RoundCost formula = BertsekasIterationCost(AuctionCostShape(p, M, M, N, one.prss),
+                                                       relay, p.variants);
+      EXPECT_EQ(measured.rounds, formula.rounds) << name;
+      EXPECT_EQ(measured.messages, formula.messages) << name;
+      EXPECT_EQ(measured.bytes, formula.bytes) << name;
+      if (k == 0 || k == 15) {  // a later iteration costs the same
+        const Counters three = RunCapped(v, N, p, 3, relay, randomness);
+        ASSERT_EQ(three.status.code(), StatusCode::kResourceExhausted) << name;
+        const RoundCost later = Minus(three.cost, two.cost);
+        EXPECT_EQ(later.rounds, formula.rounds) << name;
+        EXPECT_EQ(later.messages, formula.messages) << name;
+        EXPECT_EQ(later.bytes, formula.bytes) << name;
+      }
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, IterationCostTest,
+                         testing::Values(Case{3, 3}, Case{4, 4}, Case{5, 5}, Case{7, 3},
+                                         Case{7, 5}),
+                         [](const testing::TestParamInfo<Case>& info) {
+                           return "N" + std::to_string(info.param.parties) + "_M" +
+                                  std::to_string(info.param.M);
+                         });
+
+}  // namespace
+}  // namespace privauction
