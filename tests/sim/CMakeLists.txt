@@ -117,6 +117,21 @@ add_test(NAME sim.029_auction_king_dealt_doubles_over_tls
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
                  ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas --transport tls
                  --randomness interactive --relay king --argmax all-pairs --squares direct)
+# Every variant (relay x argmax x squares x randomness) over TLS on loopback, five robots: the
+# reference's assignment and iteration count, the optimum, and only the expected reveals.
+foreach(relay all-to-all king)
+  foreach(argmax all-pairs tournament)
+    foreach(squares reduced direct)
+      foreach(randomness prss interactive)
+        add_test(NAME sim.031_variants_over_tls.${relay}.${argmax}.${squares}.${randomness}
+                 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                         ${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json bertsekas
+                         --transport tls --relay ${relay} --argmax ${argmax}
+                         --squares ${squares} --randomness ${randomness})
+      endforeach()
+    endforeach()
+  endforeach()
+endforeach()
 add_test(NAME sim.026_auction_variants_report
          COMMAND ${CHECK} "d['reference_match']"
                  "d['variants']['relay'] == 'king' and d['variants']['argmax'] == 'tournament'"

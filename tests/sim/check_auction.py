@@ -2,7 +2,8 @@
 """Runs privauction-sim auction on INPUT and checks the JSON contract and the result.
 
 usage: check_auction.py SIM INPUT ALGORITHM [extra sim args...]
-Checks: the fields of the contract exist; the assignment is a matching of maximum total value
+Checks: the fields of the contract exist; the run matches the plaintext reference (when the
+simulator reports it); the assignment is a matching of maximum total value
 (brute force over the small input); the reveals are only the per-iteration bit (or, with
 --fixed-iterations, none but one "finished" bit) and one assignment per robot, to that robot.
 """
@@ -27,6 +28,9 @@ def main():
         if key not in d:
             print(f"missing field {key}")
             return 1
+    if d.get("reference_match") is False:
+        print("the MPC run differs from the plaintext reference (assignment or iterations)")
+        return 1
     n, m = len(values), len(values[0])
     a = d["assignment"]
     tasks = [t for t in a if t is not None]
