@@ -188,6 +188,7 @@ Status Engine::Setup() {
   }
   deal_t_random_ = MakeSeededSharingMap(shamir_, me, t, false);
   deal_t_given_ = MakeSeededSharingMap(shamir_, me, t, true);
+  zero_scale_ = field().Inv(shamir_.RecombinationVector()[me]);
   if (!use_prss_) return Status::Ok();
   Result<Prss> prss = Prss::Create(shamir_, me, std::move(prss_keys));
   prss_keys.clear();  // moved from; Prss::Create wiped its copy
@@ -324,8 +325,7 @@ Shares Engine::ZeroSharings(size_t count) {
     }
   }
   SecureWipe(v.data(), v.size() * sizeof(Fp));
-  const Fp scale = f.Inv(shamir_.RecombinationVector()[me]);
-  for (Fp& x : z) x = f.Mul(x, scale);
+  for (Fp& x : z) x = f.Mul(x, zero_scale_);
   return z;
 }
 
@@ -469,7 +469,7 @@ Result<Engine::FusedResult> Engine::KingRound(const Shares& local, const Shares&
 // batch b is sum_i beta_i^k s_{i,b} (beta_i = i + 1, k < N - t). Any N - t columns of that
 // Vandermonde matrix are invertible, so the N - t outputs of a batch are uniform and
 // independent given what any t parties dealt or hold.
-Shares Engine::VandermondeExtract(const std::vector<std::vector<Fp>>& dealt, size_t offset,
+Shares Engine::VandermondeExtract(const std::vector<std::vector<Fp>>& dealt,
                                   size_t count) const {
   const Field& f = field();
   const int n = parties();
@@ -482,7 +482,7 @@ Shares Engine::VandermondeExtract(const std::vector<std::vector<Fp>>& dealt, siz
   Shares r(count, f.Zero());
   for (size_t g = 0; g < count; ++g) {
     const size_t b = g / per, k = g % per;
-    for (int i = 0; i < n; ++i) r[g] = f.Add(r[g], f.Mul(pw[k][i], dealt[i][offset + b]));
+    for (int i = 0; i < n; ++i) r[g] = f.Add(r[g], f.Mul(pw[k][i], dealt[i][b]));
   }
   return r;
 }
@@ -691,7 +691,7 @@ Result<std::pair<Shares, Shares>> Engine::InteractiveElementsAndIntegers(size_t 
   for (int d = 0; d <= t; ++d) {
     for (size_t k = 0; k < integers; ++k) z[k] = f.Add(z[k], dealt[d][B + k]);
   }
-  Shares r = VandermondeExtract(dealt, 0, elements);
+  Shares r = VandermondeExtract(dealt, elements);
   for (auto& v : dealt) SecureWipe(v.data(), v.size() * sizeof(Fp));
   return std::make_pair(std::move(r), std::move(z));
 }

@@ -216,9 +216,8 @@ class Engine {
   Shares ZeroSharings(size_t count);
   // PRSS random sharings of degree t.
   Shares PrssRandom(size_t count);
-  // Output k of batch b: sum_i beta_i^k dealt[i][offset + b] (beta_i = i + 1, k < N - t).
-  Shares VandermondeExtract(const std::vector<std::vector<Fp>>& dealt, size_t offset,
-                            size_t count) const;
+  // Output k of batch b: sum_i beta_i^k dealt[i][b] (beta_i = i + 1, k < N - t).
+  Shares VandermondeExtract(const std::vector<std::vector<Fp>>& dealt, size_t count) const;
   // This party's seeded shares from `dealer` for `count` counters from `counter` (its
   // pairwise key's PRF), or, as dealer, the shares of its peer at position k.
   Shares SeededFrom(int dealer, uint64_t counter, size_t count) const;
@@ -248,6 +247,7 @@ class Engine {
   std::vector<std::optional<Prf>> deal_to_, deal_from_;
   uint64_t deal_counter_ = 0;
   std::optional<SeededSharingMap> deal_t_random_, deal_t_given_;
+  Fp zero_scale_{};  // 1 / lambda_self: the Lagrange weight at 0 over all N points, inverted
   uint64_t king_rotation_ = 0;  // the king of element g of the next king round: (g + this) mod N
   uint64_t step_ = 0;
   EngineStats stats_;
