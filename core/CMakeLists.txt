@@ -3,8 +3,10 @@
 add_library(privauction_core STATIC
   src/argmax.cc
   src/arith.cc
+  src/abort_agreement.cc
   src/auction.cc
   src/auction_plain.cc
+  src/committee.cc
   src/comparison.cc
   src/cost_model.cc
   src/determinant.cc

@@ -9,7 +9,7 @@ function(privauction_test name source)
 endfunction()
 
 foreach(t auction_output_test auction_plain_test auction_test build_config_test determinant_test
-          engine_test field_test iteration_cost_test link_model_test relay_test
+          committee_test engine_test field_test iteration_cost_test link_model_test relay_test
           protocols_test prss_test random_test seeded_sharing_test shamir_test)
   privauction_test(${t} core/${t}.cc privauction_core privauction_testkit)
 endforeach()

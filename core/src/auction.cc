@@ -5,6 +5,7 @@
 
 #include "privauction/argmax.h"
 #include "privauction/arith.h"
+#include "privauction/committee.h"
 #include "privauction/comparison.h"
 #include "privauction/determinant.h"
 #include "privauction/preprocessing.h"
@@ -886,7 +887,7 @@ Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const Aucti
         "helper peer (N >= 3 gives t >= 1)");
   }
   if (shape.robots < 1) return Status::InvalidArgument("an auction needs at least one robot");
-  if (shape.robots > e.parties()) {
+  if (shape.robots > e.endpoint_count()) {
     return Status::InvalidArgument("more robots than parties");
   }
   if (shape.tasks < 1) return Status::InvalidArgument("the task list is empty");
@@ -927,34 +928,114 @@ Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const Aucti
   return CheckMaskBound(e, bits, p.kappa + 1);
 }
 
+namespace {
+
+// This party's own row, checked: a robot's invalid row aborts the session (peers stop waiting);
+// a party that is not a robot has none.
+Status CheckOwnRow(const std::vector<int64_t>& row, bool robot, int m, int ell) {
+  if (!robot) {
+    return row.empty() ? Status::Ok() : Status::InvalidArgument("helpers have no valuations");
+  }
+  PA_RETURN_IF_ERROR(ValidateAuctionInput({row}, ell));
+  if (static_cast<int>(row.size()) != m) {
+    return Status::InvalidArgument("the valuation row has " + std::to_string(row.size()) +
+                                   " values, expected " + std::to_string(m));
+  }
+  return Status::Ok();
+}
+
+// Input: every robot that is a party shares its row among the parties (one round); in
+// committee mode the other robots' rows come from them as clients (no round).
+Result<std::vector<Shares>> InputRows(Engine& e, int n, int m, const std::vector<Fp>& mine) {
+  std::vector<size_t> counts(e.parties(), 0);
+  std::vector<int> clients;
+  for (int k = 0; k < e.parties(); ++k) {
+    if (e.endpoint(k) < n) counts[k] = m;
+  }
+  for (int r = 0; r < n; ++r) {
+    if (std::find(e.endpoints().begin(), e.endpoints().end(), r) == e.endpoints().end()) {
+      clients.push_back(r);
+    }
+  }
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> member_rows, e.Input(counts, mine));
+  std::vector<Shares> client_rows;
+  if (!clients.empty()) {
+    PA_ASSIGN_OR_RETURN(client_rows, e.ReceiveClientInputs(clients, static_cast<size_t>(m)));
+  }
+  std::vector<Shares> rows(n);
+  for (int k = 0; k < e.parties(); ++k) {
+    if (e.endpoint(k) < n) rows[e.endpoint(k)] = std::move(member_rows[k]);
+  }
+  for (size_t c = 0; c < clients.size(); ++c) rows[clients[c]] = std::move(client_rows[c]);
+  return rows;
+}
+
+// Private outputs: robot i learns sum_{j<m} j * A[i][j] + m * sum_{j>=m} A[i][j], nobody else
+// does. Every padding column maps to the one public value m ("no task"): which padding column a
+// robot got depends on the other robots' rows and must not reach it. Robots that are parties
+// get theirs in one round; clients get their shares and the public iteration count.
+Result<std::optional<int>> OutputTasks(Engine& e, int n, int m, const Matrix& A, int iterations) {
+  const Field& f = e.field();
+  const int M = static_cast<int>(A.size());
+  const Fp no_task = f.FromInt(m);
+  std::vector<Shares> task(n);
+  for (int i = 0; i < n; ++i) {
+    Fp x = f.Zero();
+    for (int j = 1; j < m; ++j) x = f.Add(x, f.Mul(f.FromInt(j), A[i][j]));
+    for (int j = m; j < M; ++j) x = f.Add(x, f.Mul(no_task, A[i][j]));
+    task[i] = {x};
+  }
+  std::vector<Shares> per(e.parties());
+  bool any_member_robot = false;
+  for (int k = 0; k < e.parties(); ++k) {
+    if (e.endpoint(k) < n) {
+      per[k] = task[e.endpoint(k)];
+      any_member_robot = true;
+    }
+  }
+  std::vector<int> clients;
+  std::vector<Shares> per_client;
+  for (int r = 0; r < n; ++r) {
+    if (std::find(e.endpoints().begin(), e.endpoints().end(), r) == e.endpoints().end()) {
+      clients.push_back(r);
+      per_client.push_back(task[r]);
+    }
+  }
+  if (!clients.empty()) {
+    PA_RETURN_IF_ERROR(
+        e.SendClientOutputs(clients, per_client, {f.FromInt(iterations)}, "assignment"));
+  }
+  std::vector<Fp> mine;
+  if (any_member_robot) {
+    PA_ASSIGN_OR_RETURN(mine, e.OpenToEach(per, "assignment"));
+  }
+  if (mine.empty()) return std::optional<int>();
+  const i128 j = f.ToSigned(mine[0]);
+  if (j < 0 || j > m) return Status::Internal("assignment out of range");
+  return j < m ? std::optional<int>(static_cast<int>(j)) : std::nullopt;
+}
+
+}  // namespace
+
 Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const AuctionParams& p,
                                   const std::vector<int64_t>& my_row) {
-  PA_RETURN_IF_ERROR(CheckAuctionSetup(e, shape, p));
+  Status setup = CheckAuctionSetup(e, shape, p);
+  if (!setup.ok()) {
+    // Clients cannot check the engine's parameters; in committee mode they must hear of it.
+    if (e.committee_mode()) (void)e.Abort(setup);
+    return setup;
+  }
   const Field& f = e.field();
   const int n = shape.robots, m = shape.tasks, M = std::max(n, m);
-  const bool robot = e.self() < n;
-  if (robot) {
-    Status s = ValidateAuctionInput({my_row}, p.ell);
-    if (s.ok() && static_cast<int>(my_row.size()) != m) {
-      s = Status::InvalidArgument("the valuation row has " + std::to_string(my_row.size()) +
-                                  " values, expected " + std::to_string(m));
-    }
-    if (!s.ok()) {
-      (void)e.Abort(s);  // peers stop waiting for this robot's input
-      return s;
-    }
-  } else if (!my_row.empty()) {
-    return Status::InvalidArgument("helpers have no valuations");
+  const bool robot = e.endpoint(e.self()) < n;
+  Status own = CheckOwnRow(my_row, robot, m, p.ell);
+  if (!own.ok()) {
+    if (robot) (void)e.Abort(own);  // peers stop waiting for this robot's input
+    return own;
   }
-
-  // Input: every robot shares its row (one round).
-  std::vector<size_t> counts(e.parties(), 0);
-  for (int i = 0; i < n; ++i) counts[i] = m;
   std::vector<Fp> mine;
-  if (robot) {
-    for (int64_t v : my_row) mine.push_back(f.FromInt(v));
-  }
-  PA_ASSIGN_OR_RETURN(std::vector<Shares> rows, e.Input(counts, mine));
+  for (int64_t v : my_row) mine.push_back(f.FromInt(v));
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> rows, InputRows(e, n, m, mine));
 
   Ctx c{e, f, p, M, AuctionDiffBits(p, M), Matrix(M, Shares(M, f.Zero())),
         ResolveTuning(p.bertsekas, n, m)};
@@ -975,24 +1056,37 @@ Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const Au
                                                             ? &out.perturbations
                                                             : nullptr));
   }
+  PA_ASSIGN_OR_RETURN(out.task, OutputTasks(e, n, m, A, out.iterations));
+  return out;
+}
 
-  // Private outputs: robot i learns sum_{j<m} j * A[i][j] + m * sum_{j>=m} A[i][j], nobody
-  // else does. Every padding column maps to the one public value m ("no task"): which padding
-  // column a robot got depends on the other robots' rows and must not reach it.
-  std::vector<Shares> per(e.parties());
-  const Fp no_task = f.FromInt(m);
-  for (int i = 0; i < n; ++i) {
-    Fp task = f.Zero();
-    for (int j = 1; j < m; ++j) task = f.Add(task, f.Mul(f.FromInt(j), A[i][j]));
-    for (int j = m; j < M; ++j) task = f.Add(task, f.Mul(no_task, A[i][j]));
-    per[i] = {task};
+Result<AuctionOutcome> RunAuctionClient(CommitteeClient& client, const AuctionShape& shape,
+                                        const AuctionParams& p, const std::vector<int64_t>& my_row) {
+  const Field& f = client.field();
+  const int m = shape.tasks;
+  if (client.self() >= shape.robots) {
+    return Status::InvalidArgument("a committee client is a robot; helpers compute or stay out");
   }
-  PA_ASSIGN_OR_RETURN(std::vector<Fp> my_task, e.OpenToEach(per, "assignment"));
-  if (robot) {
-    const i128 j = f.ToSigned(my_task[0]);
-    if (j < 0 || j > m) return Status::Internal("assignment out of range");
-    if (j < m) out.task = static_cast<int>(j);
+  Status own = CheckOwnRow(my_row, true, m, p.ell);
+  if (!own.ok()) {
+    (void)client.Abort(own);
+    return own;
   }
+  std::vector<Fp> mine;
+  for (int64_t v : my_row) mine.push_back(f.FromInt(v));
+  Status sent = client.SendInputs(mine);
+  SecureWipe(mine.data(), mine.size() * sizeof(Fp));
+  PA_RETURN_IF_ERROR(sent);
+  PA_ASSIGN_OR_RETURN(std::vector<Fp> got, client.ReceiveOutputs(1, 1));
+  AuctionOutcome out;
+  const i128 j = f.ToSigned(got[0]);
+  const i128 iterations = f.ToSigned(got[1]);
+  SecureWipe(got.data(), got.size() * sizeof(Fp));
+  if (j < 0 || j > m || iterations < 0 || iterations > p.max_iterations + p.fixed_iterations) {
+    return Status::DataLoss("the committee's output is out of range");
+  }
+  if (j < m) out.task = static_cast<int>(j);
+  out.iterations = static_cast<int>(iterations);
   return out;
 }
 

@@ -6,7 +6,9 @@
 #include <thread>
 #include <tuple>
 
+#include "privauction/abort_agreement.h"
 #include "privauction/arith.h"
+#include "privauction/committee.h"
 #include "privauction/wire.h"
 
 namespace privauction {
@@ -17,17 +19,37 @@ PartySet Bit(int i) { return PartySet{1} << i; }
 
 PartySet FirstParties(int k) { return AllParties(k); }
 
-// The order in which competing aborts are resolved: the earliest step wins, then the culprit.
-bool AbortBefore(const AbortInfo& a, const AbortInfo& b) {
-  return std::make_tuple(a.step, a.culprit, static_cast<int>(a.cause)) <
-         std::make_tuple(b.step, b.culprit, static_cast<int>(b.cause));
-}
-
 }  // namespace
 
 Engine::Engine(const Shamir& shamir, Transport& transport, Prg& rng, EngineOptions options)
-    : shamir_(shamir), transport_(transport), rng_(rng), options_(options) {
+    : shamir_(shamir), transport_(transport), rng_(rng), options_(std::move(options)) {
   use_prss_ = WouldUsePrss(options_, shamir_.parties(), shamir_.threshold());
+  endpoints_ = options_.committee;
+  if (endpoints_.empty()) {
+    for (int j = 0; j < transport_.parties(); ++j) endpoints_.push_back(j);
+  }
+  const auto it = std::find(endpoints_.begin(), endpoints_.end(), transport_.self());
+  if (it != endpoints_.end()) self_ = static_cast<int>(it - endpoints_.begin());
+}
+
+Status Engine::CheckParties() const {
+  const int n = transport_.parties();
+  if (static_cast<int>(endpoints_.size()) != shamir_.parties()) {
+    return Status::InvalidArgument("the engine has " + std::to_string(shamir_.parties()) +
+                                   " parties but " + std::to_string(endpoints_.size()) +
+                                   " endpoints were named");
+  }
+  for (size_t k = 0; k < endpoints_.size(); ++k) {
+    if (endpoints_[k] < 0 || endpoints_[k] >= n || (k > 0 && endpoints_[k] <= endpoints_[k - 1])) {
+      return Status::InvalidArgument(
+          "committee endpoints must be distinct transport indices in ascending order");
+    }
+  }
+  if (self_ < 0) {
+    return Status::InvalidArgument("endpoint " + std::to_string(transport_.self()) +
+                                   " is not a committee member");
+  }
+  return Status::Ok();
 }
 
 bool Engine::WouldUsePrss(const EngineOptions& options, int parties, int t) {
@@ -49,39 +71,23 @@ Status Engine::Fail(const Status& local, int culprit) {
   } else {
     mine.session = options_.session;
     mine.step = step_;
-    mine.culprit = culprit;
+    mine.culprit = culprit;  // a transport index (engine parties are mapped by Culprit)
     mine.cause = local.code();
   }
   // Every aborting party announces its view, and announces again whenever it learns of an
   // earlier abort, so that the least one floods to every party even when the link between two
-  // parties is the thing that failed. A party that has heard from every peer stops collecting
-  // at once; one that has not (some link is down) collects until the grace period ends.
-  transport_.SendAbort(options_.session, EncodeAbort(mine));
-  AbortInfo agreed = mine, announced = mine;
-  const auto until = Clock::now() + options_.abort_grace;
-  while (true) {
-    std::vector<bool> heard(parties(), false);
-    heard[self()] = true;
-    for (const auto& [sender, payload] : transport_.CollectAborts(options_.session, until)) {
-      Result<AbortInfo> other = DecodeAbort(payload, options_.session);
-      AbortInfo o = other.ok() ? *other
-                               : AbortInfo{options_.session, step_, sender, StatusCode::kDataLoss};
-      if (AbortBefore(o, agreed)) agreed = o;
-      if (sender >= 0 && sender < parties()) heard[sender] = true;
-    }
-    if (AbortBefore(agreed, announced)) {
-      transport_.SendAbort(options_.session, EncodeAbort(agreed));
-      announced = agreed;
-    }
-    const bool everyone = std::all_of(heard.begin(), heard.end(), [](bool h) { return h; });
-    if (everyone || Clock::now() >= until) break;
-    std::this_thread::sleep_for(std::min<Clock::duration>(std::chrono::milliseconds(5),
-                                                          until - Clock::now()));
+  // parties is the thing that failed (abort_agreement.h).
+  std::vector<int> peers;
+  for (int j = 0; j < parties(); ++j) {
+    if (j != self()) peers.push_back(endpoints_[j]);
   }
+  const AbortInfo agreed = AgreeAbort(transport_, mine, peers, options_.abort_grace);
   transport_.EndSession(options_.session);
   aborted_ = Status::Aborted(agreed);
   return *aborted_;
 }
+
+int Engine::Culprit(int party) const { return party < 0 ? -1 : endpoints_[party]; }
 
 Result<std::vector<Bytes>> Engine::ExchangeBytes(std::vector<Bytes> out, PartySet send_to,
                                                  PartySet recv_from) {
@@ -93,15 +99,15 @@ Result<std::vector<Bytes>> Engine::ExchangeBytes(std::vector<Bytes> out, PartySe
     if (j == me || !(send_to & Bit(j))) continue;
     stats_.bytes_sent += out[j].size();
     ++stats_.messages_sent;
-    Status s = transport_.Send(j, options_.session, step_, std::move(out[j]));
-    if (!s.ok()) return Fail(s, j);
+    Status s = transport_.Send(endpoints_[j], options_.session, step_, std::move(out[j]));
+    if (!s.ok()) return Fail(s, Culprit(j));
   }
   std::vector<Bytes> in(n);
   const auto deadline = Clock::now() + options_.receive_timeout;
   for (int j = 0; j < n; ++j) {
     if (j == me || !(recv_from & Bit(j))) continue;
-    Result<Bytes> r = transport_.Receive(j, options_.session, step_, deadline);
-    if (!r.ok()) return Fail(r.status(), j);
+    Result<Bytes> r = transport_.Receive(endpoints_[j], options_.session, step_, deadline);
+    if (!r.ok()) return Fail(r.status(), Culprit(j));
     stats_.bytes_received += r->size();
     ++stats_.messages_received;
     in[j] = std::move(r).value();
@@ -124,7 +130,7 @@ Result<std::vector<std::vector<Fp>>> Engine::Exchange(const std::vector<std::vec
       result[j] = out[j];
     } else if (recv_from & Bit(j)) {
       Result<std::vector<Fp>> d = DecodeElements(field(), in[j], expected[j]);
-      if (!d.ok()) return Fail(d.status(), j);
+      if (!d.ok()) return Fail(d.status(), Culprit(j));
       result[j] = std::move(d).value();
     }
   }
@@ -137,6 +143,7 @@ Result<std::vector<std::vector<Fp>>> Engine::Exchange(const std::vector<std::vec
 // j. Keys never leave the links.
 Status Engine::Setup() {
   if (setup_done_) return Status::FailedPrecondition("engine set-up already done");
+  PA_RETURN_IF_ERROR(CheckParties());
   setup_done_ = true;
   const int n = parties(), t = threshold(), me = self();
   std::map<PartySet, Prg::Seed> prss_keys;
@@ -179,7 +186,7 @@ Status Engine::Setup() {
     if (b.size() != prss_expected[j] * 24 + key.size()) {
       return Fail(Status::DataLoss(use_prss_ ? "PRSS key frame of wrong length"
                                              : "pairwise key frame of wrong length"),
-                  j);
+                  Culprit(j));
     }
     if (use_prss_) PA_RETURN_IF_ERROR(ParsePrssKeys(j, b, prss_expected[j], &prss_keys));
     std::copy(b.end() - key.size(), b.end(), key.begin());
@@ -229,7 +236,7 @@ Status Engine::ParsePrssKeys(int from, const Bytes& frame, size_t count,
     const PartySet holders = AllParties(n) & ~T;
     const bool valid = std::popcount(T) == t && (T & AllParties(n)) == T && !(T & Bit(me)) &&
                        std::countr_zero(holders) == from && keys->count(T) == 0;
-    if (!valid) return Fail(Status::DataLoss("PRSS key frame names a wrong subset"), from);
+    if (!valid) return Fail(Status::DataLoss("PRSS key frame names a wrong subset"), Culprit(from));
     std::copy(frame.begin() + 24 * k + 8, frame.begin() + 24 * k + 24, (*keys)[T].begin());
   }
   return Status::Ok();
@@ -561,7 +568,7 @@ Result<std::vector<Fp>> Engine::OpenTo(int receiver, const Shares& a, std::strin
   const PartySet send_to = me == receiver ? 0 : Bit(receiver);
   const PartySet recv_from = me == receiver ? AllParties(n) : 0;
   PA_ASSIGN_OR_RETURN(auto in, Exchange(out, send_to, recv_from, std::vector<size_t>(n, a.size())));
-  reveals_.push_back(RevealRecord{std::string(label), receiver, a.size()});
+  reveals_.push_back(RevealRecord{std::string(label), endpoints_[receiver], a.size()});
   if (me != receiver) return std::vector<Fp>{};
   return Reconstruct(in, a.size());
 }
@@ -592,14 +599,59 @@ Result<std::vector<Fp>> Engine::OpenToEach(const std::vector<Shares>& per_receiv
   PA_ASSIGN_OR_RETURN(auto in, Exchange(out, send_to, recv_from, std::vector<size_t>(n, mine)));
   for (int j = 0; j < n; ++j) {
     if (!per_receiver[j].empty()) {
-      reveals_.push_back(RevealRecord{std::string(label), j, per_receiver[j].size()});
+      reveals_.push_back(RevealRecord{std::string(label), endpoints_[j], per_receiver[j].size()});
     }
   }
   if (mine == 0) return std::vector<Fp>{};
   return Reconstruct(in, mine);
 }
 
-Status Engine::Abort(const Status& reason) { return Fail(reason, self()); }
+Result<std::vector<Shares>> Engine::ReceiveClientInputs(const std::vector<int>& clients,
+                                                        size_t count) {
+  if (aborted_) return *aborted_;
+  if (!setup_done_) return Status::FailedPrecondition("client inputs before Setup");
+  std::vector<Shares> rows;
+  const auto deadline = Clock::now() + options_.receive_timeout;
+  for (int c : clients) {
+    if (std::find(endpoints_.begin(), endpoints_.end(), c) != endpoints_.end() || c < 0 ||
+        c >= transport_.parties()) {
+      return Status::InvalidArgument("client " + std::to_string(c) + " is not a client endpoint");
+    }
+    Result<Bytes> r = transport_.Receive(c, options_.session, kClientInputStep, deadline);
+    if (!r.ok()) return Fail(r.status(), c);
+    stats_.bytes_received += r->size();
+    ++stats_.messages_received;
+    Result<std::vector<Fp>> d = DecodeElements(field(), *r, count);
+    SecureWipe(r->data(), r->size());
+    if (!d.ok()) return Fail(d.status(), c);
+    rows.push_back(std::move(d).value());
+    reveals_.push_back(RevealRecord{"client input", c, count, true});
+  }
+  return rows;
+}
+
+Status Engine::SendClientOutputs(const std::vector<int>& clients,
+                                 const std::vector<Shares>& per_client,
+                                 const std::vector<Fp>& public_values, std::string_view label) {
+  if (aborted_) return *aborted_;
+  if (per_client.size() != clients.size()) {
+    return Status::InvalidArgument("SendClientOutputs: one entry per client expected");
+  }
+  for (size_t k = 0; k < clients.size(); ++k) {
+    Shares v = per_client[k];
+    v.insert(v.end(), public_values.begin(), public_values.end());
+    Bytes frame = EncodeElements(field(), v);
+    SecureWipe(v.data(), v.size() * sizeof(Fp));
+    stats_.bytes_sent += frame.size();
+    ++stats_.messages_sent;
+    Status s = transport_.Send(clients[k], options_.session, kClientOutputStep, std::move(frame));
+    if (!s.ok()) return Fail(s, clients[k]);
+    reveals_.push_back(RevealRecord{std::string(label), clients[k], per_client[k].size()});
+  }
+  return Status::Ok();
+}
+
+Status Engine::Abort(const Status& reason) { return Fail(reason, Culprit(self())); }
 
 Result<Shares> Engine::Random(size_t count) {
   PA_ASSIGN_OR_RETURN(auto both, RandomElementsAndIntegers(count, 0, 1));

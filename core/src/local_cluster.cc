@@ -5,6 +5,7 @@
 #include <string>
 #include <thread>
 
+#include "privauction/committee.h"
 #include "privauction/in_memory_transport.h"
 #include "privauction/random.h"
 #include "privauction/shamir.h"
@@ -26,6 +27,20 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+void RunClient(const Shamir& shamir, const ClusterOptions& options, Transport& tr, Prg& rng,
+               const ClientBody& body, PartyOutcome& out) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ClientOptions co;
+  co.session = options.engine.session;
+  co.output_timeout = options.client_output_timeout;
+  co.abort_grace = options.engine.abort_grace;
+  CommitteeClient client(shamir, tr, rng, options.committee, co);
+  out.status = body(client);
+  out.client = true;
+  out.total_stats = out.op_stats = client.stats();
+  out.total_ms = out.op_ms = MsSince(t0);
+}
+
 }  // namespace
 
 void PartyContext::BeginOp() {
@@ -39,17 +54,19 @@ void PartyContext::EndOp() {
 }
 
 Result<std::vector<PartyOutcome>> RunLocalCluster(const Field& field, const ClusterOptions& options,
-                                                  const PartyBody& body) {
+                                                  const PartyBody& body,
+                                                  const ClientBody& client_body) {
   if (options.parties < 1) return Status::InvalidArgument("a cluster needs at least one party");
   InMemoryNetwork net(options.parties);
   std::vector<Transport*> transports;
   for (int i = 0; i < options.parties; ++i) transports.push_back(&net.endpoint(i));
-  return RunParties(field, options, transports, body);
+  return RunParties(field, options, transports, body, nullptr, client_body);
 }
 
 Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOptions& options,
                                              const std::vector<Transport*>& transports,
-                                             const PartyBody& body, const PartyHook& before_setup) {
+                                             const PartyBody& body, const PartyHook& before_setup,
+                                             const ClientBody& client_body) {
   const int n = options.parties;
   if (static_cast<int>(transports.size()) != n) {
     return Status::InvalidArgument("one transport per party is needed");
@@ -64,8 +81,18 @@ Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOp
     return Status::InvalidArgument(
         "test hook allow_t0 is set: a session with a set-up never runs with t = 0");
   }
-  const int t = options.threshold >= 0 ? options.threshold : (n - 1) / 2;
-  PA_ASSIGN_OR_RETURN(Shamir shamir, Shamir::Create(field, n, t, options.test_hooks.allow_t0));
+  const bool committee_mode = !options.committee.empty();
+  if (committee_mode) {
+    PA_RETURN_IF_ERROR(CheckCommittee(options.committee, n));
+    if (!client_body && static_cast<int>(options.committee.size()) < n) {
+      return Status::InvalidArgument("committee mode needs a client body");
+    }
+  }
+  const int C = committee_mode ? static_cast<int>(options.committee.size()) : n;
+  const int t = options.threshold >= 0 ? options.threshold : (C - 1) / 2;
+  PA_ASSIGN_OR_RETURN(Shamir shamir, Shamir::Create(field, C, t, options.test_hooks.allow_t0));
+  std::vector<bool> is_member(n, !committee_mode);
+  for (int k : options.committee) is_member[k] = true;
   if (!options.faults.empty() && static_cast<int>(options.faults.size()) != n) {
     return Status::InvalidArgument("fault plans must be given for every party or none");
   }
@@ -87,9 +114,17 @@ Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOp
       faulty[i] = std::make_unique<FaultyTransport>(*tr, options.faults[i]);
       tr = faulty[i].get();
     }
+    if (!is_member[i]) {
+      threads.emplace_back([&, i, tr] {
+        RunClient(shamir, options, *tr, rngs[i], client_body, outcomes[i]);
+      });
+      continue;
+    }
     threads.emplace_back([&, i, tr] {
       const auto t0 = std::chrono::steady_clock::now();
-      Engine engine(shamir, *tr, rngs[i], options.engine);
+      EngineOptions eo = options.engine;
+      eo.committee = options.committee;
+      Engine engine(shamir, *tr, rngs[i], eo);
       PartyOutcome& out = outcomes[i];
       PartyContext ctx(engine);
       Status s = before_setup ? before_setup(i, *tr) : Status::Ok();

@@ -8,6 +8,8 @@
 // small-range evaluations, the square trick) and independent of the inputs.
 //
 // Parties 0..n-1 are the robots, in order (robot i inputs row i); parties n..N-1 are helpers.
+// Committee mode: the robots and helpers are the transport's endpoints in that order; the C
+// committee members compute (t < C / 2) and the robots outside it are clients (RunAuctionClient).
 #pragma once
 
 #include <cstdint>
@@ -114,6 +116,15 @@ Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const Aucti
 // Aborted (transport failures).
 Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const AuctionParams& p,
                                   const std::vector<int64_t>& my_row);
+
+// Committee mode (committee.h): robot `client.self()` outside the committee deals its row to the
+// committee and waits for its task (and the public iteration count). The committee's members
+// call RunAuction with an engine whose EngineOptions::committee names them; robots are still
+// transport indices 0..n-1, members may be robots or helpers. An invalid row aborts the session
+// before anything is sent.
+class CommitteeClient;
+Result<AuctionOutcome> RunAuctionClient(CommitteeClient& client, const AuctionShape& shape,
+                                        const AuctionParams& p, const std::vector<int64_t>& my_row);
 
 // Bit length of the differences the auction compares, for the given public parameters.
 int AuctionDiffBits(const AuctionParams& p, int M);

@@ -89,6 +89,11 @@ struct EngineOptions {
   // degree N - 1 and have no redundant share to check.
   bool check_openings = true;
   Relay relay = Relay::kAllToAll;
+  // Committee mode (committee.h): the transport indices of the engine's parties, ascending;
+  // party k is endpoint committee[k]. Empty: every endpoint of the transport is a party, with
+  // the same index. The other endpoints are clients: they deal inputs to the committee
+  // (ReceiveClientInputs) and receive outputs from it (SendClientOutputs), nothing else.
+  std::vector<int> committee;
 };
 
 struct EngineStats {
@@ -100,10 +105,13 @@ struct EngineStats {
   uint64_t random_elements = 0;
 };
 
+// Receivers and clients are transport indices (in all-robots mode the same as party indices).
 struct RevealRecord {
   std::string label;
-  int to = -1;  // -1: to all parties
+  int to = -1;  // -1: to all parties; a client input: the client that dealt it
   uint64_t count = 0;
+  // A client's input, dealt to the committee (committee mode): recorded, but nothing is opened.
+  bool input = false;
 };
 
 class Engine {
@@ -115,7 +123,14 @@ class Engine {
 
   const Field& field() const { return shamir_.field(); }
   const Shamir& shamir() const { return shamir_; }
-  int self() const { return transport_.self(); }
+  // This party's index among the engine's parties (-1: the transport's endpoint is not one).
+  int self() const { return self_; }
+  // The transport index of party k (committee mode: EngineOptions::committee[k]).
+  int endpoint(int party) const { return endpoints_[party]; }
+  const std::vector<int>& endpoints() const { return endpoints_; }
+  // Endpoints of the transport: parties and (committee mode) clients.
+  int endpoint_count() const { return transport_.parties(); }
+  bool committee_mode() const { return parties() < endpoint_count(); }
   int parties() const { return shamir_.parties(); }
   int threshold() const { return shamir_.threshold(); }
   uint64_t session() const { return options_.session; }
@@ -153,6 +168,17 @@ class Engine {
                                  const Shares& local_to_open = {});
   // Mul and OpenMasked in one round.
   Result<FusedResult> MulAndOpenMasked(const Shares& a, const Shares& b, const Shares& to_open);
+
+  // Committee mode. The shares of `count` values from each of `clients` (transport indices of
+  // clients), dealt by them at kClientInputStep (committee.h); logged as a client input each.
+  // No round: it waits for the clients' frames under the receive deadline, and a client that
+  // is lost or sends a malformed frame aborts the session naming it.
+  Result<std::vector<Shares>> ReceiveClientInputs(const std::vector<int>& clients, size_t count);
+  // Sends this party's shares per_client[k], then `public_values`, to clients[k] at
+  // kClientOutputStep; logged as a reveal of per_client[k] to that client. Only the client can
+  // reconstruct (it gets all C shares); no round.
+  Status SendClientOutputs(const std::vector<int>& clients, const std::vector<Shares>& per_client,
+                           const std::vector<Fp>& public_values, std::string_view label);
 
   // Reveal to every party (logged as a reveal under `label`).
   Result<std::vector<Fp>> Open(const Shares& a, std::string_view label);
@@ -224,8 +250,12 @@ class Engine {
   Shares SeededTo(int peer, uint64_t counter, size_t count) const;
   Result<std::pair<Shares, Shares>> InteractiveElementsAndIntegers(size_t elements,
                                                                    size_t integers, int bits);
-  // Turns a failure into the session's agreed abort (see the header comment).
+  // Turns a failure into the session's agreed abort (see the header comment). `culprit` is a
+  // transport index (Culprit maps a party), or -1.
   Status Fail(const Status& local, int culprit);
+  int Culprit(int party) const;
+  // The committee names distinct endpoints and includes this one.
+  Status CheckParties() const;
   // Set-up's PRSS part: the key frames this party deals (keys it keeps go to `keys`; how many
   // keys each peer deals to it to `expected_from`), and the check of one received frame.
   std::vector<Bytes> PrssKeyFrames(std::map<PartySet, Prg::Seed>* keys,
@@ -237,6 +267,8 @@ class Engine {
   Transport& transport_;
   Prg& rng_;
   EngineOptions options_;
+  std::vector<int> endpoints_;  // transport index of each party
+  int self_ = -1;
   bool use_prss_ = false;
   bool setup_done_ = false;
   std::optional<Prss> prss_;

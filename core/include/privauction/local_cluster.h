@@ -17,8 +17,12 @@
 namespace privauction {
 
 struct ClusterOptions {
-  int parties = 3;
-  int threshold = -1;      // -1: floor((parties - 1) / 2)
+  int parties = 3;         // endpoints: the engine's parties, and in committee mode the clients
+  int threshold = -1;      // -1: floor((C - 1) / 2), C the engine's parties
+  // Committee mode (committee.h): the endpoints that run the engine, ascending; the others run
+  // the client body. Empty: every endpoint is a party.
+  std::vector<int> committee;
+  std::chrono::milliseconds client_output_timeout{3600000};
   uint64_t seed = 1;       // per-party Prg = Prg::FromSeed(seed, party)
   bool system_randomness = false;  // seed the parties' Prgs from RAND_bytes instead
   EngineOptions engine;
@@ -57,14 +61,19 @@ struct PartyOutcome {
   double total_ms = 0;
   std::vector<RevealRecord> reveals;
   bool uses_prss = false;
+  bool client = false;  // committee mode: this endpoint ran the client body
 };
 
 using PartyBody = std::function<Status(PartyContext&)>;
+class CommitteeClient;
+using ClientBody = std::function<Status(CommitteeClient&)>;
 
 // Runs Setup, the body and Finish on every party; returns one outcome per party. Errors only for
 // bad options (e.g. t = 0 without test_hooks.allow_t0); protocol failures are in the outcomes.
+// In committee mode `client_body` runs on every endpoint outside options.committee.
 Result<std::vector<PartyOutcome>> RunLocalCluster(const Field& field, const ClusterOptions& options,
-                                                  const PartyBody& body);
+                                                  const PartyBody& body,
+                                                  const ClientBody& client_body = nullptr);
 
 // The same over transports the caller made (one per party, e.g. the TLS endpoints of a loopback
 // fleet); options.parties must equal transports.size() and transports[i]->self() must be i.
@@ -75,6 +84,7 @@ using PartyHook = std::function<Status(int party, Transport& transport)>;
 Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOptions& options,
                                              const std::vector<Transport*>& transports,
                                              const PartyBody& body,
-                                             const PartyHook& before_setup = nullptr);
+                                             const PartyHook& before_setup = nullptr,
+                                             const ClientBody& client_body = nullptr);
 
 }  // namespace privauction
