@@ -11,7 +11,8 @@
 //                       [--seed S] [--ell BITS] [--randomness ...] [--check-reference]
 //                       [--link-rtt-ms R] [--link-mbit B]
 //                       [--relay auto|all-to-all|king] [--argmax auto|all-pairs|tournament]
-//                       [--squares auto|reduced|direct] --json
+//                       [--squares auto|reduced|direct] [--committee C | --committee-ids I,...]
+//                       --json
 //                       (the JSON's modelled_s and bytes_total: doc/protocols.md, "Traffic")
 //
 //   privauction-sim party --fleet-dir DIR --id ID --listen-port P --peers ID=PORT,... (auction
@@ -101,6 +102,8 @@ struct AuctionArgs {
   double delay_ms = 0, jitter_ms = 0;
   double link_rtt_ms = privauction::LinkModel{}.rtt_ms, link_mbit = privauction::LinkModel{}.mbit;
   bool check_reference = false, json = false;
+  int committee = 0;               // auction only: the first C parties compute
+  std::vector<int> committee_ids;  // auction only: these parties compute
   CLI::Option* epsilon_opt = nullptr;
   CLI::Option* theta_opt = nullptr;
   CLI::Option* ell_opt = nullptr;
@@ -164,8 +167,23 @@ std::string ReadInput(const std::string& input) {
   return ss.str();
 }
 
+// Committee mode (auction only): the robots outside the committee are input/output clients.
+void AddCommitteeOptions(CLI::App* app, AuctionArgs* a) {
+  auto* c = app->add_option("--committee", a->committee,
+                            "committee mode: the first C parties (robots, then helpers) compute "
+                            "and the other robots only deal their rows and receive their tasks")
+                ->check(CLI::Range(3, 288));
+  app->add_option("--committee-ids", a->committee_ids,
+                  "committee mode: these party indices (0-based, robots first) compute")
+      ->delimiter(',')
+      ->excludes(c);
+}
+
 privauction::sim::AuctionRunOptions ToAuctionOptions(const AuctionArgs& a) {
   privauction::sim::AuctionRunOptions o;
+  for (int k = 0; k < a.committee; ++k) o.committee.push_back(k);
+  o.committee.insert(o.committee.end(), a.committee_ids.begin(), a.committee_ids.end());
+  std::sort(o.committee.begin(), o.committee.end());
   const std::string text = ReadInput(a.input);
   const bool bertsekas = a.algorithm == "bertsekas";
   o.params.algorithm = bertsekas ? privauction::AuctionAlgorithm::kBertsekas
@@ -338,7 +356,9 @@ int main(int argc, char** argv) {
   OpsArgs ops;
   AddOpsOptions(app.add_subcommand("ops", "run one MPC operation many times and check it"), &ops);
   AuctionArgs auction;
-  AddAuctionOptions(app.add_subcommand("auction", "run a whole auction"), &auction);
+  CLI::App* auction_cmd = app.add_subcommand("auction", "run a whole auction");
+  AddAuctionOptions(auction_cmd, &auction);
+  AddCommitteeOptions(auction_cmd, &auction);
   CLI::App* party_cmd = app.add_subcommand(
       "party", "one party of a TLS fleet in this process (for multi-process tests)");
   PartyArgs party;

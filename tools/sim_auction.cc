@@ -5,6 +5,7 @@
 #include <mutex>
 
 #include "instances.h"
+#include "privauction/committee.h"
 #include "privauction/cost_model.h"
 #include "privauction/in_memory_transport.h"
 #include "privauction/local_cluster.h"
@@ -91,6 +92,11 @@ Result<privauctiond::net::SessionProposal> ProposalFor(const AuctionRunOptions& 
   add("fixed_iterations", std::to_string(params.fixed_iterations));
   add("robots", std::to_string(n));
   add("helpers", std::to_string(o.helpers));
+  if (!o.committee.empty()) {
+    std::string members;
+    for (int k : o.committee) members += (members.empty() ? "" : ",") + ids[k];
+    add("committee", members);
+  }
   add("randomness", std::to_string(static_cast<int>(o.randomness)));
   add("variants", VariantsText(relay, params.variants));
   // The simulator's tasks are anonymous: the public task list is just their count.
@@ -124,7 +130,9 @@ double Median(std::vector<double> v) {
 Result<std::vector<PartyOutcome>> RunOverLoopbackTls(const AuctionRunOptions& o,
                                                      const ClusterOptions& copts,
                                                      const AuctionParams& params, int n, int m,
-                                                     const PartyBody& body, nlohmann::json* report) {
+                                                     const PartyBody& body,
+                                                     const ClientBody& client_body,
+                                                     nlohmann::json* report) {
   privauction::testkit::LoopbackFleetOptions fo;
   fo.parties = copts.parties;
   if (o.delay_ms > 0 || o.jitter_ms > 0) {
@@ -147,13 +155,18 @@ Result<std::vector<PartyOutcome>> RunOverLoopbackTls(const AuctionRunOptions& o,
   std::vector<double> setup_ms(copts.parties, 0);
   auto setup = [&](int party, Transport& t) -> Status {
     const auto s0 = std::chrono::steady_clock::now();
-    Status s = privauctiond::net::AgreeOnSession(t, proposal, s0 + std::chrono::seconds(30));
+    // Committee mode: a client exchanges proposals with the members only (as in the daemon).
+    const auto& c = copts.committee;
+    const bool client = !c.empty() && std::find(c.begin(), c.end(), party) == c.end();
+    Status s = privauctiond::net::AgreeOnSession(t, proposal, s0 + std::chrono::seconds(30),
+                                                 client ? c : std::vector<int>{});
     setup_ms[party] =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - s0).count();
     return s;
   };
   PA_ASSIGN_OR_RETURN(std::vector<PartyOutcome> outs,
-                      RunParties(Field::Mersenne127(), copts, fleet->transports(), body, setup));
+                      RunParties(Field::Mersenne127(), copts, fleet->transports(), body, setup,
+                                 client_body));
   const std::vector<double> hs = fleet->handshake_ms();
   uint64_t wire_bytes = 0;
   for (int i = 0; i < fleet->parties(); ++i) {
@@ -207,77 +220,85 @@ Status ResolveVariants(const AuctionRunOptions& o, int parties, bool prss, Aucti
   return Status::Ok();
 }
 
-Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
-  const int n = static_cast<int>(o.values.size());
-  PA_ASSIGN_OR_RETURN(AuctionParams params, PrepareParams(o));
-  const int ell = params.ell;
-  const int m = static_cast<int>(o.values[0].size());
-  const bool want_reference = o.check_reference;
-  if (params.algorithm == AuctionAlgorithm::kPaper && want_reference) {
-    params.test_hooks.reveal_perturbation = true;
-  }
-  if (o.helpers < 0 || o.helpers > 32) return Status::InvalidArgument("--helpers must be 0..32");
+namespace {
 
-  ClusterOptions copts;
-  copts.parties = n + o.helpers;
-  copts.seed = o.seed;
-  copts.engine.randomness = o.randomness;
-  copts.engine.session = o.seed;
-  copts.engine.receive_timeout = std::chrono::milliseconds(120000);
-  std::vector<std::optional<int>> tasks(n);
+// What the parties' bodies record, under a lock.
+struct SimResults {
+  std::mutex mu;
+  std::vector<std::optional<int>> tasks;
   int iterations = 0;
   std::vector<std::vector<std::vector<int64_t>>> perturbation;
-  std::mutex mu;
-  auto body = [&](PartyContext& ctx) -> Status {
-    Engine& e = ctx.engine();
-    const std::vector<int64_t> row = e.self() < n ? o.values[e.self()] : std::vector<int64_t>{};
-    ctx.BeginOp();
-    PA_ASSIGN_OR_RETURN(AuctionOutcome out, RunAuction(e, AuctionShape{n, m}, params, row));
-    ctx.EndOp();
-    std::lock_guard<std::mutex> lock(mu);
-    if (e.self() < n) tasks[e.self()] = out.task;
-    if (e.self() == 0) {
-      iterations = out.iterations;
-      perturbation = out.perturbations;
-    }
-    return Status::Ok();
-  };
-  // Check the whole setup once, publicly, before any party starts.
-  nlohmann::json variants;
-  {
-    PA_ASSIGN_OR_RETURN(Shamir shamir, Shamir::Create(Field::Mersenne127(), copts.parties,
-                                                      (copts.parties - 1) / 2));
-    InMemoryNetwork dummy_net(copts.parties);
-    Prg rng = Prg::FromSeed(0);
-    Engine probe(shamir, dummy_net.endpoint(0), rng, copts.engine);
-    PA_RETURN_IF_ERROR(CheckAuctionSetup(probe, AuctionShape{n, m}, params));
-    if (params.algorithm == AuctionAlgorithm::kBertsekas) {
-      PA_RETURN_IF_ERROR(ResolveVariants(o, copts.parties, probe.uses_prss(), &params,
-                                         &copts.engine, &variants));
-    }
-  }
-  nlohmann::json tls_report;
-  std::vector<PartyOutcome> outs;
-  if (o.transport == "memory") {
-    PA_ASSIGN_OR_RETURN(outs, RunLocalCluster(Field::Mersenne127(), copts, body));
-  } else if (o.transport == "tls") {
-    PA_ASSIGN_OR_RETURN(outs, RunOverLoopbackTls(o, copts, params, n, m, body, &tls_report));
-  } else {
-    return Status::InvalidArgument("transport must be memory or tls");
-  }
-  for (const auto& out : outs) {
-    if (!out.status.ok()) return out.status;
-  }
+};
 
-  nlohmann::json j;
-  j["transport"] = o.transport;
-  if (!tls_report.is_null()) j["tls"] = tls_report;
-  nlohmann::json assignment = nlohmann::json::array();
-  for (const auto& t : tasks) {
-    if (t) assignment.push_back(*t); else assignment.push_back(nullptr);
+// Checks the whole set-up once, publicly, before any party starts, and resolves the variants
+// for the engine's parties (the committee's size in committee mode).
+Status CheckAndChooseVariants(const AuctionRunOptions& o, int n, int m, ClusterOptions* copts,
+                              AuctionParams* params, nlohmann::json* variants) {
+  const int C = o.committee.empty() ? copts->parties : static_cast<int>(o.committee.size());
+  if (!o.committee.empty()) {
+    PA_RETURN_IF_ERROR(CheckCommittee(o.committee, copts->parties));
+    copts->committee = o.committee;
   }
-  j["assignment"] = assignment;
-  j["iterations"] = iterations;
+  PA_ASSIGN_OR_RETURN(Shamir shamir, Shamir::Create(Field::Mersenne127(), C, (C - 1) / 2));
+  InMemoryNetwork dummy_net(copts->parties);
+  Prg rng = Prg::FromSeed(0);
+  EngineOptions eo = copts->engine;
+  eo.committee = copts->committee;
+  Engine probe(shamir, dummy_net.endpoint(o.committee.empty() ? 0 : o.committee[0]), rng, eo);
+  PA_RETURN_IF_ERROR(CheckAuctionSetup(probe, AuctionShape{n, m}, *params));
+  if (params->algorithm == AuctionAlgorithm::kBertsekas) {
+    PA_RETURN_IF_ERROR(ResolveVariants(o, C, probe.uses_prss(), params, &copts->engine, variants));
+  }
+  return Status::Ok();
+}
+
+// The largest bytes sent and received over the parties of one kind.
+nlohmann::json TrafficOf(const std::vector<PartyOutcome>& outs, bool clients) {
+  uint64_t sent = 0, received = 0;
+  for (const auto& out : outs) {
+    if (out.client != clients) continue;
+    sent = std::max(sent, out.total_stats.bytes_sent);
+    received = std::max(received, out.total_stats.bytes_received);
+  }
+  return {{"sent", sent}, {"received", received}};
+}
+
+// Every reveal, aggregated by (label, receiver), from the first computing party's log (all
+// log the same). Client inputs are counted apart: nothing is opened by them.
+void AddReveals(const std::vector<PartyOutcome>& outs, nlohmann::json& j) {
+  const PartyOutcome* first = nullptr;
+  for (const auto& out : outs) {
+    if (!out.client) {
+      first = &out;
+      break;
+    }
+  }
+  std::map<std::pair<std::string, int>, uint64_t> agg;
+  std::vector<std::pair<std::string, int>> order;
+  uint64_t client_inputs = 0;
+  for (const auto& r : first->reveals) {
+    if (r.input) {
+      ++client_inputs;
+      continue;
+    }
+    auto key = std::make_pair(r.label, r.to);
+    if (agg.count(key) == 0) order.push_back(key);
+    agg[key] += r.count;
+  }
+  nlohmann::json revealed = nlohmann::json::array();
+  for (const auto& key : order) {
+    nlohmann::json item{{"label", key.first}, {"count", agg[key]}};
+    if (key.second < 0) item["to"] = "all"; else item["to"] = key.second;
+    revealed.push_back(item);
+  }
+  j["revealed"] = revealed;
+  if (client_inputs > 0) j["client_inputs"] = client_inputs;
+}
+
+// Rounds, messages and bytes (doc/protocols.md, "Traffic"); in committee mode also split by
+// kind of party.
+void AddTraffic(const AuctionRunOptions& o, const std::vector<PartyOutcome>& outs, int iterations,
+                nlohmann::json& j) {
   uint64_t rounds = 0, messages = 0, bytes = 0, bytes_total = 0;
   double ms = 0;
   for (const auto& out : outs) {
@@ -291,18 +312,133 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   j["messages_per_party"] = messages;
   j["bytes_per_party"] = bytes;  // the most any one party sent
   j["bytes_total"] = bytes_total;  // all parties together: what shares the channel
+  if (!o.committee.empty()) {
+    const nlohmann::json members = TrafficOf(outs, false), clients = TrafficOf(outs, true);
+    j["bytes_per_committee_member"] = members["sent"];
+    j["bytes_received_per_committee_member"] = members["received"];
+    j["bytes_per_client"] = clients["sent"];
+    j["bytes_received_per_client"] = clients["received"];
+  }
   j["link"] = {{"rtt_ms", o.link.rtt_ms}, {"mbit", o.link.mbit}};
   j["modelled_s"] = ModelledSeconds(o.link, rounds, bytes_total);
   j["wall_ms"] = ms;
   j["rounds_per_iteration"] = iterations > 0 ? static_cast<double>(rounds) / iterations : 0.0;
+}
+
+void AddReference(const AuctionRunOptions& o, const AuctionParams& params, SimResults& res,
+                  nlohmann::json& j) {
+  const int n = static_cast<int>(o.values.size());
+  Result<PlainAuctionResult> ref =
+      params.algorithm == AuctionAlgorithm::kBertsekas
+          ? PlainBertsekasWithSchedule(o.values, params.ell, params.epsilon_scaled,
+                                       params.max_iterations, params.bertsekas)
+          : PlainPaper(o.values, params.ell, res.perturbation, params.perturbation_bits,
+                       params.epsilon, params.max_iterations);
+  // In fixed-iteration mode the run lasts the public count; the assignment must still agree.
+  bool match = ref.ok() && (params.fixed_iterations > 0 || ref->iterations == res.iterations);
+  if (ref.ok()) j["reference_iterations"] = ref->iterations;
+  if (ref.ok()) {
+    for (int i = 0; i < n; ++i) {
+      const int want = ref->assignment[i];
+      const auto& got = res.tasks[i];
+      if ((want < 0 && got) || (want >= 0 && (!got || *got != want))) match = false;
+    }
+  }
+  j["reference_match"] = match;
+  int64_t total = 0;
+  for (int i = 0; i < n; ++i) {
+    if (res.tasks[i]) total += o.values[i][*res.tasks[i]];
+  }
+  j["total_value"] = total;
+}
+
+}  // namespace
+
+Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
+  const int n = static_cast<int>(o.values.size());
+  PA_ASSIGN_OR_RETURN(AuctionParams params, PrepareParams(o));
+  const int m = static_cast<int>(o.values[0].size());
+  if (params.algorithm == AuctionAlgorithm::kPaper && o.check_reference) {
+    params.test_hooks.reveal_perturbation = true;
+  }
+  if (o.helpers < 0 || o.helpers > 32) return Status::InvalidArgument("--helpers must be 0..32");
+
+  ClusterOptions copts;
+  copts.parties = n + o.helpers;
+  copts.seed = o.seed;
+  copts.engine.randomness = o.randomness;
+  copts.engine.session = o.seed;
+  copts.engine.receive_timeout = std::chrono::milliseconds(120000);
+  nlohmann::json variants;
+  PA_RETURN_IF_ERROR(CheckAndChooseVariants(o, n, m, &copts, &params, &variants));
+  SimResults res;
+  res.tasks.resize(n);
+  // Any computing party's iteration count and opened noise (all have the same); each robot's
+  // own task.
+  auto record = [&](int party, const AuctionOutcome& out, bool member) {
+    std::lock_guard<std::mutex> lock(res.mu);
+    if (party < n) res.tasks[party] = out.task;
+    if (member && res.perturbation.empty()) res.perturbation = out.perturbations;
+    if (member || res.iterations == 0) res.iterations = out.iterations;
+  };
+  auto body = [&](PartyContext& ctx) -> Status {
+    Engine& e = ctx.engine();
+    const int me = e.endpoint(e.self());
+    const std::vector<int64_t> row = me < n ? o.values[me] : std::vector<int64_t>{};
+    ctx.BeginOp();
+    PA_ASSIGN_OR_RETURN(AuctionOutcome out, RunAuction(e, AuctionShape{n, m}, params, row));
+    ctx.EndOp();
+    record(me, out, true);
+    return Status::Ok();
+  };
+  auto client_body = [&](CommitteeClient& c) -> Status {
+    PA_ASSIGN_OR_RETURN(AuctionOutcome out,
+                        RunAuctionClient(c, AuctionShape{n, m}, params, o.values[c.self()]));
+    record(c.self(), out, false);
+    return Status::Ok();
+  };
+  nlohmann::json tls_report;
+  std::vector<PartyOutcome> outs;
+  if (o.transport == "memory") {
+    PA_ASSIGN_OR_RETURN(outs, RunLocalCluster(Field::Mersenne127(), copts, body, client_body));
+  } else if (o.transport == "tls") {
+    PA_ASSIGN_OR_RETURN(
+        outs, RunOverLoopbackTls(o, copts, params, n, m, body, client_body, &tls_report));
+  } else {
+    return Status::InvalidArgument("transport must be memory or tls");
+  }
+  for (const auto& out : outs) {
+    if (!out.status.ok()) return out.status;
+  }
+
+  nlohmann::json j;
+  j["transport"] = o.transport;
+  if (!tls_report.is_null()) j["tls"] = tls_report;
+  nlohmann::json assignment = nlohmann::json::array();
+  for (const auto& t : res.tasks) {
+    if (t) assignment.push_back(*t); else assignment.push_back(nullptr);
+  }
+  j["assignment"] = assignment;
+  j["iterations"] = res.iterations;
+  AddTraffic(o, outs, res.iterations, j);
   j["algorithm"] = params.algorithm == AuctionAlgorithm::kBertsekas ? "bertsekas" : "paper";
   j["robots"] = n;
   j["tasks"] = m;
   j["helpers"] = o.helpers;
   j["parties"] = n + o.helpers;
-  j["threshold"] = (n + o.helpers - 1) / 2;
-  j["ell"] = ell;
-  j["randomness"] = outs[0].uses_prss ? "prss" : "interactive";
+  const int C = o.committee.empty() ? n + o.helpers : static_cast<int>(o.committee.size());
+  j["threshold"] = (C - 1) / 2;
+  if (!o.committee.empty()) {
+    j["committee"] = o.committee;
+    j["clients"] = n + o.helpers - C;
+  }
+  j["ell"] = params.ell;
+  for (const auto& out : outs) {
+    if (!out.client) {
+      j["randomness"] = out.uses_prss ? "prss" : "interactive";
+      break;
+    }
+  }
   if (!variants.is_null()) j["variants"] = variants;
   if (params.algorithm == AuctionAlgorithm::kBertsekas) {
     j["epsilon_schedule"] = params.epsilon_scaled;
@@ -310,45 +446,8 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
                       {"start_sweeps", params.bertsekas.start_sweeps},
                       {"reverse_after", params.bertsekas.reverse_after}};
   }
-  // Every reveal, aggregated by (label, receiver), from party 0's log (all parties log the same).
-  std::map<std::pair<std::string, int>, uint64_t> agg;
-  std::vector<std::pair<std::string, int>> order;
-  for (const auto& r : outs[0].reveals) {
-    auto key = std::make_pair(r.label, r.to);
-    if (agg.count(key) == 0) order.push_back(key);
-    agg[key] += r.count;
-  }
-  nlohmann::json revealed = nlohmann::json::array();
-  for (const auto& key : order) {
-    nlohmann::json item{{"label", key.first}, {"count", agg[key]}};
-    if (key.second < 0) item["to"] = "all"; else item["to"] = key.second;
-    revealed.push_back(item);
-  }
-  j["revealed"] = revealed;
-
-  if (want_reference) {
-    Result<PlainAuctionResult> ref =
-        params.algorithm == AuctionAlgorithm::kBertsekas
-            ? PlainBertsekasWithSchedule(o.values, ell, params.epsilon_scaled, params.max_iterations,
-                                         params.bertsekas)
-            : PlainPaper(o.values, ell, perturbation, params.perturbation_bits, params.epsilon,
-                         params.max_iterations);
-    // In fixed-iteration mode the run lasts the public count; the assignment must still agree.
-    bool match = ref.ok() && (params.fixed_iterations > 0 || ref->iterations == iterations);
-    if (ref.ok()) j["reference_iterations"] = ref->iterations;
-    if (ref.ok()) {
-      for (int i = 0; i < n; ++i) {
-        const int want = ref->assignment[i];
-        if ((want < 0 && tasks[i]) || (want >= 0 && (!tasks[i] || *tasks[i] != want))) match = false;
-      }
-    }
-    j["reference_match"] = match;
-    int64_t total = 0;
-    for (int i = 0; i < n; ++i) {
-      if (tasks[i]) total += o.values[i][*tasks[i]];
-    }
-    j["total_value"] = total;
-  }
+  AddReveals(outs, j);
+  if (o.check_reference) AddReference(o, params, res, j);
   return j;
 }
 

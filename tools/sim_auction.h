@@ -36,6 +36,9 @@ struct AuctionRunOptions {
   std::string relay = "auto";    // auto, all-to-all, king
   std::string argmax = "auto";   // auto, all-pairs, tournament
   std::string squares = "auto";  // auto, reduced, direct
+  // Committee mode (committee.h): the party indices (robots 0..n-1, then helpers) that compute,
+  // ascending; the robots outside are clients. Empty: every party computes.
+  std::vector<int> committee;
 };
 
 // Parses {"values": [[...], ...]}: InvalidArgument with a one-line message on anything else.

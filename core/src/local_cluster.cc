@@ -28,15 +28,19 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 }
 
 void RunClient(const Shamir& shamir, const ClusterOptions& options, Transport& tr, Prg& rng,
-               const ClientBody& body, PartyOutcome& out) {
+               const ClientBody& body, const PartyHook& before_setup, PartyOutcome& out) {
   const auto t0 = std::chrono::steady_clock::now();
+  out.client = true;
+  if (before_setup) {
+    out.status = before_setup(tr.self(), tr);
+    if (!out.status.ok()) return;
+  }
   ClientOptions co;
   co.session = options.engine.session;
   co.output_timeout = options.client_output_timeout;
   co.abort_grace = options.engine.abort_grace;
   CommitteeClient client(shamir, tr, rng, options.committee, co);
   out.status = body(client);
-  out.client = true;
   out.total_stats = out.op_stats = client.stats();
   out.total_ms = out.op_ms = MsSince(t0);
 }
@@ -116,7 +120,7 @@ Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOp
     }
     if (!is_member[i]) {
       threads.emplace_back([&, i, tr] {
-        RunClient(shamir, options, *tr, rngs[i], client_body, outcomes[i]);
+        RunClient(shamir, options, *tr, rngs[i], client_body, before_setup, outcomes[i]);
       });
       continue;
     }

@@ -149,6 +149,34 @@ add_test(NAME sim.030_direct_squares_all_to_all_interactive
                  "d['variants']['squares'] == 'direct'" "d['variants']['relay'] == 'all-to-all'"
                  -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json
                  --squares direct --relay all-to-all --randomness interactive --json)
+# Committee mode (--committee C: the first C parties; --committee-ids): the robots outside only
+# deal their rows and receive their tasks; in process and over TLS.
+add_test(NAME sim.032_committee_first_three
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json bertsekas --committee 3)
+add_test(NAME sim.033_committee_ids_with_helpers_over_tls
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json bertsekas --helpers 2
+                 --committee-ids 1,3,5,6,4 --transport tls)
+add_test(NAME sim.034_committee_paper
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json paper --helpers 1
+                 --committee-ids 0,2,5)
+add_test(NAME sim.bad_args.committee_outside_the_fleet
+         COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
+                 "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json;--committee-ids;0,1,3;--json"
+                 "-DREASON=committee member 3 is not one of the 3 parties"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
+add_test(NAME sim.bad_args.committee_twice
+         COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
+                 "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json;--committee-ids;0,1,1;--json"
+                 "-DREASON=committee members must be distinct"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
+add_test(NAME sim.bad_args.committee_of_two
+         COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
+                 "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json;--committee;2;--json"
+                 "-DREASON=--committee"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
 add_test(NAME sim.bad_args.link_mbit_zero
          COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
                  "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json;--link-mbit;0;--json"

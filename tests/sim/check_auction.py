@@ -4,7 +4,8 @@
 usage: check_auction.py SIM INPUT ALGORITHM [extra sim args...]
 Checks: the fields of the contract exist; the run matches the plaintext reference (when the
 simulator reports it); the assignment is a matching of maximum total value
-(brute force over the small input); the reveals are only the per-iteration bit (or, with
+(brute force over the small input); in committee mode the split traffic figures and one
+client input per robot outside the committee; the reveals are only the per-iteration bit (or, with
 --fixed-iterations, none but one "finished" bit) and one assignment per robot, to that robot.
 """
 import itertools
@@ -56,6 +57,20 @@ def main():
     if seen != want:
         print(f"reveals {seen} != expected {want}")
         return 1
+    if "--committee" in extra or "--committee-ids" in extra:
+        # Committee mode: the split traffic figures, and one client input per robot outside.
+        for key in ["committee", "bytes_per_committee_member", "bytes_per_client",
+                    "bytes_received_per_committee_member", "bytes_received_per_client"]:
+            if key not in d:
+                print(f"committee mode: missing field {key}")
+                return 1
+        clients = sum(1 for i in range(n) if i not in d["committee"])
+        if d.get("client_inputs", 0) != clients:
+            print(f"client inputs {d.get('client_inputs')} != {clients} robots outside")
+            return 1
+        if clients and not 0 < d["bytes_per_client"] < d["bytes_per_committee_member"]:
+            print("a client should send something, and less than a member")
+            return 1
     print(json.dumps({k: d[k] for k in ["assignment", "iterations", "rounds", "bytes_per_party"]}))
     return 0
 

@@ -77,7 +77,7 @@ Result<std::vector<PartyOutcome>> RunLocalCluster(const Field& field, const Clus
 
 // The same over transports the caller made (one per party, e.g. the TLS endpoints of a loopback
 // fleet); options.parties must equal transports.size() and transports[i]->self() must be i.
-// `before_setup`, if set, runs on each party's thread first (e.g. the session set-up exchange);
+// `before_setup`, if set, runs on each party's (and client's) thread first (e.g. the session set-up exchange);
 // an error there is that party's outcome. A session set-up is for real sessions: with
 // `before_setup`, options.test_hooks must be unset (InvalidArgument otherwise).
 using PartyHook = std::function<Status(int party, Transport& transport)>;
