@@ -38,6 +38,7 @@ net::MeshOptions MeshOptionsFor(const DaemonConfig& c) {
   o.listen_host = c.listen_host;
   o.listen_port = c.listen_port;
   for (const PeerEntry& p : c.peers) o.peers.push_back({p.id, p.host, p.port});
+  o.unlinked = UnlinkedPeers(c);
   o.timing.handshake_timeout = c.timeouts.handshake;
   o.timing.heartbeat_interval = c.timeouts.heartbeat;
   o.timing.dead_after = c.timeouts.dead_after;

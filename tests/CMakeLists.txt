@@ -20,7 +20,7 @@ foreach(t delay_relay_test frame_codec_test pki_test s_client_test tls_mesh_test
 endforeach()
 # The product PKI and privauctionctl's pieces: product libraries only, no testkit.
 privauction_test(fleet_pki_test daemon/fleet_pki_test.cc privauctiond_pki)
-privauction_test(ctl_test daemon/ctl_test.cc privauctionctl_lib)
+privauction_test(ctl_test daemon/ctl_test.cc privauctionctl_lib privauctiond_lib)
 # The daemon's own pieces (privauctiond_lib); gmock for the fake AuctionService.
 foreach(t api_protocol_test api_server_test config_test daemon_args_test logging_test
           notify_test)

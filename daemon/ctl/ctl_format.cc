@@ -52,14 +52,22 @@ std::string LastAuctionLine(const json& last) {
 }
 
 void PrintPeers(const json& peers, std::ostringstream& out) {
-  size_t up = 0;
-  for (const json& p : peers) up += Str(p, "link") == "up" ? 1 : 0;
-  out << "peers: " << up << " of " << peers.size() << " linked\n";
+  size_t up = 0, linked = 0;
+  for (const json& p : peers) {
+    up += Str(p, "link") == "up" ? 1 : 0;
+    linked += Str(p, "link") != "none" ? 1 : 0;
+  }
+  out << "peers: " << up << " of " << linked << " linked";
+  if (linked < peers.size()) out << " (committee client: no link to the other clients)";
+  out << "\n";
   for (const json& p : peers) {
     char line[256];
     std::snprintf(line, sizeof(line), "  %-24s %-7s %s", Str(p, "id", "?").c_str(),
                   Str(p, "role", "?").c_str(), Str(p, "link", "?").c_str());
     out << line;
+    if (p.contains("committee") && p["committee"].is_boolean() && p["committee"].get<bool>()) {
+      out << " (committee)";
+    }
     if (const std::string err = Str(p, "last_error"); !err.empty() && Str(p, "link") != "up") {
       out << " (" << err << ")";
     }
@@ -112,7 +120,9 @@ Result<std::string> FormatStatus(const json& s) {
   try {
     std::ostringstream out;
     const json peer = s.value("peer", json::object());
-    out << Str(peer, "id", "?") << " (" << Str(peer, "role", "?") << "), privauctiond "
+    const std::string committee = Str(peer, "committee");
+    out << Str(peer, "id", "?") << " (" << Str(peer, "role", "?")
+        << (committee.empty() ? "" : ", committee " + committee) << "), privauctiond "
         << Str(s, "version", "?") << "\n";
     PrintPeers(s.value("peers", json::array()), out);
     const json running = s.value("running", json());

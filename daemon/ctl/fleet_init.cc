@@ -119,6 +119,16 @@ Result<std::vector<FleetPeer>> PlanFleet(const FleetInitOptions& o) {
     }
     peers.push_back(std::move(p));
   }
+  if (o.committee != 0) {
+    if (o.committee < 3 || o.committee > n) {
+      return Status::InvalidArgument("--committee must be between 3 and the fleet's " +
+                                     std::to_string(n) + " peers, got " +
+                                     std::to_string(o.committee));
+    }
+    int left = o.committee;
+    for (int k = o.robots; k < n && left > 0; ++k, --left) peers[k].committee = true;
+    for (int k = 0; k < o.robots && left > 0; ++k, --left) peers[k].committee = true;
+  }
   return peers;
 }
 
@@ -146,7 +156,21 @@ std::string FleetConfigText(const FleetPeer& self, const std::vector<FleetPeer>&
         << "address = " << TomlQuote(p.listen) << "\n";
   }
   out << "\n[api]\n"
-      << "socket = " << TomlQuote(self.socket) << "\n\n"
+      << "socket = " << TomlQuote(self.socket) << "\n\n";
+  if (o.committee > 0) {
+    out << "[auction]\n"
+        << "# Committee mode: these peers compute; the other robots only deal their rows to\n"
+        << "# them and receive their own tasks (doc/daemon.md, \"Committee mode\").\n"
+        << "committee = [";
+    bool first = true;
+    for (const FleetPeer& p : fleet) {
+      if (!p.committee) continue;
+      out << (first ? "" : ", ") << TomlQuote(p.id);
+      first = false;
+    }
+    out << "]\n\n";
+  }
+  out
       << "[log]\n"
       << "level = " << TomlQuote(o.log_level) << "\n";
   return out.str();

@@ -10,7 +10,8 @@
 //
 // Peers: robots robot-01, robot-02, ..., then helpers helper-01, ...; peer k (0-based, in that
 // order) listens on host:base_port+k. A fleet of fewer than 3 peers is refused: its threshold
-// t = floor((N-1)/2) would be 0, i.e. no privacy.
+// t = floor((N-1)/2) would be 0, i.e. no privacy. With a committee of C (3 <= C <= peers) the
+// same holds for the committee.
 //
 // Errors: InvalidArgument for options out of range, FailedPrecondition if DIR exists and is
 // not empty (an existing fleet is never overwritten); file-system errors name the path. Paths
@@ -32,6 +33,9 @@ struct FleetInitOptions {
   std::string host = "127.0.0.1";
   int valid_days = 365;
   std::string log_level = "info";
+  // Committee mode: C > 0 writes [auction] committee = the helpers, then robot-01, robot-02,
+  // ... up to C peers in all (helpers first: they have no row, so they are the natural hosts).
+  int committee = 0;
 };
 
 struct FleetPeer {
@@ -41,6 +45,7 @@ struct FleetPeer {
   std::string config;  // DIR/<id>/privauctiond.conf
   std::string socket;  // DIR/<id>/api.sock
   std::string listen;  // host:port
+  bool committee = false;  // a committee member (FleetInitOptions::committee)
 };
 
 // The fleet's peers and paths, without touching the disk (DIR made absolute). Checks the sizes,

@@ -4,7 +4,8 @@
 //   privauctionctl withdraw --auction ID
 //   privauctionctl result   --auction ID [--wait SECONDS] [--json]
 //   privauctionctl status   [--json] [--config FILE]
-//   privauctionctl fleet-init --dir DIR --robots N [--helpers H] [--base-port P] [--json]
+//   privauctionctl fleet-init --dir DIR --robots N [--helpers H] [--committee C] [--base-port P]
+//                             [--json]
 //   privauctionctl cert init-ca --dir DIR
 //   privauctionctl cert request --id ID --out DIR
 //   privauctionctl cert sign --ca DIR --csr FILE --out FILE [--days N] [--id ID]
@@ -255,7 +256,8 @@ int RunFleetInit(const FleetInitCli& o) {
                 {"peers", json::array()}};
     for (const FleetPeer& p : *peers) {
       out["peers"].push_back({{"id", p.id}, {"role", p.role}, {"config", p.config},
-                              {"socket", p.socket}, {"listen", p.listen}});
+                              {"socket", p.socket}, {"listen", p.listen},
+                              {"committee", p.committee}});
     }
     std::cout << out.dump() << "\n";
   } else {
@@ -384,6 +386,10 @@ void AddFleetCommands(CLI::App& app, Cli& c) {
   fleet->add_option("--helpers", c.fleet.fleet.helpers, "number of compute-only helper peers")
       ->check(CLI::Range(0, 64))
       ->capture_default_str();
+  fleet->add_option("--committee", c.fleet.fleet.committee,
+                    "committee mode: C peers compute (the helpers, then robot-01, ...); the "
+                    "other robots only deal their rows and receive their tasks")
+      ->check(CLI::Range(3, 320));
   fleet->add_option("--base-port", c.fleet.fleet.base_port, "peer k listens on base-port + k")
       ->check(CLI::Range(1, 65535))
       ->capture_default_str();

@@ -209,7 +209,8 @@ std::string EncodeStatus(const ServiceStatus& status, std::string_view version) 
   OrderedJson peers = OrderedJson::array();
   for (const PeerStatus& p : status.peers) {
     OrderedJson e = {{"id", p.id}, {"role", PeerRoleName(p.role)},
-                     {"link", p.link_up ? "up" : "down"}};
+                     {"link", !p.linked ? "none" : p.link_up ? "up" : "down"}};
+    if (p.committee >= 0) e["committee"] = p.committee == 1;
     if (!p.last_error.empty()) e["last_error"] = p.last_error;
     peers.push_back(std::move(e));
   }
@@ -229,7 +230,12 @@ std::string EncodeStatus(const ServiceStatus& status, std::string_view version) 
   }
   OrderedJson j = {{"ok", true},
                    {"version", version},
-                   {"peer", {{"id", status.self_id}, {"role", PeerRoleName(status.role)}}},
+                   {"peer", status.committee.empty()
+                                ? OrderedJson{{"id", status.self_id},
+                                              {"role", PeerRoleName(status.role)}}
+                                : OrderedJson{{"id", status.self_id},
+                                              {"role", PeerRoleName(status.role)},
+                                              {"committee", status.committee}}},
                    {"peers", std::move(peers)},
                    {"running", status.running ? SummaryJson(*status.running) : OrderedJson(nullptr)},
                    {"queued", std::move(queued)},

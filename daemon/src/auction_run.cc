@@ -5,6 +5,7 @@
 #include <functional>
 
 #include "privauction/auction_plain.h"
+#include "privauction/committee.h"
 #include "privauction/cost_model.h"
 #include "privauction/engine.h"
 #include "privauction/field.h"
@@ -47,7 +48,8 @@ privauction::Result<privauction::VariantChoice> FleetVariants(const PartyOrder& 
   if (params.algorithm != privauction::AuctionAlgorithm::kBertsekas) {
     return privauction::VariantChoice{};
   }
-  const int parties = static_cast<int>(order.ids.size());
+  const int parties = order.committee.empty() ? static_cast<int>(order.ids.size())
+                                              : static_cast<int>(order.committee.size());
   const bool prss = privauction::Engine::WouldUsePrss(privauction::EngineOptions{}, parties,
                                                       (parties - 1) / 2);
   return privauction::ResolveVariants(
@@ -92,6 +94,11 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
   add("max_tasks", std::to_string(config.max_tasks));
   add("robots", std::to_string(n));
   add("helpers", std::to_string(order.helpers));
+  if (!order.committee.empty()) {
+    std::vector<std::string> members;
+    for (int c : order.committee) members.push_back(order.ids[c]);
+    add("committee", Join(members));
+  }
   add("task_count", std::to_string(m));
   add("randomness", "auto");
   add("variants", privauction::VariantsText(variants.relay, variants.variants));
@@ -118,6 +125,32 @@ std::string FleetAbortReason(const Status& s, const PartyOrder& order, int self_
   return reason;
 }
 
+namespace {
+
+// Committee mode, a robot outside the committee: deal the row to the members, wait for the task.
+AuctionRunReport RunAsClient(OrderedTransport& transport, const PartyOrder& order,
+                             const AuctionConfig& config, const TimeoutConfig& timeouts,
+                             const AuctionJob& job, const privauction::Shamir& shamir,
+                             privauction::Prg& rng, const std::function<void()>& set_up) {
+  AuctionRunReport rep;
+  privauction::ClientOptions co;
+  co.session = job.session;
+  co.output_timeout = timeouts.receive;
+  privauction::CommitteeClient client(shamir, transport, rng, order.committee, co);
+  if (set_up) set_up();
+  auto out = privauction::RunAuctionClient(client, privauction::AuctionShape{order.robots, job.tasks},
+                                           AuctionParamsFor(config), job.row);
+  rep.status = out.status();
+  rep.bytes_sent = client.stats().bytes_sent;
+  if (out.ok()) {
+    rep.task = out->task;
+    rep.iterations = out->iterations;
+  }
+  return rep;
+}
+
+}  // namespace
+
 AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& order,
                                  const AuctionConfig& config, const TimeoutConfig& timeouts,
                                  const AuctionJob& job, std::atomic<bool>& in_setup,
@@ -142,24 +175,37 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
     rep.setup_failed = true;
     return fail(variants.status());
   }
+  // Committee mode: a client exchanges proposals with the members only (its only links).
+  const bool client = !order.member(transport.self());
   Status s = net::AgreeOnSession(transport, FleetProposal(order, config, job, *variants),
-                                 t0 + timeouts.setup);
+                                 t0 + timeouts.setup, client ? order.committee : std::vector<int>{});
   if (!s.ok()) {
     rep.setup_failed = true;
     return fail(s);
   }
   in_setup = false;
-  const int parties = transport.parties();
+  const int parties = order.committee.empty() ? transport.parties()
+                                              : static_cast<int>(order.committee.size());
   auto shamir = privauction::Shamir::Create(privauction::Field::Mersenne127(), parties,
                                             (parties - 1) / 2);
   if (!shamir.ok()) return fail(shamir.status());
   auto rng = privauction::Prg::FromSystem();
   if (!rng.ok()) return fail(rng.status());
+  rep.variants = privauction::VariantsText(variants->relay, variants->variants);
+  if (client) {
+    const std::string what = rep.variants;
+    rep = RunAsClient(transport, order, config, timeouts, job, *shamir, *rng, set_up);
+    rep.variants = what;
+    if (!rep.status.ok()) return fail(rep.status);
+    rep.duration_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return rep;
+  }
   privauction::EngineOptions eo;
   eo.session = job.session;
   eo.receive_timeout = timeouts.receive;
   eo.relay = variants->relay;
-  rep.variants = privauction::VariantsText(variants->relay, variants->variants);
+  eo.committee = order.committee;
   privauction::Engine engine(*shamir, transport, *rng, eo);
   s = engine.Setup();
   privauction::AuctionOutcome outcome;

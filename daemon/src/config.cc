@@ -342,7 +342,52 @@ void ReadAuction(Section s, AuctionConfig& a) {
   }
   if (auto v = s.Number("link_rtt_ms", 0, 10000)) a.link.rtt_ms = *v;
   if (auto v = s.Number("link_mbit", 0.001, 1e6)) a.link.mbit = *v;
+  if (const toml::node* n = s.Get("committee", false)) {
+    const toml::array* arr = n->as_array();
+    bool ok = arr != nullptr;
+    if (ok) {
+      for (const toml::node& id : *arr) {
+        if (!id.is_string()) {
+          ok = false;
+          break;
+        }
+        a.committee.emplace_back(id.as_string()->get());
+      }
+    }
+    if (!ok) {
+      a.committee.clear();
+      s.Bad(*n, "committee", "must be an array of peer ids, e.g. [\"helper-01\", \"helper-02\", "
+                             "\"robot-03\"]");
+    }
+  }
   s.Finish();
+}
+
+// The committee names at least 3 distinct peers of this fleet.
+void CheckCommittee(const toml::table& root, const DaemonConfig& c, Errors& errors) {
+  const auto& ids = c.auction.committee;
+  if (ids.empty()) return;
+  const toml::node* auction = root.get("auction");
+  const toml::node* node = auction && auction->as_table() ? auction->as_table()->get("committee")
+                                                          : nullptr;
+  const toml::source_region where = node ? node->source() : toml::source_region{};
+  std::set<std::string> seen;
+  for (const std::string& id : ids) {
+    const bool known = id == c.self_id || std::any_of(c.peers.begin(), c.peers.end(),
+                                                      [&](const PeerEntry& p) { return p.id == id; });
+    if (!known) {
+      errors.Add(where, "auction.committee",
+                 "\"" + id + "\" is neither this peer nor one of [[peers]]");
+    }
+    if (!seen.insert(id).second) {
+      errors.Add(where, "auction.committee", "\"" + id + "\" is named twice");
+    }
+  }
+  if (seen.size() < 3) {
+    errors.Add(where, "auction.committee",
+               "a committee needs at least 3 members (t = floor((C - 1) / 2) >= 1), got " +
+                   std::to_string(seen.size()));
+  }
 }
 
 void ReadTimeouts(Section s, TimeoutConfig& t) {
@@ -404,6 +449,19 @@ void CheckFleet(const toml::table& root, const DaemonConfig& c, Errors& errors) 
 
 }  // namespace
 
+std::vector<std::string> UnlinkedPeers(const DaemonConfig& c) {
+  const auto& committee = c.auction.committee;
+  auto member = [&](const std::string& id) {
+    return std::find(committee.begin(), committee.end(), id) != committee.end();
+  };
+  std::vector<std::string> out;
+  if (committee.empty() || member(c.self_id)) return out;
+  for (const PeerEntry& p : c.peers) {
+    if (!member(p.id)) out.push_back(p.id);
+  }
+  return out;
+}
+
 Result<DaemonConfig> ParseConfig(std::string_view text, const std::string& path) {
   toml::table root;
   try {
@@ -440,6 +498,7 @@ Result<DaemonConfig> ParseConfig(std::string_view text, const std::string& path)
   ReadTimeouts(Section(table("timeouts"), "timeouts", errors), c.timeouts);
   ReadResults(Section(table("results"), "results", errors), c.results);
   ReadLog(Section(table("log"), "log", errors), c.log_level);
+  CheckCommittee(root, c, errors);
   CheckFleet(root, c, errors);
   if (!errors.empty()) return errors.ToStatus();
   return c;

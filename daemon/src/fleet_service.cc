@@ -19,13 +19,20 @@ FleetService::FleetService(asio::io_context& io, net::PeerMesh& mesh, const Daem
       config_(config),
       log_(std::move(log)),
       mesh_roles_(RolesOf(mesh, config)),
-      order_(PartyOrder::Make(mesh.fleet(), mesh_roles_)),
+      order_(PartyOrder::Make(mesh.fleet(), mesh_roles_, config.auction.committee)),
       self_(mesh.self_index()),
+      coordinator_(order_.committee.empty() ? 0 : order_.to_mesh[order_.committee[0]]),
+      client_(!order_.member(order_.to_core[mesh.self_index()])),
       robot_(config.role == PeerRole::kRobot),
       transport_(mesh, net::TlsTransport::kDefaultMaxParkedBytesPerPeer, /*attach=*/false),
       tick_(io),
       timeouts_(config.timeouts),
       readiness_(mesh.fleet(), mesh_roles_, mesh.self_index()) {
+  if (client_) {
+    std::vector<bool> unseen(mesh.parties());
+    for (int p = 0; p < mesh.parties(); ++p) unseen[p] = p != self_ && !mesh.Linked(p);
+    readiness_.SetUnseen(std::move(unseen));
+  }
   mesh_.SetListener(this);
   transport_.SetProgressBound(timeouts_.progress);
   worker_ = std::thread([this] { WorkerLoop(); });
@@ -175,10 +182,13 @@ ServiceStatus FleetService::Status() const {
   ServiceStatus st;
   st.self_id = config_.self_id;
   st.role = config_.role;
+  if (!order_.committee.empty()) st.committee = client_ ? "client" : "member";
   for (int p = 0; p < mesh_.parties(); ++p) {
     if (p == self_) continue;
-    st.peers.push_back(PeerStatus{mesh_.fleet()[p], mesh_roles_[p], links[p].up,
-                                  links[p].last_error});
+    PeerStatus ps{mesh_.fleet()[p], mesh_roles_[p], links[p].up, links[p].last_error};
+    ps.linked = mesh_.Linked(p);
+    if (!order_.committee.empty()) ps.committee = order_.member(order_.to_core[p]) ? 1 : 0;
+    st.peers.push_back(std::move(ps));
   }
   if (running_) {
     st.running = AuctionSummary{*running_, entries_.at(*running_).tasks, {}, {}, {}};

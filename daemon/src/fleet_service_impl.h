@@ -133,7 +133,7 @@ class FleetService final : public AuctionService, public net::MeshListener {
   ReadyMessage ReadySetLocked() const;
   ReadySet OwnSetLocked() const;
   void BroadcastReadyLocked() { BroadcastControlLocked(ReadySetLocked()); }
-  bool AllLinksUp() const;
+  bool AllLinksUp() const;  // every link this daemon keeps
   bool ReferenceLocked(const std::string& id, int* tasks, std::string* hash) const;
   std::vector<std::string> NotReadyLocked(const std::string& id, int tasks,
                                           const std::string& hash) const {
@@ -167,6 +167,10 @@ class FleetService final : public AuctionService, public net::MeshListener {
   const std::vector<PeerRole> mesh_roles_;
   const PartyOrder order_;
   const int self_;  // mesh index
+  // The peer that starts auctions: the least id of the fleet, or of the committee (committee
+  // mode), so that it hears every robot's readiness.
+  const int coordinator_;
+  const bool client_;  // committee mode, and this daemon is not a member
   const bool robot_;
   net::TlsTransport transport_;
   ProposalStash stash_;

@@ -38,6 +38,13 @@ void FleetService::OnLinkState(int peer, bool up) {
       for (const DeclineMessage& d : own_declines_) SendControlLocked(peer, d);
     } else {
       readiness_.ClearPeer(peer);  // it says again what it is ready for when it is back
+      // Committee mode: a member hears from a client only at the input and the output.
+      if (!client_ && !order_.member(order_.to_core[peer]) && running_transport_ != nullptr &&
+          !in_setup_) {
+        log_->warn("auction {}: committee client {} lost mid-auction; aborting it",
+                   running_ ? *running_ : std::string("?"), mesh_.fleet()[peer]);
+        running_transport_->PeerLost(order_.to_core[peer]);
+      }
     }
     MaybeStartLocked();
     ChangedLocked();
@@ -52,9 +59,9 @@ void FleetService::HandleReadyLocked(int from, const ReadyMessage& r) {
 }
 
 void FleetService::HandleStartLocked(int from, const StartMessage& st) {
-  if (from != 0) {
+  if (from != coordinator_) {
     log_->warn("peer {}: sent a start for auction {} but is not the coordinator ({})",
-               mesh_.fleet()[from], st.auction, mesh_.fleet()[0]);
+               mesh_.fleet()[from], st.auction, mesh_.fleet()[coordinator_]);
     return;
   }
   if (DeclinedLocked(st.session, nullptr)) return;  // a robot already declined it
@@ -62,7 +69,9 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
   auto it = entries_.find(st.auction);
   std::string down;  // a link of this daemon that is down: set-up could not reach that peer
   for (int i = 0; i < mesh_.parties(); ++i) {
-    if (i != mesh_.self_index() && !mesh_.IsUp(i) && down.empty()) down = mesh_.fleet()[i];
+    if (i != mesh_.self_index() && mesh_.Linked(i) && !mesh_.IsUp(i) && down.empty()) {
+      down = mesh_.fleet()[i];
+    }
   }
   if (shutting_down_) {
     why = "this daemon is stopping";
@@ -108,6 +117,12 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
 void FleetService::HandleDeclineLocked(int from, const DeclineMessage& d) {
   const std::string& who = mesh_.fleet()[from];
   log_->info("auction {}: peer {} declined session {:016x}", d.auction, who, d.session);
+  if (!DeclinedLocked(d.session, nullptr) && !client_ && !order_.member(order_.to_core[from])) {
+    // Committee mode: the other clients cannot hear this client; a member passes it on.
+    for (int p = 0; p < mesh_.parties(); ++p) {
+      if (p != self_ && p != from && !order_.member(order_.to_core[p])) SendControlLocked(p, d);
+    }
+  }
   RecordDeclineLocked(d.session, who);
   if (running_session_ == d.session && in_setup_ && running_transport_ != nullptr) {
     running_transport_->Cancel();  // the set-up cannot succeed; end it now
@@ -140,7 +155,7 @@ void FleetService::RestoreLocked(AuctionJob& job) {
 }
 
 void FleetService::MaybeStartLocked() {
-  if (self_ != 0 || shutting_down_ || running_ || !jobs_.empty()) return;
+  if (self_ != coordinator_ || shutting_down_ || running_ || !jobs_.empty()) return;
   for (const auto& [id, e] : entries_) {
     if (e.phase == Phase::kStarting || e.phase == Phase::kRunning) return;
   }
@@ -181,13 +196,13 @@ void FleetService::SendControlLocked(int peer, const ControlMessage& m) {
 
 void FleetService::BroadcastControlLocked(const ControlMessage& m) {
   for (int p = 0; p < mesh_.parties(); ++p) {
-    if (p != self_) SendControlLocked(p, m);
+    if (p != self_ && mesh_.Linked(p)) SendControlLocked(p, m);
   }
 }
 
 bool FleetService::AllLinksUp() const {
   for (int p = 0; p < mesh_.parties(); ++p) {
-    if (p != self_ && !mesh_.IsUp(p)) return false;
+    if (p != self_ && mesh_.Linked(p) && !mesh_.IsUp(p)) return false;
   }
   return true;
 }
@@ -367,7 +382,11 @@ void FleetService::Tick() {
       AuctionResult r;
       r.state = AuctionResult::State::kAborted;
       r.reason = "submit timeout (" + std::to_string(timeouts_.submit.count()) +
-                 " s): robots never ready: " + Join(missing);
+                 " s): robots never ready: " +
+                 (missing.empty() && client_
+                      ? "not known here (a committee client hears only the committee; see "
+                        "privauctionctl status on a member)"
+                      : Join(missing));
       log_->warn("auction {}: aborted: {}", id, r.reason);
       FinalizeLocked(id, e, r);
       timed_out = true;

@@ -18,7 +18,8 @@ constexpr auto kSlice = std::chrono::milliseconds(50);
 }  // namespace
 
 PartyOrder PartyOrder::Make(const std::vector<std::string>& mesh_ids,
-                            const std::vector<PeerRole>& mesh_roles) {
+                            const std::vector<PeerRole>& mesh_roles,
+                            const std::vector<std::string>& committee) {
   PartyOrder o;
   const int n = static_cast<int>(mesh_ids.size());
   std::vector<int> robots, helpers;
@@ -35,6 +36,9 @@ PartyOrder PartyOrder::Make(const std::vector<std::string>& mesh_ids,
     o.to_core[o.to_mesh[c]] = c;
     o.ids.push_back(mesh_ids[o.to_mesh[c]]);
     o.roles.push_back(mesh_roles[o.to_mesh[c]]);
+    if (std::find(committee.begin(), committee.end(), o.ids.back()) != committee.end()) {
+      o.committee.push_back(c);
+    }
   }
   return o;
 }
@@ -80,6 +84,10 @@ Result<Bytes> OrderedTransport::Receive(int from, uint64_t session, uint64_t ste
   while (true) {
     if (cancelled_) {
       return Status::Aborted(privauction::AbortInfo{session_, step, self(),
+                                                    privauction::StatusCode::kUnavailable});
+    }
+    if (const int lost = lost_.load(); lost >= 0 && step != net::kSetupStep) {
+      return Status::Aborted(privauction::AbortInfo{session_, step, lost,
                                                     privauction::StatusCode::kUnavailable});
     }
     const auto slice_end = std::min(deadline, Clock::now() + kSlice);

@@ -25,7 +25,7 @@ std::vector<std::string> ReadinessTable::NotReady(const std::string& auction, in
                                                   const ReadySet& own) const {
   std::vector<std::string> out;
   for (size_t p = 0; p < ids_.size(); ++p) {
-    if (roles_[p] != PeerRole::kRobot) continue;
+    if (roles_[p] != PeerRole::kRobot || (!unseen_.empty() && unseen_[p])) continue;
     const ReadySet& set = static_cast<int>(p) == self_ ? own : peers_[p];
     auto it = set.find(auction);
     if (it == set.end() || !Same(it->second, tasks, hash)) out.push_back(ids_[p]);

@@ -281,6 +281,34 @@ TEST(ConfigTest, TooSmallFleetSaysAddAHelper) {
   EXPECT_ERROR(helpers, "the fleet has no robot");
 }
 
+TEST(ConfigTest, Committee) {
+  const std::string four = Minimal("[[peers]]\nid = \"robot-03\"\naddress = \"h:1\"\n");
+  auto c = ParseConfig(four + "[auction]\ncommittee = [\"helper-01\", \"robot-01\", \"robot-02\"]\n",
+                       "t.conf");
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->auction.committee,
+            (std::vector<std::string>{"helper-01", "robot-01", "robot-02"}));
+  EXPECT_TRUE(UnlinkedPeers(*c).empty());  // robot-01 is a member: links to everyone
+  // robot-01 as a client (not in the committee) keeps no link with the other client robot-03.
+  auto five = ParseConfig(
+      Minimal("[[peers]]\nid = \"robot-03\"\naddress = \"h:1\"\n[[peers]]\nid = \"robot-04\"\n"
+              "address = \"h:2\"\n[auction]\ncommittee = [\"helper-01\", \"robot-02\", "
+              "\"robot-04\"]\n"),
+      "t.conf");
+  ASSERT_TRUE(five.ok()) << five.status().message();
+  EXPECT_EQ(UnlinkedPeers(*five), std::vector<std::string>{"robot-03"});
+  EXPECT_ERROR(four + "[auction]\ncommittee = [\"helper-01\", \"robot-01\"]\n",
+               "test.conf:18: auction.committee: a committee needs at least 3 members");
+  EXPECT_ERROR(four + "[auction]\ncommittee = [\"helper-01\", \"robot-01\", \"robot-09\"]\n",
+               "auction.committee: \"robot-09\" is neither this peer nor one of [[peers]]");
+  EXPECT_ERROR(four + "[auction]\ncommittee = [\"helper-01\", \"robot-01\", \"robot-01\"]\n",
+               "auction.committee: \"robot-01\" is named twice");
+  EXPECT_ERROR(four + "[auction]\ncommittee = \"helper-01\"\n",
+               "auction.committee: must be an array of peer ids");
+  EXPECT_ERROR(four + "[auction]\ncommittee = [1, 2, 3]\n",
+               "auction.committee: must be an array of peer ids");
+}
+
 TEST(ConfigTest, AllErrorsAreReported) {
   const std::string e = ErrorOf(Minimal("[auction]\nvalue_bits = 99\nkappa = 1\n[log]\nlevel = \"x\"\n"));
   EXPECT_NE(e.find("test.conf:15: auction.value_bits"), std::string::npos) << e;

@@ -7,6 +7,7 @@
 
 #include "ctl_format.h"
 #include "fleet_init.h"
+#include "privauctiond/config.h"
 #include "values.h"
 
 namespace privauctiond::ctl {
@@ -114,6 +115,40 @@ TEST(FleetConfigTextTest, LayoutOfTheShippedConfig) {
     at = found + part.size();
   }
   EXPECT_EQ(text.find("id = \"robot-02\"", text.find("[[peers]]")), std::string::npos);
+}
+
+// --committee C: the helpers first, then robot-01, ...; the key in every config, which parses.
+TEST(FleetConfigTextTest, CommitteeHelpersFirst) {
+  FleetInitOptions o;
+  o.dir = "/tmp/f";
+  o.robots = 4;
+  o.helpers = 1;
+  o.committee = 3;
+  auto peers = PlanFleet(o);
+  ASSERT_TRUE(peers.ok()) << peers.status().ToString();
+  std::vector<std::string> members;
+  for (const FleetPeer& p : *peers) {
+    if (p.committee) members.push_back(p.id);
+  }
+  EXPECT_EQ(members, (std::vector<std::string>{"robot-01", "robot-02", "helper-01"}));
+  const std::string text = FleetConfigText((*peers)[3], *peers, o);
+  EXPECT_NE(text.find("[auction]\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("committee = [\"robot-01\", \"robot-02\", \"helper-01\"]\n"),
+            std::string::npos)
+      << text;
+  auto c = ParseConfig(text, "robot-04.conf");
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->auction.committee.size(), 3u);
+  EXPECT_EQ(UnlinkedPeers(*c), std::vector<std::string>{"robot-03"});
+  o.committee = 2;
+  EXPECT_NE(PlanFleet(o).status().message().find("--committee must be between 3 and"),
+            std::string::npos);
+  o.committee = 6;
+  EXPECT_FALSE(PlanFleet(o).ok());
+  o.committee = 0;
+  ASSERT_TRUE(PlanFleet(o).ok());
+  EXPECT_EQ(FleetConfigText((*PlanFleet(o))[0], *PlanFleet(o), o).find("committee"),
+            std::string::npos);
 }
 
 TEST(TomlQuoteTest, Escapes) {

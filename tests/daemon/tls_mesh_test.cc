@@ -428,6 +428,37 @@ TEST(DialingRule, PeerThatShouldBeDialedIsRefusedWhenItDials) {
   EXPECT_TRUE(log.WaitFor({"refused", "by the dialing rule this peer ('p01') dials it"}));
 }
 
+// Committee mode: a client keeps no link with another client. Neither dials, a connection from
+// one is refused, and WaitAllUp does not wait for it.
+TEST(DialingRule, UnlinkedPeerIsRefusedAndNotWaitedFor) {
+  CapturedLog log;
+  auto fleet = StartFleet(3, &log);
+  ASSERT_NE(fleet, nullptr);
+  IoThread io;
+  MeshOptions mo;
+  mo.self_id = "p01";
+  mo.peers = {{"p00", "127.0.0.1", 1}, {"p02", "127.0.0.1", fleet->mesh(2).listen_port()}};
+  mo.unlinked = {"p00"};
+  auto tls = MakeMeshTlsContext(fleet->credentials(1));
+  ASSERT_TRUE(tls.ok());
+  auto mesh = PeerMesh::Create(io.io(), mo, *tls, log.logger);
+  ASSERT_TRUE(mesh.ok());
+  ASSERT_TRUE((*mesh)->Listen().ok());
+  (*mesh)->StartDialing();
+  EXPECT_FALSE((*mesh)->Linked(0));
+  EXPECT_TRUE((*mesh)->Linked(2));
+  EXPECT_FALSE((*mesh)->Links()[0].linked);
+  EXPECT_TRUE((*mesh)->WaitAllUp(std::chrono::steady_clock::now() + std::chrono::seconds(10)));
+  EXPECT_TRUE((*mesh)->IsUp(2));
+  EXPECT_FALSE((*mesh)->IsUp(0));
+  // p00 would dial p01 by the dialing rule, but this p01 keeps no link with it.
+  OutsidePeer peer({fleet->credentials(0), false});
+  (void)peer.Connect((*mesh)->listen_port());
+  EXPECT_TRUE(peer.ClosedWithoutHello());
+  EXPECT_TRUE(log.WaitFor({"refused", "keeps no link with it (committee mode"}));
+  (*mesh)->Stop();
+}
+
 TEST(DialingRule, DialedImpostorIsRefused) {
   // p00 expects p01 at an address where another fleet member (p02's certificate) answers.
   CapturedLog log;

@@ -106,11 +106,12 @@ def read_line(s):
 
 class Fleet:
     def __init__(self, tmp, robots, helpers, extra_auction=None, log_level="info",
-                 timeouts=None):
+                 timeouts=None, committee=0):
         self.dir = os.path.join(tmp, "fleet")
         base = free_base_port(robots + helpers)
+        extra = ["--committee", str(committee)] if committee else []
         r = ctl("fleet-init", "--dir", self.dir, "--robots", str(robots), "--helpers",
-                str(helpers), "--base-port", str(base))
+                str(helpers), "--base-port", str(base), *extra)
         check(r.returncode == 0, f"fleet-init failed: {r.stderr.strip()}")
         self.peers = []  # (id, config, socket)
         for line in r.stdout.strip().splitlines():
@@ -667,7 +668,95 @@ def scenario_secrets(tmp):
         fleet.cleanup()
 
 
-SCENARIOS = {"solve": scenario_solve, "waiting": scenario_waiting, "kill": scenario_kill,
+def committee_members(fleet):
+    """The committee fleet-init chose: the helpers, then robot-01, ... (read from a config)."""
+    text = open(fleet.peers[0][1]).read()
+    m = re.search(r"^committee = \[(.*)\]$", text, re.M)
+    check(m is not None, "fleet-init --committee wrote no committee")
+    return json.loads("[" + m.group(1) + "]")
+
+
+def scenario_committee(tmp, robots, helpers, tasks, committee):
+    """Committee mode between real daemons: the optimum; every robot learns its own task; a
+    client keeps links to the members only and says so in its status; members count every
+    peer as linked."""
+    robots, helpers, tasks, committee = int(robots), int(helpers), int(tasks), int(committee)
+    fleet = Fleet(tmp, robots, helpers, committee=committee)
+    try:
+        members = committee_members(fleet)
+        check(len(members) == committee, f"committee {members}")
+        fleet.start_all()
+        values = ride_share(robots, tasks, 7 * robots + tasks)
+        t0 = time.monotonic()
+        submit_all(fleet, "c1", values)
+        res = results(fleet, "c1", wait=300)
+        wall = time.monotonic() - t0
+        check_optimal(values, res)
+        for pid, _, sock in fleet.peers:
+            _, st = ctl_json(sock, "status")
+            role = st["peer"].get("committee")
+            check(role == ("member" if pid in members else "client"), f"{pid}: committee {role}")
+            for p in st["peers"]:
+                both_clients = pid not in members and p["id"] not in members
+                want = "none" if both_clients else "up"
+                check(p["link"] == want, f"{pid}: link to {p['id']} is {p['link']}, not {want}")
+                check(p.get("committee") == (p["id"] in members), f"{pid}: {p}")
+        out = ctl("status", "--socket", fleet.robots()[-1][2]).stdout
+        if fleet.robots()[-1][0] not in members:
+            check("committee client" in out, f"client status text: {out}")
+        out = ctl("status", "--socket", fleet.peer(members[0])[2]).stdout
+        check("committee member" in out and "(committee)" in out, f"member status text: {out}")
+        _, st = ctl_json(fleet.peer(members[0])[2], "status")
+        last = st.get("last_auction") or {}
+        print(f"committee of {committee} ({', '.join(members)}), {robots} robots, {helpers} "
+              f"helpers, {tasks} tasks: optimum in {wall:.2f} s, {last.get('iterations')} "
+              f"iterations, {last.get('bytes_sent', 0) / 1e6:.2f} MB sent by {members[0]}")
+        clients = [p for p in fleet.robots() if p[0] not in members]
+        if clients:
+            _, st = ctl_json(clients[0][2], "status")
+            print(f"client {clients[0][0]}: {st['last_auction'].get('bytes_sent')} bytes sent")
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
+def scenario_committee_lost(tmp, who):
+    """A committee client (or member) killed mid-auction: every survivor ends the auction as
+    aborted, the reason naming it, within seconds. The progress bound is short (2 s) and the
+    auction long, so a client's one long wait for its task must not be taken for a stuck
+    member either."""
+    fleet = Fleet(tmp, 5, 1, extra_auction={"fixed_iterations": "400"},
+                  timeouts={"progress_ms": "2000"}, committee=3)
+    try:
+        members = committee_members(fleet)
+        fleet.start_all()
+        values = ride_share(5, 4, 13)
+        submit_all(fleet, "cl1", values)
+        wait_running(fleet.peer(members[0])[2], "cl1")
+        time.sleep(3)  # past the progress bound: the clients are still waiting, not aborted
+        for pid, _, sock in fleet.robots():
+            _, st = ctl_json(sock, "status")
+            check((st.get("running") or {}).get("id") == "cl1", f"{pid} is no longer running")
+        victim = ([p for p, _, _ in fleet.robots() if p not in members][-1] if who == "client"
+                  else members[-1])
+        t_kill = time.monotonic()
+        fleet.kill(victim)
+        for pid, _, sock in fleet.robots():
+            if pid == victim:
+                continue
+            rc, d = ctl_json(sock, "result", "--auction", "cl1", "--wait", "60", timeout=90)
+            check(rc == 3 and d["state"] == "aborted", f"{pid}: exit {rc}, {d}")
+            check(victim in d.get("reason", ""), f"{pid}: reason does not name {victim}: {d}")
+        elapsed = time.monotonic() - t_kill
+        check(elapsed < 15, f"the abort took {elapsed:.1f} s after the kill")
+        print(f"{who} {victim} killed: every survivor aborted, naming it, within {elapsed:.1f} s")
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
+SCENARIOS = {"solve": scenario_solve, "committee": scenario_committee,
+             "committee_lost": scenario_committee_lost, "waiting": scenario_waiting, "kill": scenario_kill,
              "stop": scenario_stop, "unprovisioned": scenario_unprovisioned,
              "api": scenario_api, "group": scenario_group, "notify": scenario_notify,
              "secrets": scenario_secrets}

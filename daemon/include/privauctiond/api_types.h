@@ -52,6 +52,8 @@ struct PeerStatus {
   PeerRole role = PeerRole::kRobot;
   bool link_up = false;
   std::string last_error;  // why the last link ended (empty if never)
+  bool linked = true;      // false: no link by design (committee mode, two clients)
+  int committee = -1;      // committee mode: 1 a member, 0 a client; -1: no committee
 };
 
 // What a running auction is waiting for (public protocol positions only).
@@ -86,6 +88,7 @@ struct LastAuction {
 struct ServiceStatus {
   std::string self_id;
   PeerRole role = PeerRole::kRobot;
+  std::string committee;          // committee mode: "member" or "client"; else empty
   std::vector<PeerStatus> peers;  // every other registered peer
   std::optional<AuctionSummary> running;
   std::vector<AuctionSummary> queued;   // every robot ready, in start order

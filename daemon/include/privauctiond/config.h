@@ -50,6 +50,10 @@ struct AuctionConfig {
   // chosen by the cost model from the shape and this link (the fleet's channel).
   privauction::VariantRequest variants;
   privauction::LinkModel link;
+  // Committee mode (doc/daemon.md, "Committee mode"): the peer ids (this one or [[peers]],
+  // robots and/or helpers, at least 3) that compute; the robots outside only deal their rows to
+  // them and receive their own tasks, and keep links to them alone. Empty: every peer computes.
+  std::vector<std::string> committee;
 };
 
 // [timeouts]
@@ -100,6 +104,10 @@ struct DaemonConfig {
 privauction::Result<DaemonConfig> LoadConfig(const std::string& path);
 // The same from text; `path` is only used in messages.
 privauction::Result<DaemonConfig> ParseConfig(std::string_view text, const std::string& path);
+
+// Committee mode: the peers this one keeps no link with (a client: every other client; a
+// member, or without a committee: none).
+std::vector<std::string> UnlinkedPeers(const DaemonConfig& c);
 
 // The core's parameters for an auction of this fleet (no test hook is ever set).
 privauction::AuctionParams AuctionParamsFor(const AuctionConfig& c);

@@ -16,6 +16,7 @@
 // Thread-safety: Send/Receive/... from the auction's worker thread; Cancel from any thread.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <deque>
 #include <map>
@@ -36,9 +37,17 @@ struct PartyOrder {
   std::vector<int> to_core;      // mesh index -> core index
   int robots = 0;
   int helpers = 0;
-  // `mesh_ids` sorted (the mesh's fleet); role_of(id) for each.
+  // Committee mode: the core indices of the committee, ascending (empty: every party computes).
+  std::vector<int> committee;
+  // `mesh_ids` sorted (the mesh's fleet); role_of(id) for each; `committee` the member ids
+  // (AuctionConfig::committee), all in `mesh_ids`.
   static PartyOrder Make(const std::vector<std::string>& mesh_ids,
-                         const std::vector<PeerRole>& mesh_roles);
+                         const std::vector<PeerRole>& mesh_roles,
+                         const std::vector<std::string>& committee = {});
+  bool member(int core) const {
+    return committee.empty() ||
+           std::find(committee.begin(), committee.end(), core) != committee.end();
+  }
 };
 
 // Set-up proposals of other sessions that a set-up read while waiting for its own (a later
@@ -77,6 +86,14 @@ class OrderedTransport final : public privauction::Transport {
   // cause Unavailable. Any thread; idempotent.
   void Cancel() { cancelled_ = true; }
   bool cancelled() const { return cancelled_.load(); }
+  // Committee mode, on a member: the link to client `core` went down mid-auction. The members
+  // never receive from a client after its input, so nothing else would notice before the
+  // outputs; every receive from now on returns Aborted blamed on that client (cause
+  // Unavailable), which the engine floods as the session's abort. Any thread; the first wins.
+  void PeerLost(int core) {
+    int none = -1;
+    lost_.compare_exchange_strong(none, core);
+  }
 
  private:
   privauction::Transport& base_;
@@ -84,6 +101,7 @@ class OrderedTransport final : public privauction::Transport {
   uint64_t session_;
   ProposalStash& stash_;
   std::atomic<bool> cancelled_{false};
+  std::atomic<int> lost_{-1};
 };
 
 }  // namespace privauctiond

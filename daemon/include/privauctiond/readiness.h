@@ -23,6 +23,9 @@ class ReadinessTable {
  public:
   // `ids` is the mesh's sorted fleet, `roles` one per id, `self` this daemon's mesh index.
   ReadinessTable(std::vector<std::string> ids, std::vector<PeerRole> roles, int self);
+  // Committee mode, a client: robots it keeps no link with are not judged (it cannot hear
+  // them; the coordinator, a member, does).
+  void SetUnseen(std::vector<bool> unseen) { unseen_ = std::move(unseen); }
 
   void SetPeer(int peer, const ReadyMessage& m);  // replaces what `peer` announced
   void ClearPeer(int peer);                       // its link went down
@@ -45,6 +48,7 @@ class ReadinessTable {
   std::vector<PeerRole> roles_;
   int self_;
   std::vector<ReadySet> peers_;  // by mesh index
+  std::vector<bool> unseen_;     // by mesh index; empty: every peer is seen
 };
 
 }  // namespace privauctiond

@@ -28,6 +28,7 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
   struct PeerState {
     PeerAddress address;
     bool we_dial = false;
+    bool linked = true;
     std::shared_ptr<PeerLink> link;  // the current up link
     int attempt = 0;
     std::unique_ptr<asio::steady_timer> retry_timer;
@@ -52,8 +53,11 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
       if (static_cast<int>(p) == self_index_) continue;
       PeerState& st = peers_[p];
       st.info.peer_id = fleet_[p];
-      st.we_dial = self_index_ < static_cast<int>(p);
+      st.linked = std::find(options_.unlinked.begin(), options_.unlinked.end(), fleet_[p]) ==
+                  options_.unlinked.end();
+      st.we_dial = st.linked && self_index_ < static_cast<int>(p);
       st.info.we_dial = st.we_dial;
+      st.info.linked = st.linked;
       st.retry_timer = std::make_unique<asio::steady_timer>(strand_);
       for (const auto& a : options_.peers) {
         if (a.id == fleet_[p]) st.address = a;
@@ -77,6 +81,11 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
     if (p < 0) return -1;
     if (p == self_index_) {
       *reason = "certificate names this peer itself ('" + fleet_[p] + "')";
+      return -1;
+    }
+    if (!peers_[p].linked) {
+      *reason = "peer '" + fleet_[p] + "' dialed us, but this peer ('" + fleet_[self_index_] +
+                "') keeps no link with it (committee mode: clients link to the committee only)";
       return -1;
     }
     if (peers_[p].we_dial) {
@@ -444,11 +453,19 @@ bool PeerMesh::IsUp(int peer) const {
   return impl_->peers_[peer].link != nullptr;
 }
 
+bool PeerMesh::Linked(int peer) const {
+  if (peer < 0 || peer >= parties() || peer == self_index_) return false;
+  return impl_->peers_[peer].linked;  // fixed at Create
+}
+
 bool PeerMesh::WaitAllUp(std::chrono::steady_clock::time_point deadline) const {
   std::unique_lock<std::mutex> lock(impl_->mu_);
   return impl_->cv_.wait_until(lock, deadline, [&] {
     for (size_t p = 0; p < impl_->peers_.size(); ++p) {
-      if (static_cast<int>(p) != self_index_ && impl_->peers_[p].link == nullptr) return false;
+      if (static_cast<int>(p) != self_index_ && impl_->peers_[p].linked &&
+          impl_->peers_[p].link == nullptr) {
+        return false;
+      }
     }
     return true;
   });

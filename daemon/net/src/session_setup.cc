@@ -1,5 +1,7 @@
 #include "privauctiond/net/session_setup.h"
 
+#include <algorithm>
+
 #include <cstdio>
 
 #include <openssl/evp.h>
@@ -156,8 +158,12 @@ std::string TaskListHash(const std::string& canonical) {
 }
 
 Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& mine,
-                      Clock::time_point deadline) {
+                      Clock::time_point deadline, const std::vector<int>& with) {
   const int n = transport.parties();
+  auto skip = [&](int p) {
+    return p == transport.self() ||
+           (!with.empty() && std::find(with.begin(), with.end(), p) == with.end());
+  };
   if (static_cast<int>(mine.parties.size()) != n) {
     return Status::InvalidArgument("session set-up: the party list has " +
                                    std::to_string(mine.parties.size()) + " entries for " +
@@ -173,7 +179,7 @@ Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& 
   const Bytes encoded = EncodeProposal(mine);
   Status unreachable = Status::Ok();
   for (int p = 0; p < n; ++p) {
-    if (p == transport.self()) continue;
+    if (skip(p)) continue;
     Status s = transport.Send(p, 0, kSetupStep, encoded);
     if (!s.ok() && unreachable.ok()) {
       unreachable = Status::Unavailable("session set-up: cannot reach party " +
@@ -183,7 +189,7 @@ Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& 
   }
   if (!unreachable.ok()) return unreachable;
   for (int p = 0; p < n; ++p) {
-    if (p == transport.self()) continue;
+    if (skip(p)) continue;
     const std::string who = "party " + std::to_string(p) + " (" + mine.parties[p] + ")";
     Result<Bytes> r = transport.Receive(p, 0, kSetupStep, deadline);
     if (!r.ok()) {

@@ -1,5 +1,7 @@
 #include "privauctiond/net/tls_transport.h"
 
+#include "privauction/committee.h"
+
 #include <algorithm>
 #include <string>
 
@@ -130,14 +132,18 @@ TlsTransport::WaitState TlsTransport::Waiting() const {
   return w;
 }
 
+// Committee clients' frames use reserved steps above every engine step (committee.h); they say
+// nothing about how far the committee's computation is, and would hide its later progress.
 void TlsTransport::NotePeerProgress(int peer, uint64_t session, uint64_t step) {
   if (peer < 0 || peer >= parties() || step == kSetupStep) return;
+  if (step >= privauction::kClientStepBase) return;
   std::lock_guard<std::mutex> lock(mu_);
   PeerProgress& p = progress_[peer];
   if (p.session != session || step > p.step) p = PeerProgress{session, step, Clock::now()};
 }
 
 void TlsTransport::NoteLocalProgress(uint64_t session, uint64_t step) {
+  if (step >= privauction::kClientStepBase) return;
   mesh_.SetLocalProgress(session, step);
 }
 

@@ -1,4 +1,5 @@
-// PeerMesh: the full mesh of TLS links between the registered peers of a fleet.
+// PeerMesh: the full mesh of TLS links between the registered peers of a fleet (in committee
+// mode, without the links between two clients: MeshOptions::unlinked).
 //
 // Party indices: the fleet is this peer plus its configured peers; sorting the ids gives each
 // its party index, the same on every daemon. Dialing rule: of each pair, the peer whose id sorts
@@ -42,6 +43,10 @@ struct MeshOptions {
   std::string listen_host = "127.0.0.1";
   uint16_t listen_port = 0;  // 0: an ephemeral port (tests, simulator)
   std::vector<PeerAddress> peers;
+  // Peers (ids among `peers`) this one keeps no link with: in committee mode a client links to
+  // the committee members only (doc/daemon.md, "Committee mode"). Neither side dials, and a
+  // connection from one of them is closed. Empty: the full mesh.
+  std::vector<std::string> unlinked;
   LinkTiming timing;
   std::chrono::milliseconds backoff_initial{100};
   std::chrono::milliseconds backoff_max{10000};
@@ -66,6 +71,7 @@ struct LinkInfo {
   std::string peer_id;
   bool up = false;
   bool we_dial = false;
+  bool linked = true;  // false: no link by design (MeshOptions::unlinked)
   double handshake_ms = 0;  // of the current (or last) link
   uint64_t links_established = 0;
   uint64_t bytes_sent = 0;      // current link
@@ -101,7 +107,9 @@ class PeerMesh {
   bool IsUp(int peer) const;
   // Closes the current link to `peer` with `reason` (logged); a dialer reconnects later.
   void Disconnect(int peer, const std::string& reason);
-  // Waits until every link is up; false if `deadline` passes first.
+  // Whether this peer keeps a link with `peer` (false for MeshOptions::unlinked).
+  bool Linked(int peer) const;
+  // Waits until every link is up (unlinked peers aside); false if `deadline` passes first.
   bool WaitAllUp(std::chrono::steady_clock::time_point deadline) const;
   std::vector<LinkInfo> Links() const;  // indexed by party; the self entry is empty
   // The (session, step) this party is at, sent in every heartbeat so that peers waiting for it

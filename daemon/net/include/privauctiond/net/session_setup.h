@@ -58,8 +58,10 @@ privauction::Status RefuseTestHooks(const privauction::AuctionParams& params);
 // party of the transport and that `mine` carries no reserved "test..." parameter
 // (InvalidArgument, nothing sent). Errors: FailedPrecondition naming party and field, or a
 // peer's reserved parameter; DeadlineExceeded or Unavailable naming the party that did not
-// answer.
+// answer. `with`, if not empty, limits the exchange to those parties (committee mode: a client
+// exchanges with the members, which exchange with everyone, so all still agree).
 privauction::Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& mine,
-                                   privauction::Clock::time_point deadline);
+                                   privauction::Clock::time_point deadline,
+                                   const std::vector<int>& with = {});
 
 }  // namespace privauctiond::net
