@@ -153,19 +153,21 @@ struct Case {
 
 class CommitteeAuction : public ::testing::TestWithParam<Case> {};
 
-// Two instances per shape; one under the sanitizers and under qemu (scripts/test-cross sets
-// PRIVAUCTION_AUCTION_MAX_ROBOTS), where a 12-robot auction takes minutes.
-int InstancesPerShape() {
+// Two instances per shape: 0 with all-to-all, all pairs and reduced squares on values in
+// [-3, 3] (many ties: the costly one, 22 s at 12 robots and C = 5 here), 1 with the king relay,
+// tournaments and direct squares on [0, 60]. Under the sanitizers and under qemu
+// (scripts/test-cross sets PRIVAUCTION_AUCTION_MAX_ROBOTS) only instance 1 runs.
+int FirstInstance() {
 #if defined(__SANITIZE_ADDRESS__)
   return 1;
 #else
-  return std::getenv("PRIVAUCTION_AUCTION_MAX_ROBOTS") != nullptr ? 1 : 2;
+  return std::getenv("PRIVAUCTION_AUCTION_MAX_ROBOTS") != nullptr ? 1 : 0;
 #endif
 }
 
 TEST_P(CommitteeAuction, ExactOptimumAndOnlyOwnTask) {
   const Case& c = GetParam();
-  for (int inst = 0; inst < InstancesPerShape(); ++inst) {
+  for (int inst = FirstInstance(); inst < 2; ++inst) {
     const uint64_t seed = 7000 + 100 * c.robots + 10 * c.committee.size() + inst;
     const Values v = RandomValues(seed, c.robots, c.tasks, inst == 0 ? -3 : 0, inst == 0 ? 3 : 60);
     AuctionParams p;
