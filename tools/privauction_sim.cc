@@ -102,6 +102,7 @@ struct AuctionArgs {
   double delay_ms = 0, jitter_ms = 0;
   double link_rtt_ms = privauction::LinkModel{}.rtt_ms, link_mbit = privauction::LinkModel{}.mbit;
   bool check_reference = false, json = false;
+  bool plan_only = false;          // auction only: print the plan, run nothing
   int committee = 0;               // auction only: the first C parties compute
   std::vector<int> committee_ids;  // auction only: these parties compute
   CLI::Option* epsilon_opt = nullptr;
@@ -177,6 +178,9 @@ void AddCommitteeOptions(CLI::App* app, AuctionArgs* a) {
                   "committee mode: these party indices (0-based, robots first) compute")
       ->delimiter(',')
       ->excludes(c);
+  app->add_flag("--plan-only", a->plan_only,
+                "check the input and print the chosen variants and the exact per-iteration "
+                "cost (variants.estimate_per_iteration) without running the auction");
 }
 
 privauction::sim::AuctionRunOptions ToAuctionOptions(const AuctionArgs& a) {
@@ -211,6 +215,7 @@ privauction::sim::AuctionRunOptions ToAuctionOptions(const AuctionArgs& a) {
   if (a.ell_opt->count() > 0) o.ell = a.ell;
   o.randomness = ParseRandomness(a.randomness);
   o.check_reference = bertsekas || a.check_reference;
+  o.plan_only = a.plan_only;
   o.transport = a.transport;
   o.delay_ms = a.delay_ms;
   o.jitter_ms = a.jitter_ms;
@@ -387,7 +392,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("auction")) {
       const privauction::sim::AuctionRunOptions o = ToAuctionOptions(auction);
       return Report(privauction::sim::RunAuctionSim(o),
-                    o.check_reference ? "reference_match" : nullptr);
+                    o.check_reference && !o.plan_only ? "reference_match" : nullptr);
     }
     if (app.got_subcommand("party")) return RunParty(party, party_auction);
     return RunPki(pki_dir, pki_ids);

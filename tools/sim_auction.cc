@@ -371,6 +371,13 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   copts.engine.receive_timeout = std::chrono::milliseconds(120000);
   nlohmann::json variants;
   PA_RETURN_IF_ERROR(CheckAndChooseVariants(o, n, m, &copts, &params, &variants));
+  if (o.plan_only) {
+    const int C = o.committee.empty() ? n + o.helpers : static_cast<int>(o.committee.size());
+    return nlohmann::json{{"plan_only", true}, {"robots", n},          {"tasks", m},
+                          {"helpers", o.helpers}, {"parties", n + o.helpers},
+                          {"committee", o.committee}, {"threshold", (C - 1) / 2},
+                          {"variants", variants}};
+  }
   SimResults res;
   res.tasks.resize(n);
   // Any computing party's iteration count and opened noise (all have the same); each robot's

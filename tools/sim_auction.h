@@ -39,6 +39,9 @@ struct AuctionRunOptions {
   // Committee mode (committee.h): the party indices (robots 0..n-1, then helpers) that compute,
   // ascending; the robots outside are clients. Empty: every party computes.
   std::vector<int> committee;
+  // Check and choose only: the JSON has the shape, "variants" (with the exact per-iteration
+  // cost of the chosen variants) and "plan_only": true; no party runs.
+  bool plan_only = false;
 };
 
 // Parses {"values": [[...], ...]}: InvalidArgument with a one-line message on anything else.

@@ -162,6 +162,11 @@ add_test(NAME sim.034_committee_paper
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
                  ${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json paper --helpers 1
                  --committee-ids 0,2,5)
+add_test(NAME sim.035_plan_only
+         COMMAND ${CHECK} "d['plan_only']" "d['variants']['estimate_per_iteration']['rounds'] > 0"
+                 "d['committee'] == [0, 1, 2]" "'assignment' not in d"
+                 -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json
+                 --committee 3 --plan-only --json)
 add_test(NAME sim.bad_args.committee_outside_the_fleet
          COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
                  "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json;--committee-ids;0,1,3;--json"

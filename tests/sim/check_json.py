@@ -18,7 +18,9 @@ def main():
         print(f"exit code {proc.returncode}: {proc.stderr.strip()}")
         return 1
     d = json.loads(proc.stdout)
-    if args and args[0] == "auction":
+    if args and args[0] == "auction" and "--plan-only" in args:
+        required = ["plan_only", "robots", "tasks", "parties", "threshold", "variants"]
+    elif args and args[0] == "auction":
         required = ["assignment", "iterations", "rounds", "messages_per_party",
                     "bytes_per_party", "wall_ms", "revealed"]
     else:
