@@ -4,6 +4,7 @@
 // configuration, build the peer mesh, the auction service and the local API server on one
 // io_context, tell systemd when ready, and run until SIGTERM. SIGHUP reloads what can change
 // safely. Everything else lives in privauctiond_lib and privauctiond_net (doc/daemon.md).
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <memory>
@@ -158,6 +159,14 @@ int Run(const DaemonArgs& args) {
             PrivauctiondVersion(), config.self_id, PeerRoleName(config.role),
             config.peers.size() + 1, FleetList(config), config.listen_host,
             (*mesh)->listen_port(), (*api)->path());
+  if (const auto& c = config.auction.committee; !c.empty()) {
+    const bool member = std::find(c.begin(), c.end(), config.self_id) != c.end();
+    std::string ids;
+    for (const auto& id : c) ids += (ids.empty() ? "" : ", ") + id;
+    log->info("committee mode: {} compute; this peer is a {}", ids,
+              member ? "member (links to every peer)"
+                     : "client (deals its row to the members, links to them only)");
+  }
   service->SetChangeCallback([&io, &notifier, s = service.get()] {
     asio::post(io, [&notifier, s] { notifier.Status(SystemdStatusLine(s->Status())); });
   });

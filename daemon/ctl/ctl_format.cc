@@ -39,11 +39,17 @@ std::string LastAuctionLine(const json& last) {
   out << Str(last, "id", "?") << " " << Str(last, "state", "?");
   if (last.value("iterations", json()).is_number()) {
     char figures[160];
-    std::snprintf(figures, sizeof(figures),
-                  ": %lld iterations, %llu rounds, %.1f MB sent, %.0f ms",
+    // A committee client sends a few hundred bytes: those in bytes, the rest in MB.
+    const auto bytes = last.value("bytes_sent", 0ULL);
+    char sent[48];
+    if (bytes > 0 && bytes < 100000) {
+      std::snprintf(sent, sizeof(sent), "%llu bytes", static_cast<unsigned long long>(bytes));
+    } else {
+      std::snprintf(sent, sizeof(sent), "%.1f MB", static_cast<double>(bytes) / 1e6);
+    }
+    std::snprintf(figures, sizeof(figures), ": %lld iterations, %llu rounds, %s sent, %.0f ms",
                   static_cast<long long>(last.value("iterations", 0LL)),
-                  static_cast<unsigned long long>(last.value("rounds", 0ULL)),
-                  static_cast<double>(last.value("bytes_sent", 0ULL)) / 1e6,
+                  static_cast<unsigned long long>(last.value("rounds", 0ULL)), sent,
                   last.value("duration_ms", 0.0));
     out << figures;
   }
