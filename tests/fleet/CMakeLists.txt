@@ -9,7 +9,7 @@ foreach(shape "3 0 3" "5 0 5" "6 1 6" "4 1 3")
   add_test(NAME fleet.solve_${name} COMMAND ${FLEET} solve ${args})
 endforeach()
 # Committee mode: "robots helpers tasks committee"; clients inside and outside.
-foreach(shape "7 0 5 3" "4 2 4 5")
+foreach(shape "2 2 2 3" "7 0 5 3" "4 2 4 5" "12 0 8 3")
   string(REPLACE " " "_" name "${shape}")
   separate_arguments(args UNIX_COMMAND "${shape}")
   add_test(NAME fleet.committee_${name} COMMAND ${FLEET} committee ${args})
