@@ -68,129 +68,111 @@ Result<std::vector<ArgBest>> ArgBestTopTwo(Engine& e, const std::vector<Shares>&
   return TournamentTopTwo(e, vectors, kind, bits, sentinel, masks, true);
 }
 
-Result<std::vector<ArgBest>> TournamentTopTwo(Engine& e, const std::vector<Shares>& vectors,
-                                              Extremum kind, int diff_bits, Fp sentinel,
-                                              MaskPool& masks, bool need_second,
-                                              const Shares& extra_ltz, Shares* extra_out) {
-  const Field& f = e.field();
-  for (const Shares& v : vectors) {
-    if (v.empty()) return Status::InvalidArgument("argmax of an empty vector");
-  }
-  const bool is_max = kind == Extremum::kMax;
-  const int bits = diff_bits;
-  bool extra_done = extra_ltz.empty();
-  if (extra_out != nullptr) extra_out->clear();
-  std::vector<std::vector<Node>> nodes(vectors.size());
-  for (size_t i = 0; i < vectors.size(); ++i) {
-    for (const Fp& x : vectors[i]) nodes[i].push_back(Node{x, sentinel, Shares{f.One()}, true});
-  }
-  // [x beats-or-ties y] from a node on the left, x, against one on the right, y:
-  // max: x >= y = 1 - [x < y];  min: x <= y = 1 - [y < x].
+namespace {
+
+using Level = std::vector<std::vector<Node>>;  // every vector's nodes at one level
+
+// Step 1 of a level, in merge order: the differences whose signs give c = [A.best wins] and,
+// for merges of inner nodes, d1 = [A.second wins over B.best] and d2 = [A.best wins over
+// B.second]. [x beats-or-ties y] for x on the left and y on the right is 1 - [d < 0] with
+// d = x - y (max: x >= y) or d = y - x (min: x <= y).
+Shares LevelDifferences(const Field& f, const Level& nodes, bool is_max, bool need_second) {
   auto diff_for = [&](Fp x, Fp y) { return is_max ? f.Sub(x, y) : f.Sub(y, x); };
-
-  while (true) {
-    bool any = false;
-    for (const auto& v : nodes) any = any || v.size() > 1;
-    if (!any) break;
-
-    // 1. Comparisons of this level, for every vector: c = [A.best wins], and for merges of
-    //    inner nodes d1 = [A.second wins over B.best], d2 = [A.best wins over B.second].
-    Shares diffs;
-    for (const auto& v : nodes) {
-      for (size_t j = 0; j + 1 < v.size(); j += 2) {
-        const Node& a = v[j];
-        const Node& b = v[j + 1];
-        const MergeKind k = KindOf(a.leaf, b.leaf, need_second);
-        diffs.push_back(diff_for(a.best, b.best));
-        if (k.d1) diffs.push_back(diff_for(a.second, b.best));
-        if (k.d2) diffs.push_back(diff_for(a.best, b.second));
-      }
+  Shares diffs;
+  for (const auto& v : nodes) {
+    for (size_t j = 0; j + 1 < v.size(); j += 2) {
+      const Node& a = v[j];
+      const Node& b = v[j + 1];
+      const MergeKind k = KindOf(a.leaf, b.leaf, need_second);
+      diffs.push_back(diff_for(a.best, b.best));
+      if (k.d1) diffs.push_back(diff_for(a.second, b.best));
+      if (k.d2) diffs.push_back(diff_for(a.best, b.second));
     }
-    const size_t own = diffs.size();
-    if (!extra_done) diffs.insert(diffs.end(), extra_ltz.begin(), extra_ltz.end());
-    PA_ASSIGN_OR_RETURN(Shares lt, LessThanZero(e, diffs, bits, masks));
-    if (!extra_done && extra_out != nullptr) extra_out->assign(lt.begin() + own, lt.end());
-    extra_done = true;
-    lt.resize(own);
-    Shares wins = PublicMinus(f, f.One(), lt);
-
-    // 2. First multiplication round: best, one-hot, and c * d1, c * d2.
-    Shares lhs, rhs;
-    size_t w = 0;
-    for (const auto& v : nodes) {
-      for (size_t j = 0; j + 1 < v.size(); j += 2) {
-        const Node& a = v[j];
-        const Node& b = v[j + 1];
-        const Fp c = wins[w];
-        lhs.push_back(c);
-        rhs.push_back(f.Sub(a.best, b.best));
-        for (const Fp& o : a.onehot) { lhs.push_back(c); rhs.push_back(o); }
-        for (const Fp& o : b.onehot) { lhs.push_back(c); rhs.push_back(o); }
-        const MergeKind k = KindOf(a.leaf, b.leaf, need_second);
-        if (k.d1) { lhs.push_back(c); rhs.push_back(wins[w + 1]); }
-        if (k.d2) { lhs.push_back(c); rhs.push_back(wins[w + 1 + k.d1]); }
-        w += k.comparisons();
-      }
-    }
-    PA_ASSIGN_OR_RETURN(Shares prod, e.Mul(lhs, rhs));
-
-    // 3. Second multiplication round (inner merges only): the runner-up,
-    //    second = cd1*A.s + (c - cd1)*B.b + (d2 - cd2)*A.b + (1 - c - d2 + cd2)*B.s,
-    //    one inner product of length 4 per merge.
-    std::vector<std::vector<Node>> next(nodes.size());
-    std::vector<Shares> ip_a, ip_b;
-    std::vector<std::pair<size_t, size_t>> ip_target;  // (vector, node) awaiting its runner-up
-    size_t p = 0;
-    w = 0;
-    for (size_t i = 0; i < nodes.size(); ++i) {
-      const auto& v = nodes[i];
-      for (size_t j = 0; j + 1 < v.size(); j += 2) {
-        const Node& a = v[j];
-        const Node& b = v[j + 1];
-        const Fp c = wins[w];
-        Node merged;
-        merged.leaf = false;
-        merged.best = f.Add(prod[p++], b.best);
-        for (size_t q = 0; q < a.onehot.size(); ++q) merged.onehot.push_back(prod[p++]);
-        for (const Fp& o : b.onehot) merged.onehot.push_back(f.Sub(o, prod[p++]));
-        const MergeKind k = KindOf(a.leaf, b.leaf, need_second);
-        if (a.leaf && b.leaf) {
-          // second = the loser = A + B - best (linear).
-          merged.second = f.Sub(f.Add(a.best, b.best), merged.best);
-        } else if (!need_second) {
-          merged.second = f.Zero();  // not tracked
-        } else {
-          // A leaf's missing runner-up never counts: d1 = 0 for a leaf A, d2 = 1 for a leaf B,
-          // which zero its coefficient below.
-          const Fp zero = f.Zero(), one = f.One();
-          const Fp d2 = k.d2 ? wins[w + 1 + k.d1] : one;
-          const Fp cd1 = k.d1 ? prod[p++] : zero;
-          const Fp cd2 = k.d2 ? prod[p++] : c;
-          ip_a.push_back({cd1, f.Sub(c, cd1), f.Sub(d2, cd2),
-                          f.Add(f.Sub(f.Sub(one, c), d2), cd2)});
-          ip_b.push_back({a.leaf ? zero : a.second, b.best, a.best, b.leaf ? zero : b.second});
-          ip_target.emplace_back(i, next[i].size());
-        }
-        w += k.comparisons();
-        next[i].push_back(std::move(merged));
-      }
-      if (v.size() % 2 == 1) next[i].push_back(v.back());
-    }
-    if (!ip_a.empty()) {
-      PA_ASSIGN_OR_RETURN(Shares seconds, InnerProducts(e, ip_a, ip_b));
-      for (size_t k = 0; k < seconds.size(); ++k) {
-        next[ip_target[k].first][ip_target[k].second].second = seconds[k];
-      }
-    }
-    nodes = std::move(next);
   }
+  return diffs;
+}
 
-  if (!extra_done) {  // every vector had length 1: no level ran
-    PA_ASSIGN_OR_RETURN(Shares lt, LessThanZero(e, extra_ltz, bits, masks));
-    if (extra_out != nullptr) *extra_out = std::move(lt);
+// Step 2, the first multiplication round, per merge: c (A.best - B.best), c times every
+// one-hot entry of A and of B, and c d1, c d2.
+Result<Shares> MergeProducts(Engine& e, const Level& nodes, const Shares& wins, bool need_second) {
+  const Field& f = e.field();
+  Shares lhs, rhs;
+  size_t w = 0;
+  for (const auto& v : nodes) {
+    for (size_t j = 0; j + 1 < v.size(); j += 2) {
+      const Node& a = v[j];
+      const Node& b = v[j + 1];
+      const Fp c = wins[w];
+      lhs.push_back(c);
+      rhs.push_back(f.Sub(a.best, b.best));
+      for (const Fp& o : a.onehot) { lhs.push_back(c); rhs.push_back(o); }
+      for (const Fp& o : b.onehot) { lhs.push_back(c); rhs.push_back(o); }
+      const MergeKind k = KindOf(a.leaf, b.leaf, need_second);
+      if (k.d1) { lhs.push_back(c); rhs.push_back(wins[w + 1]); }
+      if (k.d2) { lhs.push_back(c); rhs.push_back(wins[w + 1 + k.d1]); }
+      w += k.comparisons();
+    }
   }
-  std::vector<ArgBest> out(vectors.size());
-  for (size_t i = 0; i < vectors.size(); ++i) {
+  return e.Mul(lhs, rhs);
+}
+
+// Step 3: the next level's nodes. Inner merges with the runner-up tracked take a second
+// multiplication round, one inner product of length 4 per merge:
+// second = cd1*A.s + (c - cd1)*B.b + (d2 - cd2)*A.b + (1 - c - d2 + cd2)*B.s.
+Result<Level> MergeNodes(Engine& e, const Level& nodes, const Shares& wins, const Shares& prod,
+                         bool need_second) {
+  const Field& f = e.field();
+  Level next(nodes.size());
+  std::vector<Shares> ip_a, ip_b;
+  std::vector<std::pair<size_t, size_t>> ip_target;  // (vector, node) awaiting its runner-up
+  size_t p = 0, w = 0;
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    const auto& v = nodes[i];
+    for (size_t j = 0; j + 1 < v.size(); j += 2) {
+      const Node& a = v[j];
+      const Node& b = v[j + 1];
+      const Fp c = wins[w];
+      Node merged;
+      merged.leaf = false;
+      merged.best = f.Add(prod[p++], b.best);
+      for (size_t q = 0; q < a.onehot.size(); ++q) merged.onehot.push_back(prod[p++]);
+      for (const Fp& o : b.onehot) merged.onehot.push_back(f.Sub(o, prod[p++]));
+      const MergeKind k = KindOf(a.leaf, b.leaf, need_second);
+      if (a.leaf && b.leaf) {
+        // second = the loser = A + B - best (linear).
+        merged.second = f.Sub(f.Add(a.best, b.best), merged.best);
+      } else if (!need_second) {
+        merged.second = f.Zero();  // not tracked
+      } else {
+        // A leaf's missing runner-up never counts: d1 = 0 for a leaf A, d2 = 1 for a leaf B,
+        // which zero its coefficient below.
+        const Fp zero = f.Zero(), one = f.One();
+        const Fp d2 = k.d2 ? wins[w + 1 + k.d1] : one;
+        const Fp cd1 = k.d1 ? prod[p++] : zero;
+        const Fp cd2 = k.d2 ? prod[p++] : c;
+        ip_a.push_back({cd1, f.Sub(c, cd1), f.Sub(d2, cd2),
+                        f.Add(f.Sub(f.Sub(one, c), d2), cd2)});
+        ip_b.push_back({a.leaf ? zero : a.second, b.best, a.best, b.leaf ? zero : b.second});
+        ip_target.emplace_back(i, next[i].size());
+      }
+      w += k.comparisons();
+      next[i].push_back(std::move(merged));
+    }
+    if (v.size() % 2 == 1) next[i].push_back(v.back());
+  }
+  if (!ip_a.empty()) {
+    PA_ASSIGN_OR_RETURN(Shares seconds, InnerProducts(e, ip_a, ip_b));
+    for (size_t k = 0; k < seconds.size(); ++k) {
+      next[ip_target[k].first][ip_target[k].second].second = seconds[k];
+    }
+  }
+  return next;
+}
+
+// Every vector's root as an ArgBest (index = sum_j j onehot_j).
+std::vector<ArgBest> Roots(const Field& f, Level& nodes) {
+  std::vector<ArgBest> out(nodes.size());
+  for (size_t i = 0; i < nodes.size(); ++i) {
     Node& root = nodes[i][0];
     out[i].best = root.best;
     out[i].second = root.second;
@@ -202,6 +184,43 @@ Result<std::vector<ArgBest>> TournamentTopTwo(Engine& e, const std::vector<Share
     out[i].onehot = std::move(root.onehot);
   }
   return out;
+}
+
+}  // namespace
+
+Result<std::vector<ArgBest>> TournamentTopTwo(Engine& e, const std::vector<Shares>& vectors,
+                                              Extremum kind, int diff_bits, Fp sentinel,
+                                              MaskPool& masks, bool need_second,
+                                              const Shares& extra_ltz, Shares* extra_out) {
+  const Field& f = e.field();
+  for (const Shares& v : vectors) {
+    if (v.empty()) return Status::InvalidArgument("argmax of an empty vector");
+  }
+  const bool is_max = kind == Extremum::kMax;
+  bool extra_done = extra_ltz.empty();
+  if (extra_out != nullptr) extra_out->clear();
+  Level nodes(vectors.size());
+  for (size_t i = 0; i < vectors.size(); ++i) {
+    for (const Fp& x : vectors[i]) nodes[i].push_back(Node{x, sentinel, Shares{f.One()}, true});
+  }
+  auto unfinished = [](const std::vector<Node>& v) { return v.size() > 1; };
+  while (std::any_of(nodes.begin(), nodes.end(), unfinished)) {
+    Shares diffs = LevelDifferences(f, nodes, is_max, need_second);
+    const size_t own = diffs.size();
+    if (!extra_done) diffs.insert(diffs.end(), extra_ltz.begin(), extra_ltz.end());
+    PA_ASSIGN_OR_RETURN(Shares lt, LessThanZero(e, diffs, diff_bits, masks));
+    if (!extra_done && extra_out != nullptr) extra_out->assign(lt.begin() + own, lt.end());
+    extra_done = true;
+    lt.resize(own);
+    const Shares wins = PublicMinus(f, f.One(), lt);
+    PA_ASSIGN_OR_RETURN(Shares prod, MergeProducts(e, nodes, wins, need_second));
+    PA_ASSIGN_OR_RETURN(nodes, MergeNodes(e, nodes, wins, prod, need_second));
+  }
+  if (!extra_done) {  // every vector had length 1: no level ran
+    PA_ASSIGN_OR_RETURN(Shares lt, LessThanZero(e, extra_ltz, diff_bits, masks));
+    if (extra_out != nullptr) *extra_out = std::move(lt);
+  }
+  return Roots(f, nodes);
 }
 
 size_t PairwiseComparisons(const std::vector<size_t>& lengths) {

@@ -266,45 +266,54 @@ std::vector<Fp> StallTable(const Field& f, int D, int T) {
   return t;
 }
 
-// One Jacobi iteration with (possibly shared) epsilon; returns the new state and [done]. With
-// reverse iterations on, both the forward and the reverse candidate are computed in the same
-// rounds and the shared direction bit selects one.
-Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const BertsekasShape& b,
-                                                         PrepSupply& prep,
-                                                         const BertsekasState& s, Fp eps) {
-  Engine& e = c.e;
+Shares Slice(const Shares& v, size_t at, size_t count) {
+  return Shares(v.begin() + at, v.begin() + at + count);
+}
+
+// What one iteration derives locally from the state, before any round.
+struct IterationInputs {
+  Shares bidding;        // [robot i holds no task]
+  Shares offering;       // [task j has no owner]
+  Fp unassigned_before;  // number of robots without a task
+  Matrix u;              // u[i][j] = V[i][j] - p_j
+  Matrix r;              // r[j][i] = V[i][j] - pi_i
+};
+
+IterationInputs LocalInputs(const Ctx& c, const BertsekasState& s) {
   const Field& f = c.f;
   const int M = c.M;
-  const int D = b.D;
-  const size_t MM = static_cast<size_t>(M) * M;
-  Shares bidding(M, f.One()), offering(M, f.One());
-  Fp unassigned_before = f.FromInt(M);
-  Matrix u(M, Shares(M));  // u[i][j] = V[i][j] - p_j
-  Matrix r(M, Shares(M));  // r[j][i] = V[i][j] - pi_i
+  IterationInputs in{Shares(M, f.One()), Shares(M, f.One()), f.FromInt(M), Matrix(M, Shares(M)),
+                     Matrix(M, Shares(M))};
   for (int i = 0; i < M; ++i) {
     for (int j = 0; j < M; ++j) {
-      bidding[i] = f.Sub(bidding[i], s.owner[i][j]);
-      offering[j] = f.Sub(offering[j], s.owner[i][j]);
-      unassigned_before = f.Sub(unassigned_before, s.owner[i][j]);
-      u[i][j] = f.Sub(c.V[i][j], s.prices[j]);
-      r[j][i] = f.Sub(c.V[i][j], s.profits[i]);
+      in.bidding[i] = f.Sub(in.bidding[i], s.owner[i][j]);
+      in.offering[j] = f.Sub(in.offering[j], s.owner[i][j]);
+      in.unassigned_before = f.Sub(in.unassigned_before, s.owner[i][j]);
+      in.u[i][j] = f.Sub(c.V[i][j], s.prices[j]);
+      in.r[j][i] = f.Sub(c.V[i][j], s.profits[i]);
     }
   }
-  // Each robot's best task and runner-up, and (reverse) each task's best robot and runner-up,
-  // in one batch; with reverse iterations the stall test [stall + 1 < T] rides along.
-  std::vector<Shares> vectors = u;
-  if (b.reverse) vectors.insert(vectors.end(), r.begin(), r.end());
-  PA_ASSIGN_OR_RETURN(Maxima mx, FindMaxima(e, b, c.diff_bits, prep, vectors, true, {}, nullptr,
-                                            b.reverse ? Shares{s.stall} : Shares{},
-                                            b.reverse ? StallTable(f, D, b.T) : std::vector<Fp>{}));
-  // Row-major best / runner-up for robots at [0, MM), task-major for tasks at [MM, 2 MM).
-  // All pairs gives one-hot runners-up (their values are inner products in round 1), the
-  // tournament gives the values.
+  return in;
+}
+
+// The values at the best and runner-up positions (round 1). Forward: x_i = V[i][j*], w1_i, w2_i
+// and beta_ij = a_ij bidding_i; reverse: y_j = V[i*][j], b2_j, gamma_ji = c_ji offering_j, and
+// h = forward [stall + 1 < T]. The tournament already gives w1, w2 and b2.
+struct BestValues {
+  Shares x, w1, w2, beta;  // beta[i * M + j]
+  Shares y, b2, gamma;     // reverse only; gamma[j * M + i]
+  Fp h;                    // reverse only
+};
+
+// Round 1 (one reshare). `mx` holds the robots' best / runner-up one-hots row-major at [0, MM)
+// and, with reverse iterations, the tasks' task-major at [MM, 2 MM).
+Result<BestValues> ValuesAtBest(Ctx& c, const BertsekasShape& b, const BertsekasState& s,
+                                const IterationInputs& in, const Maxima& mx) {
+  const Field& f = c.f;
+  const int M = c.M;
+  const size_t MM = static_cast<size_t>(M) * M;
   const Shares& best = mx.best_onehot;
   const Shares& second = mx.second_onehot;
-
-  // Round 1 (one reshare): forward x_i = V[i][j*], w1_i, w2_i, beta_ij = a_ij bidding_i;
-  // reverse y_j = V[i*][j], b2_j, gamma_ji = c_ji offering_j; h = forward [stall + 1 < T].
   const size_t fwd_len = 3 * M + MM;
   Shares local(b.reverse ? fwd_len + 2 * M + MM + 1 : 2 * M + MM, f.Zero());
   const size_t o_w1 = 2 * M + MM;  // only with reverse
@@ -312,10 +321,10 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
     for (int j = 0; j < M; ++j) {
       const Fp a = best[i * M + j];
       local[i] = f.Add(local[i], f.Mul(a, c.V[i][j]));
-      local[2 * M + i * M + j] = f.Mul(a, bidding[i]);
+      local[2 * M + i * M + j] = f.Mul(a, in.bidding[i]);
       if (b.tournament) continue;  // w2 and w1 come from the tournament
-      local[M + i] = f.Add(local[M + i], f.Mul(second[i * M + j], u[i][j]));
-      if (b.reverse) local[o_w1 + i] = f.Add(local[o_w1 + i], f.Mul(a, u[i][j]));
+      local[M + i] = f.Add(local[M + i], f.Mul(second[i * M + j], in.u[i][j]));
+      if (b.reverse) local[o_w1 + i] = f.Add(local[o_w1 + i], f.Mul(a, in.u[i][j]));
     }
   }
   if (b.reverse) {
@@ -325,101 +334,127 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
         local[fwd_len + j] = f.Add(local[fwd_len + j], f.Mul(cj, c.V[i][j]));
         if (!b.tournament) {
           local[fwd_len + M + j] =
-              f.Add(local[fwd_len + M + j], f.Mul(second[MM + j * M + i], r[j][i]));
+              f.Add(local[fwd_len + M + j], f.Mul(second[MM + j * M + i], in.r[j][i]));
         }
-        local[fwd_len + 2 * M + j * M + i] = f.Mul(cj, offering[j]);
+        local[fwd_len + 2 * M + j * M + i] = f.Mul(cj, in.offering[j]);
       }
     }
     local.back() = f.Mul(s.forward, mx.sr_extra[0]);
   }
-  PA_ASSIGN_OR_RETURN(Shares r1, e.Reshare(local));
-  const Fp* x = &r1[0];
-  const Fp* w2 = b.tournament ? &mx.second[0] : &r1[M];
-  const Fp* beta = &r1[2 * M];  // beta[i * M + j]
-  const Fp* w1 = !b.reverse ? nullptr : b.tournament ? &mx.best[0] : &r1[o_w1];
-  const Fp* y = b.reverse ? &r1[fwd_len] : nullptr;
-  const Fp* b2 = !b.reverse ? nullptr : b.tournament ? &mx.second[M] : &r1[fwd_len + M];
-  const Fp* gamma = b.reverse ? &r1[fwd_len + 2 * M] : nullptr;  // gamma[j * M + i]
-  const Fp h = b.reverse ? r1.back() : f.Zero();
+  PA_ASSIGN_OR_RETURN(Shares r1, c.e.Reshare(local));
+  BestValues v;
+  v.x = Slice(r1, 0, M);
+  v.w2 = b.tournament ? Slice(mx.second, 0, M) : Slice(r1, M, M);
+  v.beta = Slice(r1, 2 * M, MM);
+  if (!b.reverse) return v;
+  v.w1 = b.tournament ? Slice(mx.best, 0, M) : Slice(r1, o_w1, M);
+  v.y = Slice(r1, fwd_len, M);
+  v.b2 = b.tournament ? Slice(mx.second, M, M) : Slice(r1, fwd_len + M, M);
+  v.gamma = Slice(r1, fwd_len + 2 * M, MM);
+  v.h = r1.back();
+  return v;
+}
 
-  // Round 2 (one multiplication round): B_ij - p_j = beta_ij (bid_i - p_j) with
-  // bid_i = x_i - w2_i + eps; with reverse also Z_ij = beta_ij (w2_i - eps - w1_i),
-  // L_i = bidding_i (w1_i - pi_i), O_ji - pi_i = gamma_ji (offer_j - pi_i) with
-  // offer_j = y_j - b2_j + eps, and Zr_ji = gamma_ji (b2_j - eps - p_j).
+// Every robot's bid on every task and (reverse) every task's offer to every robot, with the
+// products the new states need.
+struct Bids {
+  Matrix cols;              // cols[j][i] = B_ij
+  Shares count_minus_one;   // per task: the number of bids it got, minus one
+  Shares Z;                 // reverse: Z[i * M + j]
+  Shares L;                 // reverse: L[i]
+  Matrix offers;            // reverse: offers[i][j] = O_ji
+  Shares offers_minus_one;  // reverse: per robot, the number of offers it got, minus one
+  Shares Zr;                // reverse: Zr[j * M + i]
+};
+
+// Round 2 (one multiplication round): B_ij - p_j = beta_ij (bid_i - p_j) with
+// bid_i = x_i - w2_i + eps; with reverse also Z_ij = beta_ij (w2_i - eps - w1_i),
+// L_i = bidding_i (w1_i - pi_i), O_ji - pi_i = gamma_ji (offer_j - pi_i) with
+// offer_j = y_j - b2_j + eps, and Zr_ji = gamma_ji (b2_j - eps - p_j).
+// A non-bid counts as the task's current price, which every real bid exceeds (bid >= price +
+// eps), so a task without bids keeps its price; likewise a non-offer counts as the robot's
+// current profit, which every real offer exceeds.
+Result<Bids> PlaceBids(Ctx& c, const BertsekasShape& b, const BertsekasState& s, Fp eps,
+                       const IterationInputs& in, const BestValues& v) {
+  const Field& f = c.f;
+  const int M = c.M;
+  const size_t MM = static_cast<size_t>(M) * M;
   Shares lhs, rhs;
   for (int i = 0; i < M; ++i) {
-    const Fp bid = f.Add(f.Sub(x[i], w2[i]), eps);
+    const Fp bid = f.Add(f.Sub(v.x[i], v.w2[i]), eps);
     for (int j = 0; j < M; ++j) {
-      lhs.push_back(beta[i * M + j]);
+      lhs.push_back(v.beta[i * M + j]);
       rhs.push_back(f.Sub(bid, s.prices[j]));
     }
   }
   if (b.reverse) {
     for (int i = 0; i < M; ++i) {
-      const Fp won_profit = f.Sub(f.Sub(w2[i], eps), w1[i]);
+      const Fp won_profit = f.Sub(f.Sub(v.w2[i], eps), v.w1[i]);
       for (int j = 0; j < M; ++j) {
-        lhs.push_back(beta[i * M + j]);
+        lhs.push_back(v.beta[i * M + j]);
         rhs.push_back(won_profit);
       }
     }
     for (int i = 0; i < M; ++i) {
-      lhs.push_back(bidding[i]);
-      rhs.push_back(f.Sub(w1[i], s.profits[i]));
+      lhs.push_back(in.bidding[i]);
+      rhs.push_back(f.Sub(v.w1[i], s.profits[i]));
     }
     for (int j = 0; j < M; ++j) {
-      const Fp offer = f.Add(f.Sub(y[j], b2[j]), eps);
-      const Fp new_price = f.Sub(f.Sub(b2[j], eps), s.prices[j]);
+      const Fp offer = f.Add(f.Sub(v.y[j], v.b2[j]), eps);
+      const Fp new_price = f.Sub(f.Sub(v.b2[j], eps), s.prices[j]);
       for (int i = 0; i < M; ++i) {
-        lhs.push_back(gamma[j * M + i]);
+        lhs.push_back(v.gamma[j * M + i]);
         rhs.push_back(f.Sub(offer, s.profits[i]));
       }
       for (int i = 0; i < M; ++i) {
-        lhs.push_back(gamma[j * M + i]);
+        lhs.push_back(v.gamma[j * M + i]);
         rhs.push_back(new_price);
       }
     }
   }
-  PA_ASSIGN_OR_RETURN(Shares m2, e.Mul(lhs, rhs));
-  // A non-bid counts as the task's current price, which every real bid exceeds (bid >= price +
-  // eps), so a task without bids keeps its price; likewise a non-offer counts as the robot's
-  // current profit, which every real offer exceeds.
-  Matrix cols(M, Shares(M));  // cols[j][i] = B_ij
-  Shares count_minus_one(M, f.Neg(f.One()));
+  PA_ASSIGN_OR_RETURN(Shares m2, c.e.Mul(lhs, rhs));
+  Bids out{Matrix(M, Shares(M)), Shares(M, f.Neg(f.One())), {}, {}, {}, {}, {}};
   for (int i = 0; i < M; ++i) {
     for (int j = 0; j < M; ++j) {
-      cols[j][i] = f.Add(m2[i * M + j], s.prices[j]);
-      count_minus_one[j] = f.Add(count_minus_one[j], beta[i * M + j]);
+      out.cols[j][i] = f.Add(m2[i * M + j], s.prices[j]);
+      out.count_minus_one[j] = f.Add(out.count_minus_one[j], v.beta[i * M + j]);
     }
   }
-  const Fp* Z = b.reverse ? &m2[MM] : nullptr;          // Z[i * M + j]
-  const Fp* L = b.reverse ? &m2[2 * MM] : nullptr;      // L[i]
-  const size_t o_rev = 2 * MM + M;                      // per task j: M offers, then M Zr
-  Matrix offers(M, Shares(M));  // offers[i][j] = O_ji
-  Shares offers_minus_one(M, f.Neg(f.One()));
-  if (b.reverse) {
-    for (int j = 0; j < M; ++j) {
-      for (int i = 0; i < M; ++i) {
-        offers[i][j] = f.Add(m2[o_rev + 2 * j * M + i], s.profits[i]);
-        offers_minus_one[i] = f.Add(offers_minus_one[i], gamma[j * M + i]);
-      }
+  if (!b.reverse) return out;
+  out.Z = Slice(m2, MM, MM);
+  out.L = Slice(m2, 2 * MM, M);
+  out.offers.assign(M, Shares(M));
+  out.offers_minus_one.assign(M, f.Neg(f.One()));
+  out.Zr.resize(MM);
+  const size_t o_rev = 2 * MM + M;  // per task j: M offers, then M Zr
+  for (int j = 0; j < M; ++j) {
+    for (int i = 0; i < M; ++i) {
+      out.offers[i][j] = f.Add(m2[o_rev + 2 * j * M + i], s.profits[i]);
+      out.offers_minus_one[i] = f.Add(out.offers_minus_one[i], v.gamma[j * M + i]);
+      out.Zr[j * M + i] = m2[o_rev + 2 * j * M + M + i];
     }
   }
-  // Each task's highest bid (ties to the lowest robot) and whether it got any; each robot's
-  // highest offer (ties to the lowest task) and whether it got any.
-  std::vector<Shares> rvec = cols;
-  Shares extra = count_minus_one;
-  if (b.reverse) {
-    rvec.insert(rvec.end(), offers.begin(), offers.end());
-    extra.insert(extra.end(), offers_minus_one.begin(), offers_minus_one.end());
-  }
-  Shares none;
-  PA_ASSIGN_OR_RETURN(Maxima cmx, FindMaxima(e, b, c.diff_bits, prep, rvec, false, extra, &none));
-  const Shares& win = cmx.best_onehot;  // win[j * M + i] (forward), then acc[MM + i * M + j] (reverse)
+  return out;
+}
 
-  // Round 3 (one reshare): the forward candidate (owner' = win beta + owner - has owner,
-  // price'_j = sum_i win_ij B_ij, profit'_i = pi_i + L_i + sum_j win_ij Z_ij) and the reverse
-  // one (owner' = acc gamma + owner - has owner, profit'_i = sum_j acc_ij O_ji,
-  // price'_j = p_j + sum_i acc_ij Zr_ji).
+// The forward and (reverse iterations on) the reverse candidate state.
+struct Candidates {
+  BertsekasState forward;
+  BertsekasState reverse;
+};
+
+// Round 3 (one reshare): the forward candidate (owner' = win beta + owner - has owner,
+// price'_j = sum_i win_ij B_ij, profit'_i = pi_i + L_i + sum_j win_ij Z_ij) and the reverse
+// one (owner' = acc gamma + owner - has owner, profit'_i = sum_j acc_ij O_ji,
+// price'_j = p_j + sum_i acc_ij Zr_ji). `cmx` holds win[j * M + i] (forward), then
+// acc[MM + i * M + j] (reverse); `none` whether each task (then each robot) got no bid (offer).
+Result<Candidates> NewStates(Ctx& c, const BertsekasShape& b, const BertsekasState& s,
+                             const BestValues& v, const Bids& bids, const Maxima& cmx,
+                             const Shares& none) {
+  const Field& f = c.f;
+  const int M = c.M;
+  const size_t MM = static_cast<size_t>(M) * M;
+  const Shares& win = cmx.best_onehot;
   const size_t fsize = 2 * MM + (b.reverse ? 2 * M : M);
   Shares local3(b.reverse ? 2 * fsize : fsize, f.Zero());
   const size_t o_fp = 2 * MM;         // forward prices
@@ -428,48 +463,41 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
     const Fp has = f.Sub(f.One(), none[j]);
     for (int i = 0; i < M; ++i) {
       const Fp w = win[j * M + i];
-      local3[i * M + j] = f.Mul(w, beta[i * M + j]);
+      local3[i * M + j] = f.Mul(w, v.beta[i * M + j]);
       local3[MM + i * M + j] = f.Mul(has, s.owner[i][j]);
-      if (!b.tournament) local3[o_fp + j] = f.Add(local3[o_fp + j], f.Mul(w, cols[j][i]));
-      if (b.reverse) local3[o_fpi + i] = f.Add(local3[o_fpi + i], f.Mul(w, Z[i * M + j]));
+      if (!b.tournament) local3[o_fp + j] = f.Add(local3[o_fp + j], f.Mul(w, bids.cols[j][i]));
+      if (b.reverse) local3[o_fpi + i] = f.Add(local3[o_fpi + i], f.Mul(w, bids.Z[i * M + j]));
     }
   }
+  const size_t base = fsize;
   if (b.reverse) {
-    const size_t base = fsize;
     for (int i = 0; i < M; ++i) {
       const Fp has = f.Sub(f.One(), none[M + i]);
       for (int j = 0; j < M; ++j) {
         const Fp a = win[MM + i * M + j];
-        local3[base + i * M + j] = f.Mul(a, gamma[j * M + i]);
+        local3[base + i * M + j] = f.Mul(a, v.gamma[j * M + i]);
         local3[base + MM + i * M + j] = f.Mul(has, s.owner[i][j]);
-        local3[base + o_fp + j] =
-            f.Add(local3[base + o_fp + j], f.Mul(a, m2[o_rev + 2 * j * M + M + i]));
+        local3[base + o_fp + j] = f.Add(local3[base + o_fp + j], f.Mul(a, bids.Zr[j * M + i]));
         if (!b.tournament) {
-          local3[base + o_fpi + i] = f.Add(local3[base + o_fpi + i], f.Mul(a, offers[i][j]));
+          local3[base + o_fpi + i] =
+              f.Add(local3[base + o_fpi + i], f.Mul(a, bids.offers[i][j]));
         }
       }
     }
   }
-  PA_ASSIGN_OR_RETURN(Shares r3, e.Reshare(local3));
-  BertsekasState fw{Shares(M), s.profits, Matrix(M, Shares(M)), f.One(), f.Zero()};
+  PA_ASSIGN_OR_RETURN(Shares r3, c.e.Reshare(local3));
+  Candidates out{{Shares(M), s.profits, Matrix(M, Shares(M)), f.One(), f.Zero()}, {}};
+  BertsekasState& fw = out.forward;
   for (int i = 0; i < M; ++i) {
     for (int j = 0; j < M; ++j) {
       fw.owner[i][j] = f.Sub(f.Add(r3[i * M + j], s.owner[i][j]), r3[MM + i * M + j]);
     }
   }
   for (int j = 0; j < M; ++j) fw.prices[j] = b.tournament ? cmx.best[j] : r3[o_fp + j];
-  if (!b.reverse) {
-    Fp unassigned = f.FromInt(M);
-    for (int i = 0; i < M; ++i) {
-      for (int j = 0; j < M; ++j) unassigned = f.Sub(unassigned, fw.owner[i][j]);
-    }
-    PA_ASSIGN_OR_RETURN(std::vector<Shares> done,
-                        EvalSmallRange(e, {unassigned}, prep.powers(), {IndicatorTable(f, D, 0)}));
-    return std::make_pair(std::move(fw), done[0][0]);
-  }
-  for (int i = 0; i < M; ++i) fw.profits[i] = f.Add(f.Add(s.profits[i], L[i]), r3[o_fpi + i]);
-  const size_t base = fsize;
-  BertsekasState rv{Shares(M), Shares(M), Matrix(M, Shares(M)), f.One(), f.Zero()};
+  if (!b.reverse) return out;
+  for (int i = 0; i < M; ++i) fw.profits[i] = f.Add(f.Add(s.profits[i], bids.L[i]), r3[o_fpi + i]);
+  BertsekasState& rv = out.reverse;
+  rv = {Shares(M), Shares(M), Matrix(M, Shares(M)), f.One(), f.Zero()};
   for (int i = 0; i < M; ++i) {
     for (int j = 0; j < M; ++j) {
       rv.owner[i][j] = f.Sub(f.Add(r3[base + i * M + j], s.owner[i][j]), r3[base + MM + i * M + j]);
@@ -477,7 +505,29 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
     rv.profits[i] = b.tournament ? cmx.best[M + i] : r3[base + o_fpi + i];
   }
   for (int j = 0; j < M; ++j) rv.prices[j] = f.Add(s.prices[j], r3[base + o_fp + j]);
+  return out;
+}
 
+Fp Unassigned(const Field& f, const Matrix& owner) {
+  Fp unassigned = f.FromInt(static_cast<int64_t>(owner.size()));
+  for (const Shares& row : owner) {
+    for (const Fp& o : row) unassigned = f.Sub(unassigned, o);
+  }
+  return unassigned;
+}
+
+// Reverse iterations on: rounds 4 to 6 pick the candidate by the shared direction bit and update
+// the stall counter and the direction; returns the new state and [done].
+Result<std::pair<BertsekasState, Fp>> SelectDirection(Ctx& c, const BertsekasShape& b,
+                                                      PrepSupply& prep, const BertsekasState& s,
+                                                      const Candidates& cand,
+                                                      Fp unassigned_before, Fp h) {
+  Engine& e = c.e;
+  const Field& f = c.f;
+  const int M = c.M;
+  const size_t MM = static_cast<size_t>(M) * M;
+  const BertsekasState& fw = cand.forward;
+  const BertsekasState& rv = cand.reverse;
   // Round 4: select new = rv + forward (fw - rv).
   Shares sl, sr;
   for (int i = 0; i < M; ++i) {
@@ -492,21 +542,18 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
   }
   PA_ASSIGN_OR_RETURN(Shares sel, e.Mul(sl, sr));
   BertsekasState next{Shares(M), Shares(M), Matrix(M, Shares(M)), f.Zero(), f.Zero()};
-  Fp unassigned = f.FromInt(M);
   for (int i = 0; i < M; ++i) {
-    for (int j = 0; j < M; ++j) {
-      next.owner[i][j] = f.Add(rv.owner[i][j], sel[i * M + j]);
-      unassigned = f.Sub(unassigned, next.owner[i][j]);
-    }
+    for (int j = 0; j < M; ++j) next.owner[i][j] = f.Add(rv.owner[i][j], sel[i * M + j]);
   }
   for (int k = 0; k < M; ++k) {
     next.prices[k] = f.Add(rv.prices[k], sel[MM + 2 * k]);
     next.profits[k] = f.Add(rv.profits[k], sel[MM + 2 * k + 1]);
   }
+  const Fp unassigned = Unassigned(f, next.owner);
   // Round 5: [no new assignment] and [done] (the number of unassigned robots never rises).
   PA_ASSIGN_OR_RETURN(std::vector<Shares> z,
                       EvalSmallRange(e, {f.Sub(unassigned_before, unassigned), unassigned},
-                                     prep.powers(), {IndicatorTable(f, D, 0)}));
+                                     prep.powers(), {IndicatorTable(f, b.D, 0)}));
   const Fp no_progress = z[0][0];
   // Round 6: stall' = [no progress] (stall + forward), forward' = progress + [no progress] h.
   PA_ASSIGN_OR_RETURN(Shares dir, e.Mul({no_progress, no_progress},
@@ -514,6 +561,45 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
   next.stall = dir[0];
   next.forward = f.Add(f.Sub(f.One(), no_progress), dir[1]);
   return std::make_pair(std::move(next), z[0][1]);
+}
+
+// One Jacobi iteration with (possibly shared) epsilon; returns the new state and [done]. With
+// reverse iterations on, both the forward and the reverse candidate are computed in the same
+// rounds and the shared direction bit selects one.
+Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const BertsekasShape& b,
+                                                         PrepSupply& prep,
+                                                         const BertsekasState& s, Fp eps) {
+  const Field& f = c.f;
+  const IterationInputs in = LocalInputs(c, s);
+  // Each robot's best task and runner-up, and (reverse) each task's best robot and runner-up,
+  // in one batch; with reverse iterations the stall test [stall + 1 < T] rides along. All pairs
+  // gives one-hot runners-up (their values are inner products in round 1), the tournament gives
+  // the values.
+  std::vector<Shares> vectors = in.u;
+  if (b.reverse) vectors.insert(vectors.end(), in.r.begin(), in.r.end());
+  const Shares stall_in = b.reverse ? Shares{s.stall} : Shares{};
+  const std::vector<Fp> stall_table = b.reverse ? StallTable(f, b.D, b.T) : std::vector<Fp>{};
+  PA_ASSIGN_OR_RETURN(Maxima mx, FindMaxima(c.e, b, c.diff_bits, prep, vectors, true, {}, nullptr,
+                                            stall_in, stall_table));
+  PA_ASSIGN_OR_RETURN(BestValues v, ValuesAtBest(c, b, s, in, mx));
+  PA_ASSIGN_OR_RETURN(Bids bids, PlaceBids(c, b, s, eps, in, v));
+  // Each task's highest bid (ties to the lowest robot) and whether it got any; each robot's
+  // highest offer (ties to the lowest task) and whether it got any.
+  std::vector<Shares> rvec = bids.cols;
+  Shares extra = bids.count_minus_one;
+  if (b.reverse) {
+    rvec.insert(rvec.end(), bids.offers.begin(), bids.offers.end());
+    extra.insert(extra.end(), bids.offers_minus_one.begin(), bids.offers_minus_one.end());
+  }
+  Shares none;
+  PA_ASSIGN_OR_RETURN(Maxima cmx, FindMaxima(c.e, b, c.diff_bits, prep, rvec, false, extra, &none));
+  PA_ASSIGN_OR_RETURN(Candidates cand, NewStates(c, b, s, v, bids, cmx, none));
+  if (b.reverse) return SelectDirection(c, b, prep, s, cand, in.unassigned_before, v.h);
+  // Forward only: [done] = [nobody unassigned].
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> done,
+                      EvalSmallRange(c.e, {Unassigned(f, cand.forward.owner)}, prep.powers(),
+                                     {IndicatorTable(f, b.D, 0)}));
+  return std::make_pair(std::move(cand.forward), done[0][0]);
 }
 
 Result<Matrix> RunBertsekas(Ctx& c, int* iterations) {

@@ -61,13 +61,7 @@ Status CommitteeClient::SendInputs(const std::vector<Fp>& values) {
   if (std::find(committee_.begin(), committee_.end(), self()) != committee_.end()) {
     return Status::InvalidArgument("a committee member inputs through its engine, not as a client");
   }
-  std::vector<std::vector<Fp>> out(C, std::vector<Fp>(values.size()));
-  std::vector<Fp> shares(C);
-  for (size_t k = 0; k < values.size(); ++k) {
-    shamir_.Share(values[k], rng_, shares.data());
-    for (int j = 0; j < C; ++j) out[j][k] = shares[j];
-  }
-  SecureWipe(shares.data(), shares.size() * sizeof(Fp));
+  std::vector<std::vector<Fp>> out = shamir_.ShareEach(values, rng_);
   Status result = Status::Ok();
   for (int j = 0; j < C; ++j) {
     Bytes frame = EncodeElements(field(), out[j]);

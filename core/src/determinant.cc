@@ -175,177 +175,172 @@ struct DetJob {
 size_t PointRandomCount(size_t m) { return m * (m - 1) / 2 + m * (m + 1) / 2 + m + 1; }
 size_t CoreRandomCount(size_t count, size_t m) { return count * m * PointRandomCount(m); }
 
-// The determinant batch, m >= 1, `rnd` holding CoreRandomCount(count, m) random shares.
-// Rounds (PRSS): 1: reshare R_q = L_q U_q, e_i = d_i w_i (and X = A o Y, or the squares and
-// A o r of the small bits); [kSmallBits: 2: open the squares]; then reshare M_q; then open
-// M_q, lambda, e. The product trees over (w_0, ..., w_{m-1} [, scale]) advance in every round
-// and only add rounds beyond that depth.
-Result<Shares> DeterminantCore(Engine& e, const DetJob& job, const Fp* rnd) {
-  const Field& f = e.field();
-  const std::vector<ShareMatrix>& a = *job.a;
-  const size_t count = a.size(), m = job.m, mm = m * m;
-  const size_t points = count * m;  // point p = (b, q) = (p / m, p % m)
-  const size_t per = PointRandomCount(m);
-  const bool scaled = job.scales != nullptr;
+// The randomness of each interpolation point: L unit lower, U upper triangular (dense,
+// row-major), the helpers w_i and lambda.
+struct PointRandom {
+  std::vector<Shares> lo, up;
+  Shares w;       // w[p * m + i]
+  Shares lambda;  // lambda[p]
+};
 
-  // Randomness of each point: L unit lower, U upper triangular (dense, row-major), w, lambda.
-  std::vector<Shares> lo(points, Shares(mm, f.Zero())), up(points, Shares(mm, f.Zero()));
-  Shares w(points * m), lambda(points);
+PointRandom SplitRandomness(const Field& f, size_t points, size_t m, const Fp* rnd) {
+  const size_t mm = m * m, per = PointRandomCount(m);
+  PointRandom pr{std::vector<Shares>(points, Shares(mm, f.Zero())),
+                 std::vector<Shares>(points, Shares(mm, f.Zero())), Shares(points * m),
+                 Shares(points)};
   for (size_t p = 0; p < points; ++p) {
     const Fp* r = rnd + p * per;
     for (size_t i = 0; i < m; ++i) {
-      lo[p][i * m + i] = f.One();
-      for (size_t k = 0; k < i; ++k) lo[p][i * m + k] = *r++;
+      pr.lo[p][i * m + i] = f.One();
+      for (size_t k = 0; k < i; ++k) pr.lo[p][i * m + k] = *r++;
     }
     for (size_t i = 0; i < m; ++i) {
-      for (size_t j = i; j < m; ++j) up[p][i * m + j] = *r++;
+      for (size_t j = i; j < m; ++j) pr.up[p][i * m + j] = *r++;
     }
-    for (size_t i = 0; i < m; ++i) w[p * m + i] = *r++;
-    lambda[p] = *r++;
+    for (size_t i = 0; i < m; ++i) pr.w[p * m + i] = *r++;
+    pr.lambda[p] = *r++;
   }
+  return pr;
+}
 
-  // [prod_i w_i (* scale_b)] per point: prod_i d_i^-1 = prod_i w_i / prod_i e_i.
+// [prod_i w_i (* scale_b)] per point: prod_i d_i^-1 = prod_i w_i / prod_i e_i.
+Trees HelperTrees(const DetJob& job, const PointRandom& pr, size_t points) {
+  const size_t m = job.m;
+  const bool scaled = job.scales != nullptr;
   const size_t width = m + (scaled ? 1 : 0);
   Shares leaves;
   leaves.reserve(points * width);
   for (size_t p = 0; p < points; ++p) {
-    leaves.insert(leaves.end(), w.begin() + p * m, w.begin() + (p + 1) * m);
+    leaves.insert(leaves.end(), pr.w.begin() + p * m, pr.w.begin() + (p + 1) * m);
     if (scaled) leaves.push_back((*job.scales)[p / m]);
   }
-  Trees tree(std::move(leaves), width);
+  return Trees(std::move(leaves), width);
+}
 
-  // Round 1.
-  Shares local;
+// Offsets in round 1's products: R_q at 0 (p * mm each), then e, then the entry products.
+struct RoundOneLayout {
+  size_t off_e = 0;
+  size_t off_x = 0;
+};
+
+// Round 1's local products: R_q = L_q U_q, e_i = d_i w_i, and X = A o Y (kHadamard) or the
+// squares and A o r of the small bits (kSmallBits).
+RoundOneLayout EmitRoundOne(const Field& f, const DetJob& job, const PointRandom& pr,
+                            size_t points, SquareBits& sq, Shares* local) {
+  const std::vector<ShareMatrix>& a = *job.a;
+  const size_t m = job.m;
   for (size_t p = 0; p < points; ++p) {
     for (size_t i = 0; i < m; ++i) {
       for (size_t j = 0; j < m; ++j) {
-        Fp s = i <= j ? up[p][i * m + j] : f.Zero();  // the L[i][i] = 1 term
+        Fp s = i <= j ? pr.up[p][i * m + j] : f.Zero();  // the L[i][i] = 1 term
         for (size_t k = 0; k < i && k <= j; ++k) {
-          s = f.Add(s, f.Mul(lo[p][i * m + k], up[p][k * m + j]));
+          s = f.Add(s, f.Mul(pr.lo[p][i * m + k], pr.up[p][k * m + j]));
         }
-        local.push_back(s);
+        local->push_back(s);
       }
     }
   }
-  const size_t off_e = local.size();
+  RoundOneLayout at;
+  at.off_e = local->size();
   for (size_t p = 0; p < points; ++p) {
-    for (size_t i = 0; i < m; ++i) local.push_back(f.Mul(up[p][i * m + i], w[p * m + i]));
+    for (size_t i = 0; i < m; ++i) local->push_back(f.Mul(pr.up[p][i * m + i], pr.w[p * m + i]));
   }
-  const size_t off_x = local.size();
+  at.off_x = local->size();
   const size_t nb = static_cast<size_t>(job.small_bits);
-  SquareBits sq(job.kind == EntryKind::kSmallBits ? job.small_r : Shares{});
   if (job.kind == EntryKind::kHadamard) {
-    for (size_t b = 0; b < count; ++b) {
+    for (size_t b = 0; b < a.size(); ++b) {
       for (size_t i = 0; i < m; ++i) {
-        for (size_t j = 0; j < m; ++j) local.push_back(f.Mul(a[b][i][j], job.y[b][i][j]));
+        for (size_t j = 0; j < m; ++j) local->push_back(f.Mul(a[b][i][j], job.y[b][i][j]));
       }
     }
   } else if (job.kind == EntryKind::kSmallBits) {
-    sq.EmitSquares(f, &local);
-    for (size_t b = 0; b < count; ++b) {
+    sq.EmitSquares(f, local);
+    for (size_t b = 0; b < a.size(); ++b) {
       for (size_t i = 0; i < m; ++i) {
         for (size_t j = 0; j < m; ++j) {
           for (size_t t = 0; t < nb; ++t) {
-            local.push_back(f.Mul(a[b][i][j], job.small_r[((b * m + i) * m + j) * nb + t]));
+            local->push_back(f.Mul(a[b][i][j], job.small_r[((b * m + i) * m + j) * nb + t]));
           }
         }
       }
     }
   }
+  return at;
+}
+
+// kSmallBits, round 2: open the squares, then X = A o (1 + sum_t 2^t bit_t), dense row-major.
+Result<std::vector<Shares>> SmallBitMatrices(Engine& e, const DetJob& job, SquareBits& sq,
+                                             Trees& tree, const Shares& r1, size_t off_x) {
+  const Field& f = e.field();
+  const std::vector<ShareMatrix>& a = *job.a;
+  const size_t m = job.m, mm = m * m, nb = static_cast<size_t>(job.small_bits);
+  sq.TakeSquares(r1);
+  const size_t off_ar = off_x + sq.count();
+  Shares open, local;
+  sq.EmitOpen(&open);
   tree.Emit(f, &local);
-  PA_ASSIGN_OR_RETURN(Engine::FusedResult r1, e.FusedRound(local, {}));
-  tree.Absorb(r1.products);
-  const Shares e_shares(r1.products.begin() + off_e, r1.products.begin() + off_e + points * m);
-
-  // X, dense row-major.
-  std::vector<Shares> x(count, Shares(mm));
-  if (job.kind == EntryKind::kGiven) {
-    for (size_t b = 0; b < count; ++b) {
-      for (size_t i = 0; i < m; ++i) std::copy(a[b][i].begin(), a[b][i].end(), x[b].begin() + i * m);
-    }
-  } else if (job.kind == EntryKind::kHadamard) {
-    for (size_t b = 0; b < count; ++b) {
-      std::copy(r1.products.begin() + off_x + b * mm, r1.products.begin() + off_x + (b + 1) * mm,
-                x[b].begin());
-    }
-  } else {
-    // Round 2: open the squares.
-    sq.TakeSquares(r1.products);
-    const size_t off_ar = off_x + sq.count();
-    Shares open;
-    sq.EmitOpen(&open);
-    local.clear();
-    tree.Emit(f, &local);
-    PA_ASSIGN_OR_RETURN(Engine::FusedResult r2, e.FusedRound(local, open));
-    tree.Absorb(r2.products);
-    std::vector<size_t> redone;
-    PA_RETURN_IF_ERROR(sq.Finish(e, r2.opened, &redone));
-    // A o bit = (s * (A o r) + A) / 2, linear in the reshared A o r; a redone bit costs a Mul.
-    const Fp inv2 = f.Inv(f.FromInt(2));
-    Shares abit(sq.count());
-    for (size_t idx = 0; idx < sq.count(); ++idx) {
-      const size_t entry = idx / nb, b = entry / mm, i = (entry % mm) / m, j = entry % m;
-      abit[idx] = f.Mul(f.Add(f.Mul(sq.scalar(idx), r1.products[off_ar + idx]), a[b][i][j]), inv2);
-    }
-    if (!redone.empty()) {
-      Shares lhs, rhs;
-      for (size_t idx : redone) {
-        const size_t entry = idx / nb, b = entry / mm, i = (entry % mm) / m, j = entry % m;
-        lhs.push_back(a[b][i][j]);
-        rhs.push_back(sq.bits()[idx]);
-      }
-      PA_ASSIGN_OR_RETURN(Shares prod, e.Mul(lhs, rhs));
-      for (size_t k = 0; k < redone.size(); ++k) abit[redone[k]] = prod[k];
-    }
-    for (size_t b = 0; b < count; ++b) {
-      for (size_t i = 0; i < m; ++i) {
-        for (size_t j = 0; j < m; ++j) {
-          Fp v = a[b][i][j];
-          for (size_t t = 0; t < nb; ++t) {
-            v = f.Add(v, f.Mul(f.PowerOfTwo(static_cast<int>(t)),
-                               abit[((b * m + i) * m + j) * nb + t]));
-          }
-          x[b][i * m + j] = v;
-        }
-      }
-    }
+  PA_ASSIGN_OR_RETURN(Engine::FusedResult r2, e.FusedRound(local, open));
+  tree.Absorb(r2.products);
+  std::vector<size_t> redone;
+  PA_RETURN_IF_ERROR(sq.Finish(e, r2.opened, &redone));
+  // A o bit = (s * (A o r) + A) / 2, linear in the reshared A o r; a redone bit costs a Mul.
+  const Fp inv2 = f.Inv(f.FromInt(2));
+  auto entry_of = [&](size_t idx) -> const Fp& {
+    const size_t entry = idx / nb, b = entry / mm, i = (entry % mm) / m, j = entry % m;
+    return a[b][i][j];
+  };
+  Shares abit(sq.count());
+  for (size_t idx = 0; idx < sq.count(); ++idx) {
+    abit[idx] = f.Mul(f.Add(f.Mul(sq.scalar(idx), r1[off_ar + idx]), entry_of(idx)), inv2);
   }
-
-  // M_q = R_q (X - lambda_q I) = R_q X - lambda_q R_q: one inner product of m + 1 terms per entry.
-  local.clear();
-  for (size_t p = 0; p < points; ++p) {
-    const Shares& rq = r1.products;  // R_q at offset p * mm
-    const Shares& xb = x[p / m];
+  if (!redone.empty()) {
+    Shares lhs, rhs;
+    for (size_t idx : redone) {
+      lhs.push_back(entry_of(idx));
+      rhs.push_back(sq.bits()[idx]);
+    }
+    PA_ASSIGN_OR_RETURN(Shares prod, e.Mul(lhs, rhs));
+    for (size_t k = 0; k < redone.size(); ++k) abit[redone[k]] = prod[k];
+  }
+  std::vector<Shares> x(a.size(), Shares(mm));
+  for (size_t b = 0; b < a.size(); ++b) {
     for (size_t i = 0; i < m; ++i) {
       for (size_t j = 0; j < m; ++j) {
-        Fp s = f.Neg(f.Mul(lambda[p], rq[p * mm + i * m + j]));
-        for (size_t k = 0; k < m; ++k) s = f.Add(s, f.Mul(rq[p * mm + i * m + k], xb[k * m + j]));
-        local.push_back(s);
+        Fp v = a[b][i][j];
+        for (size_t t = 0; t < nb; ++t) {
+          const Fp bit_term = abit[((b * m + i) * m + j) * nb + t];
+          v = f.Add(v, f.Mul(f.PowerOfTwo(static_cast<int>(t)), bit_term));
+        }
+        x[b][i * m + j] = v;
       }
     }
   }
-  tree.Emit(f, &local);
-  PA_ASSIGN_OR_RETURN(Engine::FusedResult r3, e.FusedRound(local, {}));
-  tree.Absorb(r3.products);
+  return x;
+}
 
-  // Open M_q, lambda_q and e (all independent of X, see the header).
-  Shares open(r3.products.begin(), r3.products.begin() + points * mm);
-  open.insert(open.end(), lambda.begin(), lambda.end());
-  open.insert(open.end(), e_shares.begin(), e_shares.end());
-  local.clear();
-  tree.Emit(f, &local);
-  PA_ASSIGN_OR_RETURN(Engine::FusedResult r4, e.FusedRound(local, open));
-  tree.Absorb(r4.products);
-  while (!tree.done()) {
-    local.clear();
-    tree.Emit(f, &local);
-    PA_ASSIGN_OR_RETURN(Shares prod, e.Reshare(local));
-    tree.Absorb(prod);
+// The matrices X_b, dense row-major (kSmallBits takes round 2).
+Result<std::vector<Shares>> EntryMatrices(Engine& e, const DetJob& job, SquareBits& sq,
+                                          Trees& tree, const Shares& r1, size_t off_x) {
+  if (job.kind == EntryKind::kSmallBits) return SmallBitMatrices(e, job, sq, tree, r1, off_x);
+  const std::vector<ShareMatrix>& a = *job.a;
+  const size_t m = job.m, mm = m * m;
+  std::vector<Shares> x(a.size(), Shares(mm));
+  for (size_t b = 0; b < a.size(); ++b) {
+    if (job.kind == EntryKind::kHadamard) {
+      std::copy(r1.begin() + off_x + b * mm, r1.begin() + off_x + (b + 1) * mm, x[b].begin());
+      continue;
+    }
+    for (size_t i = 0; i < m; ++i) std::copy(a[b][i].begin(), a[b][i].end(), x[b].begin() + i * m);
   }
+  return x;
+}
 
-  // Public part: det(X - lambda_q I) = det(M_q) prod_i w_i / prod_i e_i; interpolate
-  // g(lambda) = det(X - lambda I) - (-lambda)^m (degree < m) at 0 from the m points.
-  const std::vector<Fp>& pub = r4.opened;
+// Public part: det(X - lambda_q I) = det(M_q) prod_i w_i / prod_i e_i; interpolate
+// g(lambda) = det(X - lambda I) - (-lambda)^m (degree < m) at 0 from the m points. `pub` holds
+// the opened M_q, lambda_q and e; `helpers` the shares of prod_i w_i (* scale_b) per point.
+Result<Shares> InterpolateAtZero(const Field& f, const DetJob& job, const std::vector<Fp>& pub,
+                                 const Shares& helpers) {
+  const size_t count = job.a->size(), m = job.m, mm = m * m, points = count * m;
   const Fp* mq = pub.data();
   const Fp* lam = mq + points * mm;
   const Fp* ev = lam + points;
@@ -387,13 +382,72 @@ Result<Shares> DeterminantCore(Engine& e, const DetJob& job, const Fp* rnd) {
       }
       const Fp coeff = f.Mul(det_mq, f.Inv(prod_e));
       const Fp lead = f.Pow(f.Neg(lb[q]), m);
-      const Fp scale = scaled ? (*job.scales)[b] : f.One();  // share of the leading coefficient
-      const Fp g = f.Sub(f.Mul(coeff, tree.values()[p]), f.Mul(lead, scale));
+      // The share of the leading coefficient.
+      const Fp scale = job.scales != nullptr ? (*job.scales)[b] : f.One();
+      const Fp g = f.Sub(f.Mul(coeff, helpers[p]), f.Mul(lead, scale));
       acc = f.Add(acc, f.Mul(weight, g));
     }
     out[b] = acc;
   }
   return out;
+}
+
+// The determinant batch, m >= 1, `rnd` holding CoreRandomCount(count, m) random shares.
+// Rounds (PRSS): 1: reshare R_q = L_q U_q, e_i = d_i w_i (and X = A o Y, or the squares and
+// A o r of the small bits); [kSmallBits: 2: open the squares]; then reshare M_q; then open
+// M_q, lambda, e. The product trees over (w_0, ..., w_{m-1} [, scale]) advance in every round
+// and only add rounds beyond that depth.
+Result<Shares> DeterminantCore(Engine& e, const DetJob& job, const Fp* rnd) {
+  const Field& f = e.field();
+  const size_t m = job.m, mm = m * m;
+  const size_t points = job.a->size() * m;  // point p = (b, q) = (p / m, p % m)
+  const PointRandom pr = SplitRandomness(f, points, m, rnd);
+  Trees tree = HelperTrees(job, pr, points);
+
+  // Round 1 (and, for small bits, round 2).
+  Shares local;
+  SquareBits sq(job.kind == EntryKind::kSmallBits ? job.small_r : Shares{});
+  const RoundOneLayout at = EmitRoundOne(f, job, pr, points, sq, &local);
+  tree.Emit(f, &local);
+  PA_ASSIGN_OR_RETURN(Engine::FusedResult r1, e.FusedRound(local, {}));
+  tree.Absorb(r1.products);
+  const Shares e_shares(r1.products.begin() + at.off_e,
+                        r1.products.begin() + at.off_e + points * m);
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> x,
+                      EntryMatrices(e, job, sq, tree, r1.products, at.off_x));
+
+  // M_q = R_q (X - lambda_q I) = R_q X - lambda_q R_q: one inner product of m + 1 terms per entry.
+  local.clear();
+  for (size_t p = 0; p < points; ++p) {
+    const Shares& rq = r1.products;  // R_q at offset p * mm
+    const Shares& xb = x[p / m];
+    for (size_t i = 0; i < m; ++i) {
+      for (size_t j = 0; j < m; ++j) {
+        Fp s = f.Neg(f.Mul(pr.lambda[p], rq[p * mm + i * m + j]));
+        for (size_t k = 0; k < m; ++k) s = f.Add(s, f.Mul(rq[p * mm + i * m + k], xb[k * m + j]));
+        local.push_back(s);
+      }
+    }
+  }
+  tree.Emit(f, &local);
+  PA_ASSIGN_OR_RETURN(Engine::FusedResult r3, e.FusedRound(local, {}));
+  tree.Absorb(r3.products);
+
+  // Open M_q, lambda_q and e (all independent of X, see the header).
+  Shares open(r3.products.begin(), r3.products.begin() + points * mm);
+  open.insert(open.end(), pr.lambda.begin(), pr.lambda.end());
+  open.insert(open.end(), e_shares.begin(), e_shares.end());
+  local.clear();
+  tree.Emit(f, &local);
+  PA_ASSIGN_OR_RETURN(Engine::FusedResult r4, e.FusedRound(local, open));
+  tree.Absorb(r4.products);
+  while (!tree.done()) {
+    local.clear();
+    tree.Emit(f, &local);
+    PA_ASSIGN_OR_RETURN(Shares prod, e.Reshare(local));
+    tree.Absorb(prod);
+  }
+  return InterpolateAtZero(f, job, r4.opened, tree.values());
 }
 
 }  // namespace

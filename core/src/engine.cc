@@ -260,12 +260,7 @@ Result<std::vector<Shares>> Engine::Input(const std::vector<size_t>& counts,
   if (static_cast<int>(counts.size()) != n || mine.size() != counts[me]) {
     return Status::InvalidArgument("input counts do not match the party list");
   }
-  std::vector<std::vector<Fp>> out(n, std::vector<Fp>(mine.size()));
-  std::vector<Fp> shares(n);
-  for (size_t k = 0; k < mine.size(); ++k) {
-    shamir_.Share(mine[k], rng_, shares.data());
-    for (int j = 0; j < n; ++j) out[j][k] = shares[j];
-  }
+  std::vector<std::vector<Fp>> out = shamir_.ShareEach(mine, rng_);
   PartySet senders = 0;
   for (int j = 0; j < n; ++j) {
     if (counts[j] > 0) senders |= Bit(j);
@@ -286,15 +281,9 @@ Result<std::vector<Shares>> Engine::Input(const std::vector<size_t>& counts,
 
 std::vector<std::vector<Fp>> Engine::ReshareOut(const Shares& local) {
   const int n = parties(), t = threshold(), me = self();
-  std::vector<std::vector<Fp>> out(n);
-  if (local.empty() || me >= 2 * t + 1) return out;  // any 2t + 1 points fix a degree-2t poly
-  for (auto& v : out) v.resize(local.size());
-  std::vector<Fp> shares(n);
-  for (size_t k = 0; k < local.size(); ++k) {
-    shamir_.Share(local[k], rng_, shares.data());
-    for (int j = 0; j < n; ++j) out[j][k] = shares[j];
-  }
-  return out;
+  // Any 2t + 1 points fix a degree-2t polynomial: the others send nothing.
+  if (local.empty() || me >= 2 * t + 1) return std::vector<std::vector<Fp>>(n);
+  return shamir_.ShareEach(local, rng_);
 }
 
 Shares Engine::ReshareCombine(const std::vector<std::vector<Fp>>& in, size_t count) {

@@ -30,114 +30,148 @@ Status RedoZeroSquares(Engine& e, std::vector<size_t> todo, Shares* bits) {
   return Status::Ok();
 }
 
-Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& mask_shapes,
-                                const std::vector<PowerShape>& power_shapes,
-                                SquareOpening squares) {
-  const Field& f = e.field();
-  size_t bit_count = 0, int_count = 0, rho_count = 0;
+namespace {
+
+// What a batch of shapes needs from the random pool.
+struct BatchCounts {
+  size_t bits = 0;   // random bits (square trick), sum of count * low_bits
+  size_t ints = 0;   // random high parts, one per mask
+  size_t rhos = 0;   // random bases of power tuples
+  int high_bits = 1;
+  int max_degree = 0;
+};
+
+Result<BatchCounts> CountShapes(Engine& e, const std::vector<MaskShape>& mask_shapes,
+                                const std::vector<PowerShape>& power_shapes) {
+  BatchCounts n;
   int high_bits = 0;
   for (const MaskShape& s : mask_shapes) {
     PA_RETURN_IF_ERROR(CheckMaskBound(e, s.low_bits + 1, s.high_bits));
-    if (int_count > 0 && s.count > 0 && s.high_bits != high_bits) {
+    if (n.ints > 0 && s.count > 0 && s.high_bits != high_bits) {
       return Status::InvalidArgument("mask shapes of one batch must share high_bits");
     }
     if (s.count > 0) high_bits = s.high_bits;
-    bit_count += s.count * static_cast<size_t>(s.low_bits);
-    int_count += s.count;
+    n.bits += s.count * static_cast<size_t>(s.low_bits);
+    n.ints += s.count;
   }
-  int max_degree = 0;
   for (const PowerShape& s : power_shapes) {
     if (s.degree < 1) return Status::InvalidArgument("power tuples need degree >= 1");
-    rho_count += s.count;
-    max_degree = std::max(max_degree, s.degree);
+    n.rhos += s.count;
+    n.max_degree = std::max(n.max_degree, s.degree);
   }
-  if (high_bits == 0) high_bits = 1;
+  if (high_bits != 0) n.high_bits = high_bits;
+  return n;
+}
 
-  PA_ASSIGN_OR_RETURN(auto random,
-                      e.RandomElementsAndIntegers(bit_count + rho_count, int_count, high_bits));
-  Shares r(random.first.begin(), random.first.begin() + bit_count);
-  std::vector<Shares> pw;  // per rho: its powers so far
-  std::vector<int> degree_of;
-  {
-    size_t k = bit_count;
-    for (const PowerShape& s : power_shapes) {
+// Power chains rho, rho^2, ..., rho^d. Every level doubles the powers each chain has (a chain
+// of degree d stops once it has d), so all chains share the rounds.
+class PowerChains {
+ public:
+  PowerChains(const std::vector<PowerShape>& shapes, Shares::const_iterator rhos) {
+    for (const PowerShape& s : shapes) {
       for (size_t i = 0; i < s.count; ++i) {
-        pw.push_back(Shares{random.first[k++]});
-        degree_of.push_back(s.degree);
+        powers_.push_back(Shares{*rhos++});
+        degree_of_.push_back(s.degree);
       }
     }
   }
-  // Power chains advance one level per round; all chains share the rounds. A chain of degree
-  // d stops once it has d powers.
-  int have = 1;
-  auto level_operands = [&](Shares* lhs, Shares* rhs) {
-    for (size_t i = 0; i < pw.size(); ++i) {
-      const int d = degree_of[i];
-      for (int k = 1; k <= std::min(have, d - have); ++k) {
-        lhs->push_back(pw[i][have - 1]);
-        rhs->push_back(pw[i][k - 1]);
+  int have() const { return have_; }
+  // The next level's operands, appended to *lhs and *rhs.
+  void Operands(Shares* lhs, Shares* rhs) const {
+    for (size_t i = 0; i < powers_.size(); ++i) {
+      for (int k = 1; k <= std::min(have_, degree_of_[i] - have_); ++k) {
+        lhs->push_back(powers_[i][have_ - 1]);
+        rhs->push_back(powers_[i][k - 1]);
       }
     }
-  };
-  auto level_apply = [&](const Shares& prod, size_t offset) {
+  }
+  // The next level's products, from prod[offset] on.
+  void Apply(const Shares& prod, size_t offset) {
     size_t idx = offset;
-    for (size_t i = 0; i < pw.size(); ++i) {
-      const int d = degree_of[i];
-      for (int k = 1; k <= std::min(have, d - have); ++k) pw[i].push_back(prod[idx++]);
+    for (size_t i = 0; i < powers_.size(); ++i) {
+      for (int k = 1; k <= std::min(have_, degree_of_[i] - have_); ++k) {
+        powers_[i].push_back(prod[idx++]);
+      }
     }
-    have *= 2;
-  };
+    have_ *= 2;
+  }
+  // One PowerTuples per shape, in order.
+  std::vector<PowerTuples> Tuples(const std::vector<PowerShape>& shapes) const {
+    std::vector<PowerTuples> out;
+    size_t pos = 0;
+    for (const PowerShape& s : shapes) {
+      PowerTuples t;
+      t.degree = s.degree;
+      t.count = s.count;
+      t.powers.reserve(s.count * s.degree);
+      for (size_t i = 0; i < s.count; ++i) {
+        const Shares& p = powers_[pos++];
+        t.powers.insert(t.powers.end(), p.begin(), p.begin() + s.degree);
+      }
+      out.push_back(std::move(t));
+    }
+    return out;
+  }
 
-  std::vector<Fp> opened_squares;
+ private:
+  std::vector<Shares> powers_;  // per rho: its powers so far
+  std::vector<int> degree_of_;
+  int have_ = 1;
+};
+
+// The opened squares u = r^2, with the first power levels in the same rounds.
+Result<std::vector<Fp>> OpenSquares(Engine& e, SquareOpening squares, const Shares& r,
+                                    PowerChains& chains) {
+  const Field& f = e.field();
   Shares lhs, rhs;
-  level_operands(&lhs, &rhs);
+  chains.Operands(&lhs, &rhs);
   if (squares == SquareOpening::kDirect) {
     // One round: the local squares r_i^2 opened at degree 2t, with the first power level.
-    Shares local_squares(bit_count), local_level(lhs.size());
-    for (size_t k = 0; k < bit_count; ++k) local_squares[k] = f.Mul(r[k], r[k]);
+    Shares local_squares(r.size()), local_level(lhs.size());
+    for (size_t k = 0; k < r.size(); ++k) local_squares[k] = f.Mul(r[k], r[k]);
     for (size_t k = 0; k < lhs.size(); ++k) local_level[k] = f.Mul(lhs[k], rhs[k]);
     PA_ASSIGN_OR_RETURN(Engine::FusedResult round_a, e.FusedRound(local_level, {}, local_squares));
-    level_apply(round_a.products, 0);
-    opened_squares = std::move(round_a.opened_products);
-  } else {
-    // Round A: r^2 for the square trick, and the first power level.
-    Shares lhs_a = r, rhs_a = r;
-    lhs_a.insert(lhs_a.end(), lhs.begin(), lhs.end());
-    rhs_a.insert(rhs_a.end(), rhs.begin(), rhs.end());
-    PA_ASSIGN_OR_RETURN(Shares prod_a, e.Mul(lhs_a, rhs_a));
-    Shares sq(prod_a.begin(), prod_a.begin() + bit_count);
-    level_apply(prod_a, bit_count);
-    // Round B: open the squares, fused with the second power level.
-    lhs.clear();
-    rhs.clear();
-    level_operands(&lhs, &rhs);
-    PA_ASSIGN_OR_RETURN(Engine::FusedResult round_b, e.MulAndOpenMasked(lhs, rhs, sq));
-    level_apply(round_b.products, 0);
-    opened_squares = std::move(round_b.opened);
+    chains.Apply(round_a.products, 0);
+    return std::move(round_a.opened_products);
   }
-  while (have < max_degree) {
-    lhs.clear();
-    rhs.clear();
-    level_operands(&lhs, &rhs);
-    PA_ASSIGN_OR_RETURN(Shares prod, e.Mul(lhs, rhs));
-    level_apply(prod, 0);
-  }
+  // Round A: r^2 for the square trick, and the first power level.
+  Shares lhs_a = r, rhs_a = r;
+  lhs_a.insert(lhs_a.end(), lhs.begin(), lhs.end());
+  rhs_a.insert(rhs_a.end(), rhs.begin(), rhs.end());
+  PA_ASSIGN_OR_RETURN(Shares prod_a, e.Mul(lhs_a, rhs_a));
+  Shares sq(prod_a.begin(), prod_a.begin() + r.size());
+  chains.Apply(prod_a, r.size());
+  // Round B: open the squares, fused with the second power level.
+  lhs.clear();
+  rhs.clear();
+  chains.Operands(&lhs, &rhs);
+  PA_ASSIGN_OR_RETURN(Engine::FusedResult round_b, e.MulAndOpenMasked(lhs, rhs, sq));
+  chains.Apply(round_b.products, 0);
+  return std::move(round_b.opened);
+}
 
-  // Square trick: b = (r * u^((p-3)/4) + 1) / 2; redo the (probability 1/p) r = 0 cases.
-  Shares bits(bit_count);
+// Square trick: b = (r * u^((p-3)/4) + 1) / 2; redo the (probability 1/p) r = 0 cases.
+Result<Shares> BitsFromSquares(Engine& e, const Shares& r, const std::vector<Fp>& opened) {
+  const Field& f = e.field();
+  Shares bits(r.size());
   std::vector<size_t> zero_squares;
-  for (size_t k = 0; k < bit_count; ++k) {
-    if (opened_squares[k] == f.Zero()) {
+  for (size_t k = 0; k < r.size(); ++k) {
+    if (opened[k] == f.Zero()) {
       zero_squares.push_back(k);
     } else {
-      bits[k] = BitFromSquare(f, r[k], opened_squares[k]);
+      bits[k] = BitFromSquare(f, r[k], opened[k]);
     }
   }
   PA_RETURN_IF_ERROR(RedoZeroSquares(e, std::move(zero_squares), &bits));
+  return bits;
+}
 
-  Preprocessed out;
+// One MaskBatch per shape: low = sum_i 2^i b_i from its bits, full = low + 2^low_bits high.
+std::vector<MaskBatch> AssembleMasks(const Field& f, const std::vector<MaskShape>& shapes,
+                                     const Shares& bits, const Shares& highs) {
+  std::vector<MaskBatch> out;
   size_t bit_pos = 0, int_pos = 0;
-  for (const MaskShape& s : mask_shapes) {
+  for (const MaskShape& s : shapes) {
     MaskBatch m;
     m.low_bits = s.low_bits;
     m.high_bits = s.high_bits;
@@ -153,22 +187,34 @@ Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& mask_sh
         low = f.Add(low, f.Mul(f.PowerOfTwo(i), m.bits[k * s.low_bits + i]));
       }
       m.low[k] = low;
-      m.full[k] = f.Add(low, f.Mul(shift, random.second[int_pos++]));
+      m.full[k] = f.Add(low, f.Mul(shift, highs[int_pos++]));
     }
-    out.masks.push_back(std::move(m));
+    out.push_back(std::move(m));
   }
-  size_t rho_pos = 0;
-  for (const PowerShape& s : power_shapes) {
-    PowerTuples t;
-    t.degree = s.degree;
-    t.count = s.count;
-    t.powers.reserve(s.count * s.degree);
-    for (size_t i = 0; i < s.count; ++i) {
-      const Shares& p = pw[rho_pos++];
-      t.powers.insert(t.powers.end(), p.begin(), p.begin() + s.degree);
-    }
-    out.powers.push_back(std::move(t));
+  return out;
+}
+
+}  // namespace
+
+Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& mask_shapes,
+                                const std::vector<PowerShape>& power_shapes,
+                                SquareOpening squares) {
+  PA_ASSIGN_OR_RETURN(const BatchCounts n, CountShapes(e, mask_shapes, power_shapes));
+  PA_ASSIGN_OR_RETURN(auto random,
+                      e.RandomElementsAndIntegers(n.bits + n.rhos, n.ints, n.high_bits));
+  const Shares r(random.first.begin(), random.first.begin() + n.bits);
+  PowerChains chains(power_shapes, random.first.cbegin() + n.bits);
+  PA_ASSIGN_OR_RETURN(std::vector<Fp> opened, OpenSquares(e, squares, r, chains));
+  while (chains.have() < n.max_degree) {
+    Shares lhs, rhs;
+    chains.Operands(&lhs, &rhs);
+    PA_ASSIGN_OR_RETURN(Shares prod, e.Mul(lhs, rhs));
+    chains.Apply(prod, 0);
   }
+  PA_ASSIGN_OR_RETURN(Shares bits, BitsFromSquares(e, r, opened));
+  Preprocessed out;
+  out.masks = AssembleMasks(e.field(), mask_shapes, bits, random.second);
+  out.powers = chains.Tuples(power_shapes);
   return out;
 }
 

@@ -72,6 +72,17 @@ std::vector<Fp> Shamir::Share(Fp secret, Prg& rng) const {
   return out;
 }
 
+std::vector<std::vector<Fp>> Shamir::ShareEach(const std::vector<Fp>& secrets, Prg& rng) const {
+  std::vector<std::vector<Fp>> out(static_cast<size_t>(n_), std::vector<Fp>(secrets.size()));
+  std::vector<Fp> shares(static_cast<size_t>(n_));
+  for (size_t k = 0; k < secrets.size(); ++k) {
+    Share(secrets[k], rng, shares.data());
+    for (int j = 0; j < n_; ++j) out[j][k] = shares[j];
+  }
+  SecureWipe(shares.data(), shares.size() * sizeof(Fp));
+  return out;
+}
+
 void Shamir::ShareWithDegree(Fp secret, int degree, Prg& rng, Fp* out) const {
   assert(degree >= 0);
   // coeff[0] = secret, coeff[1..degree] uniformly random.

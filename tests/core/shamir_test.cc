@@ -40,6 +40,28 @@ TEST(MembersTest, ListsBitsInIncreasingOrder) {
   EXPECT_EQ(AllParties(5), 0b11111u);
 }
 
+// ShareEach splits by receiver: column k over the parties is a degree-t sharing of secrets[k],
+// drawn in the order Share would draw it.
+TEST(ShamirTest, ShareEachSplitsBySharingReceiver) {
+  const Field f = Field::Mersenne127();
+  const Shamir shamir = MakeShamir(f, 5, 2);
+  const std::vector<Fp> secrets = {f.FromInt(7), f.Zero(), f.FromInt(-3), f.One()};
+  Prg a = Prg::FromSeed(9), b = Prg::FromSeed(9);
+  const std::vector<std::vector<Fp>> out = shamir.ShareEach(secrets, a);
+  ASSERT_EQ(out.size(), 5u);
+  for (const auto& row : out) ASSERT_EQ(row.size(), secrets.size());
+  for (size_t k = 0; k < secrets.size(); ++k) {
+    const std::vector<Fp> one = shamir.Share(secrets[k], b);
+    std::vector<Fp> column;
+    for (int j = 0; j < 5; ++j) column.push_back(out[j][k]);
+    EXPECT_EQ(column, one) << "secret " << k;
+    auto got = shamir.Reconstruct(0b10101, Select(0b10101, column));
+    ASSERT_TRUE(got.ok()) << got.status().ToString();
+    EXPECT_EQ(*got, secrets[k]);
+  }
+  EXPECT_EQ(shamir.ShareEach({}, a), std::vector<std::vector<Fp>>(5));
+}
+
 TEST(ShamirTest, ReconstructsFromEverySubsetOfAtLeastTPlusOne) {
   const Field f = Field::Mersenne127();
   Prg rng = Prg::FromSeed(1);

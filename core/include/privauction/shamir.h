@@ -36,6 +36,9 @@ class Shamir {
   // drawn from `rng`. `out` has room for parties() elements.
   void Share(Fp secret, Prg& rng, Fp* out) const;
   std::vector<Fp> Share(Fp secret, Prg& rng) const;
+  // Shares of every secret, split by receiver: out[j][k] is party j's share of secrets[k] (a
+  // fresh polynomial per secret). The scratch is wiped; `out` is the caller's to wipe.
+  std::vector<std::vector<Fp>> ShareEach(const std::vector<Fp>& secrets, Prg& rng) const;
   // As Share, but with a polynomial of the given degree (degree >= 0, e.g. 2t for tests).
   void ShareWithDegree(Fp secret, int degree, Prg& rng, Fp* out) const;
 
