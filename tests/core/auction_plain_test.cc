@@ -45,15 +45,7 @@ constexpr int kPaperCap = 500;  // capped paper runs dominate the run time
 
 using testing_exact::BruteForceMax;
 using testing_exact::HungarianMax;
-
-// Own padding (not PadToSquare) so that the reference does not depend on the code under test.
-Matrix PadForReference(const Matrix& values) {
-  const size_t n = values.size(), m = values[0].size(), M = std::max(n, m);
-  Matrix p(M, std::vector<int64_t>(M, 0));
-  for (size_t i = 0; i < n; ++i)
-    for (size_t j = 0; j < m; ++j) p[i][j] = values[i][j];
-  return p;
-}
+using testing_exact::PadWithZeros;
 
 // Checks that `assignment` is a valid matching of the n x m instance (distinct real tasks, -1
 // otherwise, every real task assigned when n >= m, every robot assigned when n <= m) and returns
@@ -269,7 +261,7 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
         const int kind = static_cast<int>((t + n * 3 + m * 7) % kNumKinds);
         const Instance in = MakeInstance(kind, n, m, g);
         ++kind_count[kind];
-        const Matrix padded = PadForReference(in.values);
+        const Matrix padded = PadWithZeros(in.values);
         const int M = static_cast<int>(padded.size());
         std::vector<int> r2c;
         const i128 opt = HungarianMax(padded, &r2c);
@@ -448,7 +440,7 @@ TEST(PlainAuctionTest, BertsekasOddSchedules) {
     const int n = static_cast<int>(Draw(g, 1, 7)), m = static_cast<int>(Draw(g, 1, 7));
     const Instance in = MakeInstance(kinds[t % 5], n, m, g);
     std::vector<int> r2c;
-    const i128 opt = HungarianMax(PadForReference(in.values), &r2c);
+    const i128 opt = HungarianMax(PadWithZeros(in.values), &r2c);
     for (const auto& list : lists) {
       for (size_t v = 0; v < variants.size(); v += 1 + (t % 2)) {
         auto r = PlainBertsekasWithSchedule(in.values, in.ell_in, list, kBertsekasCap,

@@ -19,6 +19,7 @@ namespace privauction {
 namespace {
 
 using Values = std::vector<std::vector<int64_t>>;
+using testing_exact::RectangularMax;
 
 struct MpcRun {
   Status status;
@@ -94,13 +95,6 @@ i128 TotalValue(const Values& v, const std::vector<std::optional<int>>& tasks) {
     total += v[i][*tasks[i]];
   }
   return total;
-}
-
-i128 Optimum(const Values& v) {
-  int M = 0;
-  Values sq = PadToSquare(v, &M);
-  std::vector<int> r2c;
-  return testing_exact::HungarianMax(sq, &r2c);
 }
 
 // narrow: only small value ranges (cheap comparisons), for the large shapes.
@@ -237,7 +231,8 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int first, int 
     for (int i = 0; i < n; ++i) {
       EXPECT_EQ(run.tasks[i].value_or(-1), ref->assignment[i]) << "instance " << k << " robot " << i;
     }
-    EXPECT_TRUE(TotalValue(v, run.tasks) == Optimum(v)) << "instance " << k << " not optimal";
+    EXPECT_TRUE(TotalValue(v, run.tasks) == RectangularMax(v))
+        << "instance " << k << " not optimal";
     ++checked;
   }
   std::printf("%d MPC auctions equal their reference and the optimum; %d hit the cap\n", checked,
@@ -303,7 +298,7 @@ TEST(Auction, PaperIssueInstanceFinishesForEverySeed) {
     for (int i = 0; i < 5; ++i) {
       EXPECT_EQ(run.tasks[i].value_or(-1), ref->assignment[i]) << "seed " << seed;
     }
-    EXPECT_TRUE(TotalValue(v, run.tasks) == Optimum(v)) << "seed " << seed;
+    EXPECT_TRUE(TotalValue(v, run.tasks) == RectangularMax(v)) << "seed " << seed;
     for (const auto& log : run.all_reveals) {
       uint64_t match = 0, noise = 0;
       std::vector<uint64_t> to(5, 0);
@@ -351,7 +346,7 @@ TEST(Auction, ReverseIterationsMatchReference) {
     for (int i = 0; i < n; ++i) {
       EXPECT_EQ(run.tasks[i].value_or(-1), ref->assignment[i]) << "instance " << found;
     }
-    EXPECT_TRUE(TotalValue(v, run.tasks) == Optimum(v));
+    EXPECT_TRUE(TotalValue(v, run.tasks) == RectangularMax(v));
     if (found == 1) {
       p.fixed_iterations = ref->iterations + 2;
       MpcRun fixed = RunMpc(v, 0, p, 301);
@@ -447,7 +442,7 @@ TEST(Auction, RevealsOnlyDoneBitsAndOwnAssignments) {
       }
       EXPECT_EQ(to, (std::vector<uint64_t>{1, 1, 1, 0}));  // one to each robot, none to the helper
     }
-    EXPECT_TRUE(TotalValue(v, run.tasks) == Optimum(v));
+    EXPECT_TRUE(TotalValue(v, run.tasks) == RectangularMax(v));
   }
 }
 
@@ -486,12 +481,12 @@ TEST(Auction, RectangularInstancesGiveNoTaskToExtraRobots) {
   int with_task = 0;
   for (const auto& t : run.tasks) with_task += t.has_value();
   EXPECT_EQ(with_task, 2);
-  EXPECT_TRUE(TotalValue(more_robots, run.tasks) == Optimum(more_robots));
+  EXPECT_TRUE(TotalValue(more_robots, run.tasks) == RectangularMax(more_robots));
   Values more_tasks = {{1, 5, 2, 9, 3}, {4, 4, 8, 1, 0}, {2, 9, 2, 2, 2}};
   run = RunMpc(more_tasks, 0, p, 4);
   ASSERT_TRUE(run.status.ok()) << run.status.ToString();
   for (const auto& t : run.tasks) EXPECT_TRUE(t.has_value());
-  EXPECT_TRUE(TotalValue(more_tasks, run.tasks) == Optimum(more_tasks));
+  EXPECT_TRUE(TotalValue(more_tasks, run.tasks) == RectangularMax(more_tasks));
 }
 
 TEST(Auction, Refusals) {

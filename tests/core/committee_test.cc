@@ -23,6 +23,7 @@ namespace privauction {
 namespace {
 
 using Values = std::vector<std::vector<int64_t>>;
+using testing_exact::RectangularMax;
 
 Values RandomValues(uint64_t seed, int n, int m, int64_t lo, int64_t hi) {
   std::mt19937_64 g(seed);
@@ -102,13 +103,6 @@ CommitteeRun RunCommittee(const Values& v, const RunSpec& spec, AuctionParams p,
     if (!out.status.ok() && run.status.ok()) run.status = out.status;
   }
   return run;
-}
-
-i128 Optimum(const Values& v) {
-  int M = 0;
-  Values sq = PadToSquare(v, &M);
-  std::vector<int> r2c;
-  return testing_exact::HungarianMax(sq, &r2c);
 }
 
 bool InCommittee(const std::vector<int>& c, int x) {
@@ -191,7 +185,7 @@ TEST_P(CommitteeAuction, ExactOptimumAndOnlyOwnTask) {
         total += v[r][*run.tasks[r]];
       }
     }
-    EXPECT_TRUE(total == Optimum(v));
+    EXPECT_TRUE(total == RectangularMax(v));
     CheckReveals(run, spec);
     // A client sends one frame of m shares to each member and gets one of two values back.
     const size_t w = Field::Mersenne127().byte_width();

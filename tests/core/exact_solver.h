@@ -84,4 +84,22 @@ inline i128 BruteForceMax(const Matrix& a) {
   return best;
 }
 
+// The n x m matrix padded with zero rows and columns to M x M, M = max(n, m): dummy robots and
+// dummy tasks worth 0 (the auctions' own padding is not used, so the check stays independent).
+inline Matrix PadWithZeros(const Matrix& values) {
+  const size_t n = values.size(), m = values[0].size(), M = std::max(n, m);
+  Matrix p(M, std::vector<int64_t>(M, 0));
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = 0; j < m; ++j) p[i][j] = values[i][j];
+  }
+  return p;
+}
+
+// The optimum of an n x m assignment (as many pairs as min(n, m)), by the Hungarian algorithm
+// on the zero-padded square.
+inline i128 RectangularMax(const Matrix& values) {
+  std::vector<int> row_to_col;
+  return HungarianMax(PadWithZeros(values), &row_to_col);
+}
+
 }  // namespace privauction::testing_exact

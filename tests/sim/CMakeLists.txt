@@ -3,6 +3,15 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 set(SIM $<TARGET_FILE:privauction-sim>)
 set(CHECK ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_json.py ${SIM})
 set(CHECK_HELP ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_help.py)
+set(INPUTS ${CMAKE_CURRENT_SOURCE_DIR}/inputs)
+
+# Test NAME: privauction-sim with the arguments after REASON exits with code 2 and a one-line
+# error containing REASON.
+function(sim_refusal name reason)
+  add_test(NAME ${name}
+           COMMAND ${CMAKE_COMMAND} -DSIM=${SIM} "-DARGS=${ARGN}" "-DREASON=${reason}"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
+endfunction()
 
 add_test(NAME sim.001_compare_5_parties_10000
          COMMAND ${CHECK} "d['mismatches'] == 0" "d['rounds'] <= 10" "d['count'] == 10000"
@@ -40,13 +49,9 @@ foreach(bad
   list(GET pair 1 reason)
   string(MAKE_C_IDENTIFIER "${bad_args}" name)
   separate_arguments(args UNIX_COMMAND "${bad_args}")
-  add_test(NAME sim.bad_args.${name}
-           COMMAND ${CMAKE_COMMAND} -DSIM=${SIM} "-DARGS=${args}" "-DREASON=${reason}"
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
+  sim_refusal(sim.bad_args.${name} "${reason}" ${args})
 endforeach()
-add_test(NAME sim.bad_args.no_command
-         COMMAND ${CMAKE_COMMAND} -DSIM=${SIM} "-DARGS=" "-DREASON=A subcommand is required"
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
+sim_refusal(sim.bad_args.no_command "A subcommand is required")
 # Generated help: every command's, exit code 0.
 add_test(NAME sim.help.main COMMAND ${CHECK_HELP} ${SIM} --help)
 foreach(cmd ops auction party pki)
@@ -167,26 +172,15 @@ add_test(NAME sim.035_plan_only
                  "d['committee'] == [0, 1, 2]" "'assignment' not in d"
                  -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json
                  --committee 3 --plan-only --json)
-add_test(NAME sim.bad_args.committee_outside_the_fleet
-         COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
-                 "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json;--committee-ids;0,1,3;--json"
-                 "-DREASON=committee member 3 is not one of the 3 parties"
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
-add_test(NAME sim.bad_args.committee_twice
-         COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
-                 "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json;--committee-ids;0,1,1;--json"
-                 "-DREASON=committee members must be distinct"
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
-add_test(NAME sim.bad_args.committee_of_two
-         COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
-                 "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json;--committee;2;--json"
-                 "-DREASON=--committee"
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
-add_test(NAME sim.bad_args.link_mbit_zero
-         COMMAND ${CMAKE_COMMAND} -DSIM=${SIM}
-                 "-DARGS=auction;--input;${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json;--link-mbit;0;--json"
-                 "-DREASON=link bandwidth must be more than 0"
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
+sim_refusal(sim.bad_args.committee_outside_the_fleet
+            "committee member 3 is not one of the 3 parties"
+            auction --input ${INPUTS}/three_robots.json --committee-ids 0,1,3 --json)
+sim_refusal(sim.bad_args.committee_twice "committee members must be distinct"
+            auction --input ${INPUTS}/five_robots.json --committee-ids 0,1,1 --json)
+sim_refusal(sim.bad_args.committee_of_two "--committee"
+            auction --input ${INPUTS}/five_robots.json --committee 2 --json)
+sim_refusal(sim.bad_args.link_mbit_zero "link bandwidth must be more than 0"
+            auction --input ${INPUTS}/three_robots.json --link-mbit 0 --json)
 # The same contract over real TLS on loopback, plain and through delaying relays, with the link
 # figures of the "tls" object.
 add_test(NAME sim.014_auction_over_tls
@@ -251,9 +245,7 @@ foreach(bad
   list(GET pair 0 bad_args)
   list(GET pair 1 reason)
   string(MAKE_C_IDENTIFIER "${bad_args}" name)
-  string(REPLACE "@IN@" "${CMAKE_CURRENT_SOURCE_DIR}/inputs" bad_args "${bad_args}")
+  string(REPLACE "@IN@" "${INPUTS}" bad_args "${bad_args}")
   separate_arguments(args UNIX_COMMAND "${bad_args}")
-  add_test(NAME sim.bad_auction.${name}
-           COMMAND ${CMAKE_COMMAND} -DSIM=${SIM} "-DARGS=${args}" "-DREASON=${reason}"
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit_2.cmake)
+  sim_refusal(sim.bad_auction.${name} "${reason}" ${args})
 endforeach()
