@@ -135,6 +135,7 @@ Result<std::vector<PartyOutcome>> RunOverLoopbackTls(const AuctionRunOptions& o,
                                                      nlohmann::json* report) {
   privauction::testkit::LoopbackFleetOptions fo;
   fo.parties = copts.parties;
+  fo.committee = copts.committee;  // clients link to the members only, as daemons do
   if (o.delay_ms > 0 || o.jitter_ms > 0) {
     privauction::testkit::RelayOptions ro;
     ro.one_way_delay = std::chrono::microseconds(static_cast<int64_t>(o.delay_ms * 1000));

@@ -37,9 +37,8 @@ struct AuctionRunOptions {
   std::string argmax = "auto";   // auto, all-pairs, tournament
   std::string squares = "auto";  // auto, reduced, direct
   // Committee mode (committee.h): the party indices (robots 0..n-1, then helpers) that compute,
-  // ascending; the robots outside are clients. Empty: every party computes. Over TLS the
-  // loopback fleet is still a full mesh (the clients' links to each other stay idle); the
-  // daemon's clients link to the members only.
+  // ascending; the robots outside are clients. Empty: every party computes. Over TLS a client
+  // links to the members only, as in the daemon.
   std::vector<int> committee;
   // Check and choose only: the JSON has the shape, "variants" (with the exact per-iteration
   // cost of the chosen variants) and "plan_only": true; no party runs.

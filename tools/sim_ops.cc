@@ -60,9 +60,7 @@ nlohmann::json StatsJson(const std::vector<PartyOutcome>& outs, bool op) {
           {"wall_ms", ms}};
 }
 
-}  // namespace
-
-Result<nlohmann::json> RunOps(const OpsOptions& o) {
+Status CheckOpsOptions(const OpsOptions& o) {
   if (o.op != "mul" && o.op != "compare" && o.op != "equal" && o.op != "argmax" &&
       o.op != "argmax-pairwise") {
     return Status::InvalidArgument(
@@ -75,12 +73,122 @@ Result<nlohmann::json> RunOps(const OpsOptions& o) {
     return Status::InvalidArgument("--length must be 1..4096");
   }
   if (o.ell < 2 || o.ell > 62) return Status::InvalidArgument("--ell must be 2..62");
+  return Status::Ok();
+}
+
+// argmax-pairwise over the k vectors of `sa` (width each): all pairwise comparisons in one
+// batch, ranks, one small-range round for the one-hot best and runner-up, one inner-product
+// round for the values (preprocessing included). Per vector: best, runner-up, index.
+Result<Shares> PairwiseArgmax(Engine& e, const OpsOptions& o, const Shares& sa, size_t k,
+                              size_t width) {
+  const Field& f = e.field();
+  std::vector<Shares> vecs(k);
+  for (size_t i = 0; i < k; ++i) vecs[i].assign(sa.begin() + i * width, sa.begin() + (i + 1) * width);
+  const int bits = o.ell + 1;
+  const int degree = static_cast<int>(std::max<size_t>(width, 2));
+  PA_ASSIGN_OR_RETURN(Preprocessed pre,
+                      Preprocess(e, {MaskShape{PairwiseComparisons(std::vector<size_t>(k, width)),
+                                               bits - 1, o.kappa + 1}},
+                                 {PowerShape{k * width, degree}}));
+  MaskPool masks(std::move(pre.masks[0]));
+  PowerPool powers(std::move(pre.powers[0]));
+  PA_ASSIGN_OR_RETURN(auto ranks, PairwiseRanks(e, vecs, Extremum::kMax, bits, masks));
+  Shares flat;
+  for (const auto& r : ranks) flat.insert(flat.end(), r.begin(), r.end());
+  const int L = static_cast<int>(width);
+  PA_ASSIGN_OR_RETURN(auto ind, EvalSmallRange(e, flat, powers,
+                                               {IndicatorTable(f, degree, L - 1),
+                                                IndicatorTable(f, degree, L - 2)}));
+  std::vector<Shares> lhs, rhs;
+  for (size_t i = 0; i < k; ++i) {
+    Shares best_w(ind[0].begin() + i * width, ind[0].begin() + (i + 1) * width);
+    Shares second_w(ind[1].begin() + i * width, ind[1].begin() + (i + 1) * width);
+    lhs.push_back(best_w);
+    rhs.push_back(vecs[i]);
+    lhs.push_back(second_w);
+    rhs.push_back(vecs[i]);
+  }
+  PA_ASSIGN_OR_RETURN(Shares vals, InnerProducts(e, lhs, rhs));
+  const i128 half = static_cast<i128>(1) << (o.ell - 1);
+  Shares out;
+  for (size_t i = 0; i < k; ++i) {
+    Fp index = f.Zero();
+    for (size_t j = 0; j < width; ++j) {
+      index = f.Add(index, f.Mul(f.FromInt(static_cast<int64_t>(j)), ind[0][i * width + j]));
+    }
+    out.push_back(vals[2 * i]);
+    // Length 1: no runner-up; report the sentinel like the tournament does.
+    out.push_back(width == 1 ? f.FromI128(-half) : vals[2 * i + 1]);
+    out.push_back(index);
+  }
+  return out;
+}
+
+// The operation on the shared inputs (argmax: k vectors of `width` in sa).
+Result<Shares> RunOp(Engine& e, const OpsOptions& o, const Shares& sa, const Shares& sb, size_t k,
+                     size_t width) {
+  const ComparisonParams params{o.ell, o.kappa};
+  if (o.op == "mul") return e.Mul(sa, sb);
+  if (o.op == "compare") return LessThan(e, sa, sb, params);
+  if (o.op == "equal") return Equal(e, sa, sb, params);
+  if (o.op == "argmax-pairwise") return PairwiseArgmax(e, o, sa, k, width);
+  std::vector<Shares> vecs(k);
+  for (size_t i = 0; i < k; ++i) vecs[i].assign(sa.begin() + i * width, sa.begin() + (i + 1) * width);
+  PA_ASSIGN_OR_RETURN(auto best, ArgBestTopTwo(e, vecs, Extremum::kMax, params));
+  Shares out;
+  for (const auto& r : best) {
+    out.push_back(r.best);
+    out.push_back(r.second);
+    out.push_back(r.index);
+  }
+  return out;
+}
+
+// Every party's opened results against plaintext; the number of wrong results.
+uint64_t CountMismatches(const Field& field, const OpsOptions& o,
+                         const std::vector<std::vector<Fp>>& results,
+                         const std::vector<int64_t>& a, const std::vector<int64_t>& b,
+                         size_t k, size_t width) {
+  uint64_t mismatches = 0;
+  const i128 half = static_cast<i128>(1) << (o.ell - 1);
+  for (int party = 0; party < o.parties; ++party) {
+    const std::vector<Fp>& r = results[party];
+    for (size_t i = 0; i < k; ++i) {
+      bool ok = true;
+      if (o.op == "mul") {
+        ok = r[i] == field.FromI128(static_cast<i128>(a[i]) * b[i]);
+      } else if (o.op == "compare") {
+        ok = field.ToSigned(r[i]) == (a[i] < b[i] ? 1 : 0);
+      } else if (o.op == "equal") {
+        ok = field.ToSigned(r[i]) == (a[i] == b[i] ? 1 : 0);
+      } else {
+        const int64_t* v = a.data() + i * width;
+        const size_t arg = static_cast<size_t>(std::max_element(v, v + width) - v);  // first max
+        i128 second = -half;
+        for (size_t j = 0; j < width; ++j) {
+          if (j != arg) second = std::max<i128>(second, v[j]);
+        }
+        ok = field.ToSigned(r[3 * i]) == v[arg] && field.ToSigned(r[3 * i + 1]) == second &&
+             field.ToSigned(r[3 * i + 2]) == static_cast<i128>(arg);
+      }
+      if (!ok) ++mismatches;
+    }
+  }
+  return mismatches;
+}
+
+}  // namespace
+
+Result<nlohmann::json> RunOps(const OpsOptions& o) {
+  PA_RETURN_IF_ERROR(CheckOpsOptions(o));
+  const bool is_argmax = o.op == "argmax" || o.op == "argmax-pairwise";
   Field field = Field::Mersenne127();
   if (!o.prime.empty()) {
     PA_ASSIGN_OR_RETURN(field, Field::FromString(o.prime));
   }
-  const ComparisonParams params{o.ell, o.kappa};
-  if (o.op != "mul") PA_RETURN_IF_ERROR(CheckComparisonParams(field, params));
+  if (o.op != "mul") {
+    PA_RETURN_IF_ERROR(CheckComparisonParams(field, ComparisonParams{o.ell, o.kappa}));
+  }
 
   // Plaintext instances: party 0 inputs the a values (or the argmax vectors), party 1 the b
   // values (party 0 again with one party).
@@ -115,66 +223,8 @@ Result<nlohmann::json> RunOps(const OpsOptions& o) {
     PA_ASSIGN_OR_RETURN(std::vector<Shares> in, e.Input(counts, mine));
     Shares sa(in[0].begin(), in[0].begin() + a.size());
     Shares sb(in[b_owner].begin() + (b_owner == 0 ? a.size() : 0), in[b_owner].end());
-
-    Shares out;
     ctx.BeginOp();
-    if (o.op == "mul") {
-      PA_ASSIGN_OR_RETURN(out, e.Mul(sa, sb));
-    } else if (o.op == "compare") {
-      PA_ASSIGN_OR_RETURN(out, LessThan(e, sa, sb, params));
-    } else if (o.op == "equal") {
-      PA_ASSIGN_OR_RETURN(out, Equal(e, sa, sb, params));
-    } else if (o.op == "argmax-pairwise") {
-      // All pairwise comparisons in one batch, ranks, one small-range round for the one-hot
-      // best and runner-up, one inner-product round for the values (preprocessing included).
-      std::vector<Shares> vecs(k);
-      for (size_t i = 0; i < k; ++i) vecs[i].assign(sa.begin() + i * width, sa.begin() + (i + 1) * width);
-      const int bits = o.ell + 1;
-      const int degree = static_cast<int>(std::max<size_t>(width, 2));
-      PA_ASSIGN_OR_RETURN(Preprocessed pre,
-                          Preprocess(e, {MaskShape{PairwiseComparisons(std::vector<size_t>(k, width)),
-                                                   bits - 1, o.kappa + 1}},
-                                     {PowerShape{k * width, degree}}));
-      MaskPool masks(std::move(pre.masks[0]));
-      PowerPool powers(std::move(pre.powers[0]));
-      PA_ASSIGN_OR_RETURN(auto ranks, PairwiseRanks(e, vecs, Extremum::kMax, bits, masks));
-      Shares flat;
-      for (const auto& r : ranks) flat.insert(flat.end(), r.begin(), r.end());
-      const int L = static_cast<int>(width);
-      PA_ASSIGN_OR_RETURN(auto ind, EvalSmallRange(e, flat, powers,
-                                                   {IndicatorTable(f, degree, L - 1),
-                                                    IndicatorTable(f, degree, L - 2)}));
-      std::vector<Shares> lhs, rhs;
-      for (size_t i = 0; i < k; ++i) {
-        Shares best_w(ind[0].begin() + i * width, ind[0].begin() + (i + 1) * width);
-        Shares second_w(ind[1].begin() + i * width, ind[1].begin() + (i + 1) * width);
-        lhs.push_back(best_w);
-        rhs.push_back(vecs[i]);
-        lhs.push_back(second_w);
-        rhs.push_back(vecs[i]);
-      }
-      PA_ASSIGN_OR_RETURN(Shares vals, InnerProducts(e, lhs, rhs));
-      const i128 half = static_cast<i128>(1) << (o.ell - 1);
-      for (size_t i = 0; i < k; ++i) {
-        Fp index = f.Zero();
-        for (size_t j = 0; j < width; ++j) {
-          index = f.Add(index, f.Mul(f.FromInt(static_cast<int64_t>(j)), ind[0][i * width + j]));
-        }
-        out.push_back(vals[2 * i]);
-        // Length 1: no runner-up; report the sentinel like the tournament does.
-        out.push_back(width == 1 ? f.FromI128(-half) : vals[2 * i + 1]);
-        out.push_back(index);
-      }
-    } else {
-      std::vector<Shares> vecs(k);
-      for (size_t i = 0; i < k; ++i) vecs[i].assign(sa.begin() + i * width, sa.begin() + (i + 1) * width);
-      PA_ASSIGN_OR_RETURN(auto best, ArgBestTopTwo(e, vecs, Extremum::kMax, params));
-      for (const auto& r : best) {
-        out.push_back(r.best);
-        out.push_back(r.second);
-        out.push_back(r.index);
-      }
-    }
+    PA_ASSIGN_OR_RETURN(Shares out, RunOp(e, o, sa, sb, k, width));
     ctx.EndOp();
     PA_ASSIGN_OR_RETURN(results[e.self()], e.Open(out, "result"));
     return Status::Ok();
@@ -183,33 +233,7 @@ Result<nlohmann::json> RunOps(const OpsOptions& o) {
   for (const auto& out : outs) {
     if (!out.status.ok()) return out.status;
   }
-
-  // Check every party's opened results against plaintext.
-  uint64_t mismatches = 0;
-  const i128 half = static_cast<i128>(1) << (o.ell - 1);
-  for (int party = 0; party < o.parties; ++party) {
-    const std::vector<Fp>& r = results[party];
-    for (size_t i = 0; i < k; ++i) {
-      bool ok = true;
-      if (o.op == "mul") {
-        ok = r[i] == field.FromI128(static_cast<i128>(a[i]) * b[i]);
-      } else if (o.op == "compare") {
-        ok = field.ToSigned(r[i]) == (a[i] < b[i] ? 1 : 0);
-      } else if (o.op == "equal") {
-        ok = field.ToSigned(r[i]) == (a[i] == b[i] ? 1 : 0);
-      } else {
-        const int64_t* v = a.data() + i * width;
-        const size_t arg = static_cast<size_t>(std::max_element(v, v + width) - v);  // first max
-        i128 second = -half;
-        for (size_t j = 0; j < width; ++j) {
-          if (j != arg) second = std::max<i128>(second, v[j]);
-        }
-        ok = field.ToSigned(r[3 * i]) == v[arg] && field.ToSigned(r[3 * i + 1]) == second &&
-             field.ToSigned(r[3 * i + 2]) == static_cast<i128>(arg);
-      }
-      if (!ok) ++mismatches;
-    }
-  }
+  const uint64_t mismatches = CountMismatches(field, o, results, a, b, k, width);
 
   const int t = o.threshold >= 0 ? o.threshold : (o.parties - 1) / 2;
   nlohmann::json j = StatsJson(outs, true);

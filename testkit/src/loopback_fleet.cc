@@ -1,5 +1,6 @@
 #include "privauction/testkit/loopback_fleet.h"
 
+#include <algorithm>
 #include <cstdio>
 
 #include <spdlog/sinks/stdout_sinks.h>
@@ -26,6 +27,11 @@ Result<std::unique_ptr<LoopbackFleet>> LoopbackFleet::Start(const LoopbackFleetO
     std::snprintf(id, sizeof(id), "%s%02d", o.id_prefix.c_str(), i);
     fleet->ids_.push_back(id);
   }
+  const auto client = [&](int i) {
+    return !o.committee.empty() &&
+           std::find(o.committee.begin(), o.committee.end(), i) == o.committee.end();
+  };
+  const auto linked = [&](int i, int j) { return !client(i) || !client(j); };
   for (int i = 0; i < o.parties; ++i) {
     auto party = std::make_unique<Party>();
     PA_ASSIGN_OR_RETURN(PemCredential cred, fleet->pki_.Issue(fleet->ids_[i]));
@@ -37,7 +43,9 @@ Result<std::unique_ptr<LoopbackFleet>> LoopbackFleet::Start(const LoopbackFleetO
     mo.backoff_initial = std::chrono::milliseconds(20);
     mo.backoff_max = std::chrono::milliseconds(500);
     for (int j = 0; j < o.parties; ++j) {
-      if (j != i) mo.peers.push_back(privauctiond::net::PeerAddress{fleet->ids_[j], "127.0.0.1", 0});
+      if (j == i) continue;
+      mo.peers.push_back(privauctiond::net::PeerAddress{fleet->ids_[j], "127.0.0.1", 0});
+      if (!linked(i, j)) mo.unlinked.push_back(fleet->ids_[j]);
     }
     auto log = std::make_shared<spdlog::logger>(fleet->ids_[i], base->sinks().begin(),
                                                 base->sinks().end());
@@ -52,6 +60,7 @@ Result<std::unique_ptr<LoopbackFleet>> LoopbackFleet::Start(const LoopbackFleetO
   for (int i = 0; i < o.parties; ++i) {
     fleet->relays_[i].resize(o.parties);
     for (int j = i + 1; j < o.parties; ++j) {  // i dials j (ids sort in index order)
+      if (!linked(i, j)) continue;
       uint16_t port = fleet->mesh(j).listen_port();
       if (o.relay) {
         const boost::asio::ip::tcp::endpoint target(boost::asio::ip::address_v4::loopback(), port);
@@ -71,7 +80,7 @@ Result<std::unique_ptr<LoopbackFleet>> LoopbackFleet::Start(const LoopbackFleetO
       std::string missing;
       const auto links = fleet->mesh(i).Links();
       for (int j = 0; j < o.parties; ++j) {
-        if (j != i && !links[j].up) {
+        if (j != i && links[j].linked && !links[j].up) {
           missing = fleet->ids_[j] + (links[j].last_error.empty() ? "" : ": " + links[j].last_error);
           break;
         }
@@ -101,7 +110,9 @@ std::vector<double> LoopbackFleet::handshake_ms() const {
   std::vector<double> out;
   for (int i = 0; i < parties(); ++i) {
     const auto links = parties_[i]->mesh->Links();
-    for (int j = i + 1; j < parties(); ++j) out.push_back(links[j].handshake_ms);
+    for (int j = i + 1; j < parties(); ++j) {
+      if (links[j].linked) out.push_back(links[j].handshake_ms);
+    }
   }
   return out;
 }

@@ -4,9 +4,10 @@
 usage: check_auction.py SIM INPUT ALGORITHM [extra sim args...]
 Checks: the fields of the contract exist; the run matches the plaintext reference (when the
 simulator reports it); the assignment is a matching of maximum total value
-(brute force over the small input); in committee mode the split traffic figures and one
-client input per robot outside the committee; the reveals are only the per-iteration bit (or, with
---fixed-iterations, none but one "finished" bit) and one assignment per robot, to that robot.
+(brute force over the small input); in committee mode the split traffic figures, one client
+input per robot outside the committee and, over TLS, no link between two clients; the reveals
+are only the per-iteration bit (or, with --fixed-iterations, none but one "finished" bit) and
+one assignment per robot, to that robot.
 """
 import itertools
 import json
@@ -71,6 +72,13 @@ def main():
         if clients and not 0 < d["bytes_per_client"] < d["bytes_per_committee_member"]:
             print("a client should send something, and less than a member")
             return 1
+        if "tls" in d:
+            # Over TLS two clients keep no link: C (C - 1) / 2 among the members, C per client.
+            C, outside = len(d["committee"]), d["clients"]
+            want_links = C * (C - 1) // 2 + outside * C
+            if d["tls"]["links"] != want_links:
+                print(f"tls links {d['tls']['links']} != {want_links} (no client-client links)")
+                return 1
     print(json.dumps({k: d[k] for k in ["assignment", "iterations", "rounds", "bytes_per_party"]}))
     return 0
 

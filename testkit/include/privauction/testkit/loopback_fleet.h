@@ -30,6 +30,9 @@ struct LoopbackFleetOptions {
   privauctiond::net::LinkTiming timing;
   std::chrono::milliseconds connect_timeout{20000};
   std::optional<RelayOptions> relay;
+  // Committee mode: the party indices of the committee. Two parties outside it keep no link
+  // (MeshOptions::unlinked), as daemons do. Empty: the full mesh.
+  std::vector<int> committee;
   // Where the endpoints log (one logger per party is derived from its sinks); null: stderr,
   // warnings and errors only.
   std::shared_ptr<spdlog::logger> log;
@@ -54,7 +57,7 @@ class LoopbackFleet {
   privauctiond::net::TlsCredentials credentials(int i) const { return parties_[i]->credentials; }
 
   // Wall time from the first dial until every link was up, and each link's TLS handshake
-  // (dialer side, one entry per pair).
+  // (dialer side, one entry per linked pair).
   double connect_ms() const { return connect_ms_; }
   std::vector<double> handshake_ms() const;
   // Relay in front of party `to` for the link dialed by `from` (null without relays).
