@@ -76,14 +76,20 @@ Status CheckOpsOptions(const OpsOptions& o) {
   return Status::Ok();
 }
 
+// The k vectors of `width` elements each that `sa` holds one after another.
+std::vector<Shares> SplitVectors(const Shares& sa, size_t k, size_t width) {
+  std::vector<Shares> vecs(k);
+  for (size_t i = 0; i < k; ++i) vecs[i].assign(sa.begin() + i * width, sa.begin() + (i + 1) * width);
+  return vecs;
+}
+
 // argmax-pairwise over the k vectors of `sa` (width each): all pairwise comparisons in one
 // batch, ranks, one small-range round for the one-hot best and runner-up, one inner-product
 // round for the values (preprocessing included). Per vector: best, runner-up, index.
 Result<Shares> PairwiseArgmax(Engine& e, const OpsOptions& o, const Shares& sa, size_t k,
                               size_t width) {
   const Field& f = e.field();
-  std::vector<Shares> vecs(k);
-  for (size_t i = 0; i < k; ++i) vecs[i].assign(sa.begin() + i * width, sa.begin() + (i + 1) * width);
+  const std::vector<Shares> vecs = SplitVectors(sa, k, width);
   const int bits = o.ell + 1;
   const int degree = static_cast<int>(std::max<size_t>(width, 2));
   PA_ASSIGN_OR_RETURN(Preprocessed pre,
@@ -132,8 +138,7 @@ Result<Shares> RunOp(Engine& e, const OpsOptions& o, const Shares& sa, const Sha
   if (o.op == "compare") return LessThan(e, sa, sb, params);
   if (o.op == "equal") return Equal(e, sa, sb, params);
   if (o.op == "argmax-pairwise") return PairwiseArgmax(e, o, sa, k, width);
-  std::vector<Shares> vecs(k);
-  for (size_t i = 0; i < k; ++i) vecs[i].assign(sa.begin() + i * width, sa.begin() + (i + 1) * width);
+  const std::vector<Shares> vecs = SplitVectors(sa, k, width);
   PA_ASSIGN_OR_RETURN(auto best, ArgBestTopTwo(e, vecs, Extremum::kMax, params));
   Shares out;
   for (const auto& r : best) {

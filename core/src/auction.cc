@@ -279,16 +279,24 @@ struct IterationInputs {
   Matrix r;              // r[j][i] = V[i][j] - pi_i
 };
 
+// The number of robots without a task: M - sum of owner.
+Fp Unassigned(const Field& f, const Matrix& owner) {
+  Fp unassigned = f.FromInt(static_cast<int64_t>(owner.size()));
+  for (const Shares& row : owner) {
+    for (const Fp& o : row) unassigned = f.Sub(unassigned, o);
+  }
+  return unassigned;
+}
+
 IterationInputs LocalInputs(const Ctx& c, const BertsekasState& s) {
   const Field& f = c.f;
   const int M = c.M;
-  IterationInputs in{Shares(M, f.One()), Shares(M, f.One()), f.FromInt(M), Matrix(M, Shares(M)),
-                     Matrix(M, Shares(M))};
+  IterationInputs in{Shares(M, f.One()), Shares(M, f.One()), Unassigned(f, s.owner),
+                     Matrix(M, Shares(M)), Matrix(M, Shares(M))};
   for (int i = 0; i < M; ++i) {
     for (int j = 0; j < M; ++j) {
       in.bidding[i] = f.Sub(in.bidding[i], s.owner[i][j]);
       in.offering[j] = f.Sub(in.offering[j], s.owner[i][j]);
-      in.unassigned_before = f.Sub(in.unassigned_before, s.owner[i][j]);
       in.u[i][j] = f.Sub(c.V[i][j], s.prices[j]);
       in.r[j][i] = f.Sub(c.V[i][j], s.profits[i]);
     }
@@ -506,14 +514,6 @@ Result<Candidates> NewStates(Ctx& c, const BertsekasShape& b, const BertsekasSta
   }
   for (int j = 0; j < M; ++j) rv.prices[j] = f.Add(s.prices[j], r3[base + o_fp + j]);
   return out;
-}
-
-Fp Unassigned(const Field& f, const Matrix& owner) {
-  Fp unassigned = f.FromInt(static_cast<int64_t>(owner.size()));
-  for (const Shares& row : owner) {
-    for (const Fp& o : row) unassigned = f.Sub(unassigned, o);
-  }
-  return unassigned;
 }
 
 // Reverse iterations on: rounds 4 to 6 pick the candidate by the shared direction bit and update
