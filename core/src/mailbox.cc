@@ -59,6 +59,11 @@ void Mailbox::SetLinkLost(int peer, bool lost) {
   cv_.notify_all();
 }
 
+bool Mailbox::LinkLost(int peer) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return peer >= 0 && peer < parties_ && lost_[peer];
+}
+
 Result<Bytes> Mailbox::Take(int from, uint64_t session, uint64_t step,
                             Clock::time_point deadline) {
   std::unique_lock<std::mutex> lock(mu_);

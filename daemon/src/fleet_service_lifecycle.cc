@@ -201,8 +201,10 @@ void FleetService::BroadcastControlLocked(const ControlMessage& m) {
 }
 
 bool FleetService::AllLinksUp() const {
+  // The transport's view, not the mesh's: a peer's readiness can arrive on its link before the
+  // link change reaches the transport, and an auction started then would find the link lost.
   for (int p = 0; p < mesh_.parties(); ++p) {
-    if (p != self_ && mesh_.Linked(p) && !mesh_.IsUp(p)) return false;
+    if (p != self_ && mesh_.Linked(p) && !transport_.LinkUp(p)) return false;
   }
   return true;
 }

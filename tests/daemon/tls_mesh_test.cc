@@ -624,6 +624,58 @@ TEST(Reconnect, DialerRetriesUntilThePeerIsUpAndAfterItRestarts) {
   a.mesh->Stop();
 }
 
+// A listener that takes its time over a link change, as a busy transport or service may.
+class SlowListener : public MeshListener {
+ public:
+  void OnMeshFrame(int, LinkFrame) override {}
+  void OnLinkState(int, bool up) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    told_up_ = up;
+  }
+  bool told_up() const { return told_up_; }
+
+ private:
+  std::atomic<bool> told_up_{false};
+};
+
+TEST(LinkState, IsUpOnlyOnceTheListenerHasBeenTold) {
+  // WaitAllUp returned once the link was set but before the listener heard of it, so a session
+  // set-up started at once found the link "lost" in the transport (a CI flake).
+  auto fleet = StartFleet(2);
+  ASSERT_NE(fleet, nullptr);
+  CapturedLog log;
+  const uint16_t port0 = FreePort(), port1 = FreePort();
+  StandaloneMesh a = MakeMesh(*fleet, 0, port0, port1, log);
+  StandaloneMesh b = MakeMesh(*fleet, 1, port1, port0, log);
+  SlowListener slow_a, slow_b;
+  a.mesh->SetListener(&slow_a);
+  b.mesh->SetListener(&slow_b);
+  ASSERT_TRUE(a.mesh->Listen().ok());
+  ASSERT_TRUE(b.mesh->Listen().ok());
+  a.mesh->StartDialing();
+  b.mesh->StartDialing();
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  bool a_up = false, b_up = false;
+  while ((!a_up || !b_up) && std::chrono::steady_clock::now() < until) {
+    // A deadline of now: the state at this instant, polled through the listener's sleep.
+    if (!a_up && a.mesh->WaitAllUp(std::chrono::steady_clock::now())) {
+      a_up = true;
+      EXPECT_TRUE(slow_a.told_up());
+    }
+    if (!b_up && b.mesh->IsUp(0)) {
+      b_up = true;
+      EXPECT_TRUE(slow_b.told_up());
+      EXPECT_TRUE(b.mesh->Links()[0].up);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  EXPECT_TRUE(a_up && b_up);
+  for (StandaloneMesh* m : {&a, &b}) {
+    m->mesh->Stop();
+    m->io->Stop();
+  }
+}
+
 TEST(Reconnect, AnAbortSentWhileTheLinkWasDownArrivesOnceItIsUp) {
   // A party stopped mid-auction (SIGSTOP) loses its links; the others abort without it. When it
   // continues, its links may come back before it notices they were lost, so it must get the

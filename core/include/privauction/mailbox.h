@@ -32,6 +32,8 @@ class Mailbox {
   bool Deliver(Frame frame);
   // Mark the link to `peer` lost (or back): receivers waiting on it return Unavailable.
   void SetLinkLost(int peer, bool lost);
+  // Whether the link to `peer` is marked lost (out-of-range peers: false).
+  bool LinkLost(int peer) const;
 
   // See Transport::Receive.
   Result<Bytes> Take(int from, uint64_t session, uint64_t step, Clock::time_point deadline);

@@ -150,12 +150,17 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
       old = st.link;
       st.link = link;
       st.attempt = 0;
-      st.info.up = true;
       st.info.handshake_ms = link->handshake_ms();
       ++st.info.links_established;
     }
     if (old) old->Close("replaced by a newer connection from the same peer");
     if (MeshListener* l = listener_.load()) l->OnLinkState(p, true);
+    {
+      // Up for IsUp, WaitAllUp and Links only once the listener knows: a caller that waited
+      // for the link and then receives through the listener's transport finds it up there too.
+      std::lock_guard<std::mutex> lock(mu_);
+      if (peers_[p].link == link) peers_[p].info.up = true;
+    }
     log_->info("peer {}: link up ({} {}, TLS handshake {:.1f} ms)", fleet_[p],
                link->role() == PeerLink::Role::kDialer ? "dialed" : "accepted from",
                link->remote_address(), link->handshake_ms());
@@ -450,7 +455,7 @@ void PeerMesh::Disconnect(int peer, const std::string& reason) {
 bool PeerMesh::IsUp(int peer) const {
   if (peer < 0 || peer >= parties() || peer == self_index_) return false;
   std::lock_guard<std::mutex> lock(impl_->mu_);
-  return impl_->peers_[peer].link != nullptr;
+  return impl_->peers_[peer].info.up;
 }
 
 bool PeerMesh::Linked(int peer) const {
@@ -463,7 +468,7 @@ bool PeerMesh::WaitAllUp(std::chrono::steady_clock::time_point deadline) const {
   return impl_->cv_.wait_until(lock, deadline, [&] {
     for (size_t p = 0; p < impl_->peers_.size(); ++p) {
       if (static_cast<int>(p) != self_index_ && impl_->peers_[p].linked &&
-          impl_->peers_[p].link == nullptr) {
+          !impl_->peers_[p].info.up) {
         return false;
       }
     }

@@ -104,12 +104,14 @@ class PeerMesh {
 
   // Queues an encoded link frame for `peer`; false if its link is down or its queue is full.
   bool Send(int peer, std::shared_ptr<const Bytes> frame);
+  // Up: the link is established and the listener has been told (OnLinkState(peer, true)).
   bool IsUp(int peer) const;
   // Closes the current link to `peer` with `reason` (logged); a dialer reconnects later.
   void Disconnect(int peer, const std::string& reason);
   // Whether this peer keeps a link with `peer` (false for MeshOptions::unlinked).
   bool Linked(int peer) const;
-  // Waits until every link is up (unlinked peers aside); false if `deadline` passes first.
+  // Waits until every link is up as IsUp says (unlinked peers aside); false if `deadline`
+  // passes first.
   bool WaitAllUp(std::chrono::steady_clock::time_point deadline) const;
   std::vector<LinkInfo> Links() const;  // indexed by party; the self entry is empty
   // The (session, step) this party is at, sent in every heartbeat so that peers waiting for it

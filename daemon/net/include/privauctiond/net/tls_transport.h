@@ -72,6 +72,9 @@ class TlsTransport final : public privauction::Transport, public MeshListener {
   // MeshListener
   void OnMeshFrame(int peer, LinkFrame frame) override;
   void OnLinkState(int peer, bool up) override;
+  // Whether this transport has been told that the link to `peer` is up (OnLinkState): what a
+  // Receive from it goes by. Any thread.
+  bool LinkUp(int peer) const { return peer != self() && !mailbox_.LinkLost(peer); }
 
   privauction::Mailbox& mailbox() { return mailbox_; }
 
