@@ -417,6 +417,23 @@ TEST_F(OutsidePeerTest, Tls12IsRefused) {
   EXPECT_TRUE(fleet_->mesh(0).IsUp(1));
 }
 
+// A mesh of its own for `self_id` with `credentials`, knowing `peers` (backoff 50 ms).
+std::unique_ptr<PeerMesh> OwnMesh(IoThread& io, const TlsCredentials& credentials,
+                                  const std::string& self_id, std::vector<PeerAddress> peers,
+                                  CapturedLog& log, std::vector<std::string> unlinked = {}) {
+  MeshOptions mo;
+  mo.self_id = self_id;
+  mo.peers = std::move(peers);
+  mo.unlinked = std::move(unlinked);
+  mo.backoff_initial = std::chrono::milliseconds(50);
+  auto tls = MakeMeshTlsContext(credentials);
+  EXPECT_TRUE(tls.ok()) << tls.status().ToString();
+  if (!tls.ok()) return nullptr;
+  auto mesh = PeerMesh::Create(io.io(), mo, *tls, log.logger);
+  EXPECT_TRUE(mesh.ok()) << mesh.status().ToString();
+  return mesh.ok() ? std::move(mesh).value() : nullptr;
+}
+
 TEST(DialingRule, PeerThatShouldBeDialedIsRefusedWhenItDials) {
   CapturedLog log;
   auto fleet = StartFleet(3, &log);
@@ -435,28 +452,24 @@ TEST(DialingRule, UnlinkedPeerIsRefusedAndNotWaitedFor) {
   auto fleet = StartFleet(3, &log);
   ASSERT_NE(fleet, nullptr);
   IoThread io;
-  MeshOptions mo;
-  mo.self_id = "p01";
-  mo.peers = {{"p00", "127.0.0.1", 1}, {"p02", "127.0.0.1", fleet->mesh(2).listen_port()}};
-  mo.unlinked = {"p00"};
-  auto tls = MakeMeshTlsContext(fleet->credentials(1));
-  ASSERT_TRUE(tls.ok());
-  auto mesh = PeerMesh::Create(io.io(), mo, *tls, log.logger);
-  ASSERT_TRUE(mesh.ok());
-  ASSERT_TRUE((*mesh)->Listen().ok());
-  (*mesh)->StartDialing();
-  EXPECT_FALSE((*mesh)->Linked(0));
-  EXPECT_TRUE((*mesh)->Linked(2));
-  EXPECT_FALSE((*mesh)->Links()[0].linked);
-  EXPECT_TRUE((*mesh)->WaitAllUp(std::chrono::steady_clock::now() + std::chrono::seconds(10)));
-  EXPECT_TRUE((*mesh)->IsUp(2));
-  EXPECT_FALSE((*mesh)->IsUp(0));
+  auto mesh = OwnMesh(io, fleet->credentials(1), "p01",
+                      {{"p00", "127.0.0.1", 1}, {"p02", "127.0.0.1", fleet->mesh(2).listen_port()}},
+                      log, {"p00"});
+  ASSERT_NE(mesh, nullptr);
+  ASSERT_TRUE(mesh->Listen().ok());
+  mesh->StartDialing();
+  EXPECT_FALSE(mesh->Linked(0));
+  EXPECT_TRUE(mesh->Linked(2));
+  EXPECT_FALSE(mesh->Links()[0].linked);
+  EXPECT_TRUE(mesh->WaitAllUp(std::chrono::steady_clock::now() + std::chrono::seconds(10)));
+  EXPECT_TRUE(mesh->IsUp(2));
+  EXPECT_FALSE(mesh->IsUp(0));
   // p00 would dial p01 by the dialing rule, but this p01 keeps no link with it.
   OutsidePeer peer({fleet->credentials(0), false});
-  (void)peer.Connect((*mesh)->listen_port());
+  (void)peer.Connect(mesh->listen_port());
   EXPECT_TRUE(peer.ClosedWithoutHello());
   EXPECT_TRUE(log.WaitFor({"refused", "keeps no link with it (committee mode"}));
-  (*mesh)->Stop();
+  mesh->Stop();
 }
 
 TEST(DialingRule, DialedImpostorIsRefused) {
@@ -465,19 +478,15 @@ TEST(DialingRule, DialedImpostorIsRefused) {
   auto fleet = StartFleet(3, &log);
   ASSERT_NE(fleet, nullptr);
   IoThread io;
-  MeshOptions mo;
-  mo.self_id = "p00";
-  mo.peers = {{"p01", "127.0.0.1", fleet->mesh(2).listen_port()}};  // p02 listens there
-  mo.backoff_initial = std::chrono::milliseconds(50);
-  auto tls = MakeMeshTlsContext(fleet->credentials(0));
-  ASSERT_TRUE(tls.ok());
-  auto mesh = PeerMesh::Create(io.io(), mo, *tls, log.logger);
-  ASSERT_TRUE(mesh.ok());
-  (*mesh)->StartDialing();
+  auto mesh = OwnMesh(io, fleet->credentials(0), "p00",
+                      {{"p01", "127.0.0.1", fleet->mesh(2).listen_port()}},  // p02 listens there
+                      log);
+  ASSERT_NE(mesh, nullptr);
+  mesh->StartDialing();
   EXPECT_TRUE(log.WaitFor({"peer p01: link to 127.0.0.1", "certificate does not name the expected "
                            "peer 'p01' (its DNS names: p02)"}));
-  EXPECT_FALSE((*mesh)->IsUp(1));
-  (*mesh)->Stop();
+  EXPECT_FALSE(mesh->IsUp(1));
+  mesh->Stop();
 }
 
 TEST(DialingRule, DialedPeerWhoseCertificateNamesTwoPeersIsRefused) {
@@ -490,30 +499,22 @@ TEST(DialingRule, DialedPeerWhoseCertificateNamesTwoPeersIsRefused) {
   auto cred = fleet->pki().Issue("p01", two);
   ASSERT_TRUE(cred.ok()) << cred.status().ToString();
   IoThread io;
-  MeshOptions lo;
-  lo.self_id = "p01";
-  lo.peers = {{"p00", "127.0.0.1", 1}};  // p00 dials p01: never dialed
-  auto listener_tls = MakeMeshTlsContext(
-      TlsCredentials{fleet->pki().ca_cert_pem(), cred->cert_pem, cred->key_pem});
-  ASSERT_TRUE(listener_tls.ok()) << listener_tls.status().ToString();
-  auto listener = PeerMesh::Create(io.io(), lo, *listener_tls, log.logger);
-  ASSERT_TRUE(listener.ok());
-  ASSERT_TRUE((*listener)->Listen().ok());
-  MeshOptions mo;
-  mo.self_id = "p00";
-  mo.peers = {{"p01", "127.0.0.1", (*listener)->listen_port()},
-              {"p02", "127.0.0.1", 1}};  // in the fleet, never reached
-  mo.backoff_initial = std::chrono::milliseconds(50);
-  auto tls = MakeMeshTlsContext(fleet->credentials(0));
-  ASSERT_TRUE(tls.ok());
-  auto mesh = PeerMesh::Create(io.io(), mo, *tls, log.logger);
-  ASSERT_TRUE(mesh.ok());
-  (*mesh)->StartDialing();
+  auto listener = OwnMesh(io, {fleet->pki().ca_cert_pem(), cred->cert_pem, cred->key_pem}, "p01",
+                          {{"p00", "127.0.0.1", 1}},  // p00 dials p01: never dialed
+                          log);
+  ASSERT_NE(listener, nullptr);
+  ASSERT_TRUE(listener->Listen().ok());
+  auto mesh = OwnMesh(io, fleet->credentials(0), "p00",
+                      {{"p01", "127.0.0.1", listener->listen_port()},
+                       {"p02", "127.0.0.1", 1}},  // in the fleet, never reached
+                      log);
+  ASSERT_NE(mesh, nullptr);
+  mesh->StartDialing();
   EXPECT_TRUE(log.WaitFor({"peer p01: link to 127.0.0.1", "certificate names more than one peer "
                            "of this fleet (its DNS names: p01, p02)"}));
-  EXPECT_FALSE((*mesh)->IsUp(1));
-  (*mesh)->Stop();
-  (*listener)->Stop();
+  EXPECT_FALSE(mesh->IsUp(1));
+  mesh->Stop();
+  listener->Stop();
 }
 
 // ---------------------------------------------------------------- handshake slots

@@ -291,6 +291,14 @@ def check_optimal(values, res):
 
 # ---- scenarios --------------------------------------------------------------------------------
 
+def check_aborted_naming(robots, auction, victim):
+    """Every (name, _, socket) in `robots` ends `auction` aborted, with a reason naming `victim`."""
+    for pid, _, sock in robots:
+        rc, d = ctl_json(sock, "result", "--auction", auction, "--wait", "60", timeout=90)
+        check(rc == 3 and d["state"] == "aborted", f"{pid}: exit {rc}, {d}")
+        check(victim in d.get("reason", ""), f"{pid}: reason does not name {victim}: {d}")
+
+
 def scenario_solve(tmp, robots, helpers, tasks):
     robots, helpers, tasks = int(robots), int(helpers), int(tasks)
     fleet = Fleet(tmp, robots, helpers)
@@ -368,10 +376,7 @@ def scenario_kill(tmp):
         victim = fleet.robots()[2][0]
         t_kill = time.monotonic()
         fleet.kill(victim)
-        for pid, _, sock in fleet.robots()[:2]:
-            rc, d = ctl_json(sock, "result", "--auction", "k1", "--wait", "60", timeout=90)
-            check(rc == 3 and d["state"] == "aborted", f"{pid}: exit {rc}, {d}")
-            check(victim in d.get("reason", ""), f"{pid}: reason does not name {victim}: {d}")
+        check_aborted_naming(fleet.robots()[:2], "k1", victim)
         elapsed = time.monotonic() - t_kill
         # The kernel closes a killed daemon's connections: seen at once, long before dead-after.
         check(elapsed < 10, f"the abort took {elapsed:.1f} s after the kill")
@@ -423,10 +428,7 @@ def scenario_stop(tmp):
         text = ctl("status", "--socket", waiter[0]).stdout
         check(f"waiting for {victim} for " in text and "(alive" in text,
               f"privauctionctl status does not say whom it waits for:\n{text}")
-        for pid, _, sock in fleet.robots()[:2]:
-            rc, d = ctl_json(sock, "result", "--auction", "s1", "--wait", "60", timeout=90)
-            check(rc == 3 and d["state"] == "aborted", f"{pid}: exit {rc}, {d}")
-            check(victim in d.get("reason", ""), f"{pid}: reason does not name {victim}: {d}")
+        check_aborted_naming(fleet.robots()[:2], "s1", victim)
         elapsed = time.monotonic() - t_stop
         check(0.8 * dead_after <= elapsed <= dead_after + 5,
               f"the abort came {elapsed:.1f} s after SIGSTOP; dead-after is {dead_after} s")
@@ -741,12 +743,7 @@ def scenario_committee_lost(tmp, who):
                   else members[-1])
         t_kill = time.monotonic()
         fleet.kill(victim)
-        for pid, _, sock in fleet.robots():
-            if pid == victim:
-                continue
-            rc, d = ctl_json(sock, "result", "--auction", "cl1", "--wait", "60", timeout=90)
-            check(rc == 3 and d["state"] == "aborted", f"{pid}: exit {rc}, {d}")
-            check(victim in d.get("reason", ""), f"{pid}: reason does not name {victim}: {d}")
+        check_aborted_naming([r for r in fleet.robots() if r[0] != victim], "cl1", victim)
         elapsed = time.monotonic() - t_kill
         check(elapsed < 15, f"the abort took {elapsed:.1f} s after the kill")
         print(f"{who} {victim} killed: every survivor aborted, naming it, within {elapsed:.1f} s")
