@@ -12,6 +12,7 @@ endif()
 option(PRIVAUCTION_BUILD_TESTS "Build the test suite" ON)
 option(PRIVAUCTION_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(PRIVAUCTION_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PRIVAUCTION_TSAN "Build with ThreadSanitizer (not with PRIVAUCTION_SANITIZE)" OFF)
 option(PRIVAUCTION_WERROR "Treat warnings as errors" OFF)
 # u128/i128 (core/include/privauction/uint128.h) are the native __int128 types where the compiler
 # has them; armhf has none and always uses the portable classes. ON forces the classes everywhere,
@@ -38,6 +39,16 @@ if(PRIVAUCTION_SANITIZE)
   add_compile_definitions(PRIVAUCTION_SANITIZE_BUILD=1)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(PRIVAUCTION_TSAN)
+  if(PRIVAUCTION_SANITIZE)
+    message(FATAL_ERROR "PRIVAUCTION_TSAN and PRIVAUCTION_SANITIZE cannot be combined")
+  endif()
+  # Boost.Asio's handler fences (atomic_thread_fence) are outside what TSan models (-Wtsan);
+  # its handoffs between threads go through the scheduler's mutex, which TSan does see.
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer -Wno-tsan)
+  add_link_options(-fsanitize=thread)
 endif()
 
 find_package(PkgConfig REQUIRED)
