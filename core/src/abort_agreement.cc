@@ -10,8 +10,8 @@
 namespace privauction {
 
 bool AbortBefore(const AbortInfo& a, const AbortInfo& b) {
-  return std::make_tuple(a.step, a.culprit, static_cast<int>(a.cause)) <
-         std::make_tuple(b.step, b.culprit, static_cast<int>(b.cause));
+  return std::make_tuple(a.step, a.culprit, static_cast<int>(a.cause), a.reporter) <
+         std::make_tuple(b.step, b.culprit, static_cast<int>(b.cause), b.reporter);
 }
 
 // A party that has heard from every peer stops collecting at once; one that has not (some link
@@ -24,9 +24,10 @@ AbortInfo AgreeAbort(Transport& transport, const AbortInfo& mine, const std::vec
   while (true) {
     std::vector<bool> heard(peers.size(), false);
     for (const auto& [sender, payload] : transport.CollectAborts(mine.session, until)) {
-      Result<AbortInfo> other = DecodeAbort(payload, mine.session);
-      const AbortInfo o =
-          other.ok() ? *other : AbortInfo{mine.session, mine.step, sender, StatusCode::kDataLoss};
+      Result<AbortInfo> other = DecodeAbort(payload, mine.session, transport.parties());
+      const AbortInfo o = other.ok() ? *other
+                                     : AbortInfo{mine.session, mine.step, sender,
+                                                 StatusCode::kDataLoss, transport.self()};
       if (AbortBefore(o, agreed)) agreed = o;
       const auto it = std::find(peers.begin(), peers.end(), sender);
       if (it != peers.end()) heard[it - peers.begin()] = true;

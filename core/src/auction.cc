@@ -1064,14 +1064,15 @@ Result<std::optional<int>> OutputTasks(Engine& e, int n, int m, const Matrix& A,
   const Field& f = e.field();
   const int M = static_cast<int>(A.size());
   const Fp no_task = f.FromInt(m);
-  std::vector<Shares> task(n);
+  std::vector<Shares> task(n), per(e.parties()), per_client;
+  std::vector<Fp> mine;
+  WipeOnExit wipe(task, per, per_client, mine);
   for (int i = 0; i < n; ++i) {
     Fp x = f.Zero();
     for (int j = 1; j < m; ++j) x = f.Add(x, f.Mul(f.FromInt(j), A[i][j]));
     for (int j = m; j < M; ++j) x = f.Add(x, f.Mul(no_task, A[i][j]));
     task[i] = {x};
   }
-  std::vector<Shares> per(e.parties());
   bool any_member_robot = false;
   for (int k = 0; k < e.parties(); ++k) {
     if (e.endpoint(k) < n) {
@@ -1080,7 +1081,6 @@ Result<std::optional<int>> OutputTasks(Engine& e, int n, int m, const Matrix& A,
     }
   }
   std::vector<int> clients;
-  std::vector<Shares> per_client;
   for (int r = 0; r < n; ++r) {
     if (std::find(e.endpoints().begin(), e.endpoints().end(), r) == e.endpoints().end()) {
       clients.push_back(r);
@@ -1091,7 +1091,6 @@ Result<std::optional<int>> OutputTasks(Engine& e, int n, int m, const Matrix& A,
     PA_RETURN_IF_ERROR(
         e.SendClientOutputs(clients, per_client, {f.FromInt(iterations)}, "assignment"));
   }
-  std::vector<Fp> mine;
   if (any_member_robot) {
     PA_ASSIGN_OR_RETURN(mine, e.OpenToEach(per, "assignment"));
   }
@@ -1119,14 +1118,21 @@ Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const Au
     if (robot) (void)e.Abort(own);  // peers stop waiting for this robot's input
     return own;
   }
+  // The row, every row's shares, the valuation matrix and the assignment's shares are wiped
+  // on every way out (issue 23: a core dump after an auction held two of three row values).
   std::vector<Fp> mine;
+  std::vector<Shares> rows;
+  Matrix A;
+  WipeOnExit wipe(mine, rows, A);
+  mine.reserve(my_row.size());  // a reallocation would free an unwiped copy
   for (int64_t v : my_row) mine.push_back(f.FromInt(v));
-  PA_ASSIGN_OR_RETURN(std::vector<Shares> rows, InputRows(e, n, m, mine));
+  PA_ASSIGN_OR_RETURN(rows, InputRows(e, n, m, mine));
+  SecureWipe(mine);
 
   Ctx c{e, f, p, M, AuctionDiffBits(p, M), Matrix(M, Shares(M, f.Zero())),
         ResolveTuning(p.bertsekas, n, m)};
+  WipeOnExit wipe_values(c.V);
   AuctionOutcome out;
-  Matrix A;
   if (p.algorithm == AuctionAlgorithm::kBertsekas) {
     const Fp scale = f.FromInt(static_cast<int64_t>(M) * (M + 1));
     for (int i = 0; i < n; ++i) {
@@ -1159,6 +1165,7 @@ Result<AuctionOutcome> RunAuctionClient(CommitteeClient& client, const AuctionSh
     return own;
   }
   std::vector<Fp> mine;
+  mine.reserve(my_row.size());  // a reallocation would free an unwiped copy
   for (int64_t v : my_row) mine.push_back(f.FromInt(v));
   Status sent = client.SendInputs(mine);
   SecureWipe(mine.data(), mine.size() * sizeof(Fp));

@@ -40,7 +40,7 @@ Status CommitteeClient::Fail(const Status& local, int culprit, uint64_t step) {
   if (local.abort_info()) {
     mine = *local.abort_info();
   } else {
-    mine = AbortInfo{options_.session, step, culprit, local.code()};
+    mine = AbortInfo{options_.session, step, culprit, local.code(), self()};
   }
   const AbortInfo agreed = AgreeAbort(transport_, mine, committee_, options_.abort_grace);
   transport_.EndSession(options_.session);

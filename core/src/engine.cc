@@ -73,6 +73,7 @@ Status Engine::Fail(const Status& local, int culprit) {
     mine.step = step_;
     mine.culprit = culprit;  // a transport index (engine parties are mapped by Culprit)
     mine.cause = local.code();
+    mine.reporter = transport_.self();
   }
   // Every aborting party announces its view, and announces again whenever it learns of an
   // earlier abort, so that the least one floods to every party even when the link between two

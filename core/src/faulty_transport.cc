@@ -17,7 +17,7 @@ Status FaultyTransport::Send(int to, uint64_t session, uint64_t step, Bytes payl
     while (Clock::now() < give_up) {
       for (const auto& [from, encoded] :
            inner_.CollectAborts(session, Clock::now() + std::chrono::milliseconds(50))) {
-        Result<AbortInfo> info = DecodeAbort(encoded, session);
+        Result<AbortInfo> info = DecodeAbort(encoded, session, inner_.parties());
         if (info.ok()) return Status::Aborted(*info);
       }
     }

@@ -33,6 +33,9 @@ Status Status::Aborted(const AbortInfo& info) {
   std::string m = "session " + std::to_string(info.session) + " aborted at step " +
                   std::to_string(info.step) + ": " + CauseText(info.cause);
   if (info.culprit >= 0) m += " from party " + std::to_string(info.culprit);
+  if (info.reporter >= 0 && info.reporter != info.culprit) {
+    m += " (reported by party " + std::to_string(info.reporter) + ")";
+  }
   Status s(StatusCode::kAborted, std::move(m));
   s.abort_ = info;
   return s;

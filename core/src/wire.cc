@@ -55,22 +55,38 @@ Result<std::vector<Fp>> DecodeElements(const Field& f, const Bytes& payload, siz
 
 Bytes EncodeAbort(const AbortInfo& info) {
   Bytes out;
-  out.push_back(1);
+  out.push_back(kAbortVersion);
   PutU64(out, info.step);
   PutU32(out, static_cast<uint32_t>(info.culprit));
   out.push_back(static_cast<uint8_t>(info.cause));
+  PutU32(out, static_cast<uint32_t>(info.reporter));
   return out;
 }
 
-Result<AbortInfo> DecodeAbort(const Bytes& payload, uint64_t session) {
-  if (payload.size() != 14 || payload[0] != 1) return Status::DataLoss("malformed abort frame");
+Result<AbortInfo> DecodeAbort(const Bytes& payload, uint64_t session, int parties) {
+  if (payload.size() != kAbortPayloadBytes || payload[0] != kAbortVersion) {
+    return Status::DataLoss("malformed abort frame (length " + std::to_string(payload.size()) +
+                            ", expected " + std::to_string(kAbortPayloadBytes) + ", version " +
+                            std::to_string(kAbortVersion) + ")");
+  }
   AbortInfo info;
   info.session = session;
   info.step = GetU64(payload.data() + 1);
   info.culprit = static_cast<int32_t>(GetU32(payload.data() + 9));
   const uint8_t cause = payload[13];
-  if (cause > static_cast<uint8_t>(StatusCode::kResourceExhausted)) {
-    return Status::DataLoss("abort frame with unknown cause");
+  info.reporter = static_cast<int32_t>(GetU32(payload.data() + 14));
+  // A peer's numbers become indices into party tables (fleet ids, link states): range-checked
+  // here, before anything else sees them.
+  if (info.culprit < -1 || info.culprit >= parties) {
+    return Status::DataLoss("abort frame names culprit " + std::to_string(info.culprit) +
+                            ", outside -1.." + std::to_string(parties - 1));
+  }
+  if (info.reporter < 0 || info.reporter >= parties) {
+    return Status::DataLoss("abort frame names reporter " + std::to_string(info.reporter) +
+                            ", outside 0.." + std::to_string(parties - 1));
+  }
+  if (cause == 0 || cause > static_cast<uint8_t>(StatusCode::kResourceExhausted)) {
+    return Status::DataLoss("abort frame with unknown cause " + std::to_string(cause));
   }
   info.cause = static_cast<StatusCode>(cause);
   return info;

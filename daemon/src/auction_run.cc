@@ -110,19 +110,32 @@ std::string FleetAbortReason(const Status& s, const PartyOrder& order, int self_
                              const std::string& culprit_link_error) {
   const auto& info = s.abort_info();
   if (!info) return s.message();  // set-up refusals, the iteration cap, ...: already public
-  const int c = info->culprit;
+  const int n = static_cast<int>(order.ids.size());
+  const int c = info->culprit, r = info->reporter;
+  const bool known_c = c >= 0 && c < n, known_r = r >= 0 && r < n;  // range-checked on arrival
   const std::string at = " at step " + std::to_string(info->step);
-  if (c < 0 || c >= static_cast<int>(order.ids.size())) {
-    return std::string("aborted (") + privauction::StatusCodeName(info->cause) + ")" + at;
+  // What this daemon saw itself is stated as a fact; what another party reports, including
+  // whom it blames, is its claim and is shown as one (any peer can send an abort naming
+  // anyone: doc/threat-model.md, "Hostile peers").
+  if (!known_r || r == self_core) {
+    if (!known_c) {
+      return std::string("aborted (") + privauction::StatusCodeName(info->cause) + ")" + at;
+    }
+    if (c == self_core) return "this daemon (" + order.ids[c] + ") " + WhatHappened(info->cause) + at;
+    std::string reason = "peer " + order.ids[c] + " " + WhatHappened(info->cause) + at;
+    if (info->cause == StatusCode::kUnavailable && !culprit_link_error.empty()) {
+      reason += " (link: " + culprit_link_error + ")";
+    }
+    return reason;
   }
-  if (c == self_core) {
-    return "this daemon (" + order.ids[c] + ") " + WhatHappened(info->cause) + at;
+  const std::string who = order.ids[r];
+  if (!known_c) {
+    return "aborted" + at + ": " + who + " reports " +
+           privauction::StatusCodeName(info->cause);
   }
-  std::string reason = "peer " + order.ids[c] + " " + WhatHappened(info->cause) + at;
-  if (info->cause == StatusCode::kUnavailable && !culprit_link_error.empty()) {
-    reason += " (link: " + culprit_link_error + ")";
-  }
-  return reason;
+  if (c == r) return "aborted" + at + ": " + who + " reports that it " + WhatHappened(info->cause);
+  const std::string whom = c == self_core ? "this daemon (" + order.ids[c] + ")" : order.ids[c];
+  return "aborted" + at + ": " + who + " reports " + whom + " " + WhatHappened(info->cause);
 }
 
 namespace {
@@ -161,7 +174,9 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
   auto fail = [&](const Status& s) {
     rep.status = s;
     if (s.abort_info()) rep.culprit_core = s.abort_info()->culprit;
-    const std::string link = rep.culprit_core >= 0 && rep.culprit_core != transport.self()
+    const int reporter = s.abort_info() ? s.abort_info()->reporter : -1;
+    const std::string link = rep.culprit_core >= 0 && rep.culprit_core != transport.self() &&
+                                     (reporter < 0 || reporter == transport.self())
                                  ? link_error(rep.culprit_core)
                                  : std::string();
     rep.reason = FleetAbortReason(s, order, transport.self(), link);

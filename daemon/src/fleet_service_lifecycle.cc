@@ -332,13 +332,17 @@ void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) 
     r.reason = shutting_down_ ? "daemon stopping" : rep.reason;
     last.state = "aborted";
     last.reason = r.reason;
-    const int c = rep.culprit_core;
-    log_->warn("auction {}: aborted: {} (cause {}, culprit {}; {} rounds, {:.1f} ms)",
+    const auto& info = rep.status.abort_info();
+    auto id = [&](int core) {
+      return core >= 0 && core < static_cast<int>(order_.ids.size()) ? order_.ids[core]
+                                                                     : std::string("none");
+    };
+    log_->warn("auction {}: aborted: {} (cause {}, culprit {}, reported by {}; {} rounds, "
+               "{:.1f} ms)",
                job.auction, r.reason,
-               rep.status.abort_info() ? privauction::StatusCodeName(rep.status.abort_info()->cause)
-                                       : privauction::StatusCodeName(rep.status.code()),
-               c >= 0 && c < static_cast<int>(order_.ids.size()) ? order_.ids[c] : "none",
-               rep.rounds, rep.duration_ms);
+               info ? privauction::StatusCodeName(info->cause)
+                    : privauction::StatusCodeName(rep.status.code()),
+               id(rep.culprit_core), id(info ? info->reporter : -1), rep.rounds, rep.duration_ms);
   }
   WipeRow(job.row);
   last_ = last;
@@ -419,6 +423,7 @@ void FleetService::LogLongWait() {
 }
 
 std::string FleetService::LinkError(int core) const {
+  if (core < 0 || core >= static_cast<int>(order_.to_mesh.size())) return std::string();
   const int mesh_index = order_.to_mesh[core];
   const auto links = mesh_.Links();
   return mesh_index >= 0 && mesh_index < static_cast<int>(links.size())

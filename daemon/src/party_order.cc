@@ -84,11 +84,13 @@ Result<Bytes> OrderedTransport::Receive(int from, uint64_t session, uint64_t ste
   while (true) {
     if (cancelled_) {
       return Status::Aborted(privauction::AbortInfo{session_, step, self(),
-                                                    privauction::StatusCode::kUnavailable});
+                                                    privauction::StatusCode::kUnavailable,
+                                                    self()});
     }
     if (const int lost = lost_.load(); lost >= 0 && step != net::kSetupStep) {
       return Status::Aborted(privauction::AbortInfo{session_, step, lost,
-                                                    privauction::StatusCode::kUnavailable});
+                                                    privauction::StatusCode::kUnavailable,
+                                                    self()});
     }
     const auto slice_end = std::min(deadline, Clock::now() + kSlice);
     Result<Bytes> r = base_.Receive(mesh_from, session, step, slice_end);

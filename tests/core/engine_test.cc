@@ -1,5 +1,6 @@
 // The engine over the in-memory transport: rounds and reveals accounting, private outputs,
-// parked early frames, deadlines, and agreed aborts under dropped and corrupted frames.
+// deadlines, and agreed aborts under dropped and corrupted frames (the mailbox and the abort
+// payload: mailbox_test.cc).
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -17,85 +18,6 @@ namespace {
 using namespace std::chrono_literals;
 const Field kField = Field::Mersenne127();
 
-TEST(Mailbox, ParksEarlyFramesAndHonoursDeadline) {
-  Mailbox box(3);
-  box.Deliver(Frame{FrameType::kData, 9, 5, 1, Bytes{1, 2, 3}});
-  box.Deliver(Frame{FrameType::kData, 9, 5, 1, Bytes{7}});  // duplicate key: dropped
-  EXPECT_EQ(box.duplicates(), 1u);
-  auto early = box.Take(1, 9, 5, Clock::now() + 10ms);
-  ASSERT_TRUE(early.ok());
-  EXPECT_EQ(*early, (Bytes{1, 2, 3}));
-  const auto t0 = Clock::now();
-  auto late = box.Take(2, 9, 6, Clock::now() + 50ms);
-  EXPECT_EQ(late.status().code(), StatusCode::kDeadlineExceeded);
-  EXPECT_GE(Clock::now() - t0, 50ms);
-}
-
-TEST(Mailbox, AbortFrameWakesAWaitingReceiver) {
-  Mailbox box(3);
-  std::thread sender([&] {
-    std::this_thread::sleep_for(20ms);
-    box.Deliver(Frame{FrameType::kAbort, 4, 0, 2,
-                      EncodeAbort(AbortInfo{4, 11, 2, StatusCode::kDeadlineExceeded})});
-  });
-  const auto t0 = Clock::now();
-  auto r = box.Take(1, 4, 12, Clock::now() + 5s);
-  sender.join();
-  ASSERT_EQ(r.status().code(), StatusCode::kAborted);
-  EXPECT_EQ(r.status().abort_info()->step, 11u);
-  EXPECT_EQ(r.status().abort_info()->culprit, 2);
-  EXPECT_LT(Clock::now() - t0, 2s);
-}
-
-TEST(Mailbox, BoundsWhatOneSenderCanPark) {
-  Mailbox box(3, 100);
-  EXPECT_TRUE(box.Deliver(Frame{FrameType::kData, 1, 0, 1, Bytes(60, 0)}));
-  EXPECT_FALSE(box.Deliver(Frame{FrameType::kData, 1, 1, 1, Bytes(50, 0)}));  // 110 > 100
-  EXPECT_TRUE(box.Deliver(Frame{FrameType::kData, 1, 1, 2, Bytes(50, 0)}));   // another sender
-  EXPECT_EQ(box.parked_bytes(1), 60u);
-  // Taking a frame frees its bytes; ending a session frees the rest.
-  auto r = box.Take(1, 1, 0, Clock::now() + std::chrono::milliseconds(10));
-  ASSERT_TRUE(r.ok());
-  EXPECT_EQ(box.parked_bytes(1), 0u);
-  EXPECT_TRUE(box.Deliver(Frame{FrameType::kData, 1, 1, 1, Bytes(90, 0)}));
-  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 2, 0, 1, Bytes(10, 0)}));
-  EXPECT_EQ(box.parked_bytes(1), 100u);
-  box.EndSession(1);
-  EXPECT_EQ(box.parked_bytes(1), 10u);
-  EXPECT_EQ(box.parked_bytes(2), 0u);
-  box.DropSender(1);
-  EXPECT_EQ(box.parked_bytes(1), 0u);
-  EXPECT_TRUE(box.CollectAborts(2, 0, Clock::now()).empty());
-}
-
-TEST(Mailbox, DropsARepeatedAbortButKeepsANewAnnouncement) {
-  // A peer sends its latest abort again whenever a link comes up: the repeat is dropped. A
-  // party that learns of an earlier abort announces that one too, and it must be kept.
-  Mailbox box(3);
-  const Bytes abort = EncodeAbort(AbortInfo{4, 11, 2, StatusCode::kDeadlineExceeded});
-  const Bytes earlier = EncodeAbort(AbortInfo{4, 11, 1, StatusCode::kUnavailable});
-  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 4, 0, 2, abort}));
-  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 4, 0, 2, abort}));
-  EXPECT_EQ(box.duplicates(), 1u);
-  EXPECT_EQ(box.parked_bytes(2), abort.size());
-  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 4, 0, 2, earlier}));  // a new announcement
-  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 4, 0, 1, abort}));    // another sender
-  EXPECT_TRUE(box.Deliver(Frame{FrameType::kAbort, 5, 0, 2, abort}));    // another session
-  EXPECT_EQ(box.duplicates(), 1u);
-  const auto got = box.CollectAborts(4, 0, Clock::now());
-  ASSERT_EQ(got.size(), 3u);
-  EXPECT_EQ(got[1].second, earlier);
-}
-
-TEST(Mailbox, EndedSessionDropsLateFrames) {
-  Mailbox box(2);
-  box.Deliver(Frame{FrameType::kData, 1, 1, 1, Bytes{1}});
-  box.EndSession(1);
-  EXPECT_EQ(box.parked(), 0u);
-  box.Deliver(Frame{FrameType::kData, 1, 2, 1, Bytes{1}});
-  EXPECT_EQ(box.parked(), 0u);
-}
-
 TEST(Wire, ElementsRoundTripAndRejectMalformed) {
   std::vector<Fp> v = {kField.FromInt(-1), kField.FromInt(0), kField.FromInt(42)};
   Bytes b = EncodeElements(kField, v);
@@ -109,10 +31,6 @@ TEST(Wire, ElementsRoundTripAndRejectMalformed) {
   for (int i = 4; i < 4 + 16; ++i) big[i] = 0xff;  // 2^128 - 1 >= p
   EXPECT_EQ(DecodeElements(kField, big, 3).status().code(), StatusCode::kDataLoss);
   EXPECT_EQ(DecodeElements(kField, Bytes{1, 0}, 0).status().code(), StatusCode::kDataLoss);
-  auto ab = DecodeAbort(EncodeAbort(AbortInfo{0, 77, 3, StatusCode::kDataLoss}), 5);
-  ASSERT_TRUE(ab.ok());
-  EXPECT_EQ(*ab, (AbortInfo{5, 77, 3, StatusCode::kDataLoss}));
-  EXPECT_FALSE(DecodeAbort(Bytes{1, 2, 3}).ok());
 }
 
 TEST(Engine, OpenToRevealsOnlyToTheReceiverAndIsLogged) {
@@ -282,8 +200,9 @@ TEST(EngineFaults, AbortMessagesNameNoSecrets) {
   plan.corrupt_at_step = 3;
   auto outs = RunWithFault(3, 0, plan);
   for (const auto& o : outs) {
-    // Only ids and steps: "session 1 aborted at step 3: malformed frame from party 0".
-    EXPECT_EQ(o.status.message(), "session 1 aborted at step 3: malformed frame from party 0");
+    // Only ids and steps, the same on every party: the blamed party and the one that saw it.
+    EXPECT_EQ(o.status.message(),
+              "session 1 aborted at step 3: malformed frame from party 0 (reported by party 2)");
   }
 }
 

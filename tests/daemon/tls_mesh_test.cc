@@ -691,7 +691,7 @@ TEST(Reconnect, AnAbortSentWhileTheLinkWasDownArrivesOnceItIsUp) {
   a.mesh->StartDialing();
   const uint64_t session = 77;
   const privauction::Bytes abort = privauction::EncodeAbort(
-      privauction::AbortInfo{session, 12, 1, StatusCode::kUnavailable});
+      privauction::AbortInfo{session, 12, 1, StatusCode::kUnavailable, 0});
   ta.SendAbort(session, abort);  // p01 is not up: this one is lost
   StandaloneMesh b = MakeMesh(*fleet, 1, port1, port0, log);
   TlsTransport tb(*b.mesh);
@@ -816,6 +816,42 @@ TEST_F(MalformedFrameTest, FloodOfParkedFramesClosesTheLink) {
   }
   ExpectClosed(flood, "out of protocol: more than 256 MiB of frames parked from this peer");
   EXPECT_EQ(fleet_->transport(1).mailbox().parked_bytes(0), 0u);  // the flood was dropped
+}
+
+TEST_F(MalformedFrameTest, AbortNamingAPartyOutsideTheFleetClosesTheLink) {
+  // Before: culprit 0x7fffffff was adopted by the abort agreement and indexed the daemon's
+  // party tables, killing every daemon of the session (SIGSEGV).
+  const privauction::Bytes abort = privauction::EncodeAbort(
+      privauction::AbortInfo{3, 0, 0x7fffffff, StatusCode::kUnavailable, 0});
+  ExpectClosed(EncodeLinkFrame(LinkFrameType::kAbort, 3, 0, 0, abort.data(), abort.size()),
+               "out of protocol: abort frame names culprit 2147483647, outside -1..1");
+  EXPECT_EQ(fleet_->transport(1).mailbox().abort_entries(), 0u);
+}
+
+TEST_F(MalformedFrameTest, FloodOfEmptyFramesClosesTheLinkAtTheFrameBound) {
+  // Before: empty frames cost nothing against the byte bound (two million grew a daemon by
+  // 190 MB). Each parked frame now counts, and at most 4096 may be parked.
+  Bytes flood;
+  for (uint64_t step = 1; step <= 5000; ++step) {
+    Bytes f = EncodeLinkFrame(LinkFrameType::kData, 3, step, 0, nullptr, 0);
+    flood.insert(flood.end(), f.begin(), f.end());
+  }
+  ExpectClosed(flood, "out of protocol: more than 4096 frames parked from this peer");
+  EXPECT_EQ(fleet_->transport(1).mailbox().parked_frames(0), 0u);
+}
+
+TEST_F(MalformedFrameTest, FarFutureStepClosesTheLink) {
+  ExpectClosed(EncodeLinkFrame(LinkFrameType::kData, 3, uint64_t{1} << 40, 0, nullptr, 0),
+               "out of protocol: data frame for step 1099511627776, more than 1048576 steps");
+}
+
+TEST_F(MalformedFrameTest, FramesForManySessionsCloseTheLink) {
+  Bytes flood;
+  for (uint64_t session = 1; session <= 10; ++session) {
+    Bytes f = EncodeLinkFrame(LinkFrameType::kData, session, 1, 0, nullptr, 0);
+    flood.insert(flood.end(), f.begin(), f.end());
+  }
+  ExpectClosed(flood, "out of protocol: frames for more than 3 sessions parked from this peer");
 }
 
 TEST_F(MalformedFrameTest, DataBeforeHelloIsRefused) {

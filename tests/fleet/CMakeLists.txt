@@ -20,6 +20,13 @@ foreach(who client member)
   set_tests_properties(fleet.committee_lost_${who} PROPERTIES TIMEOUT 600
                        PASS_REGULAR_EXPRESSION "PASS")
 endforeach()
+# A hostile authenticated peer (issue 23): 1,100,000 flood frames and 20,000 random frame streams
+# per target daemon, all robots computing and as a committee client.
+foreach(mode robots committee)
+  add_test(NAME fleet.hostile_${mode} COMMAND ${FLEET} hostile ${mode}
+           $<TARGET_FILE:privauction-hostile> 1100000 20000)
+  set_tests_properties(fleet.hostile_${mode} PROPERTIES TIMEOUT 900 PASS_REGULAR_EXPRESSION "PASS")
+endforeach()
 foreach(scenario waiting kill stop unprovisioned api group notify secrets)
   add_test(NAME fleet.${scenario} COMMAND ${FLEET} ${scenario})
 endforeach()

@@ -20,6 +20,14 @@ Scenarios (each one ctest test, see CMakeLists.txt):
   group                       a process outside the socket's group cannot connect; one inside can
   notify                      READY=1 only once the API socket accepts; STATUS= and WATCHDOG=1
   secrets                     no submitted value appears in any log line of a whole fleet run
+  hostile MODE HOSTILE FRAMES STREAMS
+                              an authenticated peer turned hostile (HOSTILE: privauction-hostile,
+                              holding a real peer's key; MODE robots or committee, where it is a
+                              committee client): the abort naming culprit 0x7fffffff, FRAMES
+                              flood frames per target, STREAMS random frame streams per target;
+                              no daemon exits, each one's peak RSS stays within the documented
+                              bound, the auction it attacked aborts naming it, and an honest
+                              auction right after is optimal
 
 Every wait is bounded; every daemon is stopped (SIGTERM, then SIGKILL) on the way out. Valuations
 are test data generated here; they are never printed.
@@ -752,7 +760,98 @@ def scenario_committee_lost(tmp, who):
         fleet.cleanup()
 
 
-SCENARIOS = {"solve": scenario_solve, "committee": scenario_committee,
+# What one honest daemon may reach in resident memory under a hostile peer's floods (doc/threat-
+# model.md, "Hostile peers"): its own baseline plus the bounded parking of one peer.
+HOSTILE_RSS_BOUND_MB = 64
+
+
+def vm_kb(pid, field):
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith(field + ":"):
+                return int(line.split()[1])
+    raise Fail(f"no {field} for pid {pid}")
+
+
+def scenario_hostile(tmp, mode, hostile, frames, streams):
+    import tomllib
+    committee = 3 if mode == "committee" else 0
+    robots = 5 if committee else 4
+    fleet = Fleet(tmp, robots, 0, committee=committee)
+    try:
+        ids = sorted(p[0] for p in fleet.peers)
+        members = committee_members(fleet) if committee else []
+        # All robots: the least id, which dials every other daemon and is the coordinator.
+        # Committee: a client, which the members dial; it reaches the other clients only through
+        # the members' relayed aborts.
+        attacker = next(i for i in ids if i not in members) if committee else ids[0]
+        conf = tomllib.load(open(fleet.peer(attacker)[1], "rb"))
+        fleet.start_all()
+        fleet.kill(attacker)
+        honest = [p for p in fleet.peers if p[0] != attacker]
+        base = [hostile, "--id", attacker, "--index", str(ids.index(attacker)), "--parties",
+                str(len(ids)), "--cert", conf["tls"]["certificate"], "--key", conf["tls"]["key"]]
+        if committee:
+            where = ["--listen", conf["peer"]["listen"].rsplit(":", 1)[1], "--accept",
+                     str(len(members))]
+        else:
+            where = [a for p in conf["peers"] for a in ("--target", p["address"])]
+
+        def run(*args, timeout=900):
+            r = subprocess.run([*base, *where, *args], capture_output=True, text=True,
+                               timeout=timeout)
+            check(r.returncode == 0, f"privauction-hostile {args[1]}: exit {r.returncode}: "
+                                     f"{r.stderr.strip()[:300]}")
+            return json.loads(r.stdout)
+
+        def alive():
+            for pid, _, _ in honest:
+                check(fleet.procs[pid].poll() is None,
+                      f"{pid} exited ({fleet.procs[pid].returncode}) under the hostile peer")
+
+        rss0 = {pid: vm_kb(fleet.procs[pid].pid, "VmRSS") for pid, _, _ in honest}
+        # 1. The one frame that crashed every daemon of a session.
+        values = ride_share(robots, 4, 23)
+        honest_robots = [r for r in fleet.robots() if r[0] != attacker]
+        for (pid, _, sock), row in zip(fleet.robots(), values):
+            if pid != attacker:
+                r = ctl("submit", "--socket", sock, "--auction", "h1", "--values",
+                        ",".join(map(str, row)))
+                check(r.returncode == 0, f"{pid}: submit failed: {r.stderr.strip()}")
+        out = run("--script", "attack", *([] if committee else ["--coordinator"]), timeout=300)
+        check(all(t["attack"] == "closed" for t in out["targets"]), f"attack: {out}")
+        alive()
+        check_aborted_naming(honest_robots, "h1", attacker)
+        # 2. Floods and 3. random frame streams, reconnecting after every close.
+        flood = run("--script", "flood", "--frames", frames, "--seed", "2")
+        alive()
+        fuzz = run("--script", "fuzz", "--streams", streams, "--seed", "3")
+        alive()
+        peak = {pid: vm_kb(fleet.procs[pid].pid, "VmHWM") / 1024 for pid, _, _ in honest}
+        rss = {pid: vm_kb(fleet.procs[pid].pid, "VmRSS") / 1024 for pid, _, _ in honest}
+        worst = max(peak, key=peak.get)
+        print(f"{mode}: {flood['frames']} flood frames and {fuzz['streams']} random streams "
+              f"({fuzz['frames']} frames) from {attacker}; links closed by the daemons "
+              f"{sum(t['closed'] for t in flood['targets'] + fuzz['targets'])} times; peak RSS "
+              f"{peak[worst]:.1f} MB ({worst}; before {rss0[worst] / 1024:.1f} MB, after "
+              f"{rss[worst]:.1f} MB); flood {flood['seconds']:.1f} s, fuzz {fuzz['seconds']:.1f} s")
+        for pid in peak:
+            check(peak[pid] <= HOSTILE_RSS_BOUND_MB,
+                  f"{pid}: peak RSS {peak[pid]:.1f} MB > {HOSTILE_RSS_BOUND_MB} MB")
+        # 4. The real peer is back: an honest auction right after succeeds, optimally.
+        fleet.start(attacker)
+        wait_for(lambda: ctl("status", "--socket", fleet.peer(attacker)[2]).returncode == 0, 30,
+                 f"{attacker} did not come back")
+        values = ride_share(robots, 4, 29)
+        time.sleep(1)
+        submit_all(fleet, "h2", values)
+        check_optimal(values, results(fleet, "h2"))
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
+SCENARIOS = {"solve": scenario_solve, "hostile": scenario_hostile, "committee": scenario_committee,
              "committee_lost": scenario_committee_lost, "waiting": scenario_waiting, "kill": scenario_kill,
              "stop": scenario_stop, "unprovisioned": scenario_unprovisioned,
              "api": scenario_api, "group": scenario_group, "notify": scenario_notify,

@@ -11,12 +11,13 @@
 
 namespace privauction {
 
-// The order in which competing aborts are resolved: the earliest step wins, then the culprit.
+// The order in which competing aborts are resolved: the earliest step wins, then the culprit,
+// the cause and the reporter (so that every party settles on the same one).
 bool AbortBefore(const AbortInfo& a, const AbortInfo& b);
 
 // Announces `mine` and returns the least abort heard until `grace` has passed, or sooner once an
 // abort frame has come from every endpoint in `peers` (transport indices). A frame that does not
-// decode counts as a DataLoss abort blamed on its sender at `mine.step`.
+// decode counts as a DataLoss abort blamed on its sender at `mine.step`, reported by this party.
 AbortInfo AgreeAbort(Transport& transport, const AbortInfo& mine, const std::vector<int>& peers,
                      Clock::duration grace);
 

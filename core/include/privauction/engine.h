@@ -44,8 +44,9 @@ using Shares = std::vector<Fp>;
 // layouts). Session proposals carry it (`param.engine`), so that parties of different versions
 // refuse the session at set-up, naming the field, instead of failing inside the engine. Bump it
 // with every change to the engine's frames or protocols. 2: pairwise keys in the set-up frame,
-// degree-(N - 1) zero sharings, seeded interactive randomness.
-inline constexpr int kEngineRevision = 2;
+// degree-(N - 1) zero sharings, seeded interactive randomness. 3: abort frames carry their
+// reporter (wire.h, abort version 2).
+inline constexpr int kEngineRevision = 3;
 
 enum class RandomnessMode {
   kAuto,         // PRSS while each party holds at most prss_max_keys keys, else interactive

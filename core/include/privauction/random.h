@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <tuple>
 #include <vector>
 
 #include "privauction/field.h"
@@ -75,5 +76,29 @@ class Prf {
 
 // Wipe memory that held secrets (keys, seeds); not optimised away (OPENSSL_cleanse).
 void SecureWipe(void* p, size_t n);
+template <typename T>
+void SecureWipe(std::vector<T>& v) {
+  if (!v.empty()) SecureWipe(v.data(), v.size() * sizeof(T));
+}
+template <typename T>
+void SecureWipe(std::vector<std::vector<T>>& vv) {
+  for (auto& v : vv) SecureWipe(v);
+}
+
+// Wipes the vectors it was given when it goes out of scope, on every exit of a function that
+// holds a row or its shares (early returns of PA_ASSIGN_OR_RETURN included).
+template <typename... V>
+class WipeOnExit {
+ public:
+  explicit WipeOnExit(V&... v) : v_(v...) {}
+  ~WipeOnExit() {
+    std::apply([](auto&... v) { (SecureWipe(v), ...); }, v_);
+  }
+  WipeOnExit(const WipeOnExit&) = delete;
+  WipeOnExit& operator=(const WipeOnExit&) = delete;
+
+ private:
+  std::tuple<V&...> v_;
+};
 
 }  // namespace privauction

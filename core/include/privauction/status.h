@@ -31,12 +31,15 @@ enum class StatusCode {
 const char* StatusCodeName(StatusCode code);
 
 // Details of an agreed abort: which step of which session, which party is blamed (-1: none),
-// and why. Every party of a session reports the same AbortInfo.
+// why, and which party observed it (the reporter: -1 unknown). Every party of a session reports
+// the same AbortInfo. A culprit other than the reporter is the reporter's claim, not a fact:
+// any party can send an abort naming anyone (doc/threat-model.md, "Hostile peers").
 struct AbortInfo {
   uint64_t session = 0;
   uint64_t step = 0;
   int culprit = -1;
   StatusCode cause = StatusCode::kAborted;  // kDeadlineExceeded, kDataLoss, ...
+  int reporter = -1;
   friend bool operator==(const AbortInfo&, const AbortInfo&) = default;
 };
 

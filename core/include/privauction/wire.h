@@ -1,7 +1,7 @@
 // Encoding of the core's frame payloads (see doc/wire-format.md).
 //
 //   elements := count:u32le  element{count}      element := byte_width() bytes, little-endian, < p
-//   abort    := version:u8(=1) step:u64le culprit:i32le cause:u8
+//   abort    := version:u8(=2) step:u64le culprit:i32le cause:u8 reporter:i32le
 //
 // Decoders check every length and range and return DataLoss on anything malformed; they never
 // echo payload bytes in their messages.
@@ -23,9 +23,13 @@ inline Bytes EncodeElements(const Field& f, const std::vector<Fp>& v) {
 // Decodes exactly `expected` elements (a count mismatch is DataLoss).
 Result<std::vector<Fp>> DecodeElements(const Field& f, const Bytes& payload, size_t expected);
 
+inline constexpr uint8_t kAbortVersion = 2;  // 2: the reporter field
+inline constexpr size_t kAbortPayloadBytes = 18;
 Bytes EncodeAbort(const AbortInfo& info);
 // The session is not on the wire inside the payload (the frame carries it); it is filled in.
-Result<AbortInfo> DecodeAbort(const Bytes& payload, uint64_t session = 0);
+// `parties` is the number of transport endpoints: the culprit must be in [-1, parties), the
+// reporter in [0, parties), the cause a known nonzero StatusCode; anything else is DataLoss.
+Result<AbortInfo> DecodeAbort(const Bytes& payload, uint64_t session, int parties);
 
 // Little-endian helpers shared by encoders.
 void PutU32(Bytes& out, uint32_t v);

@@ -69,7 +69,9 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
                                  const std::function<std::string(int)>& link_error,
                                  const std::function<void()>& set_up = {});
 
-// The public reason of a failed auction: the peer blamed and what happened.
+// The public reason of a failed auction. What this daemon saw itself is a fact (`peer ID lost
+// ... at step N`); what another party reported is its claim, named as one (`aborted at step N:
+// ID reports ID2 lost ...`). Indices outside the order are not named.
 std::string FleetAbortReason(const privauction::Status& s, const PartyOrder& order, int self_core,
                              const std::string& culprit_link_error);
 

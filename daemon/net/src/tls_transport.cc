@@ -17,8 +17,7 @@ using privauction::Status;
 
 TlsTransport::TlsTransport(PeerMesh& mesh, uint64_t max_parked_bytes_per_peer, bool attach)
     : mesh_(mesh),
-      mailbox_(mesh.parties(), max_parked_bytes_per_peer),
-      max_parked_(max_parked_bytes_per_peer),
+      mailbox_(mesh.parties(), privauction::MailboxLimits::ForPeers(max_parked_bytes_per_peer)),
       attached_(attach),
       progress_(mesh.parties()) {
   for (int p = 0; p < mesh.parties(); ++p) {
@@ -196,16 +195,26 @@ void TlsTransport::OnMeshFrame(int peer, LinkFrame frame) {
     default:
       return;  // hellos never reach here (the link handles them)
   }
-  if (!mailbox_.Deliver(Frame{type, frame.session, frame.step, peer, std::move(frame.payload)})) {
+  Status parked =
+      mailbox_.Deliver(Frame{type, frame.session, frame.step, peer, std::move(frame.payload)});
+  if (!parked.ok()) {
+    // Out of protocol (a bound passed, an abort out of range): this link only, and what the
+    // peer parked goes with it. The auction it was in, if any, ends with the agreed abort
+    // blamed on it (its link is lost).
     mailbox_.DropSender(peer);
-    mesh_.Disconnect(peer, "out of protocol: more than " + std::to_string(max_parked_ >> 20) +
-                               " MiB of frames parked from this peer");
+    mesh_.Disconnect(peer, "out of protocol: " + parked.message());
   }
 }
 
 void TlsTransport::OnLinkState(int peer, bool up) {
   mailbox_.SetLinkLost(peer, !up);
-  if (!up) return;
+  if (!up) {
+    // Frames a lost link left parked are dropped (a reconnecting peer cannot resume a session
+    // anyway: what was in flight on the old link is gone). Its aborts stay (bounded): the
+    // agreement still needs what it announced.
+    mailbox_.DropSenderData(peer);
+    return;
+  }
   std::vector<std::shared_ptr<const Bytes>> again;
   {
     std::lock_guard<std::mutex> lock(mu_);

@@ -114,7 +114,6 @@ class TlsTransport final : public privauction::Transport, public MeshListener {
 
   PeerMesh& mesh_;
   privauction::Mailbox mailbox_;
-  uint64_t max_parked_;
   bool attached_;
   mutable std::mutex mu_;
   std::chrono::milliseconds progress_bound_{kDefaultProgressBound};  // mu_
