@@ -290,11 +290,14 @@ uint64_t Mailbox::duplicates() const {
   return duplicates_;
 }
 
-void Mailbox::DropSenderData(int sender) {
+void Mailbox::DropSenderData(int sender, bool keep_current) {
   std::lock_guard<std::mutex> lock(mu_);
   if (sender < 0 || sender >= parties_) return;
   for (auto it = data_.begin(); it != data_.end();) {
-    if (std::get<2>(it->first) != sender) {
+    const auto& [session, step, from] = it->first;
+    const bool current =
+        ReservedStep(step) || (has_current_ && session == current_session_);
+    if (from != sender || (keep_current && current)) {
       ++it;
       continue;
     }
@@ -305,7 +308,7 @@ void Mailbox::DropSenderData(int sender) {
 
 void Mailbox::DropSender(int sender) {
   if (sender < 0 || sender >= parties_) return;
-  DropSenderData(sender);
+  DropSenderData(sender, false);
   std::lock_guard<std::mutex> lock(mu_);
   while (!senders_[sender].abort_sessions.empty()) {
     ForgetAborts(sender, senders_[sender].abort_sessions.front());

@@ -99,10 +99,7 @@ class Runner {
 
   // Connects (retrying for a few seconds: the target may still be closing the last link).
   bool Reconnect() {
-    if (peer_->connected()) {
-      ++rep_.closed;  // the caller saw a write fail or chose to reconnect after a close
-      peer_->Close();
-    }
+    peer_->Close();
     for (int i = 0; i < 50 && TimeLeft(); ++i) {
       // Accepting: the daemon dials again after a closed link (its dial back-off).
       if ((listen_fd_ >= 0 ? peer_->Accept(listen_fd_, 30000ms) : peer_->Connect(3000ms)).ok()) {
@@ -121,6 +118,7 @@ class Runner {
     rep_.frames += frames;
     rep_.bytes += bytes.size();
     if (peer_->Write(bytes)) return true;
+    ++rep_.closed;  // the daemon closed the link (the write failed)
     return Reconnect();
   }
 
@@ -201,7 +199,10 @@ class Runner {
         if (!Send(batch, in_batch)) return;
         batch.clear();
         in_batch = 0;
-        if (!peer_->Drain()) Reconnect();
+        if (!peer_->Drain()) {
+          ++rep_.closed;
+          Reconnect();
+        }
       }
     }
   }
@@ -266,7 +267,10 @@ class Runner {
         if (!Send(batch, frames)) return;
         batch.clear();
         frames = 0;
-        if (!peer_->Drain()) Reconnect();
+        if (!peer_->Drain()) {
+          ++rep_.closed;
+          Reconnect();
+        }
       }
     }
   }

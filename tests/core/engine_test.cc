@@ -199,11 +199,13 @@ TEST(EngineFaults, AbortMessagesNameNoSecrets) {
   FaultPlan plan;
   plan.corrupt_at_step = 3;
   auto outs = RunWithFault(3, 0, plan);
-  for (const auto& o : outs) {
-    // Only ids and steps, the same on every party: the blamed party and the one that saw it.
-    EXPECT_EQ(o.status.message(),
-              "session 1 aborted at step 3: malformed frame from party 0 (reported by party 2)");
-  }
+  // Only ids and steps, the same on every party: the blamed party and the one that saw it
+  // (party 1 or 2, whichever's abort the other heard before reading the bad frame itself).
+  const std::string first = outs[0].status.message();
+  EXPECT_TRUE(first == "session 1 aborted at step 3: malformed frame from party 0 (reported by party 1)" ||
+              first == "session 1 aborted at step 3: malformed frame from party 0 (reported by party 2)")
+      << first;
+  for (const auto& o : outs) EXPECT_EQ(o.status.message(), first);
 }
 
 }  // namespace

@@ -181,13 +181,20 @@ TEST(Mailbox, DropsARepeatedAbortButKeepsANewAnnouncement) {
   EXPECT_EQ(got[1].second, EncodeAbort(earlier));
 }
 
-TEST(Mailbox, LinkLossDropsDataButKeepsAborts) {
+TEST(Mailbox, LinkLossDropsOtherSessionsDataButKeepsTheRunningSessionAndAborts) {
   Mailbox box(3, MailboxLimits::ForPeers(uint64_t{256} << 20));
-  ASSERT_TRUE(box.Deliver(Data(1, 3, 1, Bytes(10, 1))).ok());
+  (void)box.Take(2, 1, 1, Clock::now());  // this party runs session 1
+  ASSERT_TRUE(box.Deliver(Data(1, 3, 1, Bytes(10, 1))).ok());   // its last frame, then gone
+  ASSERT_TRUE(box.Deliver(Data(9, 3, 1, Bytes(10, 1))).ok());   // a session not running here
+  ASSERT_TRUE(box.Deliver(Data(9, kClientOutputStep, 1, Bytes(4, 1))).ok());
   ASSERT_TRUE(box.Deliver(Abort(1, 1, AbortInfo{1, 2, 1, StatusCode::kUnavailable, 1})).ok());
   box.DropSenderData(1);
-  EXPECT_EQ(box.parked(), 0u);
+  EXPECT_EQ(box.parked(), 2u);
+  EXPECT_TRUE(box.Take(1, 9, kClientOutputStep, Clock::now()).ok());
   EXPECT_EQ(box.abort_entries(), 1u);
+  box.DropSender(1);  // a violation: everything goes
+  EXPECT_EQ(box.parked(), 0u);
+  EXPECT_EQ(box.abort_entries(), 0u);
 }
 
 TEST(Mailbox, EndedSessionDropsLateFrames) {

@@ -835,9 +835,14 @@ def scenario_hostile(tmp, mode, hostile, frames, streams):
               f"{sum(t['closed'] for t in flood['targets'] + fuzz['targets'])} times; peak RSS "
               f"{peak[worst]:.1f} MB ({worst}; before {rss0[worst] / 1024:.1f} MB, after "
               f"{rss[worst]:.1f} MB); flood {flood['seconds']:.1f} s, fuzz {fuzz['seconds']:.1f} s")
+        # Under AddressSanitizer freed memory sits in its quarantine (256 MB) and RSS says
+        # nothing about the daemon's own bounds: there the run checks for crashes only.
+        asan = any("libasan" in l for l in open(f"/proc/{fleet.procs[worst].pid}/maps"))
         for pid in peak:
-            check(peak[pid] <= HOSTILE_RSS_BOUND_MB,
+            check(asan or peak[pid] <= HOSTILE_RSS_BOUND_MB,
                   f"{pid}: peak RSS {peak[pid]:.1f} MB > {HOSTILE_RSS_BOUND_MB} MB")
+        if asan:
+            print("AddressSanitizer build: the RSS bound is not checked (quarantine)")
         # 4. The real peer is back: an honest auction right after succeeds, optimally.
         fleet.start(attacker)
         wait_for(lambda: ctl("status", "--socket", fleet.peer(attacker)[2]).returncode == 0, 30,

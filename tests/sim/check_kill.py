@@ -277,7 +277,7 @@ def main():
         # Positive control: no kill, every party finishes with its own task.
         outs = collect(start_fleet(sim, tmp, 0), timeout=60)
         if any(o.get("status") != "ok" for o in outs):
-            print("control run failed:", [o.get("status") for o in outs])
+            print("control run failed:", [o.get("status") for o in outs], [o.get("abort") or o.get("error") for o in outs])
             return 1
         tasks = [o["task"] for o in outs[:ROBOTS]]
         if sorted(tasks) != [0, 1, 2] or any(o["task"] is not None for o in outs[ROBOTS:]):

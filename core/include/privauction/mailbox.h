@@ -74,9 +74,12 @@ class Mailbox {
   void EndSession(uint64_t session);
   // Drops everything parked from `sender` (data and aborts), e.g. after it flooded the box.
   void DropSender(int sender);
-  // Drops the data frames parked from `sender`, keeping its (bounded) aborts: what a lost link
-  // leaves (the abort agreement still needs what the peer announced before it went).
-  void DropSenderData(int sender);
+  // Drops the data frames parked from `sender`, keeping its (bounded) aborts (the abort
+  // agreement still needs what the peer announced before it went). With `keep_current`, what a
+  // lost link leaves: frames of the session this party runs and of the reserved steps stay
+  // (they arrived whole, and a peer that finished first and went away sent its last ones just
+  // before; the session's end drops them), frames of any other session go.
+  void DropSenderData(int sender, bool keep_current = true);
 
   uint64_t duplicates() const;
   size_t parked() const;                     // data frames, all senders

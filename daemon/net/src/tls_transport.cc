@@ -209,9 +209,9 @@ void TlsTransport::OnMeshFrame(int peer, LinkFrame frame) {
 void TlsTransport::OnLinkState(int peer, bool up) {
   mailbox_.SetLinkLost(peer, !up);
   if (!up) {
-    // Frames a lost link left parked are dropped (a reconnecting peer cannot resume a session
-    // anyway: what was in flight on the old link is gone). Its aborts stay (bounded): the
-    // agreement still needs what it announced.
+    // Frames a lost link left parked for sessions this party is not running are dropped; those
+    // of its running session stay (a peer that finished first and went away sent its last
+    // frames just before), and so do its aborts (bounded): the agreement needs them.
     mailbox_.DropSenderData(peer);
     return;
   }
