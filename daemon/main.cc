@@ -77,7 +77,8 @@ void Reload(const std::string& path, DaemonConfig& current, AuctionService& serv
   const std::string not_applied = RestartOnlyChanges(current, *next);
   current.log_level = next->log_level;
   current.timeouts = next->timeouts;
-  log.info("reload: log level {}, timeouts applied to the next auction{}", current.log_level,
+  log.info("reload: log level {}, auction timeouts applied to the next auction{}",
+           current.log_level,
            not_applied.empty() ? "" : "; not applied (restart to change): " + not_applied);
 }
 

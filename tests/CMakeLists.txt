@@ -28,6 +28,16 @@ foreach(t api_protocol_test api_server_test config_test daemon_args_test logging
   privauction_test(${t} daemon/${t}.cc privauctiond_lib privauction_testkit GTest::gmock)
 endforeach()
 target_compile_definitions(config_test PRIVATE PRIVAUCTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Issue 23: the [api] limits and the handshake default against the documents; exact SAN match.
+privauction_test(config_limits_test daemon/config_limits_test.cc privauctiond_lib)
+target_compile_definitions(config_limits_test
+                           PRIVATE PRIVAUCTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+privauction_test(tls_identity_test daemon/tls_identity_test.cc privauctiond_net privauction_testkit)
+# Issue 23: what a reload reports as needing a restart; every API error code documented.
+privauction_test(config_summary_test daemon/config_summary_test.cc privauctiond_lib)
+privauction_test(api_error_codes_test daemon/api_error_codes_test.cc privauctiond_lib)
+target_compile_definitions(api_error_codes_test
+                           PRIVATE PRIVAUCTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 privauction_test(fleet_parts_test daemon/fleet_parts_test.cc privauctiond_lib privauction_testkit)
 privauction_test(fleet_service_test daemon/fleet_service_test.cc privauctiond_lib privauction_testkit)
 add_subdirectory(sim)

@@ -28,6 +28,7 @@ const char* ApiErrorName(ApiErrorCode code) {
     case ApiErrorCode::kUnknownAuction: return "unknown_auction";
     case ApiErrorCode::kBusy: return "busy";
     case ApiErrorCode::kShuttingDown: return "shutting_down";
+    case ApiErrorCode::kTimeout: return "timeout";
   }
   return "bad_request";
 }

@@ -48,6 +48,14 @@ std::string Who(const ClientCredentials& c) {
   return "pid " + std::to_string(c.pid) + " uid " + std::to_string(c.uid);
 }
 
+// "5 s", "300 ms".
+std::string Duration(std::chrono::milliseconds d) {
+  const auto ms = d.count();
+  return ms % 1000 == 0 ? std::to_string(ms / 1000) + " s" : std::to_string(ms) + " ms";
+}
+
+using Clock = std::chrono::steady_clock;
+
 constexpr size_t kMaxQueuedLines = 16;     // read pauses beyond this many unhandled lines
 constexpr size_t kMaxQueuedWrites = 16;    // ... or this many unsent responses
 constexpr auto kAcceptRetry = std::chrono::milliseconds(100);
@@ -67,7 +75,8 @@ class ApiServer::Impl : public std::enable_shared_from_this<Impl> {
         log_(std::move(log)),
         strand_(asio::make_strand(io)),
         acceptor_(strand_),
-        retry_(strand_) {}
+        retry_(strand_),
+        refusal_timer_(strand_) {}
 
   Status BindPath();
   Status AdoptFd(int fd);
@@ -77,7 +86,11 @@ class ApiServer::Impl : public std::enable_shared_from_this<Impl> {
   void Stop();
   void Remove(uint64_t id) {
     std::lock_guard<std::mutex> lock(mu_);
-    connections_.erase(id);
+    auto it = connections_.find(id);
+    if (it == connections_.end()) return;
+    auto uid = per_uid_.find(it->second.uid);
+    if (uid != per_uid_.end() && --uid->second <= 0) per_uid_.erase(uid);
+    connections_.erase(it);
   }
   size_t Count() const {
     std::lock_guard<std::mutex> lock(mu_);
@@ -93,7 +106,14 @@ class ApiServer::Impl : public std::enable_shared_from_this<Impl> {
  private:
   void Accept();
   void OnAccept(const error_code& ec, stream_protocol::socket socket);
-  void RefuseBusy(stream_protocol::socket socket);
+  void Refuse(stream_protocol::socket socket, std::string message);
+  void LogRefusal(const std::string& line, bool per_uid);
+  void FlushRefusals();
+
+  struct Entry {
+    std::weak_ptr<Connection> connection;
+    int uid = -1;  // SO_PEERCRED, -1 when unknown
+  };
 
   asio::io_context& io_;
   AuctionService& service_;
@@ -108,8 +128,16 @@ class ApiServer::Impl : public std::enable_shared_from_this<Impl> {
   std::atomic<bool> stopping_{false};   // Stop was called
   bool stopped_ = false;                // strand_: the acceptor is closed
   uint64_t next_id_ = 1;                // strand_
+  // Refusal logging (strand_): one line, then none until next_refusal_log_; those left out
+  // are counted and logged by refusal_timer_ at next_refusal_log_.
+  asio::steady_timer refusal_timer_;
+  Clock::time_point next_refusal_log_ = Clock::time_point::min();
+  uint64_t suppressed_busy_ = 0;  // over max_clients
+  uint64_t suppressed_uid_ = 0;   // over the per-uid cap
+  std::string last_suppressed_;   // the log line of the last one left out
   mutable std::mutex mu_;
-  std::unordered_map<uint64_t, std::weak_ptr<Connection>> connections_;  // mu_
+  std::unordered_map<uint64_t, Entry> connections_;  // mu_
+  std::unordered_map<int, int> per_uid_;              // mu_: open connections by uid
 };
 
 // One client. Every member is touched on strand_ only.
@@ -121,8 +149,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
         socket_(std::move(socket)),
         strand_(socket_.get_executor()),
         timer_(strand_),
+        deadline_(strand_),
         client_(client),
-        id_(id) {}
+        id_(id),
+        last_activity_(Clock::now()) {}
   ~Connection() {
     for (Line& l : lines_) {
       if (l) Wipe(*l);
@@ -132,7 +162,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
   void Start() {
-    asio::post(strand_, [self = shared_from_this()] { self->MaybeRead(); });
+    asio::post(strand_, [self = shared_from_this()] {
+      self->MaybeRead();
+      self->ArmDeadline();
+    });
   }
   void Close() {
     asio::post(strand_, [self = shared_from_this()] { self->DoClose(); });
@@ -153,13 +186,20 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void Write();
   void DoClose();
   bool PeerHungUp();
+  void ArmDeadline();
+  void OnDeadline(bool partial);
 
   std::shared_ptr<ApiServer::Impl> server_;
   stream_protocol::socket socket_;
   asio::any_io_executor strand_;  // the socket's executor: a strand of its own
   asio::steady_timer timer_;      // a held result's wait
+  // The line or idle deadline (ArmDeadline): none while a result is held.
+  asio::steady_timer deadline_;
   const ClientCredentials client_;
   const uint64_t id_;
+  Clock::time_point last_activity_;  // accepted, bytes read, an answer sent, a held result ended
+  Clock::time_point line_started_;   // the first byte of the line being read arrived
+  uint64_t deadline_generation_ = 0;  // bumps at every ArmDeadline; stale expiries see it
   std::array<char, 4096> buf_{};
   std::string partial_;       // the line being read
   bool discarding_ = false;   // skipping the rest of a too long line
@@ -200,6 +240,7 @@ void Connection::OnRead(const error_code& ec, size_t n) {
     if (!partial_.empty() && !discarding_) lines_.emplace_back(partial_);
     Wipe(partial_);
   } else {
+    last_activity_ = Clock::now();
     Split(buf_.data(), n);
     OPENSSL_cleanse(buf_.data(), n);
   }
@@ -221,6 +262,7 @@ void Connection::Split(const char* data, size_t n) {
       continue;
     }
     const size_t take = end - start;
+    if (partial_.empty() && take > 0) line_started_ = last_activity_;  // a new line begins
     if (partial_.size() + take + 1 > max) {  // + 1: the newline it needs
       Wipe(partial_);
       lines_.emplace_back(std::nullopt);
@@ -260,7 +302,47 @@ void Connection::ProcessNext() {
     Handle(*line);
     Wipe(*line);
   }
-  if (eof_ && !busy_ && lines_.empty() && !writing_ && writes_.empty()) DoClose();
+  if (eof_ && !busy_ && lines_.empty() && !writing_ && writes_.empty()) {
+    DoClose();
+    return;
+  }
+  ArmDeadline();
+}
+
+// Not while a result is held (its own timer ends that wait). A line being read must end within
+// line_timeout of its first byte; otherwise the connection must see a request or send an answer
+// within idle_timeout. Re-armed after every read, answer and end of a held result.
+void Connection::ArmDeadline() {
+  if (closed_) return;
+  const uint64_t generation = ++deadline_generation_;
+  if (busy_) {
+    deadline_.cancel();
+    return;
+  }
+  const ApiConfig& config = server_->config();
+  const bool partial = !partial_.empty() || discarding_;
+  deadline_.expires_at(partial ? line_started_ + config.line_timeout
+                               : last_activity_ + config.idle_timeout);
+  deadline_.async_wait([self = shared_from_this(), generation, partial](const error_code& ec) {
+    if (ec || self->closed_ || self->deadline_generation_ != generation) return;
+    self->OnDeadline(partial);
+  });
+}
+
+// One timeout line if it can go out at once (nothing else is being written: a client that
+// reads nothing gets nothing), then the connection closes.
+void Connection::OnDeadline(bool partial) {
+  const ApiConfig& config = server_->config();
+  const std::string why =
+      partial ? "request line not finished within " + Duration(config.line_timeout)
+              : "idle for " + Duration(config.idle_timeout) + " (no request)";
+  server_->log().info("api: {}: connection closed: {}", Who(client_), why);
+  if (!writing_ && writes_.empty()) {
+    const std::string line =
+        EncodeError({ApiErrorCode::kTimeout, why + "; closing the connection"});
+    (void)!::send(socket_.native_handle(), line.data(), line.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+  }
+  DoClose();
 }
 
 void Connection::Handle(const std::string& line) {
@@ -356,6 +438,9 @@ void Connection::FinishHeld(const AuctionResult& result) {
   ++generation_;
   held_handle_ = 0;
   timer_.cancel();
+  last_activity_ = Clock::now();
+  // A line begun while the result was held gets its full time from now.
+  if (!partial_.empty() || discarding_) line_started_ = last_activity_;
   Respond(EncodeResult(held_auction_, result));
   held_auction_.clear();
   ProcessNext();
@@ -381,6 +466,7 @@ void Connection::Write() {
                         return;
                       }
                       self->writes_.pop_front();
+                      self->last_activity_ = Clock::now();
                       self->Write();
                       self->ProcessNext();
                       self->MaybeRead();
@@ -396,6 +482,7 @@ void Connection::DoClose() {
     ++generation_;
   }
   timer_.cancel();
+  deadline_.cancel();
   error_code ignored;
   socket_.shutdown(stream_protocol::socket::shutdown_both, ignored);
   socket_.close(ignored);
@@ -503,29 +590,74 @@ void ApiServer::Impl::OnAccept(const error_code& ec, stream_protocol::socket soc
   if (::getsockopt(socket.native_handle(), SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0) {
     client = {static_cast<int>(cred.pid), static_cast<int>(cred.uid), static_cast<int>(cred.gid)};
   }
+  const int cap = config_.PerUidCap();
   std::shared_ptr<Connection> connection;
+  bool full = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (connections_.size() < static_cast<size_t>(config_.max_clients)) {
+    full = connections_.size() >= static_cast<size_t>(config_.max_clients);
+    const auto uid = per_uid_.find(client.uid);
+    if (!full && (uid == per_uid_.end() || uid->second < cap)) {
       const uint64_t id = next_id_++;
       connection = std::make_shared<Connection>(shared_from_this(), std::move(socket), client, id);
-      connections_[id] = connection;
+      connections_[id] = {connection, client.uid};
+      ++per_uid_[client.uid];
     }
   }
   if (connection) {
     connection->Start();
+  } else if (full) {
+    LogRefusal(fmt::format("api: {}: refused: busy ({} clients connected)", Who(client),
+                           config_.max_clients),
+               false);
+    Refuse(std::move(socket), "too many clients (at most " + std::to_string(config_.max_clients) +
+                                  " at once); try again later");
   } else {
-    log_->warn("api: {}: refused: busy ({} clients connected)", Who(client), config_.max_clients);
-    RefuseBusy(std::move(socket));
+    LogRefusal(fmt::format("api: {}: refused: busy ({} connections of uid {} open, the per-uid "
+                           "cap)",
+                           Who(client), cap, client.uid),
+               true);
+    Refuse(std::move(socket), "too many connections of uid " + std::to_string(client.uid) +
+                                  " (at most " + std::to_string(cap) +
+                                  " at once per uid); try again later");
   }
   Accept();
 }
 
-void ApiServer::Impl::RefuseBusy(stream_protocol::socket socket) {
+// At most one refusal line per refusal_log_interval; the ones left out are counted in one line
+// at the end of the interval.
+void ApiServer::Impl::LogRefusal(const std::string& line, bool per_uid) {
+  const Clock::time_point now = Clock::now();
+  const bool counting = suppressed_busy_ + suppressed_uid_ > 0;
+  if (!counting && now >= next_refusal_log_) {
+    log_->warn("{}", line);
+    next_refusal_log_ = now + config_.refusal_log_interval;
+    return;
+  }
+  ++(per_uid ? suppressed_uid_ : suppressed_busy_);
+  last_suppressed_ = line;
+  if (counting) return;
+  refusal_timer_.expires_at(next_refusal_log_);
+  refusal_timer_.async_wait([self = shared_from_this()](const error_code& ec) {
+    if (!ec) self->FlushRefusals();
+  });
+}
+
+void ApiServer::Impl::FlushRefusals() {
+  const uint64_t n = suppressed_busy_ + suppressed_uid_;
+  if (n == 0) return;
+  log_->warn("api: {} more connection{} refused in the last {} ({} over max_clients, {} over the "
+             "per-uid cap; the last: {})",
+             n, n == 1 ? "" : "s", Duration(config_.refusal_log_interval), suppressed_busy_,
+             suppressed_uid_, last_suppressed_);
+  suppressed_busy_ = suppressed_uid_ = 0;
+  last_suppressed_.clear();
+  next_refusal_log_ = Clock::now() + config_.refusal_log_interval;
+}
+
+void ApiServer::Impl::Refuse(stream_protocol::socket socket, std::string message) {
   auto s = std::make_shared<stream_protocol::socket>(std::move(socket));
-  auto line = std::make_shared<std::string>(EncodeError(
-      {ApiErrorCode::kBusy, "too many clients (at most " + std::to_string(config_.max_clients) +
-                                " at once); try again later"}));
+  auto line = std::make_shared<std::string>(EncodeError({ApiErrorCode::kBusy, std::move(message)}));
   asio::async_write(*s, asio::buffer(*line), [s, line](const error_code&, size_t) {
     error_code ignored;
     s->shutdown(stream_protocol::socket::shutdown_both, ignored);
@@ -541,14 +673,16 @@ void ApiServer::Impl::Stop() {
   std::vector<std::shared_ptr<Connection>> open;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    for (auto& [id, weak] : connections_) {
-      if (auto c = weak.lock()) open.push_back(std::move(c));
+    for (auto& [id, entry] : connections_) {
+      if (auto c = entry.connection.lock()) open.push_back(std::move(c));
     }
   }
   for (auto& c : open) c->Close();
   asio::post(strand_, [self = shared_from_this()] {
     self->stopped_ = true;
     error_code ignored;
+    self->FlushRefusals();
+    self->refusal_timer_.cancel();
     self->retry_.cancel();
     self->acceptor_.close(ignored);
   });

@@ -275,6 +275,16 @@ void ReadPeers(const toml::node* node, DaemonConfig& c, Errors& errors) {
   }
 }
 
+}  // namespace
+
+int ApiConfig::PerUidCap() const {
+  const int all = std::max(1, max_clients);
+  const int cap = max_clients_per_uid > 0 ? max_clients_per_uid : all / 2;
+  return std::clamp(cap, 1, all);
+}
+
+namespace {
+
 void ReadApi(Section s, ApiConfig& a) {
   if (auto path = s.String("socket")) {
     const toml::node& n = *s.Get("socket", false);
@@ -301,6 +311,13 @@ void ReadApi(Section s, ApiConfig& a) {
   }
   if (auto v = s.Int("max_request_bytes", 1024, 16 << 20)) a.max_request_bytes = static_cast<size_t>(*v);
   if (auto v = s.Int("max_clients", 1, 4096)) a.max_clients = static_cast<int>(*v);
+  if (auto v = s.Int("max_clients_per_uid", 0, 4096)) a.max_clients_per_uid = static_cast<int>(*v);
+  using std::chrono::milliseconds;
+  if (auto v = s.Int("line_timeout_ms", 100, 600000)) a.line_timeout = milliseconds(*v);
+  if (auto v = s.Int("idle_timeout_ms", 1000, 86400000)) a.idle_timeout = milliseconds(*v);
+  if (auto v = s.Int("refusal_log_interval_ms", 1000, 3600000)) {
+    a.refusal_log_interval = milliseconds(*v);
+  }
   s.Finish();
 }
 

@@ -26,7 +26,24 @@ bool SameAuction(const AuctionConfig& a, const AuctionConfig& b) {
   return a.algorithm == b.algorithm && a.value_bits == b.value_bits && a.kappa == b.kappa &&
          a.epsilon == b.epsilon && a.match == b.match && a.sz_trials == b.sz_trials &&
          a.max_iterations == b.max_iterations && a.fixed_iterations == b.fixed_iterations &&
-         a.max_tasks == b.max_tasks;
+         a.max_tasks == b.max_tasks && a.variants.relay == b.variants.relay &&
+         a.variants.argmax == b.variants.argmax && a.variants.squares == b.variants.squares &&
+         a.link.rtt_ms == b.link.rtt_ms && a.link.mbit == b.link.mbit &&
+         a.committee == b.committee;
+}
+
+// Every [api] key: the server copies its configuration when it binds the socket.
+bool SameApi(const ApiConfig& a, const ApiConfig& b) {
+  return a.socket == b.socket && a.group == b.group && a.mode == b.mode &&
+         a.max_request_bytes == b.max_request_bytes && a.max_clients == b.max_clients &&
+         a.max_clients_per_uid == b.max_clients_per_uid && a.line_timeout == b.line_timeout &&
+         a.idle_timeout == b.idle_timeout && a.refusal_log_interval == b.refusal_log_interval;
+}
+
+// The [timeouts] the mesh's links took at start (LinkTiming); the others reach the next auction.
+bool SameLinkTimeouts(const TimeoutConfig& a, const TimeoutConfig& b) {
+  return a.dead_after == b.dead_after && a.heartbeat == b.heartbeat &&
+         a.handshake == b.handshake;
 }
 
 }  // namespace
@@ -47,12 +64,11 @@ std::string RestartOnlyChanges(const DaemonConfig& a, const DaemonConfig& b) {
   if (a.ca_path != b.ca_path || a.cert_path != b.cert_path || a.key_path != b.key_path) {
     changed.push_back("[tls]");
   }
-  if (a.api.socket != b.api.socket || a.api.group != b.api.group || a.api.mode != b.api.mode ||
-      a.api.max_request_bytes != b.api.max_request_bytes ||
-      a.api.max_clients != b.api.max_clients) {
-    changed.push_back("[api]");
-  }
+  if (!SameApi(a.api, b.api)) changed.push_back("[api]");
   if (!SameAuction(a.auction, b.auction)) changed.push_back("[auction]");
+  if (!SameLinkTimeouts(a.timeouts, b.timeouts)) {
+    changed.push_back("[timeouts] dead_after_ms, heartbeat_ms, handshake_ms");
+  }
   if (a.results.keep != b.results.keep || a.results.keep_count != b.results.keep_count) {
     changed.push_back("[results]");
   }

@@ -8,6 +8,7 @@
 #include <ctime>
 
 #include <grp.h>
+#include <pwd.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -124,14 +125,57 @@ void CheckCertificate(X509* cert, const DaemonConfig& config, const std::string&
   }
 }
 
-void CheckKeyFile(const std::string& path, std::vector<std::string>& problems) {
-  struct stat st {};
-  if (::stat(path.c_str(), &st) == 0 && (st.st_mode & S_IROTH) != 0) {
-    char mode[8];
-    std::snprintf(mode, sizeof(mode), "%04o", static_cast<unsigned>(st.st_mode & 07777));
-    problems.push_back("tls.key " + path + ": readable by every user (mode " + mode +
-                       "); chmod 0600 or 0640");
+std::string GroupName(gid_t gid) {
+  const struct group* g = ::getgrgid(gid);
+  return g != nullptr ? std::string(g->gr_name) : std::to_string(gid);
+}
+
+// The group of this process (the daemon's own: Group=privauctiond under the packaged unit),
+// when nobody but this process's user is listed in it and it is not the API socket's group.
+bool IsOwnPrivateGroup(gid_t gid, const DaemonConfig& config) {
+  if (gid != ::getegid()) return false;
+  const struct group* g = ::getgrgid(gid);
+  if (g == nullptr) return false;
+  if (!config.api.group.empty() && config.api.group == g->gr_name) return false;
+  const struct passwd* me = ::getpwuid(::geteuid());
+  for (char** m = g->gr_mem; m != nullptr && *m != nullptr; ++m) {
+    if (me == nullptr || std::string(*m) != me->pw_name) return false;
   }
+  return true;
+}
+
+// Only the key's owner may use it, and at most the daemon's own private group may read it (the
+// packaged layout: root:privauctiond 0640); any access by other users, the API group (robot
+// software) or any other group is a problem.
+void CheckKeyFile(const DaemonConfig& config, std::vector<std::string>& problems) {
+  const std::string& path = config.key_path;
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return;  // the read already said why
+  const unsigned mode = static_cast<unsigned>(st.st_mode & 07777);
+  if ((mode & 077) == 0) return;
+  if ((mode & 077) == 040 && IsOwnPrivateGroup(st.st_gid, config)) return;
+  char text[8];
+  std::snprintf(text, sizeof(text), "%04o", mode);
+  const std::string group = GroupName(st.st_gid), own = GroupName(::getegid());
+  std::string who;
+  if ((mode & S_IROTH) != 0) {
+    who = "readable by every user";
+  } else if ((mode & 007) != 0) {
+    who = "writable or executable by every user";
+  } else if ((mode & 030) != 0) {
+    who = "writable or executable by group " + group;
+  } else if (st.st_gid != ::getegid()) {
+    who = "readable by group " + group + ", which is not this daemon's own group (" + own + ")";
+  } else if (!config.api.group.empty() && config.api.group == group) {
+    who = "readable by group " + group + ", the API socket's group (robot software)";
+  } else {
+    who = "readable by group " + group + ", which has other members";
+  }
+  std::string fix = "chmod 0600 " + path + " (the daemon's user owning it)";
+  if (IsOwnPrivateGroup(::getegid(), config)) {
+    fix += ", or chgrp " + own + " " + path + " && chmod 0640 " + path;
+  }
+  problems.push_back("tls.key " + path + ": " + who + " (mode " + text + "); " + fix);
 }
 
 }  // namespace
@@ -148,7 +192,7 @@ std::vector<std::string> CheckSetup(const DaemonConfig& config) {
   };
   net::TlsCredentials c{read("tls.ca", config.ca_path), read("tls.certificate", config.cert_path),
                         read("tls.key", config.key_path)};
-  CheckKeyFile(config.key_path, problems);
+  CheckKeyFile(config, problems);
   const size_t before = problems.size();
   OpensslPtr<X509, X509_free> cert;
   if (!c.cert_pem.empty()) {

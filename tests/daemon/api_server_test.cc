@@ -6,6 +6,7 @@
 #include <condition_variable>
 #include <cstdlib>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -404,6 +405,7 @@ TEST_F(ApiServerTest, ManyClientsAtOnce) {
 
 TEST_F(ApiServerTest, TooManyClientsGetBusy) {
   config_.max_clients = 2;
+  config_.max_clients_per_uid = 2;  // every test client has this process's uid
   StartServer();
   Client a(config_.socket), b(config_.socket);
   ASSERT_EQ(a.Ask(R"({"op":"status"})")["ok"], true);
@@ -416,6 +418,148 @@ TEST_F(ApiServerTest, TooManyClientsGetBusy) {
   ASSERT_TRUE(WaitUntil([&] { return server_->connections() == 1; }));
   Client d(config_.socket);
   EXPECT_EQ(d.Ask(R"({"op":"status"})")["ok"], true);
+}
+
+// Issue 23: idle clients could hold every slot for as long as they liked.
+TEST_F(ApiServerTest, IdleConnectionsTimeOutAndANewClientIsServed) {
+  config_.max_clients = 2;
+  config_.max_clients_per_uid = 2;
+  config_.idle_timeout = 300ms;
+  StartServer();
+  const auto t0 = std::chrono::steady_clock::now();
+  Client a(config_.socket), b(config_.socket);
+  ASSERT_TRUE(WaitUntil([&] { return server_->connections() == 2; }));
+  {
+    Client c(config_.socket);  // every slot is taken by the idle two
+    EXPECT_EQ(ErrorCode(Json::parse(c.ReadLine(), nullptr, false)), "busy");
+  }
+  for (Client* idle : {&a, &b}) {
+    const Json j = Json::parse(idle->ReadLine(), nullptr, false);
+    EXPECT_EQ(ErrorCode(j), "timeout") << j;
+    EXPECT_NE(j["error"].value("message", "").find("idle for 300 ms"), std::string::npos) << j;
+    EXPECT_TRUE(idle->AtEof());
+  }
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, 300ms);
+  ASSERT_TRUE(WaitUntil([&] { return server_->connections() == 0; }));
+  EXPECT_TRUE(log_.WaitFor({"connection closed: idle for 300 ms (no request)",
+                            "pid " + std::to_string(::getpid())}));
+  // A connection that keeps asking is not idle, however long it lives.
+  Client d(config_.socket);
+  for (int i = 0; i < 8; ++i) {
+    EXPECT_EQ(d.Ask(R"({"op":"status"})")["ok"], true) << i;
+    std::this_thread::sleep_for(150ms);
+  }
+}
+
+TEST_F(ApiServerTest, PartialLineTimesOut) {
+  config_.line_timeout = 200ms;
+  config_.idle_timeout = 30s;
+  StartServer();
+  Client c(config_.socket);
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(c.Send(R"({"op":"sta)"));
+  std::this_thread::sleep_for(100ms);
+  ASSERT_TRUE(c.Send("t"));  // trickling bytes does not extend the line's deadline
+  const Json j = Json::parse(c.ReadLine(), nullptr, false);
+  const auto waited = std::chrono::steady_clock::now() - t0;
+  EXPECT_EQ(ErrorCode(j), "timeout") << j;
+  EXPECT_NE(j["error"].value("message", "").find("request line not finished within 200 ms"),
+            std::string::npos)
+      << j;
+  EXPECT_TRUE(c.AtEof());
+  EXPECT_GE(waited, 200ms);
+  EXPECT_LT(waited, 5s);
+  EXPECT_TRUE(log_.WaitFor({"connection closed: request line not finished within 200 ms"}));
+  EXPECT_TRUE(WaitUntil([&] { return server_->connections() == 0; }));
+}
+
+TEST_F(ApiServerTest, HeldResultIsNotCutByTheIdleDeadline) {
+  config_.idle_timeout = 200ms;
+  StartServer();
+  Client c(config_.socket);
+  ASSERT_EQ(c.Ask(R"({"op":"submit","auction":"a1","values":[1]})")["ok"], true);
+  // Times out as pending after 0.8 s: four idle deadlines later, and still open.
+  EXPECT_EQ(c.Ask(R"({"op":"result","auction":"a1","wait":0.8})")["state"], "pending");
+  EXPECT_EQ(c.Ask(R"({"op":"status"})")["ok"], true);
+  // Released by the auction's end after 0.7 s.
+  ASSERT_TRUE(c.Send("{\"op\":\"result\",\"auction\":\"a1\",\"wait\":60}\n"));
+  ASSERT_TRUE(WaitUntil([&] { return service_.waiters() == 1; }));
+  std::this_thread::sleep_for(700ms);
+  AuctionResult r;
+  r.state = AuctionResult::State::kAssigned;
+  r.task = 0;
+  service_.Finalize("a1", r);
+  EXPECT_EQ(Json::parse(c.ReadLine(), nullptr, false)["state"], "assigned");
+  EXPECT_EQ(c.Ask(R"({"op":"status"})")["ok"], true);
+  EXPECT_EQ(log_.Dump().find("connection closed"), std::string::npos) << log_.Dump();
+  // Idle once nothing is held: closed by the deadline.
+  EXPECT_EQ(ErrorCode(Json::parse(c.ReadLine(), nullptr, false)), "timeout");
+}
+
+TEST_F(ApiServerTest, PerUidCapRefusesBeyondItsShare) {
+  config_.max_clients = 8;
+  config_.max_clients_per_uid = 3;
+  StartServer();
+  std::vector<std::unique_ptr<Client>> held;
+  for (int i = 0; i < 3; ++i) {
+    held.push_back(std::make_unique<Client>(config_.socket));
+    ASSERT_EQ(held.back()->Ask(R"({"op":"status"})")["ok"], true) << i;
+  }
+  Client over(config_.socket);  // the fourth of this uid, with 5 of 8 slots free
+  const Json j = Json::parse(over.ReadLine(), nullptr, false);
+  EXPECT_EQ(ErrorCode(j), "busy") << j;
+  EXPECT_NE(j["error"].value("message", "").find("uid " + std::to_string(::getuid())),
+            std::string::npos)
+      << j;
+  EXPECT_TRUE(over.AtEof());
+  EXPECT_EQ(server_->connections(), 3u);
+  EXPECT_TRUE(log_.WaitFor({"refused: busy (3 connections of uid " + std::to_string(::getuid()),
+                            "per-uid cap"}));
+  held[0]->Close();
+  ASSERT_TRUE(WaitUntil([&] { return server_->connections() == 2; }));
+  Client again(config_.socket);
+  EXPECT_EQ(again.Ask(R"({"op":"status"})")["ok"], true);
+}
+
+TEST(ApiConfigTest, PerUidCapDefaultsToHalfOfMaxClients) {
+  ApiConfig c;
+  EXPECT_EQ(c.PerUidCap(), 32);  // of the default 64
+  c.max_clients = 8;
+  EXPECT_EQ(c.PerUidCap(), 4);
+  c.max_clients = 1;
+  EXPECT_EQ(c.PerUidCap(), 1);
+  c.max_clients = 8;
+  c.max_clients_per_uid = 100;
+  EXPECT_EQ(c.PerUidCap(), 8);
+  c.max_clients_per_uid = 2;
+  EXPECT_EQ(c.PerUidCap(), 2);
+}
+
+TEST_F(ApiServerTest, RefusalLogIsRateLimited) {
+  config_.max_clients = 8;
+  config_.max_clients_per_uid = 1;
+  config_.refusal_log_interval = 1500ms;
+  StartServer();
+  Client a(config_.socket);
+  ASSERT_EQ(a.Ask(R"({"op":"status"})")["ok"], true);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 5; ++i) {
+    Client refused(config_.socket);
+    EXPECT_EQ(ErrorCode(Json::parse(refused.ReadLine(), nullptr, false)), "busy") << i;
+  }
+  const auto count = [&](const std::string& needle) {
+    int n = 0;
+    for (const auto& line : log_.sink->last_formatted()) {
+      n += line.find(needle) != std::string::npos;
+    }
+    return n;
+  };
+  if (std::chrono::steady_clock::now() - t0 < 1s) {  // still inside the first interval
+    EXPECT_EQ(count("refused"), 1) << log_.Dump();
+  }
+  EXPECT_TRUE(log_.WaitFor({"4 more connections refused in the last 1500 ms",
+                            "0 over max_clients, 4 over the per-uid cap"}));
+  EXPECT_EQ(count("refused: busy"), 2) << log_.Dump();  // the first, and the last named
 }
 
 TEST_F(ApiServerTest, StaleSocketIsReplacedLiveOneAndOtherFilesAreNot) {

@@ -6,7 +6,9 @@
 #include <string>
 #include <vector>
 
+#include <grp.h>
 #include <gtest/gtest.h>
+#include <pwd.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -237,6 +239,90 @@ TEST_F(CheckSetupTest, WorldReadableKeyAndUnknownGroup) {
   EXPECT_TRUE(Mentions(problems, "api.group \"no-such-group-privauctiond\": no such group"))
       << Join(problems);
   EXPECT_EQ(problems.size(), 2u) << Join(problems);
+}
+
+// Issue 23: a key readable by a group (the API group, robot software) passed the check.
+TEST_F(CheckSetupTest, KeyReadableByTheApiGroup) {
+  const std::string& key = config_.key_path;
+  ASSERT_EQ(::chown(key.c_str(), static_cast<uid_t>(-1), ::getegid()), 0);
+  ASSERT_EQ(::chmod(key.c_str(), 0640), 0);
+  const struct group* own = ::getgrgid(::getegid());
+  ASSERT_NE(own, nullptr);
+  config_.api.group = own->gr_name;  // this process's group is the API socket's
+  const auto problems = CheckSetup(config_);
+  ASSERT_EQ(problems.size(), 1u) << Join(problems);
+  EXPECT_TRUE(Mentions(problems, "tls.key " + key + ": readable by group " + own->gr_name +
+                                     ", the API socket's group (robot software) (mode 0640); "
+                                     "chmod 0600 " + key))
+      << Join(problems);
+}
+
+TEST_F(CheckSetupTest, KeyReadableByAnotherGroup) {
+  gid_t other = 0;
+  if (::geteuid() == 0) {
+    other = ::getegid() == 65534 ? 65533 : 65534;  // root may give a file any group
+  } else {
+    gid_t groups[64];
+    const int n = ::getgroups(64, groups);
+    for (int i = 0; i < n && other == 0; ++i) {
+      if (groups[i] != ::getegid()) other = groups[i];
+    }
+    if (other == 0) GTEST_SKIP() << "needs root or a supplementary group";
+  }
+  const std::string& key = config_.key_path;
+  ASSERT_EQ(::chown(key.c_str(), static_cast<uid_t>(-1), other), 0);
+  ASSERT_EQ(::chmod(key.c_str(), 0640), 0);
+  auto problems = CheckSetup(config_);
+  ASSERT_EQ(problems.size(), 1u) << Join(problems);
+  EXPECT_TRUE(Mentions(problems, "tls.key " + key + ": readable by group ")) << Join(problems);
+  EXPECT_TRUE(Mentions(problems, ", which is not this daemon's own group (")) << Join(problems);
+  EXPECT_TRUE(Mentions(problems, "(mode 0640); chmod 0600 " + key)) << Join(problems);
+  // Others without read are flagged too: any bit for the group or others but group read.
+  ASSERT_EQ(::chmod(key.c_str(), 0602), 0);
+  problems = CheckSetup(config_);
+  EXPECT_TRUE(Mentions(problems, "writable or executable by every user (mode 0602)"))
+      << Join(problems);
+  ASSERT_EQ(::chmod(key.c_str(), 0600), 0);
+  problems = CheckSetup(config_);
+  EXPECT_TRUE(problems.empty()) << Join(problems);
+}
+
+// The packaged layout (root:privauctiond 0640, the daemon running as group privauctiond):
+// read by the daemon's own group, which nobody else is in, passes; writing by it does not.
+TEST_F(CheckSetupTest, KeyReadableByTheDaemonsOwnGroupOnly) {
+  const struct group* own = ::getgrgid(::getegid());
+  ASSERT_NE(own, nullptr);
+  const struct passwd* me = ::getpwuid(::geteuid());
+  for (char** m = own->gr_mem; *m != nullptr; ++m) {
+    if (me == nullptr || std::string(*m) != me->pw_name) {
+      GTEST_SKIP() << "group " << own->gr_name << " has other members";
+    }
+  }
+  const std::string& key = config_.key_path;
+  ASSERT_EQ(::chown(key.c_str(), static_cast<uid_t>(-1), ::getegid()), 0);
+  ASSERT_EQ(::chmod(key.c_str(), 0640), 0);
+  auto problems = CheckSetup(config_);
+  EXPECT_TRUE(problems.empty()) << Join(problems);
+  ASSERT_EQ(::chmod(key.c_str(), 0660), 0);
+  problems = CheckSetup(config_);
+  EXPECT_TRUE(Mentions(problems, "tls.key " + key + ": writable or executable by group " +
+                                     own->gr_name + " (mode 0660)"))
+      << Join(problems);
+}
+
+// Issue 23: SAN matching was ASCII case-insensitive (X509_check_host).
+TEST_F(CheckSetupTest, CertificateNamingTheIdInUpperCaseIsRefused) {
+  privauction::testkit::IssueOptions o;
+  o.extra_dns_names = {"ROBOT-01"};
+  auto leaf = pki_->Issue("robot-09", o);  // DNS:robot-09, DNS:ROBOT-01
+  ASSERT_TRUE(leaf.ok());
+  Write("other.pem", leaf->cert_pem);
+  Write("expired.key", leaf->key_pem);  // a name TearDown removes
+  ::chmod((dir_ + "/expired.key").c_str(), 0600);
+  config_.cert_path = dir_ + "/other.pem";
+  config_.key_path = dir_ + "/expired.key";
+  const auto problems = CheckSetup(config_);
+  EXPECT_TRUE(Mentions(problems, "does not name this peer's id \"robot-01\"")) << Join(problems);
 }
 
 }  // namespace

@@ -1124,5 +1124,185 @@ TEST(PartyLoss, PeerBusyLongerThanDeadAfterIsNotDead) {
   }
 }
 
+// ---------------------------------------------------------------- refusal log
+
+// What the refusal log said about the connections from `source` (an IP address).
+struct RefusalLines {
+  int logged = 0;      // "connection from SOURCE:PORT refused: REASON"
+  int counts = 0;      // "connection from SOURCE: N more refused in the last ..."
+  uint64_t total = 0;  // the refusals these lines account for
+};
+
+RefusalLines ReadRefusals(const CapturedLog& log, const std::string& source) {
+  RefusalLines r;
+  const std::string count_prefix = "connection from " + source + ": ";
+  const std::string line_prefix = "connection from " + source + ":";
+  for (const auto& line : log.sink->last_formatted()) {
+    if (size_t at = line.find(count_prefix); at != std::string::npos) {
+      if (line.find(" more refused in the last ", at) == std::string::npos) continue;
+      ++r.counts;
+      r.total += std::strtoull(line.c_str() + at + count_prefix.size(), nullptr, 10);
+    } else if (size_t at = line.find(line_prefix); at != std::string::npos &&
+               line.find(" refused: ", at) != std::string::npos) {
+      ++r.logged;
+      ++r.total;
+    }
+  }
+  return r;
+}
+
+bool WaitUntil(const std::function<bool()>& done, std::chrono::milliseconds limit) {
+  const auto until = std::chrono::steady_clock::now() + limit;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() >= until) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return true;
+}
+
+// A listening "p01" of its own with the fleet's credentials (p00 dials p01, so it dials no one).
+std::unique_ptr<PeerMesh> ListeningMesh(IoThread& io, const LoopbackFleet& fleet, MeshOptions mo,
+                                        CapturedLog& log) {
+  mo.self_id = "p01";
+  mo.peers = {{"p00", "127.0.0.1", 1}};
+  auto tls = MakeMeshTlsContext(fleet.credentials(1));
+  EXPECT_TRUE(tls.ok()) << tls.status().ToString();
+  if (!tls.ok()) return nullptr;
+  auto mesh = PeerMesh::Create(io.io(), mo, *tls, log.logger);
+  EXPECT_TRUE(mesh.ok()) << mesh.status().ToString();
+  if (!mesh.ok()) return nullptr;
+  EXPECT_TRUE((*mesh)->Listen().ok());
+  return std::move(mesh).value();
+}
+
+// Connects from `source`, sends bytes that are no TLS handshake, and waits until the mesh closes
+// the connection (so that each is refused before the next one knocks).
+void GarbageConnection(uint16_t port, const std::string& source) {
+  asio::io_context io;
+  tcp::socket s(io);
+  boost::system::error_code ec;
+  s.open(tcp::v4(), ec);
+  if (!ec) s.bind(tcp::endpoint(asio::ip::make_address(source), 0), ec);
+  if (!ec) s.connect(tcp::endpoint(asio::ip::address_v4::loopback(), port), ec);
+  ASSERT_FALSE(ec) << ec.message();
+  timeval tv{5, 0};
+  setsockopt(s.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
+  const std::string garbage = "this is no TLS handshake\r\n";
+  asio::write(s, asio::buffer(garbage), ec);
+  std::array<uint8_t, 256> buf;
+  while (!ec) s.read_some(asio::buffer(buf), ec);
+}
+
+// Before: one warning per refused connection; 200 idle connections a second from one address
+// wrote 4,600 lines in 12 s, and journald's rate limit then dropped the daemon's real messages.
+TEST(RefusalLog, FailedHandshakesFromOneAddressAreLoggedOnceAndCounted) {
+  auto fleet = StartFleet(2);  // for its credentials
+  ASSERT_NE(fleet, nullptr);
+  CapturedLog log;
+  IoThread io;
+  MeshOptions mo;
+  mo.refusal_log_interval = std::chrono::milliseconds(1000);
+  auto mesh = ListeningMesh(io, *fleet, mo, log);
+  ASSERT_NE(mesh, nullptr);
+  const std::string source = "127.0.0.3";
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < 50; ++i) GarbageConnection(mesh->listen_port(), source);
+  // Intervals the 50 could span: 1 wherever 50 loopback connections take less than a second.
+  const int intervals = 1 + static_cast<int>((std::chrono::steady_clock::now() - start) /
+                                             mo.refusal_log_interval);
+  EXPECT_TRUE(WaitUntil([&] { return ReadRefusals(log, source).total >= 50; },
+                        std::chrono::seconds(10)))
+      << log.Dump();
+  const RefusalLines r = ReadRefusals(log, source);
+  EXPECT_EQ(r.total, 50u) << log.Dump();
+  EXPECT_GE(r.logged, 1);
+  EXPECT_LE(r.logged, intervals) << log.Dump();
+  EXPECT_GE(r.counts, 1);
+  EXPECT_LE(r.counts, intervals) << log.Dump();
+  EXPECT_TRUE(log.WaitFor({"connection from 127.0.0.3: ", " more refused in the last 1 s (last: "
+                           "TLS handshake failed"}))
+      << log.Dump();
+  // Once its interval is over, the next refusal from that address is logged again.
+  std::this_thread::sleep_for(mo.refusal_log_interval + std::chrono::milliseconds(100));
+  GarbageConnection(mesh->listen_port(), source);
+  EXPECT_TRUE(WaitUntil([&] { return ReadRefusals(log, source).logged == r.logged + 1; },
+                        std::chrono::seconds(5)))
+      << log.Dump();
+  mesh->Stop();
+}
+
+// Before: with every handshake slot taken, each new connection logged "N handshakes pending,
+// closing the oldest" as a warning, besides the refusal of the one it closed.
+TEST(RefusalLog, HandshakeSlotEvictionsAreCountedNotLoggedOneByOne) {
+  auto fleet = StartFleet(2);
+  ASSERT_NE(fleet, nullptr);
+  CapturedLog log;
+  IoThread io;
+  MeshOptions mo;
+  mo.max_pending_handshakes = 2;
+  mo.refusal_log_interval = std::chrono::milliseconds(1000);
+  mo.timing.handshake_timeout = std::chrono::seconds(60);  // only evictions close them
+  auto mesh = ListeningMesh(io, *fleet, mo, log);
+  ASSERT_NE(mesh, nullptr);
+  const std::string source = "127.0.0.4";
+  asio::io_context client_io;
+  const auto start = std::chrono::steady_clock::now();
+  auto idle = IdleConnections(client_io, mesh->listen_port(), 40, {source});
+  EXPECT_TRUE(WaitUntil([&] { return ReadRefusals(log, source).total >= 38; },
+                        std::chrono::seconds(10)))
+      << log.Dump();
+  const int intervals = 1 + static_cast<int>((std::chrono::steady_clock::now() - start) /
+                                             mo.refusal_log_interval);
+  const RefusalLines r = ReadRefusals(log, source);
+  EXPECT_EQ(r.total, 38u) << log.Dump();  // 40 connections, 2 slots
+  EXPECT_LE(r.logged, intervals) << log.Dump();
+  EXPECT_TRUE(log.WaitFor({"connection from 127.0.0.4: ", " more refused in the last 1 s (last: "
+                           "handshake slot taken by a newer connection)"}))
+      << log.Dump();
+  for (const auto& line : log.sink->last_formatted()) {
+    if (line.find("handshakes pending") != std::string::npos) {
+      EXPECT_NE(line.find("[debug]"), std::string::npos) << line;
+    }
+  }
+  mesh->Stop();
+}
+
+// Many source addresses cannot grow the table (nor the log): with 4 tracked, the refusals from
+// the other 4 addresses are counted together in one line.
+TEST(RefusalLog, AddressTableIsBounded) {
+  auto fleet = StartFleet(2);
+  ASSERT_NE(fleet, nullptr);
+  CapturedLog log;
+  IoThread io;
+  MeshOptions mo;
+  mo.refusal_log_addresses = 4;
+  mo.refusal_log_interval = std::chrono::seconds(60);  // nothing ends before Stop
+  auto mesh = ListeningMesh(io, *fleet, mo, log);
+  ASSERT_NE(mesh, nullptr);
+  for (int a = 11; a <= 18; ++a) {
+    const std::string source = "127.0.0." + std::to_string(a);
+    for (int i = 0; i < 3; ++i) GarbageConnection(mesh->listen_port(), source);
+  }
+  // The last refusal reaches the mesh's strand just after its connection closed (ordering only).
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  mesh->Stop();  // ends the open intervals: their counts are logged
+  EXPECT_TRUE(log.WaitFor({"connections from more than 4 addresses at once: 12 refused from the "
+                           "others in the last 60 s (last: from 127.0.0.18:",
+                           "TLS handshake failed"}))
+      << log.Dump();
+  for (int a = 11; a <= 14; ++a) {
+    const std::string source = "127.0.0." + std::to_string(a);
+    EXPECT_TRUE(log.WaitFor({"connection from " + source + ": 2 more refused in the last 60 s"}))
+        << log.Dump();
+    const RefusalLines r = ReadRefusals(log, source);
+    EXPECT_EQ(r.logged, 1) << source;
+    EXPECT_EQ(r.total, 3u) << source;
+  }
+  for (int a = 15; a <= 18; ++a) {
+    const RefusalLines r = ReadRefusals(log, "127.0.0." + std::to_string(a));
+    EXPECT_EQ(r.logged + r.counts, 0) << a << "\n" << log.Dump();
+  }
+}
+
 }  // namespace
 }  // namespace privauctiond::net

@@ -3,7 +3,9 @@
 //
 // Access: the socket file has the configured mode (default 0660) and group, so only the
 // daemon's user and group may connect; each connection's SO_PEERCRED (pid, uid, gid) goes into
-// the log line of every accepted submit (never the values) and every refusal.
+// the log line of every accepted submit (never the values) and every refusal. The ids are real
+// only outside a user namespace: the shipped unit sets no PrivateUsers= for that reason (under
+// it every client would be uid 65534, and the per-uid cap one cap for all).
 //
 // Per connection: requests are handled one at a time in arrival order and answered in that
 // order. A line longer than max_request_bytes (newline included) is answered with too_large and
@@ -11,8 +13,17 @@
 // both. `result` with `wait` holds only its own connection (AuctionService::OnFinal plus a
 // timer); a client that disconnects while held is forgotten (its OnFinal is cancelled). A
 // client that only shuts down its sending side still gets every answer, then the connection
-// closes. At most max_clients connections at once; one more gets a single busy line and is
-// closed. Line buffers are wiped after use (they may hold a robot's row).
+// closes. At most max_clients connections at once, and at most ApiConfig::PerUidCap() of one
+// uid; one more gets a single busy line and is closed. Refusals are logged (warn) at most once
+// per refusal_log_interval; the line at the end of an interval counts the ones left out.
+// Line buffers are wiped after use (they may hold a robot's row).
+//
+// Deadlines (so that idle clients cannot hold every slot): a request line must be complete
+// within line_timeout of its first byte, and a connection with no line being read and no held
+// result is closed after idle_timeout without a read or an answer sent. A held result has only
+// its own wait (a line begun meanwhile gets a fresh line_timeout when it ends). On expiry the
+// client gets one {"ok":false,"error":{"code":"timeout",...}} line if nothing else is being
+// written to it, the connection closes, and one info line names the client and the deadline.
 //
 // Threading: everything runs on the io_context (each connection on its own strand, the
 // listener on another); any number of threads may run it. Start, Stop and the accessors may
@@ -50,7 +61,7 @@ class ApiServer {
 
   // Adopts `fd`, a listening Unix stream socket passed by systemd (ActivatedApiSocket). The
   // server owns it from here on; config.socket, group and mode are not used (the .socket unit
-  // sets them), max_request_bytes and max_clients are.
+  // sets them), the limits and deadlines are.
   static privauction::Result<std::unique_ptr<ApiServer>> Adopt(
       boost::asio::io_context& io, AuctionService& service, int fd, const ApiConfig& config,
       std::string version, std::shared_ptr<spdlog::logger> log);

@@ -29,6 +29,8 @@ enum class ApiErrorCode {
   kUnknownAuction,    // "unknown_auction": this daemon holds nothing under that id
   kBusy,              // "busy": too many clients or pending submissions
   kShuttingDown,      // "shutting_down"
+  kTimeout,           // "timeout": sent once, unprompted, before the server closes a connection
+                      // whose request line stayed unfinished or that stayed idle
 };
 const char* ApiErrorName(ApiErrorCode code);
 

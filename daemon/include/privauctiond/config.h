@@ -66,7 +66,7 @@ struct TimeoutConfig {
   std::chrono::milliseconds progress{300000};
   std::chrono::milliseconds dead_after{10000};
   std::chrono::milliseconds heartbeat{1000};
-  std::chrono::milliseconds handshake{10000};
+  std::chrono::milliseconds handshake{5000};  // doc/threat-model.md, "Handshake slots"
   std::chrono::milliseconds setup{30000};  // session set-up exchange
 };
 
@@ -77,6 +77,19 @@ struct ApiConfig {
   uint32_t mode = 0660;
   size_t max_request_bytes = 65536;  // one request line, newline included
   int max_clients = 64;              // connections at once; more are refused with an error
+  // Connections of one client uid (SO_PEERCRED) at once, so that one user's connections
+  // cannot take every slot; 0: max_clients / 2 (at least 1). Never more than max_clients.
+  int max_clients_per_uid = 0;
+  // A request line must be complete (its newline read) this long after its first byte.
+  std::chrono::milliseconds line_timeout{5000};
+  // A connection with no request in progress and no held result is closed after this long
+  // without a request or an answer sent.
+  std::chrono::milliseconds idle_timeout{60000};
+  // Refused connections (busy, per-uid cap) are logged at most once per interval; the line
+  // after one counts those left out.
+  std::chrono::milliseconds refusal_log_interval{10000};
+
+  int PerUidCap() const;  // max_clients_per_uid resolved: in [1, max_clients]
 };
 
 // [results]

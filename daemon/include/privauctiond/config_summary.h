@@ -12,7 +12,10 @@ namespace privauctiond {
 std::string FleetList(const DaemonConfig& config);
 
 // The sections of `next` that differ from `current` and that only a restart applies
-// ("[peer], [auction]"); empty when only the log level and [timeouts] changed.
+// ("[peer], [auction]"); empty when only the log level and the [timeouts] a reload applies
+// (submit_s, receive_ms, progress_ms, setup_ms) changed. Every key of [peer], [[peers]],
+// [tls], [api], [auction] and [results] counts, and of [timeouts] the link timings the mesh
+// took at start (dead_after_ms, heartbeat_ms, handshake_ms).
 std::string RestartOnlyChanges(const DaemonConfig& current, const DaemonConfig& next);
 
 }  // namespace privauctiond

@@ -39,8 +39,10 @@ std::variant<DaemonArgs, DaemonArgsExit> ParseDaemonArgs(int argc, const char* c
 
 // For --check: the CA, certificate and key are readable PEM; the key matches the certificate;
 // the certificate names config.self_id in a DNS subjectAltName, is within its validity period
-// and is signed by the CA; the key file is not readable by others; [api] group exists. Returns
-// one sentence per problem, each naming the file or key concerned.
+// and is signed by the CA; the key file grants nothing to others nor to any group but read to
+// this process's own group with no other members (root:privauctiond 0640 under the package),
+// never to the [api] group; [api] group exists. Returns one sentence per problem, each naming
+// the file or key concerned.
 std::vector<std::string> CheckSetup(const DaemonConfig& config);
 
 // For a peer whose key, certificate or CA file does not exist yet (a fresh install): what to

@@ -2,14 +2,17 @@
 
 #include "privauctiond/net/openssl_ptr.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 
+#include <fcntl.h>
+#include <openssl/crypto.h>
 #include <openssl/err.h>
 #include <openssl/ssl.h>
 #include <openssl/x509v3.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 namespace privauctiond::net {
 
@@ -75,10 +78,14 @@ std::vector<std::string> CertificateDnsNames(X509* cert) {
   return names;
 }
 
+// Byte for byte, not X509_check_host: that one compares ASCII case-insensitively (a
+// certificate for DNS:ROBOT-02 would name robot-02) and ignores a trailing dot.
 bool CertificateNamesPeer(X509* cert, const std::string& peer_id) {
   if (cert == nullptr || peer_id.empty()) return false;
-  const unsigned flags = X509_CHECK_FLAG_NEVER_CHECK_SUBJECT | X509_CHECK_FLAG_NO_WILDCARDS;
-  return X509_check_host(cert, peer_id.data(), peer_id.size(), flags, nullptr) == 1;
+  for (const std::string& name : CertificateDnsNames(cert)) {
+    if (name == peer_id) return true;
+  }
+  return false;
 }
 
 std::vector<int> FleetPeersNamed(X509* cert, const std::vector<std::string>& fleet) {
@@ -121,17 +128,40 @@ std::string DescribeDnsNames(X509* cert) {
 }
 
 Result<std::string> ReadTextFile(const std::string& path) {
-  errno = 0;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    const int err = errno;  // the failed open's: missing and unreadable files read differently
-    return Status::InvalidArgument("cannot read " + path +
-                                   (err != 0 ? std::string(": ") + std::strerror(err) : ""));
+  constexpr size_t kMaxBytes = 16 << 20;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) return Status::InvalidArgument("cannot read " + path + ": " + std::strerror(errno));
+  // One buffer, read into directly; when it must grow, the old one is wiped before it goes.
+  // No stream buffers: a private key read here leaves no copy behind but the result.
+  struct stat st {};
+  size_t capacity = 4096;
+  if (::fstat(fd, &st) == 0 && st.st_size > 0) {
+    capacity = std::min(kMaxBytes, static_cast<size_t>(st.st_size)) + 1;  // + 1: sees the end
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) return Status::InvalidArgument("error reading " + path);
-  return ss.str();
+  std::string out(capacity, '\0');
+  size_t size = 0;
+  const auto fail = [&](const std::string& why) {
+    OPENSSL_cleanse(out.data(), out.size());
+    ::close(fd);
+    return Status::InvalidArgument(why);
+  };
+  while (true) {
+    if (size == out.size()) {
+      if (out.size() > kMaxBytes) return fail(path + ": larger than 16 MiB");
+      std::string bigger(std::min(2 * out.size(), kMaxBytes + 1), '\0');
+      std::memcpy(bigger.data(), out.data(), size);
+      OPENSSL_cleanse(out.data(), out.size());
+      out.swap(bigger);
+    }
+    const ssize_t n = ::read(fd, out.data() + size, out.size() - size);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return fail("error reading " + path + ": " + std::strerror(errno));
+    if (n == 0) break;
+    size += static_cast<size_t>(n);
+  }
+  ::close(fd);
+  out.resize(size);  // shrinking keeps the buffer (and the bytes past the end are zeros)
+  return out;
 }
 
 }  // namespace privauctiond::net

@@ -4,7 +4,8 @@
 // Party indices: the fleet is this peer plus its configured peers; sorting the ids gives each
 // its party index, the same on every daemon. Dialing rule: of each pair, the peer whose id sorts
 // first dials the other, so every pair has exactly one link. A connection from a peer that should
-// have been dialed by us, or whose certificate names no expected peer, is closed and logged.
+// have been dialed by us, or whose certificate names no expected peer, is closed and logged
+// (once per source address and MeshOptions::refusal_log_interval, the others counted).
 // Dialers reconnect with capped exponential backoff and jitter; a newer accepted link from the
 // same peer replaces the older one (the peer restarted).
 //
@@ -56,6 +57,16 @@ struct MeshOptions {
   // from one address cannot lock every peer out; they cost each other their slots.
   int max_pending_handshakes = 16;
   int max_pending_per_address = 4;
+  // Refused connections (accepted, never authenticated), so that a flood of them cannot flood
+  // the journal (doc/threat-model.md, "Links"): the first refusal from a source address is
+  // logged (`connection from ADDR:PORT refused: REASON`), the others within
+  // refusal_log_interval of it are counted, and one line when that interval ends gives their
+  // number (`connection from ADDR: N more refused in the last 60 s (last: REASON)`); Stop ends
+  // every open interval. 0: every refusal is logged. At most refusal_log_addresses addresses
+  // are tracked; while each of them is inside its interval, the refusals from any other
+  // address are only counted, all together, in one line per interval.
+  std::chrono::milliseconds refusal_log_interval{60000};
+  int refusal_log_addresses = 256;
 };
 
 // Receives what arrives on the mesh (data, abort, setup, control and heartbeat frames; hellos

@@ -2,7 +2,8 @@
 // peer identity taken from the certificate.
 //
 // Identity rule: a peer's id is a subjectAltName dNSName entry of its certificate, compared
-// exactly (ASCII case-insensitive, no wildcards). The subject CN is never consulted, so a
+// exactly: byte for byte (so DNS:ROBOT-02 or DNS:robot-02. does not name robot-02), no
+// wildcards. The subject CN is never consulted, so a
 // certificate without a matching DNS SAN is refused even if its CN is right. Peer ids are
 // therefore DNS-name-like: 1..63 characters of [a-z0-9.-], starting and ending with a letter or
 // digit, no "..".
@@ -40,7 +41,7 @@ privauction::Result<std::shared_ptr<boost::asio::ssl::context>> MakeMeshTlsConte
 
 // The DNS SAN entries of `cert` (empty when it has none).
 std::vector<std::string> CertificateDnsNames(X509* cert);
-// True when `cert` names `peer_id` in a DNS SAN (exact, no wildcards, CN ignored).
+// True when `cert` names `peer_id` in a DNS SAN (byte for byte, no wildcards, CN ignored).
 bool CertificateNamesPeer(X509* cert, const std::string& peer_id);
 // The indices of the `fleet` ids (this peer's included) that `cert` names, increasing. A
 // certificate identifies a peer only when this is exactly one index: one that names two fleet
@@ -54,8 +55,11 @@ std::string EscapeForLog(std::string_view text);
 // most 8 names of at most 64 bytes each ("..." marks a cut), or "none".
 std::string DescribeDnsNames(X509* cert);
 
-// Reads a whole file (for PEM paths from the configuration); errors name the path and why
-// ("cannot read PATH: No such file or directory").
+// Reads a whole file of at most 16 MiB (for PEM paths from the configuration); errors name the
+// path and why ("cannot read PATH: No such file or directory"). Read with read(2) into the
+// returned buffer itself: no stream or intermediate buffer keeps a copy (each one outgrown is
+// wiped), so for a private key the caller's wipe of the result (OPENSSL_cleanse) is the last copy.
+// On error nothing read is left behind.
 privauction::Result<std::string> ReadTextFile(const std::string& path);
 
 }  // namespace privauctiond::net
