@@ -33,6 +33,8 @@ privauction_test(config_limits_test daemon/config_limits_test.cc privauctiond_li
 target_compile_definitions(config_limits_test
                            PRIVATE PRIVAUCTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 privauction_test(tls_identity_test daemon/tls_identity_test.cc privauctiond_net privauction_testkit)
+# The mesh's refusal log alone: a fake clock, no sockets.
+privauction_test(refusal_log_test daemon/refusal_log_test.cc privauctiond_net privauction_testkit)
 # Issue 23: what a reload reports as needing a restart; every API error code documented.
 privauction_test(config_summary_test daemon/config_summary_test.cc privauctiond_lib)
 privauction_test(api_error_codes_test daemon/api_error_codes_test.cc privauctiond_lib)

@@ -295,8 +295,10 @@ void Mailbox::DropSenderData(int sender, bool keep_current) {
   if (sender < 0 || sender >= parties_) return;
   for (auto it = data_.begin(); it != data_.end();) {
     const auto& [session, step, from] = it->first;
-    const bool current =
-        ReservedStep(step) || (has_current_ && session == current_session_);
+    // Session 0 at a reserved step: a set-up proposal, stale once its link is gone (it must
+    // not be read as the proposal of the peer's next link).
+    const bool current = session != 0 && (ReservedStep(step) ||
+                                          (has_current_ && session == current_session_));
     if (from != sender || (keep_current && current)) {
       ++it;
       continue;

@@ -5,6 +5,7 @@ add_library(privauctiond_net STATIC
   src/frame_codec.cc
   src/peer_link.cc
   src/peer_mesh.cc
+  src/refusal_log.cc
   src/session_setup.cc
   src/tls_identity.cc
   src/tls_transport.cc)

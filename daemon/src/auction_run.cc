@@ -11,6 +11,7 @@
 #include "privauction/field.h"
 #include "privauction/random.h"
 #include "privauction/shamir.h"
+#include "privauction/wire.h"
 
 namespace privauctiond {
 
@@ -192,9 +193,17 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
   }
   // Committee mode: a client exchanges proposals with the members only (its only links).
   const bool client = !order.member(transport.self());
+  int setup_culprit = -1;
   Status s = net::AgreeOnSession(transport, FleetProposal(order, config, job, *variants),
-                                 t0 + timeouts.setup, client ? order.committee : std::vector<int>{});
+                                 t0 + timeouts.setup, client ? order.committee : std::vector<int>{},
+                                 &setup_culprit);
   if (!s.ok()) {
+    // The others may have agreed among themselves and be waiting in the engine for this
+    // party (a peer can send a good proposal to some and a bad one to others): tell them,
+    // or they wait for the progress bound.
+    transport.SendAbort(job.session,
+                        privauction::EncodeAbort(privauction::AbortInfo{
+                            job.session, 0, setup_culprit, s.code(), transport.self()}));
     rep.setup_failed = true;
     return fail(s);
   }

@@ -187,9 +187,10 @@ TEST(Mailbox, LinkLossDropsOtherSessionsDataButKeepsTheRunningSessionAndAborts) 
   ASSERT_TRUE(box.Deliver(Data(1, 3, 1, Bytes(10, 1))).ok());   // its last frame, then gone
   ASSERT_TRUE(box.Deliver(Data(9, 3, 1, Bytes(10, 1))).ok());   // a session not running here
   ASSERT_TRUE(box.Deliver(Data(9, kClientOutputStep, 1, Bytes(4, 1))).ok());
+  ASSERT_TRUE(box.Deliver(Data(0, ~uint64_t{0} - 0xff, 1, Bytes(4, 1))).ok());  // a proposal
   ASSERT_TRUE(box.Deliver(Abort(1, 1, AbortInfo{1, 2, 1, StatusCode::kUnavailable, 1})).ok());
   box.DropSenderData(1);
-  EXPECT_EQ(box.parked(), 2u);
+  EXPECT_EQ(box.parked(), 2u);  // the proposal went: the peer's next link sends a fresh one
   EXPECT_TRUE(box.Take(1, 9, kClientOutputStep, Clock::now()).ok());
   EXPECT_EQ(box.abort_entries(), 1u);
   box.DropSender(1);  // a violation: everything goes

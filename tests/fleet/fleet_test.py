@@ -809,6 +809,14 @@ def scenario_hostile(tmp, mode, hostile, frames, streams):
                 check(fleet.procs[pid].poll() is None,
                       f"{pid} exited ({fleet.procs[pid].returncode}) under the hostile peer")
 
+        def honest_links_up():
+            for pid, _, sock in honest:
+                _, st = ctl_json(sock, "status")
+                for p in st["peers"]:
+                    if p["id"] != attacker and p["link"] not in ("up", "none"):
+                        return False
+            return True
+        wait_for(honest_links_up, 30, "the honest daemons never linked with each other")
         rss0 = {pid: vm_kb(fleet.procs[pid].pid, "VmRSS") for pid, _, _ in honest}
         # 1. The one frame that crashed every daemon of a session.
         values = ride_share(robots, 4, 23)

@@ -78,7 +78,8 @@ class Mailbox {
   // agreement still needs what the peer announced before it went). With `keep_current`, what a
   // lost link leaves: frames of the session this party runs and of the reserved steps stay
   // (they arrived whole, and a peer that finished first and went away sent its last ones just
-  // before; the session's end drops them), frames of any other session go.
+  // before; the session's end drops them), frames of any other session go, and so do its
+  // set-up proposals (session 0): a proposal parked from a link now gone is stale.
   void DropSenderData(int sender, bool keep_current = true);
 
   uint64_t duplicates() const;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <map>
-#include <optional>
 #include <random>
 #include <set>
 
@@ -14,6 +13,7 @@
 #include <boost/asio/strand.hpp>
 #include <openssl/rand.h>
 
+#include "privauctiond/net/refusal_log.h"
 #include "privauctiond/net/tls_identity.h"
 
 namespace privauctiond::net {
@@ -24,16 +24,6 @@ using boost::system::error_code;
 using privauction::Result;
 using privauction::Status;
 using Clock = std::chrono::steady_clock;
-
-namespace {
-
-// "60 s", "1500 ms".
-std::string Duration(std::chrono::milliseconds d) {
-  const auto ms = d.count();
-  return ms % 1000 == 0 ? std::to_string(ms / 1000) + " s" : std::to_string(ms) + " ms";
-}
-
-}  // namespace
 
 class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_this<Impl> {
  public:
@@ -57,6 +47,7 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
         fleet_(std::move(fleet)),
         self_index_(self_index),
         acceptor_(strand_),
+        refusals_(options_.refusal_log_interval, options_.refusal_log_addresses, log_),
         refusal_timer_(strand_),
         peers_(fleet_.size()) {
     uint64_t seed = 0;
@@ -210,7 +201,9 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
     } else if (link->ever_up()) {
       log_->info("peer {}: previous link closed ({})", PeerId(p), reason);
     } else if (link->role() == PeerLink::Role::kAcceptor) {
-      Refused(source.empty() ? link->remote_address() : source, link->remote_address(), reason);
+      refusals_.Refused(source.empty() ? link->remote_address() : source,
+                        link->remote_address(), reason, Clock::now());
+      ArmRefusalTimer();
     } else if (!stopping_) {
       log_->warn("peer {}: link to {} failed: {}", fleet_[p], link->remote_address(), reason);
     }
@@ -374,7 +367,7 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
         if (st.retry_timer) st.retry_timer->cancel();
       }
       self->refusal_timer_.cancel();
-      self->EndRefusalIntervals(Clock::now(), /*all=*/true);
+      self->refusals_.EndIntervals(Clock::now(), /*all=*/true);
       for (auto& [ptr, started] : self->all_) {
         if (auto link = started.link.lock()) link->Close("mesh stopping");
       }
@@ -382,97 +375,17 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
   }
 
   // ---- refusal log (mesh strand; MeshOptions::refusal_log_interval) ----
-  // The refusals of one interval: the one that opened it was logged, `more` were not.
-  struct RefusalTally {
-    Clock::time_point since;  // when the interval began
-    uint64_t more = 0;
-    std::string last;  // what the last of `more` said
-  };
-
-  // A refused connection (accepted, never authenticated): `source` is its IP address, `remote`
-  // its address and port.
-  void Refused(const std::string& source, const std::string& remote, const std::string& reason) {
-    const auto now = Clock::now();
-    const auto interval = options_.refusal_log_interval;
-    auto it = refusals_.find(source);
-    if (it != refusals_.end() && now - it->second.since >= interval) {
-      EndRefusalInterval(source, it->second);  // the timer is late: end it here
-      refusals_.erase(it);
-      it = refusals_.end();
-    }
-    if (it != refusals_.end()) {
-      ++it->second.more;
-      it->second.last = reason;
-      return;
-    }
-    const size_t capacity = static_cast<size_t>(std::max(1, options_.refusal_log_addresses));
-    if (refusals_.size() >= capacity) {
-      auto oldest = std::min_element(refusals_.begin(), refusals_.end(), [](const auto& a,
-                                                                             const auto& b) {
-        return a.second.since < b.second.since;
-      });
-      if (now - oldest->second.since >= interval) {
-        EndRefusalInterval(oldest->first, oldest->second);
-        refusals_.erase(oldest);
-      }
-    }
-    if (refusals_.size() >= capacity) {
-      // Every tracked address is inside its interval: count this one with the others'.
-      if (untracked_.more > 0 && now - untracked_.since >= interval) EndUntrackedInterval();
-      if (untracked_.more == 0) untracked_.since = now;
-      ++untracked_.more;
-      untracked_.last = "from " + remote + ": " + reason;
-    } else {
-      refusals_.emplace(source, RefusalTally{now, 0, {}});
-      log_->warn("connection from {} refused: {}", remote, reason);
-    }
-    ArmRefusalTimer();
-  }
-
-  void EndRefusalInterval(const std::string& source, const RefusalTally& t) {
-    if (t.more == 0) return;
-    log_->warn("connection from {}: {} more refused in the last {} (last: {})", source, t.more,
-               Duration(options_.refusal_log_interval), t.last);
-  }
-
-  void EndUntrackedInterval() {
-    if (untracked_.more == 0) return;
-    log_->warn("connections from more than {} addresses at once: {} refused from the others in "
-               "the last {} (last: {})",
-               std::max(1, options_.refusal_log_addresses), untracked_.more,
-               Duration(options_.refusal_log_interval), untracked_.last);
-    untracked_ = RefusalTally{};
-  }
-
-  // Ends the intervals that are over (`all`: every one), logging their counts.
-  void EndRefusalIntervals(Clock::time_point now, bool all) {
-    const auto interval = options_.refusal_log_interval;
-    for (auto it = refusals_.begin(); it != refusals_.end();) {
-      if (all || now - it->second.since >= interval) {
-        EndRefusalInterval(it->first, it->second);
-        it = refusals_.erase(it);
-      } else {
-        ++it;
-      }
-    }
-    if (untracked_.more > 0 && (all || now - untracked_.since >= interval)) EndUntrackedInterval();
-  }
-
   // Wakes up when the earliest open interval ends (if it is not waiting already).
   void ArmRefusalTimer() {
     if (refusal_timer_armed_ || stopping_) return;
-    std::optional<Clock::time_point> first;
-    for (const auto& [source, t] : refusals_) {
-      if (!first || t.since < *first) first = t.since;
-    }
-    if (untracked_.more > 0 && (!first || untracked_.since < *first)) first = untracked_.since;
-    if (!first) return;
+    const auto deadline = refusals_.NextDeadline();
+    if (!deadline) return;
     refusal_timer_armed_ = true;
-    refusal_timer_.expires_at(*first + options_.refusal_log_interval);
+    refusal_timer_.expires_at(*deadline);
     refusal_timer_.async_wait([self = shared_from_this()](const error_code& ec) {
       self->refusal_timer_armed_ = false;
       if (ec || self->stopping_) return;
-      self->EndRefusalIntervals(Clock::now(), /*all=*/false);
+      self->refusals_.EndIntervals(Clock::now(), /*all=*/false);
       self->ArmRefusalTimer();
     });
   }
@@ -502,12 +415,9 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
     std::string source;  // accepted: the source IP address; dialed: empty
   };
   std::map<PeerLink*, Started> all_;  // strand: every started link
-  // Refusal log: open intervals by source address (at most options_.refusal_log_addresses), and
-  // the one of every other address while those are all open.
-  std::map<std::string, RefusalTally> refusals_;  // strand
-  RefusalTally untracked_;                        // strand
-  asio::steady_timer refusal_timer_;              // strand: ends the earliest open interval
-  bool refusal_timer_armed_ = false;              // strand
+  RefusalLog refusals_;               // strand: refused connections, logged once per interval
+  asio::steady_timer refusal_timer_;  // strand: ends refusals_' earliest open interval
+  bool refusal_timer_armed_ = false;  // strand
   std::mt19937_64 jitter_;
 
   mutable std::mutex mu_;  // guards PeerState::link and ::info for readers on other threads

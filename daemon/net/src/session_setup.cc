@@ -158,8 +158,11 @@ std::string TaskListHash(const std::string& canonical) {
 }
 
 Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& mine,
-                      Clock::time_point deadline, const std::vector<int>& with) {
+                      Clock::time_point deadline, const std::vector<int>& with, int* culprit) {
   const int n = transport.parties();
+  auto blame = [&](int p) {
+    if (culprit != nullptr) *culprit = p;
+  };
   auto skip = [&](int p) {
     return p == transport.self() ||
            (!with.empty() && std::find(with.begin(), with.end(), p) == with.end());
@@ -182,6 +185,7 @@ Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& 
     if (skip(p)) continue;
     Status s = transport.Send(p, 0, kSetupStep, encoded);
     if (!s.ok() && unreachable.ok()) {
+      blame(p);
       unreachable = Status::Unavailable("session set-up: cannot reach party " +
                                         std::to_string(p) + " (" + mine.parties[p] +
                                         "): " + s.message());
@@ -192,6 +196,7 @@ Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& 
     if (skip(p)) continue;
     const std::string who = "party " + std::to_string(p) + " (" + mine.parties[p] + ")";
     Result<Bytes> r = transport.Receive(p, 0, kSetupStep, deadline);
+    blame(p);  // undone below when its proposal is fine
     if (!r.ok()) {
       return Status(r.status().code(),
                     "session set-up: no proposal from " + who + ": " + r.status().message());
@@ -211,6 +216,7 @@ Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& 
                                         d.field + "' (ours: " + d.ours + ", theirs: " + d.theirs +
                                         ")");
     }
+    blame(-1);
   }
   return Status::Ok();
 }

@@ -60,8 +60,10 @@ privauction::Status RefuseTestHooks(const privauction::AuctionParams& params);
 // peer's reserved parameter; DeadlineExceeded or Unavailable naming the party that did not
 // answer. `with`, if not empty, limits the exchange to those parties (committee mode: a client
 // exchanges with the members, which exchange with everyone, so all still agree).
+// `culprit`, if given, is set to the party whose proposal was missing, malformed or different
+// (-1 when the error is this party's own or there is none).
 privauction::Status AgreeOnSession(privauction::Transport& transport, const SessionProposal& mine,
                                    privauction::Clock::time_point deadline,
-                                   const std::vector<int>& with = {});
+                                   const std::vector<int>& with = {}, int* culprit = nullptr);
 
 }  // namespace privauctiond::net
