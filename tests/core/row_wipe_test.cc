@@ -9,10 +9,12 @@
 #include <atomic>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <new>
 
 #include "privauction/auction.h"
 #include "privauction/committee.h"
+#include "privauction/faulty_transport.h"
 #include "privauction/local_cluster.h"
 #include "privauction/random.h"
 
@@ -72,78 +74,80 @@ AuctionParams Params() {
   return p;
 }
 
-TEST(RowWipe, NoFreedBlockHoldsTheRowAfterAnAuction) {
-  SetPatterns();
-  ClusterOptions o;
-  o.parties = 3;
-  o.seed = 11;
-  g_found = 0;
-  g_scanning = true;
-  auto r = RunLocalCluster(Field::Mersenne127(), o, [&](PartyContext& ctx) -> Status {
+// A party's body: RunAuction with row {1, 2, 3}, engine party 0's the secret one; the row is
+// wiped afterwards, as the daemon does.
+PartyBody AuctionBody(AuctionShape shape) {
+  return [shape](PartyContext& ctx) -> Status {
     Engine& e = ctx.engine();
     std::vector<int64_t> row = {1, 2, 3};
     if (e.self() == 0) row.assign(kSecret, kSecret + kPatterns);
-    Result<AuctionOutcome> out = RunAuction(e, AuctionShape{3, 3}, Params(), row);
+    Result<AuctionOutcome> out = RunAuction(e, shape, Params(), row);
     SecureWipe(row);
     return out.status();
-  });
+  };
+}
+
+// Runs `run` with the scan of freed blocks on; returns how many held the secret row.
+int FreedBlocksHoldingTheRow(const std::function<void()>& run) {
+  SetPatterns();
+  g_found = 0;
+  g_scanning = true;
+  run();
   g_scanning = false;
+  return g_found.load();
+}
+
+TEST(RowWipe, NoFreedBlockHoldsTheRowAfterAnAuction) {
+  ClusterOptions o;
+  o.parties = 3;
+  o.seed = 11;
+  Result<std::vector<PartyOutcome>> r = Status::Internal("not run");
+  const int found = FreedBlocksHoldingTheRow(
+      [&] { r = RunLocalCluster(Field::Mersenne127(), o, AuctionBody({3, 3})); });
   ASSERT_TRUE(r.ok());
   for (const auto& p : *r) ASSERT_TRUE(p.status.ok()) << p.status.ToString();
-  EXPECT_EQ(g_found.load(), 0) << "freed blocks held party 0's valuations";
+  EXPECT_EQ(found, 0) << "freed blocks held party 0's valuations";
 }
 
 TEST(RowWipe, NoFreedBlockHoldsTheRowAfterAnAbort) {
-  // Party 2 refuses its own row (out of range): the auction aborts after the input round.
-  SetPatterns();
+  // Party 2 corrupts its frames of the input round (step 2; set-up is step 1): party 0 leaves
+  // RunAuction through an error return with its row in hand.
   ClusterOptions o;
   o.parties = 3;
   o.seed = 12;
   o.engine.abort_grace = std::chrono::milliseconds(200);
-  g_found = 0;
-  g_scanning = true;
-  auto r = RunLocalCluster(Field::Mersenne127(), o, [&](PartyContext& ctx) -> Status {
-    Engine& e = ctx.engine();
-    std::vector<int64_t> row = {1, 2, 3};
-    if (e.self() == 0) row.assign(kSecret, kSecret + kPatterns);
-    if (e.self() == 2) row = {1, 2, int64_t{1} << 40};
-    Result<AuctionOutcome> out = RunAuction(e, AuctionShape{3, 3}, Params(), row);
-    SecureWipe(row);
-    return out.status();
-  });
-  g_scanning = false;
+  o.faults.resize(3);
+  o.faults[2].corrupt_at_step = 2;
+  Result<std::vector<PartyOutcome>> r = Status::Internal("not run");
+  const int found = FreedBlocksHoldingTheRow(
+      [&] { r = RunLocalCluster(Field::Mersenne127(), o, AuctionBody({3, 3})); });
   ASSERT_TRUE(r.ok());
-  EXPECT_FALSE((*r)[0].status.ok());
-  EXPECT_EQ(g_found.load(), 0) << "freed blocks held party 0's valuations";
+  ASSERT_EQ((*r)[0].status.code(), StatusCode::kAborted);
+  EXPECT_EQ((*r)[0].status.abort_info()->step, 2u);
+  EXPECT_EQ(found, 0) << "freed blocks held party 0's valuations";
 }
 
 TEST(RowWipe, NoFreedBlockHoldsTheRowOfACommitteeClient) {
-  SetPatterns();
+  // Endpoint 0 is a client (its row goes through RunAuctionClient); engine party 0 (endpoint
+  // 1) holds the same secret row as a member robot.
   ClusterOptions o;
   o.parties = 4;
   o.committee = {1, 2, 3};
   o.seed = 13;
-  g_found = 0;
-  g_scanning = true;
-  auto r = RunLocalCluster(
-      Field::Mersenne127(), o,
-      [&](PartyContext& ctx) -> Status {
-        Engine& e = ctx.engine();
-        std::vector<int64_t> row = {1, 2, 3};
-        Result<AuctionOutcome> out = RunAuction(e, AuctionShape{4, 3}, Params(), row);
-        SecureWipe(row);
-        return out.status();
-      },
-      [&](CommitteeClient& client) -> Status {
-        std::vector<int64_t> row(kSecret, kSecret + kPatterns);
-        Result<AuctionOutcome> out = RunAuctionClient(client, AuctionShape{4, 3}, Params(), row);
-        SecureWipe(row);
-        return out.status();
-      });
-  g_scanning = false;
+  Result<std::vector<PartyOutcome>> r = Status::Internal("not run");
+  const int found = FreedBlocksHoldingTheRow([&] {
+    r = RunLocalCluster(Field::Mersenne127(), o, AuctionBody({4, 3}),
+                        [&](CommitteeClient& client) -> Status {
+                          std::vector<int64_t> row(kSecret, kSecret + kPatterns);
+                          Result<AuctionOutcome> out =
+                              RunAuctionClient(client, AuctionShape{4, 3}, Params(), row);
+                          SecureWipe(row);
+                          return out.status();
+                        });
+  });
   ASSERT_TRUE(r.ok());
   for (const auto& p : *r) ASSERT_TRUE(p.status.ok()) << p.status.ToString();
-  EXPECT_EQ(g_found.load(), 0) << "freed blocks held the client's valuations";
+  EXPECT_EQ(found, 0) << "freed blocks held the client's valuations";
 }
 
 }  // namespace
