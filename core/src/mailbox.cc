@@ -143,15 +143,20 @@ Status Mailbox::DeliverData(Frame& frame, Sender& s, uint64_t charge) {
   return Status::Ok();
 }
 
-// Uncharges and wipes one parked payload of `sender` (mu_ held).
-void Mailbox::Release(int sender, uint64_t session, Bytes& payload, bool data) {
+// Takes one parked payload of `size` bytes off `sender`'s account (mu_ held).
+void Mailbox::Uncharge(int sender, uint64_t session, size_t size, bool data) {
   Sender& s = senders_[sender];
-  s.bytes -= std::min<uint64_t>(s.bytes, payload.size() + kParkedFrameOverhead);
+  s.bytes -= std::min<uint64_t>(s.bytes, size + kParkedFrameOverhead);
   if (data) {
     if (s.frames > 0) --s.frames;
     auto it = s.sessions.find(session);
     if (it != s.sessions.end() && --it->second == 0) s.sessions.erase(it);
   }
+}
+
+// Uncharges and wipes one parked payload of `sender` (mu_ held).
+void Mailbox::Release(int sender, uint64_t session, Bytes& payload, bool data) {
+  Uncharge(sender, session, payload.size(), data);
   SecureWipe(payload.data(), payload.size());
 }
 
@@ -227,13 +232,7 @@ Result<Bytes> Mailbox::Take(int from, uint64_t session, uint64_t step,
     if (it != data_.end()) {
       Bytes out = std::move(it->second);
       data_.erase(it);
-      if (from >= 0 && from < parties_) {
-        Sender& s = senders_[from];
-        s.bytes -= std::min<uint64_t>(s.bytes, out.size() + kParkedFrameOverhead);
-        if (s.frames > 0) --s.frames;
-        auto sit = s.sessions.find(session);
-        if (sit != s.sessions.end() && --sit->second == 0) s.sessions.erase(sit);
-      }
+      if (from >= 0 && from < parties_) Uncharge(from, session, out.size(), true);
       return out;
     }
     if (from >= 0 && from < parties_ && lost_[from]) {

@@ -67,44 +67,68 @@ bool LoadCredentials(SSL_CTX* ctx, const std::string& cert_pem, const std::strin
   EVP_PKEY_free(key);
   return ok;
 }
+
+// A TLS 1.3 context with the peer's credentials; the server side asks for the dialer's
+// certificate (the daemon sends one) and accepts whatever comes: the attacker verifies nothing.
+SSL_CTX* MakeContext(bool server, const std::string& cert_pem, const std::string& key_pem) {
+  SSL_CTX* ctx = SSL_CTX_new(server ? TLS_server_method() : TLS_client_method());
+  SSL_CTX_set_min_proto_version(ctx, TLS1_3_VERSION);
+  if (server) {
+    SSL_CTX_set_verify(ctx, SSL_VERIFY_PEER, [](int, X509_STORE_CTX*) { return 1; });
+  } else {
+    SSL_CTX_set_verify(ctx, SSL_VERIFY_NONE, nullptr);
+  }
+  if (!LoadCredentials(ctx, cert_pem, key_pem)) {
+    SSL_CTX_free(ctx);
+    return nullptr;
+  }
+  return ctx;
+}
+
+void SetSocketTimeouts(int fd, std::chrono::milliseconds timeout) {
+  timeval tv{static_cast<time_t>(timeout.count() / 1000),
+             static_cast<suseconds_t>((timeout.count() % 1000) * 1000)};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
+  setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof(tv));
+  const int one = 1;
+  setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
+}
 }  // namespace
+
+// TLS handshake on the connected m.fd with `ctx` (either side), then the hellos.
+Status HostilePeer::Handshake(SSL_CTX* ctx, bool server, std::chrono::milliseconds timeout) {
+  Impl& m = *impl_;
+  SetSocketTimeouts(m.fd, timeout);
+  m.ssl = SSL_new(ctx);
+  SSL_set_fd(m.ssl, m.fd);
+  if ((server ? SSL_accept(m.ssl) : SSL_connect(m.ssl)) != 1) {
+    ERR_clear_error();
+    m.Reset();
+    return Status::Unavailable("TLS handshake failed");
+  }
+  return Hello(timeout);
+}
 
 Status HostilePeer::Connect(std::chrono::milliseconds timeout) {
   Impl& m = *impl_;
   m.Reset();
-  if (!m.ctx) {
-    m.ctx = SSL_CTX_new(TLS_client_method());
-    SSL_CTX_set_min_proto_version(m.ctx, TLS1_3_VERSION);
-    SSL_CTX_set_verify(m.ctx, SSL_VERIFY_NONE, nullptr);
-    if (!LoadCredentials(m.ctx, o_.cert_pem, o_.key_pem)) {
-      return Status::InvalidArgument("cannot load the hostile peer's certificate and key");
-    }
+  if (!m.ctx && !(m.ctx = MakeContext(false, o_.cert_pem, o_.key_pem))) {
+    return Status::InvalidArgument("cannot load the hostile peer's certificate and key");
   }
   m.fd = ::socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_port = htons(o_.port);
   if (inet_pton(AF_INET, o_.host.c_str(), &a.sin_addr) != 1) {
+    m.Reset();
     return Status::InvalidArgument("not an IPv4 address: " + o_.host);
   }
-  timeval tv{static_cast<time_t>(timeout.count() / 1000),
-             static_cast<suseconds_t>((timeout.count() % 1000) * 1000)};
-  setsockopt(m.fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
-  setsockopt(m.fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof(tv));
-  const int one = 1;
-  setsockopt(m.fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
+  SetSocketTimeouts(m.fd, timeout);
   if (::connect(m.fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0) {
     m.Reset();
     return Status::Unavailable("connect refused");
   }
-  m.ssl = SSL_new(m.ctx);
-  SSL_set_fd(m.ssl, m.fd);
-  if (SSL_connect(m.ssl) != 1) {
-    ERR_clear_error();
-    m.Reset();
-    return Status::Unavailable("TLS handshake failed");
-  }
-  return Hello(timeout);
+  return Handshake(m.ctx, false, timeout);
 }
 
 Status HostilePeer::Hello(std::chrono::milliseconds timeout) {
@@ -128,13 +152,8 @@ Status HostilePeer::Hello(std::chrono::milliseconds timeout) {
 Status HostilePeer::Accept(int listen_fd, std::chrono::milliseconds timeout) {
   Impl& m = *impl_;
   m.Reset();
-  if (!m.server_ctx) {
-    m.server_ctx = SSL_CTX_new(TLS_server_method());
-    SSL_CTX_set_min_proto_version(m.server_ctx, TLS1_3_VERSION);
-    SSL_CTX_set_verify(m.server_ctx, SSL_VERIFY_PEER, [](int, X509_STORE_CTX*) { return 1; });
-    if (!LoadCredentials(m.server_ctx, o_.cert_pem, o_.key_pem)) {
-      return Status::InvalidArgument("cannot load the hostile peer's certificate and key");
-    }
+  if (!m.server_ctx && !(m.server_ctx = MakeContext(true, o_.cert_pem, o_.key_pem))) {
+    return Status::InvalidArgument("cannot load the hostile peer's certificate and key");
   }
   pollfd p{listen_fd, POLLIN, 0};
   if (::poll(&p, 1, static_cast<int>(timeout.count())) <= 0) {
@@ -142,17 +161,7 @@ Status HostilePeer::Accept(int listen_fd, std::chrono::milliseconds timeout) {
   }
   m.fd = ::accept(listen_fd, nullptr, nullptr);
   if (m.fd < 0) return Status::Unavailable("accept failed");
-  timeval tv{5, 0};
-  setsockopt(m.fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
-  setsockopt(m.fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof(tv));
-  m.ssl = SSL_new(m.server_ctx);
-  SSL_set_fd(m.ssl, m.fd);
-  if (SSL_accept(m.ssl) != 1) {
-    ERR_clear_error();
-    m.Reset();
-    return Status::Unavailable("TLS handshake failed");
-  }
-  return Hello(timeout);
+  return Handshake(m.server_ctx, true, std::chrono::milliseconds(5000));
 }
 
 bool HostilePeer::Write(const Bytes& bytes) {

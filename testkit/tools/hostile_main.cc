@@ -122,6 +122,13 @@ class Runner {
     return Reconnect();
   }
 
+  // Reads what the target sent; a closed link is counted and reopened.
+  void DrainOrReconnect() {
+    if (peer_->Drain()) return;
+    ++rep_.closed;
+    Reconnect();
+  }
+
   // Sends one frame that must close the link, and waits for the close.
   bool SendClosing(const Bytes& frame) {
     if (!Send(frame, 1)) return false;
@@ -199,10 +206,7 @@ class Runner {
         if (!Send(batch, in_batch)) return;
         batch.clear();
         in_batch = 0;
-        if (!peer_->Drain()) {
-          ++rep_.closed;
-          Reconnect();
-        }
+        DrainOrReconnect();
       }
     }
   }
@@ -267,10 +271,7 @@ class Runner {
         if (!Send(batch, frames)) return;
         batch.clear();
         frames = 0;
-        if (!peer_->Drain()) {
-          ++rep_.closed;
-          Reconnect();
-        }
+        DrainOrReconnect();
       }
     }
   }

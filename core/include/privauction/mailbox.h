@@ -98,6 +98,7 @@ class Mailbox {
   };
   Status DeliverAbort(Frame& frame, Sender& s, uint64_t charge);  // mu_ held
   Status DeliverData(Frame& frame, Sender& s, uint64_t charge);   // mu_ held
+  void Uncharge(int sender, uint64_t session, size_t size, bool data);    // mu_ held
   void Release(int sender, uint64_t session, Bytes& payload, bool data);  // mu_ held
   void ForgetAborts(int sender, uint64_t session);                         // mu_ held
   void NoteTake(uint64_t session, uint64_t step);                          // mu_ held

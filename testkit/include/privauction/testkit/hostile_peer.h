@@ -21,6 +21,8 @@
 #include "privauction/status.h"
 #include "privauctiond/net/frame_codec.h"
 
+struct ssl_ctx_st;  // OpenSSL's SSL_CTX
+
 namespace privauction::testkit {
 
 class HostilePeer {
@@ -63,6 +65,7 @@ class HostilePeer {
  private:
   bool ReadSome(int timeout_ms);
   Status Hello(std::chrono::milliseconds timeout);
+  Status Handshake(::ssl_ctx_st* ctx, bool server, std::chrono::milliseconds timeout);
   struct Impl;
   Options o_;
   std::unique_ptr<Impl> impl_;
