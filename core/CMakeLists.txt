@@ -5,6 +5,8 @@ add_library(privauction_core STATIC
   src/arith.cc
   src/abort_agreement.cc
   src/auction.cc
+  src/auction_bertsekas.cc
+  src/auction_paper.cc
   src/auction_plain.cc
   src/committee.cc
   src/comparison.cc

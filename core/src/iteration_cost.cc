@@ -1,6 +1,7 @@
 // The exact traffic of one steady-state bertsekas iteration (cost_model.h,
-// BertsekasIterationCost): the sequence of engine rounds that auction.cc runs, each priced by
-// FusedRoundCost (round_cost.h), plus the interactive random sharings of the preprocessing.
+// BertsekasIterationCost): the sequence of engine rounds that auction_bertsekas.cc runs, each
+// priced by FusedRoundCost (round_cost.h), plus the interactive random sharings of the
+// preprocessing.
 //
 // Notation: N parties, t threshold, M padded size, S = 2 with reverse iterations (else 1),
 // V = S M vectors of length M per argmax batch, D = max(M, T) the power-tuple degree (T =
