@@ -4,13 +4,6 @@
 
 namespace privauction {
 
-Shares AddShares(const Field& f, const Shares& a, const Shares& b) {
-  assert(a.size() == b.size());
-  Shares out(a.size());
-  for (size_t k = 0; k < a.size(); ++k) out[k] = f.Add(a[k], b[k]);
-  return out;
-}
-
 Shares SubShares(const Field& f, const Shares& a, const Shares& b) {
   assert(a.size() == b.size());
   Shares out(a.size());

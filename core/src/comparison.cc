@@ -30,19 +30,6 @@ Result<Shares> RandomBits(Engine& e, size_t count) {
   return std::move(pre.masks[0].bits);
 }
 
-Status CheckMaskBound(const Engine& e, int value_bits, int high_bits) {
-  // Largest opened value: 2^value_bits (offset and input) + 2^(value_bits) * S * 2^high_bits,
-  // with S = 2^slack summands in the random integer: below 2^(value_bits + high_bits + slack + 1).
-  const int need = value_bits + high_bits + e.RandomIntegerSlackBits() + 1;
-  if (need >= e.field().bits()) {
-    return Status::InvalidArgument(
-        "field too small for masked openings with " + std::to_string(e.parties()) +
-        " parties: need p > 2^" + std::to_string(need) + ", p has " +
-        std::to_string(e.field().bits()) + " bits (lower ell or kappa, or choose a larger prime)");
-  }
-  return Status::Ok();
-}
-
 Result<MaskBatch> PrepareMasks(Engine& e, size_t count, int low_bits, int high_bits) {
   PA_ASSIGN_OR_RETURN(Preprocessed pre,
                       Preprocess(e, {MaskShape{count, low_bits, high_bits}}, {}));

@@ -2,13 +2,12 @@
 
 #include <algorithm>
 #include <bit>
+#include <cassert>
 #include <map>
 #include <thread>
 #include <tuple>
 
 #include "privauction/abort_agreement.h"
-#include "privauction/arith.h"
-#include "privauction/committee.h"
 #include "privauction/wire.h"
 
 namespace privauction {
@@ -20,6 +19,13 @@ PartySet Bit(int i) { return PartySet{1} << i; }
 PartySet FirstParties(int k) { return AllParties(k); }
 
 }  // namespace
+
+Shares AddShares(const Field& f, const Shares& a, const Shares& b) {
+  assert(a.size() == b.size());
+  Shares out(a.size());
+  for (size_t k = 0; k < a.size(); ++k) out[k] = f.Add(a[k], b[k]);
+  return out;
+}
 
 Engine::Engine(const Shamir& shamir, Transport& transport, Prg& rng, EngineOptions options)
     : shamir_(shamir), transport_(transport), rng_(rng), options_(std::move(options)) {

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <string>
 
-#include "privauction/committee.h"
 #include "privauction/random.h"
 #include "privauction/wire.h"
 

@@ -1,10 +1,22 @@
 #include "privauction/preprocessing.h"
 
 #include <algorithm>
-
-#include "privauction/comparison.h"
+#include <string>
 
 namespace privauction {
+
+Status CheckMaskBound(const Engine& e, int value_bits, int high_bits) {
+  // Largest opened value: 2^value_bits (offset and input) + 2^(value_bits) * S * 2^high_bits,
+  // with S = 2^slack summands in the random integer: below 2^(value_bits + high_bits + slack + 1).
+  const int need = value_bits + high_bits + e.RandomIntegerSlackBits() + 1;
+  if (need >= e.field().bits()) {
+    return Status::InvalidArgument(
+        "field too small for masked openings with " + std::to_string(e.parties()) +
+        " parties: need p > 2^" + std::to_string(need) + ", p has " +
+        std::to_string(e.field().bits()) + " bits (lower ell or kappa, or choose a larger prime)");
+  }
+  return Status::Ok();
+}
 
 Fp BitFromSquare(const Field& f, Fp r, Fp u) {
   const Fp inv2 = Fp{(f.modulus() + 1) / 2};  // 2^-1 for odd p

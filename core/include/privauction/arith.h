@@ -13,7 +13,7 @@
 
 namespace privauction {
 
-Shares AddShares(const Field& f, const Shares& a, const Shares& b);
+// AddShares is the engine's (engine.h).
 Shares SubShares(const Field& f, const Shares& a, const Shares& b);
 Shares NegShares(const Field& f, const Shares& a);
 Shares AddPublic(const Field& f, const Shares& a, Fp c);

@@ -8,8 +8,9 @@
 // from a client is t-wise uniform, and what a client receives is the sharing of its own output
 // only (doc/threat-model.md, "Committee mode").
 //
-// Steps: client frames use two reserved steps above every engine step, so a client never needs
-// to know how many rounds the committee has run.
+// Steps: client frames use two reserved steps above every engine step (kClientInputStep,
+// kClientOutputStep in wire.h), so a client never needs to know how many rounds the committee
+// has run.
 #pragma once
 
 #include <chrono>
@@ -23,12 +24,9 @@
 #include "privauction/shamir.h"
 #include "privauction/status.h"
 #include "privauction/transport.h"
+#include "privauction/wire.h"
 
 namespace privauction {
-
-inline constexpr uint64_t kClientStepBase = uint64_t{1} << 63;
-inline constexpr uint64_t kClientInputStep = kClientStepBase + 1;
-inline constexpr uint64_t kClientOutputStep = kClientStepBase + 2;
 
 // A committee for a transport of `endpoints` endpoints: at least 3 members (t >= 1), distinct,
 // ascending, in range. InvalidArgument naming the problem.

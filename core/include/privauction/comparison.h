@@ -36,9 +36,8 @@ Result<Shares> RandomBits(Engine& e, size_t count);
 // `high_bits` bits above them (see MaskBatch in preprocessing.h).
 Result<MaskBatch> PrepareMasks(Engine& e, size_t count, int low_bits, int high_bits);
 
-// p must exceed every opened value: 2^(value_bits + high_bits + slack + 1), slack =
-// Engine::RandomIntegerSlackBits().
-Status CheckMaskBound(const Engine& e, int value_bits, int high_bits);
+// CheckMaskBound (the field bound of a masked opening) is the preprocessing's
+// (preprocessing.h).
 
 // Masks for `count` LessThanZero calls on values of `bits` bits (shape low = bits - 1,
 // high = kappa + 1).

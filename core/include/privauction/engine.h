@@ -40,6 +40,9 @@ namespace privauction {
 
 using Shares = std::vector<Fp>;
 
+// [a_k + b_k] for all k: local (sharing is linear). a and b have the same length.
+Shares AddShares(const Field& f, const Shares& a, const Shares& b);
+
 // The revision of what the engine sends (set-up frames, seeded dealing, zero sharings, round
 // layouts). Session proposals carry it (`param.engine`), so that parties of different versions
 // refuse the session at set-up, naming the field, instead of failing inside the engine. Bump it

@@ -26,6 +26,10 @@ struct MaskBatch {
   Shares full;   // low + 2^low_bits * r''
 };
 
+// p must exceed every value opened with such a mask (value_bits bits, masked by full):
+// 2^(value_bits + high_bits + slack + 1), slack = Engine::RandomIntegerSlackBits().
+Status CheckMaskBound(const Engine& e, int value_bits, int high_bits);
+
 // [rho^1], ..., [rho^degree] for `count` independent uniformly random rho (instance-major).
 struct PowerTuples {
   int degree = 0;

@@ -23,6 +23,11 @@ inline Bytes EncodeElements(const Field& f, const std::vector<Fp>& v) {
 // Decodes exactly `expected` elements (a count mismatch is DataLoss).
 Result<std::vector<Fp>> DecodeElements(const Field& f, const Bytes& payload, size_t expected);
 
+// Committee mode (committee.h): the steps of a client's frames, above every engine step.
+inline constexpr uint64_t kClientStepBase = uint64_t{1} << 63;
+inline constexpr uint64_t kClientInputStep = kClientStepBase + 1;   // client -> each member
+inline constexpr uint64_t kClientOutputStep = kClientStepBase + 2;  // member -> client
+
 inline constexpr uint8_t kAbortVersion = 2;  // 2: the reporter field
 inline constexpr size_t kAbortPayloadBytes = 18;
 Bytes EncodeAbort(const AbortInfo& info);
