@@ -262,18 +262,4 @@ Result<std::vector<Shares>> PairwiseRanks(Engine& e, const std::vector<Shares>& 
   return ranks;
 }
 
-Result<Shares> MaxOf(Engine& e, const std::vector<Shares>& vectors, const ComparisonParams& p) {
-  PA_ASSIGN_OR_RETURN(auto r, ArgBestTopTwo(e, vectors, Extremum::kMax, p));
-  Shares out;
-  for (const auto& a : r) out.push_back(a.best);
-  return out;
-}
-
-Result<Shares> MinOf(Engine& e, const std::vector<Shares>& vectors, const ComparisonParams& p) {
-  PA_ASSIGN_OR_RETURN(auto r, ArgBestTopTwo(e, vectors, Extremum::kMin, p));
-  Shares out;
-  for (const auto& a : r) out.push_back(a.best);
-  return out;
-}
-
 }  // namespace privauction

@@ -11,24 +11,6 @@ Shares SubShares(const Field& f, const Shares& a, const Shares& b) {
   return out;
 }
 
-Shares NegShares(const Field& f, const Shares& a) {
-  Shares out(a.size());
-  for (size_t k = 0; k < a.size(); ++k) out[k] = f.Neg(a[k]);
-  return out;
-}
-
-Shares AddPublic(const Field& f, const Shares& a, Fp c) {
-  Shares out(a.size());
-  for (size_t k = 0; k < a.size(); ++k) out[k] = f.Add(a[k], c);
-  return out;
-}
-
-Shares MulPublic(const Field& f, const Shares& a, Fp c) {
-  Shares out(a.size());
-  for (size_t k = 0; k < a.size(); ++k) out[k] = f.Mul(a[k], c);
-  return out;
-}
-
 Shares PublicMinus(const Field& f, Fp c, const Shares& a) {
   Shares out(a.size());
   for (size_t k = 0; k < a.size(); ++k) out[k] = f.Sub(c, a[k]);

@@ -30,12 +30,6 @@ Shamir::Shamir(const Field& field, int n, int t)
 
   const std::vector<int> first(all.begin(), all.begin() + (t + 1));
   for (int k = t + 1; k < n; ++k) extrapolation_.push_back(ComputeLagrange(first, Point(k)));
-  if (2 * t + 1 <= n) {
-    const std::vector<int> first_2t(all.begin(), all.begin() + (2 * t + 1));
-    for (int k = 2 * t + 1; k < n; ++k) {
-      extrapolation_2t_.push_back(ComputeLagrange(first_2t, Point(k)));
-    }
-  }
 }
 
 Result<Shamir> Shamir::Create(const Field& field, int n, int t, bool allow_t0) {

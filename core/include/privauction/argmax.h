@@ -60,8 +60,4 @@ Result<std::vector<Shares>> PairwiseRanks(Engine& e, const std::vector<Shares>& 
 // The number of LessThanZero masks PairwiseRanks needs.
 size_t PairwiseComparisons(const std::vector<size_t>& lengths);
 
-// Convenience wrappers returning only the best values.
-Result<Shares> MaxOf(Engine& e, const std::vector<Shares>& vectors, const ComparisonParams& p);
-Result<Shares> MinOf(Engine& e, const std::vector<Shares>& vectors, const ComparisonParams& p);
-
 }  // namespace privauction

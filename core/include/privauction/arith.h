@@ -1,9 +1,9 @@
 // Linear operations on shares (local, no communication) and the one-round products built on
 // Engine::Mul / Engine::Reshare: oblivious select and inner products.
 //
-// Adding a public constant to a Shamir sharing adds it to every share (the constant polynomial);
-// multiplying by a public constant scales every share. Secure against t < N/2 passive
-// corruptions like the Engine they run on.
+// A public constant enters a Shamir sharing as the constant polynomial: c - [a] subtracts every
+// share from c (PublicMinus). Secure against t < N/2 passive corruptions like the Engine they
+// run on.
 #pragma once
 
 #include <vector>
@@ -15,9 +15,6 @@ namespace privauction {
 
 // AddShares is the engine's (engine.h).
 Shares SubShares(const Field& f, const Shares& a, const Shares& b);
-Shares NegShares(const Field& f, const Shares& a);
-Shares AddPublic(const Field& f, const Shares& a, Fp c);
-Shares MulPublic(const Field& f, const Shares& a, Fp c);
 // c - a for a public c (e.g. 1 - [bit]).
 Shares PublicMinus(const Field& f, Fp c, const Shares& a);
 

@@ -54,9 +54,6 @@ class Shamir {
   // For consistency checks: E[k][j] such that, for f of degree <= t, f(k + 1) = sum_j E[k][j] *
   // f(j + 1) over j = 0..t (the first t + 1 parties); rows k = t + 1 .. N - 1.
   const std::vector<std::vector<Fp>>& ExtrapolationMatrix() const { return extrapolation_; }
-  // The same for polynomials of degree <= 2t (products before degree reduction): rows
-  // k = 2t + 1 .. N - 1 over the first 2t + 1 parties.
-  const std::vector<std::vector<Fp>>& ExtrapolationMatrix2t() const { return extrapolation_2t_; }
   // Party i's evaluation point (i + 1).
   Fp Point(int party) const { return field_.FromInt(party + 1); }
 
@@ -69,7 +66,6 @@ class Shamir {
   int t_;
   std::vector<Fp> recombination_;
   std::vector<std::vector<Fp>> extrapolation_;
-  std::vector<std::vector<Fp>> extrapolation_2t_;
   mutable std::shared_ptr<std::mutex> mu_;
   mutable std::shared_ptr<std::map<PartySet, std::shared_ptr<const std::vector<Fp>>>> cache_;
 };
