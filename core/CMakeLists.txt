@@ -7,6 +7,7 @@ add_library(privauction_core STATIC
   src/auction.cc
   src/auction_bertsekas.cc
   src/auction_paper.cc
+  src/auction_rectangular.cc
   src/auction_plain.cc
   src/committee.cc
   src/comparison.cc

@@ -1,9 +1,9 @@
 // Helper of scripts/experiment (not built by CMake; the script compiles it with g++ against
 // build/core/libprivauction_core.a and tools/instances.cc).
 //
-//   experiment_plain instance --family rideshare|uniform --m M --seed S
-//       prints {"values": [[...],...]} for the m x m instance (for piping into privauction-sim
-//       --input -; the script never prints it).
+//   experiment_plain instance --family rideshare|uniform --m M [--n N] --seed S
+//       prints {"values": [[...],...]} for the n x m instance (n robots, default n = m; for
+//       piping into privauction-sim --input -; the script never prints it).
 //   experiment_plain plain --family rideshare|uniform --algorithm bertsekas|paper --m M
 //                          --seed S [--epsilon E] [--start S] [--cap C]
 //       runs the plaintext reference (PlainBertsekas with the default schedule and the tight
@@ -36,9 +36,9 @@ const char* Arg(int argc, char** argv, const char* name, const char* def) {
   return def;
 }
 
-Matrix MakeInstance(const std::string& family, int m, uint64_t seed) {
-  if (family == "uniform") return sim::UniformInstance(m, m, 0, 100000, seed);
-  return sim::RideShareInstance(m, m, seed);
+Matrix MakeInstance(const std::string& family, int n, int m, uint64_t seed) {
+  if (family == "uniform") return sim::UniformInstance(n, m, 0, 100000, seed);
+  return sim::RideShareInstance(n, m, seed);
 }
 
 }  // namespace
@@ -51,12 +51,13 @@ int main(int argc, char** argv) {
   const std::string mode = argv[1];
   const std::string family = Arg(argc, argv, "--family", "rideshare");
   const int m = std::atoi(Arg(argc, argv, "--m", "3"));
+  const int n = std::atoi(Arg(argc, argv, "--n", std::to_string(m).c_str()));
   const uint64_t seed = std::strtoull(Arg(argc, argv, "--seed", "1"), nullptr, 10);
-  if (m < 1 || (family != "rideshare" && family != "uniform")) {
-    std::fprintf(stderr, "bad --family or --m\n");
+  if (m < 1 || n < 1 || (family != "rideshare" && family != "uniform")) {
+    std::fprintf(stderr, "bad --family, --m or --n\n");
     return 2;
   }
-  const Matrix v = MakeInstance(family, m, seed);
+  const Matrix v = MakeInstance(family, n, m, seed);
   if (mode == "instance") {
     std::string out = "{\"values\": [";
     for (size_t i = 0; i < v.size(); ++i) {

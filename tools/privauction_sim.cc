@@ -94,6 +94,7 @@ CLI::Validator NumberRange(double min, double max) {
 // The options `auction` and `party` share, as parsed; turned into run options after parsing.
 struct AuctionArgs {
   std::string input, algorithm = "bertsekas", reverse_after = "auto", start_sweeps = "auto";
+  std::string rectangular = "auto";
   std::string mean_start = "on", match = "exact", sz_entries = "small", randomness = "auto";
   std::string transport = "memory", relay = "auto", argmax = "auto", squares = "auto";
   int helpers = 0, k = 1, max_iterations = 10000, fixed_iterations = 0, ell = 32;
@@ -122,6 +123,10 @@ void AddAuctionOptions(CLI::App* app, AuctionArgs* a) {
                      ->check(CLI::Range(int64_t{2}, int64_t{1} << 20));
   app->add_option("--reverse-after", a->reverse_after)->check(AutoOrRange(64));
   app->add_option("--start-sweeps", a->start_sweeps)->check(AutoOrRange(8));
+  app->add_option("--rectangular", a->rectangular,
+                  "bertsekas, n != m: auto/on (the smaller side bids, no padding) or off (pad to "
+                  "square)")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
   app->add_option("--mean-start", a->mean_start)->check(CLI::IsMember({"on", "off"}));
   app->add_option("--match", a->match)->check(CLI::IsMember({"exact", "schwartz-zippel"}));
   app->add_option("--k", a->k, "Schwartz-Zippel trials")->check(CLI::Range(1, 64));
@@ -204,6 +209,9 @@ privauction::sim::AuctionRunOptions ToAuctionOptions(const AuctionArgs& a) {
   };
   o.params.bertsekas.reverse_after = auto_or_int(a.reverse_after);
   o.params.bertsekas.start_sweeps = auto_or_int(a.start_sweeps);
+  o.params.bertsekas.rectangular = a.rectangular == "auto" ? privauction::BertsekasTuning::kAuto
+                                   : a.rectangular == "on"  ? 1
+                                                            : 0;
   o.params.bertsekas.mean_start = a.mean_start == "on";
   o.params.match = a.match == "exact" ? privauction::MatchTest::kExact
                                       : privauction::MatchTest::kSchwartzZippel;

@@ -81,9 +81,7 @@ Result<privauctiond::net::SessionProposal> ProposalFor(const AuctionRunOptions& 
   std::string schedule;
   for (int64_t e : params.epsilon_scaled) schedule += (schedule.empty() ? "" : ",") + std::to_string(e);
   add("epsilon_schedule", schedule);
-  add("bertsekas_tuning", std::string("mean_start=") + (params.bertsekas.mean_start ? "1" : "0") +
-                              ",start_sweeps=" + std::to_string(params.bertsekas.start_sweeps) +
-                              ",reverse_after=" + std::to_string(params.bertsekas.reverse_after));
+  add("bertsekas_tuning", BertsekasTuningText(params.bertsekas));
   add("epsilon", std::to_string(params.epsilon));
   add("match", params.match == MatchTest::kExact ? "exact" : "schwartz-zippel");
   add("k", std::to_string(params.sz_trials));
@@ -452,7 +450,8 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
     j["epsilon_schedule"] = params.epsilon_scaled;
     j["bertsekas"] = {{"mean_start", params.bertsekas.mean_start},
                       {"start_sweeps", params.bertsekas.start_sweeps},
-                      {"reverse_after", params.bertsekas.reverse_after}};
+                      {"reverse_after", params.bertsekas.reverse_after},
+                      {"rectangular", params.bertsekas.rectangular == 1}};
   }
   AddReveals(outs, j);
   if (o.check_reference) AddReference(o, params, res, j);

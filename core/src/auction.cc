@@ -53,8 +53,12 @@ Shares Flatten(const Matrix& m) {
 
 namespace privauction {
 
-int AuctionDiffBits(const AuctionParams& p, int M) {
+int AuctionDiffBits(const AuctionParams& p, int n, int m) {
+  const int M = std::max(n, m);
   if (p.algorithm == AuctionAlgorithm::kBertsekas) {
+    if (ResolveTuning(p.bertsekas, n, m).rectangular == 1) {
+      return RectangularCompareBits(p.ell, std::min(n, m));
+    }
     const std::vector<int64_t> schedule =
         p.epsilon_scaled.empty() ? EpsilonSchedule(M, p.ell, p.schedule) : p.epsilon_scaled;
     const int64_t eps_max =
@@ -112,8 +116,7 @@ Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const Aucti
       }
     }
   }
-  const int M = std::max(shape.robots, shape.tasks);
-  const int bits = AuctionDiffBits(p, M);
+  const int bits = AuctionDiffBits(p, shape.robots, shape.tasks);
   PA_RETURN_IF_ERROR(CheckComparisonParams(e.field(), ComparisonParams{bits, p.kappa}));
   return CheckMaskBound(e, bits, p.kappa + 1);
 }
@@ -162,12 +165,14 @@ Result<std::vector<Shares>> InputRows(Engine& e, int n, int m, const std::vector
 
 // Private outputs: robot i learns sum_{j<m} j * A[i][j] + m * sum_{j>=m} A[i][j], nobody else
 // does. Every padding column maps to the one public value m ("no task"): which padding column a
-// robot got depends on the other robots' rows and must not reach it. Robots that are parties
-// get theirs in one round; clients get their shares and the public iteration count.
+// robot got depends on the other robots' rows and must not reach it. Without padding columns
+// (the rectangular auction with more robots than tasks) a robot's row may be empty, and
+// "no task" is m (1 - sum_{j<m} A[i][j]) (`rows_may_be_empty`). Robots that are parties get
+// theirs in one round; clients get their shares and the public iteration count.
 Result<std::optional<int>> OutputTasks(Engine& e, int n, int m, const internal::Matrix& A,
-                                       int iterations) {
+                                       bool rows_may_be_empty, int iterations) {
   const Field& f = e.field();
-  const int M = static_cast<int>(A.size());
+  const int M = static_cast<int>(A[0].size());
   const Fp no_task = f.FromInt(m);
   std::vector<Shares> task(n), per(e.parties()), per_client;
   std::vector<Fp> mine;
@@ -176,6 +181,11 @@ Result<std::optional<int>> OutputTasks(Engine& e, int n, int m, const internal::
     Fp x = f.Zero();
     for (int j = 1; j < m; ++j) x = f.Add(x, f.Mul(f.FromInt(j), A[i][j]));
     for (int j = m; j < M; ++j) x = f.Add(x, f.Mul(no_task, A[i][j]));
+    if (rows_may_be_empty) {
+      Fp none = f.One();
+      for (int j = 0; j < m; ++j) none = f.Sub(none, A[i][j]);
+      x = f.Add(x, f.Mul(no_task, none));
+    }
     task[i] = {x};
   }
   bool any_member_robot = false;
@@ -207,6 +217,30 @@ Result<std::optional<int>> OutputTasks(Engine& e, int n, int m, const internal::
 
 }  // namespace
 
+// The rectangular auction: the smaller side bids (robots for tasks when n < m, tasks for robots
+// when n > m) on V = v (R + 1), R = min(n, m); returns A with robots as rows, n x m.
+Result<internal::Matrix> RectangularAssignment(Engine& e, int n, int m, const AuctionParams& p,
+                                               const BertsekasTuning& tuning,
+                                               const std::vector<Shares>& rows, int* iterations) {
+  const Field& f = e.field();
+  const int R = std::min(n, m), C = std::max(n, m);
+  const bool transposed = n > m;
+  internal::Ctx c{e, f, p, C, AuctionDiffBits(p, n, m), internal::Matrix(R, Shares(C)), tuning};
+  WipeOnExit wipe_values(c.V);
+  const Fp scale = f.FromInt(R + 1);
+  for (int r = 0; r < R; ++r) {
+    for (int k = 0; k < C; ++k) c.V[r][k] = f.Mul(transposed ? rows[k][r] : rows[r][k], scale);
+  }
+  PA_ASSIGN_OR_RETURN(internal::Matrix owner, internal::RunRectangular(c, R, C, iterations));
+  if (!transposed) return owner;
+  WipeOnExit wipe_owner(owner);
+  internal::Matrix A(n, Shares(m));
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < m; ++j) A[i][j] = owner[j][i];
+  }
+  return A;
+}
+
 Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const AuctionParams& p,
                                   const std::vector<int64_t>& my_row) {
   Status setup = CheckAuctionSetup(e, shape, p);
@@ -234,10 +268,16 @@ Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const Au
   PA_ASSIGN_OR_RETURN(rows, InputRows(e, n, m, mine));
   SecureWipe(mine);
 
-  internal::Ctx c{e, f, p, M, AuctionDiffBits(p, M), internal::Matrix(M, Shares(M, f.Zero())),
-                  ResolveTuning(p.bertsekas, n, m)};
-  WipeOnExit wipe_values(c.V);
+  const BertsekasTuning tuning = ResolveTuning(p.bertsekas, n, m);
   AuctionOutcome out;
+  if (p.algorithm == AuctionAlgorithm::kBertsekas && tuning.rectangular == 1) {
+    PA_ASSIGN_OR_RETURN(A, RectangularAssignment(e, n, m, p, tuning, rows, &out.iterations));
+    PA_ASSIGN_OR_RETURN(out.task, OutputTasks(e, n, m, A, n > m, out.iterations));
+    return out;
+  }
+  internal::Ctx c{e, f, p, M, AuctionDiffBits(p, n, m), internal::Matrix(M, Shares(M, f.Zero())),
+                  tuning};
+  WipeOnExit wipe_values(c.V);
   if (p.algorithm == AuctionAlgorithm::kBertsekas) {
     const Fp scale = f.FromInt(static_cast<int64_t>(M) * (M + 1));
     for (int i = 0; i < n; ++i) {
@@ -253,7 +293,7 @@ Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const Au
                                               p.test_hooks.reveal_perturbation ? &out.perturbations
                                                                                : nullptr));
   }
-  PA_ASSIGN_OR_RETURN(out.task, OutputTasks(e, n, m, A, out.iterations));
+  PA_ASSIGN_OR_RETURN(out.task, OutputTasks(e, n, m, A, false, out.iterations));
   return out;
 }
 

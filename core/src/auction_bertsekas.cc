@@ -53,57 +53,6 @@ size_t BertsekasPowersPerIter(const BertsekasShape& b) {
   return b.reverse ? 2 * ranks + 3 : ranks + 1;
 }
 
-// The maxima of a batch of vectors as one-hot positions (ties to the lowest index), the
-// maximum values and (need_second) the runner-up values, by either method. `extra_ltz` values
-// ride along in the comparison batch, their [x < 0] in *extra_out. All-pairs reads the one-hot
-// positions from ranks and leaves the values empty (the caller forms them as inner products).
-struct Maxima {
-  Shares best_onehot;    // vector-major
-  Shares second_onehot;  // all pairs with need_second only
-  Shares best;           // tournament only
-  Shares second;         // tournament with need_second only
-  Shares sr_extra;       // sr_table at each of the caller's sr_inputs
-};
-// `sr_inputs` are small-range values to evaluate with `sr_table` in the same step (all pairs
-// evaluates them with the ranks, in one round).
-Result<Maxima> FindMaxima(Engine& e, const BertsekasShape& b, int diff_bits, PrepSupply& prep,
-                          const std::vector<Shares>& vectors, bool need_second,
-                          const Shares& extra_ltz = {}, Shares* extra_out = nullptr,
-                          const Shares& sr_inputs = {}, const std::vector<Fp>& sr_table = {}) {
-  const Field& f = e.field();
-  const int M = b.M;
-  Maxima out;
-  if (b.tournament) {
-    PA_ASSIGN_OR_RETURN(std::vector<ArgBest> ab,
-                        TournamentTopTwo(e, vectors, Extremum::kMax, diff_bits, f.Zero(),
-                                         prep.ltz(), need_second, extra_ltz, extra_out));
-    for (const ArgBest& a : ab) {
-      out.best_onehot.insert(out.best_onehot.end(), a.onehot.begin(), a.onehot.end());
-      out.best.push_back(a.best);
-      if (need_second) out.second.push_back(M >= 2 ? a.second : a.best);
-    }
-    if (!sr_inputs.empty()) {
-      PA_ASSIGN_OR_RETURN(std::vector<Shares> sr, EvalSmallRange(e, sr_inputs, prep.powers(), {sr_table}));
-      out.sr_extra = std::move(sr[0]);
-    }
-    return out;
-  }
-  PA_ASSIGN_OR_RETURN(std::vector<Shares> ranks, PairwiseRanks(e, vectors, Extremum::kMax, diff_bits,
-                                                               prep.ltz(), extra_ltz, extra_out));
-  std::vector<std::vector<Fp>> tables = {IndicatorTable(f, b.D, M - 1)};
-  if (need_second) tables.push_back(IndicatorTable(f, b.D, std::max(M - 2, 0)));
-  Shares sr_in = Flatten(ranks);
-  const size_t n_ranks = sr_in.size();
-  sr_in.insert(sr_in.end(), sr_inputs.begin(), sr_inputs.end());
-  if (!sr_inputs.empty()) tables.push_back(sr_table);
-  PA_ASSIGN_OR_RETURN(std::vector<Shares> ind, EvalSmallRange(e, sr_in, prep.powers(), tables));
-  if (!sr_inputs.empty()) out.sr_extra.assign(ind.back().begin() + n_ranks, ind.back().end());
-  for (size_t k = 0; k < tables.size(); ++k) ind[k].resize(n_ranks);
-  out.best_onehot = std::move(ind[0]);
-  if (need_second) out.second_onehot = M >= 2 ? std::move(ind[1]) : out.best_onehot;
-  return out;
-}
-
 // One sweep of the start prices: profits = row maxima of V - p, then prices = column runners-up
 // of V - profits (M = 1: the maximum).
 Status StartSweep(Ctx& c, const BertsekasShape& b, PrepSupply& prep, BertsekasState& s) {
@@ -115,7 +64,7 @@ Status StartSweep(Ctx& c, const BertsekasShape& b, PrepSupply& prep, BertsekasSt
   for (int i = 0; i < M; ++i) {
     for (int j = 0; j < M; ++j) u[i][j] = f.Sub(c.V[i][j], s.prices[j]);
   }
-  PA_ASSIGN_OR_RETURN(Maxima rows, FindMaxima(e, b, c.diff_bits, prep, u, false));
+  PA_ASSIGN_OR_RETURN(Maxima rows, FindMaxima(e, b.tournament, b.D, c.diff_bits, prep, u, false));
   if (b.tournament) {
     s.profits = rows.best;
   } else {
@@ -131,7 +80,7 @@ Status StartSweep(Ctx& c, const BertsekasShape& b, PrepSupply& prep, BertsekasSt
   for (int j = 0; j < M; ++j) {
     for (int i = 0; i < M; ++i) r[j][i] = f.Sub(c.V[i][j], s.profits[i]);
   }
-  PA_ASSIGN_OR_RETURN(Maxima cols, FindMaxima(e, b, c.diff_bits, prep, r, true));
+  PA_ASSIGN_OR_RETURN(Maxima cols, FindMaxima(e, b.tournament, b.D, c.diff_bits, prep, r, true));
   if (b.tournament) {
     s.prices = cols.second;
     return Status::Ok();
@@ -488,7 +437,7 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
   if (b.reverse) vectors.insert(vectors.end(), in.r.begin(), in.r.end());
   const Shares stall_in = b.reverse ? Shares{s.stall} : Shares{};
   const std::vector<Fp> stall_table = b.reverse ? StallTable(f, b.D, b.T) : std::vector<Fp>{};
-  PA_ASSIGN_OR_RETURN(Maxima mx, FindMaxima(c.e, b, c.diff_bits, prep, vectors, true, {}, nullptr,
+  PA_ASSIGN_OR_RETURN(Maxima mx, FindMaxima(c.e, b.tournament, b.D, c.diff_bits, prep, vectors, true, {}, nullptr,
                                             stall_in, stall_table));
   PA_ASSIGN_OR_RETURN(BestValues v, ValuesAtBest(c, b, s, in, mx));
   PA_ASSIGN_OR_RETURN(Bids bids, PlaceBids(c, b, s, eps, in, v));
@@ -501,7 +450,7 @@ Result<std::pair<BertsekasState, Fp>> BertsekasIteration(Ctx& c, const Bertsekas
     extra.insert(extra.end(), bids.offers_minus_one.begin(), bids.offers_minus_one.end());
   }
   Shares none;
-  PA_ASSIGN_OR_RETURN(Maxima cmx, FindMaxima(c.e, b, c.diff_bits, prep, rvec, false, extra, &none));
+  PA_ASSIGN_OR_RETURN(Maxima cmx, FindMaxima(c.e, b.tournament, b.D, c.diff_bits, prep, rvec, false, extra, &none));
   PA_ASSIGN_OR_RETURN(Candidates cand, NewStates(c, b, s, v, bids, cmx, none));
   if (b.reverse) return SelectDirection(c, b, prep, s, cand, in.unassigned_before, v.h);
   // Forward only: [done] = [nobody unassigned].
@@ -624,6 +573,44 @@ Result<Matrix> RunBertsekasFixed(Ctx& c, const BertsekasShape& b, PrepSupply& pr
 }
 
 }  // namespace
+
+Result<Maxima> FindMaxima(Engine& e, bool tournament, int degree, int diff_bits,
+                          PrepSupply& prep, const std::vector<Shares>& vectors, bool need_second,
+                          const Shares& extra_ltz, Shares* extra_out, const Shares& sr_inputs,
+                          const std::vector<Fp>& sr_table) {
+  const Field& f = e.field();
+  const int M = vectors.empty() ? 0 : static_cast<int>(vectors[0].size());
+  Maxima out;
+  if (tournament) {
+    PA_ASSIGN_OR_RETURN(std::vector<ArgBest> ab,
+                        TournamentTopTwo(e, vectors, Extremum::kMax, diff_bits, f.Zero(),
+                                         prep.ltz(), need_second, extra_ltz, extra_out));
+    for (const ArgBest& a : ab) {
+      out.best_onehot.insert(out.best_onehot.end(), a.onehot.begin(), a.onehot.end());
+      out.best.push_back(a.best);
+      if (need_second) out.second.push_back(M >= 2 ? a.second : a.best);
+    }
+    if (!sr_inputs.empty()) {
+      PA_ASSIGN_OR_RETURN(std::vector<Shares> sr, EvalSmallRange(e, sr_inputs, prep.powers(), {sr_table}));
+      out.sr_extra = std::move(sr[0]);
+    }
+    return out;
+  }
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> ranks, PairwiseRanks(e, vectors, Extremum::kMax, diff_bits,
+                                                               prep.ltz(), extra_ltz, extra_out));
+  std::vector<std::vector<Fp>> tables = {IndicatorTable(f, degree, M - 1)};
+  if (need_second) tables.push_back(IndicatorTable(f, degree, std::max(M - 2, 0)));
+  Shares sr_in = Flatten(ranks);
+  const size_t n_ranks = sr_in.size();
+  sr_in.insert(sr_in.end(), sr_inputs.begin(), sr_inputs.end());
+  if (!sr_inputs.empty()) tables.push_back(sr_table);
+  PA_ASSIGN_OR_RETURN(std::vector<Shares> ind, EvalSmallRange(e, sr_in, prep.powers(), tables));
+  if (!sr_inputs.empty()) out.sr_extra.assign(ind.back().begin() + n_ranks, ind.back().end());
+  for (size_t k = 0; k < tables.size(); ++k) ind[k].resize(n_ranks);
+  out.best_onehot = std::move(ind[0]);
+  if (need_second) out.second_onehot = M >= 2 ? std::move(ind[1]) : out.best_onehot;
+  return out;
+}
 
 Result<Matrix> RunBertsekas(Ctx& c, int* iterations) {
   const Field& f = c.f;

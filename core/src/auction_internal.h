@@ -63,12 +63,37 @@ struct Ctx {
   const AuctionParams& p;
   int M;
   int diff_bits;
-  Matrix V;  // valuations, M x M: bertsekas scaled by M (M + 1), paper in original units
+  // Valuations, M x M: bertsekas scaled by M (M + 1), paper in original units; the rectangular
+  // auction R x C, scaled by R + 1.
+  Matrix V;
   BertsekasTuning tuning;  // bertsekas: p.bertsekas resolved for the shape (no kAuto left)
 };
 
+// The maxima of a batch of vectors as one-hot positions (ties to the lowest index), the
+// maximum values and (need_second) the runner-up values, by either method. `extra_ltz` values
+// ride along in the comparison batch, their [x < 0] in *extra_out. All-pairs reads the one-hot
+// positions from ranks and leaves the values empty (the caller forms them as inner products).
+struct Maxima {
+  Shares best_onehot;    // vector-major
+  Shares second_onehot;  // all pairs with need_second only
+  Shares best;           // tournament only
+  Shares second;         // tournament with need_second only
+  Shares sr_extra;       // sr_table at each of the caller's sr_inputs
+};
+// `sr_inputs` are small-range values to evaluate with `sr_table` in the same step (all pairs
+// evaluates them with the ranks, in one round).
+// All vectors have the same length; `degree` is the power-tuple degree of `prep` (all pairs reads
+// ranks 0..length-1 with it). Defined in auction_bertsekas.cc.
+Result<Maxima> FindMaxima(Engine& e, bool tournament, int degree, int diff_bits,
+                          PrepSupply& prep, const std::vector<Shares>& vectors, bool need_second,
+                          const Shares& extra_ltz = {}, Shares* extra_out = nullptr,
+                          const Shares& sr_inputs = {}, const std::vector<Fp>& sr_table = {});
+
 // The assignment A (one-hot, M x M) on shares; *iterations the number run. auction_bertsekas.cc.
 Result<Matrix> RunBertsekas(Ctx& c, int* iterations);
+// The rectangular auction of `rows` bidders for `cols` items (c.V is rows x cols, scaled by
+// rows + 1): the owner matrix, rows x cols. auction_rectangular.cc.
+Result<Matrix> RunRectangular(Ctx& c, int rows, int cols, int* iterations);
 // The same for the paper's Protocol 2; with `revealed_noise`, every iteration's tie-breaking
 // noise is opened into it (test hook). auction_paper.cc.
 Result<Matrix> RunPaper(Ctx& c, int* iterations,

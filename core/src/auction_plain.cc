@@ -94,6 +94,18 @@ Top2 TopTwo(const std::vector<i128>& row, const std::vector<i128>& p) {
   return t;
 }
 
+// For every target 0..targets-1, the source with the highest value among those aiming at it
+// (target[s], -1 for none), ties to the lowest source index; -1 where no source aims.
+std::vector<int> HighestPerTarget(const std::vector<int>& target, const std::vector<i128>& value,
+                                  int targets) {
+  std::vector<int> best(static_cast<size_t>(targets), -1);
+  for (size_t s = 0; s < target.size(); ++s) {
+    const int t = target[s];
+    if (t >= 0 && (best[t] < 0 || value[s] > value[best[t]])) best[t] = static_cast<int>(s);
+  }
+  return best;
+}
+
 std::vector<int> RealAssignment(const std::vector<int>& task_of, int n, int m) {
   std::vector<int> out(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) {
@@ -237,18 +249,6 @@ class BertsekasRun {
     return Status::Ok();
   }
 
-  // For every target, the source with the highest value among those aiming at it (target[s],
-  // -1 for none), ties to the lowest source index; -1 where no source aims.
-  std::vector<int> HighestPerTarget(const std::vector<int>& target,
-                                    const std::vector<i128>& value) const {
-    std::vector<int> best(M_, -1);
-    for (int s = 0; s < M_; ++s) {
-      const int t = target[s];
-      if (t >= 0 && (best[t] < 0 || value[s] > value[best[t]])) best[t] = s;
-    }
-    return best;
-  }
-
   Status ForwardIteration(i128 eps) {
     std::vector<int> bid_task(M_, -1);
     std::vector<i128> bid(M_), w1(M_), w2(M_);
@@ -261,7 +261,7 @@ class BertsekasRun {
       PA_RETURN_IF_ERROR(Check(V_[i][t.j] - t.w2 + eps, &bid[i]));
     }
     // Per task, the highest bid wins, ties to the lowest robot index.
-    const std::vector<int> winner = HighestPerTarget(bid_task, bid);
+    const std::vector<int> winner = HighestPerTarget(bid_task, bid, M_);
     for (int i = 0; i < M_; ++i) {
       if (bid_task[i] >= 0) profit_[i] = w1[i];  // losers; winners below
     }
@@ -288,7 +288,7 @@ class BertsekasRun {
       PA_RETURN_IF_ERROR(Check(V_[t.j][j] - t.w2 + eps, &offer[j]));
     }
     // Per robot, the highest offer wins, ties to the lowest task index.
-    const std::vector<int> accepted = HighestPerTarget(offer_robot, offer);
+    const std::vector<int> accepted = HighestPerTarget(offer_robot, offer, M_);
     for (int i = 0; i < M_; ++i) {
       const int j = accepted[i];
       if (j < 0) continue;
@@ -309,13 +309,114 @@ class BertsekasRun {
   std::vector<int> owner_, task_of_;
 };
 
+// The rectangular auction (doc/auction.md, "Rectangular shapes"), in exactly the order of
+// decisions of the MPC implementation: for n != m the smaller side bids (robots when n < m,
+// tasks when n > m) for the larger side's items, by the plain Jacobi forward auction from equal
+// (zero) prices with one epsilon, 1/(R+1) original units (values scaled by S = R + 1, eps = 1).
+// No padding, no dummy bidders, no start prices, no scaling.
+//
+// Why the answer is an exact optimum (Bertsekas, "Linear Network Optimization", 1991, the
+// asymmetric assignment problem). Every bidder is assigned at the end and the forward iterations
+// keep eps-complementary slackness for every assigned bidder. An item that ever received a bid
+// stays owned, so every unowned item has never been bid on and still has the start price 0,
+// which is the least price. Then the assignment is within R eps < 1 original unit of the best
+// assignment of all bidders (the dual of the asymmetric problem, with lambda = 0), so it is
+// optimal for the integer values; it is the optimum of the padded problem too (a padded
+// robot or task is worth 0 to everyone). eps-scaling would break the argument: a later phase
+// keeps the earlier prices, and an item owned before may end unowned above the least price.
+// Bounds: at most R items ever get a bid, so at least C - R >= 1 items stay at price 0, and a
+// bid is V[i][j*] - w2 + eps with w2 >= V[i][z] for such an item z: every price is below
+// max V - min V + eps < 2^ell_in S + 1, every utility V - p above -(1.5 2^ell_in S + 1).
+class RectangularRun {
+ public:
+  RectangularRun(const Matrix& values, int ell_in) {
+    n_ = static_cast<int>(values.size());
+    m_ = static_cast<int>(values[0].size());
+    transposed_ = n_ > m_;
+    R_ = std::min(n_, m_);
+    C_ = std::max(n_, m_);
+    const i128 S = static_cast<i128>(R_) + 1;
+    V_.assign(R_, std::vector<i128>(C_));
+    for (int r = 0; r < R_; ++r) {
+      for (int c = 0; c < C_; ++c) {
+        V_[r][c] = static_cast<i128>(transposed_ ? values[c][r] : values[r][c]) * S;
+      }
+    }
+    limit_ = static_cast<i128>(1) << (RectangularCompareBits(ell_in, R_) - 2);
+    price_.assign(C_, 0);
+    owner_.assign(C_, -1);
+    item_of_.assign(R_, -1);
+  }
+
+  Result<PlainAuctionResult> Run(int max_iterations) {
+    PlainAuctionResult result;
+    int assigned = 0;
+    while (assigned < R_) {
+      if (result.iterations >= max_iterations) return CapReached(max_iterations);
+      ++result.iterations;
+      PA_RETURN_IF_ERROR(ForwardIteration(1));
+      assigned = 0;
+      for (int r = 0; r < R_; ++r) assigned += item_of_[r] >= 0;
+    }
+    result.phase_iterations.push_back(result.iterations);
+    if (!transposed_) {
+      result.assignment = RealAssignment(item_of_, n_, m_);
+    } else {
+      result.assignment = RealAssignment(owner_, n_, m_);  // robot i is item i; its owner a task
+    }
+    return result;
+  }
+
+ private:
+  Status Check(i128 x, i128* out = nullptr) const {
+    if (x >= limit_ || x < -limit_) {
+      return Status::Internal("a rectangular auction value left the comparison range");
+    }
+    if (out != nullptr) *out = x;
+    return Status::Ok();
+  }
+
+  // Every bidder's utilities are compared in every iteration, whoever bids.
+  Status ForwardIteration(i128 eps) {
+    for (int c = 0; c < C_; ++c) PA_RETURN_IF_ERROR(Check(price_[c]));
+    std::vector<int> bid_item(R_, -1);
+    std::vector<i128> bid(R_);
+    for (int r = 0; r < R_; ++r) {
+      for (int c = 0; c < C_; ++c) PA_RETURN_IF_ERROR(Check(V_[r][c] - price_[c]));
+      if (item_of_[r] >= 0) continue;
+      const Top2 t = TopTwo(V_[r], price_);
+      bid_item[r] = t.j;
+      PA_RETURN_IF_ERROR(Check(V_[r][t.j] - t.w2 + eps, &bid[r]));
+    }
+    const std::vector<int> winner = HighestPerTarget(bid_item, bid, C_);
+    for (int c = 0; c < C_; ++c) {
+      const int w = winner[c];
+      if (w < 0) continue;
+      price_[c] = bid[w];
+      if (owner_[c] >= 0) item_of_[owner_[c]] = -1;
+      owner_[c] = w;
+      item_of_[w] = c;
+    }
+    return Status::Ok();
+  }
+
+  int n_ = 0, m_ = 0, R_ = 0, C_ = 0;
+  bool transposed_ = false;
+  I128Matrix V_;  // R x C, scaled
+  i128 limit_ = 0;
+  std::vector<i128> price_;
+  std::vector<int> owner_, item_of_;
+};
+
 Result<PlainAuctionResult> RunBertsekas(const Matrix& values, int ell_in,
                                         const std::vector<int64_t>& eps_list, int max_iterations,
                                         const BertsekasTuning& tuning) {
   const int n = static_cast<int>(values.size());
   const int m = static_cast<int>(values[0].size());
+  const BertsekasTuning resolved = ResolveTuning(tuning, n, m);
+  if (resolved.rectangular == 1) return RectangularRun(values, ell_in).Run(max_iterations);
   BertsekasRun run(values, ell_in, *std::max_element(eps_list.begin(), eps_list.end()),
-                   ResolveTuning(tuning, n, m));
+                   resolved);
   return run.Run(eps_list, max_iterations);
 }
 
@@ -397,6 +498,10 @@ Status ValidateBertsekasTuning(const BertsekasTuning& t) {
     return Status::InvalidArgument("start_sweeps must be in [0, 8] (or auto), got " +
                                    std::to_string(t.start_sweeps));
   }
+  if (t.rectangular != BertsekasTuning::kAuto && t.rectangular != 0 && t.rectangular != 1) {
+    return Status::InvalidArgument("rectangular must be 0, 1 (or auto), got " +
+                                   std::to_string(t.rectangular));
+  }
   if (t.reverse_after != BertsekasTuning::kAuto &&
       (t.reverse_after < 0 || t.reverse_after > 64)) {
     return Status::InvalidArgument("reverse_after must be in [0, 64] (or auto), got " +
@@ -408,9 +513,24 @@ Status ValidateBertsekasTuning(const BertsekasTuning& t) {
 BertsekasTuning ResolveTuning(const BertsekasTuning& t, int n, int m) {
   const int M = std::max(n, m);
   BertsekasTuning r = t;
+  if (r.rectangular == BertsekasTuning::kAuto) r.rectangular = n != m ? 1 : 0;
+  if (n == m) r.rectangular = 0;  // nothing to pad: the square auction
+  if (r.rectangular == 1) {  // one forward phase from equal prices (RectangularRun)
+    r.mean_start = false;
+    r.start_sweeps = 0;
+    r.reverse_after = 0;
+    return r;
+  }
   if (r.start_sweeps == BertsekasTuning::kAuto) r.start_sweeps = M >= 5 ? 2 : 0;
   if (r.reverse_after == BertsekasTuning::kAuto) r.reverse_after = (n != m || M >= 8) ? 12 : 0;
   return r;
+}
+
+std::string BertsekasTuningText(const BertsekasTuning& t) {
+  return std::string("mean_start=") + (t.mean_start ? "1" : "0") +
+         ",start_sweeps=" + std::to_string(t.start_sweeps) +
+         ",reverse_after=" + std::to_string(t.reverse_after) +
+         ",rectangular=" + std::to_string(t.rectangular);
 }
 
 namespace {
@@ -424,6 +544,10 @@ int BertsekasCompareBits(int ell_in, int M, int64_t eps_max) {
   const int eps = CeilLog2(static_cast<uint64_t>(std::max<int64_t>(eps_max, 1))) + CeilLog2(m) +
                   CeilLog2(m + 1);
   return std::max(values, eps) + kBertsekasHeadroomBits;
+}
+
+int RectangularCompareBits(int ell_in, int R) {
+  return ell_in + CeilLog2(static_cast<uint64_t>(std::max(R, 1)) + 1) + 3;
 }
 
 Result<PlainAuctionResult> PlainBertsekas(const std::vector<std::vector<int64_t>>& values,

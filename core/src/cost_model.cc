@@ -9,18 +9,28 @@ namespace privauction {
 
 IterationEstimate EstimateIteration(const CostShape& s, Relay relay, const ProtocolVariants& v,
                                     const LinkModel& link) {
-  const uint64_t M = static_cast<uint64_t>(s.M), sides = s.reverse ? 2 : 1;
-  const std::vector<size_t> lengths(s.M, s.M);
   IterationEstimate e;
-  e.comparisons = v.argmax == ArgmaxMethod::kTournament
-                      ? sides * (TournamentComparisons(lengths, true) +
-                                 TournamentComparisons(lengths, false) + M)
-                      : sides * (2 * PairwiseComparisons(lengths) + M);
+  e.comparisons = BertsekasComparisons(s, v.argmax);
   const RoundCost exact = BertsekasIterationCost(s, relay, v);
   e.rounds = exact.rounds;
   e.bytes_total = exact.bytes;
   e.modelled_s = ModelledSeconds(link, e.rounds, e.bytes_total);
   return e;
+}
+
+uint64_t BertsekasComparisons(const CostShape& s, ArgmaxMethod argmax) {
+  const bool tournament = argmax == ArgmaxMethod::kTournament;
+  if (s.rows > 0) {  // R rows of length C with runner-up, C columns of length R, C no-bid tests
+    const std::vector<size_t> rows(s.rows, s.cols), cols(s.cols, s.rows);
+    return tournament ? TournamentComparisons(rows, true) + TournamentComparisons(cols, false) +
+                            s.cols
+                      : PairwiseComparisons(rows) + PairwiseComparisons(cols) + s.cols;
+  }
+  const uint64_t M = static_cast<uint64_t>(s.M), sides = s.reverse ? 2 : 1;
+  const std::vector<size_t> lengths(s.M, s.M);
+  return tournament ? sides * (TournamentComparisons(lengths, true) +
+                               TournamentComparisons(lengths, false) + M)
+                    : sides * (2 * PairwiseComparisons(lengths) + M);
 }
 
 VariantChoice ChooseVariants(const CostShape& s, const LinkModel& link) {
@@ -47,9 +57,14 @@ CostShape AuctionCostShape(const AuctionParams& params, int n, int m, int partie
   shape.parties = parties;
   shape.threshold = (parties - 1) / 2;
   shape.M = M;
-  shape.reverse_after = ResolveTuning(params.bertsekas, n, m).reverse_after;
+  const BertsekasTuning tuning = ResolveTuning(params.bertsekas, n, m);
+  shape.reverse_after = tuning.reverse_after;
   shape.reverse = shape.reverse_after > 0;
-  shape.diff_bits = AuctionDiffBits(params, M);
+  if (params.algorithm == AuctionAlgorithm::kBertsekas && tuning.rectangular == 1) {
+    shape.rows = std::min(n, m);
+    shape.cols = M;
+  }
+  shape.diff_bits = AuctionDiffBits(params, n, m);
   shape.prss = prss;
   return shape;
 }

@@ -97,10 +97,63 @@ struct IterationCounter {
   }
 };
 
+// The rectangular auction (R bidders, C items, forward only; auction_bertsekas.cc), with
+// K = BertsekasComparisons comparisons, Z small-range inputs (all pairs 2 R C + 1: the rows'
+// ranks, read twice, and the columns'; tournament 1: the done test) and D = C (all pairs) or R
+// (tournament) the power-tuple degree:
+//  1. preprocessing as in the square auction with K, Z and D;
+//  2. best and runner-up of R rows of length C: all pairs LTZ(R C (C - 1) / 2), (0, R C, 0);
+//     tournament as in the square auction;
+//  3. round 1: (2 R + R C, 0, 0); 4. round 2: (R C, 0, 0);
+//  5. best bid of C columns of length R with C no-bid tests: all pairs
+//     LTZ(C R (R - 1) / 2 + C), (0, C R, 0); tournament with the tests in the first level;
+//  6. round 3: (2 R C + C, 0, 0); 7. (0, 1, 0) [done]; 8. the opening of [done], (0, 1, 0).
+RoundCost RectangularIterationCost(const CostShape& s, IterationCounter c, bool tournament,
+                                   SquareOpening squares) {
+  const size_t R = static_cast<size_t>(s.rows), C = static_cast<size_t>(s.cols), RC = R * C;
+  const size_t m = static_cast<size_t>(c.mask_bits);
+  const size_t K = BertsekasComparisons(
+      s, tournament ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs);
+  const size_t Z = (tournament ? 0 : 2 * RC) + 1;
+  const size_t D = tournament ? R : C;
+  c.Random(K * m + Z, K);
+  auto level = [&](size_t h) { return h < D ? Z * std::min(h, D - h) : 0; };
+  size_t h = 2;
+  if (squares == SquareOpening::kDirect) {
+    c.Round(level(1), 0, K * m);
+  } else {
+    c.Round(K * m + level(1), 0);
+    c.Round(level(2), K * m);
+    h = 4;
+  }
+  for (; h < D; h *= 2) c.Round(level(h), 0);
+  if (tournament) {
+    c.Tournament(R, C, true, 0);
+  } else {
+    c.Ltz(R * (C * (C - 1) / 2));
+    c.Round(0, RC);
+  }
+  c.Round(2 * R + RC, 0);
+  c.Round(RC, 0);
+  if (tournament) {
+    c.Tournament(C, R, false, C);
+  } else {
+    c.Ltz(C * (R * (R - 1) / 2) + C);
+    c.Round(0, RC);
+  }
+  c.Round(2 * RC + C, 0);
+  c.Round(0, 1);
+  c.Round(0, 1);
+  return c.total;
+}
+
 }  // namespace
 
 RoundCost BertsekasIterationCost(const CostShape& s, Relay relay, const ProtocolVariants& v) {
   IterationCounter c{relay, s.prss, s.parties, s.threshold, s.element_bytes, s.diff_bits - 1, {}};
+  if (s.rows > 0) {
+    return RectangularIterationCost(s, c, v.argmax == ArgmaxMethod::kTournament, v.squares);
+  }
   const size_t M = static_cast<size_t>(s.M), MM = M * M, S = s.reverse ? 2 : 1, V = S * M;
   const size_t D = std::max<size_t>(M, s.reverse ? static_cast<size_t>(s.reverse_after) : 0);
   const bool tournament = v.argmax == ArgmaxMethod::kTournament;

@@ -83,9 +83,7 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
   }
   add("epsilon_schedule", schedule);
   const privauction::BertsekasTuning t = privauction::ResolveTuning(params.bertsekas, n, m);
-  add("bertsekas_tuning", std::string("mean_start=") + (t.mean_start ? "1" : "0") +
-                              ",start_sweeps=" + std::to_string(t.start_sweeps) +
-                              ",reverse_after=" + std::to_string(t.reverse_after));
+  add("bertsekas_tuning", privauction::BertsekasTuningText(t));
   add("epsilon", std::to_string(params.epsilon));
   add("match", params.match == privauction::MatchTest::kExact ? "exact" : "schwartz-zippel");
   add("k", std::to_string(params.sz_trials));

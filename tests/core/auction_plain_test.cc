@@ -240,7 +240,10 @@ std::vector<BertsekasTuning> TuningVariants() {
   sweepy.mean_start = false;
   sweepy.start_sweeps = 3;
   sweepy.reverse_after = 2;
-  return {BertsekasTuning{}, plain, eager, sweepy};
+  // Rectangular shapes padded to M x M (the default there is the rectangular auction).
+  BertsekasTuning padded;
+  padded.rectangular = 0;
+  return {BertsekasTuning{}, plain, eager, sweepy, padded};
 }
 
 // The main property test: bertsekas (every tuning variant) is always optimal; paper (fresh
@@ -282,7 +285,10 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
           ASSERT_EQ(err, "") << "variant " << v;
           ASSERT_EQ(I128ToString(got), I128ToString(opt)) << "variant " << v;
           const auto eps_list = EpsilonSchedule(M, in.ell_in, schedule);
-          ASSERT_EQ(res->phase_iterations.size(), eps_list.size());
+          // The rectangular auction (n != m unless padding is asked for) has one phase.
+          const bool rectangular = ResolveTuning(tuning, n, m).rectangular == 1;
+          ASSERT_EQ(rectangular, n != m && tuning.rectangular != 0);
+          ASSERT_EQ(res->phase_iterations.size(), rectangular ? 1 : eps_list.size());
           int sum = 0;
           for (const int k : res->phase_iterations) {
             ASSERT_GE(k, 1);  // every phase starts with everyone unassigned
@@ -343,9 +349,9 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
   std::printf("bertsekas: %d instances optimal (%d also brute-forced, %d also with eps = 1)\n",
               bertsekas_checked, brute_checked, eps1_checked);
   std::printf("bertsekas iterations in total: default %lld, plain forward %lld, reverse_after 1 "
-              "%lld, 3 sweeps + reverse_after 2 %lld\n",
+              "%lld, 3 sweeps + reverse_after 2 %lld, padded %lld\n",
               variant_iterations[0], variant_iterations[1], variant_iterations[2],
-              variant_iterations[3]);
+              variant_iterations[3], variant_iterations[4]);
   std::printf("bertsekas reverse iterations: %lld, %lld, %lld, %lld\n", variant_reverse[0],
               variant_reverse[1], variant_reverse[2], variant_reverse[3]);
   // The reverse half is exercised (and checked optimal above) by every variant that has it.
@@ -454,7 +460,7 @@ TEST(PlainAuctionTest, BertsekasOddSchedules) {
       }
     }
   }
-  EXPECT_EQ(checked, 150 * 5 * 4 + 150 * 5 * 2);
+  EXPECT_EQ(checked, 150 * 5 * 5 + 150 * 5 * 3);
 }
 
 TEST(PlainAuctionTest, RectangularAndDummies) {
@@ -473,6 +479,68 @@ TEST(PlainAuctionTest, RectangularAndDummies) {
   auto p = PlainPaper({{-5}, {-3}}, 8, Repeat({{0, 0}, {0, 0}}, 1000), 8, 1, 1000);
   ASSERT_TRUE(p.ok());
   EXPECT_EQ(p->assignment, (std::vector<int>{-1, 0}));
+}
+
+TEST(PlainAuctionTest, RectangularHandWorked) {
+  // 2 robots x 3 tasks, S = 3, eps = 1: V = [[15, 9, 0], [15, 12, 0]]. Iteration 1: both bid for
+  // task 0, robot 0 with 15 - 9 + 1 = 7, robot 1 with 15 - 12 + 1 = 4; robot 0 wins at 7.
+  // Iteration 2: robot 1 sees (8, 12, 0) and takes task 1 at 12 - 8 + 1 = 5. 5 + 4 = 9 > 3 + 5.
+  auto r = PlainBertsekas({{5, 3, 0}, {5, 4, 0}}, 8, {}, 1000);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->assignment, (std::vector<int>{0, 1}));
+  EXPECT_EQ(r->iterations, 2);
+  EXPECT_EQ(r->phase_iterations, (std::vector<int>{2}));
+  EXPECT_EQ(r->reverse_iterations, 0);
+  // The transpose, 3 robots x 2 tasks: the tasks bid for the robots the same way.
+  auto t = PlainBertsekas({{5, 5}, {3, 4}, {0, 0}}, 8, {}, 1000);
+  ASSERT_TRUE(t.ok()) << t.status().ToString();
+  EXPECT_EQ(t->assignment, (std::vector<int>{0, 1, -1}));
+  EXPECT_EQ(t->iterations, 2);
+  // Padded instead, the same optimum.
+  BertsekasTuning padded;
+  padded.rectangular = 0;
+  auto p = PlainBertsekas({{5, 5}, {3, 4}, {0, 0}}, 8, {}, 1000, padded);
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ(p->assignment, (std::vector<int>{0, 1, -1}));
+}
+
+// The fleet's shapes (more rides than robots, and more robots than rides): optimal against the
+// Hungarian solver, in far fewer iterations than the padded square auction.
+TEST(PlainAuctionTest, RectangularRideShareShapes) {
+  BertsekasTuning padded;
+  padded.rectangular = 0;
+  for (const auto& [n, m] : std::vector<std::pair<int, int>>{{3, 12}, {5, 20}, {10, 30}, {10, 4},
+                                                             {3, 64}, {2, 3}, {7, 6}}) {
+    long long rect_its = 0, padded_its = 0;
+    for (uint64_t seed = 1; seed <= 10; ++seed) {
+      const Matrix v = sim::RideShareInstance(n, m, 7000 + 100 * n + m + seed);
+      std::vector<int> r2c;
+      const i128 opt = HungarianMax(PadWithZeros(v), &r2c);
+      auto r = PlainBertsekas(v, 9, {}, 100000);
+      ASSERT_TRUE(r.ok()) << r.status().ToString();
+      std::string err;
+      ASSERT_EQ(I128ToString(CheckedValue(v, r->assignment, &err)), I128ToString(opt))
+          << n << "x" << m << " seed " << seed;
+      ASSERT_EQ(err, "");
+      rect_its += r->iterations;
+      if (m <= 30) {
+        auto p = PlainBertsekas(v, 9, {}, 100000, padded);
+        ASSERT_TRUE(p.ok());
+        padded_its += p->iterations;
+      }
+    }
+    std::printf("%d x %d ride-share: rectangular %.1f iterations, padded %.1f (mean of 10)\n", n,
+                m, rect_its / 10.0, padded_its / 10.0);
+    if (m <= 30 && (m >= 2 * n || n >= 2 * m)) {
+      EXPECT_LT(rect_its, padded_its) << n << "x" << m;
+    }
+  }
+}
+
+TEST(PlainAuctionTest, RectangularCompareBits) {
+  EXPECT_EQ(RectangularCompareBits(9, 3), 9 + 2 + 3);
+  EXPECT_EQ(RectangularCompareBits(16, 10), 16 + 4 + 3);
+  EXPECT_EQ(RectangularCompareBits(8, 1), 8 + 1 + 3);
 }
 
 TEST(PlainAuctionTest, PaperHandWorkedExamples) {

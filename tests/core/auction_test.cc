@@ -177,7 +177,7 @@ void RandomShape(std::mt19937_64& g, int index, int* n, int* m, int* helpers) {
 void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int first, int count,
                           uint64_t seed, int min_finished) {
   std::mt19937_64 g(seed + static_cast<uint64_t>(first));
-  int checked = 0, capped = 0, with_reverse = 0;
+  int checked = 0, capped = 0, with_reverse = 0, rectangular = 0;
   for (int k = first; k < first + count; ++k) {
     int n, m, h;
     RandomShape(g, k, &n, &m, &h);
@@ -191,10 +191,15 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int first, int 
     const int M = std::max(n, m);
     if (alg == AuctionAlgorithm::kBertsekas) {
       p.epsilon_scaled = EpsilonSchedule(M, p.ell, p.schedule);
-      // Every fourth instance each: the plain forward auction, reverse after 1, 3 sweeps and
-      // reverse after 2; the rest the defaults.
+      // Every fourth instance each: the plain forward auction, reverse after 1 (rectangular
+      // shapes padded to square, so that reverse iterations meet dummy robots and tasks), 3
+      // sweeps and reverse after 2; the rest the defaults (rectangular shapes: the rectangular
+      // auction).
       if (k % 4 == 1) p.bertsekas = BertsekasTuning{false, 0, 0};
-      if (k % 4 == 2) p.bertsekas.reverse_after = 1;
+      if (k % 4 == 2) {
+        p.bertsekas.reverse_after = 1;
+        p.bertsekas.rectangular = 0;
+      }
       if (k % 4 == 3) p.bertsekas = BertsekasTuning{false, 3, 2};
     } else {
       p.max_iterations = 25;
@@ -228,6 +233,8 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int first, int 
     ASSERT_TRUE(ref.ok()) << "instance " << k << ": " << ref.status().ToString();
     EXPECT_EQ(run.iterations, ref->iterations) << "instance " << k;
     with_reverse += ref->reverse_iterations > 0;
+    rectangular += alg == AuctionAlgorithm::kBertsekas &&
+                   ResolveTuning(p.bertsekas, n, m).rectangular == 1;
     for (int i = 0; i < n; ++i) {
       EXPECT_EQ(run.tasks[i].value_or(-1), ref->assignment[i]) << "instance " << k << " robot " << i;
     }
@@ -238,10 +245,12 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int first, int 
   std::printf("%d MPC auctions equal their reference and the optimum; %d hit the cap\n", checked,
               capped);
   if (alg == AuctionAlgorithm::kBertsekas) {
-    std::printf("%d of them took reverse iterations\n", with_reverse);
+    std::printf("%d of them took reverse iterations, %d ran the rectangular auction\n",
+                with_reverse, rectangular);
   }
   if (alg == AuctionAlgorithm::kBertsekas && checked >= 40) {
     EXPECT_GT(with_reverse, 0);
+    EXPECT_GT(rectangular, 0);
   }
   // paper: the test says nothing if (nearly) every instance hits its cap of 25 iterations.
   EXPECT_GE(checked, min_finished) << capped << " of " << count << " hit the cap";

@@ -118,6 +118,68 @@ TEST_P(IterationCostTest, OneIterationEqualsTheFormula) {
   }
 }
 
+// An n x m instance the rectangular auction needs more than `iterations` iterations for: a few
+// robots (or tasks) fighting over fewer good items than there are of them.
+Values SlowRectangular(int n, int m, const AuctionParams& p, int iterations, uint64_t seed) {
+  std::mt19937_64 g(seed);
+  for (;;) {
+    Values v(n, std::vector<int64_t>(m));
+    for (auto& row : v) {
+      for (auto& x : row) x = static_cast<int64_t>(g() % 401) - 200;
+    }
+    auto ref = PlainBertsekas(v, p.ell, p.schedule, 1000, p.bertsekas);
+    if (ref.ok() && ref->iterations > iterations) return v;
+  }
+}
+
+struct RectCase {
+  int parties, n, m;
+};
+
+class RectangularCostTest : public testing::TestWithParam<RectCase> {};
+
+TEST_P(RectangularCostTest, OneIterationEqualsTheFormula) {
+  const RectCase c = GetParam();
+  AuctionParams p;
+  p.ell = 10;
+  const Values v = SlowRectangular(c.n, c.m, p, 3, 100 * c.parties + 10 * c.n + c.m);
+  for (int k = 0; k < 16; ++k) {
+    const Relay relay = (k & 1) ? Relay::kKing : Relay::kAllToAll;
+    p.variants.argmax = (k & 2) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
+    p.variants.squares = (k & 4) ? SquareOpening::kDirect : SquareOpening::kReduced;
+    const RandomnessMode randomness =
+        (k & 8) ? RandomnessMode::kInteractive : RandomnessMode::kPrss;
+    const std::string name = "N=" + std::to_string(c.parties) + " " + std::to_string(c.n) +
+                             "x" + std::to_string(c.m) + " " + VariantsText(relay, p.variants) +
+                             ((k & 8) ? " interactive" : " prss");
+    const CostShape shape = AuctionCostShape(p, c.n, c.m, c.parties, (k & 8) == 0);
+    ASSERT_EQ(shape.rows, std::min(c.n, c.m)) << name;
+    ASSERT_EQ(shape.cols, std::max(c.n, c.m)) << name;
+    const Counters one = RunCapped(v, c.parties, p, 1, relay, randomness);
+    const Counters two = RunCapped(v, c.parties, p, 2, relay, randomness);
+    const Counters three = RunCapped(v, c.parties, p, 3, relay, randomness);
+    ASSERT_EQ(one.status.code(), StatusCode::kResourceExhausted) << name << one.status.ToString();
+    ASSERT_EQ(two.status.code(), StatusCode::kResourceExhausted) << name << two.status.ToString();
+    ASSERT_EQ(three.status.code(), StatusCode::kResourceExhausted) << name;
+    ASSERT_EQ(one.prss, (k & 8) == 0) << name;
+    const RoundCost formula = BertsekasIterationCost(shape, relay, p.variants);
+    for (const RoundCost& measured : {Minus(two.cost, one.cost), Minus(three.cost, two.cost)}) {
+      EXPECT_EQ(measured.rounds, formula.rounds) << name;
+      EXPECT_EQ(measured.messages, formula.messages) << name;
+      EXPECT_EQ(measured.bytes, formula.bytes) << name;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, RectangularCostTest,
+                         testing::Values(RectCase{3, 3, 5}, RectCase{3, 3, 2}, RectCase{4, 4, 7},
+                                         RectCase{5, 5, 3}, RectCase{5, 2, 6}),
+                         [](const testing::TestParamInfo<RectCase>& info) {
+                           return "N" + std::to_string(info.param.parties) + "_" +
+                                  std::to_string(info.param.n) + "x" +
+                                  std::to_string(info.param.m);
+                         });
+
 INSTANTIATE_TEST_SUITE_P(Shapes, IterationCostTest,
                          testing::Values(Case{3, 3}, Case{4, 4}, Case{5, 5}, Case{7, 3},
                                          Case{7, 5}),

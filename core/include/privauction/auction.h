@@ -126,7 +126,8 @@ class CommitteeClient;
 Result<AuctionOutcome> RunAuctionClient(CommitteeClient& client, const AuctionShape& shape,
                                         const AuctionParams& p, const std::vector<int64_t>& my_row);
 
-// Bit length of the differences the auction compares, for the given public parameters.
-int AuctionDiffBits(const AuctionParams& p, int M);
+// Bit length of the differences the auction compares, for the given public parameters and
+// shape (n robots, m tasks).
+int AuctionDiffBits(const AuctionParams& p, int n, int m);
 
 }  // namespace privauction

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "privauction/status.h"
@@ -42,6 +43,12 @@ struct BertsekasTuning {
   // identical dummy robots or tasks, and long price wars) or M >= 8, else 0 (small square
   // instances hardly ever stall that long, and the reverse half doubles an iteration's traffic).
   int reverse_after = kAuto;
+  // Shapes with n != m: 1 runs the rectangular auction (the smaller side bids for the larger
+  // side's items by one forward phase from equal prices, on the n x m matrix: no padding, no
+  // dummy bidders, no epsilon schedule; auction_plain.cc, RectangularRun, says why it is exact),
+  // 0 pads to M x M as for a square auction. Auto: 1 when n != m. Square shapes ignore it. With
+  // 1 the other fields are ignored (resolved to no mean start, no sweeps, no reverse).
+  int rectangular = kAuto;
 };
 
 // InvalidArgument unless start_sweeps is kAuto or in [0, 8] and reverse_after kAuto or in
@@ -50,6 +57,10 @@ Status ValidateBertsekasTuning(const BertsekasTuning& t);
 
 // `t` with every kAuto replaced by its value for n robots and m tasks (M = max(n, m)).
 BertsekasTuning ResolveTuning(const BertsekasTuning& t, int n, int m);
+
+// "mean_start=1,start_sweeps=2,reverse_after=12,rectangular=0": how a session proposal names a
+// resolved tuning.
+std::string BertsekasTuningText(const BertsekasTuning& t);
 
 // Headroom of BertsekasCompareBits over the scaled value range.
 inline constexpr int kBertsekasHeadroomBits = 6;
@@ -62,6 +73,13 @@ inline constexpr int kBertsekasHeadroomBits = 6;
 // 2^(bits - 2) in magnitude; the plaintext reference checks this and fails with Internal
 // otherwise.
 int BertsekasCompareBits(int ell_in, int M, int64_t eps_max);
+
+// Bit length of the differences the rectangular auction compares (R = min(n, m) bidders, values
+// of ell_in bits scaled by R + 1): ell_in + ceil(log2(R + 1)) + 3. Prices stay in
+// [0, 2^ell_in (R + 1) + 1) and utilities above -(1.5 * 2^ell_in (R + 1) + 1), so every compared
+// quantity is below 2^(bits - 2) in magnitude (proof at RectangularRun in auction_plain.cc; the
+// plaintext reference checks it and fails with Internal otherwise).
+int RectangularCompareBits(int ell_in, int R);
 
 // The largest epsilon EpsilonSchedule ever returns (eps_1 is clamped to it; it only matters for
 // ell_in close to 62, where 2^ell_in * (M+1) does not fit in 64 bits).

@@ -23,7 +23,11 @@ namespace privauction {
 struct CostShape {
   int parties = 3;    // N
   int threshold = 1;  // t
-  int M = 1;          // padded square size
+  int M = 1;          // padded square size (the rectangular auction: max(n, m))
+  // The rectangular auction (BertsekasTuning::rectangular): R = min(n, m) bidders for
+  // C = max(n, m) items, forward iterations only. 0: the square (padded) auction.
+  int rows = 0;
+  int cols = 0;
   bool reverse = true;
   int reverse_after = 0;  // T (with reverse on): the power tuples have degree D = max(M, T)
   int diff_bits = 20;  // AuctionDiffBits
@@ -50,6 +54,9 @@ struct VariantChoice {
 // The formula is in iteration_cost.cc and doc/protocols.md ("Choosing variants"); tests check
 // it against the engine's counters (tests/core/iteration_cost_test.cc).
 RoundCost BertsekasIterationCost(const CostShape& shape, Relay relay, const ProtocolVariants& v);
+
+// The comparisons of one iteration (BertsekasLtzPerIter in the auction), square or rectangular.
+uint64_t BertsekasComparisons(const CostShape& shape, ArgmaxMethod argmax);
 
 IterationEstimate EstimateIteration(const CostShape& shape, Relay relay,
                                     const ProtocolVariants& v, const LinkModel& link);

@@ -49,7 +49,7 @@ Shares AddShares(const Field& f, const Shares& a, const Shares& b);
 // with every change to the engine's frames or protocols. 2: pairwise keys in the set-up frame,
 // degree-(N - 1) zero sharings, seeded interactive randomness. 3: abort frames carry their
 // reporter (wire.h, abort version 2).
-inline constexpr int kEngineRevision = 3;
+inline constexpr int kEngineRevision = 4;
 
 enum class RandomnessMode {
   kAuto,         // PRSS while each party holds at most prss_max_keys keys, else interactive
