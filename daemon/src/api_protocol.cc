@@ -2,10 +2,13 @@
 // parsing runs with exceptions off, and every access is type-checked first, so nothing throws.
 #include "privauctiond/api_protocol.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include <nlohmann/json.hpp>
+
+#include "privauctiond/control_message.h"  // kMinValueBits, kMaxValueBits
 
 namespace privauctiond {
 
@@ -21,6 +24,7 @@ const char* ApiErrorName(ApiErrorCode code) {
     case ApiErrorCode::kWrongLength: return "wrong_length";
     case ApiErrorCode::kOutOfRange: return "out_of_range";
     case ApiErrorCode::kTaskListMismatch: return "task_list_mismatch";
+    case ApiErrorCode::kValueBitsMismatch: return "value_bits_mismatch";
     case ApiErrorCode::kAlreadySubmitted: return "already_submitted";
     case ApiErrorCode::kAuctionRunning: return "auction_running";
     case ApiErrorCode::kAuctionFinished: return "auction_finished";
@@ -112,6 +116,18 @@ std::variant<ApiRequest, ApiError> ParseSubmit(Json& request) {
       s.task_names.push_back(name);
     }
   }
+  if (const auto bits = request.find("value_bits"); bits != request.end() && !bits->is_null()) {
+    if (!bits->is_number_integer()) return Bad("field \"value_bits\" must be an integer");
+    const int64_t b = bits->is_number_unsigned()
+                          ? static_cast<int64_t>(std::min<uint64_t>(bits->get<uint64_t>(), 1000))
+                          : bits->get<int64_t>();
+    if (b < kMinValueBits || b > kMaxValueBits) {
+      return ApiError{ApiErrorCode::kOutOfRange, "field \"value_bits\" must be " +
+                                                     std::to_string(kMinValueBits) + " to " +
+                                                     std::to_string(kMaxValueBits)};
+    }
+    s.value_bits = static_cast<int>(b);
+  }
   return ApiRequest(std::move(s));
 }
 
@@ -130,7 +146,9 @@ std::variant<ApiRequest, ApiError> ParseResult(const Json& request) {
 }
 
 OrderedJson SummaryJson(const AuctionSummary& s) {
-  OrderedJson j = {{"id", s.id}, {"tasks", s.tasks}, {"not_ready", s.not_ready}};
+  OrderedJson j = {{"id", s.id}, {"tasks", s.tasks}};
+  if (s.value_bits > 0) j["value_bits"] = s.value_bits;
+  j["not_ready"] = s.not_ready;
   if (!s.stage.empty()) j["stage"] = s.stage;
   if (s.waiting_for) {
     const PeerWait& w = *s.waiting_for;

@@ -42,10 +42,16 @@ std::string WhatHappened(StatusCode cause) {
 
 }  // namespace
 
+AuctionParams JobParams(const AuctionConfig& config, const AuctionJob& job) {
+  AuctionParams params = AuctionParamsFor(config);
+  if (job.value_bits > 0) params.ell = job.value_bits;
+  return params;
+}
+
 privauction::Result<privauction::VariantChoice> FleetVariants(const PartyOrder& order,
                                                               const AuctionConfig& config,
                                                               const AuctionJob& job) {
-  const AuctionParams params = AuctionParamsFor(config);
+  const AuctionParams params = JobParams(config, job);
   if (params.algorithm != privauction::AuctionAlgorithm::kBertsekas) {
     return privauction::VariantChoice{};
   }
@@ -61,7 +67,7 @@ privauction::Result<privauction::VariantChoice> FleetVariants(const PartyOrder& 
 net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig& config,
                                    const AuctionJob& job,
                                    const privauction::VariantChoice& variants) {
-  const AuctionParams params = AuctionParamsFor(config);
+  const AuctionParams params = JobParams(config, job);
   const int n = order.robots, m = job.tasks, M = std::max(n, m);
   net::SessionProposal p;
   p.session_id = job.session;
@@ -93,6 +99,7 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
   add("max_iterations", std::to_string(params.max_iterations));
   add("fixed_iterations", std::to_string(params.fixed_iterations));
   add("max_tasks", std::to_string(config.max_tasks));
+  add("max_value_bits", std::to_string(config.value_bits));
   add("robots", std::to_string(n));
   add("helpers", std::to_string(order.helpers));
   if (!order.committee.empty()) {
@@ -153,7 +160,7 @@ AuctionRunReport RunAsClient(OrderedTransport& transport, const PartyOrder& orde
   privauction::CommitteeClient client(shamir, transport, rng, order.committee, co);
   if (set_up) set_up();
   auto out = privauction::RunAuctionClient(client, privauction::AuctionShape{order.robots, job.tasks},
-                                           AuctionParamsFor(config), job.row);
+                                           JobParams(config, job), job.row);
   rep.status = out.status();
   rep.bytes_sent = client.stats().bytes_sent;
   if (out.ok()) {
@@ -235,7 +242,7 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
   privauction::AuctionOutcome outcome;
   if (s.ok()) {
     if (set_up) set_up();
-    AuctionParams params = AuctionParamsFor(config);
+    AuctionParams params = JobParams(config, job);
     params.variants = variants->variants;
     auto out = privauction::RunAuction(engine, privauction::AuctionShape{order.robots, job.tasks},
                                        params, job.row);

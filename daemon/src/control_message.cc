@@ -85,6 +85,14 @@ class Reader {
     if (error_.empty() && t < 1) Fail(std::string(field) + " is 0");
     return t;
   }
+  int ValueBits(const char* field) {
+    const int b = U8(field);
+    if (error_.empty() && (b < kMinValueBits || b > kMaxValueBits)) {
+      Fail(std::string(field) + " is outside " + std::to_string(kMinValueBits) + ".." +
+           std::to_string(kMaxValueBits));
+    }
+    return b;
+  }
   void Fail(std::string why) {
     if (error_.empty()) error_ = std::move(why);
   }
@@ -124,6 +132,7 @@ Bytes EncodeControl(const ControlMessage& message) {
           for (const auto& e : m.entries) {
             PutId(out, e.auction);
             PutU16(out, static_cast<uint16_t>(e.tasks));
+            out.push_back(static_cast<uint8_t>(e.value_bits));
             PutHash(out, e.task_hash);
           }
         } else if constexpr (std::is_same_v<T, StartMessage>) {
@@ -131,6 +140,7 @@ Bytes EncodeControl(const ControlMessage& message) {
           PutId(out, m.auction);
           privauction::PutU64(out, m.session);
           PutU16(out, static_cast<uint16_t>(m.tasks));
+          out.push_back(static_cast<uint8_t>(m.value_bits));
           PutHash(out, m.task_hash);
         } else {
           out.push_back(kDeclineKind);
@@ -155,6 +165,7 @@ Result<ControlMessage> DecodeControl(const Bytes& payload) {
         ReadyEntry e;
         e.auction = r.Id("auction");
         e.tasks = r.Tasks("tasks");
+        e.value_bits = r.ValueBits("value bits");
         e.task_hash = r.Hash("task hash");
         m.entries.push_back(std::move(e));
       }
@@ -166,6 +177,7 @@ Result<ControlMessage> DecodeControl(const Bytes& payload) {
       m.auction = r.Id("auction");
       m.session = r.U64("session");
       m.tasks = r.Tasks("tasks");
+      m.value_bits = r.ValueBits("value bits");
       m.task_hash = r.Hash("task hash");
       if (m.session == 0) r.Fail("session is 0");
       out = std::move(m);

@@ -71,15 +71,22 @@ std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
     }
     return Error(ApiErrorCode::kAuctionRunning, "auction " + id + " has started");
   }
-  if (auto e = CheckRow(config_.auction, values, request.task_names)) return e;
+  const int bits = request.value_bits.value_or(config_.auction.value_bits);
+  if (auto e = CheckRow(config_.auction, bits, values, request.task_names)) return e;
   const int m = static_cast<int>(values.size());
   const std::string hash = FleetTaskListHash(m, request.task_names);
   std::string robot;
-  if (auto other = readiness_.Clash(id, m, hash, &robot)) {
-    return Error(ApiErrorCode::kTaskListMismatch,
-                 "robot " + robot + " announced another task list for auction " + id + " (" +
-                     std::to_string(other->tasks) + " tasks" +
-                     (other->tasks == m ? ", other names" : "") + ")");
+  if (auto other = readiness_.Clash(ReadyEntry{id, m, bits, hash}, &robot)) {
+    if (other->tasks != m || other->task_hash != hash) {
+      return Error(ApiErrorCode::kTaskListMismatch,
+                   "robot " + robot + " announced another task list for auction " + id + " (" +
+                       std::to_string(other->tasks) + " tasks" +
+                       (other->tasks == m ? ", other names" : "") + ")");
+    }
+    return Error(ApiErrorCode::kValueBitsMismatch,
+                 "robot " + robot + " announced value_bits " + std::to_string(other->value_bits) +
+                     " for auction " + id + ", this submit " + std::to_string(bits) +
+                     " (every robot of an auction must submit the same value_bits)");
   }
   size_t waiting = 0;
   for (const auto& [k, e] : entries_) waiting += e.phase == Phase::kWaiting ? 1 : 0;
@@ -89,12 +96,13 @@ std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
   }
   Entry& e = entries_[id];
   e.tasks = m;
+  e.value_bits = bits;
   e.names = std::move(request.task_names);
   e.hash = hash;
   e.row = std::move(values);
   e.deadline = Clock::now() + timeouts_.submit;
-  log_->info("auction {}: submission accepted ({} tasks; client pid {} uid {})", id, m,
-             request.client.pid, request.client.uid);
+  log_->info("auction {}: submission accepted ({} tasks, value_bits {}; client pid {} uid {})",
+             id, m, bits, request.client.pid, request.client.uid);
   BroadcastReadyLocked();
   MaybeStartLocked();
   ChangedLocked();
@@ -191,19 +199,19 @@ ServiceStatus FleetService::Status() const {
     st.peers.push_back(std::move(ps));
   }
   if (running_) {
-    st.running = AuctionSummary{*running_, entries_.at(*running_).tasks, {}, {}, {}};
+    const Entry& e = entries_.at(*running_);
+    st.running = AuctionSummary{*running_, e.tasks, {}, {}, {}, e.value_bits};
     std::optional<PeerWait> w = CurrentWait();
     if (w && w->waited_s >= 1) st.running->waiting_for = std::move(w);
     st.running->stage = in_setup_ ? "setup" : "auction";
   }
   for (const auto& job : jobs_) {
-    st.queued.push_back(AuctionSummary{job.auction, job.tasks, {}, {}, {}});
+    st.queued.push_back(AuctionSummary{job.auction, job.tasks, {}, {}, {}, job.value_bits});
   }
   for (const auto& id : KnownWaitingIdsLocked()) {
-    int tasks = 0;
-    std::string hash;
-    if (!ReferenceLocked(id, &tasks, &hash)) continue;
-    AuctionSummary s{id, tasks, NotReadyLocked(id, tasks, hash), {}, {}};
+    const std::optional<ReadyEntry> ref = ReferenceLocked(id);
+    if (!ref) continue;
+    AuctionSummary s{id, ref->tasks, NotReadyLocked(*ref), {}, {}, ref->value_bits};
     (s.not_ready.empty() ? st.queued : st.waiting).push_back(std::move(s));
   }
   st.last = last_;

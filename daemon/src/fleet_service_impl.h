@@ -109,6 +109,7 @@ class FleetService final : public AuctionService, public net::MeshListener {
   enum class Phase { kWaiting, kStarting, kRunning, kFinal };
   struct Entry {  // robot: its submission; helper: an auction it was told to start
     int tasks = 0;
+    int value_bits = 0;  // the auction's range (public)
     std::vector<std::string> names;
     std::string hash;
     std::vector<int64_t> row;  // robot, until the auction ends
@@ -134,10 +135,12 @@ class FleetService final : public AuctionService, public net::MeshListener {
   ReadySet OwnSetLocked() const;
   void BroadcastReadyLocked() { BroadcastControlLocked(ReadySetLocked()); }
   bool AllLinksUp() const;  // every link this daemon keeps
-  bool ReferenceLocked(const std::string& id, int* tasks, std::string* hash) const;
-  std::vector<std::string> NotReadyLocked(const std::string& id, int tasks,
-                                          const std::string& hash) const {
-    return readiness_.NotReady(id, tasks, hash, OwnSetLocked());
+  // What `id` waits with (task list, value range): readiness_.Reference with our own set.
+  std::optional<ReadyEntry> ReferenceLocked(const std::string& id) const {
+    return readiness_.Reference(id, OwnSetLocked());
+  }
+  std::vector<std::string> NotReadyLocked(const ReadyEntry& want) const {
+    return readiness_.NotReady(want, OwnSetLocked());
   }
   std::set<std::string> KnownWaitingIdsLocked() const;
   bool DeclinedLocked(uint64_t session, std::string* who) const;

@@ -86,9 +86,15 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
       why = "it has already started here";
     } else if (it->second.tasks != st.tasks || it->second.hash != st.task_hash) {
       why = "another task list";
+    } else if (it->second.value_bits != st.value_bits) {
+      why = "another value range (value_bits " + std::to_string(st.value_bits) + ", here " +
+            std::to_string(it->second.value_bits) + ")";
     }
   } else if (it != entries_.end() || used_ids_.count(st.auction)) {
     why = "it has already started or ended here";
+  } else if (st.value_bits > config_.auction.value_bits) {
+    why = "value_bits " + std::to_string(st.value_bits) + " is above this fleet's " +
+          std::to_string(config_.auction.value_bits);
   }
   if (!why.empty()) {
     log_->info("auction {}: declining the start of session {:016x}: {}", st.auction, st.session,
@@ -102,12 +108,14 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
   if (!robot_) {
     Entry& e = entries_[st.auction];
     e.tasks = st.tasks;
+    e.value_bits = st.value_bits;
     e.hash = st.task_hash;
   }
   Entry& e = entries_[st.auction];
   e.phase = Phase::kStarting;
   e.session = st.session;
-  jobs_.push_back(AuctionJob{st.auction, st.session, st.tasks, st.task_hash, std::move(e.row)});
+  jobs_.push_back(AuctionJob{st.auction, st.session, st.tasks, st.value_bits, st.task_hash,
+                             std::move(e.row)});
   e.row.clear();
   cv_.notify_all();
   BroadcastReadyLocked();
@@ -161,16 +169,15 @@ void FleetService::MaybeStartLocked() {
   }
   if (!AllLinksUp()) return;
   for (const auto& id : KnownWaitingIdsLocked()) {  // in id order: the documented start order
-    int tasks = 0;
-    std::string hash;
-    if (!ReferenceLocked(id, &tasks, &hash) || !NotReadyLocked(id, tasks, hash).empty()) continue;
+    const std::optional<ReadyEntry> ref = ReferenceLocked(id);
+    if (!ref || !NotReadyLocked(*ref).empty()) continue;
     const uint64_t session = NewSessionId();
     if (session == 0) {
       log_->error("auction {}: the system CSPRNG failed; cannot draw a session id", id);
       return;
     }
     log_->info("auction {}: every robot is ready; starting it as session {:016x}", id, session);
-    const StartMessage st{id, session, tasks, hash};
+    const StartMessage st{id, session, ref->tasks, ref->value_bits, ref->task_hash};
     BroadcastControlLocked(st);
     HandleStartLocked(self_, st);
     return;
@@ -182,7 +189,9 @@ void FleetService::MaybeStartLocked() {
 ReadyMessage FleetService::ReadySetLocked() const {
   ReadyMessage m;
   for (const auto& [id, e] : entries_) {
-    if (robot_ && e.phase == Phase::kWaiting) m.entries.push_back(ReadyEntry{id, e.tasks, e.hash});
+    if (robot_ && e.phase == Phase::kWaiting) {
+      m.entries.push_back(ReadyEntry{id, e.tasks, e.value_bits, e.hash});
+    }
   }
   return m;
 }
@@ -213,14 +222,6 @@ ReadySet FleetService::OwnSetLocked() const {
   ReadySet own;
   for (auto& e : ReadySetLocked().entries) own[e.auction] = e;
   return own;
-}
-
-bool FleetService::ReferenceLocked(const std::string& id, int* tasks, std::string* hash) const {
-  const std::optional<ReadyEntry> ref = readiness_.Reference(id, OwnSetLocked());
-  if (!ref) return false;
-  *tasks = ref->tasks;
-  *hash = ref->task_hash;
-  return true;
 }
 
 // Every id waiting here or announced by a robot, unless it has started or ended here.
@@ -381,9 +382,19 @@ void FleetService::Tick() {
     bool timed_out = false;
     for (auto& [id, e] : entries_) {
       if (!robot_ || e.phase != Phase::kWaiting || now < e.deadline) continue;
+      const ReadyEntry own{id, e.tasks, e.value_bits, e.hash};
       std::vector<std::string> missing;
-      for (const auto& p : NotReadyLocked(id, e.tasks, e.hash)) {
+      for (const auto& p : NotReadyLocked(own)) {
         if (p != config_.self_id) missing.push_back(p);
+      }
+      // A robot that announced the id with another task list or value range is named as such.
+      std::string clash;
+      if (std::string robot; auto other = readiness_.Clash(own, &robot)) {
+        clash = other->tasks != e.tasks || other->task_hash != e.hash
+                    ? "; " + robot + " announced another task list"
+                    : "; " + robot + " announced value_bits " +
+                          std::to_string(other->value_bits) + ", this robot " +
+                          std::to_string(e.value_bits);
       }
       AuctionResult r;
       r.state = AuctionResult::State::kAborted;
@@ -392,7 +403,8 @@ void FleetService::Tick() {
                  (missing.empty() && client_
                       ? "not known here (a committee client hears only the committee; see "
                         "privauctionctl status on a member)"
-                      : Join(missing));
+                      : Join(missing)) +
+                 clash;
       log_->warn("auction {}: aborted: {}", id, r.reason);
       FinalizeLocked(id, e, r);
       timed_out = true;

@@ -3,8 +3,10 @@
 namespace privauctiond {
 
 namespace {
-bool Same(const ReadyEntry& e, int tasks, const std::string& hash) {
-  return e.tasks == tasks && e.task_hash == hash;
+// The same task list and value range (the auction id is the key it was found under).
+bool Same(const ReadyEntry& e, const ReadyEntry& want) {
+  return e.tasks == want.tasks && e.task_hash == want.task_hash &&
+         e.value_bits == want.value_bits;
 }
 }  // namespace
 
@@ -20,15 +22,14 @@ void ReadinessTable::SetPeer(int peer, const ReadyMessage& m) {
 
 void ReadinessTable::ClearPeer(int peer) { peers_[peer].clear(); }
 
-std::vector<std::string> ReadinessTable::NotReady(const std::string& auction, int tasks,
-                                                  const std::string& hash,
+std::vector<std::string> ReadinessTable::NotReady(const ReadyEntry& want,
                                                   const ReadySet& own) const {
   std::vector<std::string> out;
   for (size_t p = 0; p < ids_.size(); ++p) {
     if (roles_[p] != PeerRole::kRobot || (!unseen_.empty() && unseen_[p])) continue;
     const ReadySet& set = static_cast<int>(p) == self_ ? own : peers_[p];
-    auto it = set.find(auction);
-    if (it == set.end() || !Same(it->second, tasks, hash)) out.push_back(ids_[p]);
+    auto it = set.find(want.auction);
+    if (it == set.end() || !Same(it->second, want)) out.push_back(ids_[p]);
   }
   return out;
 }
@@ -52,13 +53,12 @@ std::set<std::string> ReadinessTable::AnnouncedIds() const {
   return ids;
 }
 
-std::optional<ReadyEntry> ReadinessTable::Clash(const std::string& auction, int tasks,
-                                                const std::string& hash,
+std::optional<ReadyEntry> ReadinessTable::Clash(const ReadyEntry& want,
                                                 std::string* robot) const {
   for (size_t p = 0; p < ids_.size(); ++p) {
     if (roles_[p] != PeerRole::kRobot || static_cast<int>(p) == self_) continue;
-    auto it = peers_[p].find(auction);
-    if (it != peers_[p].end() && !Same(it->second, tasks, hash)) {
+    auto it = peers_[p].find(want.auction);
+    if (it != peers_[p].end() && !Same(it->second, want)) {
       if (robot != nullptr) *robot = ids_[p];
       return it->second;
     }

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 
+#include "privauctiond/control_message.h"  // kMinValueBits
+
 namespace privauctiond {
 
-std::optional<ApiError> CheckRow(const AuctionConfig& config, const std::vector<int64_t>& values,
+std::optional<ApiError> CheckRow(const AuctionConfig& config, int value_bits,
+                                 const std::vector<int64_t>& values,
                                  const std::vector<std::string>& task_names) {
   const size_t m = values.size();
   const size_t max_tasks = static_cast<size_t>(config.max_tasks);
@@ -30,7 +33,13 @@ std::optional<ApiError> CheckRow(const AuctionConfig& config, const std::vector<
                           " bytes without control characters"};
     }
   }
-  const int bits = config.value_bits;
+  if (value_bits < kMinValueBits || value_bits > config.value_bits) {
+    return ApiError{ApiErrorCode::kOutOfRange,
+                    "value_bits " + std::to_string(value_bits) + " is outside " +
+                        std::to_string(kMinValueBits) + ".." + std::to_string(config.value_bits) +
+                        " (this fleet's [auction] value_bits is the ceiling)"};
+  }
+  const int bits = value_bits;
   const int64_t lo = -(int64_t{1} << (bits - 1)), hi = int64_t{1} << (bits - 1);
   for (size_t k = 0; k < m; ++k) {
     if (values[k] < lo || values[k] >= hi) {

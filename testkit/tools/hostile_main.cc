@@ -168,7 +168,8 @@ class Runner {
     if (a_.coordinator) {
       (void)peer_->WriteFrame(LinkFrameType::kControl, 0, 0,
                               privauctiond::EncodeControl(privauctiond::StartMessage{
-                                  entry.auction, session, entry.tasks, entry.task_hash}));
+                                  entry.auction, session, entry.tasks, entry.value_bits,
+                                  entry.task_hash}));
     }
     auto setup = peer_->WaitFor(
         [](const LinkFrame& f) { return f.type == LinkFrameType::kSetup; }, 60s);
@@ -227,7 +228,7 @@ class Runner {
     Phase(std::min<uint64_t>(n / 1000, 200), [&](uint64_t i) {
       privauctiond::ReadyMessage r;
       for (size_t k = 0; k < privauctiond::kMaxReadyEntries; ++k) {
-        r.entries.push_back({"flood-" + std::to_string(i) + "-" + std::to_string(k), 65535,
+        r.entries.push_back({"flood-" + std::to_string(i) + "-" + std::to_string(k), 65535, 16,
                              std::string(privauctiond::kTaskHashChars, 'a')});
       }
       return Frame(LinkFrameType::kControl, 0, 0, privauctiond::EncodeControl(r));
@@ -240,7 +241,7 @@ class Runner {
     Phase(std::min<uint64_t>(n / 100, 2000), [&](uint64_t i) {
       return Frame(LinkFrameType::kControl, 0, 0,
                    privauctiond::EncodeControl(privauctiond::StartMessage{
-                       "flood-" + std::to_string(i), 1 + u(1u << 30), 3,
+                       "flood-" + std::to_string(i), 1 + u(1u << 30), 3, 16,
                        std::string(privauctiond::kTaskHashChars, 'b')}));
     });
     // One frame each that closes the link, then a reconnect.

@@ -18,7 +18,8 @@ namespace {
 const std::vector<ApiErrorCode> kAllCodes = {
     ApiErrorCode::kBadRequest,       ApiErrorCode::kTooLarge,        ApiErrorCode::kUnknownOp,
     ApiErrorCode::kBadAuctionId,     ApiErrorCode::kWrongLength,     ApiErrorCode::kOutOfRange,
-    ApiErrorCode::kTaskListMismatch, ApiErrorCode::kAlreadySubmitted,
+    ApiErrorCode::kTaskListMismatch, ApiErrorCode::kValueBitsMismatch,
+    ApiErrorCode::kAlreadySubmitted,
     ApiErrorCode::kAuctionRunning,   ApiErrorCode::kAuctionFinished, ApiErrorCode::kNotARobot,
     ApiErrorCode::kUnknownAuction,   ApiErrorCode::kBusy,            ApiErrorCode::kShuttingDown,
     ApiErrorCode::kTimeout,

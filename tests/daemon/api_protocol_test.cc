@@ -41,6 +41,32 @@ TEST(ApiProtocolTest, Submit) {
   // Lengths are the service's to judge (max_tasks), so an empty row parses.
   r = RequestOf(R"({"op":"submit","auction":"a","values":[]})");
   EXPECT_TRUE(std::get<SubmitRequest>(r).values.empty());
+  EXPECT_FALSE(std::get<SubmitRequest>(r).value_bits.has_value());  // the fleet's
+}
+
+// Issue 24: the auction's value range, public metadata of the submit. The parser checks its type
+// and the absolute range 2..40; the fleet's ceiling is the service's rule.
+TEST(ApiProtocolTest, SubmitValueBits) {
+  ApiRequest r = RequestOf(R"({"op":"submit","auction":"a","values":[1,2],"value_bits":9})");
+  EXPECT_EQ(std::get<SubmitRequest>(r).value_bits, 9);
+  r = RequestOf(R"({"op":"submit","auction":"a","values":[1],"value_bits":2})");
+  EXPECT_EQ(std::get<SubmitRequest>(r).value_bits, 2);
+  r = RequestOf(R"({"op":"submit","auction":"a","values":[1],"value_bits":40})");
+  EXPECT_EQ(std::get<SubmitRequest>(r).value_bits, 40);
+  r = RequestOf(R"({"op":"submit","auction":"a","values":[1],"value_bits":null})");
+  EXPECT_FALSE(std::get<SubmitRequest>(r).value_bits.has_value());
+  for (const char* bad : {"1", "0", "-9", "41", "18446744073709551615", "-9223372036854775808"}) {
+    const ApiError e = ErrorOf(std::string(R"({"op":"submit","auction":"a","values":[1],)") +
+                               "\"value_bits\":" + bad + "}");
+    EXPECT_EQ(e.code, ApiErrorCode::kOutOfRange) << bad;
+    EXPECT_EQ(e.message, "field \"value_bits\" must be 2 to 40") << bad;
+  }
+  for (const char* bad : {"9.5", "\"9\"", "[9]", "true"}) {
+    const ApiError e = ErrorOf(std::string(R"({"op":"submit","auction":"a","values":[1],)") +
+                               "\"value_bits\":" + bad + "}");
+    EXPECT_EQ(e.code, ApiErrorCode::kBadRequest) << bad;
+    EXPECT_EQ(e.message, "field \"value_bits\" must be an integer") << bad;
+  }
 }
 
 TEST(ApiProtocolTest, OtherOps) {
@@ -135,7 +161,7 @@ TEST(ApiProtocolTest, EncodeStatus) {
   s.peers.push_back({"robot-02", PeerRole::kRobot, true, ""});
   s.peers.push_back({"helper-01", PeerRole::kHelper, false, "connection refused"});
   s.running = AuctionSummary{"a7", 5, {}, PeerWait{"robot-04", 303, 12.7, true, 301},
-                             "auction"};
+                             "auction", 9};
   s.waiting.push_back({"a9", 5, {"robot-03"}, {}, {}});
   s.last = LastAuction{"a6", "finished", 9, 180, 1234567, 812.5, ""};
   const std::string line = EncodeStatus(s, "0.1.0");
@@ -151,6 +177,8 @@ TEST(ApiProtocolTest, EncodeStatus) {
   EXPECT_EQ(j["peers"][1]["role"], "helper");
   EXPECT_EQ(j["peers"][1]["last_error"], "connection refused");
   EXPECT_EQ(j["running"]["id"], "a7");
+  EXPECT_EQ(j["running"]["value_bits"], 9);
+  EXPECT_FALSE(j["waiting"][0].contains("value_bits"));  // 0: not known
   EXPECT_EQ(j["running"]["waiting_for"]["peer"], "robot-04");
   EXPECT_EQ(j["running"]["waiting_for"]["step"], 303);
   EXPECT_EQ(j["running"]["waiting_for"]["for_s"], 12);
@@ -185,6 +213,7 @@ TEST(ApiProtocolTest, Names) {
   EXPECT_STREQ(ApiErrorName(ApiErrorCode::kTooLarge), "too_large");
   EXPECT_STREQ(ApiErrorName(ApiErrorCode::kShuttingDown), "shutting_down");
   EXPECT_STREQ(ApiErrorName(ApiErrorCode::kTaskListMismatch), "task_list_mismatch");
+  EXPECT_STREQ(ApiErrorName(ApiErrorCode::kValueBitsMismatch), "value_bits_mismatch");
   EXPECT_STREQ(AuctionStateName(AuctionResult::State::kUnassigned), "unassigned");
 }
 
@@ -194,6 +223,7 @@ TEST(ApiProtocolTest, FuzzNeverCrashesAndAlwaysAnswers) {
   std::mt19937_64 rng(20240501);  // fixed seed: reproducible
   const std::vector<std::string> seeds = {
       R"({"op":"submit","auction":"a1","values":[1,-2,3],"tasks":["x","y","z"]})",
+      R"({"op":"submit","auction":"a1","values":[1,-2],"value_bits":9})",
       R"({"op":"result","auction":"a1","wait":2.5})",
       R"({"op":"withdraw","auction":"a1"})",
       R"({"op":"status"})",

@@ -17,6 +17,7 @@
 #include "privauctiond/control_message.h"
 #include "privauctiond/party_order.h"
 #include "privauctiond/readiness.h"
+#include "privauctiond/submission_check.h"
 
 namespace privauctiond {
 namespace {
@@ -27,7 +28,8 @@ const std::string kHashA(64, 'a');
 const std::string kHashB = std::string(63, 'b') + "0";
 
 TEST(ControlMessage, RoundTrips) {
-  const ReadyMessage ready{{ReadyEntry{"a1", 3, kHashA}, ReadyEntry{std::string(64, 'Z'), 65535, kHashB}}};
+  const ReadyMessage ready{{ReadyEntry{"a1", 3, 9, kHashA},
+                            ReadyEntry{std::string(64, 'Z'), 65535, kMaxValueBits, kHashB}}};
   auto r = DecodeControl(EncodeControl(ready));
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   ASSERT_TRUE(std::holds_alternative<ReadyMessage>(*r));
@@ -37,13 +39,14 @@ TEST(ControlMessage, RoundTrips) {
   ASSERT_TRUE(empty.ok());
   EXPECT_TRUE(std::get<ReadyMessage>(*empty).entries.empty());
 
-  const StartMessage start{"job-7.x_y", 0x0123456789abcdefULL, 5, kHashB};
+  const StartMessage start{"job-7.x_y", 0x0123456789abcdefULL, 5, kMinValueBits, kHashB};
   auto s = DecodeControl(EncodeControl(start));
   ASSERT_TRUE(s.ok()) << s.status().ToString();
   const auto& gs = std::get<StartMessage>(*s);
   EXPECT_EQ(gs.auction, start.auction);
   EXPECT_EQ(gs.session, start.session);
   EXPECT_EQ(gs.tasks, 5);
+  EXPECT_EQ(gs.value_bits, kMinValueBits);
   EXPECT_EQ(gs.task_hash, kHashB);
 
   auto d = DecodeControl(EncodeControl(DeclineMessage{"a1", 42}));
@@ -62,7 +65,7 @@ void ExpectDataLoss(const Bytes& b, const std::string& needle) {
 TEST(ControlMessage, RefusesEveryMalformedField) {
   ExpectDataLoss({}, "truncated at kind");
   ExpectDataLoss({9}, "unknown kind 9");
-  Bytes start = EncodeControl(StartMessage{"a1", 7, 3, kHashA});
+  Bytes start = EncodeControl(StartMessage{"a1", 7, 3, 16, kHashA});
   for (size_t cut = 1; cut < start.size(); ++cut) {
     ExpectDataLoss(Bytes(start.begin(), start.begin() + static_cast<std::ptrdiff_t>(cut)),
                    "truncated");
@@ -70,13 +73,19 @@ TEST(ControlMessage, RefusesEveryMalformedField) {
   Bytes trailing = start;
   trailing.push_back(0);
   ExpectDataLoss(trailing, "trailing bytes");
-  ExpectDataLoss(EncodeControl(StartMessage{"a1", 0, 3, kHashA}), "session is 0");
-  ExpectDataLoss(EncodeControl(StartMessage{"a b", 7, 3, kHashA}), "not a valid auction id");
-  ExpectDataLoss(EncodeControl(StartMessage{"", 7, 3, kHashA}), "not a valid auction id");
-  ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 0, kHashA}), "tasks is 0");
-  ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 3, std::string(64, 'A')}), "lowercase hex");
-  ExpectDataLoss(EncodeControl(ReadyMessage{{ReadyEntry{"a\n", 1, kHashA}}}),
+  ExpectDataLoss(EncodeControl(StartMessage{"a1", 0, 3, 16, kHashA}), "session is 0");
+  ExpectDataLoss(EncodeControl(StartMessage{"a b", 7, 3, 16, kHashA}), "not a valid auction id");
+  ExpectDataLoss(EncodeControl(StartMessage{"", 7, 3, 16, kHashA}), "not a valid auction id");
+  ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 0, 16, kHashA}), "tasks is 0");
+  ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 3, 16, std::string(64, 'A')}), "lowercase hex");
+  ExpectDataLoss(EncodeControl(ReadyMessage{{ReadyEntry{"a\n", 1, 16, kHashA}}}),
                  "not a valid auction id");
+  // A value range outside 2..40, in a start and in a ready entry.
+  for (int bits : {0, 1, kMaxValueBits + 1, 255}) {
+    ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 3, bits, kHashA}), "value bits is outside 2..40");
+    ExpectDataLoss(EncodeControl(ReadyMessage{{ReadyEntry{"a1", 3, bits, kHashA}}}),
+                   "value bits is outside 2..40");
+  }
   Bytes many = {1, 0x01, 0x04};  // 1025 entries announced
   ExpectDataLoss(many, "more than 1024 entries");
 }
@@ -84,8 +93,8 @@ TEST(ControlMessage, RefusesEveryMalformedField) {
 TEST(ControlMessage, MutationFuzzNeverCrashesOrEchoes) {
   std::mt19937_64 g(99);
   const std::vector<Bytes> seeds = {
-      EncodeControl(ReadyMessage{{ReadyEntry{"secret-id", 3, kHashA}, ReadyEntry{"b", 2, kHashB}}}),
-      EncodeControl(StartMessage{"secret-id", 77, 4, kHashB}),
+      EncodeControl(ReadyMessage{{ReadyEntry{"secret-id", 3, 16, kHashA}, ReadyEntry{"b", 2, 9, kHashB}}}),
+      EncodeControl(StartMessage{"secret-id", 77, 4, 12, kHashB}),
       EncodeControl(DeclineMessage{"secret-id", 5})};
   int accepted = 0;
   for (int i = 0; i < 20000; ++i) {
@@ -185,7 +194,7 @@ TEST(FleetVariants, CostModelOnTheConfiguredLinkOrWhatTheConfigFixes) {
   using privauction::Relay;
   using privauction::SquareOpening;
   AuctionConfig wifi;
-  const AuctionJob seven{"a1", 1, 7, kHashA, {}};
+  const AuctionJob seven{"a1", 1, 7, 16, kHashA, {}};
   auto v = FleetVariants(Robots(7, 0), wifi, seven);
   ASSERT_TRUE(v.ok()) << v.status().ToString();
   // As ChooseVariants on the same shape (what privauction-sim auction reports).
@@ -222,12 +231,12 @@ TEST(FleetVariants, CostModelOnTheConfiguredLinkOrWhatTheConfigFixes) {
   AuctionConfig direct;
   direct.variants.squares = SquareOpening::kDirect;
   direct.variants.relay = Relay::kAllToAll;
-  const auto fixed13 = FleetVariants(Robots(10, 3), direct, AuctionJob{"a2", 2, 10, kHashA, {}});
+  const auto fixed13 = FleetVariants(Robots(10, 3), direct, AuctionJob{"a2", 2, 10, 16, kHashA, {}});
   ASSERT_TRUE(fixed13.ok()) << fixed13.status().ToString();
   EXPECT_EQ(fixed13->relay, Relay::kAllToAll);
   EXPECT_EQ(fixed13->variants.squares, SquareOpening::kDirect);
   // Without PRSS the king relay deals its double sharings, and still wins on Wi-Fi.
-  v = FleetVariants(Robots(10, 3), wifi, AuctionJob{"a2", 2, 10, kHashA, {}});
+  v = FleetVariants(Robots(10, 3), wifi, AuctionJob{"a2", 2, 10, 16, kHashA, {}});
   ASSERT_TRUE(v.ok());
   EXPECT_EQ(v->relay, Relay::kKing);
   EXPECT_EQ(v->variants.squares, SquareOpening::kDirect);
@@ -235,7 +244,7 @@ TEST(FleetVariants, CostModelOnTheConfiguredLinkOrWhatTheConfigFixes) {
   // The paper's algorithm runs with the defaults.
   AuctionConfig paper;
   paper.algorithm = privauction::AuctionAlgorithm::kPaper;
-  v = FleetVariants(Robots(3, 0), paper, AuctionJob{"a3", 3, 3, kHashA, {}});
+  v = FleetVariants(Robots(3, 0), paper, AuctionJob{"a3", 3, 3, 16, kHashA, {}});
   ASSERT_TRUE(v.ok());
   EXPECT_EQ(v->relay, Relay::kAllToAll);
 }
@@ -284,26 +293,122 @@ TEST(Readiness, NotReadyReferenceAndClash) {
   // Mesh: h (helper), r1 (this robot), r2, r3.
   ReadinessTable t({"h", "r1", "r2", "r3"},
                    {PeerRole::kHelper, PeerRole::kRobot, PeerRole::kRobot, PeerRole::kRobot}, 1);
+  const ReadyEntry want{"x", 3, 16, kHashA};
   ReadySet own;
   EXPECT_FALSE(t.Reference("x", own).has_value());
-  t.SetPeer(2, ReadyMessage{{ReadyEntry{"x", 3, kHashA}}});
+  t.SetPeer(2, ReadyMessage{{want}});
   ASSERT_TRUE(t.Reference("x", own).has_value());
   EXPECT_EQ(t.Reference("x", own)->task_hash, kHashA);
-  EXPECT_EQ(t.NotReady("x", 3, kHashA, own), (std::vector<std::string>{"r1", "r3"}));
-  own["x"] = ReadyEntry{"x", 3, kHashA};
-  t.SetPeer(3, ReadyMessage{{ReadyEntry{"x", 3, kHashB}}});
-  EXPECT_EQ(t.NotReady("x", 3, kHashA, own), (std::vector<std::string>{"r3"}));  // other list
+  EXPECT_EQ(t.NotReady(want, own), (std::vector<std::string>{"r1", "r3"}));
+  own["x"] = want;
+  t.SetPeer(3, ReadyMessage{{ReadyEntry{"x", 3, 16, kHashB}}});
+  EXPECT_EQ(t.NotReady(want, own), (std::vector<std::string>{"r3"}));  // other list
   std::string who;
-  ASSERT_TRUE(t.Clash("x", 3, kHashA, &who).has_value());
+  ASSERT_TRUE(t.Clash(want, &who).has_value());
   EXPECT_EQ(who, "r3");
-  t.SetPeer(3, ReadyMessage{{ReadyEntry{"x", 3, kHashA}}});
-  EXPECT_TRUE(t.NotReady("x", 3, kHashA, own).empty());
-  EXPECT_FALSE(t.Clash("x", 3, kHashA, nullptr).has_value());
+  t.SetPeer(3, ReadyMessage{{want}});
+  EXPECT_TRUE(t.NotReady(want, own).empty());
+  EXPECT_FALSE(t.Clash(want, nullptr).has_value());
   // A helper's announcements count for nothing; a peer whose link went down is not ready.
-  t.SetPeer(0, ReadyMessage{{ReadyEntry{"y", 1, kHashA}}});
+  t.SetPeer(0, ReadyMessage{{ReadyEntry{"y", 1, 16, kHashA}}});
   EXPECT_EQ(t.AnnouncedIds(), (std::set<std::string>{"x"}));
   t.ClearPeer(2);
-  EXPECT_EQ(t.NotReady("x", 3, kHashA, own), (std::vector<std::string>{"r2"}));
+  EXPECT_EQ(t.NotReady(want, own), (std::vector<std::string>{"r2"}));
+}
+
+// Issue 24: the value range is the auction's public metadata, agreed like its task list. A robot
+// that announced the same task list with another value_bits is not ready and clashes, and the
+// clash says what it announced.
+TEST(Readiness, AnotherValueRangeIsNotReadyAndClashes) {
+  ReadinessTable t({"r1", "r2", "r3"}, {PeerRole::kRobot, PeerRole::kRobot, PeerRole::kRobot}, 0);
+  const ReadyEntry nine{"ride", 10, 9, kHashA};
+  ReadySet own{{"ride", nine}};
+  t.SetPeer(1, ReadyMessage{{nine}});
+  t.SetPeer(2, ReadyMessage{{ReadyEntry{"ride", 10, 16, kHashA}}});
+  EXPECT_EQ(t.NotReady(nine, own), (std::vector<std::string>{"r3"}));
+  std::string who;
+  const auto other = t.Clash(nine, &who);
+  ASSERT_TRUE(other.has_value());
+  EXPECT_EQ(who, "r3");
+  EXPECT_EQ(other->value_bits, 16);
+  EXPECT_EQ(other->tasks, 10);
+  EXPECT_EQ(other->task_hash, kHashA);
+  // Judged for r3's range (the fleet's default) with this robot's own set holding that range
+  // too, r2 (which announced 9) is the one not ready.
+  const ReadyEntry sixteen{"ride", 10, 16, kHashA};
+  EXPECT_EQ(t.NotReady(sixteen, ReadySet{{"ride", sixteen}}), (std::vector<std::string>{"r2"}));
+  EXPECT_EQ(t.NotReady(sixteen, own), (std::vector<std::string>{"r1", "r2"}));
+  // The reference is this robot's own entry, range included.
+  EXPECT_EQ(t.Reference("ride", own)->value_bits, 9);
+  t.SetPeer(2, ReadyMessage{{nine}});
+  EXPECT_TRUE(t.NotReady(nine, own).empty());
+  EXPECT_FALSE(t.Clash(nine, nullptr).has_value());
+}
+
+// The checks of a row against the auction's range (issue 24): the range is 2 to the fleet's
+// value_bits; values outside it are out_of_range, naming the position and the range, never a
+// value.
+TEST(SubmissionCheck, TheAuctionsValueRange) {
+  AuctionConfig config;
+  config.value_bits = 12;
+  EXPECT_FALSE(CheckRow(config, 12, {-2048, 2047}, {}).has_value());
+  EXPECT_FALSE(CheckRow(config, 9, {-256, 255, 0}, {}).has_value());
+  EXPECT_FALSE(CheckRow(config, 2, {-2, 1}, {}).has_value());
+  for (int bits : {1, 13, 0, -1}) {
+    const auto e = CheckRow(config, bits, {1}, {});
+    ASSERT_TRUE(e.has_value()) << bits;
+    EXPECT_EQ(e->code, ApiErrorCode::kOutOfRange);
+    EXPECT_EQ(e->message, "value_bits " + std::to_string(bits) +
+                              " is outside 2..12 (this fleet's [auction] value_bits is the "
+                              "ceiling)");
+  }
+  const auto high = CheckRow(config, 9, {141, 256, 3}, {});
+  ASSERT_TRUE(high.has_value());
+  EXPECT_EQ(high->code, ApiErrorCode::kOutOfRange);
+  EXPECT_EQ(high->message, "value 2 of 3 is outside [-256, 256) (value_bits 9)");
+  const auto low = CheckRow(config, 9, {-257}, {});
+  ASSERT_TRUE(low.has_value());
+  EXPECT_EQ(low->message, "value 1 of 1 is outside [-256, 256) (value_bits 9)");
+  EXPECT_EQ(low->message.find("257"), std::string::npos);
+  // Length and names are judged first, as before.
+  EXPECT_EQ(CheckRow(config, 99, {}, {})->code, ApiErrorCode::kWrongLength);
+}
+
+// The session proposal carries the auction's range as `ell` (and the epsilon schedule derived
+// from it), and the fleet's value_bits as the ceiling: two parties that would run one auction
+// with different ranges are refused at set-up, naming the field.
+TEST(FleetProposal, CarriesTheAuctionsValueRange) {
+  AuctionConfig config;  // value_bits 16: the ceiling
+  const AuctionJob nine{"ride", 5, 10, 9, kHashA, {}};
+  const AuctionJob fleet_default{"ride", 5, 10, 0, kHashA, {}};
+  EXPECT_EQ(JobParams(config, nine).ell, 9);
+  EXPECT_EQ(JobParams(config, fleet_default).ell, 16);
+  auto field = [](const net::SessionProposal& p, const std::string& name) {
+    for (const auto& [k, v] : p.params) {
+      if (k == name) return v;
+    }
+    return std::string("(none)");
+  };
+  const auto order = Robots(10, 0);
+  const auto v = FleetVariants(order, config, nine);
+  ASSERT_TRUE(v.ok()) << v.status().ToString();
+  const auto a = FleetProposal(order, config, nine, *v);
+  EXPECT_EQ(field(a, "ell"), "9");
+  EXPECT_EQ(field(a, "max_value_bits"), "16");
+  AuctionJob sixteen = nine;
+  sixteen.value_bits = 16;
+  const auto b = FleetProposal(order, config, sixteen, *FleetVariants(order, config, sixteen));
+  EXPECT_EQ(field(b, "ell"), "16");
+  const net::FieldDifference d = net::FirstDifference(a, b);
+  EXPECT_EQ(d.field, "param.ell");
+  EXPECT_EQ(d.ours, "9");
+  EXPECT_EQ(d.theirs, "16");
+  // The same range under a different fleet ceiling is refused too (the [auction] sections
+  // differ).
+  AuctionConfig wider;
+  wider.value_bits = 20;
+  const auto c = FleetProposal(order, wider, nine, *FleetVariants(order, wider, nine));
+  EXPECT_EQ(net::FirstDifference(a, c).field, "param.max_value_bits");
 }
 
 }  // namespace

@@ -215,11 +215,13 @@ const char* StateName(State s) {
 
 std::optional<ApiErrorCode> Submit(AuctionService& s, const std::string& auction,
                                    std::vector<int64_t> values,
-                                   std::vector<std::string> names = {}) {
+                                   std::vector<std::string> names = {},
+                                   std::optional<int> value_bits = std::nullopt) {
   SubmitRequest r;
   r.auction = auction;
   r.values = std::move(values);
   r.task_names = std::move(names);
+  r.value_bits = value_bits;
   r.client = ClientCredentials{1234, 1000, 1000};
   auto e = s.Submit(std::move(r));
   if (e) return e->code;
@@ -549,6 +551,101 @@ TEST(FleetServiceTest, EveryApiErrorPath) {
   EXPECT_EQ(stopped.reason, "daemon stopping");
 }
 
+// Issue 24: the value range is per auction, public, and agreed by the robots like the task list.
+TEST(FleetServiceTest, PerAuctionValueBitsAgreedLikeTheTaskList) {
+  FleetOptions o;
+  o.robots = 3;
+  o.helpers = 1;  // h00: the coordinator, told the range by the start
+  o.auction.value_bits = 12;  // the ceiling
+  o.timeouts = ShortTimeouts();
+  ServiceFleet f(o);
+  AuctionService& a = f.service(1);
+  AuctionService& b = f.service(2);
+  AuctionService& c = f.service(3);
+  // Ranges outside 2..12, values outside the auction's range: out_of_range naming the range,
+  // never the value.
+  EXPECT_EQ(Submit(a, "r", {1, 2, 3}, {}, 13), ApiErrorCode::kOutOfRange);
+  EXPECT_EQ(Submit(a, "r", {1, 2, 3}, {}, 1), ApiErrorCode::kOutOfRange);
+  {
+    SubmitRequest r;
+    r.auction = "r";
+    r.values = {5, 255, 256};
+    r.value_bits = 9;
+    const auto e = a.Submit(r);
+    ASSERT_TRUE(e.has_value());
+    EXPECT_EQ(e->code, ApiErrorCode::kOutOfRange);
+    EXPECT_NE(e->message.find("value 3 of 3 is outside [-256, 256) (value_bits 9)"),
+              std::string::npos) << e->message;
+    r.value_bits = 13;
+    const auto too_wide = a.Submit(r);
+    ASSERT_TRUE(too_wide.has_value());
+    EXPECT_NE(too_wide->message.find("value_bits 13 is outside 2..12"), std::string::npos)
+        << too_wide->message;
+  }
+  EXPECT_EQ(Submit(a, "r", {-256, 255, 0}, {}, 9), std::nullopt);
+  ASSERT_TRUE(WaitUntil([&] {
+    const ServiceStatus st = b.Status();
+    return st.waiting.size() == 1 && st.waiting[0].value_bits == 9;
+  }));
+  // b gives no range (the fleet's 12) or another one: refused naming a and both ranges.
+  for (std::optional<int> bits : {std::optional<int>(), std::optional<int>(10)}) {
+    SubmitRequest r;
+    r.auction = "r";
+    r.values = {1, 2, 3};
+    r.value_bits = bits;
+    const auto e = b.Submit(r);
+    ASSERT_TRUE(e.has_value());
+    EXPECT_EQ(e->code, ApiErrorCode::kValueBitsMismatch);
+    EXPECT_NE(e->message.find("robot r00 announced value_bits 9 for auction r, this submit " +
+                              std::to_string(bits.value_or(12))),
+              std::string::npos)
+        << e->message;
+  }
+  // Another task list is still a task-list mismatch, whatever the range.
+  EXPECT_EQ(Submit(b, "r", {1, 2}, {}, 9), ApiErrorCode::kTaskListMismatch);
+  EXPECT_EQ(Submit(b, "r", {200, -3, 7}, {}, 9), std::nullopt);
+  EXPECT_EQ(Submit(c, "r", {0, 90, -200}, {}, 9), std::nullopt);
+  for (int i = 1; i <= 3; ++i) EXPECT_EQ(WaitFinal(f.service(i), "r").state, State::kAssigned);
+  EXPECT_EQ(WaitFinal(f.service(0), "r").state, State::kUnassigned);
+  // Every party ran it with ell 9 (the proposal carries it; a mismatch would have refused it).
+  EXPECT_TRUE(f.log.WaitFor({"auction r: submission accepted (3 tasks, value_bits 9"}));
+  EXPECT_TRUE(f.log.WaitFor({"[h00]", "auction r: finished"})) << f.log.Dump();
+}
+
+// Robots that disagree on the range without seeing each other's submission first (both
+// accepted) never start; the submit timeout names the robot and what it announced. A start
+// whose range differs from this robot's submission is declined, naming both ranges.
+TEST(FleetServiceTest, RobotsThatDisagreeOnValueBitsAreNamedAtTheTimeout) {
+  FleetOptions o;
+  o.timeouts = ShortTimeouts();
+  o.timeouts.submit = std::chrono::seconds(2);
+  ServiceFleet f(o);
+  auto control = [&](int from, const Bytes& payload) {
+    return std::make_shared<const Bytes>(net::EncodeLinkFrame(
+        net::LinkFrameType::kControl, 0, 0, static_cast<uint32_t>(from), payload.data(),
+        payload.size()));
+  };
+  const std::string hash = FleetTaskListHash(3, {});
+  EXPECT_EQ(Submit(f.service(1), "split", {1, 2, 3}, {}, 9), std::nullopt);
+  ASSERT_TRUE(WaitUntil([&] { return f.service(0).Status().waiting.size() == 1; }));
+  // The coordinator (r00) starts it with another range: r01 declines, naming both.
+  EXPECT_TRUE(f.mesh(0).Send(1, control(0, EncodeControl(StartMessage{"split", 77, 3, 10,
+                                                                      hash}))));
+  EXPECT_TRUE(f.log.WaitFor({"[r01]", "declining the start of session",
+                             "another value range (value_bits 10, here 9)"}))
+      << f.log.Dump();
+  // r02's announcement with the fleet's range (as if it had submitted before hearing r01's,
+  // so both were accepted) reaches r01: r01's submit timeout names r02 and its range.
+  EXPECT_TRUE(f.mesh(2).Send(1, control(2, EncodeControl(ReadyMessage{
+                                               {ReadyEntry{"split", 3, 16, hash}}}))));
+  const AuctionResult r = WaitFinal(f.service(1), "split", std::chrono::seconds(10));
+  ASSERT_EQ(r.state, State::kAborted);
+  EXPECT_NE(r.reason.find("robots never ready: r00, r02; r02 announced value_bits 16, this "
+                          "robot 9"),
+            std::string::npos)
+      << r.reason;
+}
+
 TEST(FleetServiceTest, TwoAuctionsQueueAndFinishInIdOrder) {
   FleetOptions o;
   o.timeouts = ShortTimeouts();
@@ -693,7 +790,7 @@ TEST(FleetServiceTest, BadControlFramesCloseTheLinkAndChangeNothing) {
   ASSERT_TRUE(WaitUntil([&] { return f.mesh(2).IsUp(1); }));
   // r02 claims to start an auction nobody submitted: ignored (it is not the coordinator).
   EXPECT_TRUE(f.mesh(2).Send(1, control(2, EncodeControl(StartMessage{
-                                               "forged", 99, 3, std::string(64, 'a')}))));
+                                               "forged", 99, 3, 16, std::string(64, 'a')}))));
   EXPECT_TRUE(f.log.WaitFor({"[r01]", "r02", "not the coordinator"})) << f.log.Dump();
   EXPECT_TRUE(std::holds_alternative<ApiError>(f.service(1).Result("forged")));
   RunAndCheck(f, "still-fine", RandomValues(15, 3, 3));

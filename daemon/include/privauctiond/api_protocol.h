@@ -7,7 +7,8 @@
 // rejected. No error message quotes a submitted value: values are named by position only.
 //
 // What the parser checks: JSON syntax, the object shape, `op`, field types, the auction id rule
-// (ValidateAuctionId) and `wait`'s range. Lengths against max_tasks and values against
+// (ValidateAuctionId), `wait`'s range and `value_bits`' absolute range (2 to 40). Lengths
+// against max_tasks, value_bits against the fleet's and values against the auction's
 // value_bits are the fleet's rules and are checked by the AuctionService (auction_service.h).
 #pragma once
 

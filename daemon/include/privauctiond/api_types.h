@@ -20,8 +20,11 @@ enum class ApiErrorCode {
   kUnknownOp,         // "unknown_op"
   kBadAuctionId,      // "bad_auction_id": not 1-64 characters of [A-Za-z0-9._-]
   kWrongLength,       // "wrong_length": values (or tasks) of a length the task list forbids
-  kOutOfRange,        // "out_of_range": a value outside the fleet's value_bits
+  kOutOfRange,        // "out_of_range": a value outside the auction's value_bits, or value_bits
+                      // outside 2..the fleet's value_bits
   kTaskListMismatch,  // "task_list_mismatch": other robots announced another task list
+  kValueBitsMismatch,  // "value_bits_mismatch": other robots announced another value_bits
+                       // (the auction's value range)
   kAlreadySubmitted,  // "already_submitted"
   kAuctionRunning,    // "auction_running": it has started; nothing can change it now
   kAuctionFinished,   // "auction_finished": finished or aborted; ids are never reused
@@ -75,6 +78,7 @@ struct AuctionSummary {
   std::vector<std::string> not_ready;  // peer ids (robots) that have not submitted
   std::optional<PeerWait> waiting_for;  // the running auction only, after a wait of 1 s
   std::string stage;  // the running auction only: "setup" (session set-up) or "auction"
+  int value_bits = 0;  // the auction's range (public, chosen by the robots' software); 0: unknown
 };
 
 struct LastAuction {

@@ -1,8 +1,8 @@
 // One auction of a fleet, as the service's worker thread runs it: session set-up over the
 // mesh (net::AgreeOnSession with a proposal covering the ordered party list with roles, every
-// [auction] parameter and the task-list hash), then the MPC core (Shamir over N parties with
-// t = floor((N-1)/2), an Engine with the [timeouts], randomness from the system CSPRNG,
-// RunAuction with this robot's row, Engine::Finish).
+// [auction] parameter, the auction's value range as `ell` and the task-list hash), then the
+// MPC core (Shamir over N parties with t = floor((N-1)/2), an Engine with the [timeouts],
+// randomness from the system CSPRNG, RunAuction with this robot's row, Engine::Finish).
 //
 // Secrets: the row is only read; the caller wipes it. Nothing secret is logged or put in the
 // report's reason (which names a peer and what happened, never a value).
@@ -28,9 +28,13 @@ struct AuctionJob {
   std::string auction;
   uint64_t session = 0;
   int tasks = 0;
+  int value_bits = 0;  // the auction's range (the core's ell); 0: the fleet's value_bits
   std::string task_hash;
   std::vector<int64_t> row;  // robot: its own row; helper: empty
 };
+
+// The core's parameters for `job`: AuctionParamsFor(config) with ell = the job's value_bits.
+privauction::AuctionParams JobParams(const AuctionConfig& config, const AuctionJob& job);
 
 struct AuctionRunReport {
   privauction::Status status;  // ok, or why the auction did not finish

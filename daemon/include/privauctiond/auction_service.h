@@ -36,6 +36,9 @@ struct SubmitRequest {
   std::string auction;
   std::vector<int64_t> values;
   std::vector<std::string> task_names;  // empty: unnamed tasks 0..m-1; else one per value
+  // The auction's value range (public metadata, the same from every robot): values in
+  // [-2^(b-1), 2^(b-1)). nullopt: the fleet's [auction] value_bits, which is also the ceiling.
+  std::optional<int> value_bits;
   ClientCredentials client;
 };
 
@@ -44,8 +47,9 @@ class AuctionService {
   virtual ~AuctionService() = default;
 
   // Accepts a robot's row (nullopt) or says why not. Checks: auction id, length (1..max_tasks,
-  // names if given one per value), range (value_bits), robot role, not already submitted, not
-  // running or finished, same task list as other robots already announced.
+  // names if given one per value), range (the auction's value_bits, 2..the fleet's), robot
+  // role, not already submitted, not running or finished, same task list and value_bits as
+  // other robots already announced.
   virtual std::optional<ApiError> Submit(SubmitRequest request) = 0;
   // Takes a submission back while its auction has not started (its row is wiped).
   virtual std::optional<ApiError> Withdraw(const std::string& auction) = 0;

@@ -1,14 +1,15 @@
 // Control messages between daemons of a fleet: what travels in kControl link frames (session =
 // step = 0) for the auction lifecycle (doc/daemon.md, grammar in doc/wire-format.md "Control
-// messages"). Everything here is public metadata: auction ids, task counts, task-list hashes
-// and session ids; never a value, a share or an assignment.
+// messages"). Everything here is public metadata: auction ids, task counts, value ranges,
+// task-list hashes and session ids; never a value, a share or an assignment.
 //
 //   ready   = the sender's whole ready set (state, not a delta): every auction id it is waiting
-//             to run, with its task count and task-list hash. Sent on every change and to a peer
-//             whose link comes up.
+//             to run, with its task count, value range (value_bits) and task-list hash. Sent on
+//             every change and to a peer whose link comes up.
 //   start   = from the coordinator (the fleet's least peer id): run `auction` now as `session`.
-//   decline = the sender cannot run a start it received (withdrawn, timed out, or another task
-//             list); the set-up of that session fails everywhere and the auction waits again.
+//   decline = the sender cannot run a start it received (withdrawn, timed out, another task
+//             list or value range); the set-up of that session fails everywhere and the auction
+//             waits again.
 //
 // Errors: DecodeControl returns DataLoss naming the field; it never echoes payload bytes.
 // Thread-compatible (pure functions).
@@ -26,10 +27,15 @@ namespace privauctiond {
 
 inline constexpr size_t kMaxReadyEntries = 1024;
 inline constexpr size_t kTaskHashChars = 64;  // hex SHA-256
+// The range of an auction's value_bits on the wire (the [auction] value_bits range of config.cc;
+// a fleet's own value_bits is the ceiling of its auctions').
+inline constexpr int kMinValueBits = 2;
+inline constexpr int kMaxValueBits = 40;
 
 struct ReadyEntry {
   std::string auction;
   int tasks = 0;
+  int value_bits = 0;     // the auction's range: values in [-2^(b-1), 2^(b-1))
   std::string task_hash;  // kTaskHashChars lowercase hex
   friend bool operator==(const ReadyEntry&, const ReadyEntry&) = default;
 };
@@ -42,6 +48,7 @@ struct StartMessage {
   std::string auction;
   uint64_t session = 0;
   int tasks = 0;
+  int value_bits = 0;
   std::string task_hash;
 };
 

@@ -1,7 +1,8 @@
 // Readiness of a fleet's robots (doc/daemon.md "Readiness"): the ready set each peer last
 // announced, and the rules built on it: which robots are not ready for an auction, which task
-// list an auction waits with, whether a task list clashes with another robot's. Public metadata
-// only. This robot's own ready set is passed in by the caller (it lives with its submissions).
+// list and value range an auction waits with, whether they clash with another robot's. Public
+// metadata only. This robot's own ready set is passed in by the caller (it lives with its
+// submissions).
 //
 // Thread-compatible: the service calls it under its own lock.
 #pragma once
@@ -30,18 +31,18 @@ class ReadinessTable {
   void SetPeer(int peer, const ReadyMessage& m);  // replaces what `peer` announced
   void ClearPeer(int peer);                       // its link went down
 
-  // Robots (ids, in mesh order; this one too, judged by `own`) not ready for `auction` with
-  // this task list: never announced it, or announced another list.
-  std::vector<std::string> NotReady(const std::string& auction, int tasks,
-                                    const std::string& hash, const ReadySet& own) const;
-  // The task list `auction` waits with: this robot's own, else the first robot's (mesh order)
-  // that announced it; nullopt if nobody did.
+  // Robots (ids, in mesh order; this one too, judged by `own`) not ready for `want.auction`
+  // with want's task list and value range: never announced it, or announced another task list
+  // or another value_bits.
+  std::vector<std::string> NotReady(const ReadyEntry& want, const ReadySet& own) const;
+  // The task list and value range `auction` waits with: this robot's own, else the first
+  // robot's (mesh order) that announced it; nullopt if nobody did.
   std::optional<ReadyEntry> Reference(const std::string& auction, const ReadySet& own) const;
   // Every id some robot peer announced.
   std::set<std::string> AnnouncedIds() const;
-  // The first robot peer that announced `auction` with another task list, if any.
-  std::optional<ReadyEntry> Clash(const std::string& auction, int tasks, const std::string& hash,
-                                  std::string* robot) const;
+  // The first robot peer that announced `want.auction` with another task list or value_bits,
+  // if any (and its id in `robot`).
+  std::optional<ReadyEntry> Clash(const ReadyEntry& want, std::string* robot) const;
 
  private:
   std::vector<std::string> ids_;
