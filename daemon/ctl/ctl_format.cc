@@ -15,11 +15,15 @@ std::string Str(const json& obj, const char* key, const std::string& fallback = 
   return it != obj.end() && it->is_string() ? it->get<std::string>() : fallback;
 }
 
-// "a7 (5 tasks)" plus ", not ready: robot-03, robot-04" when someone is not ready.
+// "a7 (5 tasks, value_bits 9)" plus ", not ready: robot-03, robot-04" when someone is not ready.
 std::string AuctionLine(const json& a) {
   std::string line = Str(a, "id", "?");
   if (const auto tasks = a.find("tasks"); tasks != a.end() && tasks->is_number_integer()) {
-    line += " (" + std::to_string(tasks->get<int64_t>()) + " tasks)";
+    line += " (" + std::to_string(tasks->get<int64_t>()) + " tasks";
+    if (const auto bits = a.find("value_bits"); bits != a.end() && bits->is_number_integer()) {
+      line += ", value_bits " + std::to_string(bits->get<int64_t>());
+    }
+    line += ")";
   }
   if (const auto nr = a.find("not_ready"); nr != a.end() && nr->is_array() && !nr->empty()) {
     line += ", not ready:";

@@ -1,6 +1,6 @@
 // privauctionctl: the robot-side and operator tool of privauctiond.
 //
-//   privauctionctl submit   --auction ID --values v1,v2,...|- [--tasks NAME,...]
+//   privauctionctl submit   --auction ID --values v1,v2,...|- [--tasks NAME,...] [--value-bits B]
 //   privauctionctl withdraw --auction ID
 //   privauctionctl result   --auction ID [--wait SECONDS] [--json]
 //   privauctionctl status   [--json] [--config FILE]
@@ -108,6 +108,7 @@ struct SubmitOptions {
   std::string auction;
   std::string values;
   std::string tasks;
+  int value_bits = 0;  // 0: not sent (the fleet's value_bits)
 };
 
 Result<std::string> ReadStdin() {
@@ -142,6 +143,7 @@ int RunSubmit(const SubmitOptions& o) {
     }
     request["tasks"] = *names;
   }
+  if (o.value_bits > 0) request["value_bits"] = o.value_bits;
   const size_t count = values->size();
   std::fill(values->begin(), values->end(), 0);
   Result<json> response = Call(o.api, request, kCallTimeout);
@@ -352,6 +354,10 @@ void AddApiCommands(CLI::App& app, Cli& c) {
                      "a command line is visible to other local users)")
       ->required();
   submit->add_option("--tasks", c.submit.tasks, "task names NAME,... one per value");
+  submit->add_option("--value-bits", c.submit.value_bits,
+                     "this auction's value range: values in [-2^(B-1), 2^(B-1)); every robot of "
+                     "the auction gives the same B (default: the fleet's value_bits, the ceiling)")
+      ->check(CLI::Range(2, 40));
   AddApiOptions(submit, c.submit.api);
 
   CLI::App* withdraw = app.add_subcommand("withdraw", "take a submission back before it starts");

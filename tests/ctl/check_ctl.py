@@ -57,6 +57,10 @@ def case_usage(tmp):
          "--tasks has 1 names for 2 values"),
         (["submit", "--auction", "a1", "--values", "1,2", "--tasks", "a,"],
          "task name 2 of 2 must have 1 to 64 bytes"),
+        (["submit", "--auction", "a1", "--values", "1", "--value-bits", "41"],
+         "not in range 2 to 40"),
+        (["submit", "--auction", "a1", "--values", "1", "--value-bits", "1"],
+         "not in range 2 to 40"),
         (["result", "--auction", "a1", "--wait", "3601"], "not in range 0 to 3600"),
         (["result", "--auction", "a1", "--wait", "soon"], "--wait"),
         (["result"], "--auction is required"),
@@ -255,6 +259,12 @@ def api_submit(path, fake):
     check(fake.requests == [{"op": "submit", "auction": "s2", "values": [12, 34, 56]}],
           "submit --values -: wrong request sent")
     check("34" not in r.stdout + r.stderr, "submit --values - printed a value")
+    fake.requests.clear()
+    r = run(["submit", "--auction", "s5", "--values", "88,141", "--value-bits", "9",
+             "--socket", path])
+    check(r.returncode == 0, f"submit --value-bits: exit {r.returncode} ({r.stderr.strip()})")
+    check(fake.requests == [{"op": "submit", "auction": "s5", "values": [88, 141],
+                             "value_bits": 9}], "submit --value-bits: wrong request sent")
     r = run(["submit", "--auction", "s3", "--values", "-", "--socket", path], stdin="1,oops")
     check(r.returncode == 2 and "value 2 of 2 is not an integer" in r.stderr,
           f"submit bad stdin: exit {r.returncode} {r.stderr.strip()!r}")

@@ -197,5 +197,15 @@ TEST(FormatStatusTest, RunningLineSaysWhenTheSessionIsBeingSetUp) {
   EXPECT_NE(text("auction").find("running: a7 (5 tasks)\n"), std::string::npos) << text("auction");
 }
 
+TEST(FormatStatusTest, AnAuctionsValueRangeIsShownWithItsTasks) {
+  const auto r = FormatStatus(json::parse(
+      R"({"ok":true,"running":{"id":"a7","tasks":5,"value_bits":9,"not_ready":[]},)"
+      R"("waiting":[{"id":"a8","tasks":3,"value_bits":16,"not_ready":["robot-02"]}]})"));
+  ASSERT_TRUE(r.ok());
+  EXPECT_NE(r->find("running: a7 (5 tasks, value_bits 9)\n"), std::string::npos) << *r;
+  EXPECT_NE(r->find("  a8 (3 tasks, value_bits 16), not ready: robot-02\n"), std::string::npos)
+      << *r;
+}
+
 }  // namespace
 }  // namespace privauctiond::ctl
