@@ -20,6 +20,10 @@ Scenarios (each one ctest test, see CMakeLists.txt):
   group                       a process outside the socket's group cannot connect; one inside can
   notify                      READY=1 only once the API socket accepts; STATUS= and WATCHDOG=1
   secrets                     no submitted value appears in any log line of a whole fleet run
+  range                       a per-auction value range (submit --value-bits 9): 3 daemons run a
+                              ride-share auction in it, optimally, cheaper than in the fleet's 16
+                              bits; a robot that gives another range is refused naming the
+                              mismatch, a value outside the range is refused naming the range
   hostile MODE HOSTILE FRAMES STREAMS
                               an authenticated peer turned hostile (HOSTILE: privauction-hostile,
                               holding a real peer's key; MODE robots or committee, where it is a
@@ -260,12 +264,14 @@ def optimum(values):
     return max(best.values())
 
 
-def submit_all(fleet, auction, values, names=None):
+def submit_all(fleet, auction, values, names=None, value_bits=None):
     for (pid, _, sock), row in zip(fleet.robots(), values):
         args = ["submit", "--socket", sock, "--auction", auction,
                 "--values", ",".join(map(str, row))]
         if names:
             args += ["--tasks", ",".join(names)]
+        if value_bits:
+            args += ["--value-bits", str(value_bits)]
         r = ctl(*args)
         check(r.returncode == 0, f"{pid}: submit failed: {r.stderr.strip()}")
 
@@ -678,6 +684,68 @@ def scenario_secrets(tmp):
         fleet.cleanup()
 
 
+def scenario_range(tmp):
+    """Issue 24: the value range per auction, public metadata the robots agree on."""
+    fleet = Fleet(tmp, 3, 0)
+    try:
+        fleet.start_all()
+        (r1, _, s1), (r2, _, s2), (r3, _, s3) = fleet.robots()
+        values = ride_share(3, 8, 24)  # distances on a 100 x 100 grid: 0..141, 9 bits
+        check(max(max(row) for row in values) < 256, "ride-share values fit 9 bits")
+        # A value outside the auction's range: out_of_range naming the range, not the value.
+        r = ctl("submit", "--socket", s3, "--auction", "x1", "--values", "3,300,7",
+                "--value-bits", "9")
+        check(r.returncode == 1 and "out_of_range" in r.stderr and
+              "value 2 of 3 is outside [-256, 256) (value_bits 9)" in r.stderr and
+              "300" not in r.stderr, f"out of range: exit {r.returncode} {r.stderr.strip()!r}")
+        r = ctl("submit", "--socket", s3, "--auction", "x1", "--values", "3", "--value-bits", "17")
+        check(r.returncode == 1 and "value_bits 17 is outside 2..16" in r.stderr,
+              f"above the fleet's range: exit {r.returncode} {r.stderr.strip()!r}")
+        # Mismatch: robot-01 submits with 9 bits; once the others know, another range (or none,
+        # the fleet's 16) is refused naming robot-01 and both ranges.
+        row = ",".join(map(str, values[0]))
+        r = ctl("submit", "--socket", s1, "--auction", "m1", "--values", row, "--value-bits", "9")
+        check(r.returncode == 0, f"{r1}: submit: {r.stderr.strip()}")
+
+        def announced():
+            _, st = ctl_json(s2, "status")
+            return any(a["id"] == "m1" and a.get("value_bits") == 9 for a in st["waiting"])
+        wait_for(announced, 20, f"{r2}'s status never showed m1 with value_bits 9")
+        for extra, theirs in ((["--value-bits", "10"], 10), ([], 16)):
+            r = ctl("submit", "--socket", s2, "--auction", "m1", "--values",
+                    ",".join(map(str, values[1])), *extra)
+            want = f"{r1} announced value_bits 9 for auction m1, this submit {theirs}"
+            check(r.returncode == 1 and "value_bits_mismatch" in r.stderr and want in r.stderr,
+                  f"mismatch {theirs}: exit {r.returncode} {r.stderr.strip()!r}")
+        r = ctl("status", "--socket", s3)
+        check("m1 (8 tasks, value_bits 9), not ready: robot-02, robot-03" in r.stdout,
+              f"{r3}'s status: {r.stdout!r}")
+        check(ctl("withdraw", "--socket", s1, "--auction", "m1").returncode == 0, "withdraw m1")
+        # The same auction in the fleet's range, then in 9 bits: both optimal; 9 bits is cheaper.
+        figures = {}
+        for bits, auction in ((None, "wide-1"), (9, "ride-1")):
+            t0 = time.monotonic()
+            submit_all(fleet, auction, values, value_bits=bits)
+            check_optimal(values, results(fleet, auction))
+            wall = time.monotonic() - t0
+            sent = 0
+            for pid, _, sock in fleet.peers:
+                _, st = ctl_json(sock, "status")
+                last = st.get("last_auction") or {}
+                check(last.get("id") == auction and last.get("state") == "finished",
+                      f"{pid}: last auction {last}")
+                sent += last["bytes_sent"]
+            figures[bits or 16] = (last["iterations"], last["rounds"], sent, wall)
+            print(f"value_bits {bits or 16}: 3x8 ride-share optimal; {last['iterations']} "
+                  f"iterations, {last['rounds']} rounds, {sent / 1e6:.2f} MB sent by all, "
+                  f"{wall:.1f} s submit to last result")
+        check(figures[9][1] < figures[16][1] and figures[9][2] < figures[16][2],
+              f"9 bits not cheaper than 16: {figures}")
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
 def committee_members(fleet):
     """The committee fleet-init chose: the helpers, then robot-01, ... (read from a config)."""
     text = open(fleet.peers[0][1]).read()
@@ -868,7 +936,7 @@ SCENARIOS = {"solve": scenario_solve, "hostile": scenario_hostile, "committee": 
              "committee_lost": scenario_committee_lost, "waiting": scenario_waiting, "kill": scenario_kill,
              "stop": scenario_stop, "unprovisioned": scenario_unprovisioned,
              "api": scenario_api, "group": scenario_group, "notify": scenario_notify,
-             "secrets": scenario_secrets}
+             "secrets": scenario_secrets, "range": scenario_range}
 
 
 def main():
