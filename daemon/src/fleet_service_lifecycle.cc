@@ -5,7 +5,25 @@
 
 #include "fleet_service_impl.h"
 
+#if defined(__GLIBC__)  // defined by any libc header, included above
+#include <malloc.h>  // malloc_trim
+#endif
+
 namespace privauctiond::fleet_detail {
+
+namespace {
+
+// After an auction (finished or aborted): gives the heap's free memory back to the system.
+// Without it glibc keeps the auction's peak (its share vectors and parked frames, freed by now)
+// in the arenas of the worker and io threads, and an idle daemon stays at that size until the
+// next auction (doc/daemon.md, "Memory, not disk").
+void ReturnFreeMemory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
+}
+
+}  // namespace
 
 // ---------------------------------------------------------------- mesh side
 
@@ -479,6 +497,7 @@ void FleetService::WorkerLoop() {
     MaybeStartLocked();
     lock.unlock();
     Flush();
+    ReturnFreeMemory();
     lock.lock();
   }
 }
