@@ -61,7 +61,9 @@ Status CommitteeClient::SendInputs(const std::vector<Fp>& values) {
   if (std::find(committee_.begin(), committee_.end(), self()) != committee_.end()) {
     return Status::InvalidArgument("a committee member inputs through its engine, not as a client");
   }
+  const uint64_t drawn = rng_.bytes_drawn();
   std::vector<std::vector<Fp>> out = shamir_.ShareEach(values, rng_);
+  stats_.prg_bytes += rng_.bytes_drawn() - drawn;
   Status result = Status::Ok();
   for (int j = 0; j < C; ++j) {
     Bytes frame = EncodeElements(field(), out[j]);

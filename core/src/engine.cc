@@ -22,7 +22,11 @@ PartySet FirstParties(int k) { return AllParties(k); }
 }  // namespace
 
 Engine::Engine(const Shamir& shamir, Transport& transport, Prg& rng, EngineOptions options)
-    : shamir_(shamir), transport_(transport), rng_(rng), options_(std::move(options)) {
+    : shamir_(shamir),
+      transport_(transport),
+      rng_(rng),
+      prg_base_(rng.bytes_drawn()),
+      options_(std::move(options)) {
   use_prss_ = WouldUsePrss(options_, shamir_.parties(), shamir_.threshold());
   endpoints_ = options_.committee;
   if (endpoints_.empty()) {
@@ -62,6 +66,18 @@ bool Engine::WouldUsePrss(const EngineOptions& options, int parties, int t) {
 }
 
 Engine::~Engine() = default;
+
+EngineStats Engine::stats() const {
+  EngineStats s = stats_;
+  s.prf_bytes = prss_ ? prss_->prf_bytes() : 0;
+  for (const auto* prfs : {&deal_to_, &deal_from_}) {
+    for (const std::optional<Prf>& p : *prfs) {
+      if (p) s.prf_bytes += p->output_bytes();
+    }
+  }
+  s.prg_bytes = rng_.bytes_drawn() - prg_base_;
+  return s;
+}
 
 Status Engine::Fail(const Status& local, int culprit) {
   if (aborted_) return *aborted_;
@@ -158,7 +174,7 @@ Status Engine::Setup() {
   for (int j = 0; j < n; ++j) {
     if (j == me) continue;
     Prg::Seed key = rng_.NextKey();
-    deal_to_[j].emplace(key);
+    deal_to_[j].emplace(key, options_.prf);
     out[j].insert(out[j].end(), key.begin(), key.end());
     SecureWipe(key.data(), key.size());
   }
@@ -191,14 +207,14 @@ Status Engine::Setup() {
     }
     if (use_prss_) PA_RETURN_IF_ERROR(ParsePrssKeys(j, b, prss_expected[j], &prss_keys));
     std::copy(b.end() - key.size(), b.end(), key.begin());
-    deal_from_[j].emplace(key);
+    deal_from_[j].emplace(key, options_.prf);
     SecureWipe(key.data(), key.size());
   }
   deal_t_random_ = MakeSeededSharingMap(shamir_, me, t, false);
   deal_t_given_ = MakeSeededSharingMap(shamir_, me, t, true);
   zero_scale_ = field().Inv(shamir_.RecombinationVector()[me]);
   if (!use_prss_) return Status::Ok();
-  Result<Prss> prss = Prss::Create(shamir_, me, std::move(prss_keys));
+  Result<Prss> prss = Prss::Create(shamir_, me, std::move(prss_keys), options_.prf);
   prss_keys.clear();  // moved from; Prss::Create wiped its copy
   if (!prss.ok()) return Fail(prss.status(), -1);
   prss_.emplace(std::move(prss).value());

@@ -20,7 +20,9 @@ EngineStats Delta(const EngineStats& a, const EngineStats& b) {
                      a.bytes_sent - b.bytes_sent,
                      a.messages_received - b.messages_received,
                      a.bytes_received - b.bytes_received,
-                     a.random_elements - b.random_elements};
+                     a.random_elements - b.random_elements,
+                     a.prf_bytes - b.prf_bytes,
+                     a.prg_bytes - b.prg_bytes};
 }
 
 double MsSince(std::chrono::steady_clock::time_point t0) {
@@ -103,10 +105,10 @@ Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOp
   std::vector<Prg> rngs;
   for (int i = 0; i < n; ++i) {
     if (options.system_randomness) {
-      PA_ASSIGN_OR_RETURN(Prg g, Prg::FromSystem());
+      PA_ASSIGN_OR_RETURN(Prg g, Prg::FromSystem(options.engine.prf));
       rngs.push_back(std::move(g));
     } else {
-      rngs.push_back(Prg::FromSeed(options.seed, static_cast<uint64_t>(i)));
+      rngs.push_back(Prg::FromSeed(options.seed, static_cast<uint64_t>(i), options.engine.prf));
     }
   }
   std::vector<std::unique_ptr<FaultyTransport>> faulty(n);

@@ -49,7 +49,8 @@ uint64_t Prss::CoalitionCount(int n, int t) {
   return static_cast<uint64_t>(c);
 }
 
-Result<Prss> Prss::Create(const Shamir& shamir, int self, std::map<PartySet, Prg::Seed> keys) {
+Result<Prss> Prss::Create(const Shamir& shamir, int self, std::map<PartySet, Prg::Seed> keys,
+                          PrfKind kind) {
   const int n = shamir.parties();
   const int t = shamir.threshold();
   const Field& f = shamir.field();
@@ -102,10 +103,16 @@ Result<Prss> Prss::Create(const Shamir& shamir, int self, std::map<PartySet, Prg
       num = f.Mul(num, f.Sub(xj, x));
       den = f.Mul(den, xj);
     }
-    prss.terms_.push_back(Term{Prf(keys.at(c)), f.Mul(num, f.Inv(den))});
+    prss.terms_.push_back(Term{Prf(keys.at(c), kind), f.Mul(num, f.Inv(den))});
   }
   wipe_keys();
   return prss;
+}
+
+uint64_t Prss::prf_bytes() const {
+  uint64_t sum = 0;
+  for (const Term& term : terms_) sum += term.prf.output_bytes();
+  return sum;
 }
 
 void Prss::RandomShares(uint64_t counter, size_t count, Fp* out) const {

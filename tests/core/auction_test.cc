@@ -45,12 +45,14 @@ int TightBits(const Values& v) {
 
 MpcRun RunMpc(const Values& v, int helpers, AuctionParams params, uint64_t seed,
               Relay relay = Relay::kAllToAll,
-              RandomnessMode randomness = RandomnessMode::kAuto) {
+              RandomnessMode randomness = RandomnessMode::kAuto,
+              PrfKind prf = PrfKind::kAes128) {
   const int n = static_cast<int>(v.size());
   const int m = static_cast<int>(v[0].size());
   ClusterOptions o;
   o.engine.relay = relay;
   o.engine.randomness = randomness;
+  o.engine.prf = prf;
   o.parties = n + helpers;
   o.seed = seed;
   o.engine.session = seed;
@@ -403,6 +405,37 @@ TEST(Auction, EveryVariantGivesTheReferenceAndTheSameRevealLog) {
         EXPECT_EQ(run.reveals[r].label, first_log[r].label) << "variant " << variant;
         EXPECT_EQ(run.reveals[r].to, first_log[r].to) << "variant " << variant;
         EXPECT_EQ(run.reveals[r].count, first_log[r].count) << "variant " << variant;
+      }
+    }
+  }
+}
+
+// Either PRF (random.h, PrfKind) under every source of randomness: PRSS, seeded interactive
+// sharings, zero sharings of both relays. N = 3..5, each against the plaintext reference and
+// the exact optimum.
+TEST(Auction, BothPrfsGiveTheReference) {
+  std::mt19937_64 g(777);
+  for (int k = 0; k < 3; ++k) {
+    const int n = 3 + k, m = 3 + static_cast<int>(g() % 3);
+    Values v = RandomInstance(g, n, m, /*narrow=*/true);
+    AuctionParams p;
+    p.ell = TightBits(v);
+    auto ref = PlainBertsekas(v, p.ell, p.schedule, p.max_iterations, p.bertsekas);
+    ASSERT_TRUE(ref.ok()) << ref.status().ToString();
+    for (PrfKind prf : {PrfKind::kAes128, PrfKind::kChaCha20}) {
+      for (int variant = 0; variant < 2; ++variant) {
+        const Relay relay = variant == 0 ? Relay::kAllToAll : Relay::kKing;
+        const RandomnessMode randomness =
+            variant == 0 ? RandomnessMode::kAuto : RandomnessMode::kInteractive;
+        MpcRun run = RunMpc(v, 0, p, 900 + k, relay, randomness, prf);
+        const std::string what = std::string(PrfKindName(prf)) + " n=" + std::to_string(n) +
+                                 " variant " + std::to_string(variant);
+        ASSERT_TRUE(run.status.ok()) << what << ": " << run.status.ToString();
+        EXPECT_EQ(run.iterations, ref->iterations) << what;
+        for (int i = 0; i < n; ++i) {
+          EXPECT_EQ(run.tasks[i].value_or(-1), ref->assignment[i]) << what << " robot " << i;
+        }
+        EXPECT_TRUE(TotalValue(v, run.tasks) == RectangularMax(v)) << what;
       }
     }
   }

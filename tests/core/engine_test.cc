@@ -101,10 +101,15 @@ TEST(Engine, TestHookAllowT0IsRefusedWithASessionSetUp) {
 }
 
 TEST(Engine, PrssAndInteractiveGiveConsistentRandomness) {
-  for (RandomnessMode mode : {RandomnessMode::kPrss, RandomnessMode::kInteractive}) {
+  for (auto [prf, mode] : {std::pair{PrfKind::kAes128, RandomnessMode::kPrss},
+                           std::pair{PrfKind::kAes128, RandomnessMode::kInteractive},
+                           std::pair{PrfKind::kChaCha20, RandomnessMode::kPrss},
+                           std::pair{PrfKind::kChaCha20, RandomnessMode::kInteractive}}) {
+    SCOPED_TRACE(PrfKindName(prf));
     ClusterOptions o;
     o.parties = 7;
     o.engine.randomness = mode;
+    o.engine.prf = prf;
     std::vector<std::vector<Fp>> opened(7);
     auto r = RunLocalCluster(kField, o, [&](PartyContext& ctx) -> Status {
       PA_ASSIGN_OR_RETURN(Shares s, ctx.engine().Random(64));
@@ -121,6 +126,75 @@ TEST(Engine, PrssAndInteractiveGiveConsistentRandomness) {
     auto v = opened[0];
     std::sort(v.begin(), v.end(), [](Fp a, Fp b) { return a.v < b.v; });
     EXPECT_EQ(std::adjacent_find(v.begin(), v.end()), v.end());
+  }
+}
+
+// EngineStats::prf_bytes and prg_bytes, exactly, on N = 3, t = 1 in GF(2^127 - 1) (16 bytes per
+// PRF output, 32 per Prg element):
+//   set-up: no PRF; the Prg gives 16 bytes per pairwise key (N - 1) and per PRSS key the party
+//     deals (party 0 deals r_{1} and r_{2}, party 1 r_{0}, party 2 none);
+//   PRSS Random(c): c outputs of each of C(2, 1) = 2 keys; RandomIntegers the same;
+//   interactive Random(c): B = c / (N - t) seeded values to its t = 1 seeded peer and B from
+//     the one dealer it is the seeded peer of, and B random anchors from the Prg;
+//   a zero sharing of degree N - 1 (FusedRound's third operand): one output of each of the
+//     N - 1 pairwise keys per value;
+//   Input of one value: t = 1 random coefficient from the Prg.
+// And both grow with work: a second batch adds as much again.
+TEST(Engine, CountsPrfAndPrgBytesExactly) {
+  for (PrfKind prf : {PrfKind::kAes128, PrfKind::kChaCha20}) {
+    for (RandomnessMode mode : {RandomnessMode::kPrss, RandomnessMode::kInteractive}) {
+      SCOPED_TRACE(std::string(PrfKindName(prf)) +
+                   (mode == RandomnessMode::kPrss ? " prss" : " interactive"));
+      ClusterOptions o;
+      o.parties = 3;
+      o.engine.randomness = mode;
+      o.engine.prf = prf;
+      const bool prss = mode == RandomnessMode::kPrss;
+      std::vector<std::vector<EngineStats>> at(3);
+      auto r = RunLocalCluster(kField, o, [&](PartyContext& ctx) -> Status {
+        Engine& e = ctx.engine();
+        auto& mark = at[e.self()];
+        mark.push_back(e.stats());  // after set-up
+        PA_ASSIGN_OR_RETURN(Shares a, e.Random(100));
+        mark.push_back(e.stats());
+        PA_ASSIGN_OR_RETURN(Shares b, e.Random(100));
+        mark.push_back(e.stats());
+        PA_ASSIGN_OR_RETURN(auto fused, e.FusedRound({}, {}, Shares(a.begin(), a.begin() + 10)));
+        mark.push_back(e.stats());
+        PA_ASSIGN_OR_RETURN(auto in, e.Input({1, 1, 1}, {kField.FromInt(e.self())}));
+        mark.push_back(e.stats());
+        if (prss) {
+          PA_ASSIGN_OR_RETURN(Shares z, e.RandomIntegers(10, 40));
+          mark.push_back(e.stats());
+        }
+        return Status::Ok();
+      });
+      ASSERT_TRUE(r.ok());
+      const uint64_t setup_prg[3] = {prss ? 64u : 32u, prss ? 48u : 32u, 32u};
+      for (int i = 0; i < 3; ++i) {
+        ASSERT_TRUE((*r)[i].status.ok()) << (*r)[i].status.ToString();
+        const auto& m = at[i];
+        ASSERT_EQ(m.size(), prss ? 6u : 5u);
+        EXPECT_EQ(m[0].prf_bytes, 0u) << i;
+        EXPECT_EQ(m[0].prg_bytes, setup_prg[i]) << i;
+        const uint64_t random_prf = prss ? 100 * 2 * 16 : 2 * 50 * 16;
+        const uint64_t random_prg = prss ? 0 : 50 * 32;
+        EXPECT_EQ(m[1].prf_bytes - m[0].prf_bytes, random_prf) << i;
+        EXPECT_EQ(m[1].prg_bytes - m[0].prg_bytes, random_prg) << i;
+        EXPECT_EQ(m[2].prf_bytes - m[1].prf_bytes, random_prf) << i;  // grows with work
+        EXPECT_EQ(m[2].prg_bytes - m[1].prg_bytes, random_prg) << i;
+        EXPECT_EQ(m[3].prf_bytes - m[2].prf_bytes, 10u * 2 * 16) << i;
+        EXPECT_EQ(m[3].prg_bytes - m[2].prg_bytes, 0u) << i;
+        EXPECT_EQ(m[4].prf_bytes - m[3].prf_bytes, 0u) << i;
+        EXPECT_EQ(m[4].prg_bytes - m[3].prg_bytes, 32u) << i;
+        if (prss) {
+          EXPECT_EQ(m[5].prf_bytes - m[4].prf_bytes, 10u * 2 * 16) << i;
+        }
+        // The session's totals (Finish draws nothing) and the op window agree.
+        EXPECT_EQ((*r)[i].total_stats.prf_bytes, m.back().prf_bytes) << i;
+        EXPECT_EQ((*r)[i].total_stats.prg_bytes, m.back().prg_bytes) << i;
+      }
+    }
   }
 }
 

@@ -6,6 +6,7 @@
 #include <bit>
 #include <map>
 #include <set>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -32,10 +33,10 @@ std::vector<KeyMap> DealKeys(int n, int t, Prg& rng, KeyMap* all = nullptr) {
   return keys;
 }
 
-std::vector<Prss> MakeAll(const Shamir& shamir, const std::vector<KeyMap>& keys) {
+std::vector<Prss> MakeAll(const Shamir& shamir, const std::vector<KeyMap>& keys, PrfKind kind) {
   std::vector<Prss> out;
   for (int i = 0; i < shamir.parties(); ++i) {
-    auto p = Prss::Create(shamir, i, keys[static_cast<size_t>(i)]);
+    auto p = Prss::Create(shamir, i, keys[static_cast<size_t>(i)], kind);
     EXPECT_TRUE(p.ok()) << p.status().ToString();
     out.push_back(std::move(p).value());
   }
@@ -133,7 +134,14 @@ TEST(PrssCoalitionsTest, AllSubsetsOfSizeTInIncreasingOrder) {
   EXPECT_EQ(Prss::CoalitionCount(3, 4), 0u);
 }
 
-TEST(PrssTest, RandomSharesAreConsistentDegreeTSharings) {
+// Every PRSS property under both ciphers (random.h, PrfKind).
+class PrssTest : public ::testing::TestWithParam<PrfKind> {};
+
+INSTANTIATE_TEST_SUITE_P(BothCiphers, PrssTest,
+                         ::testing::Values(PrfKind::kAes128, PrfKind::kChaCha20),
+                         [](const auto& info) { return std::string(PrfKindName(info.param)); });
+
+TEST_P(PrssTest, RandomSharesAreConsistentDegreeTSharings) {
   const Field f = Field::Mersenne127();
   Prg rng = Prg::FromSeed(1);
   for (int n = 3; n <= 9; ++n) {
@@ -143,7 +151,7 @@ TEST(PrssTest, RandomSharesAreConsistentDegreeTSharings) {
       KeyMap all_keys;
       const auto keys = DealKeys(n, t, rng, &all_keys);
       for (const KeyMap& k : keys) EXPECT_EQ(k.size(), Prss::CoalitionCount(n - 1, t));
-      const auto prss = MakeAll(*shamir, keys);
+      const auto prss = MakeAll(*shamir, keys, GetParam());
 
       constexpr size_t kCount = 8;
       const uint64_t counter = 1000;
@@ -164,7 +172,7 @@ TEST(PrssTest, RandomSharesAreConsistentDegreeTSharings) {
         Fp expect = f.Zero();
         for (const auto& [mask, key] : all_keys) {
           Fp v;
-          Prf(key).ExpandElements(f, counter + k, 1, &v);
+          Prf(key, GetParam()).ExpandElements(f, counter + k, 1, &v);
           expect = f.Add(expect, v);
         }
         EXPECT_EQ(*secret, expect);
@@ -187,7 +195,7 @@ TEST(PrssTest, RandomSharesAreConsistentDegreeTSharings) {
 // f_T(x), x = i + 1 (prss.h), computed here term by term with full field products. Covers both
 // arithmetic paths: the sum in words reduced once (GF(2^127 - 1)) and Horner's rule (any other
 // prime field; GF(2^127 - 1) too from N = 29 on, where x^t no longer fits a word).
-TEST(PrssTest, ZeroSharesFollowTheirFormulaOnEveryArithmeticPath) {
+TEST_P(PrssTest, ZeroSharesFollowTheirFormulaOnEveryArithmeticPath) {
   auto generic = Field::FromModulus((static_cast<u128>(1) << 126) + 7);
   ASSERT_TRUE(generic.ok());
   struct Case {
@@ -204,7 +212,7 @@ TEST(PrssTest, ZeroSharesFollowTheirFormulaOnEveryArithmeticPath) {
     KeyMap all;
     const auto keys = DealKeys(c.n, c.t, rng, &all);
     for (int i : {0, c.n / 2, c.n - 1}) {
-      auto p = Prss::Create(*shamir, i, keys[static_cast<size_t>(i)]);
+      auto p = Prss::Create(*shamir, i, keys[static_cast<size_t>(i)], GetParam());
       ASSERT_TRUE(p.ok());
       constexpr size_t kCount = 5;
       const uint64_t counter = 1000;
@@ -222,7 +230,7 @@ TEST(PrssTest, ZeroSharesFollowTheirFormulaOnEveryArithmeticPath) {
             fx = f.Mul(fx, f.Mul(f.Sub(xj, x), f.Inv(xj)));
           }
           std::vector<Fp> coef(static_cast<size_t>(c.t));
-          Prf(key).ExpandElements(f, counter + k * static_cast<uint64_t>(c.t),
+          Prf(key, GetParam()).ExpandElements(f, counter + k * static_cast<uint64_t>(c.t),
                                   static_cast<size_t>(c.t), coef.data());
           Fp xl = f.One();
           for (int l = 1; l <= c.t; ++l) {
@@ -236,14 +244,42 @@ TEST(PrssTest, ZeroSharesFollowTheirFormulaOnEveryArithmeticPath) {
   }
 }
 
-TEST(PrssTest, LargeBatchesMatchSmallOnes) {
+// prf_bytes: C(N - 1, t) keys, 16 bytes per output in GF(2^127 - 1) (32 elsewhere); a zero
+// sharing takes t outputs per key.
+TEST_P(PrssTest, CountsThePrfBytesItDraws) {
+  Prg rng = Prg::FromSeed(9);
+  auto generic = Field::FromModulus((static_cast<u128>(1) << 126) + 7);
+  ASSERT_TRUE(generic.ok());
+  for (const Field& f : {Field::Mersenne127(), *generic}) {
+    const uint64_t width = f.is_mersenne127() ? 16 : 32;
+    for (auto [n, t] : {std::pair{3, 1}, std::pair{5, 2}, std::pair{7, 3}}) {
+      auto shamir = Shamir::Create(f, n, t);
+      ASSERT_TRUE(shamir.ok());
+      const auto keys = DealKeys(n, t, rng);
+      auto p = Prss::Create(*shamir, 0, keys[0], GetParam());
+      ASSERT_TRUE(p.ok());
+      const uint64_t k = Prss::CoalitionCount(n - 1, t);
+      EXPECT_EQ(p->prf_bytes(), 0u);
+      std::vector<Fp> out(300);
+      p->RandomShares(0, 300, out.data());
+      EXPECT_EQ(p->prf_bytes(), 300 * k * width) << n;
+      p->ZeroShares(300, 100, out.data());
+      EXPECT_EQ(p->prf_bytes(), (300 + 100 * static_cast<uint64_t>(t)) * k * width) << n;
+      p->RandomIntegerShares(10000, 50, 40, out.data());  // 16 bytes per integer in any field
+      EXPECT_EQ(p->prf_bytes(),
+                (300 + 100 * static_cast<uint64_t>(t)) * k * width + 50 * k * 16) << n;
+    }
+  }
+}
+
+TEST_P(PrssTest, LargeBatchesMatchSmallOnes) {
   // Crosses the internal chunking of RandomShares and ZeroShares.
   const Field f = Field::Mersenne127();
   Prg rng = Prg::FromSeed(2);
   auto shamir = Shamir::Create(f, 7, 3);
   ASSERT_TRUE(shamir.ok());
   const auto keys = DealKeys(7, 3, rng);
-  auto p = Prss::Create(*shamir, 2, keys[2]);
+  auto p = Prss::Create(*shamir, 2, keys[2], GetParam());
   ASSERT_TRUE(p.ok());
   constexpr size_t kCount = 700;
   std::vector<Fp> big(kCount), zbig(kCount);
@@ -258,14 +294,14 @@ TEST(PrssTest, LargeBatchesMatchSmallOnes) {
   }
 }
 
-TEST(PrssTest, ZeroSharesAreDegree2tSharingsOfZero) {
+TEST_P(PrssTest, ZeroSharesAreDegree2tSharingsOfZero) {
   const Field f = Field::Mersenne127();
   Prg rng = Prg::FromSeed(3);
   for (int n = 3; n <= 9; ++n) {
     for (int t = 1; 2 * t < n; ++t) {
       auto shamir = Shamir::Create(f, n, t);
       ASSERT_TRUE(shamir.ok());
-      const auto prss = MakeAll(*shamir, DealKeys(n, t, rng));
+      const auto prss = MakeAll(*shamir, DealKeys(n, t, rng), GetParam());
       EXPECT_EQ(prss[0].ZeroCounters(5), 5u * static_cast<uint64_t>(t));
       EXPECT_EQ(Prss::RandomCounters(5), 5u);
 
@@ -304,13 +340,13 @@ TEST(PrssTest, ZeroSharesAreDegree2tSharingsOfZero) {
   }
 }
 
-TEST(PrssTest, SharesOfZeroPlusRandomStillReconstructTheRandomValue) {
+TEST_P(PrssTest, SharesOfZeroPlusRandomStillReconstructTheRandomValue) {
   // The use in multiplication: masking a degree-2t value with a zero sharing does not change it.
   const Field f = Field::Mersenne127();
   Prg rng = Prg::FromSeed(4);
   auto shamir = Shamir::Create(f, 7, 3);
   ASSERT_TRUE(shamir.ok());
-  const auto prss = MakeAll(*shamir, DealKeys(7, 3, rng));
+  const auto prss = MakeAll(*shamir, DealKeys(7, 3, rng), GetParam());
   const auto a = RandomSharesOfAll(prss, 0, 1)[0];
   const auto b = RandomSharesOfAll(prss, 1, 1)[0];
   const auto z = ZeroSharesOfAll(prss, 0, 1)[0];
@@ -324,14 +360,14 @@ TEST(PrssTest, SharesOfZeroPlusRandomStillReconstructTheRandomValue) {
   EXPECT_EQ(acc, f.Mul(*va, *vb));
 }
 
-TEST(PrssTest, CreateRejectsMissingOrExtraKeys) {
+TEST_P(PrssTest, CreateRejectsMissingOrExtraKeys) {
   const Field f = Field::Mersenne127();
   Prg rng = Prg::FromSeed(5);
   auto shamir = Shamir::Create(f, 5, 2);
   ASSERT_TRUE(shamir.ok());
   const auto keys = DealKeys(5, 2, rng);
   const int self = 1;
-  ASSERT_TRUE(Prss::Create(*shamir, self, keys[self]).ok());
+  ASSERT_TRUE(Prss::Create(*shamir, self, keys[self], GetParam()).ok());
 
   // Missing: drop each key in turn.
   for (const auto& [mask, key] : keys[self]) {
@@ -358,7 +394,7 @@ TEST(PrssTest, CreateRejectsMissingOrExtraKeys) {
   EXPECT_FALSE(Prss::Create(*shamir, 5, keys[self]).ok());
 }
 
-TEST(PrssTest, ThresholdZero) {
+TEST_P(PrssTest, ThresholdZero) {
   const Field f = Field::Mersenne127();
   Prg rng = Prg::FromSeed(6);
   auto shamir = Shamir::Create(f, 3, 0, /*allow_t0=*/true);
@@ -371,12 +407,12 @@ TEST(PrssTest, ThresholdZero) {
     ASSERT_EQ(k.size(), 1u);
     EXPECT_EQ(k.begin()->first, 0u);
   }
-  const auto prss = MakeAll(*shamir, keys);
+  const auto prss = MakeAll(*shamir, keys, GetParam());
   const auto shares = RandomSharesOfAll(prss, 10, 4);
   for (size_t k = 0; k < 4; ++k) {
     // Degree 0: every party holds the value itself, PRF(r_empty, c).
     Fp expect;
-    Prf(all.begin()->second).ExpandElements(f, 10 + k, 1, &expect);
+    Prf(all.begin()->second, GetParam()).ExpandElements(f, 10 + k, 1, &expect);
     for (Fp s : shares[k]) EXPECT_EQ(s, expect);
   }
   EXPECT_NE(shares[0][0], shares[1][0]);
@@ -386,7 +422,7 @@ TEST(PrssTest, ThresholdZero) {
   }
 }
 
-TEST(PrssTest, SmallField) {
+TEST_P(PrssTest, SmallField) {
   // Everything also works in a small field (consistency is exact, not probabilistic there).
   auto field = Field::FromModulus(13);
   ASSERT_TRUE(field.ok());
@@ -394,7 +430,7 @@ TEST(PrssTest, SmallField) {
   Prg rng = Prg::FromSeed(7);
   auto shamir = Shamir::Create(f, 5, 2);
   ASSERT_TRUE(shamir.ok());
-  const auto prss = MakeAll(*shamir, DealKeys(5, 2, rng));
+  const auto prss = MakeAll(*shamir, DealKeys(5, 2, rng), GetParam());
   for (const auto& s : RandomSharesOfAll(prss, 0, 50)) {
     for (Fp x : s) EXPECT_LT(x.v, 13u);
     EXPECT_TRUE(ConsistentWithDegree(f, 2, s));

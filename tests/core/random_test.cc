@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 #include <set>
+#include <string>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -235,20 +236,27 @@ std::vector<Fp> Expand(const Prf& prf, const Field& f, uint64_t counter, size_t 
   return out;
 }
 
-TEST(PrfTest, DeterministicAndKeySeparated) {
+// The properties random.h promises of either cipher.
+class PrfKindTest : public ::testing::TestWithParam<PrfKind> {};
+
+INSTANTIATE_TEST_SUITE_P(BothCiphers, PrfKindTest,
+                         ::testing::Values(PrfKind::kAes128, PrfKind::kChaCha20),
+                         [](const auto& info) { return std::string(PrfKindName(info.param)); });
+
+TEST_P(PrfKindTest, DeterministicAndKeySeparated) {
   const Field f = Field::Mersenne127();
-  Prf a(TestKey(1));
-  Prf b(TestKey(1));
-  Prf c(TestKey(2));
+  Prf a(TestKey(1), GetParam());
+  Prf b(TestKey(1), GetParam());
+  Prf c(TestKey(2), GetParam());
   EXPECT_EQ(Expand(a, f, 77, 300), Expand(b, f, 77, 300));
   EXPECT_NE(Expand(a, f, 77, 300), Expand(c, f, 77, 300));
   // Repeated calls on the same object give the same output (no hidden stream state).
   EXPECT_EQ(Expand(a, f, 5, 10), Expand(a, f, 5, 10));
 }
 
-TEST(PrfTest, CounterSeparated) {
+TEST_P(PrfKindTest, CounterSeparated) {
   const Field f = Field::Mersenne127();
-  Prf prf(TestKey(3));
+  Prf prf(TestKey(3), GetParam());
   const uint64_t counters[] = {0, 1, 1000, uint64_t{1} << 63, std::numeric_limits<uint64_t>::max() - 1};
   for (uint64_t c : counters) {
     const auto two = Expand(prf, f, c, 2);
@@ -262,6 +270,174 @@ TEST(PrfTest, CounterSeparated) {
   std::set<u128> distinct;
   for (Fp x : whole) distinct.insert(x.v);
   EXPECT_EQ(distinct.size(), whole.size());
+  // The same in a field of 32 bytes per element, and for integers.
+  auto g = Field::FromModulus((static_cast<u128>(1) << 126) + 7);
+  ASSERT_TRUE(g.ok());
+  const auto wide = Expand(prf, *g, 10, 300);
+  for (size_t i = 0; i < wide.size(); i += 31) EXPECT_EQ(Expand(prf, *g, 10 + i, 1)[0], wide[i]);
+  std::vector<u128> ints(300), one(1);
+  prf.ExpandIntegers(10, ints.size(), 100, ints.data());
+  for (size_t i = 0; i < ints.size(); i += 37) {
+    prf.ExpandIntegers(10 + i, 1, 100, one.data());
+    EXPECT_EQ(one[0], ints[i]);
+    EXPECT_LT(ints[i], static_cast<u128>(1) << 100);
+  }
+}
+
+TEST_P(PrfKindTest, KindsGiveDifferentStreamsFromOneKey) {
+  const Field f = Field::Mersenne127();
+  const PrfKind other = GetParam() == PrfKind::kAes128 ? PrfKind::kChaCha20 : PrfKind::kAes128;
+  Prf a(TestKey(7), GetParam());
+  Prf b(TestKey(7), other);
+  EXPECT_EQ(a.kind(), GetParam());
+  EXPECT_NE(Expand(a, f, 0, 8), Expand(b, f, 0, 8));
+  Prg pa = Prg::FromKey(TestKey(7), GetParam());
+  Prg pb = Prg::FromKey(TestKey(7), other);
+  EXPECT_EQ(pa.kind(), GetParam());
+  EXPECT_NE(Bytes(pa, 64), Bytes(pb, 64));
+}
+
+// output_bytes: 16 per output in GF(2^127 - 1) and for integers, 32 in any other field; Prg:
+// every byte handed out, whatever it is drawn for.
+TEST_P(PrfKindTest, CountsTheKeystreamItHandsOut) {
+  const Field f = Field::Mersenne127();
+  auto g = Field::FromModulus((static_cast<u128>(1) << 126) + 7);
+  ASSERT_TRUE(g.ok());
+  Prf prf(TestKey(8), GetParam());
+  EXPECT_EQ(prf.output_bytes(), 0u);
+  (void)Expand(prf, f, 0, 100);
+  EXPECT_EQ(prf.output_bytes(), 1600u);
+  (void)Expand(prf, *g, 5000, 10);
+  EXPECT_EQ(prf.output_bytes(), 1600u + 320u);
+  std::vector<u128> ints(7);
+  prf.ExpandIntegers(9000, ints.size(), 64, ints.data());
+  EXPECT_EQ(prf.output_bytes(), 1600u + 320u + 112u);
+  (void)Expand(prf, f, 0, 0);
+  EXPECT_EQ(prf.output_bytes(), 2032u);
+  Prf moved = std::move(prf);
+  EXPECT_EQ(moved.output_bytes(), 2032u);
+
+  Prg prg = Prg::FromSeed(3, 0, GetParam());
+  EXPECT_EQ(prg.bytes_drawn(), 0u);
+  (void)Bytes(prg, 5);
+  (void)prg.NextU64();
+  (void)prg.NextKey();
+  (void)prg.RandomElement(f);
+  EXPECT_EQ(prg.bytes_drawn(), 5u + 8u + 16u + 32u);
+  (void)Bytes(prg, 10000);  // across refills
+  EXPECT_EQ(prg.bytes_drawn(), 10061u);
+}
+
+TEST_P(PrfKindTest, PrgFillIsIndependentOfChunking) {
+  Prg a = Prg::FromSeed(7, 0, GetParam());
+  Prg b = Prg::FromSeed(7, 0, GetParam());
+  const auto whole = Bytes(a, 20000);
+  std::vector<uint8_t> pieces;
+  for (size_t s : {size_t{1}, size_t{4095}, size_t{4096}, size_t{5000}, size_t{33}}) {
+    auto p = Bytes(b, s);
+    pieces.insert(pieces.end(), p.begin(), p.end());
+  }
+  auto rest = Bytes(b, whole.size() - pieces.size());
+  pieces.insert(pieces.end(), rest.begin(), rest.end());
+  EXPECT_EQ(whole, pieces);
+}
+
+TEST(PrfKindNames, RoundTrip) {
+  for (PrfKind k : {PrfKind::kAes128, PrfKind::kChaCha20}) {
+    EXPECT_EQ(PrfKindFromName(PrfKindName(k)), k);
+  }
+  EXPECT_EQ(std::string(PrfKindName(PrfKind::kAes128)), "aes");
+  EXPECT_EQ(std::string(PrfKindName(PrfKind::kChaCha20)), "chacha20");
+  EXPECT_FALSE(PrfKindFromName("AES").has_value());
+  EXPECT_FALSE(PrfKindFromName("chacha").has_value());
+  EXPECT_FALSE(PrfKindFromName("").has_value());
+}
+
+// ChaCha20 from libcrypto directly: the key SHA-256(label || key), the keystream of 64-byte
+// block `block` of nonce (block >> 32, domain, 0) on, `n` bytes (within one 2^32-block run).
+std::vector<uint8_t> ReferenceChaCha(const char* label, const Prg::Seed& key, uint64_t block,
+                                     uint32_t domain, size_t n) {
+  std::vector<uint8_t> input(label, label + std::strlen(label));
+  input.insert(input.end(), key.begin(), key.end());
+  uint8_t k[SHA256_DIGEST_LENGTH];
+  EXPECT_EQ(EVP_Digest(input.data(), input.size(), k, nullptr, EVP_sha256(), nullptr), 1);
+  uint8_t iv[16] = {};
+  const uint32_t words[3] = {static_cast<uint32_t>(block), static_cast<uint32_t>(block >> 32),
+                             domain};
+  for (int w = 0; w < 3; ++w) {
+    for (int i = 0; i < 4; ++i) iv[4 * w + i] = static_cast<uint8_t>(words[w] >> (8 * i));
+  }
+  std::vector<uint8_t> out(n, 0);
+  EVP_CIPHER_CTX* ctx = EVP_CIPHER_CTX_new();
+  EXPECT_EQ(EVP_EncryptInit_ex2(ctx, EVP_chacha20(), k, iv, nullptr), 1);
+  int outl = 0;
+  EXPECT_EQ(EVP_EncryptUpdate(ctx, out.data(), &outl, out.data(), static_cast<int>(n)), 1);
+  EVP_CIPHER_CTX_free(ctx);
+  return out;
+}
+
+constexpr const char* kPrgLabel = "privauction prg chacha20 v1";
+constexpr const char* kPrfLabel = "privauction prf chacha20 v1";
+
+TEST(ChaChaPrgTest, StreamIsChaCha20OfTheDerivedKeyFromBlockZero) {
+  // RFC 8439, 2.3.2 test vector of the block function, through the same EVP call the
+  // reference uses: key 00..1f, nonce 000000090000004a00000000, counter 1.
+  uint8_t key[32];
+  for (int i = 0; i < 32; ++i) key[i] = static_cast<uint8_t>(i);
+  const uint8_t iv[16] = {1, 0, 0, 0, 0, 0, 0, 0x09, 0, 0, 0, 0x4a, 0, 0, 0, 0};
+  uint8_t ks[64] = {};
+  EVP_CIPHER_CTX* ctx = EVP_CIPHER_CTX_new();
+  ASSERT_EQ(EVP_EncryptInit_ex2(ctx, EVP_chacha20(), key, iv, nullptr), 1);
+  int outl = 0;
+  ASSERT_EQ(EVP_EncryptUpdate(ctx, ks, &outl, ks, 64), 1);
+  EVP_CIPHER_CTX_free(ctx);
+  const uint8_t want[16] = {0x10, 0xf1, 0xe7, 0xe4, 0xd1, 0x3b, 0x59, 0x15,
+                            0x50, 0x0f, 0xdd, 0x1f, 0xa3, 0x20, 0x71, 0xc4};
+  EXPECT_EQ(0, std::memcmp(ks, want, 16));
+
+  Prg::Seed k;
+  for (size_t i = 0; i < k.size(); ++i) k[i] = static_cast<uint8_t>(17 * i + 3);
+  Prg prg = Prg::FromKey(k, PrfKind::kChaCha20);
+  EXPECT_EQ(Bytes(prg, 3 * 4096 + 100), ReferenceChaCha(kPrgLabel, k, 0, 0, 3 * 4096 + 100));
+  // FromSeed: the same SHA-256 seed expansion as AES, then the ChaCha20 key from that.
+  Prg a = Prg::FromSeed(42, 1, PrfKind::kChaCha20);
+  Prg b = Prg::FromSeed(42, 1, PrfKind::kChaCha20);
+  EXPECT_EQ(Bytes(a, 5000), Bytes(b, 5000));
+}
+
+TEST(ChaChaPrfTest, OutputsAreTheirBytesOfTheStreamOfTheirWidth) {
+  const Field f = Field::Mersenne127();
+  auto g = Field::FromModulus((static_cast<u128>(1) << 126) + 7);
+  ASSERT_TRUE(g.ok());
+  const Prg::Seed key = TestKey(4);
+  Prf prf(key, PrfKind::kChaCha20);
+  // Counters at the start, mid-block, near 2^32 blocks (where the counter word wraps into the
+  // nonce word: 16-byte outputs at c = 2^34, 32-byte ones at c = 2^33) and at the top.
+  const uint64_t counters[] = {0, 3, 5, (uint64_t{1} << 34) - 6, (uint64_t{1} << 33) - 3,
+                               uint64_t{1} << 62, std::numeric_limits<uint64_t>::max() - 11};
+  for (uint64_t c : counters) {
+    constexpr size_t kN = 12;
+    const auto got = Expand(prf, f, c, kN);
+    const auto wide = Expand(prf, *g, c, kN);
+    std::vector<u128> ints(kN);
+    prf.ExpandIntegers(c, kN, 127, ints.data());
+    for (size_t i = 0; i < kN; ++i) {
+      const u128 p16 = (static_cast<u128>(c) + i) * 16, p32 = (static_cast<u128>(c) + i) * 32;
+      const auto b16 = ReferenceChaCha(kPrfLabel, key, static_cast<uint64_t>(p16 / 64), 16, 64);
+      const auto b32 = ReferenceChaCha(kPrfLabel, key, static_cast<uint64_t>(p32 / 64), 32, 64);
+      const uint8_t* x16 = b16.data() + static_cast<size_t>(p16 % 64);
+      const uint8_t* x32 = b32.data() + static_cast<size_t>(p32 % 64);
+      EXPECT_EQ(got[i], f.FromU128(LoadLittleEndian128(x16))) << c << "+" << i;
+      EXPECT_EQ(wide[i], g->FromUniform256(x32)) << c << "+" << i;
+      EXPECT_EQ(ints[i], LoadLittleEndian128(x16) & ((static_cast<u128>(1) << 127) - 1));
+    }
+  }
+  // A long run is one contiguous stream (across the 4 KiB chunks).
+  const auto run = ReferenceChaCha(kPrfLabel, key, 0, 16, 16 * 1000);
+  const auto whole = Expand(prf, f, 0, 1000);
+  for (size_t i = 0; i < whole.size(); ++i) {
+    ASSERT_EQ(whole[i], f.FromU128(LoadLittleEndian128(run.data() + 16 * i))) << i;
+  }
 }
 
 TEST(PrfTest, ElementsComeFromTheBlocksOfTheirCounters) {
@@ -306,17 +482,19 @@ TEST(Uint128Test, LittleEndianLoadAndStore) {
   EXPECT_EQ(0, std::memcmp(back, b, 16));
 }
 
-TEST(PrfTest, SmallFieldOutputsAreReduced) {
+TEST_P(PrfKindTest, SmallFieldOutputsAreReduced) {
   auto f = Field::FromModulus(13);
   ASSERT_TRUE(f.ok());
-  Prf prf(TestKey(5));
+  Prf prf(TestKey(5), GetParam());
   for (Fp x : Expand(prf, *f, 0, 1000)) EXPECT_LT(x.v, 13u);
 }
 
-TEST(PrfTest, ConcurrentCallsAgreeWithSerialOnes) {
+TEST_P(PrfKindTest, ConcurrentCallsAgreeWithSerialOnes) {
   const Field f = Field::Mersenne127();
   std::vector<Prf> prfs;
-  for (uint8_t i = 0; i < 4; ++i) prfs.emplace_back(TestKey(static_cast<uint8_t>(10 + i)));
+  for (uint8_t i = 0; i < 4; ++i) {
+    prfs.emplace_back(TestKey(static_cast<uint8_t>(10 + i)), GetParam());
+  }
   std::vector<std::vector<Fp>> serial;
   for (const Prf& p : prfs) serial.push_back(Expand(p, f, 123, 500));
 

@@ -20,13 +20,15 @@ struct Case {
   int parties;
   RandomnessMode randomness;
   Relay relay;
+  PrfKind prf = PrfKind::kAes128;
 };
 
 std::string Name(const testing::TestParamInfo<Case>& info) {
   const Case& c = info.param;
   return "N" + std::to_string(c.parties) +
          (c.randomness == RandomnessMode::kPrss ? "_prss" : "_interactive") +
-         (c.relay == Relay::kKing ? "_king" : "_all");
+         (c.relay == Relay::kKing ? "_king" : "_all") +
+         (c.prf == PrfKind::kAes128 ? "" : std::string("_") + PrfKindName(c.prf));
 }
 
 class RelayTest : public testing::TestWithParam<Case> {
@@ -36,6 +38,7 @@ class RelayTest : public testing::TestWithParam<Case> {
     o.parties = GetParam().parties;
     o.engine.randomness = GetParam().randomness;
     o.engine.relay = GetParam().relay;
+    o.engine.prf = GetParam().prf;
     return o;
   }
 };
@@ -204,6 +207,14 @@ std::vector<Case> Cases() {
   for (int n : {3, 4, 5, 7, 10}) {
     for (RandomnessMode m : {RandomnessMode::kPrss, RandomnessMode::kInteractive}) {
       for (Relay relay : {Relay::kAllToAll, Relay::kKing}) out.push_back({n, m, relay});
+    }
+  }
+  // ChaCha20 (random.h, PrfKind): PRSS, seeded and zero sharings under the other cipher.
+  for (int n : {3, 5, 7}) {
+    for (RandomnessMode m : {RandomnessMode::kPrss, RandomnessMode::kInteractive}) {
+      for (Relay relay : {Relay::kAllToAll, Relay::kKing}) {
+        out.push_back({n, m, relay, PrfKind::kChaCha20});
+      }
     }
   }
   return out;

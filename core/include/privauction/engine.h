@@ -12,7 +12,8 @@
 // cause) it has seen, so all parties that hear each other report the same Status::Aborted. After
 // an abort every method returns that same status.
 //
-// Accounting: rounds, messages and bytes are counted per party; every reveal (Open, OpenTo) is
+// Accounting: rounds, messages and bytes are counted per party, and so is the keystream drawn
+// from the PRFs and the party's Prg (EngineStats); every reveal (Open, OpenTo) is
 // logged by label, receiver and count, never by value. Masked openings inside comparisons
 // (OpenMasked) are not reveals: they are statistically independent of the inputs.
 //
@@ -95,6 +96,11 @@ struct EngineOptions {
   // the same index. The other endpoints are clients: they deal inputs to the committee
   // (ReceiveClientInputs) and receive outputs from it (SendClientOutputs), nothing else.
   std::vector<int> committee;
+  // The cipher of the keyed PRFs (PRSS, seeded sharings, zero sharings): the same on every
+  // party of a session (the daemon carries it in the session proposal, `param.prf`). The
+  // engine's Prg is the caller's; make it of the same kind (Prg::FromSystem(kind)) so that
+  // one cipher does all the work.
+  PrfKind prf = PrfKind::kAes128;
 };
 
 struct EngineStats {
@@ -104,6 +110,12 @@ struct EngineStats {
   uint64_t messages_received = 0;
   uint64_t bytes_received = 0;
   uint64_t random_elements = 0;
+  // Keystream bytes of the keyed PRFs: PRSS (random values and integers), the pairwise keys'
+  // PRFs (seeded sharings, zero sharings). In GF(2^127 - 1) 16 bytes per PRF output.
+  uint64_t prf_bytes = 0;
+  // Bytes drawn from the party's own Prg since the engine was made: its Shamir sharings
+  // (inputs, reshares), the keys it deals at set-up, the random values it deals.
+  uint64_t prg_bytes = 0;
 };
 
 // Receivers and clients are transport indices (in all-robots mode the same as party indices).
@@ -213,7 +225,8 @@ class Engine {
   // Confirmation round that ends the session on every party; frees parked frames.
   Status Finish();
 
-  const EngineStats& stats() const { return stats_; }
+  // The counters so far (prf_bytes and prg_bytes read from the PRFs and the Prg).
+  EngineStats stats() const;
   const std::vector<RevealRecord>& reveals() const { return reveals_; }
   // The sticky abort, if the session has aborted.
   const std::optional<Status>& aborted() const { return aborted_; }
@@ -267,6 +280,7 @@ class Engine {
   const Shamir& shamir_;
   Transport& transport_;
   Prg& rng_;
+  uint64_t prg_base_ = 0;  // rng_.bytes_drawn() when the engine was made
   EngineOptions options_;
   std::vector<int> endpoints_;  // transport index of each party
   int self_ = -1;

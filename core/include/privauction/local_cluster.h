@@ -23,7 +23,7 @@ struct ClusterOptions {
   // the client body. Empty: every endpoint is a party.
   std::vector<int> committee;
   std::chrono::milliseconds client_output_timeout{3600000};
-  uint64_t seed = 1;       // per-party Prg = Prg::FromSeed(seed, party)
+  uint64_t seed = 1;       // per-party Prg = Prg::FromSeed(seed, party, engine.prf)
   bool system_randomness = false;  // seed the parties' Prgs from RAND_bytes instead
   EngineOptions engine;
   std::vector<FaultPlan> faults;  // per party; empty: no faults

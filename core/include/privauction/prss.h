@@ -26,8 +26,9 @@ namespace privauction {
 class Prss {
  public:
   // keys: for every coalition T (|T| = t, self not in T), the key of T. Keyed by the bitmask of
-  // T. Errors: missing or extra keys.
-  static Result<Prss> Create(const Shamir& shamir, int self, std::map<PartySet, Prg::Seed> keys);
+  // T. Errors: missing or extra keys. `kind`: the PRF of every key (random.h).
+  static Result<Prss> Create(const Shamir& shamir, int self, std::map<PartySet, Prg::Seed> keys,
+                             PrfKind kind = PrfKind::kAes128);
 
   // All coalitions T of size t (bitmasks), in increasing order.
   static std::vector<PartySet> Coalitions(int n, int t);
@@ -48,6 +49,9 @@ class Prss {
   // How many PRF counters a call consumes.
   static uint64_t RandomCounters(size_t count) { return count; }
   uint64_t ZeroCounters(size_t count) const { return count * static_cast<uint64_t>(t_); }
+  // PRF keystream bytes drawn so far over all keys (Prf::output_bytes): per value, C(N - 1, t)
+  // keys times 16 bytes (GF(2^127 - 1), integers) or 32 (other fields); t times that per zero.
+  uint64_t prf_bytes() const;
 
  private:
   struct Term {
