@@ -3,12 +3,14 @@
 //
 //   privauction-sim ops --op mul|compare|equal|argmax --parties N [--threshold T] --count K
 //                       [--length L] [--seed S] [--ell BITS] [--kappa K]
-//                       [--randomness auto|prss|interactive] [--prime P] --json
+//                       [--randomness auto|prss|interactive] [--prf aes|chacha20] [--prime P]
+//                       --json
 //   privauction-sim auction --input FILE|- [--algorithm bertsekas|paper] [--helpers H]
 //                       [--epsilon E] [--theta T] [--reverse-after T|auto] [--start-sweeps K|auto]
 //                       [--mean-start on|off] [--match exact|schwartz-zippel] [--k K]
 //                       [--sz-entries small|full] [--max-iterations M] [--fixed-iterations R]
-//                       [--seed S] [--ell BITS] [--randomness ...] [--check-reference]
+//                       [--seed S] [--ell BITS] [--randomness ...] [--prf aes|chacha20]
+//                       [--check-reference]
 //                       [--link-rtt-ms R] [--link-mbit B]
 //                       [--relay auto|all-to-all|king] [--argmax auto|all-pairs|tournament]
 //                       [--squares auto|reduced|direct] [--committee C | --committee-ids I,...]
@@ -58,6 +60,11 @@ RandomnessMode ParseRandomness(const std::string& v) {
 }
 
 const std::vector<std::string> kRandomness = {"auto", "prss", "interactive"};
+const std::vector<std::string> kPrf = {"aes", "chacha20"};
+
+privauction::PrfKind ParsePrf(const std::string& v) {
+  return privauction::PrfKindFromName(v).value_or(privauction::PrfKind::kAes128);  // checked
+}
 
 // "auto" or an integer in [0, max].
 CLI::Validator AutoOrRange(int max) {
@@ -96,6 +103,7 @@ struct AuctionArgs {
   std::string input, algorithm = "bertsekas", reverse_after = "auto", start_sweeps = "auto";
   std::string mean_start = "on", match = "exact", sz_entries = "small", randomness = "auto";
   std::string transport = "memory", relay = "auto", argmax = "auto", squares = "auto";
+  std::string prf = "aes";
   int helpers = 0, k = 1, max_iterations = 10000, fixed_iterations = 0, ell = 32;
   int64_t epsilon = 1, theta = 6;
   uint64_t seed = 1;
@@ -132,6 +140,8 @@ void AddAuctionOptions(CLI::App* app, AuctionArgs* a) {
   a->ell_opt = app->add_option("--ell", a->ell, "value bits (default: what the values need)")
                    ->check(CLI::Range(2, 62));
   app->add_option("--randomness", a->randomness)->check(CLI::IsMember(kRandomness));
+  app->add_option("--prf", a->prf, "the PRF and DRBG cipher: aes (AES-128) or chacha20")
+      ->check(CLI::IsMember(kPrf));
   app->add_flag("--check-reference", a->check_reference,
                 "paper: compare with the plaintext reference (bertsekas always does)");
   app->add_option("--transport", a->transport)->check(CLI::IsMember({"memory", "tls"}));
@@ -214,6 +224,7 @@ privauction::sim::AuctionRunOptions ToAuctionOptions(const AuctionArgs& a) {
   o.seed = a.seed;
   if (a.ell_opt->count() > 0) o.ell = a.ell;
   o.randomness = ParseRandomness(a.randomness);
+  o.prf = ParsePrf(a.prf);
   o.check_reference = bertsekas || a.check_reference;
   o.plan_only = a.plan_only;
   o.transport = a.transport;
@@ -249,7 +260,7 @@ int Report(const privauction::Result<nlohmann::json>& r, const char* ok_field) {
 
 struct OpsArgs {
   privauction::sim::OpsOptions o;
-  std::string randomness = "auto";
+  std::string randomness = "auto", prf = "aes";
   bool json = false;
   CLI::Option* threshold_opt = nullptr;
 };
@@ -266,6 +277,8 @@ void AddOpsOptions(CLI::App* app, OpsArgs* a) {
   app->add_option("--ell", a->o.ell)->check(CLI::Range(0, 1000));
   app->add_option("--kappa", a->o.kappa)->check(CLI::Range(0, 1000));
   app->add_option("--randomness", a->randomness)->check(CLI::IsMember(kRandomness));
+  app->add_option("--prf", a->prf, "the PRF and DRBG cipher: aes (AES-128) or chacha20")
+      ->check(CLI::IsMember(kPrf));
   app->add_option("--prime", a->o.prime, "the field's prime (default 2^127 - 1)");
   app->add_flag("--json", a->json, "print one JSON object (the only output format)")->required();
 }
@@ -387,6 +400,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("ops")) {
       if (ops.threshold_opt->count() == 0) ops.o.threshold = -1;
       ops.o.randomness = ParseRandomness(ops.randomness);
+      ops.o.prf = ParsePrf(ops.prf);
       return Report(privauction::sim::RunOps(ops.o), "mismatches");
     }
     if (app.got_subcommand("auction")) {

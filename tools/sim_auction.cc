@@ -98,6 +98,7 @@ Result<privauctiond::net::SessionProposal> ProposalFor(const AuctionRunOptions& 
     add("committee", members);
   }
   add("randomness", std::to_string(static_cast<int>(o.randomness)));
+  add("prf", PrfKindName(o.prf));
   add("variants", VariantsText(relay, params.variants));
   // The simulator's tasks are anonymous: the public task list is just their count.
   p.task_hash = privauctiond::net::TaskListHash("tasks:" + std::to_string(m));
@@ -301,18 +302,30 @@ void AddReveals(const std::vector<PartyOutcome>& outs, nlohmann::json& j) {
 void AddTraffic(const AuctionRunOptions& o, const std::vector<PartyOutcome>& outs, int iterations,
                 nlohmann::json& j) {
   uint64_t rounds = 0, messages = 0, bytes = 0, bytes_total = 0;
+  uint64_t prf = 0, prf_total = 0, prg = 0, prg_total = 0;
   double ms = 0;
   for (const auto& out : outs) {
     rounds = std::max(rounds, out.total_stats.rounds);
     messages = std::max(messages, out.total_stats.messages_sent);
     bytes = std::max(bytes, out.total_stats.bytes_sent);
     bytes_total += out.total_stats.bytes_sent;
+    prf = std::max(prf, out.total_stats.prf_bytes);
+    prf_total += out.total_stats.prf_bytes;
+    prg = std::max(prg, out.total_stats.prg_bytes);
+    prg_total += out.total_stats.prg_bytes;
     ms = std::max(ms, out.op_ms);
   }
   j["rounds"] = rounds;
   j["messages_per_party"] = messages;
   j["bytes_per_party"] = bytes;  // the most any one party sent
   j["bytes_total"] = bytes_total;  // all parties together: what shares the channel
+  // Keystream drawn (EngineStats): the keyed PRFs, and each party's own Prg; the most any one
+  // party drew, and all parties together.
+  j["prf"] = PrfKindName(o.prf);
+  j["prf_bytes_per_party"] = prf;
+  j["prf_bytes_total"] = prf_total;
+  j["prg_bytes_per_party"] = prg;
+  j["prg_bytes_total"] = prg_total;
   if (!o.committee.empty()) {
     const nlohmann::json members = TrafficOf(outs, false), clients = TrafficOf(outs, true);
     j["bytes_per_committee_member"] = members["sent"];
@@ -368,6 +381,7 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   copts.parties = n + o.helpers;
   copts.seed = o.seed;
   copts.engine.randomness = o.randomness;
+  copts.engine.prf = o.prf;
   copts.engine.session = o.seed;
   copts.engine.receive_timeout = std::chrono::milliseconds(120000);
   nlohmann::json variants;

@@ -25,6 +25,7 @@ struct AuctionRunOptions {
   std::optional<int64_t> epsilon_start;  // bertsekas: first epsilon (scaled units)
   int64_t theta = 0;                     // bertsekas: schedule divisor (0: the default)
   RandomnessMode randomness = RandomnessMode::kAuto;
+  PrfKind prf = PrfKind::kAes128;  // the cipher of every party's PRFs and Prg (random.h)
   bool check_reference = true;  // compare with the plaintext reference, report "reference_match"
   // "memory": the in-memory transport; "tls": one TLS endpoint per party on 127.0.0.1, with
   // throwaway certificates, session set-up first, and link figures in the report.

@@ -47,17 +47,20 @@ class InstanceGen {
 };
 
 nlohmann::json StatsJson(const std::vector<PartyOutcome>& outs, bool op) {
-  uint64_t rounds = 0, messages = 0, bytes = 0;
+  uint64_t rounds = 0, messages = 0, bytes = 0, prf = 0, prg = 0;
   double ms = 0;
   for (const auto& o : outs) {
     const EngineStats& s = op ? o.op_stats : o.total_stats;
     rounds = std::max(rounds, s.rounds);
     messages = std::max(messages, s.messages_sent);
     bytes = std::max(bytes, s.bytes_sent);
+    prf = std::max(prf, s.prf_bytes);
+    prg = std::max(prg, s.prg_bytes);
     ms = std::max(ms, op ? o.op_ms : o.total_ms);
   }
-  return {{"rounds", rounds}, {"messages_per_party", messages}, {"bytes_per_party", bytes},
-          {"wall_ms", ms}};
+  return {{"rounds", rounds},         {"messages_per_party", messages},
+          {"bytes_per_party", bytes}, {"prf_bytes_per_party", prf},
+          {"prg_bytes_per_party", prg}, {"wall_ms", ms}};
 }
 
 Status CheckOpsOptions(const OpsOptions& o) {
@@ -213,6 +216,7 @@ Result<nlohmann::json> RunOps(const OpsOptions& o) {
   copts.threshold = o.threshold;
   copts.seed = o.seed;
   copts.engine.randomness = o.randomness;
+  copts.engine.prf = o.prf;
   copts.engine.session = o.seed;
 
   std::vector<std::vector<Fp>> results(o.parties);  // opened results, per party
@@ -251,6 +255,7 @@ Result<nlohmann::json> RunOps(const OpsOptions& o) {
   j["kappa"] = o.kappa;
   j["field_bits"] = field.bits();
   j["randomness"] = outs[0].uses_prss ? "prss" : "interactive";
+  j["prf"] = PrfKindName(o.prf);
   j["mismatches"] = mismatches;
   j["total"] = StatsJson(outs, false);
   const double ms = j["wall_ms"].get<double>();

@@ -22,6 +22,7 @@ struct OpsOptions {
   int ell = 32;
   int kappa = 40;
   RandomnessMode randomness = RandomnessMode::kAuto;
+  PrfKind prf = PrfKind::kAes128;  // the cipher of the parties' PRFs and Prgs (random.h)
   std::string prime;       // empty: 2^127 - 1
 };
 

@@ -92,6 +92,7 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
   EngineOptions eo;
   eo.session = session;
   eo.randomness = o.auction.randomness;
+  eo.prf = o.auction.prf;
   eo.receive_timeout = std::chrono::milliseconds(o.receive_timeout_ms);
   nlohmann::json variants;
   if (params.algorithm == AuctionAlgorithm::kBertsekas) {
@@ -112,7 +113,7 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
 
   const Field& field = Field::Mersenne127();
   PA_ASSIGN_OR_RETURN(Shamir shamir, Shamir::Create(field, parties, (parties - 1) / 2));
-  PA_ASSIGN_OR_RETURN(Prg rng, Prg::FromSystem());
+  PA_ASSIGN_OR_RETURN(Prg rng, Prg::FromSystem(eo.prf));
   Engine engine(shamir, transport, rng, eo);
   s = engine.Setup();
   const int self = mesh->self_index();
@@ -133,6 +134,8 @@ Result<nlohmann::json> RunParty(const PartyRunOptions& o) {
     j["iterations"] = iterations;
     j["rounds"] = engine.stats().rounds;
     j["bytes_sent"] = engine.stats().bytes_sent;
+    j["prf_bytes"] = engine.stats().prf_bytes;
+    j["prg_bytes"] = engine.stats().prg_bytes;
   }
   return finish(s);
 }

@@ -172,6 +172,32 @@ add_test(NAME sim.035_plan_only
                  "d['committee'] == [0, 1, 2]" "'assignment' not in d"
                  -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json
                  --committee 3 --plan-only --json)
+# The PRF choice (random.h, PrfKind): ChaCha20 in process (PRSS and interactive randomness, king
+# relay with zero sharings) and over TLS (the proposal carries param.prf); the keystream counters.
+add_test(NAME sim.036_auction_chacha20
+         COMMAND ${CHECK} "d['reference_match']" "d['prf'] == 'chacha20'"
+                 "d['prf_bytes_per_party'] > 0" "d['prg_bytes_per_party'] > 0"
+                 "d['prf_bytes_total'] >= d['prf_bytes_per_party']"
+                 "d['prg_bytes_total'] >= d['prg_bytes_per_party']"
+                 -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json
+                 --prf chacha20 --json)
+add_test(NAME sim.037_auction_chacha20_interactive_king
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas --prf chacha20
+                 --randomness interactive --relay king --squares direct)
+add_test(NAME sim.038_auction_chacha20_over_tls
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json bertsekas --prf chacha20
+                 --transport tls)
+add_test(NAME sim.039_ops_chacha20
+         COMMAND ${CHECK} "d['mismatches'] == 0" "d['prf'] == 'chacha20'"
+                 "d['prf_bytes_per_party'] > 0"
+                 -- ops --op compare --parties 5 --count 500 --prf chacha20 --json)
+add_test(NAME sim.040_auction_default_prf_is_aes
+         COMMAND ${CHECK} "d['reference_match']" "d['prf'] == 'aes'" "d['prf_bytes_per_party'] > 0"
+                 -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json --json)
+sim_refusal(sim.bad_args.prf_unknown "--prf: des not in {aes,chacha20}"
+            ops --op mul --parties 3 --count 1 --prf des --json)
 sim_refusal(sim.bad_args.committee_outside_the_fleet
             "committee member 3 is not one of the 3 parties"
             auction --input ${INPUTS}/three_robots.json --committee-ids 0,1,3 --json)
