@@ -226,6 +226,8 @@ std::string EncodeStatus(const ServiceStatus& status, std::string_view version) 
             {"iterations", l.iterations},
             {"rounds", l.rounds},
             {"bytes_sent", l.bytes_sent},
+            {"prf_bytes", l.prf_bytes},
+            {"prg_bytes", l.prg_bytes},
             {"duration_ms", l.duration_ms}};
     if (!l.reason.empty()) last["reason"] = l.reason;
   }

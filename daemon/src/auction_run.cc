@@ -102,6 +102,7 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
   }
   add("task_count", std::to_string(m));
   add("randomness", "auto");
+  add("prf", privauction::PrfKindName(config.prf));
   add("variants", privauction::VariantsText(variants.relay, variants.variants));
   p.task_hash = job.task_hash;
   return p;
@@ -156,6 +157,7 @@ AuctionRunReport RunAsClient(OrderedTransport& transport, const PartyOrder& orde
                                            AuctionParamsFor(config), job.row);
   rep.status = out.status();
   rep.bytes_sent = client.stats().bytes_sent;
+  rep.prg_bytes = client.stats().prg_bytes;
   if (out.ok()) {
     rep.task = out->task;
     rep.iterations = out->iterations;
@@ -213,7 +215,7 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
   auto shamir = privauction::Shamir::Create(privauction::Field::Mersenne127(), parties,
                                             (parties - 1) / 2);
   if (!shamir.ok()) return fail(shamir.status());
-  auto rng = privauction::Prg::FromSystem();
+  auto rng = privauction::Prg::FromSystem(config.prf);
   if (!rng.ok()) return fail(rng.status());
   rep.variants = privauction::VariantsText(variants->relay, variants->variants);
   if (client) {
@@ -229,6 +231,7 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
   eo.session = job.session;
   eo.receive_timeout = timeouts.receive;
   eo.relay = variants->relay;
+  eo.prf = config.prf;
   eo.committee = order.committee;
   privauction::Engine engine(*shamir, transport, *rng, eo);
   s = engine.Setup();
@@ -243,8 +246,11 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
     s = out.status();
   }
   if (s.ok()) s = engine.Finish();
-  rep.rounds = engine.stats().rounds;
-  rep.bytes_sent = engine.stats().bytes_sent;
+  const privauction::EngineStats stats = engine.stats();
+  rep.rounds = stats.rounds;
+  rep.bytes_sent = stats.bytes_sent;
+  rep.prf_bytes = stats.prf_bytes;
+  rep.prg_bytes = stats.prg_bytes;
   rep.iterations = outcome.iterations;
   if (!s.ok()) return fail(s);
   rep.task = outcome.task;

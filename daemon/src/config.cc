@@ -357,6 +357,11 @@ void ReadAuction(Section s, AuctionConfig& a) {
                                      {"direct", SquareOpening::kDirect}})) {
     a.variants.squares = *v;
   }
+  using privauction::PrfKind;
+  if (auto v = s.Enum<PrfKind>("prf", {{"aes", PrfKind::kAes128},
+                                       {"chacha20", PrfKind::kChaCha20}})) {
+    a.prf = *v;
+  }
   if (auto v = s.Number("link_rtt_ms", 0, 10000)) a.link.rtt_ms = *v;
   if (auto v = s.Number("link_mbit", 0.001, 1e6)) a.link.mbit = *v;
   if (const toml::node* n = s.Get("committee", false)) {

@@ -28,6 +28,7 @@ bool SameAuction(const AuctionConfig& a, const AuctionConfig& b) {
          a.max_iterations == b.max_iterations && a.fixed_iterations == b.fixed_iterations &&
          a.max_tasks == b.max_tasks && a.variants.relay == b.variants.relay &&
          a.variants.argmax == b.variants.argmax && a.variants.squares == b.variants.squares &&
+         a.prf == b.prf &&
          a.link.rtt_ms == b.link.rtt_ms && a.link.mbit == b.link.mbit &&
          a.committee == b.committee;
 }

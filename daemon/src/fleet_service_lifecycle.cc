@@ -313,6 +313,8 @@ void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) 
   AuctionResult r;
   LastAuction last{job.auction, "finished", rep.iterations, rep.rounds, rep.bytes_sent,
                    rep.duration_ms, {}};
+  last.prf_bytes = rep.prf_bytes;
+  last.prg_bytes = rep.prg_bytes;
   if (rep.status.ok()) {
     const Entry& e = it->second;
     if (rep.task) {
@@ -324,9 +326,10 @@ void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) 
     } else {
       r.state = AuctionResult::State::kUnassigned;  // also every helper's result
     }
-    log_->info("auction {}: finished ({} iterations, {} rounds, {} bytes sent, {:.1f} ms; {})",
+    log_->info("auction {}: finished ({} iterations, {} rounds, {} bytes sent, {:.1f} ms; {}; "
+               "prf {} bytes, prg {} bytes)",
                job.auction, rep.iterations, rep.rounds, rep.bytes_sent, rep.duration_ms,
-               rep.variants);
+               rep.variants, rep.prf_bytes, rep.prg_bytes);
   } else {
     r.state = AuctionResult::State::kAborted;
     r.reason = shutting_down_ ? "daemon stopping" : rep.reason;

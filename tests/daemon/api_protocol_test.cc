@@ -137,7 +137,7 @@ TEST(ApiProtocolTest, EncodeStatus) {
   s.running = AuctionSummary{"a7", 5, {}, PeerWait{"robot-04", 303, 12.7, true, 301},
                              "auction"};
   s.waiting.push_back({"a9", 5, {"robot-03"}, {}, {}});
-  s.last = LastAuction{"a6", "finished", 9, 180, 1234567, 812.5, ""};
+  s.last = LastAuction{"a6", "finished", 9, 180, 1234567, 812.5, "", 456000, 7890};
   const std::string line = EncodeStatus(s, "0.1.0");
   ASSERT_EQ(line.back(), '\n');
   EXPECT_EQ(line.find('\n'), line.size() - 1);
@@ -165,6 +165,8 @@ TEST(ApiProtocolTest, EncodeStatus) {
   EXPECT_EQ(j["waiting"][0]["not_ready"][0], "robot-03");
   EXPECT_EQ(j["last_auction"]["rounds"], 180);
   EXPECT_EQ(j["last_auction"]["duration_ms"], 812.5);
+  EXPECT_EQ(j["last_auction"]["prf_bytes"], 456000);
+  EXPECT_EQ(j["last_auction"]["prg_bytes"], 7890);
   EXPECT_FALSE(j["last_auction"].contains("reason"));
   EXPECT_EQ(line.rfind("{\"ok\":true,\"version\"", 0), 0u) << line;
 

@@ -217,6 +217,17 @@ TEST(FleetVariants, CostModelOnTheConfiguredLinkOrWhatTheConfigFixes) {
   older.params.pop_back();  // and differing later too: the engine field is what is named
   EXPECT_EQ(net::FirstDifference(a, older).field, "param.engine");
 
+  // The PRF (issue 24): a daemon set to chacha20 among aes ones is refused on param.prf, with
+  // both values named.
+  AuctionConfig chacha = wifi;
+  chacha.prf = privauction::PrfKind::kChaCha20;
+  const auto c = FleetProposal(Robots(7, 0), chacha, seven, *FleetVariants(Robots(7, 0), chacha, seven));
+  const net::FieldDifference dp = net::FirstDifference(a, c);
+  EXPECT_EQ(dp.field, "param.prf");
+  EXPECT_EQ(dp.ours, "aes");
+  EXPECT_EQ(dp.theirs, "chacha20");
+  EXPECT_TRUE(net::FirstDifference(c, c).field.empty());
+
   // 13 parties: no PRSS, and direct squares still run on the all-to-all relay (zero sharings
   // come from the engine's pool in every mode); what the config fixes is what runs.
   AuctionConfig direct;

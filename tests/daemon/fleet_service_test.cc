@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <future>
 #include <mutex>
 #include <random>
@@ -43,6 +44,8 @@ struct FleetOptions {
   AuctionConfig auction;
   TimeoutConfig timeouts;
   ResultsConfig results;
+  // Applied to node i's config (ids sorted) after the common settings, e.g. one odd [auction].
+  std::function<void(size_t, DaemonConfig&)> tweak;
 };
 
 TimeoutConfig ShortTimeouts() {
@@ -91,6 +94,7 @@ class ServiceFleet {
       for (const auto& [pid, prole] : ids) {
         if (pid != id) node->config.peers.push_back(PeerEntry{pid, prole, "127.0.0.1", 0});
       }
+      if (o.tweak) o.tweak(nodes_.size(), node->config);
       nodes_.push_back(std::move(node));
     }
     for (size_t i = 0; i < nodes_.size(); ++i) StartNode(i);
@@ -334,6 +338,8 @@ TEST(FleetServiceTest, ThreeRobotsEachGetTheirOwnOptimalTask) {
     EXPECT_EQ(st.last->state, "finished");
     EXPECT_GT(st.last->rounds, 0u);
     EXPECT_GT(st.last->bytes_sent, 0u);
+    EXPECT_GT(st.last->prf_bytes, 0u);  // 3 parties: PRSS and pairwise keys
+    EXPECT_GT(st.last->prg_bytes, 0u);
     EXPECT_GT(st.last->iterations, 0);
     EXPECT_FALSE(st.running.has_value());
     EXPECT_EQ(st.peers.size(), 2u);
@@ -419,6 +425,48 @@ TEST(FleetServiceTest, ARobotThatNeverSubmitsKeepsTheAuctionWaitingAndIsNamed) {
   // Once it submits, the auction runs.
   EXPECT_EQ(Submit(f.service(2), "lazy", v[2]), std::nullopt);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(WaitFinal(f.service(i), "lazy").state, State::kAssigned);
+}
+
+// [auction] prf = "chacha20" on every daemon (issue 24): the auction runs on ChaCha20 and the
+// status counts its keystream.
+TEST(FleetServiceTest, AChaCha20FleetGivesOptimalTasks) {
+  FleetOptions o;
+  o.timeouts = ShortTimeouts();
+  o.auction.prf = privauction::PrfKind::kChaCha20;
+  ServiceFleet f(o);
+  const Values v = RandomValues(24, 3, 4, 10000, 30000);
+  RunAndCheck(f, "chacha-3x4", v);
+  for (int i = 0; i < f.size(); ++i) {
+    const ServiceStatus st = f.service(i).Status();
+    ASSERT_TRUE(st.last.has_value());
+    EXPECT_EQ(st.last->state, "finished");
+    EXPECT_GT(st.last->prf_bytes, 0u);
+    EXPECT_GT(st.last->prg_bytes, 0u);
+  }
+  EXPECT_TRUE(f.log.WaitFor({"chacha-3x4", "finished", "prf "}));
+  ExpectNoValuesLogged(f, v);
+}
+
+// One daemon on chacha20 among aes ones: the session set-up refuses the auction, naming the
+// parameter, on every robot (no engine ever runs with mixed ciphers).
+TEST(FleetServiceTest, AMixedPrfFleetIsRefusedAtSetUpNamingThePrf) {
+  FleetOptions o;
+  o.timeouts = ShortTimeouts();
+  o.tweak = [](size_t i, DaemonConfig& c) {
+    if (i == 2) c.auction.prf = privauction::PrfKind::kChaCha20;
+  };
+  ServiceFleet f(o);
+  const Values v = RandomValues(25, 3, 3, 10000, 30000);
+  const std::vector<int> robots = f.robots();
+  for (size_t k = 0; k < robots.size(); ++k) {
+    EXPECT_EQ(Submit(f.service(robots[k]), "mixed", v[k]), std::nullopt) << f.id(robots[k]);
+  }
+  for (int r : robots) {
+    const AuctionResult res = WaitFinal(f.service(r), "mixed", std::chrono::seconds(30));
+    EXPECT_EQ(res.state, State::kAborted) << f.id(r) << ": " << res.reason;
+    EXPECT_NE(res.reason.find("param.prf"), std::string::npos) << f.id(r) << ": " << res.reason;
+  }
+  ExpectNoValuesLogged(f, v);
 }
 
 TEST(FleetServiceTest, SubmitTimeoutAbortsNamingTheRobotsNeverReady) {

@@ -85,6 +85,8 @@ struct LastAuction {
   uint64_t bytes_sent = 0;  // this daemon's
   double duration_ms = 0;
   std::string reason;  // aborted
+  uint64_t prf_bytes = 0;  // this daemon's PRF keystream (EngineStats::prf_bytes)
+  uint64_t prg_bytes = 0;  // drawn from its DRBG (EngineStats::prg_bytes)
 };
 
 struct ServiceStatus {

@@ -1,7 +1,8 @@
 // One auction of a fleet, as the service's worker thread runs it: session set-up over the
 // mesh (net::AgreeOnSession with a proposal covering the ordered party list with roles, every
 // [auction] parameter and the task-list hash), then the MPC core (Shamir over N parties with
-// t = floor((N-1)/2), an Engine with the [timeouts], randomness from the system CSPRNG,
+// t = floor((N-1)/2), an Engine with the [timeouts] and the [auction] prf, randomness from the
+// system CSPRNG,
 // RunAuction with this robot's row, Engine::Finish).
 //
 // Secrets: the row is only read; the caller wipes it. Nothing secret is logged or put in the
@@ -39,6 +40,8 @@ struct AuctionRunReport {
   int iterations = 0;
   uint64_t rounds = 0;
   uint64_t bytes_sent = 0;
+  uint64_t prf_bytes = 0;  // keystream of the PRFs (EngineStats::prf_bytes)
+  uint64_t prg_bytes = 0;  // drawn from this daemon's DRBG (EngineStats::prg_bytes)
   double duration_ms = 0;
   std::string variants;         // what ran, as in the session proposal ("relay=...,...")
   std::string reason;           // !ok: public, names the peer and what happened

@@ -21,6 +21,7 @@
 #include "privauction/auction.h"
 #include "privauction/cost_model.h"
 #include "privauction/link_model.h"
+#include "privauction/random.h"
 #include "privauction/status.h"
 
 namespace privauctiond {
@@ -49,6 +50,10 @@ struct AuctionConfig {
   // bertsekas: the protocol variants (doc/protocols.md, "Choosing variants"): each fixed, or
   // chosen by the cost model from the shape and this link (the fleet's channel).
   privauction::VariantRequest variants;
+  // The cipher of the PRFs and of each daemon's DRBG (doc/protocols.md, "The PRF"): "aes"
+  // (AES-128; fast with AES instructions) or "chacha20" (for CPUs without them, e.g. a
+  // Raspberry Pi 4). In the session proposal (`param.prf`): every daemon must set the same.
+  privauction::PrfKind prf = privauction::PrfKind::kAes128;
   privauction::LinkModel link;
   // Committee mode (doc/daemon.md, "Committee mode"): the peer ids (this one or [[peers]],
   // robots and/or helpers, at least 3) that compute; the robots outside only deal their rows to
