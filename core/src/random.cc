@@ -29,7 +29,7 @@ namespace {
 constexpr size_t kPrgBufferBytes = 4096;   // keystream refilled 4 KiB at a time
 constexpr size_t kPrfChunkBytes = 4096;  // keystream per EVP call in Prf::Expand
 constexpr size_t kBytesPerElement = 32;  // FromUniform256 input
-constexpr size_t kChaChaBlock = 64;
+constexpr size_t kChaChaBlock = 64;  // bytes of one ChaCha20 block
 
 // SHA-256 domain labels of the ChaCha20 keys (random.h, PrfKind); no terminating NUL.
 constexpr std::string_view kPrgChaChaLabel = "privauction prg chacha20 v1";
@@ -367,8 +367,8 @@ void ExpandChaCha(EVP_CIPHER_CTX* ctx, uint64_t counter, size_t n, size_t stride
   size_t done = 0;
   while (done < n) {
     const u128 pos = (static_cast<u128>(counter) + done) * stride;  // < 2^69
-    const uint64_t block = static_cast<uint64_t>(pos / kChaChaBlock);
-    const size_t skip = static_cast<size_t>(pos % kChaChaBlock);
+    const uint64_t block = static_cast<uint64_t>(pos >> 6);                  // pos / 64
+    const size_t skip = static_cast<size_t>(static_cast<uint64_t>(pos) & 63);  // pos % 64
     size_t m = std::min(n - done, kPrfChunkBytes / stride);
     uint64_t blocks = (skip + m * stride + kChaChaBlock - 1) / kChaChaBlock;
     const uint64_t room = (uint64_t{1} << 32) - (block & 0xffffffffu);
