@@ -37,7 +37,7 @@ constexpr std::string_view kPrfChaChaLabel = "privauction prf chacha20 v1";
 using ChaChaKey = std::array<uint8_t, 32>;
 
 [[noreturn]] void CryptoFailure(const char* what) {
-  // AES-CTR on a fixed-size key and IV can only fail on allocation failure or a broken
+  // A cipher on a fixed-size key and IV can only fail on allocation failure or a broken
   // libcrypto; there is no sensible way to continue producing randomness.
   std::fprintf(stderr, "privauction: fatal libcrypto failure in %s\n", what);
   std::abort();
