@@ -57,6 +57,22 @@ struct IterationCounter {
   void Random(size_t elements, size_t integers) {
     if (!prss) total += InteractiveRandomCost(n, t, elements, integers, w);
   }
+  // PrepSupply::Ensure(1): `comparisons` masks of mask_bits random bits and a random integer,
+  // power tuples of degree `degree` for `inputs` small-range values, the squares of the bits.
+  void Preprocessing(size_t comparisons, size_t inputs, size_t degree, SquareOpening squares) {
+    const size_t bits = comparisons * static_cast<size_t>(mask_bits);
+    Random(bits + inputs, comparisons);
+    auto level = [&](size_t h) { return h < degree ? inputs * std::min(h, degree - h) : 0; };
+    size_t h = 2;
+    if (squares == SquareOpening::kDirect) {
+      Round(level(1), 0, bits);
+    } else {
+      Round(bits + level(1), 0);
+      Round(level(2), bits);
+      h = 4;
+    }
+    for (; h < degree; h *= 2) Round(level(h), 0);
+  }
   // LessThanZero: the masked opening, then BitLessThanPublic's carry tree.
   void Ltz(size_t count) {
     Round(0, count);
@@ -111,22 +127,11 @@ struct IterationCounter {
 RoundCost RectangularIterationCost(const CostShape& s, IterationCounter c, bool tournament,
                                    SquareOpening squares) {
   const size_t R = static_cast<size_t>(s.rows), C = static_cast<size_t>(s.cols), RC = R * C;
-  const size_t m = static_cast<size_t>(c.mask_bits);
   const size_t K = BertsekasComparisons(
       s, tournament ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs);
   const size_t Z = (tournament ? 0 : 2 * RC) + 1;
   const size_t D = tournament ? R : C;
-  c.Random(K * m + Z, K);
-  auto level = [&](size_t h) { return h < D ? Z * std::min(h, D - h) : 0; };
-  size_t h = 2;
-  if (squares == SquareOpening::kDirect) {
-    c.Round(level(1), 0, K * m);
-  } else {
-    c.Round(K * m + level(1), 0);
-    c.Round(level(2), K * m);
-    h = 4;
-  }
-  for (; h < D; h *= 2) c.Round(level(h), 0);
+  c.Preprocessing(K, Z, D, squares);
   if (tournament) {
     c.Tournament(R, C, true, 0);
   } else {
@@ -157,24 +162,13 @@ RoundCost BertsekasIterationCost(const CostShape& s, Relay relay, const Protocol
   const size_t M = static_cast<size_t>(s.M), MM = M * M, S = s.reverse ? 2 : 1, V = S * M;
   const size_t D = std::max<size_t>(M, s.reverse ? static_cast<size_t>(s.reverse_after) : 0);
   const bool tournament = v.argmax == ArgmaxMethod::kTournament;
-  const size_t m = static_cast<size_t>(c.mask_bits);
   const std::vector<size_t> lengths(M, M);
   const size_t C = S * (tournament ? TournamentComparisons(lengths, true) +
                                          TournamentComparisons(lengths, false) + M
                                    : 2 * PairwiseComparisons(lengths) + M);
   const size_t R = (tournament ? 0 : 2 * S * MM) + (s.reverse ? 3 : 1);
   // 1. Preprocessing: random values, power levels, the squares of the mask bits.
-  c.Random(C * m + R, C);
-  auto level = [&](size_t h) { return h < D ? R * std::min(h, D - h) : 0; };
-  size_t h = 2;
-  if (v.squares == SquareOpening::kDirect) {
-    c.Round(level(1), 0, C * m);
-  } else {
-    c.Round(C * m + level(1), 0);
-    c.Round(level(2), C * m);
-    h = 4;
-  }
-  for (; h < D; h *= 2) c.Round(level(h), 0);
+  c.Preprocessing(C, R, D, v.squares);
   // 2. Best and runner-up of every row (and column, with reverse); the stall test rides along.
   const size_t pairs = V * (M * (M - 1) / 2);
   if (tournament) {

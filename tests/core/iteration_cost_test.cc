@@ -57,17 +57,22 @@ RoundCost Minus(const RoundCost& a, const RoundCost& b) {
   return RoundCost{a.rounds - b.rounds, a.messages - b.messages, a.bytes - b.bytes};
 }
 
-// An M x M instance the plaintext auction needs more than `iterations` iterations for.
-Values SlowInstance(int M, const AuctionParams& p, int iterations, uint64_t seed) {
+// An n x m instance the plaintext auction needs more than `iterations` iterations for (for the
+// rectangular auction: a few robots or tasks fighting over fewer good items than there are of
+// them).
+// Empty if 100,000 tries found none (with two bidders the rectangular auction never takes more
+// than 2 iterations).
+Values SlowInstance(int n, int m, const AuctionParams& p, int iterations, uint64_t seed) {
   std::mt19937_64 g(seed);
-  for (;;) {
-    Values v(M, std::vector<int64_t>(M));
+  for (int tries = 0; tries < 100000; ++tries) {
+    Values v(n, std::vector<int64_t>(m));
     for (auto& row : v) {
       for (auto& x : row) x = static_cast<int64_t>(g() % 401) - 200;
     }
     auto ref = PlainBertsekas(v, p.ell, p.schedule, 1000, p.bertsekas);
     if (ref.ok() && ref->iterations > iterations) return v;
   }
+  return {};
 }
 
 struct Case {
@@ -84,7 +89,8 @@ TEST_P(IterationCostTest, OneIterationEqualsTheFormula) {
     p.ell = 10;
     p.bertsekas.reverse_after = reverse_after;
     p.bertsekas.start_sweeps = 1;
-    const Values v = SlowInstance(M, p, 3, 1000 * N + M);
+    const Values v = SlowInstance(M, M, p, 3, 1000 * N + M);
+    ASSERT_FALSE(v.empty());
     for (int k = 0; k < 16; ++k) {
       const Relay relay = (k & 1) ? Relay::kKing : Relay::kAllToAll;
       p.variants.argmax = (k & 2) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
@@ -118,20 +124,6 @@ TEST_P(IterationCostTest, OneIterationEqualsTheFormula) {
   }
 }
 
-// An n x m instance the rectangular auction needs more than `iterations` iterations for: a few
-// robots (or tasks) fighting over fewer good items than there are of them.
-Values SlowRectangular(int n, int m, const AuctionParams& p, int iterations, uint64_t seed) {
-  std::mt19937_64 g(seed);
-  for (;;) {
-    Values v(n, std::vector<int64_t>(m));
-    for (auto& row : v) {
-      for (auto& x : row) x = static_cast<int64_t>(g() % 401) - 200;
-    }
-    auto ref = PlainBertsekas(v, p.ell, p.schedule, 1000, p.bertsekas);
-    if (ref.ok() && ref->iterations > iterations) return v;
-  }
-}
-
 struct RectCase {
   int parties, n, m;
 };
@@ -142,7 +134,8 @@ TEST_P(RectangularCostTest, OneIterationEqualsTheFormula) {
   const RectCase c = GetParam();
   AuctionParams p;
   p.ell = 10;
-  const Values v = SlowRectangular(c.n, c.m, p, 3, 100 * c.parties + 10 * c.n + c.m);
+  const Values v = SlowInstance(c.n, c.m, p, 3, 100 * c.parties + 10 * c.n + c.m);
+  ASSERT_FALSE(v.empty()) << "no instance needs more than 3 iterations";
   for (int k = 0; k < 16; ++k) {
     const Relay relay = (k & 1) ? Relay::kKing : Relay::kAllToAll;
     p.variants.argmax = (k & 2) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
@@ -172,8 +165,8 @@ TEST_P(RectangularCostTest, OneIterationEqualsTheFormula) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Shapes, RectangularCostTest,
-                         testing::Values(RectCase{3, 3, 5}, RectCase{3, 3, 2}, RectCase{4, 4, 7},
-                                         RectCase{5, 5, 3}, RectCase{5, 2, 6}),
+                         testing::Values(RectCase{3, 3, 5}, RectCase{4, 4, 3}, RectCase{4, 4, 7},
+                                         RectCase{5, 5, 3}, RectCase{5, 3, 6}),
                          [](const testing::TestParamInfo<RectCase>& info) {
                            return "N" + std::to_string(info.param.parties) + "_" +
                                   std::to_string(info.param.n) + "x" +
