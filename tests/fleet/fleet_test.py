@@ -739,8 +739,13 @@ def scenario_range(tmp):
             print(f"value_bits {bits or 16}: 3x8 ride-share optimal; {last['iterations']} "
                   f"iterations, {last['rounds']} rounds, {sent / 1e6:.2f} MB sent by all, "
                   f"{wall:.1f} s submit to last result")
-        check(figures[9][1] < figures[16][1] and figures[9][2] < figures[16][2],
-              f"9 bits not cheaper than 16: {figures}")
+        # Cheaper on the fleet's link (the Wi-Fi model the cost model minimises: the variants
+        # it picks for the narrower range may trade bytes for rounds): rounds * 2 ms + bytes at
+        # 50 Mbit/s.
+        def modelled(f):
+            return f[1] * 0.002 + f[2] * 8 / 50e6
+        check(modelled(figures[9]) < modelled(figures[16]),
+              f"9 bits not cheaper than 16 on the Wi-Fi model: {figures}")
         fleet.stop_all()
     finally:
         fleet.cleanup()
