@@ -5,7 +5,11 @@
 
 #include "fleet_service_impl.h"
 
-#if defined(__GLIBC__)  // defined by any libc header, included above
+// Under AddressSanitizer the heap is the sanitizer's, not glibc's: there glibc's malloc_trim
+// sets up arenas no thread attached to, and glibc aborts at a thread's exit
+// ("__malloc_arena_thread_freeres: a->attached_threads > 0", FleetServiceTest under ASan).
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)  // __GLIBC__: any libc header, above
+#define PRIVAUCTIOND_TRIM_HEAP 1
 #include <malloc.h>  // malloc_trim
 #endif
 
@@ -18,7 +22,7 @@ namespace {
 // in the arenas of the worker and io threads, and an idle daemon stays at that size until the
 // next auction (doc/daemon.md, "Memory, not disk").
 void ReturnFreeMemory() {
-#if defined(__GLIBC__)
+#if defined(PRIVAUCTIOND_TRIM_HEAP)
   malloc_trim(0);
 #endif
 }
