@@ -311,25 +311,47 @@ class BertsekasRun {
 
 // The rectangular auction (doc/auction.md, "Rectangular shapes"), in exactly the order of
 // decisions of the MPC implementation: for n != m the smaller side bids (robots when n < m,
-// tasks when n > m) for the larger side's items, by the plain Jacobi forward auction from equal
-// (zero) prices with one epsilon, 1/(R+1) original units (values scaled by S = R + 1, eps = 1).
-// No padding, no dummy bidders, no start prices, no scaling.
+// tasks when n > m) for the larger side's items. Values are scaled by S = R + 1, so eps = 1 is
+// 1/(R+1) original units. No padding, no dummy bidders, no start prices.
+//
+// 1. The quick phase: the plain Jacobi forward auction from equal (zero) prices with eps = 1,
+//    at most kRectangularQuickIterations iterations. Most instances end here.
+// 2. Otherwise (a price war: bidders with near-equal rows fighting over fewer good items, whose
+//    length grows with the value range), epsilon scaling after Bertsekas and Castanon ("A
+//    forward/reverse auction algorithm for asymmetric assignment problems", 1992): forward
+//    phases over RectangularSchedule(ell_in, R), each from the prices the last one left and
+//    with every bidder unassigned, then the reverse clean-up at eps = 1: lambda = the least
+//    price of an owned item, profits pi_r = V[r][item] - p_item, and while some unowned item has
+//    a price above lambda, every such item j looks for its best bidder r* (by V[r][j] - pi_r,
+//    runner-up omega): if V[r*][j] - pi_r* <= lambda + eps it drops its price to lambda; else it
+//    offers r* the price max(lambda, omega - eps). Each bidder takes its best offer (ties to the
+//    lowest item) and lets its old item go.
 //
 // Why the answer is an exact optimum (Bertsekas, "Linear Network Optimization", 1991, the
-// asymmetric assignment problem). Every bidder is assigned at the end and the forward iterations
-// keep eps-complementary slackness for every assigned bidder. An item that ever received a bid
-// stays owned, so every unowned item has never been bid on and still has the start price 0,
-// which is the least price. Then the assignment is within R eps < 1 original unit of the best
-// assignment of all bidders (the dual of the asymmetric problem, with lambda = 0), so it is
-// optimal for the integer values; it is the optimum of the padded problem too (a padded
-// robot or task is worth 0 to everyone). eps-scaling would break the argument: a later phase
-// keeps the earlier prices, and an item owned before may end unowned above the least price.
-// Bounds: at most R items ever get a bid, so at least C - R >= 1 items stay at price 0, and a
-// bid is V[i][j*] - w2 + eps with w2 >= V[i][z] for such an item z: every price is below
-// max V - min V + eps < 2^ell_in S + 1, every utility V - p above -(1.5 2^ell_in S + 1).
+// asymmetric assignment problem). It suffices that every bidder is assigned, the assignment
+// satisfies eps-complementary slackness (pi_r + p_j >= V[r][j] - eps for all r, j, with equality
+// on assigned pairs), and every unowned item has a price <= lambda <= every owned item's price:
+// then it is within R eps < 1 original unit of the best assignment of all bidders, so it is
+// optimal for the integer values (and for the padded problem, a padded robot or task being worth
+// 0 to everyone).
+// - Quick phase: an item that ever received a bid stays owned, so every unowned item still has
+//   the start price 0, the least price.
+// - Clean-up: an offer's price max(lambda, omega - eps) is at most the item's old price (by eps-CS
+//   omega - eps <= p_j, and p_j > lambda) and at least lambda; the receiving bidder's profit
+//   rises by at least eps, so eps-CS holds for it on every item, and for every other bidder on
+//   this item omega <= price + eps. A dropped item has V[r][j] - pi_r <= lambda + eps for all r.
+//   Owned prices stay >= lambda, unowned ones end <= lambda. Profits only rise and are bounded,
+//   so the clean-up ends.
+// Bounds. Let W = 2^ell_in S (every scaled value difference is below W) and eps_max the largest
+// epsilon. A forward bid for j is V[r][j] - w2 + eps <= V[r][j] - V[r][z] + p_z + eps for every
+// z != j, so max p - min p <= D = W + eps_max at all times (the least price never falls: the
+// clean-up sets prices >= lambda >= min p). Every compared difference (utilities, bids and
+// non-bids, lambda against prices, offers against profits) is then below 3 W + eps_max + 1 <
+// 2^(RectangularCompareBits - 1); CheckDiff checks each. Absolute prices grow by at most D per
+// phase, far inside the field.
 class RectangularRun {
  public:
-  RectangularRun(const Matrix& values, int ell_in) {
+  RectangularRun(const Matrix& values, int ell_in) : ell_in_(ell_in) {
     n_ = static_cast<int>(values.size());
     m_ = static_cast<int>(values[0].size());
     transposed_ = n_ > m_;
@@ -342,23 +364,47 @@ class RectangularRun {
         V_[r][c] = static_cast<i128>(transposed_ ? values[c][r] : values[r][c]) * S;
       }
     }
-    limit_ = static_cast<i128>(1) << (RectangularCompareBits(ell_in, R_) - 2);
+    limit_ = static_cast<i128>(1) << (RectangularCompareBits(ell_in, R_) - 1);
     price_.assign(C_, 0);
     owner_.assign(C_, -1);
     item_of_.assign(R_, -1);
   }
 
-  Result<PlainAuctionResult> Run(int max_iterations) {
+  // quick_cap: iterations of the quick phase before epsilon scaling takes over (0: the quick
+  // phase runs until done, as the fixed-iteration mode does).
+  Result<PlainAuctionResult> Run(int max_iterations, int quick_cap) {
     PlainAuctionResult result;
-    int assigned = 0;
-    while (assigned < R_) {
+    int phase_start = 0;
+    while (!AllAssigned() && (quick_cap == 0 || result.iterations < quick_cap)) {
       if (result.iterations >= max_iterations) return CapReached(max_iterations);
       ++result.iterations;
       PA_RETURN_IF_ERROR(ForwardIteration(1));
-      assigned = 0;
-      for (int r = 0; r < R_; ++r) assigned += item_of_[r] >= 0;
     }
     result.phase_iterations.push_back(result.iterations);
+    if (!AllAssigned()) {
+      for (int64_t eps : RectangularSchedule(ell_in_, R_)) {
+        owner_.assign(C_, -1);
+        item_of_.assign(R_, -1);
+        phase_start = result.iterations;
+        while (!AllAssigned()) {
+          if (result.iterations >= max_iterations) return CapReached(max_iterations);
+          ++result.iterations;
+          PA_RETURN_IF_ERROR(ForwardIteration(eps));
+        }
+        result.phase_iterations.push_back(result.iterations - phase_start);
+      }
+      phase_start = result.iterations;
+      PA_RETURN_IF_ERROR(StartCleanUp());
+      while (true) {
+        if (result.iterations >= max_iterations) return CapReached(max_iterations);
+        ++result.iterations;
+        ++result.reverse_iterations;
+        bool done = false;
+        PA_RETURN_IF_ERROR(CleanUpIteration(1, &done));
+        if (done) break;
+      }
+      result.phase_iterations.push_back(result.iterations - phase_start);
+    }
     if (!transposed_) {
       result.assignment = RealAssignment(item_of_, n_, m_);
     } else {
@@ -368,25 +414,44 @@ class RectangularRun {
   }
 
  private:
-  Status Check(i128 x, i128* out = nullptr) const {
-    if (x >= limit_ || x < -limit_) {
-      return Status::Internal("a rectangular auction value left the comparison range");
+  bool AllAssigned() const {
+    for (int r = 0; r < R_; ++r) {
+      if (item_of_[r] < 0) return false;
     }
-    if (out != nullptr) *out = x;
-    return Status::Ok();
+    return true;
   }
 
-  // Every bidder's utilities are compared in every iteration, whoever bids.
+  // Every difference the secure auction compares goes through here.
+  Status CheckDiff(i128 x) const {
+    if (x >= limit_ || x < -limit_) {
+      return Status::Internal("a rectangular auction difference left the comparison range");
+    }
+    return Status::Ok();
+  }
+  // Every pair of v: the largest difference is max - min.
+  Status CheckAll(const std::vector<i128>& v) const {
+    const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+    return CheckDiff(*hi - *lo);
+  }
+
+  // Every bidder's utilities are compared in every iteration, whoever bids; every item compares
+  // its bids with its price (a non-bid counts as the price).
   Status ForwardIteration(i128 eps) {
-    for (int c = 0; c < C_; ++c) PA_RETURN_IF_ERROR(Check(price_[c]));
     std::vector<int> bid_item(R_, -1);
     std::vector<i128> bid(R_);
+    std::vector<i128> u(C_);
     for (int r = 0; r < R_; ++r) {
-      for (int c = 0; c < C_; ++c) PA_RETURN_IF_ERROR(Check(V_[r][c] - price_[c]));
+      for (int c = 0; c < C_; ++c) u[c] = V_[r][c] - price_[c];
+      PA_RETURN_IF_ERROR(CheckAll(u));
       if (item_of_[r] >= 0) continue;
       const Top2 t = TopTwo(V_[r], price_);
       bid_item[r] = t.j;
-      PA_RETURN_IF_ERROR(Check(V_[r][t.j] - t.w2 + eps, &bid[r]));
+      bid[r] = V_[r][t.j] - t.w2 + eps;
+    }
+    for (int c = 0; c < C_; ++c) {
+      std::vector<i128> col(R_);
+      for (int r = 0; r < R_; ++r) col[r] = bid_item[r] == c ? bid[r] : price_[c];
+      PA_RETURN_IF_ERROR(CheckAll(col));
     }
     const std::vector<int> winner = HighestPerTarget(bid_item, bid, C_);
     for (int c = 0; c < C_; ++c) {
@@ -400,11 +465,82 @@ class RectangularRun {
     return Status::Ok();
   }
 
+  // lambda: the least owned price (an unowned item counts as its price + W + eps_max + 1, above
+  // every owned price), and every bidder's profit.
+  Status StartCleanUp() {
+    const std::vector<int64_t> sched = RectangularSchedule(ell_in_, R_);
+    const i128 big = (static_cast<i128>(1) << ell_in_) * (R_ + 1) + sched.front() + 1;
+    std::vector<i128> key(C_);
+    for (int c = 0; c < C_; ++c) key[c] = price_[c] + (owner_[c] >= 0 ? 0 : big);
+    PA_RETURN_IF_ERROR(CheckAll(key));
+    lambda_ = *std::min_element(key.begin(), key.end());
+    profit_.assign(R_, 0);
+    for (int r = 0; r < R_; ++r) profit_[r] = V_[r][item_of_[r]] - price_[item_of_[r]];
+    return Status::Ok();
+  }
+
+  // One clean-up iteration; *done when no unowned item is priced above lambda (then nothing
+  // else of the iteration happens).
+  Status CleanUpIteration(i128 eps, bool* done) {
+    std::vector<int> bidding(C_, 0);
+    std::vector<i128> y(C_), beta(C_), omega(C_);
+    std::vector<int> best(C_);
+    std::vector<i128> col(R_);
+    int count = 0;
+    for (int c = 0; c < C_; ++c) {
+      PA_RETURN_IF_ERROR(CheckDiff(lambda_ - price_[c]));
+      for (int r = 0; r < R_; ++r) col[r] = V_[r][c] - profit_[r];
+      PA_RETURN_IF_ERROR(CheckAll(col));
+      const Top2 t = TopTwo(col, std::vector<i128>(R_, 0));
+      best[c] = t.j;
+      beta[c] = t.w1;
+      omega[c] = t.w2;
+      bidding[c] = owner_[c] < 0 && price_[c] > lambda_;
+      count += bidding[c];
+    }
+    for (int c = 0; c < C_; ++c) {  // compared before [done] is known
+      PA_RETURN_IF_ERROR(CheckDiff(lambda_ + eps - beta[c]));
+      PA_RETURN_IF_ERROR(CheckDiff(lambda_ - omega[c] + eps));
+    }
+    *done = count == 0;
+    if (*done) return Status::Ok();
+    std::vector<int> offer_to(C_, -1);
+    std::vector<i128> offer_price(C_), value(C_);
+    for (int c = 0; c < C_; ++c) {
+      if (!bidding[c]) continue;
+      if (beta[c] <= lambda_ + eps) {
+        price_[c] = lambda_;  // drops out
+        continue;
+      }
+      offer_to[c] = best[c];
+      offer_price[c] = std::max(lambda_, omega[c] - eps);
+      value[c] = V_[best[c]][c] - offer_price[c];
+    }
+    std::vector<i128> row(C_);
+    for (int r = 0; r < R_; ++r) {
+      for (int c = 0; c < C_; ++c) row[c] = offer_to[c] == r ? value[c] : profit_[r];
+      PA_RETURN_IF_ERROR(CheckAll(row));
+    }
+    const std::vector<int> accepted = HighestPerTarget(offer_to, value, R_);
+    for (int r = 0; r < R_; ++r) {
+      const int c = accepted[r];
+      if (c < 0) continue;
+      owner_[item_of_[r]] = -1;
+      item_of_[r] = c;
+      owner_[c] = r;
+      price_[c] = offer_price[c];
+      profit_[r] = value[c];
+    }
+    return Status::Ok();
+  }
+
+  int ell_in_ = 0;
   int n_ = 0, m_ = 0, R_ = 0, C_ = 0;
   bool transposed_ = false;
   I128Matrix V_;  // R x C, scaled
   i128 limit_ = 0;
-  std::vector<i128> price_;
+  i128 lambda_ = 0;
+  std::vector<i128> price_, profit_;
   std::vector<int> owner_, item_of_;
 };
 
@@ -414,7 +550,9 @@ Result<PlainAuctionResult> RunBertsekas(const Matrix& values, int ell_in,
   const int n = static_cast<int>(values.size());
   const int m = static_cast<int>(values[0].size());
   const BertsekasTuning resolved = ResolveTuning(tuning, n, m);
-  if (resolved.rectangular == 1) return RectangularRun(values, ell_in).Run(max_iterations);
+  if (resolved.rectangular == 1) {
+    return RectangularRun(values, ell_in).Run(max_iterations, kRectangularQuickIterations);
+  }
   BertsekasRun run(values, ell_in, *std::max_element(eps_list.begin(), eps_list.end()),
                    resolved);
   return run.Run(eps_list, max_iterations);
@@ -548,6 +686,30 @@ int BertsekasCompareBits(int ell_in, int M, int64_t eps_max) {
 
 int RectangularCompareBits(int ell_in, int R) {
   return ell_in + CeilLog2(static_cast<uint64_t>(std::max(R, 1)) + 1) + 3;
+}
+
+std::vector<int64_t> RectangularSchedule(int ell_in, int R) {
+  ell_in = std::clamp(ell_in, 2, 62);
+  R = std::max(R, 1);
+  const i128 W = (static_cast<i128>(1) << ell_in) * (static_cast<i128>(R) + 1);
+  const i128 start = std::clamp<i128>((W + kRectangularStartDivisor - 1) / kRectangularStartDivisor,
+                                      1, kMaxScheduleEpsilon);
+  std::vector<int64_t> eps;
+  for (int64_t e = static_cast<int64_t>(start);; e = std::max<int64_t>(1, e / kRectangularTheta)) {
+    eps.push_back(e);
+    if (e == 1) break;
+  }
+  return eps;
+}
+
+Result<PlainAuctionResult> PlainRectangularOnePhase(const std::vector<std::vector<int64_t>>& values,
+                                                    int ell_in, int max_iterations) {
+  PA_RETURN_IF_ERROR(ValidateAuctionInput(values, ell_in));
+  PA_RETURN_IF_ERROR(CheckMaxIterations(max_iterations));
+  if (values.size() == values[0].size()) {
+    return Status::InvalidArgument("the rectangular auction needs n != m");
+  }
+  return RectangularRun(values, ell_in).Run(max_iterations, 0);
 }
 
 Result<PlainAuctionResult> PlainBertsekas(const std::vector<std::vector<int64_t>>& values,

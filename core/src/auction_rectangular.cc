@@ -10,6 +10,8 @@
 
 #include "auction_internal.h"
 #include "privauction/argmax.h"
+#include "privauction/auction_plain.h"
+#include "privauction/comparison.h"
 #include "privauction/small_range.h"
 
 namespace privauction::internal {
@@ -79,13 +81,13 @@ Result<RectBest> BestItems(Ctx& c, const RectShape& b, const RectState& s, const
 }
 
 // One forward iteration; returns the new state and [every bidder holds an item].
+// eps in units of V = v (R + 1): 1 is 1/(R+1) original units.
 Result<std::pair<RectState, Fp>> RectIteration(Ctx& c, const RectShape& b, PrepSupply& prep,
-                                               const RectState& s) {
+                                               const RectState& s, Fp eps) {
   Engine& e = c.e;
   const Field& f = c.f;
   const int R = b.R, C = b.C;
   const size_t RC = static_cast<size_t>(R) * C;
-  const Fp eps = f.One();  // 1/(R+1) original units: V = v (R + 1)
   Matrix u(R, Shares(C));
   for (int r = 0; r < R; ++r) {
     for (int k = 0; k < C; ++k) u[r][k] = f.Sub(c.V[r][k], s.prices[k]);
@@ -142,6 +144,250 @@ Result<std::pair<RectState, Fp>> RectIteration(Ctx& c, const RectShape& b, PrepS
   return std::make_pair(std::move(next), done[0][0]);
 }
 
+// ---- the reverse clean-up after the scaled phases (auction_plain.cc, RectangularRun) ----------
+
+// The best and (need_second) runner-up values of `vectors` at mx's one-hot positions: the
+// tournament has them; all pairs forms them as inner products (one round).
+Result<std::pair<Shares, Shares>> MaxValues(Ctx& c, const RectShape& b,
+                                            const std::vector<Shares>& vectors, const Maxima& mx,
+                                            bool need_second) {
+  if (b.tournament) return std::make_pair(mx.best, need_second ? mx.second : Shares{});
+  const Field& f = c.f;
+  const size_t K = vectors.size(), L = vectors.empty() ? 0 : vectors[0].size();
+  Shares local((need_second ? 2 : 1) * K, f.Zero());
+  for (size_t k = 0; k < K; ++k) {
+    for (size_t l = 0; l < L; ++l) {
+      local[k] = f.Add(local[k], f.Mul(mx.best_onehot[k * L + l], vectors[k][l]));
+      if (need_second) {
+        local[K + k] = f.Add(local[K + k], f.Mul(mx.second_onehot[k * L + l], vectors[k][l]));
+      }
+    }
+  }
+  PA_ASSIGN_OR_RETURN(Shares r, c.e.Reshare(local));
+  return std::make_pair(Part(r, 0, K), need_second ? Part(r, K, K) : Shares{});
+}
+
+struct CleanUpState {
+  RectState s;
+  Shares profits;  // per bidder
+  Fp lambda;       // the least owned price, fixed for the clean-up
+};
+
+// lambda = min over owned items of p (an unowned item counts as p + W + eps_max + 1, above every
+// owned price), and every bidder's profit V[r][item] - p_item.
+Result<CleanUpState> StartCleanUp(Ctx& c, const RectShape& b, PrepSupply& prep, RectState s) {
+  const Field& f = c.f;
+  const int R = b.R, C = b.C;
+  const std::vector<int64_t> sched = RectangularSchedule(c.p.ell, R);
+  const Fp big = f.FromI128((static_cast<i128>(1) << c.p.ell) * (R + 1) + sched.front() + 1);
+  std::vector<Shares> key(1, Shares(C));
+  for (int k = 0; k < C; ++k) {
+    Fp unowned = f.One();
+    for (int r = 0; r < R; ++r) unowned = f.Sub(unowned, s.owner[r][k]);
+    key[0][k] = f.Neg(f.Add(s.prices[k], f.Mul(unowned, big)));
+  }
+  PA_ASSIGN_OR_RETURN(Maxima mx, FindMaxima(c.e, b.tournament, b.D, c.diff_bits, prep, key, false));
+  // One round: the profits, and (all pairs) the least key's value.
+  Shares local(R + (b.tournament ? 0 : 1), f.Zero());
+  for (int r = 0; r < R; ++r) {
+    for (int k = 0; k < C; ++k) {
+      local[r] = f.Add(local[r], f.Mul(s.owner[r][k], f.Sub(c.V[r][k], s.prices[k])));
+    }
+  }
+  if (!b.tournament) {
+    for (int k = 0; k < C; ++k) local[R] = f.Add(local[R], f.Mul(mx.best_onehot[k], key[0][k]));
+  }
+  PA_ASSIGN_OR_RETURN(Shares r1, c.e.Reshare(local));
+  CleanUpState out{std::move(s), Part(r1, 0, R), f.Neg(b.tournament ? mx.best[0] : r1[R])};
+  return out;
+}
+
+// One clean-up iteration; *done (opened) when no unowned item is priced above lambda, and then
+// nothing else of the iteration runs.
+Result<bool> CleanUpIteration(Ctx& c, const RectShape& b, PrepSupply& prep, CleanUpState& st) {
+  Engine& e = c.e;
+  const Field& f = c.f;
+  const int R = b.R, C = b.C;
+  const size_t RC = static_cast<size_t>(R) * C;
+  const Fp eps = f.One();
+  RectState& s = st.s;
+  // Every item's best bidder by V[r][j] - pi_r, with runner-up, and [p_j > lambda].
+  std::vector<Shares> cols(C, Shares(R));
+  Shares above(C), unowned(C, f.One());
+  for (int k = 0; k < C; ++k) {
+    for (int r = 0; r < R; ++r) {
+      cols[k][r] = f.Sub(c.V[r][k], st.profits[r]);
+      unowned[k] = f.Sub(unowned[k], s.owner[r][k]);
+    }
+    above[k] = f.Sub(st.lambda, s.prices[k]);
+  }
+  Shares gt;
+  PA_ASSIGN_OR_RETURN(Maxima mx, FindMaxima(e, b.tournament, b.D, c.diff_bits, prep, cols, true,
+                                            above, &gt));
+  PA_ASSIGN_OR_RETURN(auto bo, MaxValues(c, b, cols, mx, true));
+  const Shares& beta = bo.first;
+  const Shares& omega = bo.second;
+  PA_ASSIGN_OR_RETURN(Shares bidding, e.Mul(unowned, gt));
+  // [beta > lambda + eps] (an offer, else the price drops to lambda), [omega - eps > lambda] (the
+  // offered price is omega - eps, else lambda), and [nobody bids] = [count - 1 < 0].
+  Shares tests(2 * C + 1);
+  Fp count_minus_one = f.Neg(f.One());
+  for (int k = 0; k < C; ++k) {
+    tests[k] = f.Sub(f.Add(st.lambda, eps), beta[k]);
+    tests[C + k] = f.Add(f.Sub(st.lambda, omega[k]), eps);
+    count_minus_one = f.Add(count_minus_one, bidding[k]);
+  }
+  tests[2 * C] = count_minus_one;
+  PA_ASSIGN_OR_RETURN(Shares lt, LessThanZero(e, tests, c.diff_bits, prep.ltz()));
+  PA_ASSIGN_OR_RETURN(std::vector<Fp> done, e.Open({lt[2 * C]}, "done"));
+  if (done[0] == f.One()) return true;
+  // price'_j = lambda + g_j (omega_j - eps - lambda); o_j = bidding_j d_j.
+  Shares l4, r4;
+  for (int k = 0; k < C; ++k) {
+    l4.push_back(lt[C + k]);
+    r4.push_back(f.Sub(f.Sub(omega[k], eps), st.lambda));
+  }
+  for (int k = 0; k < C; ++k) {
+    l4.push_back(bidding[k]);
+    r4.push_back(lt[k]);
+  }
+  PA_ASSIGN_OR_RETURN(Shares m4, e.Mul(l4, r4));
+  Shares offer_price(C), offers(C), drop(C);
+  for (int k = 0; k < C; ++k) {
+    offer_price[k] = f.Add(st.lambda, m4[k]);
+    offers[k] = m4[C + k];
+    drop[k] = f.Sub(bidding[k], offers[k]);
+  }
+  // gamma_jr = [item j offers to bidder r]; a dropping item's price change lambda - p_j.
+  Shares l5, r5;
+  for (int k = 0; k < C; ++k) {
+    for (int r = 0; r < R; ++r) {
+      l5.push_back(mx.best_onehot[k * R + r]);
+      r5.push_back(offers[k]);
+    }
+  }
+  for (int k = 0; k < C; ++k) {
+    l5.push_back(drop[k]);
+    r5.push_back(f.Sub(st.lambda, s.prices[k]));
+  }
+  PA_ASSIGN_OR_RETURN(Shares m5, e.Mul(l5, r5));
+  // E_rj = gamma_jr (beta_j - price'_j): what bidder r gains over its profit by taking the
+  // offer; Zr_jr = gamma_jr (price'_j - p_j).
+  Shares l6, r6;
+  for (int k = 0; k < C; ++k) {
+    for (int r = 0; r < R; ++r) {
+      l6.push_back(m5[k * R + r]);
+      r6.push_back(f.Sub(beta[k], offer_price[k]));
+      l6.push_back(m5[k * R + r]);
+      r6.push_back(f.Sub(offer_price[k], s.prices[k]));
+    }
+  }
+  PA_ASSIGN_OR_RETURN(Shares m6, e.Mul(l6, r6));
+  // Every bidder's best offer (ties to the lowest item; a non-offer counts as its profit, which
+  // every real offer exceeds) and whether it got any.
+  std::vector<Shares> rows(R, Shares(C));
+  Shares offers_minus_one(R, f.Neg(f.One()));
+  for (int r = 0; r < R; ++r) {
+    for (int k = 0; k < C; ++k) {
+      rows[r][k] = f.Add(st.profits[r], m6[2 * (k * R + r)]);
+      offers_minus_one[r] = f.Add(offers_minus_one[r], m5[k * R + r]);
+    }
+  }
+  Shares none;
+  PA_ASSIGN_OR_RETURN(Maxima rmx, FindMaxima(e, b.tournament, b.D, c.diff_bits, prep, rows, false,
+                                             offers_minus_one, &none));
+  // owner' = acc + owner - has owner, acc_rj = win_rj gamma_jr; price'_j = p_j + drop change +
+  // sum_r win_rj Zr_jr; profit'_r = the best offer (or the profit).
+  Shares local(2 * RC + C + (b.tournament ? 0 : R), f.Zero());
+  for (int r = 0; r < R; ++r) {
+    const Fp has = f.Sub(f.One(), none[r]);
+    for (int k = 0; k < C; ++k) {
+      const Fp w = rmx.best_onehot[r * C + k];
+      local[r * C + k] = f.Mul(w, m5[k * R + r]);
+      local[RC + r * C + k] = f.Mul(has, s.owner[r][k]);
+      local[2 * RC + k] = f.Add(local[2 * RC + k], f.Mul(w, m6[2 * (k * R + r) + 1]));
+      if (!b.tournament) local[2 * RC + C + r] = f.Add(local[2 * RC + C + r], f.Mul(w, rows[r][k]));
+    }
+  }
+  PA_ASSIGN_OR_RETURN(Shares r7, e.Reshare(local));
+  for (int r = 0; r < R; ++r) {
+    for (int k = 0; k < C; ++k) {
+      s.owner[r][k] = f.Sub(f.Add(r7[r * C + k], s.owner[r][k]), r7[RC + r * C + k]);
+    }
+    st.profits[r] = b.tournament ? rmx.best[r] : r7[2 * RC + C + r];
+  }
+  for (int k = 0; k < C; ++k) {
+    s.prices[k] = f.Add(f.Add(s.prices[k], m5[RC + k]), r7[2 * RC + k]);
+  }
+  return false;
+}
+
+// Comparisons of one clean-up iteration (and of its start, which runs once): the items' maxima
+// with runner-up and [p > lambda], the three tests, the bidders' maxima and their "no offer"
+// tests; lambda's minimum.
+size_t CleanUpLtzPerIter(const RectShape& b) {
+  const std::vector<size_t> items(b.C, b.R), bidders(b.R, b.C), one(1, b.C);
+  const size_t maxima = b.tournament ? TournamentComparisons(items, true) +
+                                           TournamentComparisons(bidders, false) +
+                                           TournamentComparisons(one, false)
+                                     : PairwiseComparisons(items) + PairwiseComparisons(bidders) +
+                                           PairwiseComparisons(one);
+  return maxima + 3 * static_cast<size_t>(b.C) + 1 + b.R;
+}
+// All pairs reads C R ranks of the items (best and runner-up), R C of the bidders and C of
+// lambda's vector.
+size_t CleanUpPowersPerIter(const RectShape& b) {
+  return b.tournament ? 1 : 3 * static_cast<size_t>(b.R) * b.C + b.C;
+}
+
+// Open-ended: the quick phase, and when it does not finish, the scaled phases and the clean-up.
+Result<Matrix> RunOpenEnded(Ctx& c, const RectShape& b, PrepSupply& prep, RectState s,
+                            int* iterations) {
+  Engine& e = c.e;
+  const Field& f = c.f;
+  int it = 0;
+  auto cap_reached = [&]() {
+    return Status::ResourceExhausted("iteration cap of " + std::to_string(c.p.max_iterations) +
+                                     " reached");
+  };
+  // One forward phase with eps until done (or, quick > 0, at most `quick` iterations).
+  auto phase = [&](Fp eps, int quick) -> Result<bool> {
+    for (int k = 0; quick == 0 || k < quick; ++k) {
+      if (it >= c.p.max_iterations) return cap_reached();
+      PA_RETURN_IF_ERROR(prep.Ensure(1));
+      ++it;
+      PA_ASSIGN_OR_RETURN(auto step, RectIteration(c, b, prep, s, eps));
+      s = std::move(step.first);
+      PA_ASSIGN_OR_RETURN(std::vector<Fp> done, e.Open({step.second}, "done"));
+      if (done[0] == f.One()) return true;
+    }
+    return false;
+  };
+  PA_ASSIGN_OR_RETURN(bool quick_done, phase(f.One(), kRectangularQuickIterations));
+  if (quick_done) {
+    *iterations = it;
+    return s.owner;
+  }
+  for (int64_t eps : RectangularSchedule(c.p.ell, b.R)) {
+    s.owner.assign(b.R, Shares(b.C, f.Zero()));
+    PA_RETURN_IF_ERROR(phase(f.FromInt(eps), 0).status());
+  }
+  PrepSupply clean(e, c.p.variants.squares, c.diff_bits, c.p.kappa, b.tournament ? 1 : b.C,
+                   CleanUpLtzPerIter(b), CleanUpPowersPerIter(b));
+  PA_RETURN_IF_ERROR(clean.Ensure(1));
+  PA_ASSIGN_OR_RETURN(CleanUpState st, StartCleanUp(c, b, clean, std::move(s)));
+  WipeOnExit wipe(st.profits);
+  while (true) {
+    if (it >= c.p.max_iterations) return cap_reached();
+    PA_RETURN_IF_ERROR(clean.Ensure(1));
+    ++it;
+    PA_ASSIGN_OR_RETURN(bool done, CleanUpIteration(c, b, clean, st));
+    if (done) break;
+  }
+  *iterations = it;
+  return st.s.owner;
+}
+
 }  // namespace
 
 Result<Matrix> RunRectangular(Ctx& c, int rows, int cols, int* iterations) {
@@ -151,27 +397,24 @@ Result<Matrix> RunRectangular(Ctx& c, int rows, int cols, int* iterations) {
                   RectPowersPerIter(b));
   RectState s{Shares(b.C, f.Zero()), Matrix(b.R, Shares(b.C, f.Zero()))};
   const int fixed = c.p.fixed_iterations;
-  const int cap = fixed > 0 ? fixed : c.p.max_iterations;
-  // A state where every bidder holds an item is a fixed point of the iteration (nobody bids,
-  // no item changes hands, no price moves), so the fixed-iteration mode needs no freezing: it
-  // runs `fixed` iterations and opens only the last [done].
-  for (int it = 0; it < cap; ++it) {
-    PA_RETURN_IF_ERROR(prep.Ensure(fixed > 0 ? fixed - it : 1));
-    PA_ASSIGN_OR_RETURN(auto step, RectIteration(c, b, prep, s));
+  if (fixed == 0) return RunOpenEnded(c, b, prep, std::move(s), iterations);
+  // The fixed-iteration mode runs one phase at eps = 1 from equal prices (exact on its own; the
+  // scaled phases would need an oblivious schedule). A state where every bidder holds an item
+  // is a fixed point of the iteration (nobody bids, no item changes hands, no price moves), so
+  // it needs no freezing: it runs `fixed` iterations and opens only the last [done].
+  for (int it = 0; it < fixed; ++it) {
+    PA_RETURN_IF_ERROR(prep.Ensure(fixed - it));
+    PA_ASSIGN_OR_RETURN(auto step, RectIteration(c, b, prep, s, f.One()));
     s = std::move(step.first);
-    if (fixed > 0 && it + 1 < fixed) continue;
-    PA_ASSIGN_OR_RETURN(std::vector<Fp> done, c.e.Open({step.second}, fixed > 0 ? "finished" : "done"));
+    if (it + 1 < fixed) continue;
+    PA_ASSIGN_OR_RETURN(std::vector<Fp> done, c.e.Open({step.second}, "finished"));
     if (done[0] == f.One()) {
-      *iterations = it + 1;
+      *iterations = fixed;
       return s.owner;
     }
   }
-  if (fixed > 0) {
-    return Status::ResourceExhausted("auction not finished within the fixed " +
-                                     std::to_string(fixed) + " iterations");
-  }
-  return Status::ResourceExhausted("iteration cap of " + std::to_string(c.p.max_iterations) +
-                                   " reached");
+  return Status::ResourceExhausted("auction not finished within the fixed " +
+                                   std::to_string(fixed) + " iterations");
 }
 
 }  // namespace privauction::internal

@@ -257,7 +257,7 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
   std::vector<long long> variant_reverse(variants.size(), 0);
   int paper_runs[kNumKinds] = {}, paper_capped[kNumKinds] = {}, paper_optimal[kNumKinds] = {};
   int kind_count[kNumKinds] = {};
-  int square_runs = 0, square_capped = 0;
+  int square_runs = 0, square_capped = 0, rectangular_scaled = 0;
   for (int n = 1; n <= 10; ++n) {
     for (int m = 1; m <= 10; ++m) {
       for (int t = 0; t < kInstancesPerShape; ++t) {
@@ -285,10 +285,32 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
           ASSERT_EQ(err, "") << "variant " << v;
           ASSERT_EQ(I128ToString(got), I128ToString(opt)) << "variant " << v;
           const auto eps_list = EpsilonSchedule(M, in.ell_in, schedule);
-          // The rectangular auction (n != m unless padding is asked for) has one phase.
+          // The rectangular auction (n != m unless padding is asked for): the quick phase, and
+          // when it did not finish, the scaled phases and the clean-up.
           const bool rectangular = ResolveTuning(tuning, n, m).rectangular == 1;
           ASSERT_EQ(rectangular, n != m && tuning.rectangular != 0);
-          ASSERT_EQ(res->phase_iterations.size(), rectangular ? 1 : eps_list.size());
+          if (rectangular) {
+            const size_t scaled = RectangularSchedule(in.ell_in, std::min(n, m)).size() + 2;
+            ASSERT_TRUE(res->phase_iterations.size() == 1 ||
+                        res->phase_iterations.size() == scaled);
+            if (res->phase_iterations.size() == 1) {
+              ASSERT_LE(res->iterations, kRectangularQuickIterations);
+              ASSERT_EQ(res->reverse_iterations, 0);
+            } else {
+              ASSERT_EQ(res->phase_iterations[0], kRectangularQuickIterations);
+              ASSERT_EQ(res->reverse_iterations, res->phase_iterations.back());
+              ++rectangular_scaled;
+            }
+            auto one = PlainRectangularOnePhase(in.values, in.ell_in, kBertsekasCap);
+            ASSERT_TRUE(one.ok()) << one.status().ToString();
+            ASSERT_EQ(I128ToString(CheckedValue(in.values, one->assignment, &err)),
+                      I128ToString(opt));
+            if (res->phase_iterations.size() == 1) {
+              ASSERT_EQ(one->iterations, res->iterations);
+            }
+          } else {
+            ASSERT_EQ(res->phase_iterations.size(), eps_list.size());
+          }
           int sum = 0;
           for (const int k : res->phase_iterations) {
             ASSERT_GE(k, 1);  // every phase starts with everyone unassigned
@@ -303,7 +325,7 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
           ASSERT_EQ(same->phase_iterations, res->phase_iterations);
           variant_iterations[v] += res->iterations;
           variant_reverse[v] += res->reverse_iterations;
-          if (tuning.reverse_after == 0) {
+          if (tuning.reverse_after == 0 && !rectangular) {
             ASSERT_EQ(res->reverse_iterations, 0);
           }
         }
@@ -315,7 +337,10 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
           auto r1 = PlainBertsekasWithSchedule(in.values, in.ell_in, {1}, kBertsekasCap,
                                                variants[t % variants.size()]);
           ASSERT_TRUE(r1.ok()) << r1.status().ToString();
-          ASSERT_EQ(r1->phase_iterations.size(), 1u);
+          // (The rectangular auction has its own schedule and ignores the list.)
+          if (n == m || variants[t % variants.size()].rectangular == 0) {
+            ASSERT_EQ(r1->phase_iterations.size(), 1u);
+          }
           ASSERT_EQ(I128ToString(CheckedValue(in.values, r1->assignment, &err)),
                     I128ToString(opt));
           ASSERT_EQ(err, "");
@@ -346,6 +371,9 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
     }
   }
   EXPECT_GE(bertsekas_checked, 2000);
+  // The scaled phases and the clean-up are exercised (and checked optimal above).
+  EXPECT_GT(rectangular_scaled, 50);
+  std::printf("rectangular runs past the quick phase: %d\n", rectangular_scaled);
   std::printf("bertsekas: %d instances optimal (%d also brute-forced, %d also with eps = 1)\n",
               bertsekas_checked, brute_checked, eps1_checked);
   std::printf("bertsekas iterations in total: default %lld, plain forward %lld, reverse_after 1 "
@@ -535,6 +563,38 @@ TEST(PlainAuctionTest, RectangularRideShareShapes) {
       EXPECT_LT(rect_its, padded_its) << n << "x" << m;
     }
   }
+}
+
+// A price war: three robots want the same two tasks equally, a third task is worth far less.
+// With eps = 1 from equal prices the war lasts about as many iterations as the scaled value gap;
+// the quick phase gives up after kRectangularQuickIterations and epsilon scaling ends it in a
+// few dozen, whatever the gap (here near 2^30).
+TEST(PlainAuctionTest, RectangularPriceWarIsCutShort) {
+  const int64_t big = int64_t{1} << 30;
+  const Matrix v = {{big, big, 3, 0}, {big, big, 5, 0}, {big, big, 2, 1}};
+  auto one = PlainRectangularOnePhase(v, 32, 1000);
+  EXPECT_EQ(one.status().code(), StatusCode::kResourceExhausted);  // the war outlasts 1000
+  auto r = PlainBertsekas(v, 32, {}, 1000);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  std::vector<int> r2c;
+  std::string err;
+  EXPECT_EQ(I128ToString(CheckedValue(v, r->assignment, &err)),
+            I128ToString(HungarianMax(PadWithZeros(v), &r2c)));
+  EXPECT_EQ(r->assignment[1], 2);  // the robot that values task 2 most takes it
+  std::string phases;
+  for (int k : r->phase_iterations) phases += " " + std::to_string(k);
+  std::printf("price war: %d iterations, phases%s\n", r->iterations, phases.c_str());
+  EXPECT_LT(r->iterations, 300);
+  EXPECT_EQ(r->phase_iterations.size(), RectangularSchedule(32, 3).size() + 2);
+  EXPECT_GE(r->reverse_iterations, 1);
+}
+
+TEST(PlainAuctionTest, RectangularSchedule) {
+  // 2^9 * 11 / 256 = 22 -> 22, 2, 1.
+  EXPECT_EQ(RectangularSchedule(9, 10), (std::vector<int64_t>{22, 2, 1}));
+  EXPECT_EQ(RectangularSchedule(2, 1), (std::vector<int64_t>{1}));
+  EXPECT_EQ(RectangularSchedule(62, 255).front(), kMaxScheduleEpsilon);
+  EXPECT_EQ(RectangularSchedule(62, 255).back(), 1);
 }
 
 TEST(PlainAuctionTest, RectangularCompareBits) {

@@ -531,6 +531,48 @@ TEST(Auction, RectangularInstancesGiveNoTaskToExtraRobots) {
   EXPECT_TRUE(TotalValue(more_tasks, run.tasks) == RectangularMax(more_tasks));
 }
 
+// A price war on shares: past the quick phase, the scaled phases and the reverse clean-up give
+// the reference's assignment and iteration count, with every argmax method and relay, for more
+// tasks than robots and (transposed) more robots than tasks; the one-phase fixed-iteration mode
+// gives the same optimum.
+TEST(Auction, RectangularPriceWarTakesTheScaledPath) {
+  const Values wide = {{900, 900, 3, 0}, {900, 900, 5, 0}, {900, 900, 2, 1}};
+  Values tall(4, std::vector<int64_t>(3));
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 3; ++j) tall[i][j] = wide[j][i];
+  }
+  for (const Values& v : {wide, tall}) {
+    const int n = static_cast<int>(v.size());
+    AuctionParams p;
+    p.ell = 11;
+    auto ref = PlainBertsekas(v, p.ell, p.schedule, p.max_iterations, p.bertsekas);
+    ASSERT_TRUE(ref.ok()) << ref.status().ToString();
+    ASSERT_GT(ref->phase_iterations.size(), 1u);  // past the quick phase
+    ASSERT_GE(ref->reverse_iterations, 1);
+    for (int variant = 0; variant < 4; ++variant) {
+      AuctionParams q = p;
+      q.variants.argmax = (variant & 1) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
+      const Relay relay = (variant & 2) ? Relay::kKing : Relay::kAllToAll;
+      MpcRun run = RunMpc(v, n == 3 ? 1 : 0, q, 700 + variant, relay);
+      ASSERT_TRUE(run.status.ok()) << "variant " << variant << ": " << run.status.ToString();
+      EXPECT_EQ(run.iterations, ref->iterations) << "variant " << variant;
+      for (int i = 0; i < n; ++i) {
+        EXPECT_EQ(run.tasks[i].value_or(-1), ref->assignment[i]) << "variant " << variant;
+      }
+      EXPECT_TRUE(TotalValue(v, run.tasks) == RectangularMax(v));
+      uint64_t done = 0;
+      for (const RevealRecord& r : run.reveals) done += r.label == "done" ? r.count : 0;
+      EXPECT_EQ(done, static_cast<uint64_t>(ref->iterations));  // one done bit per iteration
+    }
+    auto one = PlainRectangularOnePhase(v, p.ell, 100000);
+    ASSERT_TRUE(one.ok());
+    p.fixed_iterations = one->iterations;
+    MpcRun fixed = RunMpc(v, n == 3 ? 1 : 0, p, 710);
+    ASSERT_TRUE(fixed.status.ok()) << fixed.status.ToString();
+    EXPECT_TRUE(TotalValue(v, fixed.tasks) == RectangularMax(v));
+  }
+}
+
 TEST(Auction, Refusals) {
   AuctionParams p;
   p.ell = 8;

@@ -72,9 +72,9 @@ AuctionParams Params() {
   AuctionParams p;
   p.ell = 32;
   // Padded: in the 4 x 3 committee case three tasks want the two robots with the secret
-  // (about 2^30) values over the others (1..3), and the one-phase rectangular auction would
-  // climb that gap eps by eps (its pseudo-polynomial worst case, doc/auction.md) until the
-  // iteration cap. What is tested here is the wiping, not the algorithm.
+  // (about 2^30) values over the others (1..3), a price war the rectangular auction ends only
+  // after its scaled phases (about 150 iterations at ell = 32, doc/auction.md), too slow for
+  // this test. What is tested here is the wiping, not the algorithm.
   p.bertsekas.rectangular = 0;
   return p;
 }

@@ -75,11 +75,23 @@ inline constexpr int kBertsekasHeadroomBits = 6;
 int BertsekasCompareBits(int ell_in, int M, int64_t eps_max);
 
 // Bit length of the differences the rectangular auction compares (R = min(n, m) bidders, values
-// of ell_in bits scaled by R + 1): ell_in + ceil(log2(R + 1)) + 3. Prices stay in
-// [0, 2^ell_in (R + 1) + 1) and utilities above -(1.5 * 2^ell_in (R + 1) + 1), so every compared
-// quantity is below 2^(bits - 2) in magnitude (proof at RectangularRun in auction_plain.cc; the
-// plaintext reference checks it and fails with Internal otherwise).
+// of ell_in bits scaled by R + 1): ell_in + ceil(log2(R + 1)) + 3. Every compared difference is
+// below 3 * 2^ell_in (R + 1) + eps_max + 1 < 2^(bits - 1) in magnitude (proof at RectangularRun
+// in auction_plain.cc; the plaintext reference checks each and fails with Internal otherwise).
 int RectangularCompareBits(int ell_in, int R);
+
+// The rectangular auction's quick phase (eps = 1 from equal prices) runs at most this many
+// iterations; an auction still unfinished then goes on with epsilon scaling and the reverse
+// clean-up (auction_plain.cc, RectangularRun). Public, like every iteration count.
+inline constexpr int kRectangularQuickIterations = 8;
+inline constexpr int64_t kRectangularStartDivisor = 256;
+inline constexpr int64_t kRectangularTheta = 10;
+
+// The rectangular auction's epsilon schedule after the quick phase, in units of 1/(R+1)
+// original units: eps_1 = ceil(2^ell_in (R + 1) / kRectangularStartDivisor), then
+// max(1, floor(eps / kRectangularTheta)) down to 1. Public: it depends only on ell_in and R.
+std::vector<int64_t> RectangularSchedule(int ell_in, int R);
+
 
 // The largest epsilon EpsilonSchedule ever returns (eps_1 is clamped to it; it only matters for
 // ell_in close to 62, where 2^ell_in * (M+1) does not fit in 64 bits).
@@ -122,6 +134,12 @@ std::vector<std::vector<int64_t>> PadToSquare(const std::vector<std::vector<int6
 Result<PlainAuctionResult> PlainBertsekas(const std::vector<std::vector<int64_t>>& values,
                                           int ell_in, const EpsilonScheduleParams& schedule,
                                           int max_iterations, const BertsekasTuning& tuning = {});
+
+// The rectangular auction as the fixed-iteration mode runs it: one forward phase from equal
+// prices with eps = 1 until done (no epsilon scaling, which would need an oblivious phase
+// schedule). For tests; n != m.
+Result<PlainAuctionResult> PlainRectangularOnePhase(const std::vector<std::vector<int64_t>>& values,
+                                                    int ell_in, int max_iterations);
 
 // The same auction with an explicit epsilon list in units of 1/(M+1) original units (for
 // experiments). Every entry must be >= 1 and the last must be 1 (so the result is an exact

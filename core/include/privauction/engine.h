@@ -49,8 +49,9 @@ Shares AddShares(const Field& f, const Shares& a, const Shares& b);
 // refuse the session at set-up, naming the field, instead of failing inside the engine. Bump it
 // with every change to the engine's frames or protocols. 2: pairwise keys in the set-up frame,
 // degree-(N - 1) zero sharings, seeded interactive randomness. 3: abort frames carry their
-// reporter (wire.h, abort version 2).
-inline constexpr int kEngineRevision = 4;
+// reporter (wire.h, abort version 2). 4: the rectangular auction. 5: its quick phase, scaled
+// phases and reverse clean-up.
+inline constexpr int kEngineRevision = 5;
 
 enum class RandomnessMode {
   kAuto,         // PRSS while each party holds at most prss_max_keys keys, else interactive
