@@ -285,7 +285,9 @@ def results(fleet, auction, wait=180):
     return out
 
 
-def check_optimal(values, res):
+def check_optimal(values, res, exact=None):
+    """`exact(values)` is the optimum's value; by default the subset dynamic programme below
+    (exponential in the smaller side: scripts pass hungarian.hungarian_max for big shapes)."""
     n, m = len(values), len(values[0])
     taken, total = set(), 0
     for i, (pid, (rc, d)) in enumerate(sorted(res.items())):
@@ -300,7 +302,7 @@ def check_optimal(values, res):
             check(d["state"] == "unassigned" and d["task"] is None and rc == 0,
                   f"{pid}: state {d['state']} exit {rc}")
     check(len(taken) == min(n, m), f"{len(taken)} robots assigned, expected {min(n, m)}")
-    check(total == optimum(values), "the assignment is not an optimum")
+    check(total == (exact or optimum)(values), "the assignment is not an optimum")
 
 
 # ---- scenarios --------------------------------------------------------------------------------
