@@ -468,8 +468,7 @@ class RectangularRun {
   // lambda: the least owned price (an unowned item counts as its price + W + eps_max + 1, above
   // every owned price), and every bidder's profit.
   Status StartCleanUp() {
-    const std::vector<int64_t> sched = RectangularSchedule(ell_in_, R_);
-    const i128 big = (static_cast<i128>(1) << ell_in_) * (R_ + 1) + sched.front() + 1;
+    const i128 big = RectangularUnownedPenalty(ell_in_, R_);
     std::vector<i128> key(C_);
     for (int c = 0; c < C_; ++c) key[c] = price_[c] + (owner_[c] >= 0 ? 0 : big);
     PA_RETURN_IF_ERROR(CheckAll(key));
@@ -483,15 +482,16 @@ class RectangularRun {
   // else of the iteration happens).
   Status CleanUpIteration(i128 eps, bool* done) {
     std::vector<int> bidding(C_, 0);
-    std::vector<i128> y(C_), beta(C_), omega(C_);
+    std::vector<i128> beta(C_), omega(C_);
     std::vector<int> best(C_);
     std::vector<i128> col(R_);
+    const std::vector<i128> none(R_, 0);
     int count = 0;
     for (int c = 0; c < C_; ++c) {
       PA_RETURN_IF_ERROR(CheckDiff(lambda_ - price_[c]));
       for (int r = 0; r < R_; ++r) col[r] = V_[r][c] - profit_[r];
       PA_RETURN_IF_ERROR(CheckAll(col));
-      const Top2 t = TopTwo(col, std::vector<i128>(R_, 0));
+      const Top2 t = TopTwo(col, none);
       best[c] = t.j;
       beta[c] = t.w1;
       omega[c] = t.w2;
@@ -700,6 +700,13 @@ std::vector<int64_t> RectangularSchedule(int ell_in, int R) {
     if (e == 1) break;
   }
   return eps;
+}
+
+i128 RectangularUnownedPenalty(int ell_in, int R) {
+  ell_in = std::clamp(ell_in, 2, 62);
+  R = std::max(R, 1);
+  return (static_cast<i128>(1) << ell_in) * (static_cast<i128>(R) + 1) +
+         RectangularSchedule(ell_in, R).front() + 1;
 }
 
 Result<PlainAuctionResult> PlainRectangularOnePhase(const std::vector<std::vector<int64_t>>& values,

@@ -178,8 +178,7 @@ struct CleanUpState {
 Result<CleanUpState> StartCleanUp(Ctx& c, const RectShape& b, PrepSupply& prep, RectState s) {
   const Field& f = c.f;
   const int R = b.R, C = b.C;
-  const std::vector<int64_t> sched = RectangularSchedule(c.p.ell, R);
-  const Fp big = f.FromI128((static_cast<i128>(1) << c.p.ell) * (R + 1) + sched.front() + 1);
+  const Fp big = f.FromI128(RectangularUnownedPenalty(c.p.ell, R));
   std::vector<Shares> key(1, Shares(C));
   for (int k = 0; k < C; ++k) {
     Fp unowned = f.One();

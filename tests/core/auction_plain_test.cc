@@ -248,6 +248,48 @@ std::vector<BertsekasTuning> TuningVariants() {
 
 // The main property test: bertsekas (every tuning variant) is always optimal; paper (fresh
 // noise every iteration) is optimal or hits the cap, never a wrong answer.
+// The rectangular auction's phases: the quick phase alone (at most kRectangularQuickIterations,
+// no clean-up) or the quick phase, the scaled phases and the clean-up (*scaled counts those);
+// the one-phase variant reaches the same optimum, in the same iterations when the quick phase
+// sufficed.
+void CheckRectangularPhases(const Matrix& values, int ell_in, i128 opt,
+                            const PlainAuctionResult& res, int* scaled) {
+  const int R = static_cast<int>(std::min(values.size(), values[0].size()));
+  const size_t phases = res.phase_iterations.size();
+  ASSERT_TRUE(phases == 1 || phases == RectangularSchedule(ell_in, R).size() + 2);
+  if (phases == 1) {
+    ASSERT_LE(res.iterations, kRectangularQuickIterations);
+    ASSERT_EQ(res.reverse_iterations, 0);
+  } else {
+    ASSERT_EQ(res.phase_iterations[0], kRectangularQuickIterations);
+    ASSERT_EQ(res.reverse_iterations, res.phase_iterations.back());
+    ++*scaled;
+  }
+  auto one = PlainRectangularOnePhase(values, ell_in, kBertsekasCap);
+  ASSERT_TRUE(one.ok()) << one.status().ToString();
+  std::string err;
+  ASSERT_EQ(I128ToString(CheckedValue(values, one->assignment, &err)), I128ToString(opt));
+  if (phases == 1) {
+    ASSERT_EQ(one->iterations, res.iterations);
+  }
+}
+
+// One run of the paper auction with fresh noise: optimal, or (*capped) the iteration cap.
+void CheckPaperRun(const Matrix& values, int ell_in, i128 opt, uint64_t seed, bool* capped) {
+  auto rp = PaperFresh(values, ell_in, 8, 1, kPaperCap, seed);
+  *capped = !rp.ok();
+  if (!rp.ok()) {
+    ASSERT_EQ(rp.status().code(), StatusCode::kResourceExhausted) << rp.status().ToString();
+    ASSERT_EQ(rp.status().message(), "iteration cap of " + std::to_string(kPaperCap) + " reached");
+    return;
+  }
+  std::string err;
+  ASSERT_EQ(I128ToString(CheckedValue(values, rp->assignment, &err)), I128ToString(opt));
+  ASSERT_EQ(err, "");
+  ASSERT_GE(rp->iterations, 1);
+  ASSERT_LE(rp->iterations, kPaperCap);
+}
+
 TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
   std::mt19937_64 g(20240611);
   const EpsilonScheduleParams schedule;  // the defaults
@@ -290,24 +332,8 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
           const bool rectangular = ResolveTuning(tuning, n, m).rectangular == 1;
           ASSERT_EQ(rectangular, n != m && tuning.rectangular != 0);
           if (rectangular) {
-            const size_t scaled = RectangularSchedule(in.ell_in, std::min(n, m)).size() + 2;
-            ASSERT_TRUE(res->phase_iterations.size() == 1 ||
-                        res->phase_iterations.size() == scaled);
-            if (res->phase_iterations.size() == 1) {
-              ASSERT_LE(res->iterations, kRectangularQuickIterations);
-              ASSERT_EQ(res->reverse_iterations, 0);
-            } else {
-              ASSERT_EQ(res->phase_iterations[0], kRectangularQuickIterations);
-              ASSERT_EQ(res->reverse_iterations, res->phase_iterations.back());
-              ++rectangular_scaled;
-            }
-            auto one = PlainRectangularOnePhase(in.values, in.ell_in, kBertsekasCap);
-            ASSERT_TRUE(one.ok()) << one.status().ToString();
-            ASSERT_EQ(I128ToString(CheckedValue(in.values, one->assignment, &err)),
-                      I128ToString(opt));
-            if (res->phase_iterations.size() == 1) {
-              ASSERT_EQ(one->iterations, res->iterations);
-            }
+            CheckRectangularPhases(in.values, in.ell_in, opt, *res, &rectangular_scaled);
+            if (testing::Test::HasFatalFailure()) return;
           } else {
             ASSERT_EQ(res->phase_iterations.size(), eps_list.size());
           }
@@ -348,23 +374,14 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
         }
 
         if (t % kPaperEvery == 0) {
-          auto rp = PaperFresh(in.values, in.ell_in, 8, 1, kPaperCap, g());
+          bool capped = false;
+          CheckPaperRun(in.values, in.ell_in, opt, g(), &capped);
+          if (testing::Test::HasFatalFailure()) return;
           ++paper_runs[kind];
-          if (n == m) ++square_runs;
-          if (!rp.ok()) {
-            if (n == m) ++square_capped;
-            ASSERT_EQ(rp.status().code(), StatusCode::kResourceExhausted)
-                << rp.status().ToString();
-            ASSERT_EQ(rp.status().message(),
-                      "iteration cap of " + std::to_string(kPaperCap) + " reached");
-            ++paper_capped[kind];
-          } else {
-            ASSERT_EQ(I128ToString(CheckedValue(in.values, rp->assignment, &err)),
-                      I128ToString(opt));
-            ASSERT_EQ(err, "");
-            ASSERT_GE(rp->iterations, 1);
-            ASSERT_LE(rp->iterations, kPaperCap);
-            ++paper_optimal[kind];
+          ++(capped ? paper_capped : paper_optimal)[kind];
+          if (n == m) {
+            ++square_runs;
+            square_capped += capped;
           }
         }
       }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "privauction/status.h"
+#include "privauction/uint128.h"
 
 namespace privauction {
 
@@ -91,6 +92,11 @@ inline constexpr int64_t kRectangularTheta = 10;
 // original units: eps_1 = ceil(2^ell_in (R + 1) / kRectangularStartDivisor), then
 // max(1, floor(eps / kRectangularTheta)) down to 1. Public: it depends only on ell_in and R.
 std::vector<int64_t> RectangularSchedule(int ell_in, int R);
+
+// What the clean-up adds to an unowned item's price when it looks for the least owned price
+// lambda: W + eps_max + 1 (W = 2^ell_in (R + 1), eps_max = RectangularSchedule's first), more
+// than any price spread, so an unowned item never wins the minimum.
+i128 RectangularUnownedPenalty(int ell_in, int R);
 
 
 // The largest epsilon EpsilonSchedule ever returns (eps_1 is clamped to it; it only matters for
