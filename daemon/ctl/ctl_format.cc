@@ -38,24 +38,32 @@ std::string AuctionLine(const json& a) {
   return line;
 }
 
+// A few hundred bytes (a committee client's traffic) in bytes, the rest in MB.
+std::string Amount(unsigned long long bytes) {
+  char text[48];
+  if (bytes > 0 && bytes < 100000) {
+    std::snprintf(text, sizeof(text), "%llu bytes", bytes);
+  } else {
+    std::snprintf(text, sizeof(text), "%.1f MB", static_cast<double>(bytes) / 1e6);
+  }
+  return text;
+}
+
 std::string LastAuctionLine(const json& last) {
   std::ostringstream out;
   out << Str(last, "id", "?") << " " << Str(last, "state", "?");
   if (last.value("iterations", json()).is_number()) {
     char figures[160];
-    // A committee client sends a few hundred bytes: those in bytes, the rest in MB.
-    const auto bytes = last.value("bytes_sent", 0ULL);
-    char sent[48];
-    if (bytes > 0 && bytes < 100000) {
-      std::snprintf(sent, sizeof(sent), "%llu bytes", static_cast<unsigned long long>(bytes));
-    } else {
-      std::snprintf(sent, sizeof(sent), "%.1f MB", static_cast<double>(bytes) / 1e6);
-    }
     std::snprintf(figures, sizeof(figures), ": %lld iterations, %llu rounds, %s sent, %.0f ms",
                   static_cast<long long>(last.value("iterations", 0LL)),
-                  static_cast<unsigned long long>(last.value("rounds", 0ULL)), sent,
-                  last.value("duration_ms", 0.0));
+                  static_cast<unsigned long long>(last.value("rounds", 0ULL)),
+                  Amount(last.value("bytes_sent", 0ULL)).c_str(), last.value("duration_ms", 0.0));
     out << figures;
+    // The PRF output this daemon drew (doc/protocols.md, "The PRF"): its CPU on a robot without
+    // AES instructions.
+    if (const auto prf = last.value("prf_bytes", 0ULL); prf > 0) {
+      out << ", " << Amount(prf) << " of PRF output";
+    }
   }
   if (const std::string reason = Str(last, "reason"); !reason.empty()) out << " (" << reason << ")";
   return out.str();

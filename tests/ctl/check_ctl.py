@@ -180,7 +180,8 @@ STATUS = {
     "queued": [{"id": "a8", "tasks": 5, "not_ready": []}],
     "waiting": [{"id": "a9", "tasks": 5, "not_ready": ["robot-03", "robot-04"]}],
     "last_auction": {"id": "a6", "state": "finished", "iterations": 9, "rounds": 180,
-                     "bytes_sent": 1234567, "duration_ms": 812.5},
+                     "bytes_sent": 1234567, "prf_bytes": 45600000, "prg_bytes": 1000,
+                     "duration_ms": 812.5},
 }
 
 
@@ -283,7 +284,8 @@ def api_status(path):
     check(r.returncode == 0, f"status: exit {r.returncode}")
     for want in ("robot-01 (robot)", "peers: 1 of 2 linked", "helper-01", "down (connection "
                  "refused)", "running: a7 (5 tasks)", "not ready: robot-03, robot-04",
-                 "a6 finished: 9 iterations, 180 rounds, 1.2 MB sent, 812 ms"):
+                 "a6 finished: 9 iterations, 180 rounds, 1.2 MB sent, 812 ms, "
+                 "45.6 MB of PRF output"):
         check(want in r.stdout, f"status lacks {want!r}:\n{r.stdout}")
     r = run(["status", "--socket", path, "--json"])
     check(r.returncode == 0 and json.loads(r.stdout) == STATUS, "status --json is not the raw object")
