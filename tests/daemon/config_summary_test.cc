@@ -53,7 +53,7 @@ TEST(ConfigSummaryTest, AuctionKeysAndLinkTimingsNeedARestart) {
       {"[auction]\nrelay = \"king\"\n", "[auction]"},
       {"[auction]\nargmax = \"tournament\"\n", "[auction]"},
       {"[auction]\nsquares = \"direct\"\n", "[auction]"},
-      {"[auction]\nprf = \"chacha20\"\n", "[auction]"},
+      {"[auction]\nprf = \"aes\"\n", "[auction]"},
       {"[auction]\nlink_rtt_ms = 20\n", "[auction]"},
       {"[auction]\nlink_mbit = 5\n", "[auction]"},
       {"[auction]\ncommittee = [\"robot-01\", \"robot-02\", \"helper-01\"]\n", "[auction]"},

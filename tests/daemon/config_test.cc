@@ -89,7 +89,7 @@ TEST(ConfigTest, Defaults) {
   EXPECT_EQ(c->auction.kappa, 65);
   EXPECT_EQ(c->auction.fixed_iterations, 0);
   EXPECT_TRUE(c->auction.variants.automatic());  // the cost model chooses
-  EXPECT_EQ(c->auction.prf, privauction::PrfKind::kAes128);
+  EXPECT_EQ(c->auction.prf, privauction::PrfKind::kChaCha20);  // robots without AES instructions
   EXPECT_EQ(c->auction.link.rtt_ms, 4.0);          // a Wi-Fi channel
   EXPECT_EQ(c->auction.link.mbit, 50.0);
   EXPECT_EQ(c->timeouts.submit, std::chrono::seconds(600));
@@ -114,7 +114,7 @@ TEST(ConfigTest, EveryKeyIsRead) {
                                "epsilon = 2\nmatch = \"schwartz-zippel\"\nsz_trials = 3\n"
                                "max_iterations = 500\nfixed_iterations = 100\nmax_tasks = 10\n"
                                "relay = \"king\"\nargmax = \"tournament\"\nsquares = \"direct\"\n"
-                               "link_rtt_ms = 0.5\nlink_mbit = 1000\nprf = \"chacha20\"\n"
+                               "link_rtt_ms = 0.5\nlink_mbit = 1000\nprf = \"aes\"\n"
                                "[timeouts]\nsubmit_s = 5\nreceive_ms = 1000\nprogress_ms = 1500\n"
                                "dead_after_ms = 2000\nheartbeat_ms = 100\nhandshake_ms = 300\n"
                                "setup_ms = 400\n[results]\nkeep_s = 9\nkeep_count = 7\n"
@@ -138,7 +138,7 @@ TEST(ConfigTest, EveryKeyIsRead) {
   EXPECT_EQ(c->auction.variants.relay, privauction::Relay::kKing);
   EXPECT_EQ(c->auction.variants.argmax, privauction::ArgmaxMethod::kTournament);
   EXPECT_EQ(c->auction.variants.squares, privauction::SquareOpening::kDirect);
-  EXPECT_EQ(c->auction.prf, privauction::PrfKind::kChaCha20);
+  EXPECT_EQ(c->auction.prf, privauction::PrfKind::kAes128);
   EXPECT_EQ(c->auction.link.rtt_ms, 0.5);
   EXPECT_EQ(c->auction.link.mbit, 1000.0);
   EXPECT_EQ(c->timeouts.submit, std::chrono::seconds(5));

@@ -226,15 +226,15 @@ TEST(FleetVariants, CostModelOnTheConfiguredLinkOrWhatTheConfigFixes) {
   older.params.pop_back();  // and differing later too: the engine field is what is named
   EXPECT_EQ(net::FirstDifference(a, older).field, "param.engine");
 
-  // The PRF (issue 24): a daemon set to chacha20 among aes ones is refused on param.prf, with
-  // both values named.
-  AuctionConfig chacha = wifi;
-  chacha.prf = privauction::PrfKind::kChaCha20;
-  const auto c = FleetProposal(Robots(7, 0), chacha, seven, *FleetVariants(Robots(7, 0), chacha, seven));
+  // The PRF (issue 24): a daemon set to aes among chacha20 ones (the default) is refused on
+  // param.prf, with both values named.
+  AuctionConfig aes = wifi;
+  aes.prf = privauction::PrfKind::kAes128;
+  const auto c = FleetProposal(Robots(7, 0), aes, seven, *FleetVariants(Robots(7, 0), aes, seven));
   const net::FieldDifference dp = net::FirstDifference(a, c);
   EXPECT_EQ(dp.field, "param.prf");
-  EXPECT_EQ(dp.ours, "aes");
-  EXPECT_EQ(dp.theirs, "chacha20");
+  EXPECT_EQ(dp.ours, "chacha20");
+  EXPECT_EQ(dp.theirs, "aes");
   EXPECT_TRUE(net::FirstDifference(c, c).field.empty());
 
   // 13 parties: no PRSS, and direct squares still run on the all-to-all relay (zero sharings

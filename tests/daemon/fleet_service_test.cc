@@ -429,15 +429,15 @@ TEST(FleetServiceTest, ARobotThatNeverSubmitsKeepsTheAuctionWaitingAndIsNamed) {
   for (int i = 0; i < 3; ++i) EXPECT_EQ(WaitFinal(f.service(i), "lazy").state, State::kAssigned);
 }
 
-// [auction] prf = "chacha20" on every daemon (issue 24): the auction runs on ChaCha20 and the
-// status counts its keystream.
-TEST(FleetServiceTest, AChaCha20FleetGivesOptimalTasks) {
+// [auction] prf = "aes" on every daemon (issue 24; the default is chacha20): the auction runs on
+// AES-128 and the status counts its keystream.
+TEST(FleetServiceTest, AnAesFleetGivesOptimalTasks) {
   FleetOptions o;
   o.timeouts = ShortTimeouts();
-  o.auction.prf = privauction::PrfKind::kChaCha20;
+  o.auction.prf = privauction::PrfKind::kAes128;
   ServiceFleet f(o);
   const Values v = RandomValues(24, 3, 4, 10000, 30000);
-  RunAndCheck(f, "chacha-3x4", v);
+  RunAndCheck(f, "aes-3x4", v);
   for (int i = 0; i < f.size(); ++i) {
     const ServiceStatus st = f.service(i).Status();
     ASSERT_TRUE(st.last.has_value());
@@ -445,17 +445,17 @@ TEST(FleetServiceTest, AChaCha20FleetGivesOptimalTasks) {
     EXPECT_GT(st.last->prf_bytes, 0u);
     EXPECT_GT(st.last->prg_bytes, 0u);
   }
-  EXPECT_TRUE(f.log.WaitFor({"chacha-3x4", "finished", "prf "}));
+  EXPECT_TRUE(f.log.WaitFor({"aes-3x4", "finished", "prf "}));
   ExpectNoValuesLogged(f, v);
 }
 
-// One daemon on chacha20 among aes ones: the session set-up refuses the auction, naming the
+// One daemon on aes among chacha20 ones: the session set-up refuses the auction, naming the
 // parameter, on every robot (no engine ever runs with mixed ciphers).
 TEST(FleetServiceTest, AMixedPrfFleetIsRefusedAtSetUpNamingThePrf) {
   FleetOptions o;
   o.timeouts = ShortTimeouts();
   o.tweak = [](size_t i, DaemonConfig& c) {
-    if (i == 2) c.auction.prf = privauction::PrfKind::kChaCha20;
+    if (i == 2) c.auction.prf = privauction::PrfKind::kAes128;
   };
   ServiceFleet f(o);
   const Values v = RandomValues(25, 3, 3, 10000, 30000);

@@ -50,10 +50,11 @@ struct AuctionConfig {
   // bertsekas: the protocol variants (doc/protocols.md, "Choosing variants"): each fixed, or
   // chosen by the cost model from the shape and this link (the fleet's channel).
   privauction::VariantRequest variants;
-  // The cipher of the PRFs and of each daemon's DRBG (doc/protocols.md, "The PRF"): "aes"
-  // (AES-128; fast with AES instructions) or "chacha20" (for CPUs without them, e.g. a
-  // Raspberry Pi 4). In the session proposal (`param.prf`): every daemon must set the same.
-  privauction::PrfKind prf = privauction::PrfKind::kAes128;
+  // The cipher of the PRFs and of each daemon's DRBG (doc/protocols.md, "The PRF"): "chacha20"
+  // (the default: the robots' CPUs, a Raspberry Pi 4 or Zero 2 W, have no AES instructions) or
+  // "aes" (AES-128; a few per cent faster where every robot has them). In the session proposal
+  // (`param.prf`): every daemon must set the same.
+  privauction::PrfKind prf = privauction::PrfKind::kChaCha20;
   privauction::LinkModel link;
   // Committee mode (doc/daemon.md, "Committee mode"): the peer ids (this one or [[peers]],
   // robots and/or helpers, at least 3) that compute; the robots outside only deal their rows to
