@@ -11,6 +11,7 @@ appear in the output (the checks compare them silently).
 """
 import json
 import os
+import shutil
 import socket
 import stat
 import subprocess
@@ -416,15 +417,25 @@ def diagnose_as_other_users(tmp, missing_sock):
     open_dir = tmp + "/open"
     os.makedirs(open_dir)
     os.chmod(tmp, 0o755)
+    # User nobody runs copies of the two programs from the open directory: the build tree may
+    # sit in a 0700 directory (a clone under mktemp -d, a home directory) it cannot enter.
+    ctl_open, daemon_open = open_dir + "/privauctionctl", open_dir + "/privauctiond"
+    for src, dst in ((CTL, ctl_open), (sys.argv[3], daemon_open)):
+        shutil.copy(src, dst)
+        os.chmod(dst, 0o755)
+
+    def as_user(**extra):
+        return diagnose_env(PRIVAUCTIOND_DAEMON=daemon_open, **extra)
+
     conf = unprovisioned_config(tmp, open_dir + "/etc")
     r = run(["status", "--socket", missing_sock, "--config", conf],
-            env=diagnose_env(PRIVAUCTIOND_USER="nobody"))
+            env=as_user(PRIVAUCTIOND_USER="nobody"))
     check_diagnosis(r, "as nobody", [", as user nobody, exits 78", "robot-01.key: No such file"])
     closed = tmp + "/closed"
     os.makedirs(closed, mode=0o700)
     conf_closed = unprovisioned_config(tmp, closed)
     r = run(["status", "--socket", missing_sock, "--config", conf_closed],
-            env=diagnose_env(PRIVAUCTIOND_USER="nobody"))
+            env=as_user(PRIVAUCTIOND_USER="nobody"))
     check_diagnosis(r, "as nobody, closed dir", [f"cannot read {conf_closed}: Permission denied"])
     # A key made by root (0600) that the daemon's user may not read: root's own check would pass.
     r = run(["fleet-init", "--dir", open_dir + "/fleet", "--robots", "2", "--helpers", "1"])
@@ -435,14 +446,14 @@ def diagnose_as_other_users(tmp, missing_sock):
     os.chmod(conf_fleet, 0o644)
     key = f"{peer_dir}/{peer}.key"
     r = run(["status", "--socket", sock_fleet, "--config", conf_fleet],
-            env=diagnose_env(PRIVAUCTIOND_USER="nobody"))
+            env=as_user(PRIVAUCTIOND_USER="nobody"))
     check_diagnosis(r, "as nobody, root's key", [
         f"tls.key: cannot read {key}: Permission denied",
         f"chgrp privauctiond {key} && chmod 0640 {key}"])
     # The caller is not root and may not read the configuration.
     sock = open_dir + "/none.sock"
-    r = subprocess.run([CTL, "status", "--socket", sock, "--config", conf_closed],
-                       capture_output=True, text=True, timeout=60, env=diagnose_env(),
+    r = subprocess.run([ctl_open, "status", "--socket", sock, "--config", conf_closed],
+                       capture_output=True, text=True, timeout=60, env=as_user(),
                        **as_nobody())
     check_diagnosis(r, "nobody, unreadable config", [f"user nobody may not read {conf_closed}",
                                                      "run the same command with sudo"])
@@ -451,8 +462,8 @@ def diagnose_as_other_users(tmp, missing_sock):
     fake = FakeDaemon(path, respond)
     try:
         os.chmod(path, 0o660)
-        r = subprocess.run([CTL, "status", "--socket", path, "--config", conf],
-                           capture_output=True, text=True, timeout=60, env=diagnose_env(),
+        r = subprocess.run([ctl_open, "status", "--socket", path, "--config", conf],
+                           capture_output=True, text=True, timeout=60, env=as_user(),
                            **as_nobody())
         check_diagnosis(r, "nobody, socket", [
             f"cannot connect to {path}: Permission denied",
