@@ -660,7 +660,9 @@ BertsekasTuning ResolveTuning(const BertsekasTuning& t, int n, int m) {
     return r;
   }
   if (r.start_sweeps == BertsekasTuning::kAuto) r.start_sweeps = M >= 5 ? 2 : 0;
-  if (r.reverse_after == BertsekasTuning::kAuto) r.reverse_after = (n != m || M >= 8) ? 12 : 0;
+  if (r.reverse_after == BertsekasTuning::kAuto) {
+    r.reverse_after = (n != m || M >= kSquareReverseFromM) ? 12 : 0;
+  }
   return r;
 }
 

@@ -31,6 +31,9 @@ struct EpsilonScheduleParams {
 // (doc/auction.md); the defaults were chosen by measurement (auction_plain.cc). None of them
 // changes the result, an exact optimum; they cut the iterations. kAuto picks by the public
 // shape (ResolveTuning).
+// Square auctions from this size on turn to reverse iterations when stuck (BertsekasTuning).
+inline constexpr int kSquareReverseFromM = 12;
+
 struct BertsekasTuning {
   static constexpr int kAuto = -1;
   bool mean_start = true;  // start prices: the column means of the scaled values
@@ -41,8 +44,10 @@ struct BertsekasTuning {
   // A phase switches to reverse iterations (unowned tasks bid for robots) after this many
   // forward iterations in a row without a new assignment, and back to forward after the next
   // new assignment; [0, 64], 0 = forward iterations only. Auto: 12 when n != m (padding makes
-  // identical dummy robots or tasks, and long price wars) or M >= 8, else 0 (small square
-  // instances hardly ever stall that long, and the reverse half doubles an iteration's traffic).
+  // identical dummy robots or tasks, and long price wars) or M >= kSquareReverseFromM, else 0.
+  // The reverse half doubles an iteration's comparisons and traffic, and below that size it
+  // saves almost no iterations (ride-share 10 x 10: mean 22.4 against 23.2), so there it doubles
+  // the auction's bytes; from M = 12 on, forward iterations alone have a long tail (doc/auction.md).
   int reverse_after = kAuto;
   // Shapes with n != m: 1 runs the rectangular auction (the smaller side bids for the larger
   // side's items by one forward phase from equal prices, on the n x m matrix: no padding, no
