@@ -77,7 +77,7 @@ struct Candidate {
   int mpow = 0;
   std::vector<int64_t> Schedule(int M, int ell) const {
     if (divisor == 0) return {1};
-    if (mpow == 0) return EpsilonSchedule(M, ell, EpsilonScheduleParams{divisor, theta});
+    if (mpow == 0) return EpsilonSchedule(M, ell, EpsilonScheduleParams{divisor, theta}, false);
     i128 den = divisor;
     for (int k = 0; k < mpow; ++k) den *= M;
     const i128 num = (static_cast<i128>(1) << ell) * (M + 1);

@@ -48,12 +48,15 @@ Result<std::vector<std::vector<int64_t>>> ParseAuctionInput(const std::string& t
   return values;
 }
 
-std::vector<int64_t> BertsekasSchedule(const AuctionRunOptions& o, int M, int ell) {
-  if (!o.epsilon_start && o.theta == 0) return EpsilonSchedule(M, ell, o.params.schedule);
+std::vector<int64_t> BertsekasSchedule(const AuctionRunOptions& o, int n, int m, int ell) {
+  AuctionParams p = o.params;
+  p.ell = ell;
+  p.epsilon_scaled.clear();
+  const std::vector<int64_t> standard = BertsekasEpsilons(p, n, m);
+  if (!o.epsilon_start && o.theta == 0) return standard;
   const int64_t theta = o.theta > 1 ? o.theta : o.params.schedule.theta;
   std::vector<int64_t> s;
-  int64_t eps = o.epsilon_start ? std::max<int64_t>(1, *o.epsilon_start)
-                                : EpsilonSchedule(M, ell, o.params.schedule).front();
+  int64_t eps = o.epsilon_start ? std::max<int64_t>(1, *o.epsilon_start) : standard.front();
   while (true) {
     s.push_back(eps);
     if (eps == 1) break;
@@ -111,7 +114,7 @@ Result<AuctionParams> PrepareParams(const AuctionRunOptions& o) {
   AuctionParams params = o.params;
   params.ell = ell;
   if (params.algorithm == AuctionAlgorithm::kBertsekas) {
-    params.epsilon_scaled = BertsekasSchedule(o, std::max(n, m), ell);
+    params.epsilon_scaled = BertsekasSchedule(o, n, m, ell);
     // Explicit values from here on: the JSON and the session proposal show what ran.
     params.bertsekas = ResolveTuning(params.bertsekas, n, m);
   }

@@ -50,7 +50,7 @@ struct AuctionRunOptions {
 Result<std::vector<std::vector<int64_t>>> ParseAuctionInput(const std::string& text);
 
 // The epsilon list used for bertsekas under these options (public).
-std::vector<int64_t> BertsekasSchedule(const AuctionRunOptions& o, int M, int ell);
+std::vector<int64_t> BertsekasSchedule(const AuctionRunOptions& o, int n, int m, int ell);
 
 Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o);
 

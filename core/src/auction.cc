@@ -53,14 +53,19 @@ Shares Flatten(const Matrix& m) {
 
 namespace privauction {
 
+std::vector<int64_t> BertsekasEpsilons(const AuctionParams& p, int n, int m) {
+  if (!p.epsilon_scaled.empty()) return p.epsilon_scaled;
+  const bool forward_only = ResolveTuning(p.bertsekas, n, m).reverse_after == 0;
+  return EpsilonSchedule(std::max(n, m), p.ell, p.schedule, forward_only);
+}
+
 int AuctionDiffBits(const AuctionParams& p, int n, int m) {
   const int M = std::max(n, m);
   if (p.algorithm == AuctionAlgorithm::kBertsekas) {
     if (ResolveTuning(p.bertsekas, n, m).rectangular == 1) {
       return RectangularCompareBits(p.ell, std::min(n, m));
     }
-    const std::vector<int64_t> schedule =
-        p.epsilon_scaled.empty() ? EpsilonSchedule(M, p.ell, p.schedule) : p.epsilon_scaled;
+    const std::vector<int64_t> schedule = BertsekasEpsilons(p, n, m);
     const int64_t eps_max =
         schedule.empty() ? 1 : *std::max_element(schedule.begin(), schedule.end());
     return BertsekasCompareBits(p.ell, M, eps_max);

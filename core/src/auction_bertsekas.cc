@@ -616,8 +616,11 @@ Result<Matrix> RunBertsekas(Ctx& c, int* iterations) {
   const Field& f = c.f;
   const int M = c.M;
   const BertsekasShape b = ShapeOf(c.tuning, M, c.p.variants.argmax);
+  // c.tuning is p.bertsekas resolved for the shape, as BertsekasEpsilons resolves it.
   const std::vector<int64_t> schedule =
-      c.p.epsilon_scaled.empty() ? EpsilonSchedule(M, c.p.ell, c.p.schedule) : c.p.epsilon_scaled;
+      c.p.epsilon_scaled.empty()
+          ? EpsilonSchedule(M, c.p.ell, c.p.schedule, c.tuning.reverse_after == 0)
+          : c.p.epsilon_scaled;
   // Epsilon in units of V: the schedule is in units of 1/(M+1), V = v M (M+1).
   std::vector<Fp> eps_v;
   for (int64_t x : schedule) eps_v.push_back(f.FromI128(static_cast<i128>(x) * M));

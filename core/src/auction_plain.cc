@@ -29,6 +29,15 @@
 //   ride-share m = 3..20:  4/6/8 4/15/26 8/33/56 19/62/84 38/109/135 62/171/224
 //   uniform    m = 3..20:  5/15/15 10/22/32 11/31/46 19/48/62 29/71/107 41/101/122
 // (plain forward: ride-share 4/16/31 ... 120/299/431, uniform 10/18/34 ... 53/139/165).
+// Issue 24 (forward iterations only below M = 12 on square shapes: kSquareReverseFromM): the
+// reverse half doubles an iteration's bytes and saves almost no iterations there; and forward
+// iterations alone prefer a smaller first epsilon. Mean iterations over the 900 instances per
+// cell, tight ell_in, forward only, start divisor 128 -> 512 (theta 10):
+//   ride-share m = 5, 7, 8, 10, 11:  5.3 -> 4.9, 9.5 -> 8.9, 13.2 -> 12.2, 23.2 -> 19.7, 27.5 -> 23.8
+//   uniform    m = 5, 7, 8, 10, 11:  9.6 -> 9.3, 13.0 -> 12.6, 14.7 -> 14.1, 20.8 -> 16.9, 23.4 -> 18.8
+// and at ell_in = 16 (ride-share values need 9 bits) ride-share 10: 99.6 -> 74.5. 256 and 384
+// are within a few per cent; 1024 is worse at m = 10. With reverse iterations (M >= 12) 512 makes
+// the ride-share tail worse (m = 12: max 102 -> 219), so 128 stays there (kAuto).
 // Rectangular shapes (n != m) fight price wars among their identical padding rows or columns;
 // reverse iterations halve their iteration counts (doc/experiments.md), hence auto turns them
 // on for n != m at every size.
@@ -561,8 +570,8 @@ Result<PlainAuctionResult> RunBertsekas(const Matrix& values, int ell_in,
 }  // namespace
 
 Status ValidateScheduleParams(const EpsilonScheduleParams& p) {
-  if (p.start_divisor < 1) {
-    return Status::InvalidArgument("epsilon schedule start_divisor must be at least 1, got " +
+  if (p.start_divisor < 1 && p.start_divisor != EpsilonScheduleParams::kAuto) {
+    return Status::InvalidArgument("epsilon schedule start_divisor must be at least 1 (or 0: auto), got " +
                                    std::to_string(p.start_divisor));
   }
   if (p.theta < 2) {
@@ -572,10 +581,14 @@ Status ValidateScheduleParams(const EpsilonScheduleParams& p) {
   return Status::Ok();
 }
 
-std::vector<int64_t> EpsilonSchedule(int M, int ell_in, const EpsilonScheduleParams& p) {
+std::vector<int64_t> EpsilonSchedule(int M, int ell_in, const EpsilonScheduleParams& p,
+                                     bool forward_only) {
   M = std::max(M, 1);
   ell_in = std::clamp(ell_in, 2, 62);
-  const i128 divisor = std::max<int64_t>(p.start_divisor, 1);
+  const int64_t d = p.start_divisor != EpsilonScheduleParams::kAuto ? p.start_divisor
+                    : forward_only                                  ? kForwardStartDivisor
+                                                                    : kReverseStartDivisor;
+  const i128 divisor = std::max<int64_t>(d, 1);
   const int64_t theta = std::max<int64_t>(p.theta, 2);
   const i128 numerator = (static_cast<i128>(1) << ell_in) * (static_cast<i128>(M) + 1);
   i128 start = (numerator + divisor - 1) / divisor;
@@ -728,9 +741,12 @@ Result<PlainAuctionResult> PlainBertsekas(const std::vector<std::vector<int64_t>
   PA_RETURN_IF_ERROR(ValidateScheduleParams(schedule));
   PA_RETURN_IF_ERROR(ValidateBertsekasTuning(tuning));
   PA_RETURN_IF_ERROR(CheckMaxIterations(max_iterations));
-  const int M = static_cast<int>(std::max(values.size(), values[0].size()));
-  return RunBertsekas(values, ell_in, EpsilonSchedule(M, ell_in, schedule), max_iterations,
-                      tuning);
+  const int n = static_cast<int>(values.size());
+  const int m = static_cast<int>(values[0].size());
+  const bool forward_only = ResolveTuning(tuning, n, m).reverse_after == 0;
+  return RunBertsekas(values, ell_in, EpsilonSchedule(std::max(n, m), ell_in, schedule,
+                                                      forward_only),
+                      max_iterations, tuning);
 }
 
 Result<PlainAuctionResult> PlainBertsekasWithSchedule(

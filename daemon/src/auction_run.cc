@@ -68,7 +68,7 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
                                    const AuctionJob& job,
                                    const privauction::VariantChoice& variants) {
   const AuctionParams params = JobParams(config, job);
-  const int n = order.robots, m = job.tasks, M = std::max(n, m);
+  const int n = order.robots, m = job.tasks;
   net::SessionProposal p;
   p.session_id = job.session;
   p.parties = order.ids;
@@ -84,7 +84,7 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
   add("ell", std::to_string(params.ell));
   add("kappa", std::to_string(params.kappa));
   std::string schedule;
-  for (int64_t e : privauction::EpsilonSchedule(M, params.ell, params.schedule)) {
+  for (int64_t e : privauction::BertsekasEpsilons(params, n, m)) {
     schedule += (schedule.empty() ? "" : ",") + std::to_string(e);
   }
   add("epsilon_schedule", schedule);

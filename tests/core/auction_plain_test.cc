@@ -326,7 +326,8 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
           const i128 got = CheckedValue(in.values, res->assignment, &err);
           ASSERT_EQ(err, "") << "variant " << v;
           ASSERT_EQ(I128ToString(got), I128ToString(opt)) << "variant " << v;
-          const auto eps_list = EpsilonSchedule(M, in.ell_in, schedule);
+          const auto eps_list = EpsilonSchedule(M, in.ell_in, schedule,
+                                                ResolveTuning(tuning, n, m).reverse_after == 0);
           // The rectangular auction (n != m unless padding is asked for): the quick phase, and
           // when it did not finish, the scaled phases and the clean-up.
           const bool rectangular = ResolveTuning(tuning, n, m).rectangular == 1;
@@ -441,10 +442,11 @@ TEST(PlainAuctionTest, BertsekasHandWorkedExample) {
   EXPECT_EQ(r2->assignment[1], 2);
 
   // M = 1: w2 = w1, bid = eps; one iteration per phase, whatever the tuning.
-  const size_t phases = EpsilonSchedule(1, 8, {}).size();
-  ASSERT_GE(phases, 2u);
   for (const BertsekasTuning& t : TuningVariants()) {
-    auto r3 = PlainBertsekas({{-7}}, 8, {}, 100, t);
+    const size_t phases =
+        EpsilonSchedule(1, 12, {}, ResolveTuning(t, 1, 1).reverse_after == 0).size();
+    ASSERT_GE(phases, 2u);
+    auto r3 = PlainBertsekas({{-7}}, 12, {}, 100, t);
     ASSERT_TRUE(r3.ok()) << r3.status().ToString();
     EXPECT_EQ(r3->assignment, (std::vector<int>{0}));
     EXPECT_EQ(r3->iterations, static_cast<int>(phases));
@@ -993,8 +995,8 @@ TEST(PlainAuctionTest, InputValidation) {
   const Matrix ok = {{1, 2}, {3, 4}};
   expect_invalid(PlainBertsekas(ok, 32, {}, 0).status(),
                  "max_iterations must be at least 1, got 0");
-  expect_invalid(PlainBertsekas(ok, 32, {0, 4}, 10).status(),
-                 "epsilon schedule start_divisor must be at least 1, got 0");
+  expect_invalid(PlainBertsekas(ok, 32, {-1, 4}, 10).status(),
+                 "epsilon schedule start_divisor must be at least 1 (or 0: auto), got -1");
   expect_invalid(PlainBertsekas(ok, 32, {4, 1}, 10).status(),
                  "epsilon schedule theta must be at least 2, got 1");
   expect_invalid(PlainBertsekasWithSchedule(ok, 32, {}, 10).status(),
@@ -1053,7 +1055,7 @@ TEST(EpsilonScheduleTest, StrictlyDecreasingEndingWithOne) {
       for (int64_t d : divisors) {
         for (int64_t th : thetas) {
           const EpsilonScheduleParams p{d, th};
-          const auto eps = EpsilonSchedule(M, ell, p);
+          const auto eps = EpsilonSchedule(M, ell, p, false);
           ASSERT_FALSE(eps.empty());
           ASSERT_EQ(eps.back(), 1);
           for (size_t k = 1; k < eps.size(); ++k) {
@@ -1066,18 +1068,23 @@ TEST(EpsilonScheduleTest, StrictlyDecreasingEndingWithOne) {
           i128 start = (num + d - 1) / d;
           if (start > kMaxScheduleEpsilon) start = kMaxScheduleEpsilon;
           ASSERT_TRUE(static_cast<i128>(eps[0]) == start) << "M=" << M << " ell=" << ell;
-          ASSERT_EQ(eps, EpsilonSchedule(M, ell, p));  // deterministic
+          ASSERT_EQ(eps, EpsilonSchedule(M, ell, p, true));  // deterministic; explicit d
         }
       }
     }
   }
-  // The defaults.
-  const auto def = EpsilonSchedule(10, 32, EpsilonScheduleParams{});
-  EXPECT_EQ(def.back(), 1);
-  EXPECT_GT(def.size(), 1u);
+  // The defaults: an auto start divisor, by whether the run has reverse iterations.
+  const auto fwd = EpsilonSchedule(10, 32, EpsilonScheduleParams{}, true);
+  const auto rev = EpsilonSchedule(10, 32, EpsilonScheduleParams{}, false);
+  EXPECT_EQ(fwd, EpsilonSchedule(10, 32, {kForwardStartDivisor, 10}, false));
+  EXPECT_EQ(rev, EpsilonSchedule(10, 32, {kReverseStartDivisor, 10}, true));
+  EXPECT_EQ(fwd.front(), (int64_t{11} << 32) / 512);
+  EXPECT_EQ(rev.front(), (int64_t{11} << 32) / 128);
+  EXPECT_EQ(fwd.back(), 1);
+  EXPECT_GT(fwd.size(), 1u);
   // Out-of-range arguments are clamped rather than looping or overflowing.
-  EXPECT_EQ(EpsilonSchedule(0, 1, {0, 0}).back(), 1);
-  EXPECT_EQ(EpsilonSchedule(1000000, 62, {1, 2})[0], kMaxScheduleEpsilon);
+  EXPECT_EQ(EpsilonSchedule(0, 1, {-5, 0}, false).back(), 1);
+  EXPECT_EQ(EpsilonSchedule(1000000, 62, {1, 2}, false)[0], kMaxScheduleEpsilon);
 }
 
 TEST(InstancesTest, DeterministicAndInRange) {

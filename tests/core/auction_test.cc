@@ -190,9 +190,8 @@ void CheckRandomInstances(AuctionAlgorithm alg, MatchTest match, int first, int 
     p.sz_trials = 1 + 2 * (k % 2);       // k = 1 or 3
     p.sz_full_field = (k / 2) % 2 == 1;  // entries from [1, 2^b] or all of GF(p) \ {0}
     p.ell = TightBits(v);
-    const int M = std::max(n, m);
     if (alg == AuctionAlgorithm::kBertsekas) {
-      p.epsilon_scaled = EpsilonSchedule(M, p.ell, p.schedule);
+      p.epsilon_scaled = BertsekasEpsilons(p, n, m);
       // Every fourth instance each: the plain forward auction, reverse after 1 (rectangular
       // shapes padded to square, so that reverse iterations meet dummy robots and tasks), 3
       // sweeps and reverse after 2; the rest the defaults (rectangular shapes: the rectangular

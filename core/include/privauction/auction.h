@@ -130,4 +130,8 @@ Result<AuctionOutcome> RunAuctionClient(CommitteeClient& client, const AuctionSh
 // shape (n robots, m tasks).
 int AuctionDiffBits(const AuctionParams& p, int n, int m);
 
+// The bertsekas epsilon schedule (units of 1/(M+1) original units) of an n x m auction:
+// p.epsilon_scaled if set, else EpsilonSchedule for the shape and its resolved tuning.
+std::vector<int64_t> BertsekasEpsilons(const AuctionParams& p, int n, int m);
+
 }  // namespace privauction

@@ -23,9 +23,18 @@ namespace privauction {
 // The schedule starts at 2^ell_in / start_divisor original units whatever the actual values, so
 // an ell_in much larger than the values need costs extra iterations.
 struct EpsilonScheduleParams {
-  int64_t start_divisor = 128;  // eps_1 = ceil(2^ell_in * (M+1) / start_divisor); must be >= 1
-  int64_t theta = 10;           // eps_{k+1} = max(1, floor(eps_k / theta)); must be >= 2
+  static constexpr int64_t kAuto = 0;
+  // eps_1 = ceil(2^ell_in * (M+1) / start_divisor); >= 1, or kAuto: kForwardStartDivisor when
+  // the resolved tuning runs forward iterations only (reverse_after == 0), else
+  // kReverseStartDivisor.
+  int64_t start_divisor = kAuto;
+  int64_t theta = 10;  // eps_{k+1} = max(1, floor(eps_k / theta)); must be >= 2
 };
+
+// The auto start divisors (auction_plain.cc, "Choice of the defaults", says how they were
+// measured). Forward iterations alone do best with a smaller first epsilon.
+inline constexpr int64_t kForwardStartDivisor = 512;
+inline constexpr int64_t kReverseStartDivisor = 128;
 
 // What the bertsekas auction adds to the plain forward Jacobi auction with epsilon scaling
 // (doc/auction.md); the defaults were chosen by measurement (auction_plain.cc). None of them
@@ -108,15 +117,18 @@ i128 RectangularUnownedPenalty(int ell_in, int R);
 // ell_in close to 62, where 2^ell_in * (M+1) does not fit in 64 bits).
 inline constexpr int64_t kMaxScheduleEpsilon = int64_t{1} << 62;
 
-// InvalidArgument unless start_divisor >= 1 and theta >= 2.
+// InvalidArgument unless start_divisor is kAuto or >= 1 and theta >= 2.
 Status ValidateScheduleParams(const EpsilonScheduleParams& p);
 
 // eps_1 > eps_2 > ... > eps_K = 1 in units of 1/(M+1) original units.
 // eps_1 = min(kMaxScheduleEpsilon, ceil(2^ell_in * (M+1) / start_divisor)), then
-// eps_{k+1} = max(1, floor(eps_k / theta)) until 1 is reached (eps_1 = 1 gives {1}). Depends only
-// on the public M, ell_in and params. Out-of-range arguments are clamped (M >= 1,
-// 2 <= ell_in <= 62, start_divisor >= 1, theta >= 2); PlainBertsekas refuses them instead.
-std::vector<int64_t> EpsilonSchedule(int M, int ell_in, const EpsilonScheduleParams& p);
+// eps_{k+1} = max(1, floor(eps_k / theta)) until 1 is reached (eps_1 = 1 gives {1}). A kAuto
+// start_divisor is resolved by `forward_only` (the resolved tuning's reverse_after == 0).
+// Depends only on the public M, ell_in, params and tuning. Out-of-range arguments are clamped
+// (M >= 1, 2 <= ell_in <= 62, start_divisor >= 1, theta >= 2); PlainBertsekas refuses them
+// instead.
+std::vector<int64_t> EpsilonSchedule(int M, int ell_in, const EpsilonScheduleParams& p,
+                                     bool forward_only);
 
 struct PlainAuctionResult {
   // Per real robot (size n): its task index in [0, m), or -1 for no task (matched to a dummy).
