@@ -68,7 +68,8 @@ int AuctionDiffBits(const AuctionParams& p, int n, int m) {
     const std::vector<int64_t> schedule = BertsekasEpsilons(p, n, m);
     const int64_t eps_max =
         schedule.empty() ? 1 : *std::max_element(schedule.begin(), schedule.end());
-    return BertsekasCompareBits(p.ell, M, eps_max);
+    const bool forward_only = ResolveTuning(p.bertsekas, n, m).reverse_after == 0;
+    return BertsekasCompareBits(p.ell, M, eps_max, forward_only);
   }
   return PaperCompareBits(p.ell, p.perturbation_bits, p.epsilon);
 }

@@ -150,6 +150,23 @@ std::vector<int> RealAssignment(const std::vector<int>& task_of, int n, int m) {
 // bound while some task is unowned and some robot unassigned). Each rise switches back to
 // forward. The earlier phases and the start prices only shape the prices; any prices are a valid
 // start for the final phase.
+// Bounds with forward iterations only (reverse_after = 0; BertsekasCompareBits with
+// kBertsekasForwardHeadroomBits). Let W = 2^L, L = ell_in + ceil(log2(S)): every scaled value
+// difference is below W. Let e be the largest epsilon in V units (eps_max M < 2^E, E the eps term
+// of BertsekasCompareBits). Prices never differ by W + e or more:
+// - start prices: zero; column means (each within [min V, max V]); after a sweep, p_j = the
+//   runner-up of V[.][j] - pi. Of the best and the runner-up robot of column j, one, i', is not
+//   the best of column k, so p_j <= V[i'][j] - pi[i'] and p_k >= V[i'][k] - pi[i'], hence
+//   p_j - p_k <= V[i'][j] - V[i'][k] < W;
+// - a forward bid for j is V[i][j] - w2 + eps <= V[i][j] - V[i][z] + p_z + eps for every z != j,
+//   so the new p_j - p_z < W + e; prices only rise, so p_j - p_z only falls until p_j rises again.
+// Every compared difference is then below 2 W + 2 e <= 2^(max(L, E) + 2) = 2^(bits - 1):
+// utilities within a row differ by less than W + (W + e); a column of bids (a non-bid counts as
+// the price) lies in [p_j, p_j + (w1 - w2) + e] with w1 - w2 < 2 W + e; in a sweep, profits
+// pi_i = max_j (V[i][j] - p_j) differ by less than W (pi_i - pi_k <= V[i][j_i] - V[k][j_i]), so a
+// column of V - pi spreads less than 2 W. CheckSpreads checks each (the counts compared beside
+// them are at most M). With reverse iterations prices also fall, and the absolute bound
+// (every term below 2^(bits - 2)) is kept.
 class BertsekasRun {
  public:
   BertsekasRun(const Matrix& values, int ell_in, int64_t eps_max, const BertsekasTuning& tuning)
@@ -159,8 +176,11 @@ class BertsekasRun {
     const Matrix padded = PadToSquare(values, &M_);
     const i128 S = static_cast<i128>(M_) * (M_ + 1);
     V_ = Scale(padded, S);
-    // Compared differences have two terms of at most limit_ each.
-    limit_ = static_cast<i128>(1) << (BertsekasCompareBits(ell_in, M_, eps_max) - 2);
+    forward_only_ = tuning_.reverse_after == 0;
+    const int bits = BertsekasCompareBits(ell_in, M_, eps_max, forward_only_);
+    // With reverse iterations, compared differences have two terms of at most limit_ each;
+    // forward only, every compared difference is below limit_ (the proof above).
+    limit_ = static_cast<i128>(1) << (bits - (forward_only_ ? 1 : 2));
     price_.assign(M_, 0);
     profit_.assign(M_, 0);
     owner_.assign(M_, -1);
@@ -247,6 +267,7 @@ class BertsekasRun {
   // The MPC run compares every utility V - p (and with reverse iterations every V - profit) in
   // every iteration, whoever bids: all of them must be in range.
   Status CheckCompared(bool rows, bool columns) const {
+    if (forward_only_) return CheckSpreads(rows, columns);
     for (int i = 0; i < M_; ++i) {
       for (int j = 0; j < M_; ++j) {
         if (rows) PA_RETURN_IF_ERROR(Check(V_[i][j] - price_[j]));
@@ -258,6 +279,26 @@ class BertsekasRun {
     return Status::Ok();
   }
 
+  // Forward only: the spread of every row of V - p and (columns) of every column of V - profit.
+  Status CheckSpreads(bool rows, bool columns) const {
+    std::vector<i128> v(M_);
+    for (int k = 0; k < M_; ++k) {
+      if (rows) {
+        for (int j = 0; j < M_; ++j) v[j] = V_[k][j] - price_[j];
+        PA_RETURN_IF_ERROR(CheckSpread(v));
+      }
+      if (columns) {
+        for (int i = 0; i < M_; ++i) v[i] = V_[i][k] - profit_[i];
+        PA_RETURN_IF_ERROR(CheckSpread(v));
+      }
+    }
+    return Status::Ok();
+  }
+  Status CheckSpread(const std::vector<i128>& v) const {
+    const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+    return Check(*hi - *lo);
+  }
+
   Status ForwardIteration(i128 eps) {
     std::vector<int> bid_task(M_, -1);
     std::vector<i128> bid(M_), w1(M_), w2(M_);
@@ -267,7 +308,15 @@ class BertsekasRun {
       bid_task[i] = t.j;
       w1[i] = t.w1;
       w2[i] = t.w2;
-      PA_RETURN_IF_ERROR(Check(V_[i][t.j] - t.w2 + eps, &bid[i]));
+      bid[i] = V_[i][t.j] - t.w2 + eps;
+      if (!forward_only_) PA_RETURN_IF_ERROR(Check(bid[i]));
+    }
+    if (forward_only_) {  // every task compares its column of bids (a non-bid is the price)
+      std::vector<i128> col(M_);
+      for (int j = 0; j < M_; ++j) {
+        for (int i = 0; i < M_; ++i) col[i] = bid_task[i] == j ? bid[i] : price_[j];
+        PA_RETURN_IF_ERROR(CheckSpread(col));
+      }
     }
     // Per task, the highest bid wins, ties to the lowest robot index.
     const std::vector<int> winner = HighestPerTarget(bid_task, bid, M_);
@@ -311,6 +360,7 @@ class BertsekasRun {
   }
 
   BertsekasTuning tuning_;
+  bool forward_only_ = false;
   int n_ = 0, m_ = 0, M_ = 0;
   I128Matrix V_;
   i128 limit_ = 0;
@@ -691,12 +741,13 @@ namespace {
 int CeilLog2(uint64_t x) { return x <= 1 ? 0 : static_cast<int>(std::bit_width(x - 1)); }
 }  // namespace
 
-int BertsekasCompareBits(int ell_in, int M, int64_t eps_max) {
+int BertsekasCompareBits(int ell_in, int M, int64_t eps_max, bool forward_only) {
   const uint64_t m = static_cast<uint64_t>(std::max(M, 1));
   const int values = ell_in + CeilLog2(m * (m + 1));
   const int eps = CeilLog2(static_cast<uint64_t>(std::max<int64_t>(eps_max, 1))) + CeilLog2(m) +
                   CeilLog2(m + 1);
-  return std::max(values, eps) + kBertsekasHeadroomBits;
+  return std::max(values, eps) +
+         (forward_only ? kBertsekasForwardHeadroomBits : kBertsekasHeadroomBits);
 }
 
 int RectangularCompareBits(int ell_in, int R) {

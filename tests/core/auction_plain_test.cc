@@ -622,6 +622,52 @@ TEST(PlainAuctionTest, RectangularCompareBits) {
   EXPECT_EQ(RectangularCompareBits(8, 1), 8 + 1 + 3);
 }
 
+TEST(PlainAuctionTest, BertsekasCompareBits) {
+  // ride-share 10 x 10 at ell 9: 9 + ceil(log2 110) = 16, eps term below it.
+  EXPECT_EQ(BertsekasCompareBits(9, 10, 11, true), 16 + 3);
+  EXPECT_EQ(BertsekasCompareBits(9, 10, 44, false), 16 + 6);
+  // A huge epsilon dominates: ceil(log2 2^40) + ceil(log2 10) + ceil(log2 11) = 48.
+  EXPECT_EQ(BertsekasCompareBits(9, 10, int64_t{1} << 40, true), 48 + 3);
+}
+
+// Forward iterations only compare with kBertsekasForwardHeadroomBits, on the bound proved at
+// BertsekasRun: the reference checks the spread of every compared row and column against it and
+// fails with Internal otherwise. Values at the ends of the range (all extremes, extremes and 0,
+// near the top), every start-price variant and start divisors down to 1 (a first epsilon of
+// 2^ell (M + 1), where the eps term of the bound rules). Every run is also optimal.
+TEST(PlainAuctionTest, ForwardOnlyBoundHoldsAtTheEndsOfTheRange) {
+  std::mt19937_64 g(20261224);
+  for (int k = 0; k < 6000; ++k) {
+    const int M = 1 + static_cast<int>(g() % 8);
+    const int ell = 2 + static_cast<int>(g() % 40);
+    const int64_t lo = -(int64_t{1} << (ell - 1)), hi = (int64_t{1} << (ell - 1)) - 1;
+    const int kind = static_cast<int>(g() % 4);
+    Matrix v(M, std::vector<int64_t>(M));
+    for (auto& row : v) {
+      for (auto& x : row) {
+        const uint64_t u = g();
+        if (kind == 0) x = lo + static_cast<int64_t>(u % static_cast<uint64_t>(hi - lo + 1));
+        if (kind == 1) x = (u & 1) ? hi : lo;
+        if (kind == 2) x = u % 3 == 0 ? hi : (u % 3 == 1 ? lo : 0);
+        if (kind == 3) x = hi - static_cast<int64_t>(u % 3);
+      }
+    }
+    BertsekasTuning t;
+    t.reverse_after = 0;
+    t.start_sweeps = static_cast<int>(g() % 3);
+    t.mean_start = (g() & 1) != 0;
+    EpsilonScheduleParams p;
+    if (g() % 2) p.start_divisor = 1 + static_cast<int64_t>(g() % 1024);
+    auto r = PlainBertsekas(v, ell, p, 1'000'000, t);
+    ASSERT_TRUE(r.ok()) << "M=" << M << " ell=" << ell << " kind=" << kind << ": "
+                        << r.status().ToString();
+    std::vector<int> r2c;
+    std::string err;
+    ASSERT_EQ(I128ToString(CheckedValue(v, r->assignment, &err)),
+              I128ToString(HungarianMax(v, &r2c)));
+  }
+}
+
 TEST(PlainAuctionTest, PaperHandWorkedExamples) {
   // The paper's rule: u = v - p in original units, each robot takes the first maximum of the key
   // K = u * 2^r + rho, delta = gap of the true utilities, inc = min delta, inc <= 1 -> eps.

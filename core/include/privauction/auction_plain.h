@@ -77,17 +77,20 @@ BertsekasTuning ResolveTuning(const BertsekasTuning& t, int n, int m);
 // resolved tuning.
 std::string BertsekasTuningText(const BertsekasTuning& t);
 
-// Headroom of BertsekasCompareBits over the scaled value range.
+// Headroom of BertsekasCompareBits over the scaled value range: with reverse iterations, and
+// with forward iterations only.
 inline constexpr int kBertsekasHeadroomBits = 6;
+inline constexpr int kBertsekasForwardHeadroomBits = 3;
 
 // Bit length of the differences the bertsekas auction compares, for values of ell_in bits, M x M
 // after padding, and a largest epsilon eps_max (units of 1/(M+1)):
 //   max(ell_in + ceil(log2(M (M+1))), ceil(log2(eps_max)) + ceil(log2(M)) + ceil(log2(M+1)))
-//   + kBertsekasHeadroomBits.
-// Every compared quantity (utilities, bids, offers, prices, profits) must stay below
-// 2^(bits - 2) in magnitude; the plaintext reference checks this and fails with Internal
-// otherwise.
-int BertsekasCompareBits(int ell_in, int M, int64_t eps_max);
+//   + kBertsekasHeadroomBits, or + kBertsekasForwardHeadroomBits for forward iterations only.
+// With reverse iterations every compared quantity (utilities, bids, offers, prices, profits)
+// must stay below 2^(bits - 2) in magnitude; forward only, every compared difference stays below
+// 2^(bits - 1) (proof at BertsekasRun in auction_plain.cc). The plaintext reference checks this
+// and fails with Internal otherwise.
+int BertsekasCompareBits(int ell_in, int M, int64_t eps_max, bool forward_only);
 
 // Bit length of the differences the rectangular auction compares (R = min(n, m) bidders, values
 // of ell_in bits scaled by R + 1): ell_in + ceil(log2(R + 1)) + 3. Every compared difference is

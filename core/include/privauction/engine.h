@@ -50,8 +50,9 @@ Shares AddShares(const Field& f, const Shares& a, const Shares& b);
 // with every change to the engine's frames or protocols. 2: pairwise keys in the set-up frame,
 // degree-(N - 1) zero sharings, seeded interactive randomness. 3: abort frames carry their
 // reporter (wire.h, abort version 2). 4: the rectangular auction. 5: its quick phase, scaled
-// phases and reverse clean-up.
-inline constexpr int kEngineRevision = 5;
+// phases and reverse clean-up. 6: square auctions with forward iterations only compare 3 bits
+// fewer (BertsekasCompareBits).
+inline constexpr int kEngineRevision = 6;
 
 enum class RandomnessMode {
   kAuto,         // PRSS while each party holds at most prss_max_keys keys, else interactive
