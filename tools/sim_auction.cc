@@ -207,8 +207,8 @@ Status ResolveVariants(const AuctionRunOptions& o, int parties, bool prss, Aucti
   if (o.squares != "auto" && !(request.squares = SquaresFromName(o.squares))) {
     return Status::InvalidArgument("--squares must be auto, reduced or direct");
   }
-  const VariantChoice choice = privauction::ResolveVariants(
-      AuctionCostShape(*params, n, m, parties, prss), o.link, request);
+  const CostShape shape = AuctionCostShape(*params, n, m, parties, prss);
+  const VariantChoice choice = privauction::ResolveVariants(shape, o.link, request);
   engine->relay = choice.relay;
   params->variants = choice.variants;
   const IterationEstimate& est = choice.per_iteration;
@@ -220,6 +220,16 @@ Status ResolveVariants(const AuctionRunOptions& o, int parties, bool prss, Aucti
                                          {"rounds", est.rounds},
                                          {"bytes_total", est.bytes_total},
                                          {"modelled_s", est.modelled_s}}}};
+  if (shape.rows > 0 && params->algorithm == AuctionAlgorithm::kBertsekas) {
+    // The rectangular auction's reverse clean-up runs only after a price war (quick phase
+    // unfinished); one of its iterations costs this much.
+    const RoundCost clean =
+        RectangularCleanUpIterationCost(shape, choice.relay, choice.variants);
+    (*report)["estimate_per_clean_up_iteration"] = {
+        {"rounds", clean.rounds},
+        {"bytes_total", clean.bytes},
+        {"modelled_s", ModelledSeconds(o.link, clean.rounds, clean.bytes)}};
+  }
   return Status::Ok();
 }
 

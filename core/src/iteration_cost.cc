@@ -152,7 +152,69 @@ RoundCost RectangularIterationCost(const CostShape& s, IterationCounter c, bool 
   return c.total;
 }
 
+// The comparisons' material of one clean-up iteration of the rectangular auction and of its
+// start (auction_rectangular.cc, CleanUpLtzPerIter): the items' best and runner-up bidders with
+// C tests [p > lambda], the 2 C + 1 offer, price and "nobody bids" tests, the bidders' best offers
+// with R "no offer" tests, and lambda's minimum over the C items.
+size_t CleanUpComparisons(size_t R, size_t C, bool tournament) {
+  const std::vector<size_t> items(C, R), bidders(R, C), one(1, C);
+  const size_t maxima = tournament ? TournamentComparisons(items, true) +
+                                         TournamentComparisons(bidders, false) +
+                                         TournamentComparisons(one, false)
+                                   : PairwiseComparisons(items) + PairwiseComparisons(bidders) +
+                                         PairwiseComparisons(one);
+  return maxima + 3 * C + 1 + R;
+}
+
+// One clean-up iteration that is not the last (auction_rectangular.cc, CleanUpIteration), with
+// K = CleanUpComparisons, Z small-range inputs (all pairs 3 R C + C, tournament 1) and degree
+// D = C (all pairs) or 1 (tournament):
+//  1. preprocessing with K, Z and D;
+//  2. best and runner-up bidder of C items with the C tests [p > lambda]: all pairs
+//     LTZ(C R (R - 1) / 2 + C), (0, C R, 0), then their values (2 C, 0, 0); tournament as in
+//     the square auction with the tests in the first level;
+//  3. bidding = unowned [p > lambda]: (C, 0, 0);
+//  4. LTZ(2 C + 1); 5. the opening of [done], (0, 1, 0);
+//  6. offer prices and offers (2 C, 0, 0); 7. (R C + C, 0, 0); 8. (2 R C, 0, 0);
+//  9. best offer of R bidders with R "no offer" tests: all pairs LTZ(R C (C - 1) / 2 + R),
+//     (0, R C, 0); tournament with the tests in the first level;
+// 10. owners, prices and (all pairs) profits: (2 R C + C (+ R), 0, 0).
+RoundCost CleanUpIterationCost(const CostShape& s, IterationCounter c, bool tournament,
+                               SquareOpening squares) {
+  const size_t R = static_cast<size_t>(s.rows), C = static_cast<size_t>(s.cols), RC = R * C;
+  c.Preprocessing(CleanUpComparisons(R, C, tournament), tournament ? 1 : 3 * RC + C,
+                  tournament ? 1 : C, squares);
+  if (tournament) {
+    c.Tournament(C, R, true, C);
+  } else {
+    c.Ltz(C * (R * (R - 1) / 2) + C);
+    c.Round(0, RC);
+    c.Round(2 * C, 0);
+  }
+  c.Round(C, 0);
+  c.Ltz(2 * C + 1);
+  c.Round(0, 1);
+  c.Round(2 * C, 0);
+  c.Round(RC + C, 0);
+  c.Round(2 * RC, 0);
+  if (tournament) {
+    c.Tournament(R, C, false, R);
+  } else {
+    c.Ltz(R * (C * (C - 1) / 2) + R);
+    c.Round(0, RC);
+  }
+  c.Round(2 * RC + C + (tournament ? 0 : R), 0);
+  return c.total;
+}
+
 }  // namespace
+
+RoundCost RectangularCleanUpIterationCost(const CostShape& s, Relay relay,
+                                          const ProtocolVariants& v) {
+  IterationCounter c{relay, s.prss, s.parties, s.threshold, s.element_bytes, s.diff_bits - 1, {}};
+  if (s.rows == 0) return RoundCost{};
+  return CleanUpIterationCost(s, c, v.argmax == ArgmaxMethod::kTournament, v.squares);
+}
 
 RoundCost BertsekasIterationCost(const CostShape& s, Relay relay, const ProtocolVariants& v) {
   IterationCounter c{relay, s.prss, s.parties, s.threshold, s.element_bytes, s.diff_bits - 1, {}};

@@ -164,6 +164,72 @@ TEST_P(RectangularCostTest, OneIterationEqualsTheFormula) {
   }
 }
 
+// An n x m instance (n != m) whose rectangular auction has a price war: the quick phase does not
+// finish, and the reverse clean-up runs at least 3 iterations, after at most 20 before it
+// (returned in *before). Near-equal rows on the bidders' side make the war.
+Values CleanUpInstance(int n, int m, uint64_t seed, int* before) {
+  std::mt19937_64 g(seed);
+  const int C = std::max(n, m);
+  for (int tries = 0; tries < 1000000; ++tries) {
+    std::vector<int64_t> base(C);
+    for (auto& b : base) b = static_cast<int64_t>(g() % 401) - 200;
+    Values v(n, std::vector<int64_t>(m));
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < m; ++j) {
+        v[i][j] = base[n < m ? j : i] + static_cast<int64_t>(g() % 3) - 1;
+      }
+    }
+    auto ref = PlainBertsekas(v, 10, {}, 1000, {});
+    if (!ref.ok() || ref->phase_iterations.size() < 3) continue;
+    const int clean = ref->phase_iterations.back();
+    if (clean >= 3 && ref->iterations - clean <= 20) {
+      *before = ref->iterations - clean;
+      return v;
+    }
+  }
+  return {};
+}
+
+class CleanUpCostTest : public testing::TestWithParam<RectCase> {};
+
+// The second clean-up iteration (not the last) against RectangularCleanUpIterationCost.
+TEST_P(CleanUpCostTest, OneCleanUpIterationEqualsTheFormula) {
+  const RectCase c = GetParam();
+  AuctionParams p;
+  p.ell = 10;
+  int before = 0;
+  const Values v = CleanUpInstance(c.n, c.m, 7 * c.parties + 100 * c.n + c.m, &before);
+  ASSERT_FALSE(v.empty()) << "no instance with a clean-up of 3 iterations";
+  for (int k = 0; k < 16; ++k) {
+    const Relay relay = (k & 1) ? Relay::kKing : Relay::kAllToAll;
+    p.variants.argmax = (k & 2) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
+    p.variants.squares = (k & 4) ? SquareOpening::kDirect : SquareOpening::kReduced;
+    const RandomnessMode randomness =
+        (k & 8) ? RandomnessMode::kInteractive : RandomnessMode::kPrss;
+    const std::string name = "N=" + std::to_string(c.parties) + " " + std::to_string(c.n) +
+                             "x" + std::to_string(c.m) + " " + VariantsText(relay, p.variants) +
+                             ((k & 8) ? " interactive" : " prss");
+    const CostShape shape = AuctionCostShape(p, c.n, c.m, c.parties, (k & 8) == 0);
+    const Counters one = RunCapped(v, c.parties, p, before + 1, relay, randomness);
+    const Counters two = RunCapped(v, c.parties, p, before + 2, relay, randomness);
+    ASSERT_EQ(one.status.code(), StatusCode::kResourceExhausted) << name << one.status.ToString();
+    ASSERT_EQ(two.status.code(), StatusCode::kResourceExhausted) << name << two.status.ToString();
+    const RoundCost measured = Minus(two.cost, one.cost);
+    const RoundCost formula = RectangularCleanUpIterationCost(shape, relay, p.variants);
+    EXPECT_EQ(measured.rounds, formula.rounds) << name;
+    EXPECT_EQ(measured.messages, formula.messages) << name;
+    EXPECT_EQ(measured.bytes, formula.bytes) << name;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, CleanUpCostTest,
+                         testing::Values(RectCase{3, 3, 5}, RectCase{4, 4, 3}, RectCase{5, 3, 6}),
+                         [](const testing::TestParamInfo<RectCase>& info) {
+                           return "N" + std::to_string(info.param.parties) + "_" +
+                                  std::to_string(info.param.n) + "x" +
+                                  std::to_string(info.param.m);
+                         });
+
 INSTANTIATE_TEST_SUITE_P(Shapes, RectangularCostTest,
                          testing::Values(RectCase{3, 3, 5}, RectCase{4, 4, 3}, RectCase{4, 4, 7},
                                          RectCase{5, 5, 3}, RectCase{5, 3, 6}),

@@ -170,8 +170,16 @@ add_test(NAME sim.034_committee_paper
 add_test(NAME sim.035_plan_only
          COMMAND ${CHECK} "d['plan_only']" "d['variants']['estimate_per_iteration']['rounds'] > 0"
                  "d['committee'] == [0, 1, 2]" "'assignment' not in d"
+                 "'estimate_per_clean_up_iteration' not in d['variants']"
                  -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json
                  --committee 3 --plan-only --json)
+# A rectangular shape also prices an iteration of the reverse clean-up (price wars only).
+add_test(NAME sim.041_plan_only_rectangular_clean_up
+         COMMAND ${CHECK} "d['plan_only']" "d['tasks'] == 6"
+                 "d['variants']['estimate_per_clean_up_iteration']['rounds'] > 0"
+                 "d['variants']['estimate_per_clean_up_iteration']['bytes_total'] > 0"
+                 -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_by_six.json
+                 --plan-only --json)
 # The PRF choice (random.h, PrfKind): ChaCha20 in process (PRSS and interactive randomness, king
 # relay with zero sharings) and over TLS (the proposal carries param.prf); the keystream counters.
 add_test(NAME sim.036_auction_chacha20

@@ -55,6 +55,13 @@ struct VariantChoice {
 // it against the engine's counters (tests/core/iteration_cost_test.cc).
 RoundCost BertsekasIterationCost(const CostShape& shape, Relay relay, const ProtocolVariants& v);
 
+// The exact traffic of one iteration of the rectangular auction's reverse clean-up (rows > 0;
+// it runs only after a price war, when the quick phase did not finish: doc/auction.md,
+// "Rectangular shapes"), an iteration that is not the last (the last stops after the opening of
+// [done], step 5 of the formula in iteration_cost.cc). Zero for a square shape.
+RoundCost RectangularCleanUpIterationCost(const CostShape& shape, Relay relay,
+                                          const ProtocolVariants& v);
+
 // The comparisons of one iteration (BertsekasLtzPerIter in the auction), square or rectangular.
 uint64_t BertsekasComparisons(const CostShape& shape, ArgmaxMethod argmax);
 
