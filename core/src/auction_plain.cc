@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cstddef>
+#include <cstdlib>
 #include <random>
 #include <string>
 #include <utility>
@@ -711,10 +712,16 @@ Status ValidateBertsekasTuning(const BertsekasTuning& t) {
   return Status::Ok();
 }
 
+bool NearSquareShape(int n, int m) {
+  const int M = std::max(n, m);
+  return std::abs(n - m) == 1 && M >= 6 && M < kSquareReverseFromM;
+}
+
 BertsekasTuning ResolveTuning(const BertsekasTuning& t, int n, int m) {
   const int M = std::max(n, m);
+  const bool padded_wide = n != m && !NearSquareShape(n, m);
   BertsekasTuning r = t;
-  if (r.rectangular == BertsekasTuning::kAuto) r.rectangular = n != m ? 1 : 0;
+  if (r.rectangular == BertsekasTuning::kAuto) r.rectangular = padded_wide ? 1 : 0;
   if (n == m) r.rectangular = 0;  // nothing to pad: the square auction
   if (r.rectangular == 1) {  // one forward phase from equal prices (RectangularRun)
     r.mean_start = false;
@@ -724,7 +731,7 @@ BertsekasTuning ResolveTuning(const BertsekasTuning& t, int n, int m) {
   }
   if (r.start_sweeps == BertsekasTuning::kAuto) r.start_sweeps = M >= 5 ? 2 : 0;
   if (r.reverse_after == BertsekasTuning::kAuto) {
-    r.reverse_after = (n != m || M >= kSquareReverseFromM) ? 12 : 0;
+    r.reverse_after = (padded_wide || M >= kSquareReverseFromM) ? 12 : 0;
   }
   return r;
 }

@@ -331,7 +331,9 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
           // The rectangular auction (n != m unless padding is asked for): the quick phase, and
           // when it did not finish, the scaled phases and the clean-up.
           const bool rectangular = ResolveTuning(tuning, n, m).rectangular == 1;
-          ASSERT_EQ(rectangular, n != m && tuning.rectangular != 0);
+          const bool auto_rect = tuning.rectangular == BertsekasTuning::kAuto;
+          ASSERT_EQ(rectangular, n != m && tuning.rectangular != 0 &&
+                                     !(auto_rect && NearSquareShape(n, m)));
           if (rectangular) {
             CheckRectangularPhases(in.values, in.ell_in, opt, *res, &rectangular_scaled);
             if (testing::Test::HasFatalFailure()) return;
@@ -620,6 +622,29 @@ TEST(PlainAuctionTest, RectangularCompareBits) {
   EXPECT_EQ(RectangularCompareBits(9, 3), 9 + 2 + 3);
   EXPECT_EQ(RectangularCompareBits(16, 10), 16 + 4 + 3);
   EXPECT_EQ(RectangularCompareBits(8, 1), 8 + 1 + 3);
+}
+
+// The auto rules by shape (doc/auction.md): forward iterations only below M = 12 on square and
+// near-square shapes, reverse iterations from 12 on and on padded wide shapes; the rectangular
+// auction for n != m except near-square shapes from M = 6 to 11.
+TEST(PlainAuctionTest, ResolveTuningByShape) {
+  struct Want {
+    int n, m, rectangular, reverse_after;
+  };
+  for (const Want& w : std::vector<Want>{{10, 10, 0, 0}, {11, 11, 0, 0}, {12, 12, 0, 12},
+                                         {9, 10, 0, 0}, {10, 9, 0, 0}, {6, 5, 0, 0},
+                                         {4, 5, 1, 0}, {8, 10, 1, 0}, {11, 12, 1, 0},
+                                         {3, 12, 1, 0}}) {
+    const BertsekasTuning r = ResolveTuning({}, w.n, w.m);
+    EXPECT_EQ(r.rectangular, w.rectangular) << w.n << "x" << w.m;
+    EXPECT_EQ(r.reverse_after, w.reverse_after) << w.n << "x" << w.m;
+    EXPECT_EQ(NearSquareShape(w.n, w.m), w.n != w.m && w.rectangular == 0) << w.n << "x" << w.m;
+  }
+  // Padding asked for on a wide shape keeps reverse iterations for its dummies' price wars.
+  BertsekasTuning padded;
+  padded.rectangular = 0;
+  EXPECT_EQ(ResolveTuning(padded, 3, 12).reverse_after, 12);
+  EXPECT_EQ(ResolveTuning(padded, 9, 10).reverse_after, 0);
 }
 
 TEST(PlainAuctionTest, BertsekasCompareBits) {

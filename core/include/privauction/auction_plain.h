@@ -43,6 +43,11 @@ inline constexpr int64_t kReverseStartDivisor = 128;
 // Square auctions from this size on turn to reverse iterations when stuck (BertsekasTuning).
 inline constexpr int kSquareReverseFromM = 12;
 
+// n x m with |n - m| = 1 and 6 <= max(n, m) < kSquareReverseFromM: auto pads it to the square
+// and runs forward iterations only instead of the rectangular auction, about half the cost
+// (ride-share 9 x 10: 17.1 against 39.0 iterations; doc/auction.md, "Near-square shapes").
+bool NearSquareShape(int n, int m);
+
 struct BertsekasTuning {
   static constexpr int kAuto = -1;
   bool mean_start = true;  // start prices: the column means of the scaled values
@@ -52,8 +57,9 @@ struct BertsekasTuning {
   int start_sweeps = kAuto;
   // A phase switches to reverse iterations (unowned tasks bid for robots) after this many
   // forward iterations in a row without a new assignment, and back to forward after the next
-  // new assignment; [0, 64], 0 = forward iterations only. Auto: 12 when n != m (padding makes
-  // identical dummy robots or tasks, and long price wars) or M >= kSquareReverseFromM, else 0.
+  // new assignment; [0, 64], 0 = forward iterations only. Auto: 12 when n != m and not
+  // NearSquareShape (padding makes identical dummy robots or tasks, and long price wars) or
+  // M >= kSquareReverseFromM, else 0.
   // The reverse half doubles an iteration's comparisons and traffic, and below that size it
   // saves almost no iterations (ride-share 10 x 10: mean 22.4 against 23.2), so there it doubles
   // the auction's bytes; from M = 12 on, forward iterations alone have a long tail (doc/auction.md).
@@ -61,8 +67,9 @@ struct BertsekasTuning {
   // Shapes with n != m: 1 runs the rectangular auction (the smaller side bids for the larger
   // side's items by one forward phase from equal prices, on the n x m matrix: no padding, no
   // dummy bidders, no epsilon schedule; auction_plain.cc, RectangularRun, says why it is exact),
-  // 0 pads to M x M as for a square auction. Auto: 1 when n != m. Square shapes ignore it. With
-  // 1 the other fields are ignored (resolved to no mean start, no sweeps, no reverse).
+  // 0 pads to M x M as for a square auction. Auto: 1 when n != m, except near-square shapes
+  // (NearSquareShape). Square shapes ignore it. With 1 the other fields are ignored (resolved to
+  // no mean start, no sweeps, no reverse).
   int rectangular = kAuto;
 };
 
