@@ -622,8 +622,9 @@ Result<PlainAuctionResult> RunBertsekas(const Matrix& values, int ell_in,
 
 Status ValidateScheduleParams(const EpsilonScheduleParams& p) {
   if (p.start_divisor < 1 && p.start_divisor != EpsilonScheduleParams::kAuto) {
-    return Status::InvalidArgument("epsilon schedule start_divisor must be at least 1 (or 0: auto), got " +
-                                   std::to_string(p.start_divisor));
+    return Status::InvalidArgument(
+        "epsilon schedule start_divisor must be at least 1 (or 0: auto), got " +
+        std::to_string(p.start_divisor));
   }
   if (p.theta < 2) {
     return Status::InvalidArgument("epsilon schedule theta must be at least 2, got " +

@@ -290,6 +290,39 @@ void CheckPaperRun(const Matrix& values, int ell_in, i128 opt, uint64_t seed, bo
   ASSERT_LE(rp->iterations, kPaperCap);
 }
 
+// The phases of a bertsekas run: the rectangular auction (n != m unless padding is asked for or
+// the shape is near-square) as CheckRectangularPhases checks it, else one phase per entry of
+// EpsilonSchedule; every phase at least one iteration, and PlainBertsekas is
+// PlainBertsekasWithSchedule over EpsilonSchedule. *rectangular: which auction ran.
+void CheckBertsekasPhases(const Matrix& values, int ell_in, i128 opt,
+                          const EpsilonScheduleParams& schedule, const BertsekasTuning& tuning,
+                          const PlainAuctionResult& res, bool* rectangular, int* scaled) {
+  const int n = static_cast<int>(values.size()), m = static_cast<int>(values[0].size());
+  const BertsekasTuning resolved = ResolveTuning(tuning, n, m);
+  const auto eps_list = EpsilonSchedule(std::max(n, m), ell_in, schedule,
+                                        resolved.reverse_after == 0);
+  *rectangular = resolved.rectangular == 1;
+  const bool auto_rect = tuning.rectangular == BertsekasTuning::kAuto;
+  ASSERT_EQ(*rectangular,
+            n != m && tuning.rectangular != 0 && !(auto_rect && NearSquareShape(n, m)));
+  if (*rectangular) {
+    CheckRectangularPhases(values, ell_in, opt, res, scaled);
+    if (testing::Test::HasFatalFailure()) return;
+  } else {
+    ASSERT_EQ(res.phase_iterations.size(), eps_list.size());
+  }
+  int sum = 0;
+  for (const int k : res.phase_iterations) {
+    ASSERT_GE(k, 1);  // every phase starts with everyone unassigned
+    sum += k;
+  }
+  ASSERT_EQ(sum, res.iterations);
+  auto same = PlainBertsekasWithSchedule(values, ell_in, eps_list, kBertsekasCap, tuning);
+  ASSERT_TRUE(same.ok());
+  ASSERT_EQ(same->assignment, res.assignment);
+  ASSERT_EQ(same->phase_iterations, res.phase_iterations);
+}
+
 TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
   std::mt19937_64 g(20240611);
   const EpsilonScheduleParams schedule;  // the defaults
@@ -326,32 +359,10 @@ TEST(PlainAuctionTest, RandomInstancesAgainstHungarian) {
           const i128 got = CheckedValue(in.values, res->assignment, &err);
           ASSERT_EQ(err, "") << "variant " << v;
           ASSERT_EQ(I128ToString(got), I128ToString(opt)) << "variant " << v;
-          const auto eps_list = EpsilonSchedule(M, in.ell_in, schedule,
-                                                ResolveTuning(tuning, n, m).reverse_after == 0);
-          // The rectangular auction (n != m unless padding is asked for): the quick phase, and
-          // when it did not finish, the scaled phases and the clean-up.
-          const bool rectangular = ResolveTuning(tuning, n, m).rectangular == 1;
-          const bool auto_rect = tuning.rectangular == BertsekasTuning::kAuto;
-          ASSERT_EQ(rectangular, n != m && tuning.rectangular != 0 &&
-                                     !(auto_rect && NearSquareShape(n, m)));
-          if (rectangular) {
-            CheckRectangularPhases(in.values, in.ell_in, opt, *res, &rectangular_scaled);
-            if (testing::Test::HasFatalFailure()) return;
-          } else {
-            ASSERT_EQ(res->phase_iterations.size(), eps_list.size());
-          }
-          int sum = 0;
-          for (const int k : res->phase_iterations) {
-            ASSERT_GE(k, 1);  // every phase starts with everyone unassigned
-            sum += k;
-          }
-          ASSERT_EQ(sum, res->iterations);
-          // PlainBertsekas is PlainBertsekasWithSchedule over EpsilonSchedule.
-          auto same = PlainBertsekasWithSchedule(in.values, in.ell_in, eps_list, kBertsekasCap,
-                                                 tuning);
-          ASSERT_TRUE(same.ok());
-          ASSERT_EQ(same->assignment, res->assignment);
-          ASSERT_EQ(same->phase_iterations, res->phase_iterations);
+          bool rectangular = false;
+          CheckBertsekasPhases(in.values, in.ell_in, opt, schedule, tuning, *res, &rectangular,
+                               &rectangular_scaled);
+          if (testing::Test::HasFatalFailure()) return;
           variant_iterations[v] += res->iterations;
           variant_reverse[v] += res->reverse_iterations;
           if (tuning.reverse_after == 0 && !rectangular) {

@@ -128,6 +128,25 @@ struct RectCase {
   int parties, n, m;
 };
 
+// Variant k in [0, 16) of the rectangular cost tests: the relay, argmax, squares and randomness
+// by its bits (p->variants set), and a name for the failure messages.
+struct RectVariant {
+  Relay relay;
+  RandomnessMode randomness;
+  std::string name;
+};
+RectVariant SetRectVariant(int k, const RectCase& c, AuctionParams* p) {
+  RectVariant v;
+  v.relay = (k & 1) ? Relay::kKing : Relay::kAllToAll;
+  p->variants.argmax = (k & 2) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
+  p->variants.squares = (k & 4) ? SquareOpening::kDirect : SquareOpening::kReduced;
+  v.randomness = (k & 8) ? RandomnessMode::kInteractive : RandomnessMode::kPrss;
+  v.name = "N=" + std::to_string(c.parties) + " " + std::to_string(c.n) + "x" +
+           std::to_string(c.m) + " " + VariantsText(v.relay, p->variants) +
+           ((k & 8) ? " interactive" : " prss");
+  return v;
+}
+
 class RectangularCostTest : public testing::TestWithParam<RectCase> {};
 
 TEST_P(RectangularCostTest, OneIterationEqualsTheFormula) {
@@ -137,14 +156,10 @@ TEST_P(RectangularCostTest, OneIterationEqualsTheFormula) {
   const Values v = SlowInstance(c.n, c.m, p, 3, 100 * c.parties + 10 * c.n + c.m);
   ASSERT_FALSE(v.empty()) << "no instance needs more than 3 iterations";
   for (int k = 0; k < 16; ++k) {
-    const Relay relay = (k & 1) ? Relay::kKing : Relay::kAllToAll;
-    p.variants.argmax = (k & 2) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
-    p.variants.squares = (k & 4) ? SquareOpening::kDirect : SquareOpening::kReduced;
-    const RandomnessMode randomness =
-        (k & 8) ? RandomnessMode::kInteractive : RandomnessMode::kPrss;
-    const std::string name = "N=" + std::to_string(c.parties) + " " + std::to_string(c.n) +
-                             "x" + std::to_string(c.m) + " " + VariantsText(relay, p.variants) +
-                             ((k & 8) ? " interactive" : " prss");
+    const RectVariant var = SetRectVariant(k, c, &p);
+    const Relay relay = var.relay;
+    const RandomnessMode randomness = var.randomness;
+    const std::string& name = var.name;
     const CostShape shape = AuctionCostShape(p, c.n, c.m, c.parties, (k & 8) == 0);
     ASSERT_EQ(shape.rows, std::min(c.n, c.m)) << name;
     ASSERT_EQ(shape.cols, std::max(c.n, c.m)) << name;
@@ -201,14 +216,10 @@ TEST_P(CleanUpCostTest, OneCleanUpIterationEqualsTheFormula) {
   const Values v = CleanUpInstance(c.n, c.m, 7 * c.parties + 100 * c.n + c.m, &before);
   ASSERT_FALSE(v.empty()) << "no instance with a clean-up of 3 iterations";
   for (int k = 0; k < 16; ++k) {
-    const Relay relay = (k & 1) ? Relay::kKing : Relay::kAllToAll;
-    p.variants.argmax = (k & 2) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
-    p.variants.squares = (k & 4) ? SquareOpening::kDirect : SquareOpening::kReduced;
-    const RandomnessMode randomness =
-        (k & 8) ? RandomnessMode::kInteractive : RandomnessMode::kPrss;
-    const std::string name = "N=" + std::to_string(c.parties) + " " + std::to_string(c.n) +
-                             "x" + std::to_string(c.m) + " " + VariantsText(relay, p.variants) +
-                             ((k & 8) ? " interactive" : " prss");
+    const RectVariant var = SetRectVariant(k, c, &p);
+    const Relay relay = var.relay;
+    const RandomnessMode randomness = var.randomness;
+    const std::string& name = var.name;
     const CostShape shape = AuctionCostShape(p, c.n, c.m, c.parties, (k & 8) == 0);
     const Counters one = RunCapped(v, c.parties, p, before + 1, relay, randomness);
     const Counters two = RunCapped(v, c.parties, p, before + 2, relay, randomness);
