@@ -28,6 +28,7 @@ add_library(privauction_core STATIC
   src/random.cc
   src/shamir.cc
   src/small_range.cc
+  src/value_bits.cc
   src/status.cc
   src/wire.cc)
 target_include_directories(privauction_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -11,7 +11,8 @@ endfunction()
 foreach(t auction_output_test auction_plain_test auction_test build_config_test determinant_test
           committee_test engine_test field_test iteration_cost_test link_model_test mailbox_test
           relay_test
-          protocols_test prss_test random_test row_wipe_test seeded_sharing_test shamir_test)
+          protocols_test prss_test random_test row_wipe_test seeded_sharing_test shamir_test
+          value_bits_test)
   privauction_test(${t} core/${t}.cc privauction_core privauction_testkit)
 endforeach()
 # The portable 128-bit classes against the native __int128 (header only; core for the include path).

@@ -7,6 +7,7 @@
 #include "privauction/committee.h"
 #include "privauction/comparison.h"
 #include "privauction/preprocessing.h"
+#include "privauction/value_bits.h"
 
 namespace privauction::internal {
 
@@ -95,6 +96,9 @@ Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const Aucti
     return Status::InvalidArgument("at most 256 robots and 256 tasks");
   }
   if (p.ell < 2 || p.ell > 62) return Status::InvalidArgument("ell must be in [2, 62]");
+  if (p.derive_ell && !p.epsilon_scaled.empty()) {
+    return Status::InvalidArgument("a derived value range needs the default epsilon schedule");
+  }
   if (p.kappa < kMinKappa && !p.test_hooks.allow_small_kappa) {
     return Status::InvalidArgument("kappa must be at least " + std::to_string(kMinKappa) +
                                    " (statistical security of every masked opening), got " +
@@ -247,35 +251,15 @@ Result<internal::Matrix> RectangularAssignment(Engine& e, int n, int m, const Au
   return A;
 }
 
-Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const AuctionParams& p,
-                                  const std::vector<int64_t>& my_row) {
-  Status setup = CheckAuctionSetup(e, shape, p);
-  if (!setup.ok()) {
-    // Clients cannot check the engine's parameters; in committee mode they must hear of it.
-    if (e.committee_mode()) (void)e.Abort(setup);
-    return setup;
-  }
-  const Field& f = e.field();
-  const int n = shape.robots, m = shape.tasks, M = std::max(n, m);
-  const bool robot = e.endpoint(e.self()) < n;
-  Status own = CheckOwnRow(my_row, robot, m, p.ell);
-  if (!own.ok()) {
-    if (robot) (void)e.Abort(own);  // peers stop waiting for this robot's input
-    return own;
-  }
-  // The row, every row's shares, the valuation matrix and the assignment's shares are wiped
-  // on every way out (issue 23: a core dump after an auction held two of three row values).
-  std::vector<Fp> mine;
-  std::vector<Shares> rows;
-  internal::Matrix A;
-  WipeOnExit wipe(mine, rows, A);
-  mine.reserve(my_row.size());  // a reallocation would free an unwiped copy
-  for (int64_t v : my_row) mine.push_back(f.FromInt(v));
-  PA_ASSIGN_OR_RETURN(rows, InputRows(e, n, m, mine));
-  SecureWipe(mine);
+namespace {
 
+// The auction on the shared rows, at p.ell (derived or not); A holds the assignment's shares.
+Result<AuctionOutcome> RunOnRows(Engine& e, int n, int m, const AuctionParams& p,
+                                 const std::vector<Shares>& rows, internal::Matrix& A,
+                                 AuctionOutcome out) {
+  const Field& f = e.field();
+  const int M = std::max(n, m);
   const BertsekasTuning tuning = ResolveTuning(p.bertsekas, n, m);
-  AuctionOutcome out;
   if (p.algorithm == AuctionAlgorithm::kBertsekas && tuning.rectangular == 1) {
     PA_ASSIGN_OR_RETURN(A, RectangularAssignment(e, n, m, p, tuning, rows, &out.iterations));
     PA_ASSIGN_OR_RETURN(out.task, OutputTasks(e, n, m, A, n > m, out.iterations));
@@ -301,6 +285,47 @@ Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const Au
   }
   PA_ASSIGN_OR_RETURN(out.task, OutputTasks(e, n, m, A, false, out.iterations));
   return out;
+}
+
+}  // namespace
+
+Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const AuctionParams& p,
+                                  const std::vector<int64_t>& my_row) {
+  Status setup = CheckAuctionSetup(e, shape, p);
+  if (!setup.ok()) {
+    // Clients cannot check the engine's parameters; in committee mode they must hear of it.
+    if (e.committee_mode()) (void)e.Abort(setup);
+    return setup;
+  }
+  const Field& f = e.field();
+  const int n = shape.robots, m = shape.tasks;
+  const bool robot = e.endpoint(e.self()) < n;
+  Status own = CheckOwnRow(my_row, robot, m, p.ell);
+  if (!own.ok()) {
+    if (robot) (void)e.Abort(own);  // peers stop waiting for this robot's input
+    return own;
+  }
+  // The row, every row's shares, the valuation matrix and the assignment's shares are wiped
+  // on every way out (issue 23: a core dump after an auction held two of three row values).
+  std::vector<Fp> mine;
+  std::vector<Shares> rows;
+  internal::Matrix A;
+  WipeOnExit wipe(mine, rows, A);
+  mine.reserve(my_row.size());  // a reallocation would free an unwiped copy
+  for (int64_t v : my_row) mine.push_back(f.FromInt(v));
+  PA_ASSIGN_OR_RETURN(rows, InputRows(e, n, m, mine));
+  SecureWipe(mine);
+  AuctionOutcome out;
+  AuctionParams derived = p;
+  if (p.derive_ell) {
+    Shares all;
+    WipeOnExit wipe_all(all);
+    for (const Shares& r : rows) all.insert(all.end(), r.begin(), r.end());
+    PA_ASSIGN_OR_RETURN(derived.ell, DeriveValueBits(e, all, p.ell, p.kappa));
+    derived.derive_ell = false;
+  }
+  out.value_bits = derived.ell;
+  return RunOnRows(e, n, m, derived, rows, A, std::move(out));
 }
 
 Result<AuctionOutcome> RunAuctionClient(CommitteeClient& client, const AuctionShape& shape,

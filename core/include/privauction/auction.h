@@ -55,6 +55,10 @@ struct ProtocolVariants {
 struct AuctionParams {
   AuctionAlgorithm algorithm = AuctionAlgorithm::kBertsekas;
   int ell = 32;    // valuations are signed ell-bit integers (public)
+  // The auction runs at the bit length the values need, computed on shares after the input and
+  // opened (DeriveValueBits: only that number is revealed); `ell` is then its ceiling, the
+  // range every row is checked against. Needs the default epsilon schedule (no epsilon_scaled).
+  bool derive_ell = false;
   int kappa = kDefaultKappa;  // statistical security of masked openings, >= kMinKappa
   // bertsekas: epsilon scaling. If `epsilon_scaled` is nonempty it is used as the schedule
   // (scaled units, last entry 1), else EpsilonSchedule(M, ell, schedule).
@@ -97,6 +101,9 @@ struct AuctionOutcome {
   // Helpers: always nullopt.
   std::optional<int> task;
   int iterations = 0;
+  // The value range the auction ran at: p.ell, or with p.derive_ell the derived one (0 for a
+  // committee client, which does not take part in the derivation).
+  int value_bits = 0;
   // paper with test_hooks.reveal_perturbation: the noise matrix of every iteration.
   std::vector<std::vector<std::vector<int64_t>>> perturbations;
 };
