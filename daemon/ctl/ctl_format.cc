@@ -22,6 +22,8 @@ std::string AuctionLine(const json& a) {
     line += " (" + std::to_string(tasks->get<int64_t>()) + " tasks";
     if (const auto bits = a.find("value_bits"); bits != a.end() && bits->is_number_integer()) {
       line += ", value_bits " + std::to_string(bits->get<int64_t>());
+    } else if (Str(a, "value_range") == "derived") {
+      line += ", value_bits derived";
     }
     line += ")";
   }
@@ -59,6 +61,9 @@ std::string LastAuctionLine(const json& last) {
                   static_cast<unsigned long long>(last.value("rounds", 0ULL)),
                   Amount(last.value("bytes_sent", 0ULL)).c_str(), last.value("duration_ms", 0.0));
     out << figures;
+    if (const auto bits = last.find("value_bits"); bits != last.end() && bits->is_number_integer()) {
+      out << ", value_bits " << bits->get<int64_t>();
+    }
     // The PRF output this daemon drew (doc/protocols.md, "The PRF"): its CPU on a robot without
     // AES instructions.
     if (const auto prf = last.value("prf_bytes", 0ULL); prf > 0) {

@@ -147,6 +147,7 @@ std::variant<ApiRequest, ApiError> ParseResult(const Json& request) {
 
 OrderedJson SummaryJson(const AuctionSummary& s) {
   OrderedJson j = {{"id", s.id}, {"tasks", s.tasks}};
+  j["value_range"] = s.value_bits > 0 ? "given" : "derived";
   if (s.value_bits > 0) j["value_bits"] = s.value_bits;
   j["not_ready"] = s.not_ready;
   if (!s.stage.empty()) j["stage"] = s.stage;
@@ -242,6 +243,7 @@ std::string EncodeStatus(const ServiceStatus& status, std::string_view version) 
     last = {{"id", l.id},
             {"state", l.state},
             {"iterations", l.iterations},
+            {"value_bits", l.value_bits > 0 ? OrderedJson(l.value_bits) : OrderedJson()},
             {"rounds", l.rounds},
             {"bytes_sent", l.bytes_sent},
             {"prf_bytes", l.prf_bytes},

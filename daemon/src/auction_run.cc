@@ -12,6 +12,7 @@
 #include "privauction/random.h"
 #include "privauction/shamir.h"
 #include "privauction/wire.h"
+#include "privauctiond/control_message.h"  // kDerivedValueBits
 
 namespace privauctiond {
 
@@ -44,7 +45,11 @@ std::string WhatHappened(StatusCode cause) {
 
 AuctionParams JobParams(const AuctionConfig& config, const AuctionJob& job) {
   AuctionParams params = AuctionParamsFor(config);
-  if (job.value_bits > 0) params.ell = job.value_bits;
+  if (job.value_bits == kDerivedValueBits) {
+    params.derive_ell = true;  // ell stays the fleet's value_bits, the ceiling
+  } else {
+    params.ell = job.value_bits;
+  }
   return params;
 }
 
@@ -81,11 +86,14 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
   add("algorithm", params.algorithm == privauction::AuctionAlgorithm::kBertsekas ? "bertsekas"
                                                                                  : "paper");
   add("p", privauction::Field::Mersenne127().ToDecimal());
-  add("ell", std::to_string(params.ell));
+  add("ell", params.derive_ell ? "derived" : std::to_string(params.ell));
   add("kappa", std::to_string(params.kappa));
-  std::string schedule;
-  for (int64_t e : privauction::BertsekasEpsilons(params, n, m)) {
-    schedule += (schedule.empty() ? "" : ",") + std::to_string(e);
+  // A derived range: the schedule follows from it and the shape (EpsilonSchedule).
+  std::string schedule = params.derive_ell ? "derived" : "";
+  if (!params.derive_ell) {
+    for (int64_t e : privauction::BertsekasEpsilons(params, n, m)) {
+      schedule += (schedule.empty() ? "" : ",") + std::to_string(e);
+    }
   }
   add("epsilon_schedule", schedule);
   const privauction::BertsekasTuning t = privauction::ResolveTuning(params.bertsekas, n, m);
@@ -166,6 +174,7 @@ AuctionRunReport RunAsClient(OrderedTransport& transport, const PartyOrder& orde
   if (out.ok()) {
     rep.task = out->task;
     rep.iterations = out->iterations;
+    rep.value_bits = job.value_bits;  // a derived range stays with the members
   }
   return rep;
 }
@@ -257,6 +266,7 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
   rep.prf_bytes = stats.prf_bytes;
   rep.prg_bytes = stats.prg_bytes;
   rep.iterations = outcome.iterations;
+  rep.value_bits = outcome.value_bits;
   if (!s.ok()) return fail(s);
   rep.task = outcome.task;
   rep.duration_ms =

@@ -329,6 +329,10 @@ void ReadAuction(Section s, AuctionConfig& a) {
     a.algorithm = *v;
   }
   if (auto v = s.Int("value_bits", 2, 40)) a.value_bits = static_cast<int>(*v);
+  if (auto v = s.Enum<ValueRange>("value_range", {{"derived", ValueRange::kDerived},
+                                                  {"ceiling", ValueRange::kCeiling}})) {
+    a.value_range = *v;
+  }
   if (auto v = s.Int("kappa", 40, 80)) a.kappa = static_cast<int>(*v);
   if (auto v = s.Int("epsilon", 1, int64_t{1} << 20)) a.epsilon = *v;
   if (auto v = s.Enum<MatchTest>(

@@ -23,7 +23,8 @@ bool SamePeers(const std::vector<PeerEntry>& a, const std::vector<PeerEntry>& b)
 }
 
 bool SameAuction(const AuctionConfig& a, const AuctionConfig& b) {
-  return a.algorithm == b.algorithm && a.value_bits == b.value_bits && a.kappa == b.kappa &&
+  return a.algorithm == b.algorithm && a.value_bits == b.value_bits &&
+         a.value_range == b.value_range && a.kappa == b.kappa &&
          a.epsilon == b.epsilon && a.match == b.match && a.sz_trials == b.sz_trials &&
          a.max_iterations == b.max_iterations && a.fixed_iterations == b.fixed_iterations &&
          a.max_tasks == b.max_tasks && a.variants.relay == b.variants.relay &&

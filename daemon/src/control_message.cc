@@ -9,6 +9,10 @@
 
 namespace privauctiond {
 
+std::string ValueBitsText(int value_bits) {
+  return value_bits == kDerivedValueBits ? "derived" : std::to_string(value_bits);
+}
+
 using privauction::Bytes;
 using privauction::Result;
 using privauction::Status;
@@ -87,9 +91,9 @@ class Reader {
   }
   int ValueBits(const char* field) {
     const int b = U8(field);
-    if (error_.empty() && (b < kMinValueBits || b > kMaxValueBits)) {
+    if (error_.empty() && b != kDerivedValueBits && (b < kMinValueBits || b > kMaxValueBits)) {
       Fail(std::string(field) + " is outside " + std::to_string(kMinValueBits) + ".." +
-           std::to_string(kMaxValueBits));
+           std::to_string(kMaxValueBits) + " and not 0 (derived)");
     }
     return b;
   }

@@ -71,7 +71,10 @@ std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
     }
     return Error(ApiErrorCode::kAuctionRunning, "auction " + id + " has started");
   }
-  const int bits = request.value_bits.value_or(config_.auction.value_bits);
+  const int bits = request.value_bits ? *request.value_bits
+                   : config_.auction.value_range == ValueRange::kDerived
+                       ? kDerivedValueBits
+                       : config_.auction.value_bits;
   if (auto e = CheckRow(config_.auction, bits, values, request.task_names)) return e;
   const int m = static_cast<int>(values.size());
   const std::string hash = FleetTaskListHash(m, request.task_names);
@@ -84,8 +87,8 @@ std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
                        (other->tasks == m ? ", other names" : "") + ")");
     }
     return Error(ApiErrorCode::kValueBitsMismatch,
-                 "robot " + robot + " announced value_bits " + std::to_string(other->value_bits) +
-                     " for auction " + id + ", this submit " + std::to_string(bits) +
+                 "robot " + robot + " announced value_bits " + ValueBitsText(other->value_bits) +
+                     " for auction " + id + ", this submit " + ValueBitsText(bits) +
                      " (every robot of an auction must submit the same value_bits)");
   }
   size_t waiting = 0;
@@ -102,7 +105,7 @@ std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
   e.row = std::move(values);
   e.deadline = Clock::now() + timeouts_.submit;
   log_->info("auction {}: submission accepted ({} tasks, value_bits {}; client pid {} uid {})",
-             id, m, bits, request.client.pid, request.client.uid);
+             id, m, ValueBitsText(bits), request.client.pid, request.client.uid);
   BroadcastReadyLocked();
   MaybeStartLocked();
   ChangedLocked();

@@ -109,8 +109,8 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
     } else if (it->second.tasks != st.tasks || it->second.hash != st.task_hash) {
       why = "another task list";
     } else if (it->second.value_bits != st.value_bits) {
-      why = "another value range (value_bits " + std::to_string(st.value_bits) + ", here " +
-            std::to_string(it->second.value_bits) + ")";
+      why = "another value range (value_bits " + ValueBitsText(st.value_bits) + ", here " +
+            ValueBitsText(it->second.value_bits) + ")";
     }
   } else if (it != entries_.end() || used_ids_.count(st.auction)) {
     why = "it has already started or ended here";
@@ -336,6 +336,7 @@ void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) 
   AuctionResult r;
   LastAuction last{job.auction, "finished", rep.iterations, rep.rounds, rep.bytes_sent,
                    rep.duration_ms, {}};
+  last.value_bits = rep.value_bits;
   last.prf_bytes = rep.prf_bytes;
   last.prg_bytes = rep.prg_bytes;
   if (rep.status.ok()) {
@@ -349,9 +350,14 @@ void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) 
     } else {
       r.state = AuctionResult::State::kUnassigned;  // also every helper's result
     }
-    log_->info("auction {}: finished ({} iterations, {} rounds, {} bytes sent, {:.1f} ms; {}; "
+    // A committee client does not learn a derived range (the members do).
+    const std::string range =
+        rep.value_bits > 0 ? " at value_bits " + std::to_string(rep.value_bits) +
+                                 (job.value_bits == kDerivedValueBits ? " (derived)" : "")
+                           : " at the range the committee derived";
+    log_->info("auction {}: finished ({} iterations{}, {} rounds, {} bytes sent, {:.1f} ms; {}; "
                "prf {} bytes, prg {} bytes)",
-               job.auction, rep.iterations, rep.rounds, rep.bytes_sent, rep.duration_ms,
+               job.auction, rep.iterations, range, rep.rounds, rep.bytes_sent, rep.duration_ms,
                rep.variants, rep.prf_bytes, rep.prg_bytes);
   } else {
     r.state = AuctionResult::State::kAborted;
@@ -418,8 +424,8 @@ void FleetService::Tick() {
         clash = other->tasks != e.tasks || other->task_hash != e.hash
                     ? "; " + robot + " announced another task list"
                     : "; " + robot + " announced value_bits " +
-                          std::to_string(other->value_bits) + ", this robot " +
-                          std::to_string(e.value_bits);
+                          ValueBitsText(other->value_bits) + ", this robot " +
+                          ValueBitsText(e.value_bits);
       }
       AuctionResult r;
       r.state = AuctionResult::State::kAborted;

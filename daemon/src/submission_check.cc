@@ -33,13 +33,14 @@ std::optional<ApiError> CheckRow(const AuctionConfig& config, int value_bits,
                           " bytes without control characters"};
     }
   }
-  if (value_bits < kMinValueBits || value_bits > config.value_bits) {
+  // Derived: the values are checked against the ceiling; the auction finds the range itself.
+  const int bits = value_bits == kDerivedValueBits ? config.value_bits : value_bits;
+  if (bits < kMinValueBits || bits > config.value_bits) {
     return ApiError{ApiErrorCode::kOutOfRange,
                     "value_bits " + std::to_string(value_bits) + " is outside " +
                         std::to_string(kMinValueBits) + ".." + std::to_string(config.value_bits) +
                         " (this fleet's [auction] value_bits is the ceiling)"};
   }
-  const int bits = value_bits;
   const int64_t lo = -(int64_t{1} << (bits - 1)), hi = int64_t{1} << (bits - 1);
   for (size_t k = 0; k < m; ++k) {
     if (values[k] < lo || values[k] >= hi) {

@@ -163,7 +163,7 @@ TEST(ApiProtocolTest, EncodeStatus) {
   s.running = AuctionSummary{"a7", 5, {}, PeerWait{"robot-04", 303, 12.7, true, 301},
                              "auction", 9};
   s.waiting.push_back({"a9", 5, {"robot-03"}, {}, {}});
-  s.last = LastAuction{"a6", "finished", 9, 180, 1234567, 812.5, "", 456000, 7890};
+  s.last = LastAuction{"a6", "finished", 9, 180, 1234567, 812.5, "", 456000, 7890, 8};
   const std::string line = EncodeStatus(s, "0.1.0");
   ASSERT_EQ(line.back(), '\n');
   EXPECT_EQ(line.find('\n'), line.size() - 1);
@@ -178,7 +178,10 @@ TEST(ApiProtocolTest, EncodeStatus) {
   EXPECT_EQ(j["peers"][1]["last_error"], "connection refused");
   EXPECT_EQ(j["running"]["id"], "a7");
   EXPECT_EQ(j["running"]["value_bits"], 9);
-  EXPECT_FALSE(j["waiting"][0].contains("value_bits"));  // 0: not known
+  EXPECT_EQ(j["running"]["value_range"], "given");
+  EXPECT_FALSE(j["waiting"][0].contains("value_bits"));  // 0: derived when it runs
+  EXPECT_EQ(j["waiting"][0]["value_range"], "derived");
+  EXPECT_EQ(j["last_auction"]["value_bits"], 8);  // what it ran at
   EXPECT_EQ(j["running"]["waiting_for"]["peer"], "robot-04");
   EXPECT_EQ(j["running"]["waiting_for"]["step"], 303);
   EXPECT_EQ(j["running"]["waiting_for"]["for_s"], 12);
@@ -202,6 +205,8 @@ TEST(ApiProtocolTest, EncodeStatus) {
   const Json e = Json::parse(EncodeStatus(empty, "x"));
   EXPECT_TRUE(e["running"].is_null());
   EXPECT_TRUE(e["last_auction"].is_null());
+  empty.last = LastAuction{"c1", "finished", 3, 40, 200, 9.0, "", 0, 0, 0};  // a client, derived
+  EXPECT_TRUE(Json::parse(EncodeStatus(empty, "x"))["last_auction"]["value_bits"].is_null());
 }
 
 TEST(ApiProtocolTest, DescribeWait) {

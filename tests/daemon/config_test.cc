@@ -86,6 +86,7 @@ TEST(ConfigTest, Defaults) {
   EXPECT_EQ(c->api.max_clients, 64);
   EXPECT_EQ(c->auction.algorithm, privauction::AuctionAlgorithm::kBertsekas);
   EXPECT_EQ(c->auction.value_bits, 16);
+  EXPECT_EQ(c->auction.value_range, ValueRange::kDerived);
   EXPECT_EQ(c->auction.kappa, 65);
   EXPECT_EQ(c->auction.fixed_iterations, 0);
   EXPECT_TRUE(c->auction.variants.automatic());  // the cost model chooses
@@ -111,6 +112,7 @@ TEST(ConfigTest, EveryKeyIsRead) {
   auto c = ParseConfig(Minimal("[api]\nsocket = \"/tmp/x.sock\"\ngroup = \"robots\"\n"
                                "mode = \"0640\"\nmax_request_bytes = 4096\nmax_clients = 3\n"
                                "[auction]\nalgorithm = \"paper\"\nvalue_bits = 20\nkappa = 48\n"
+                               "value_range = \"ceiling\"\n"
                                "epsilon = 2\nmatch = \"schwartz-zippel\"\nsz_trials = 3\n"
                                "max_iterations = 500\nfixed_iterations = 100\nmax_tasks = 10\n"
                                "relay = \"king\"\nargmax = \"tournament\"\nsquares = \"direct\"\n"
@@ -129,6 +131,7 @@ TEST(ConfigTest, EveryKeyIsRead) {
   EXPECT_EQ(c->auction.algorithm, privauction::AuctionAlgorithm::kPaper);
   EXPECT_EQ(c->auction.match, privauction::MatchTest::kSchwartzZippel);
   EXPECT_EQ(c->auction.value_bits, 20);
+  EXPECT_EQ(c->auction.value_range, ValueRange::kCeiling);
   EXPECT_EQ(c->auction.kappa, 48);
   EXPECT_EQ(c->auction.epsilon, 2);
   EXPECT_EQ(c->auction.sz_trials, 3);
@@ -219,6 +222,8 @@ TEST(ConfigTest, BadValues) {
                "auction.argmax: must be one of auto | all-pairs | tournament");
   EXPECT_ERROR(Minimal("[auction]\nsquares = 1\n"), "auction.squares: must be a string");
   EXPECT_ERROR(Minimal("[auction]\nprf = \"des\"\n"), "auction.prf: must be one of");
+  EXPECT_ERROR(Minimal("[auction]\nvalue_range = \"tight\"\n"),
+               "auction.value_range: must be one of derived | ceiling, got \"tight\"");
   EXPECT_ERROR(Minimal("[auction]\nprf = 1\n"), "auction.prf: must be a string");
   EXPECT_ERROR(Minimal("[auction]\nlink_mbit = 0\n"),
                "auction.link_mbit: must be in [0.001, 1e+06], got 0");

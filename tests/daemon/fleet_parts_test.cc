@@ -80,12 +80,16 @@ TEST(ControlMessage, RefusesEveryMalformedField) {
   ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 3, 16, std::string(64, 'A')}), "lowercase hex");
   ExpectDataLoss(EncodeControl(ReadyMessage{{ReadyEntry{"a\n", 1, 16, kHashA}}}),
                  "not a valid auction id");
-  // A value range outside 2..40, in a start and in a ready entry.
-  for (int bits : {0, 1, kMaxValueBits + 1, 255}) {
-    ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 3, bits, kHashA}), "value bits is outside 2..40");
-    ExpectDataLoss(EncodeControl(ReadyMessage{{ReadyEntry{"a1", 3, bits, kHashA}}}),
-                   "value bits is outside 2..40");
+  // A value range outside 2..40 and not 0 (derived), in a start and in a ready entry.
+  for (int bits : {1, kMaxValueBits + 1, 255}) {
+    const std::string what = "value bits is outside 2..40 and not 0 (derived)";
+    ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 3, bits, kHashA}), what);
+    ExpectDataLoss(EncodeControl(ReadyMessage{{ReadyEntry{"a1", 3, bits, kHashA}}}), what);
   }
+  const StartMessage derived{"a1", 7, 3, kDerivedValueBits, kHashA};
+  auto d = DecodeControl(EncodeControl(derived));
+  ASSERT_TRUE(d.ok()) << d.status().ToString();
+  EXPECT_EQ(std::get<StartMessage>(*d).value_bits, kDerivedValueBits);
   Bytes many = {1, 0x01, 0x04};  // 1025 entries announced
   ExpectDataLoss(many, "more than 1024 entries");
 }
@@ -365,7 +369,7 @@ TEST(SubmissionCheck, TheAuctionsValueRange) {
   EXPECT_FALSE(CheckRow(config, 12, {-2048, 2047}, {}).has_value());
   EXPECT_FALSE(CheckRow(config, 9, {-256, 255, 0}, {}).has_value());
   EXPECT_FALSE(CheckRow(config, 2, {-2, 1}, {}).has_value());
-  for (int bits : {1, 13, 0, -1}) {
+  for (int bits : {1, 13, -1}) {
     const auto e = CheckRow(config, bits, {1}, {});
     ASSERT_TRUE(e.has_value()) << bits;
     EXPECT_EQ(e->code, ApiErrorCode::kOutOfRange);
@@ -381,6 +385,12 @@ TEST(SubmissionCheck, TheAuctionsValueRange) {
   ASSERT_TRUE(low.has_value());
   EXPECT_EQ(low->message, "value 1 of 1 is outside [-256, 256) (value_bits 9)");
   EXPECT_EQ(low->message.find("257"), std::string::npos);
+  // Derived (0): the values are checked against the ceiling, and only against it.
+  EXPECT_FALSE(CheckRow(config, kDerivedValueBits, {-2048, 2047, 0}, {}).has_value());
+  const auto wide = CheckRow(config, kDerivedValueBits, {5, 2048}, {});
+  ASSERT_TRUE(wide.has_value());
+  EXPECT_EQ(wide->code, ApiErrorCode::kOutOfRange);
+  EXPECT_EQ(wide->message, "value 2 of 2 is outside [-2048, 2048) (value_bits 12)");
   // Length and names are judged first, as before.
   EXPECT_EQ(CheckRow(config, 99, {}, {})->code, ApiErrorCode::kWrongLength);
 }

@@ -635,7 +635,8 @@ TEST(FleetServiceTest, PerAuctionValueBitsAgreedLikeTheTaskList) {
     const ServiceStatus st = b.Status();
     return st.waiting.size() == 1 && st.waiting[0].value_bits == 9;
   }));
-  // b gives no range (the fleet's 12) or another one: refused naming a and both ranges.
+  // b gives no range (derived, the fleet's default) or another one: refused naming a and both
+  // ranges.
   for (std::optional<int> bits : {std::optional<int>(), std::optional<int>(10)}) {
     SubmitRequest r;
     r.auction = "r";
@@ -645,7 +646,7 @@ TEST(FleetServiceTest, PerAuctionValueBitsAgreedLikeTheTaskList) {
     ASSERT_TRUE(e.has_value());
     EXPECT_EQ(e->code, ApiErrorCode::kValueBitsMismatch);
     EXPECT_NE(e->message.find("robot r00 announced value_bits 9 for auction r, this submit " +
-                              std::to_string(bits.value_or(12))),
+                              (bits ? std::to_string(*bits) : std::string("derived"))),
               std::string::npos)
         << e->message;
   }
@@ -658,6 +659,48 @@ TEST(FleetServiceTest, PerAuctionValueBitsAgreedLikeTheTaskList) {
   // Every party ran it with ell 9 (the proposal carries it; a mismatch would have refused it).
   EXPECT_TRUE(f.log.WaitFor({"auction r: submission accepted (3 tasks, value_bits 9"}));
   EXPECT_TRUE(f.log.WaitFor({"[h00]", "auction r: finished"})) << f.log.Dump();
+}
+
+// Issue 24: a submit without value_bits runs at the range the values need, derived on shares
+// (the fleet's default, [auction] value_range = "derived"); every party, the helper too, ran it
+// at that range and says so. With value_range = "ceiling" the same submits run at the ceiling.
+TEST(FleetServiceTest, SubmitsWithoutValueBitsRunAtTheDerivedRange) {
+  for (const ValueRange range : {ValueRange::kDerived, ValueRange::kCeiling}) {
+    SCOPED_TRACE(range == ValueRange::kDerived ? "derived" : "ceiling");
+    FleetOptions o;
+    o.robots = 3;
+    o.helpers = 1;
+    o.auction.value_bits = 12;
+    o.auction.value_range = range;
+    o.timeouts = ShortTimeouts();
+    ServiceFleet f(o);
+    // Values in [-256, 256): 9 bits. The optimum is unique: r01 -> 0, r02 -> 1, r03 -> 2.
+    EXPECT_EQ(Submit(f.service(1), "d", {200, -3, 7}), std::nullopt);
+    ASSERT_TRUE(WaitUntil([&] { return f.service(2).Status().waiting.size() == 1; }));
+    const ServiceStatus seen = f.service(2).Status();
+    EXPECT_EQ(seen.waiting[0].value_bits, range == ValueRange::kDerived ? 0 : 12);
+    EXPECT_EQ(Submit(f.service(2), "d", {0, 90, -200}), std::nullopt);
+    EXPECT_EQ(Submit(f.service(3), "d", {5, 6, 100}), std::nullopt);
+    for (int i = 1; i <= 3; ++i) {
+      const AuctionResult r = WaitFinal(f.service(i), "d");
+      ASSERT_EQ(r.state, State::kAssigned) << r.reason;
+      EXPECT_EQ(r.task, i - 1);
+    }
+    EXPECT_EQ(WaitFinal(f.service(0), "d").state, State::kUnassigned);
+    const int ran_at = range == ValueRange::kDerived ? 9 : 12;
+    for (int i = 0; i <= 3; ++i) {
+      ASSERT_TRUE(WaitUntil([&] { return f.service(i).Status().last.has_value(); }));
+      EXPECT_EQ(f.service(i).Status().last->value_bits, ran_at) << i;
+    }
+    const std::string accepted = range == ValueRange::kDerived
+                                     ? "auction d: submission accepted (3 tasks, value_bits derived"
+                                     : "auction d: submission accepted (3 tasks, value_bits 12";
+    EXPECT_TRUE(f.log.WaitFor({"[r01]", accepted})) << f.log.Dump();
+    EXPECT_TRUE(f.log.WaitFor({"[h00]", "auction d: finished (", "iterations at value_bits " +
+                               std::to_string(ran_at) +
+                               (range == ValueRange::kDerived ? " (derived)" : ",")}))
+        << f.log.Dump();
+  }
 }
 
 // Robots that disagree on the range without seeing each other's submission first (both

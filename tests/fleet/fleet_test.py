@@ -703,8 +703,8 @@ def scenario_range(tmp):
         r = ctl("submit", "--socket", s3, "--auction", "x1", "--values", "3", "--value-bits", "17")
         check(r.returncode == 1 and "value_bits 17 is outside 2..16" in r.stderr,
               f"above the fleet's range: exit {r.returncode} {r.stderr.strip()!r}")
-        # Mismatch: robot-01 submits with 9 bits; once the others know, another range (or none,
-        # the fleet's 16) is refused naming robot-01 and both ranges.
+        # Mismatch: robot-01 submits with 9 bits; once the others know, another range (or none:
+        # derived, the fleet's default) is refused naming robot-01 and both ranges.
         row = ",".join(map(str, values[0]))
         r = ctl("submit", "--socket", s1, "--auction", "m1", "--values", row, "--value-bits", "9")
         check(r.returncode == 0, f"{r1}: submit: {r.stderr.strip()}")
@@ -713,7 +713,7 @@ def scenario_range(tmp):
             _, st = ctl_json(s2, "status")
             return any(a["id"] == "m1" and a.get("value_bits") == 9 for a in st["waiting"])
         wait_for(announced, 20, f"{r2}'s status never showed m1 with value_bits 9")
-        for extra, theirs in ((["--value-bits", "10"], 10), ([], 16)):
+        for extra, theirs in ((["--value-bits", "10"], 10), ([], "derived")):
             r = ctl("submit", "--socket", s2, "--auction", "m1", "--values",
                     ",".join(map(str, values[1])), *extra)
             want = f"{r1} announced value_bits 9 for auction m1, this submit {theirs}"
@@ -723,9 +723,14 @@ def scenario_range(tmp):
         check("m1 (8 tasks, value_bits 9), not ready: robot-02, robot-03" in r.stdout,
               f"{r3}'s status: {r.stdout!r}")
         check(ctl("withdraw", "--socket", s1, "--auction", "m1").returncode == 0, "withdraw m1")
-        # The same auction in the fleet's range, then in 9 bits: both optimal; 9 bits is cheaper.
+        # The same auction in the fleet's range, derived (no value_bits), then in 9 bits: all
+        # optimal; 9 bits is cheaper than 16; the derived range is the least that holds every
+        # value (the plain rule, computed here from all rows).
+        flat = [v for row in values for v in row]
+        derived = next(b for b in range(2, 17)
+                       if max(flat) < 2 ** (b - 1) and -min(flat) <= 2 ** (b - 1))
         figures = {}
-        for bits, auction in ((None, "wide-1"), (9, "ride-1")):
+        for bits, auction in ((16, "wide-1"), (None, "derived-1"), (9, "ride-1")):
             t0 = time.monotonic()
             submit_all(fleet, auction, values, value_bits=bits)
             check_optimal(values, results(fleet, auction))
@@ -737,8 +742,10 @@ def scenario_range(tmp):
                 check(last.get("id") == auction and last.get("state") == "finished",
                       f"{pid}: last auction {last}")
                 sent += last["bytes_sent"]
-            figures[bits or 16] = (last["iterations"], last["rounds"], sent, wall)
-            print(f"value_bits {bits or 16}: 3x8 ride-share optimal; {last['iterations']} "
+            check(last.get("value_bits") == (bits or derived),
+                  f"{auction} ran at value_bits {last.get('value_bits')}")
+            figures[bits or "derived"] = (last["iterations"], last["rounds"], sent, wall)
+            print(f"value_bits {bits or 'derived'}: 3x8 ride-share optimal; {last['iterations']} "
                   f"iterations, {last['rounds']} rounds, {sent / 1e6:.2f} MB sent by all, "
                   f"{wall:.1f} s submit to last result")
         # Cheaper on the fleet's link (the Wi-Fi model the cost model minimises: the variants
@@ -748,6 +755,7 @@ def scenario_range(tmp):
             return f[1] * 0.002 + f[2] * 8 / 50e6
         check(modelled(figures[9]) < modelled(figures[16]),
               f"9 bits not cheaper than 16 on the Wi-Fi model: {figures}")
+
         fleet.stop_all()
     finally:
         fleet.cleanup()
@@ -810,7 +818,8 @@ def scenario_committee_lost(tmp, who):
     aborted, the reason naming it, within seconds. The progress bound is short (2 s) and the
     auction long, so a client's one long wait for its task must not be taken for a stuck
     member either."""
-    fleet = Fleet(tmp, 5, 1, extra_auction={"fixed_iterations": "400"},
+    # 1500 iterations: over 5 s at the derived 8 bits, so the auction is still running at the kill.
+    fleet = Fleet(tmp, 5, 1, extra_auction={"fixed_iterations": "1500"},
                   timeouts={"progress_ms": "2000"}, committee=3)
     try:
         members = committee_members(fleet)

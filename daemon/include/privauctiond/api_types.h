@@ -78,7 +78,9 @@ struct AuctionSummary {
   std::vector<std::string> not_ready;  // peer ids (robots) that have not submitted
   std::optional<PeerWait> waiting_for;  // the running auction only, after a wait of 1 s
   std::string stage;  // the running auction only: "setup" (session set-up) or "auction"
-  int value_bits = 0;  // the auction's range (public, chosen by the robots' software); 0: unknown
+  // The auction's range (public, chosen by the robots' software); 0 (kDerivedValueBits): derived
+  // on shares when it runs.
+  int value_bits = 0;
 };
 
 struct LastAuction {
@@ -91,6 +93,7 @@ struct LastAuction {
   std::string reason;  // aborted
   uint64_t prf_bytes = 0;  // this daemon's PRF keystream (EngineStats::prf_bytes)
   uint64_t prg_bytes = 0;  // drawn from its DRBG (EngineStats::prg_bytes)
+  int value_bits = 0;      // the range it ran at (derived or given); 0: not known here
 };
 
 struct ServiceStatus {

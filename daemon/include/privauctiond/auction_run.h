@@ -29,7 +29,7 @@ struct AuctionJob {
   std::string auction;
   uint64_t session = 0;
   int tasks = 0;
-  int value_bits = 0;  // the auction's range (the core's ell); 0: the fleet's value_bits
+  int value_bits = 0;  // the auction's range (the core's ell); kDerivedValueBits: derived
   std::string task_hash;
   std::vector<int64_t> row;  // robot: its own row; helper: empty
 };
@@ -42,6 +42,7 @@ struct AuctionRunReport {
   bool setup_failed = false;    // the engine never started (set-up refused or timed out)
   std::optional<int> task;      // ok and a robot: its task (nullopt: unassigned)
   int iterations = 0;
+  int value_bits = 0;  // the range it ran at (derived or given); 0: not known (a client)
   uint64_t rounds = 0;
   uint64_t bytes_sent = 0;
   uint64_t prf_bytes = 0;  // keystream of the PRFs (EngineStats::prf_bytes)

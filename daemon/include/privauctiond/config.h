@@ -36,10 +36,15 @@ struct PeerEntry {
   uint16_t port = 0;
 };
 
+enum class ValueRange { kDerived, kCeiling };
+
 // [auction]: fixed fleet-wide, part of every session set-up proposal.
 struct AuctionConfig {
   privauction::AuctionAlgorithm algorithm = privauction::AuctionAlgorithm::kBertsekas;
   int value_bits = 16;  // ell: a valuation is an integer in [-2^(ell-1), 2^(ell-1))
+  // The range of a submit that names none: derived on shares from the values (revealing only
+  // that bit length, doc/threat-model.md, "The value range"), or value_bits itself.
+  ValueRange value_range = ValueRange::kDerived;
   int kappa = 65;       // statistical security of masked openings; >= 40 (doc/threat-model.md)
   int64_t epsilon = 1;  // paper: the increment replacing a gap <= 1
   privauction::MatchTest match = privauction::MatchTest::kExact;  // paper

@@ -31,11 +31,17 @@ inline constexpr size_t kTaskHashChars = 64;  // hex SHA-256
 // a fleet's own value_bits is the ceiling of its auctions').
 inline constexpr int kMinValueBits = 2;
 inline constexpr int kMaxValueBits = 40;
+// value_bits 0 on the wire and in a job: the auction runs at the range its values need, computed
+// on shares (privauction::DeriveValueBits), below the fleet's value_bits as the ceiling.
+inline constexpr int kDerivedValueBits = 0;
+
+// "derived" or the number, for logs and messages.
+std::string ValueBitsText(int value_bits);
 
 struct ReadyEntry {
   std::string auction;
   int tasks = 0;
-  int value_bits = 0;     // the auction's range: values in [-2^(b-1), 2^(b-1))
+  int value_bits = 0;     // the auction's range: values in [-2^(b-1), 2^(b-1)); 0: derived
   std::string task_hash;  // kTaskHashChars lowercase hex
   friend bool operator==(const ReadyEntry&, const ReadyEntry&) = default;
 };

@@ -15,7 +15,8 @@
 
 namespace privauctiond {
 
-// `value_bits` is the auction's range (the submit's, or the fleet's when it gave none).
+// `value_bits` is the auction's range (the submit's, or the fleet's when it gave none), or
+// kDerivedValueBits: the values are then checked against the fleet's value_bits, the ceiling.
 std::optional<ApiError> CheckRow(const AuctionConfig& config, int value_bits,
                                  const std::vector<int64_t>& values,
                                  const std::vector<std::string>& task_names);
