@@ -9,8 +9,8 @@
 //                       [--epsilon E] [--theta T] [--reverse-after T|auto] [--start-sweeps K|auto]
 //                       [--mean-start on|off] [--match exact|schwartz-zippel] [--k K]
 //                       [--sz-entries small|full] [--max-iterations M] [--fixed-iterations R]
-//                       [--seed S] [--ell BITS] [--randomness ...] [--prf aes|chacha20]
-//                       [--check-reference]
+//                       [--seed S] [--ell BITS|derived] [--ell-ceiling C]
+//                       [--randomness ...] [--prf aes|chacha20] [--check-reference]
 //                       [--link-rtt-ms R] [--link-mbit B]
 //                       [--relay auto|all-to-all|king] [--argmax auto|all-pairs|tournament]
 //                       [--squares auto|reduced|direct] [--committee C | --committee-ids I,...]
@@ -105,7 +105,8 @@ struct AuctionArgs {
   std::string mean_start = "on", match = "exact", sz_entries = "small", randomness = "auto";
   std::string transport = "memory", relay = "auto", argmax = "auto", squares = "auto";
   std::string prf = "aes";
-  int helpers = 0, k = 1, max_iterations = 10000, fixed_iterations = 0, ell = 32;
+  int helpers = 0, k = 1, max_iterations = 10000, fixed_iterations = 0, ell_ceiling = 16;
+  std::string ell;  // BITS or "derived"
   int64_t epsilon = 1, theta = 6;
   uint64_t seed = 1;
   double delay_ms = 0, jitter_ms = 0;
@@ -142,8 +143,12 @@ void AddAuctionOptions(CLI::App* app, AuctionArgs* a) {
   app->add_option("--max-iterations", a->max_iterations)->check(CLI::Range(1, 10'000'000));
   app->add_option("--fixed-iterations", a->fixed_iterations)->check(CLI::Range(0, 10'000'000));
   app->add_option("--seed", a->seed)->check(CLI::Range(uint64_t{0}, ~uint64_t{0} >> 1));
-  a->ell_opt = app->add_option("--ell", a->ell, "value bits (default: what the values need)")
-                   ->check(CLI::Range(2, 62));
+  a->ell_opt = app->add_option("--ell", a->ell,
+                               "value bits 2..62, or derived: computed on shares below "
+                               "--ell-ceiling, as a daemon does (default: what the values need)")
+                   ->check(CLI::Range(2, 62) | CLI::IsMember({"derived"}));
+  app->add_option("--ell-ceiling", a->ell_ceiling, "with --ell derived: the ceiling (default 16)")
+      ->check(CLI::Range(2, 62));
   app->add_option("--randomness", a->randomness)->check(CLI::IsMember(kRandomness));
   app->add_option("--prf", a->prf, "the PRF and DRBG cipher: aes (AES-128) or chacha20")
       ->check(CLI::IsMember(kPrf));
@@ -230,7 +235,12 @@ privauction::sim::AuctionRunOptions ToAuctionOptions(const AuctionArgs& a) {
   o.params.max_iterations = a.max_iterations;
   o.params.fixed_iterations = a.fixed_iterations;
   o.seed = a.seed;
-  if (a.ell_opt->count() > 0) o.ell = a.ell;
+  if (a.ell == "derived") {
+    o.derive_ell = true;
+    o.ell_ceiling = a.ell_ceiling;
+  } else if (a.ell_opt->count() > 0) {
+    o.ell = std::stoi(a.ell);  // checked by CLI11: 2..62
+  }
   o.randomness = ParseRandomness(a.randomness);
   o.prf = ParsePrf(a.prf);
   o.check_reference = bertsekas || a.check_reference;

@@ -79,9 +79,10 @@ Result<privauctiond::net::SessionProposal> ProposalFor(const AuctionRunOptions& 
   add("engine", std::to_string(kEngineRevision));
   add("algorithm", params.algorithm == AuctionAlgorithm::kBertsekas ? "bertsekas" : "paper");
   add("p", Field::Mersenne127().ToDecimal());
-  add("ell", std::to_string(params.ell));
+  add("ell", params.derive_ell ? "derived" : std::to_string(params.ell));
   add("kappa", std::to_string(params.kappa));
-  std::string schedule;
+  add("max_value_bits", std::to_string(params.ell));
+  std::string schedule = params.derive_ell ? "derived" : "";
   for (int64_t e : params.epsilon_scaled) schedule += (schedule.empty() ? "" : ",") + std::to_string(e);
   add("epsilon_schedule", schedule);
   add("bertsekas_tuning", BertsekasTuningText(params.bertsekas));
@@ -107,14 +108,20 @@ Result<privauctiond::net::SessionProposal> ProposalFor(const AuctionRunOptions& 
 }
 
 Result<AuctionParams> PrepareParams(const AuctionRunOptions& o) {
-  const int ell = o.ell ? *o.ell : BitsForValues(o.values);
+  if (o.derive_ell && (o.epsilon_start || o.theta != 0)) {
+    return Status::InvalidArgument(
+        "--ell derived needs the default epsilon schedule (no --epsilon-start, --theta)");
+  }
+  const int ell = o.derive_ell ? o.ell_ceiling : o.ell ? *o.ell : BitsForValues(o.values);
   PA_RETURN_IF_ERROR(ValidateAuctionInput(o.values, ell));
   const int n = static_cast<int>(o.values.size());
   const int m = static_cast<int>(o.values[0].size());
   AuctionParams params = o.params;
   params.ell = ell;
+  params.derive_ell = o.derive_ell;
   if (params.algorithm == AuctionAlgorithm::kBertsekas) {
-    params.epsilon_scaled = BertsekasSchedule(o, n, m, ell);
+    // A derived range: the engine makes the schedule from the opened range.
+    if (!o.derive_ell) params.epsilon_scaled = BertsekasSchedule(o, n, m, ell);
     // Explicit values from here on: the JSON and the session proposal show what ran.
     params.bertsekas = ResolveTuning(params.bertsekas, n, m);
   }
@@ -240,6 +247,7 @@ struct SimResults {
   std::mutex mu;
   std::vector<std::optional<int>> tasks;
   int iterations = 0;
+  int value_bits = 0;  // the range the members ran at (derived or given)
   std::vector<std::vector<std::vector<int64_t>>> perturbation;
 };
 
@@ -350,17 +358,25 @@ void AddTraffic(const AuctionRunOptions& o, const std::vector<PartyOutcome>& out
   j["rounds_per_iteration"] = iterations > 0 ? static_cast<double>(rounds) / iterations : 0.0;
 }
 
+// The range the run used and its schedule: a derived range is checked against the plaintext
+// rule (BitsForValues) and the reference runs at the plaintext one.
 void AddReference(const AuctionRunOptions& o, const AuctionParams& params, SimResults& res,
                   nlohmann::json& j) {
   const int n = static_cast<int>(o.values.size());
+  const int m = static_cast<int>(o.values[0].size());
+  const int ell = params.derive_ell ? BitsForValues(o.values) : params.ell;
+  const std::vector<int64_t> schedule =
+      params.derive_ell ? BertsekasSchedule(o, n, m, ell) : params.epsilon_scaled;
   Result<PlainAuctionResult> ref =
       params.algorithm == AuctionAlgorithm::kBertsekas
-          ? PlainBertsekasWithSchedule(o.values, params.ell, params.epsilon_scaled,
-                                       params.max_iterations, params.bertsekas)
-          : PlainPaper(o.values, params.ell, res.perturbation, params.perturbation_bits,
+          ? PlainBertsekasWithSchedule(o.values, ell, schedule, params.max_iterations,
+                                       params.bertsekas)
+          : PlainPaper(o.values, ell, res.perturbation, params.perturbation_bits,
                        params.epsilon, params.max_iterations);
   // In fixed-iteration mode the run lasts the public count; the assignment must still agree.
-  bool match = ref.ok() && (params.fixed_iterations > 0 || ref->iterations == res.iterations);
+  bool match = ref.ok() && (params.fixed_iterations > 0 || ref->iterations == res.iterations) &&
+               res.value_bits == ell;
+  if (params.derive_ell) j["reference_ell"] = ell;
   if (ref.ok()) j["reference_iterations"] = ref->iterations;
   if (ref.ok()) {
     for (int i = 0; i < n; ++i) {
@@ -413,6 +429,7 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
     if (party < n) res.tasks[party] = out.task;
     if (member && res.perturbation.empty()) res.perturbation = out.perturbations;
     if (member || res.iterations == 0) res.iterations = out.iterations;
+    if (member) res.value_bits = out.value_bits;
   };
   auto body = [&](PartyContext& ctx) -> Status {
     Engine& e = ctx.engine();
@@ -465,7 +482,9 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
     j["committee"] = o.committee;
     j["clients"] = n + o.helpers - C;
   }
-  j["ell"] = params.ell;
+  j["ell"] = res.value_bits;  // derived: what the parties opened
+  j["ell_derived"] = params.derive_ell;
+  if (params.derive_ell) j["ell_ceiling"] = params.ell;
   for (const auto& out : outs) {
     if (!out.client) {
       j["randomness"] = out.uses_prss ? "prss" : "interactive";
@@ -474,7 +493,8 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   }
   if (!variants.is_null()) j["variants"] = variants;
   if (params.algorithm == AuctionAlgorithm::kBertsekas) {
-    j["epsilon_schedule"] = params.epsilon_scaled;
+    j["epsilon_schedule"] = params.derive_ell ? BertsekasSchedule(o, n, m, res.value_bits)
+                                              : params.epsilon_scaled;
     j["bertsekas"] = {{"mean_start", params.bertsekas.mean_start},
                       {"start_sweeps", params.bertsekas.start_sweeps},
                       {"reverse_after", params.bertsekas.reverse_after},

@@ -21,6 +21,10 @@ struct AuctionRunOptions {
   int helpers = 0;
   uint64_t seed = 1;
   std::optional<int> ell;  // default: the smallest bit length that fits the values
+  // --ell derived: the parties compute the range on shares (DeriveValueBits) below this
+  // ceiling, as a daemon does for a submit without value_bits; `ell` is then unused.
+  bool derive_ell = false;
+  int ell_ceiling = 16;
   AuctionParams params;    // params.ell is overwritten by `ell`
   std::optional<int64_t> epsilon_start;  // bertsekas: first epsilon (scaled units)
   int64_t theta = 0;                     // bertsekas: schedule divisor (0: the default)

@@ -180,6 +180,22 @@ add_test(NAME sim.041_plan_only_rectangular_clean_up
                  "d['variants']['estimate_per_clean_up_iteration']['bytes_total'] > 0"
                  -- auction --input ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_by_six.json
                  --plan-only --json)
+# --ell derived: the value range computed on shares below the ceiling (DeriveValueBits), as a
+# daemon does for a submit without value_bits; opened once; the reference runs at the plain
+# rule's range. All robots, committee mode over TLS (the proposal carries ell=derived), paper.
+add_test(NAME sim.042_derived_value_range
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json bertsekas --ell derived)
+add_test(NAME sim.043_derived_value_range_committee_over_tls
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/five_robots.json bertsekas --helpers 1
+                 --committee-ids 0,2,5 --transport tls --ell derived --ell-ceiling 12)
+add_test(NAME sim.044_derived_value_range_paper
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_auction.py ${SIM}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/inputs/three_robots.json paper --ell derived)
+sim_refusal(sim.045_derived_value_range_with_a_schedule_is_refused
+            "--ell derived needs the default epsilon schedule"
+            auction --input ${INPUTS}/three_robots.json --ell derived --theta 4 --json)
 # The PRF choice (random.h, PrfKind): ChaCha20 in process (PRSS and interactive randomness, king
 # relay with zero sharings) and over TLS (the proposal carries param.prf); the keystream counters.
 add_test(NAME sim.036_auction_chacha20

@@ -55,6 +55,16 @@ def main():
         want[("finished", "all")] = 1
     else:
         want[(bit, "all")] = d["iterations"]
+    if "derived" in extra:
+        # --ell derived: the range is opened once, and it is the least that holds every value
+        # (the plain rule, computed here).
+        want[("value_bits", "all")] = 1
+        flat = [v for row in values for v in row]
+        least = next(b for b in range(2, 63)
+                     if max(flat) < 2 ** (b - 1) and -min(flat) <= 2 ** (b - 1))
+        if not d.get("ell_derived") or d.get("ell") != least:
+            print(f"derived range {d.get('ell')} (ell_derived {d.get('ell_derived')}) != {least}")
+            return 1
     if seen != want:
         print(f"reveals {seen} != expected {want}")
         return 1
