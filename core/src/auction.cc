@@ -148,12 +148,14 @@ Status CheckOwnRow(const std::vector<int64_t>& row, bool robot, int m, int ell) 
 }
 
 // Input: every robot that is a party shares its row among the parties (one round); in
-// committee mode the other robots' rows come from them as clients (no round).
-Result<std::vector<Shares>> InputRows(Engine& e, int n, int m, const std::vector<Fp>& mine) {
+// committee mode the other robots' rows come from them as clients (no round). `per_robot` is
+// m, or m + 1 when each row ends with its extent (a derived range).
+Result<std::vector<Shares>> InputRows(Engine& e, int n, size_t per_robot,
+                                      const std::vector<Fp>& mine) {
   std::vector<size_t> counts(e.parties(), 0);
   std::vector<int> clients;
   for (int k = 0; k < e.parties(); ++k) {
-    if (e.endpoint(k) < n) counts[k] = m;
+    if (e.endpoint(k) < n) counts[k] = per_robot;
   }
   for (int r = 0; r < n; ++r) {
     if (std::find(e.endpoints().begin(), e.endpoints().end(), r) == e.endpoints().end()) {
@@ -163,7 +165,7 @@ Result<std::vector<Shares>> InputRows(Engine& e, int n, int m, const std::vector
   PA_ASSIGN_OR_RETURN(std::vector<Shares> member_rows, e.Input(counts, mine));
   std::vector<Shares> client_rows;
   if (!clients.empty()) {
-    PA_ASSIGN_OR_RETURN(client_rows, e.ReceiveClientInputs(clients, static_cast<size_t>(m)));
+    PA_ASSIGN_OR_RETURN(client_rows, e.ReceiveClientInputs(clients, per_robot));
   }
   std::vector<Shares> rows(n);
   for (int k = 0; k < e.parties(); ++k) {
@@ -309,19 +311,24 @@ Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const Au
   // on every way out (issue 23: a core dump after an auction held two of three row values).
   std::vector<Fp> mine;
   std::vector<Shares> rows;
+  Shares extents;  // a derived range: each robot's RowExtent, dealt after its row
   internal::Matrix A;
-  WipeOnExit wipe(mine, rows, A);
-  mine.reserve(my_row.size());  // a reallocation would free an unwiped copy
+  WipeOnExit wipe(mine, rows, extents, A);
+  mine.reserve(my_row.size() + 1);  // a reallocation would free an unwiped copy
   for (int64_t v : my_row) mine.push_back(f.FromInt(v));
-  PA_ASSIGN_OR_RETURN(rows, InputRows(e, n, m, mine));
+  if (p.derive_ell && robot) mine.push_back(f.FromInt(RowExtent(my_row)));
+  PA_ASSIGN_OR_RETURN(rows, InputRows(e, n, static_cast<size_t>(m) + (p.derive_ell ? 1 : 0), mine));
   SecureWipe(mine);
   AuctionOutcome out;
   AuctionParams derived = p;
   if (p.derive_ell) {
-    Shares all;
-    WipeOnExit wipe_all(all);
-    for (const Shares& r : rows) all.insert(all.end(), r.begin(), r.end());
-    PA_ASSIGN_OR_RETURN(derived.ell, DeriveValueBits(e, all, p.ell, p.kappa));
+    extents.reserve(rows.size());
+    for (Shares& r : rows) {
+      extents.push_back(r.back());
+      SecureWipe(&r.back(), sizeof(Fp));  // beyond the row's size once popped
+      r.pop_back();
+    }
+    PA_ASSIGN_OR_RETURN(derived.ell, DeriveValueBits(e, extents, p.ell, p.kappa));
     derived.derive_ell = false;
   }
   out.value_bits = derived.ell;
@@ -341,8 +348,9 @@ Result<AuctionOutcome> RunAuctionClient(CommitteeClient& client, const AuctionSh
     return own;
   }
   std::vector<Fp> mine;
-  mine.reserve(my_row.size());  // a reallocation would free an unwiped copy
+  mine.reserve(my_row.size() + 1);  // a reallocation would free an unwiped copy
   for (int64_t v : my_row) mine.push_back(f.FromInt(v));
+  if (p.derive_ell) mine.push_back(f.FromInt(RowExtent(my_row)));  // the members derive ell
   Status sent = client.SendInputs(mine);
   SecureWipe(mine.data(), mine.size() * sizeof(Fp));
   PA_RETURN_IF_ERROR(sent);

@@ -1,5 +1,6 @@
 #include "privauction/value_bits.h"
 
+#include <algorithm>
 #include <string>
 
 #include "privauction/argmax.h"
@@ -7,38 +8,33 @@
 
 namespace privauction {
 
-Result<int> DeriveValueBits(Engine& e, const Shares& values, int ceiling, int kappa) {
-  if (values.empty()) return Status::InvalidArgument("DeriveValueBits: no values");
+int64_t RowExtent(const std::vector<int64_t>& row) {
+  int64_t extent = 0;
+  for (const int64_t x : row) extent = std::max(extent, x >= 0 ? x : -(x + 1));
+  return extent;
+}
+
+Result<int> DeriveValueBits(Engine& e, const Shares& extents, int ceiling, int kappa) {
+  if (extents.empty()) return Status::InvalidArgument("DeriveValueBits: no extents");
   if (ceiling < 2 || ceiling > 62) {
     return Status::InvalidArgument("DeriveValueBits: ceiling must be in [2, 62], got " +
                                    std::to_string(ceiling));
   }
   if (ceiling == 2) return 2;  // nothing to learn
   const Field& f = e.field();
-  // Differences of two ceiling-bit values, and max - 2^(k-1) for k < ceiling, have ceiling + 1
-  // bits.
-  const int bits = ceiling + 1;
+  // Extents are in [0, 2^(ceiling-1)): their differences, and max - 2^(k-1) for k < ceiling,
+  // are in (-2^(ceiling-1), 2^(ceiling-1)): ceiling bits.
+  const int bits = ceiling;
   const size_t tests = static_cast<size_t>(ceiling - 2);
-  Shares negated(values.size());
-  for (size_t k = 0; k < values.size(); ++k) negated[k] = f.Neg(values[k]);
-  const std::vector<Shares> vectors = {values, negated};
-  const size_t count =
-      TournamentComparisons({values.size(), values.size()}, false) + 2 * tests;
+  const size_t count = TournamentComparisons({extents.size()}, false) + tests;
   PA_ASSIGN_OR_RETURN(MaskBatch batch, PrepareLtzMasks(e, count, bits, kappa));
   MaskPool masks(std::move(batch));
   PA_ASSIGN_OR_RETURN(std::vector<ArgBest> top,
-                      TournamentTopTwo(e, vectors, Extremum::kMax, bits, f.Zero(), masks, false));
-  const Fp max = top[0].best, neg_min = top[1].best;
-  // [max < 2^(k-1)] and [-min < 2^(k-1) + 1], k = 2 .. ceiling - 1.
-  Shares diffs(2 * tests);
-  for (size_t i = 0; i < tests; ++i) {
-    const Fp bound = f.PowerOfTwo(static_cast<int>(i) + 1);  // 2^(k-1), k = i + 2
-    diffs[i] = f.Sub(max, bound);
-    diffs[tests + i] = f.Sub(f.Sub(neg_min, bound), f.One());
-  }
-  PA_ASSIGN_OR_RETURN(Shares lt, LessThanZero(e, diffs, bits, masks));
-  PA_ASSIGN_OR_RETURN(Shares fit, e.Mul(Shares(lt.begin(), lt.begin() + tests),
-                                        Shares(lt.begin() + tests, lt.end())));
+                      TournamentTopTwo(e, {extents}, Extremum::kMax, bits, f.Zero(), masks, false));
+  const Fp max = top[0].best;
+  Shares diffs(tests);  // [max - 2^(k-1) < 0], k = 2 .. ceiling - 1
+  for (size_t i = 0; i < tests; ++i) diffs[i] = f.Sub(max, f.PowerOfTwo(static_cast<int>(i) + 1));
+  PA_ASSIGN_OR_RETURN(Shares fit, LessThanZero(e, diffs, bits, masks));
   Fp sum = f.Zero();
   for (const Fp& x : fit) sum = f.Add(sum, x);
   PA_ASSIGN_OR_RETURN(std::vector<Fp> opened, e.Open({sum}, "value_bits"));

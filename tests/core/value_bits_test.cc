@@ -26,10 +26,11 @@ int PlainBits(const std::vector<int64_t>& values) {
   return 63;
 }
 
+// Each value is a row of one: its extent is shared, and the derived range must hold them all.
 int Derive(int parties, const std::vector<int64_t>& values, int ceiling, uint64_t seed,
            testkit::OpRun* run_out = nullptr) {
   std::vector<Fp> inputs;
-  for (int64_t v : values) inputs.push_back(kField.FromInt(v));
+  for (int64_t v : values) inputs.push_back(kField.FromInt(RowExtent({v})));
   testkit::OpRun run = testkit::RunOp(
       kField, parties, inputs,
       [&](Engine& e, const Shares& s, PartyContext&) -> Result<Shares> {
@@ -67,6 +68,26 @@ TEST(DeriveValueBits, MatchesThePlainRuleAtTheEndsOfEveryRange) {
     ASSERT_LE(want, ceiling);
     EXPECT_EQ(Derive(parties, values, ceiling, 100 + k), want)
         << "N=" << parties << " ceiling=" << ceiling << " target=" << target;
+  }
+}
+
+TEST(DeriveValueBits, RowExtent) {
+  EXPECT_EQ(RowExtent({}), 0);
+  EXPECT_EQ(RowExtent({0}), 0);
+  EXPECT_EQ(RowExtent({-1}), 0);
+  EXPECT_EQ(RowExtent({3, -5, 2}), 4);
+  EXPECT_EQ(RowExtent({141, 0, 77}), 141);
+  EXPECT_EQ(RowExtent({32767, -32768}), 32767);
+  // A row fits ell bits exactly when its extent is below 2^(ell-1).
+  std::mt19937_64 g(5);
+  for (int k = 0; k < 200; ++k) {
+    std::vector<int64_t> row(1 + g() % 6);
+    for (auto& v : row) v = static_cast<int64_t>(g() % 2001) - 1000;
+    const int want = PlainBits(row);
+    EXPECT_LT(RowExtent(row), int64_t{1} << (want - 1));
+    if (want > 2) {
+      EXPECT_GE(RowExtent(row), int64_t{1} << (want - 2));
+    }
   }
 }
 

@@ -56,8 +56,9 @@ struct AuctionParams {
   AuctionAlgorithm algorithm = AuctionAlgorithm::kBertsekas;
   int ell = 32;    // valuations are signed ell-bit integers (public)
   // The auction runs at the bit length the values need, computed on shares after the input and
-  // opened (DeriveValueBits: only that number is revealed); `ell` is then its ceiling, the
-  // range every row is checked against. Needs the default epsilon schedule (no epsilon_scaled).
+  // opened (DeriveValueBits over the extents every robot deals after its row: only that number
+  // is revealed); `ell` is then its ceiling, the range every row is checked against. Needs the
+  // default epsilon schedule (no epsilon_scaled).
   bool derive_ell = false;
   int kappa = kDefaultKappa;  // statistical security of masked openings, >= kMinKappa
   // bertsekas: epsilon scaling. If `epsilon_scaled` is nonempty it is used as the schedule

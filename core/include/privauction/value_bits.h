@@ -2,6 +2,7 @@
 // auction at without knowing the others' values (doc/threat-model.md, "The value range").
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "privauction/engine.h"
@@ -9,14 +10,20 @@
 
 namespace privauction {
 
-// The least ell in [2, ceiling] with every shared value in [-2^(ell-1), 2^(ell-1)), for values
-// known to lie in the ceiling's range (checked at input). Opens exactly one value, ell (reveal
-// label "value_bits"); the maximum and minimum it is derived from stay shared. Protocol: the
-// maximum of the values and of their negations by one tournament (2 (nm - 1) comparisons of
-// ceiling + 1 bits), then for k = 2 .. ceiling - 1 the tests [max < 2^(k-1)] and
-// [-min <= 2^(k-1)], their products fit_k (one round) and the opening of sum_k fit_k = ceiling -
-// ell (fit_k is 1 exactly for k >= ell). Every party returns the same ell. InvalidArgument for
-// an empty input or a ceiling outside [2, 62].
-Result<int> DeriveValueBits(Engine& e, const Shares& values, int ceiling, int kappa);
+// A robot's own row, in plaintext: max over its values x of (x >= 0 ? x : -x - 1), 0 for an
+// empty row. A row fits ell bits ([-2^(ell-1), 2^(ell-1))) exactly when its extent is below
+// 2^(ell-1). The robot deals it with its row when the range is derived.
+int64_t RowExtent(const std::vector<int64_t>& row);
+
+// The least ell in [2, ceiling] with every shared extent below 2^(ell-1), for extents in
+// [0, 2^(ceiling-1)) (rows checked against the ceiling at input). Opens exactly one value, ell
+// (reveal label "value_bits"); the extents and their maximum stay shared. Protocol: the maximum
+// of the extents by one tournament (count - 1 comparisons of ceiling bits), then for
+// k = 2 .. ceiling - 1 the tests [max < 2^(k-1)] (one batch) and the opening of their sum,
+// which is ceiling - ell (the test is 1 exactly for k >= ell). Every party returns the same ell.
+// Semi-honest: it trusts each robot's extent to be its row's (a robot that dealt a smaller one
+// would take its own values out of the range the comparisons are sized for). InvalidArgument
+// for no extents or a ceiling outside [2, 62].
+Result<int> DeriveValueBits(Engine& e, const Shares& extents, int ceiling, int kappa);
 
 }  // namespace privauction
