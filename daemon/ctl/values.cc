@@ -2,14 +2,13 @@
 
 #include <charconv>
 
+#include "privauctiond/auction_names.h"
+
 namespace privauctiond::ctl {
 namespace {
 
 using privauction::Result;
 using privauction::Status;
-
-constexpr size_t kMaxTaskNameBytes = 64;
-constexpr size_t kMaxAuctionIdBytes = 64;
 
 std::vector<std::string_view> SplitCommas(std::string_view text) {
   std::vector<std::string_view> parts;
@@ -64,15 +63,8 @@ Result<std::vector<std::string>> ParseTaskNames(std::string_view text) {
   std::vector<std::string> names;
   for (size_t i = 0; i < parts.size(); ++i) {
     const std::string_view p = parts[i];
-    if (p.empty() || p.size() > kMaxTaskNameBytes) {
-      return Status::InvalidArgument("task name " + Position(i, parts.size()) +
-                                     " must have 1 to 64 bytes");
-    }
-    for (const char c : p) {
-      if (c < 0x20 || c > 0x7e) {
-        return Status::InvalidArgument("task name " + Position(i, parts.size()) +
-                                       " has a byte that is not printable ASCII");
-      }
+    if (auto problem = TaskNameProblem(p)) {
+      return Status::InvalidArgument("task name " + Position(i, parts.size()) + " " + *problem);
     }
     names.emplace_back(p);
   }
@@ -80,14 +72,7 @@ Result<std::vector<std::string>> ParseTaskNames(std::string_view text) {
 }
 
 Status ValidateAuctionId(std::string_view id) {
-  if (id.empty() || id.size() > kMaxAuctionIdBytes) {
-    return Status::InvalidArgument("auction id must have 1 to 64 characters");
-  }
-  for (const char c : id) {
-    const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
-                    c == '.' || c == '_' || c == '-';
-    if (!ok) return Status::InvalidArgument("auction id may contain only A-Z, a-z, 0-9, '.', '_' and '-'");
-  }
+  if (auto problem = AuctionIdProblem(id)) return Status::InvalidArgument(*problem);
   return Status::Ok();
 }
 

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "privauctiond/auction_names.h"
 #include "privauctiond/control_message.h"  // kMinValueBits, kMaxValueBits
 
 namespace privauctiond {
@@ -107,12 +108,11 @@ std::variant<ApiRequest, ApiError> ParseSubmit(Json& request) {
     if (!tasks->is_array()) return Bad("field \"tasks\" must be an array of strings");
     for (size_t i = 0; i < tasks->size(); ++i) {
       const Json& t = (*tasks)[i];
-      const std::string where = "task name " + std::to_string(i + 1);
+      const std::string where =
+          "task name " + std::to_string(i + 1) + " of " + std::to_string(tasks->size());
       if (!t.is_string()) return Bad(where + " is not a string");
       const std::string& name = t.get_ref<const std::string&>();
-      if (name.empty() || name.size() > kMaxTaskNameBytes) {
-        return Bad(where + " must have 1 to " + std::to_string(kMaxTaskNameBytes) + " bytes");
-      }
+      if (auto problem = TaskNameProblem(name)) return Bad(where + " " + *problem);
       s.task_names.push_back(name);
     }
   }
@@ -170,16 +170,8 @@ std::string Line(const OrderedJson& j) {
 }  // namespace
 
 std::optional<ApiError> ValidateAuctionId(std::string_view id) {
-  if (id.empty() || id.size() > kMaxAuctionIdLength) {
-    return ApiError{ApiErrorCode::kBadAuctionId, "an auction id must have 1 to 64 characters"};
-  }
-  for (const char c : id) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '.' || c == '_' || c == '-';
-    if (!ok) {
-      return ApiError{ApiErrorCode::kBadAuctionId,
-                      "an auction id may contain only A-Z, a-z, 0-9, '.', '_' and '-'"};
-    }
+  if (auto problem = AuctionIdProblem(id)) {
+    return ApiError{ApiErrorCode::kBadAuctionId, std::move(*problem)};
   }
   return std::nullopt;
 }

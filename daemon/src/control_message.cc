@@ -1,6 +1,6 @@
 #include "privauctiond/control_message.h"
 
-#include "privauctiond/api_protocol.h"
+#include "privauctiond/auction_names.h"
 
 #include <type_traits>
 
@@ -113,7 +113,7 @@ class Reader {
 
 }  // namespace
 
-bool IsValidFleetAuctionId(const std::string& id) { return !ValidateAuctionId(id).has_value(); }
+bool IsValidFleetAuctionId(const std::string& id) { return !AuctionIdProblem(id).has_value(); }
 
 std::string CanonicalTaskList(int tasks, const std::vector<std::string>& names) {
   std::string out = "tasks " + std::to_string(tasks) + "\n";

@@ -1,7 +1,6 @@
 #include "privauctiond/submission_check.h"
 
-#include <algorithm>
-
+#include "privauctiond/auction_names.h"
 #include "privauctiond/control_message.h"  // kMinValueBits
 
 namespace privauctiond {
@@ -22,15 +21,9 @@ std::optional<ApiError> CheckRow(const AuctionConfig& config, int value_bits,
                         std::to_string(m) + " values (one name per value)"};
   }
   for (size_t k = 0; k < task_names.size(); ++k) {
-    const std::string& name = task_names[k];
-    const bool printable = std::all_of(name.begin(), name.end(), [](char c) {
-      return static_cast<unsigned char>(c) >= 0x20 && c != 0x7f;
-    });
-    if (name.empty() || name.size() > kMaxTaskNameBytes || !printable) {
-      return ApiError{ApiErrorCode::kBadRequest,
-                      "tasks: name " + std::to_string(k + 1) + " of " + std::to_string(m) +
-                          " must be 1 to " + std::to_string(kMaxTaskNameBytes) +
-                          " bytes without control characters"};
+    if (auto problem = TaskNameProblem(task_names[k])) {
+      return ApiError{ApiErrorCode::kBadRequest, "task name " + std::to_string(k + 1) + " of " +
+                                                     std::to_string(m) + " " + *problem};
     }
   }
   // Derived: the values are checked against the ceiling; the auction finds the range itself.

@@ -19,6 +19,7 @@
 #include <variant>
 
 #include "privauctiond/api_types.h"
+#include "privauctiond/auction_names.h"  // kMaxAuctionIdBytes, kMaxTaskNameBytes
 #include "privauctiond/auction_service.h"
 
 namespace privauctiond {
@@ -35,11 +36,9 @@ struct StatusRequest {};
 // SubmitRequest (auction_service.h) comes back with `client` unset: the server fills it in.
 using ApiRequest = std::variant<SubmitRequest, WithdrawRequest, ResultRequest, StatusRequest>;
 
-inline constexpr size_t kMaxAuctionIdLength = 64;
 inline constexpr double kMaxWaitSeconds = 3600;
-inline constexpr size_t kMaxTaskNameBytes = 256;
 
-// nullopt if `id` is 1-64 characters of [A-Za-z0-9._-]; else kBadAuctionId saying why.
+// nullopt if `id` is a valid auction id (AuctionIdProblem); else kBadAuctionId saying why.
 std::optional<ApiError> ValidateAuctionId(std::string_view id);
 
 // One request line (without its newline).

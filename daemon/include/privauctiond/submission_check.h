@@ -9,7 +9,6 @@
 #include <string>
 #include <vector>
 
-#include "privauctiond/api_protocol.h"  // kMaxTaskNameBytes: one limit for the API and the service
 #include "privauctiond/api_types.h"
 #include "privauctiond/config.h"
 
