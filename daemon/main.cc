@@ -19,6 +19,7 @@
 #include "privauctiond/api_server.h"
 #include "privauctiond/config.h"
 #include "privauctiond/daemon_args.h"
+#include "privauctiond/setup_check.h"
 #include "privauctiond/fleet_service.h"
 #include "privauctiond/logging.h"
 #include "privauctiond/net/peer_mesh.h"

@@ -1,5 +1,6 @@
 // privauctiond's command line (CLI11) and --check against a throwaway PKI.
 #include "privauctiond/daemon_args.h"
+#include "privauctiond/setup_check.h"
 
 #include <cstdio>
 #include <fstream>

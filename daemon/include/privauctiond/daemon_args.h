@@ -1,19 +1,14 @@
-// privauctiond's command line (CLI11) and the --check of its set-up.
+// privauctiond's command line (CLI11).
 //
 //   privauctiond [--config FILE] [--check] [--version] [--help]
 //
 // ParseDaemonArgs never throws and never exits: --help, --version and usage errors come back
 // as DaemonArgsExit with the text to print and the exit code (0, or 2 for a usage error with
-// its reason). CheckSetup reads the files the configuration names and returns every problem
-// found (empty: all well); it never prints key material. ProvisioningSteps says how to make
-// the files that do not exist yet.
+// its reason). What --check checks is setup_check.h.
 #pragma once
 
 #include <string>
 #include <variant>
-#include <vector>
-
-#include "privauctiond/config.h"
 
 namespace privauctiond {
 
@@ -36,20 +31,5 @@ struct DaemonArgsExit {
 // `version` is what --version prints after "privauctiond ".
 std::variant<DaemonArgs, DaemonArgsExit> ParseDaemonArgs(int argc, const char* const* argv,
                                                          const std::string& version);
-
-// For --check: the CA, certificate and key are readable PEM; the key matches the certificate;
-// the certificate names config.self_id in a DNS subjectAltName, is within its validity period
-// and is signed by the CA; the key file grants nothing to others nor to any group but read to
-// this process's own group with no other members (root:privauctiond 0640 under the package),
-// never to the [api] group; [api] group exists. Returns one sentence per problem, each naming
-// the file or key concerned.
-std::vector<std::string> CheckSetup(const DaemonConfig& config);
-
-// For a peer whose key, certificate or CA file does not exist yet (a fresh install): what to
-// run where to provision it, one line each, with its peer id and the paths of [tls] filled in
-// (the CA's directory is written CA_DIR); for a key this user may not read (made by root, not
-// yet given to the daemon's group), the chgrp and chmod. Empty when all three files exist and
-// the key is readable. Looks only at whether the files exist, never at their contents.
-std::vector<std::string> ProvisioningSteps(const DaemonConfig& config);
 
 }  // namespace privauctiond
