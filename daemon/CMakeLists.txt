@@ -15,6 +15,7 @@ add_library(privauctiond_lib STATIC
   src/config_summary.cc
   src/control_message.cc
   src/daemon_args.cc
+  src/service_records.cc
   src/setup_check.cc
   src/fleet_service.cc
   src/fleet_service_lifecycle.cc

@@ -61,7 +61,7 @@ std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
                  "this daemon (" + config_.self_id + ") is a helper: it has no row to submit");
   }
   auto it = entries_.find(id);
-  if (used_ids_.count(id) || (it != entries_.end() && it->second.phase == Phase::kFinal)) {
+  if (used_ids_.Contains(id) || (it != entries_.end() && it->second.phase == Phase::kFinal)) {
     return Error(ApiErrorCode::kAuctionFinished,
                  "auction " + id + " has finished or aborted; submit again under a new id");
   }
@@ -124,7 +124,7 @@ std::optional<ApiError> FleetService::Withdraw(const std::string& id) {
   }
   auto it = entries_.find(id);
   if (it == entries_.end()) {
-    if (used_ids_.count(id)) {
+    if (used_ids_.Contains(id)) {
       return Error(ApiErrorCode::kAuctionFinished, "auction " + id + " has finished or aborted");
     }
     return Error(ApiErrorCode::kUnknownAuction, "no submission for auction " + id);
@@ -171,11 +171,12 @@ uint64_t FleetService::OnFinal(const std::string& id,
   std::unique_lock<std::mutex> lock(mu_);
   auto it = entries_.find(id);
   if (it == entries_.end() || !done) return 0;
-  const uint64_t handle = next_handle_++;
+  uint64_t handle = 0;
   if (it->second.phase == Phase::kFinal) {
+    handle = waiters_.NewHandle();
     deferred_.push_back([done = std::move(done), r = it->second.result] { done(r); });
   } else {
-    waiters_[handle] = Waiter{id, std::move(done)};
+    handle = waiters_.Add(id, std::move(done));
   }
   lock.unlock();
   Flush();
@@ -184,7 +185,7 @@ uint64_t FleetService::OnFinal(const std::string& id,
 
 void FleetService::CancelOnFinal(uint64_t handle) {
   std::lock_guard<std::mutex> lock(mu_);
-  waiters_.erase(handle);
+  waiters_.Cancel(handle);
 }
 
 ServiceStatus FleetService::Status() const {

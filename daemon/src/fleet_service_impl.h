@@ -36,6 +36,7 @@
 #include "privauctiond/net/tls_transport.h"
 #include "privauctiond/party_order.h"
 #include "privauctiond/readiness.h"
+#include "privauctiond/service_records.h"
 
 namespace privauctiond::fleet_detail {
 
@@ -119,16 +120,10 @@ class FleetService final : public AuctionService, public net::MeshListener {
     AuctionResult result;
     Clock::time_point final_at;
   };
-  struct Waiter {
-    std::string auction;
-    std::function<void(const AuctionResult&)> done;
-  };
-
   // ---- under mu_ ----
   void ChangedLocked() { change_pending_ = true; }
   void FinalizeLocked(const std::string& id, Entry& e, AuctionResult r);
   void ResolveWaitersLocked(const std::string& id, const AuctionResult& r);
-  void RememberIdLocked(const std::string& id);
   void SendControlLocked(int peer, const ControlMessage& m);
   void BroadcastControlLocked(const ControlMessage& m);
   ReadyMessage ReadySetLocked() const;
@@ -143,8 +138,6 @@ class FleetService final : public AuctionService, public net::MeshListener {
     return readiness_.NotReady(want, OwnSetLocked());
   }
   std::set<std::string> KnownWaitingIdsLocked() const;
-  bool DeclinedLocked(uint64_t session, std::string* who) const;
-  void RecordDeclineLocked(uint64_t session, const std::string& who);
   void MaybeStartLocked();
   void HandleStartLocked(int from, const StartMessage& st);
   void HandleDeclineLocked(int from, const DeclineMessage& d);
@@ -189,16 +182,14 @@ class FleetService final : public AuctionService, public net::MeshListener {
   uint64_t running_session_ = 0;
   OrderedTransport* running_transport_ = nullptr;
   std::atomic<bool> in_setup_{false};
-  std::deque<std::pair<uint64_t, std::string>> declines_;  // session, who declined
-  std::set<std::string> used_ids_;
-  std::deque<std::string> used_order_;
+  DeclineLog declines_{kMaxDeclines};
+  UsedIds used_ids_{kMaxRememberedIds};
   // This daemon's latest declines, sent again to a peer whose link comes up: a decline sent
   // while that link was down is lost, and the peer would wait out its whole set-up timeout
   // in a session that cannot start (and then end the auction as aborted).
   std::deque<DeclineMessage> own_declines_;
   static constexpr size_t kMaxOwnDeclines = 16;
-  std::map<uint64_t, Waiter> waiters_;
-  uint64_t next_handle_ = 1;
+  ResultWaiters waiters_;
   std::function<void()> changed_;
   // The last wait logged (step, peer) and when (io thread only).
   std::pair<uint64_t, std::string> wait_logged_;

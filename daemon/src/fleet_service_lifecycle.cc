@@ -86,7 +86,7 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
                mesh_.fleet()[from], st.auction, mesh_.fleet()[coordinator_]);
     return;
   }
-  if (DeclinedLocked(st.session, nullptr)) return;  // a robot already declined it
+  if (declines_.Declined(st.session, nullptr)) return;  // a robot already declined it
   std::string why;
   auto it = entries_.find(st.auction);
   std::string down;  // a link of this daemon that is down: set-up could not reach that peer
@@ -112,7 +112,7 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
       why = "another value range (value_bits " + ValueBitsText(st.value_bits) + ", here " +
             ValueBitsText(it->second.value_bits) + ")";
     }
-  } else if (it != entries_.end() || used_ids_.count(st.auction)) {
+  } else if (it != entries_.end() || used_ids_.Contains(st.auction)) {
     why = "it has already started or ended here";
   } else if (st.value_bits > config_.auction.value_bits) {
     why = "value_bits " + std::to_string(st.value_bits) + " is above this fleet's " +
@@ -121,7 +121,7 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
   if (!why.empty()) {
     log_->info("auction {}: declining the start of session {:016x}: {}", st.auction, st.session,
                why);
-    RecordDeclineLocked(st.session, config_.self_id);
+    declines_.Record(st.session, config_.self_id);
     own_declines_.push_back(DeclineMessage{st.auction, st.session});
     if (own_declines_.size() > kMaxOwnDeclines) own_declines_.pop_front();
     BroadcastControlLocked(own_declines_.back());
@@ -147,13 +147,13 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
 void FleetService::HandleDeclineLocked(int from, const DeclineMessage& d) {
   const std::string& who = mesh_.fleet()[from];
   log_->info("auction {}: peer {} declined session {:016x}", d.auction, who, d.session);
-  if (!DeclinedLocked(d.session, nullptr) && !client_ && !order_.member(order_.to_core[from])) {
+  if (!declines_.Declined(d.session, nullptr) && !client_ && !order_.member(order_.to_core[from])) {
     // Committee mode: the other clients cannot hear this client; a member passes it on.
     for (int p = 0; p < mesh_.parties(); ++p) {
       if (p != self_ && p != from && !order_.member(order_.to_core[p])) SendControlLocked(p, d);
     }
   }
-  RecordDeclineLocked(d.session, who);
+  declines_.Record(d.session, who);
   if (running_session_ == d.session && in_setup_ && running_transport_ != nullptr) {
     running_transport_->Cancel();  // the set-up cannot succeed; end it now
   }
@@ -254,39 +254,17 @@ std::set<std::string> FleetService::KnownWaitingIdsLocked() const {
   }
   for (const auto& id : readiness_.AnnouncedIds()) {
     auto it = entries_.find(id);
-    if ((it == entries_.end() || it->second.phase == Phase::kWaiting) && !used_ids_.count(id)) {
+    if ((it == entries_.end() || it->second.phase == Phase::kWaiting) && !used_ids_.Contains(id)) {
       ids.insert(id);
     }
   }
   return ids;
 }
 
-bool FleetService::DeclinedLocked(uint64_t session, std::string* who) const {
-  for (const auto& [s, w] : declines_) {
-    if (s == session) {
-      if (who != nullptr) *who = w;
-      return true;
-    }
-  }
-  return false;
-}
-
-void FleetService::RecordDeclineLocked(uint64_t session, const std::string& who) {
-  declines_.emplace_back(session, who);
-  while (declines_.size() > kMaxDeclines) declines_.pop_front();
-}
-
 // ---------------------------------------------------------------- results
 
 void FleetService::ResolveWaitersLocked(const std::string& id, const AuctionResult& r) {
-  for (auto it = waiters_.begin(); it != waiters_.end();) {
-    if (it->second.auction == id) {
-      deferred_.push_back([done = std::move(it->second.done), r] { done(r); });
-      it = waiters_.erase(it);
-    } else {
-      ++it;
-    }
-  }
+  for (auto& call : waiters_.Resolve(id, r)) deferred_.push_back(std::move(call));
 }
 
 void FleetService::FinalizeLocked(const std::string& id, Entry& e, AuctionResult r) {
@@ -294,18 +272,9 @@ void FleetService::FinalizeLocked(const std::string& id, Entry& e, AuctionResult
   e.phase = Phase::kFinal;
   e.result = std::move(r);
   e.final_at = Clock::now();
-  RememberIdLocked(id);
+  used_ids_.Remember(id);
   ResolveWaitersLocked(id, e.result);
   ChangedLocked();
-}
-
-void FleetService::RememberIdLocked(const std::string& id) {
-  if (!used_ids_.insert(id).second) return;
-  used_order_.push_back(id);
-  while (used_order_.size() > kMaxRememberedIds) {
-    used_ids_.erase(used_order_.front());
-    used_order_.pop_front();
-  }
 }
 
 void FleetService::ExpireLocked(Clock::time_point now) {
@@ -327,7 +296,7 @@ void FleetService::ExpireLocked(Clock::time_point now) {
 void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) {
   auto it = entries_.find(job.auction);
   std::string who;
-  if (rep.setup_failed && DeclinedLocked(job.session, &who) && !shutting_down_) {
+  if (rep.setup_failed && declines_.Declined(job.session, &who) && !shutting_down_) {
     log_->info("auction {}: start of session {:016x} cancelled ({} declined it); waiting again",
                job.auction, job.session, who);
     RestoreLocked(job);

@@ -17,6 +17,7 @@
 #include "privauctiond/control_message.h"
 #include "privauctiond/party_order.h"
 #include "privauctiond/readiness.h"
+#include "privauctiond/service_records.h"
 #include "privauctiond/submission_check.h"
 
 namespace privauctiond {
@@ -430,6 +431,55 @@ TEST(FleetProposal, CarriesTheAuctionsValueRange) {
   wider.value_bits = 20;
   const auto c = FleetProposal(order, wider, nine, *FleetVariants(order, wider, nine));
   EXPECT_EQ(net::FirstDifference(a, c).field, "param.max_value_bits");
+}
+
+
+// The service's small records (service_records.h), each alone.
+TEST(ServiceRecords, ResultWaitersResolveOnlyTheirAuctionOnce) {
+  ResultWaiters w;
+  std::vector<std::string> got;
+  const uint64_t a1 = w.Add("a", [&](const AuctionResult& r) { got.push_back("a1:" + r.reason); });
+  const uint64_t b = w.Add("b", [&](const AuctionResult&) { got.push_back("b"); });
+  const uint64_t a2 = w.Add("a", [&](const AuctionResult& r) { got.push_back("a2:" + r.reason); });
+  EXPECT_NE(a1, 0u);
+  EXPECT_NE(a1, b);
+  EXPECT_NE(a2, a1);
+  w.Cancel(a2);
+  AuctionResult r;
+  r.reason = "x";
+  auto calls = w.Resolve("a", r);
+  EXPECT_TRUE(got.empty()) << "the calls run only when the caller runs them";
+  for (auto& c : calls) c();
+  EXPECT_EQ(got, std::vector<std::string>{"a1:x"});
+  EXPECT_TRUE(w.Resolve("a", r).empty());
+  EXPECT_EQ(w.size(), 1u);
+  EXPECT_NE(w.NewHandle(), 0u);
+}
+
+TEST(ServiceRecords, UsedIdsKeepTheLatestOnly) {
+  UsedIds ids(3);
+  for (const char* id : {"a", "b", "c", "b"}) ids.Remember(id);
+  EXPECT_TRUE(ids.Contains("a"));
+  EXPECT_EQ(ids.size(), 3u);
+  ids.Remember("d");  // a is the oldest
+  EXPECT_FALSE(ids.Contains("a"));
+  EXPECT_TRUE(ids.Contains("b") && ids.Contains("c") && ids.Contains("d"));
+  EXPECT_EQ(ids.size(), 3u);
+}
+
+TEST(ServiceRecords, DeclineLogNamesTheFirstAndIsBounded) {
+  DeclineLog log(2);
+  std::string who;
+  EXPECT_FALSE(log.Declined(7, &who));
+  log.Record(7, "robot-02");
+  log.Record(7, "robot-03");
+  EXPECT_TRUE(log.Declined(7, &who));
+  EXPECT_EQ(who, "robot-02");
+  log.Record(8, "robot-04");  // 7's first record goes
+  EXPECT_TRUE(log.Declined(7, &who));
+  EXPECT_EQ(who, "robot-03");
+  EXPECT_TRUE(log.Declined(8));
+  EXPECT_EQ(log.size(), 2u);
 }
 
 }  // namespace
