@@ -61,7 +61,7 @@ std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
                  "this daemon (" + config_.self_id + ") is a helper: it has no row to submit");
   }
   auto it = entries_.find(id);
-  if (used_ids_.Contains(id) || (it != entries_.end() && it->second.phase == Phase::kFinal)) {
+  if (used_ids_.Contains(id) || results_.Find(id) != nullptr) {
     return Error(ApiErrorCode::kAuctionFinished,
                  "auction " + id + " has finished or aborted; submit again under a new id");
   }
@@ -134,8 +134,6 @@ std::optional<ApiError> FleetService::Withdraw(const std::string& id) {
     case Phase::kRunning:
       return Error(ApiErrorCode::kAuctionRunning,
                    "auction " + id + " has started; it can no longer be withdrawn");
-    case Phase::kFinal:
-      return Error(ApiErrorCode::kAuctionFinished, "auction " + id + " has finished or aborted");
     case Phase::kWaiting:
       break;
   }
@@ -159,24 +157,25 @@ std::variant<AuctionResult, ApiError> FleetService::Result(const std::string& id
   if (!robot_) {
     return Error(ApiErrorCode::kNotARobot, "this daemon is a helper: it has no task of its own");
   }
-  auto it = entries_.find(id);
-  if (it == entries_.end()) {
+  if (const AuctionResult* r = results_.Find(id)) return *r;
+  if (entries_.count(id) == 0) {
     return Error(ApiErrorCode::kUnknownAuction, "this daemon holds nothing for auction " + id);
   }
-  return it->second.result;
+  return AuctionResult{};  // pending
 }
 
 uint64_t FleetService::OnFinal(const std::string& id,
                                std::function<void(const AuctionResult&)> done) {
   std::unique_lock<std::mutex> lock(mu_);
-  auto it = entries_.find(id);
-  if (it == entries_.end() || !done) return 0;
+  if (!done) return 0;
   uint64_t handle = 0;
-  if (it->second.phase == Phase::kFinal) {
-    handle = waiters_.NewHandle();
-    deferred_.push_back([done = std::move(done), r = it->second.result] { done(r); });
+  if (const AuctionResult* r = results_.Find(id)) {
+    handle = results_.waiters().NewHandle();
+    deferred_.push_back([done = std::move(done), r = *r] { done(r); });
+  } else if (entries_.count(id) > 0) {
+    handle = results_.waiters().Add(id, std::move(done));
   } else {
-    handle = waiters_.Add(id, std::move(done));
+    return 0;
   }
   lock.unlock();
   Flush();
@@ -185,7 +184,7 @@ uint64_t FleetService::OnFinal(const std::string& id,
 
 void FleetService::CancelOnFinal(uint64_t handle) {
   std::lock_guard<std::mutex> lock(mu_);
-  waiters_.Cancel(handle);
+  results_.waiters().Cancel(handle);
 }
 
 ServiceStatus FleetService::Status() const {
@@ -255,15 +254,16 @@ void FleetService::Shutdown() {
       stopping.reason = "daemon stopping";
       for (auto& job : jobs_) WipeRow(job.row);
       jobs_.clear();
-      for (auto& [id, e] : entries_) {
-        if (e.phase == Phase::kWaiting || e.phase == Phase::kStarting) {
-          FinalizeLocked(id, e, stopping);
-        }
+      const bool holding = !entries_.empty() || results_.size() > 0;
+      std::vector<std::string> ending;
+      for (const auto& [id, e] : entries_) {
+        if (e.phase == Phase::kWaiting || e.phase == Phase::kStarting) ending.push_back(id);
       }
+      for (const auto& id : ending) FinalizeLocked(id, stopping);
       if (running_transport_ != nullptr) running_transport_->Cancel();
       BroadcastReadyLocked();
       ChangedLocked();
-      if (!entries_.empty()) log_->info("auction service stopping");
+      if (holding) log_->info("auction service stopping");
     }
     worker_stop_ = true;
   }

@@ -107,7 +107,8 @@ class FleetService final : public AuctionService, public net::MeshListener {
   void OnLinkState(int peer, bool up) override;
 
  private:
-  enum class Phase { kWaiting, kStarting, kRunning, kFinal };
+  // A final auction leaves entries_ for results_ (and used_ids_).
+  enum class Phase { kWaiting, kStarting, kRunning };
   struct Entry {  // robot: its submission; helper: an auction it was told to start
     int tasks = 0;
     int value_bits = 0;  // the auction's range (public)
@@ -117,12 +118,12 @@ class FleetService final : public AuctionService, public net::MeshListener {
     Phase phase = Phase::kWaiting;
     Clock::time_point deadline;  // robot: submit timeout
     uint64_t session = 0;
-    AuctionResult result;
-    Clock::time_point final_at;
   };
   // ---- under mu_ ----
   void ChangedLocked() { change_pending_ = true; }
-  void FinalizeLocked(const std::string& id, Entry& e, AuctionResult r);
+  // Ends the live auction `id`: its row wiped, the entry gone, the result kept in results_
+  // and its waiters called (after the lock).
+  void FinalizeLocked(const std::string& id, AuctionResult r);
   void ResolveWaitersLocked(const std::string& id, const AuctionResult& r);
   void SendControlLocked(int peer, const ControlMessage& m);
   void BroadcastControlLocked(const ControlMessage& m);
@@ -189,7 +190,7 @@ class FleetService final : public AuctionService, public net::MeshListener {
   // in a session that cannot start (and then end the auction as aborted).
   std::deque<DeclineMessage> own_declines_;
   static constexpr size_t kMaxOwnDeclines = 16;
-  ResultWaiters waiters_;
+  ResultStore results_;
   std::function<void()> changed_;
   // The last wait logged (step, peer) and when (io thread only).
   std::pair<uint64_t, std::string> wait_logged_;

@@ -100,10 +100,10 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
   } else if (!down.empty()) {
     why = "its link to " + down + " is down";
   } else if (robot_) {
-    if (it == entries_.end()) {
-      why = "no submission (withdrawn)";
-    } else if (it->second.phase == Phase::kFinal) {
+    if (results_.Find(st.auction) != nullptr) {
       why = "it has already ended here (e.g. its submit timeout passed)";
+    } else if (it == entries_.end()) {
+      why = "no submission (withdrawn)";
     } else if (it->second.phase != Phase::kWaiting) {
       why = "it has already started here";
     } else if (it->second.tasks != st.tasks || it->second.hash != st.task_hash) {
@@ -264,33 +264,25 @@ std::set<std::string> FleetService::KnownWaitingIdsLocked() const {
 // ---------------------------------------------------------------- results
 
 void FleetService::ResolveWaitersLocked(const std::string& id, const AuctionResult& r) {
-  for (auto& call : waiters_.Resolve(id, r)) deferred_.push_back(std::move(call));
+  for (auto& call : results_.waiters().Resolve(id, r)) deferred_.push_back(std::move(call));
 }
 
-void FleetService::FinalizeLocked(const std::string& id, Entry& e, AuctionResult r) {
-  WipeRow(e.row);
-  e.phase = Phase::kFinal;
-  e.result = std::move(r);
-  e.final_at = Clock::now();
+void FleetService::FinalizeLocked(const std::string& id, AuctionResult r) {
+  auto it = entries_.find(id);
+  if (it != entries_.end()) {
+    WipeRow(it->second.row);
+    entries_.erase(it);
+  }
   used_ids_.Remember(id);
-  ResolveWaitersLocked(id, e.result);
+  for (auto& call : results_.Put(id, std::move(r), Clock::now())) {
+    deferred_.push_back(std::move(call));
+  }
   ChangedLocked();
 }
 
 void FleetService::ExpireLocked(Clock::time_point now) {
-  std::vector<std::pair<Clock::time_point, std::string>> finals;
-  for (auto it = entries_.begin(); it != entries_.end();) {
-    if (it->second.phase == Phase::kFinal && now - it->second.final_at >= config_.results.keep) {
-      it = entries_.erase(it);
-      continue;
-    }
-    if (it->second.phase == Phase::kFinal) finals.emplace_back(it->second.final_at, it->first);
-    ++it;
-  }
-  const size_t keep = static_cast<size_t>(std::max(0, config_.results.keep_count));
-  if (finals.size() <= keep) return;
-  std::sort(finals.begin(), finals.end());
-  for (size_t i = 0; i + keep < finals.size(); ++i) entries_.erase(finals[i].second);
+  results_.Expire(now, config_.results.keep,
+                  static_cast<size_t>(std::max(0, config_.results.keep_count)));
 }
 
 void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) {
@@ -347,7 +339,7 @@ void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) 
   }
   WipeRow(job.row);
   last_ = last;
-  if (it != entries_.end()) FinalizeLocked(job.auction, it->second, r);
+  if (it != entries_.end()) FinalizeLocked(job.auction, r);
 }
 
 // ---------------------------------------------------------------- threads
@@ -379,7 +371,7 @@ void FleetService::Tick() {
     std::lock_guard<std::mutex> lock(mu_);
     if (shutting_down_) return;
     const auto now = Clock::now();
-    bool timed_out = false;
+    std::vector<std::pair<std::string, AuctionResult>> timed_out;
     for (auto& [id, e] : entries_) {
       if (!robot_ || e.phase != Phase::kWaiting || now < e.deadline) continue;
       const ReadyEntry own{id, e.tasks, e.value_bits, e.hash};
@@ -406,10 +398,10 @@ void FleetService::Tick() {
                       : Join(missing)) +
                  clash;
       log_->warn("auction {}: aborted: {}", id, r.reason);
-      FinalizeLocked(id, e, r);
-      timed_out = true;
+      timed_out.emplace_back(id, std::move(r));
     }
-    if (timed_out) BroadcastReadyLocked();
+    for (auto& [id, r] : timed_out) FinalizeLocked(id, std::move(r));
+    if (!timed_out.empty()) BroadcastReadyLocked();
     ExpireLocked(now);
     MaybeStartLocked();
   }

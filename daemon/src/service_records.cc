@@ -1,5 +1,7 @@
 #include "privauctiond/service_records.h"
 
+#include <algorithm>
+
 namespace privauctiond {
 
 uint64_t ResultWaiters::Add(const std::string& auction, Done done) {
@@ -20,6 +22,33 @@ std::vector<std::function<void()>> ResultWaiters::Resolve(const std::string& auc
     }
   }
   return calls;
+}
+
+const AuctionResult* ResultStore::Find(const std::string& auction) const {
+  auto it = results_.find(auction);
+  return it == results_.end() ? nullptr : &it->second.result;
+}
+
+std::vector<std::function<void()>> ResultStore::Put(const std::string& auction,
+                                                    AuctionResult result, Clock::time_point now) {
+  auto [it, fresh] = results_.emplace(auction, Final{std::move(result), now});
+  (void)fresh;
+  return waiters_.Resolve(auction, it->second.result);
+}
+
+void ResultStore::Expire(Clock::time_point now, Clock::duration keep, size_t keep_count) {
+  std::vector<std::pair<Clock::time_point, std::string>> kept;
+  for (auto it = results_.begin(); it != results_.end();) {
+    if (now - it->second.at >= keep) {
+      it = results_.erase(it);
+    } else {
+      kept.emplace_back(it->second.at, it->first);
+      ++it;
+    }
+  }
+  if (kept.size() <= keep_count) return;
+  std::sort(kept.begin(), kept.end());
+  for (size_t i = 0; i + keep_count < kept.size(); ++i) results_.erase(kept[i].second);
 }
 
 void UsedIds::Remember(const std::string& id) {

@@ -456,6 +456,34 @@ TEST(ServiceRecords, ResultWaitersResolveOnlyTheirAuctionOnce) {
   EXPECT_NE(w.NewHandle(), 0u);
 }
 
+TEST(ServiceRecords, ResultStoreKeepsFinalsForTheirTimeAndCount) {
+  using namespace std::chrono_literals;
+  ResultStore store;
+  const auto t0 = ResultStore::Clock::now();
+  std::vector<std::string> got;
+  store.waiters().Add("a", [&](const AuctionResult& r) { got.push_back(r.reason); });
+  AuctionResult a;
+  a.state = AuctionResult::State::kAborted;
+  a.reason = "first";
+  for (auto& call : store.Put("a", a, t0)) call();
+  EXPECT_EQ(got, std::vector<std::string>{"first"});
+  AuctionResult again = a;
+  again.reason = "second";
+  EXPECT_TRUE(store.Put("a", again, t0 + 1s).empty());  // an auction ends once
+  ASSERT_NE(store.Find("a"), nullptr);
+  EXPECT_EQ(store.Find("a")->reason, "first");
+  EXPECT_EQ(store.Find("b"), nullptr);
+  (void)store.Put("b", AuctionResult{}, t0 + 2s);
+  (void)store.Put("c", AuctionResult{}, t0 + 3s);
+  store.Expire(t0 + 4s, 10s, 2);  // a is the oldest beyond the count
+  EXPECT_EQ(store.Find("a"), nullptr);
+  EXPECT_NE(store.Find("b"), nullptr);
+  store.Expire(t0 + 12500ms, 10s, 2);  // b is older than keep
+  EXPECT_EQ(store.Find("b"), nullptr);
+  EXPECT_NE(store.Find("c"), nullptr);
+  EXPECT_EQ(store.size(), 1u);
+}
+
 TEST(ServiceRecords, UsedIdsKeepTheLatestOnly) {
   UsedIds ids(3);
   for (const char* id : {"a", "b", "c", "b"}) ids.Remember(id);

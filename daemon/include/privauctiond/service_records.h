@@ -2,6 +2,7 @@
 // bound. None locks: the service's mutex guards them.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
@@ -33,6 +34,30 @@ class ResultWaiters {
  private:
   std::map<uint64_t, std::pair<std::string, Done>> waiters_;
   uint64_t next_handle_ = 1;
+};
+
+// The final results this daemon keeps for its robot software (`result`), with their waiters:
+// each is kept `keep` after it ended, and at most `keep_count` of them (the oldest go first).
+class ResultStore {
+ public:
+  using Clock = std::chrono::steady_clock;
+  // nullptr when `auction` has no final result here (pending, unknown or expired).
+  const AuctionResult* Find(const std::string& auction) const;
+  // Records the final result of `auction` (a second one is ignored: an auction ends once) and
+  // takes its waiters: the calls to run, with the result, once the lock is released.
+  std::vector<std::function<void()>> Put(const std::string& auction, AuctionResult result,
+                                         Clock::time_point now);
+  void Expire(Clock::time_point now, Clock::duration keep, size_t keep_count);
+  ResultWaiters& waiters() { return waiters_; }
+  size_t size() const { return results_.size(); }
+
+ private:
+  struct Final {
+    AuctionResult result;
+    Clock::time_point at;
+  };
+  std::map<std::string, Final> results_;
+  ResultWaiters waiters_;
 };
 
 // The auction ids that have ended here (final: never run again), the latest `capacity` of them.
