@@ -37,6 +37,7 @@
 #include "privauctiond/party_order.h"
 #include "privauctiond/readiness.h"
 #include "privauctiond/service_records.h"
+#include "privauctiond/start_rules.h"
 
 namespace privauctiond::fleet_detail {
 

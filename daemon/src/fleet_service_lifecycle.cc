@@ -87,37 +87,23 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
     return;
   }
   if (declines_.Declined(st.session, nullptr)) return;  // a robot already declined it
-  std::string why;
-  auto it = entries_.find(st.auction);
   std::string down;  // a link of this daemon that is down: set-up could not reach that peer
   for (int i = 0; i < mesh_.parties(); ++i) {
     if (i != mesh_.self_index() && mesh_.Linked(i) && !mesh_.IsUp(i) && down.empty()) {
       down = mesh_.fleet()[i];
     }
   }
-  if (shutting_down_) {
-    why = "this daemon is stopping";
-  } else if (!down.empty()) {
-    why = "its link to " + down + " is down";
-  } else if (robot_) {
-    if (results_.Find(st.auction) != nullptr) {
-      why = "it has already ended here (e.g. its submit timeout passed)";
-    } else if (it == entries_.end()) {
-      why = "no submission (withdrawn)";
-    } else if (it->second.phase != Phase::kWaiting) {
-      why = "it has already started here";
-    } else if (it->second.tasks != st.tasks || it->second.hash != st.task_hash) {
-      why = "another task list";
-    } else if (it->second.value_bits != st.value_bits) {
-      why = "another value range (value_bits " + ValueBitsText(st.value_bits) + ", here " +
-            ValueBitsText(it->second.value_bits) + ")";
-    }
-  } else if (it != entries_.end() || used_ids_.Contains(st.auction)) {
-    why = "it has already started or ended here";
-  } else if (st.value_bits > config_.auction.value_bits) {
-    why = "value_bits " + std::to_string(st.value_bits) + " is above this fleet's " +
-          std::to_string(config_.auction.value_bits);
+  StartView here;
+  here.ended = results_.Find(st.auction) != nullptr || used_ids_.Contains(st.auction);
+  if (auto it = entries_.find(st.auction); it != entries_.end()) {
+    here.live = true;
+    here.waiting = it->second.phase == Phase::kWaiting;
+    here.tasks = it->second.tasks;
+    here.task_hash = it->second.hash;
+    here.value_bits = it->second.value_bits;
   }
+  const std::string why = StartRefusal(st, here, robot_, shutting_down_, down,
+                                       config_.auction.value_bits);
   if (!why.empty()) {
     log_->info("auction {}: declining the start of session {:016x}: {}", st.auction, st.session,
                why);

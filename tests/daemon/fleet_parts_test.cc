@@ -18,6 +18,7 @@
 #include "privauctiond/party_order.h"
 #include "privauctiond/readiness.h"
 #include "privauctiond/service_records.h"
+#include "privauctiond/start_rules.h"
 #include "privauctiond/submission_check.h"
 
 namespace privauctiond {
@@ -454,6 +455,47 @@ TEST(ServiceRecords, ResultWaitersResolveOnlyTheirAuctionOnce) {
   EXPECT_TRUE(w.Resolve("a", r).empty());
   EXPECT_EQ(w.size(), 1u);
   EXPECT_NE(w.NewHandle(), 0u);
+}
+
+// The rule for taking a start (start_rules.h), every reason on its own.
+TEST(StartRules, EveryReasonToDecline) {
+  const StartMessage st{"a1", 7, 3, 9, kHashA};
+  StartView waiting;
+  waiting.live = waiting.waiting = true;
+  waiting.tasks = 3;
+  waiting.task_hash = kHashA;
+  waiting.value_bits = 9;
+  EXPECT_EQ(StartRefusal(st, waiting, true, false, "", 16), "");
+  EXPECT_EQ(StartRefusal(st, waiting, true, true, "", 16), "this daemon is stopping");
+  EXPECT_EQ(StartRefusal(st, waiting, true, false, "robot-03", 16),
+            "its link to robot-03 is down");
+  StartView v = waiting;
+  v.waiting = false;
+  EXPECT_EQ(StartRefusal(st, v, true, false, "", 16), "it has already started here");
+  v = waiting;
+  v.task_hash = kHashB;
+  EXPECT_EQ(StartRefusal(st, v, true, false, "", 16), "another task list");
+  v = waiting;
+  v.tasks = 4;
+  EXPECT_EQ(StartRefusal(st, v, true, false, "", 16), "another task list");
+  v = waiting;
+  v.value_bits = kDerivedValueBits;
+  EXPECT_EQ(StartRefusal(st, v, true, false, "", 16),
+            "another value range (value_bits 9, here derived)");
+  EXPECT_EQ(StartRefusal(st, StartView{}, true, false, "", 16), "no submission (withdrawn)");
+  StartView ended;
+  ended.ended = true;
+  EXPECT_EQ(StartRefusal(st, ended, true, false, "", 16),
+            "it has already ended here (e.g. its submit timeout passed)");
+  // A helper: anything it has not seen, within the ceiling.
+  EXPECT_EQ(StartRefusal(st, StartView{}, false, false, "", 16), "");
+  EXPECT_EQ(StartRefusal(st, ended, false, false, "", 16), "it has already started or ended here");
+  EXPECT_EQ(StartRefusal(st, waiting, false, false, "", 16),
+            "it has already started or ended here");
+  EXPECT_EQ(StartRefusal(st, StartView{}, false, false, "", 8),
+            "value_bits 9 is above this fleet's 8");
+  const StartMessage derived{"a1", 7, 3, kDerivedValueBits, kHashA};
+  EXPECT_EQ(StartRefusal(derived, StartView{}, false, false, "", 8), "");
 }
 
 TEST(ServiceRecords, ResultStoreKeepsFinalsForTheirTimeAndCount) {
