@@ -132,8 +132,7 @@ Result<ResultView> ViewResult(const json& r) {
 }
 
 json ResultJson(const json& r) {
-  json out = r;
-  out.erase("ok");
+  json out = r;  // the socket's answer, "ok" included, like submit --json and status --json
   if (!out.contains("task") || !out["task"].is_number_integer()) out["task"] = nullptr;
   if (Str(r, "state") == "aborted" && !out.contains("reason")) out["reason"] = "";
   return out;

@@ -28,8 +28,8 @@ struct ResultView {
 };
 privauction::Result<ResultView> ViewResult(const nlohmann::json& response);
 
-// The result object that `result --json` prints: the daemon's response with at least auction,
-// state, task (index or null) and, when aborted, reason.
+// The result object that `result --json` prints: the daemon's response as it came ("ok"
+// included) with at least auction, state, task (index or null) and, when aborted, reason.
 nlohmann::json ResultJson(const nlohmann::json& response);
 
 // The status object as several lines for people (peers with link state, running, queued and

@@ -11,7 +11,8 @@
 //   privauctionctl cert sign --ca DIR --csr FILE --out FILE [--days N] [--id ID]
 //
 // The API commands take --socket PATH (default /run/privauctiond/api.sock, or
-// $PRIVAUCTIOND_SOCKET). Exit codes: 0 success, 1 failure (daemon unreachable, an error
+// $PRIVAUCTIOND_SOCKET) and --json, after the command or before it (`privauctionctl --socket
+// PATH status`; the command's own win). Exit codes: 0 success, 1 failure (daemon unreachable, an error
 // response, a file that cannot be written; the message on stderr says why), 2 usage (one line
 // on stderr with the reason); `result` also 3 aborted and 4 still pending.
 //
@@ -82,13 +83,22 @@ std::string CheckPeerId(const std::string& id) {
 struct ApiOptions {
   std::string socket = kDefaultSocket;
   bool json = false;
+  CLI::Option* socket_option = nullptr;  // given on the command line (or the environment)?
 };
 
+// On a command, and on privauctionctl itself: `privauctionctl --socket S status` like
+// `privauctionctl status --socket S` (the command's own wins when both are given).
 void AddApiOptions(CLI::App* cmd, ApiOptions& o, bool prints_json = true) {
-  cmd->add_option("--socket", o.socket, "the daemon's API socket")
-      ->envname("PRIVAUCTIOND_SOCKET")
-      ->capture_default_str();
+  o.socket_option = cmd->add_option("--socket", o.socket, "the daemon's API socket")
+                        ->envname("PRIVAUCTIOND_SOCKET")
+                        ->capture_default_str();
   if (prints_json) cmd->add_flag("--json", o.json, "print the daemon's answer as one JSON object");
+}
+
+// Global options given before the command fill what the command left unset.
+void TakeGlobal(const ApiOptions& global, ApiOptions& o) {
+  if (global.socket_option->count() > 0 && o.socket_option->count() == 0) o.socket = global.socket;
+  o.json = o.json || global.json;
 }
 
 // One request, one response; an error response is returned as it is (ok false).
@@ -336,6 +346,7 @@ int RunSign(const CertOptions& o) {
 
 // Every command's options, filled by CLI11.
 struct Cli {
+  ApiOptions global;  // --socket and --json before the command
   SubmitOptions submit;
   AuctionOptions withdraw;
   AuctionOptions result;
@@ -459,6 +470,7 @@ int Main(int argc, char** argv) {
   app.set_version_flag("--version", "privauctionctl " PRIVAUCTIOND_VERSION);
   app.footer("Exit codes: 0 success, 1 failure, 2 usage; result: 3 aborted, 4 pending.\n");
   Cli cli;
+  AddApiOptions(&app, cli.global);
   AddApiCommands(app, cli);
   AddFleetCommands(app, cli);
   if (argc > 1 && argv[1][0] != '-') {
@@ -477,6 +489,9 @@ int Main(int argc, char** argv) {
       if (ch == '\n') ch = ' ';
     }
     return Usage(CommandName(app), reason);
+  }
+  for (ApiOptions* o : {&cli.submit.api, &cli.withdraw.api, &cli.result.api, &cli.status.api}) {
+    TakeGlobal(cli.global, *o);
   }
   return Dispatch(app, cli);
 }

@@ -100,6 +100,11 @@ std::variant<ApiRequest, ApiError> ParseSubmit(Json& request) {
       s.values.push_back(static_cast<int64_t>(v.get<uint64_t>()));
     } else if (v.is_number_integer()) {
       s.values.push_back(v.get<int64_t>());
+    } else if (v.is_number_float() && std::isfinite(v.get<double>()) &&
+               std::floor(v.get<double>()) == v.get<double>() &&
+               std::fabs(v.get<double>()) >= 0x1p63) {
+      // An integer of 2^64 or more (or below -2^63) reaches here as a double.
+      return ApiError{ApiErrorCode::kOutOfRange, where + " is outside the 64-bit range"};
     } else {
       return Bad(where + " is not an integer");
     }

@@ -238,6 +238,7 @@ def api_results(path, fake):
                   f"result --json {auction}: task {d.get('task')}")
             if auction == "ab":
                 check("robot-03" in d.get("reason", ""), f"aborted reason missing: {d}")
+            check(d.get("ok") is True, f"result --json {auction}: no ok, unlike the socket: {d}")
     r = run(["result", "--auction", "as", "--socket", path])
     check(r.stdout.strip() == "auction as: assigned task 2 (ride-2)", f"assigned: {r.stdout!r}")
     r = run(["result", "--auction", "ab", "--socket", path])
@@ -294,6 +295,14 @@ def api_status(path):
         check(want in r.stdout, f"status lacks {want!r}:\n{r.stdout}")
     r = run(["status", "--socket", path, "--json"])
     check(r.returncode == 0 and json.loads(r.stdout) == STATUS, "status --json is not the raw object")
+    # Global options before the command, as with systemctl or git; the command's own win.
+    r = run(["--socket", path, "--json", "status"])
+    check(r.returncode == 0 and json.loads(r.stdout) == STATUS,
+          f"--socket S --json status: exit {r.returncode} {r.stderr.strip()!r}")
+    r = run(["--socket", path + ".missing", "status", "--socket", path])
+    check(r.returncode == 0, f"the command's --socket did not win: {r.stderr.strip()!r}")
+    r = run(["--socket", path, "result", "--auction", "as"])
+    check(r.returncode == 0 and "assigned task 2" in r.stdout, f"--socket S result: {r.stdout!r}")
 
 
 def mode(path):

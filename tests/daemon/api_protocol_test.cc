@@ -100,6 +100,16 @@ TEST(ApiProtocolTest, Errors) {
   const ApiError big = ErrorOf(R"({"op":"submit","auction":"a","values":[18446744073709551615]})");
   EXPECT_EQ(big.code, ApiErrorCode::kOutOfRange);
   EXPECT_EQ(big.message.find("18446744073709551615"), std::string::npos) << big.message;
+  // 2^64 and beyond, and below -2^63, arrive as doubles: still out_of_range, not bad_request.
+  for (const char* huge : {"18446744073709551616", "-9223372036854775809", "1e30",
+                           "-123456789012345678901234567890"}) {
+    const ApiError e = ErrorOf(std::string(R"({"op":"submit","auction":"a","values":[1,)") +
+                               huge + "]}");
+    EXPECT_EQ(e.code, ApiErrorCode::kOutOfRange) << huge;
+    EXPECT_EQ(e.message, "value 2 of 2 is outside the 64-bit range") << huge;
+  }
+  EXPECT_EQ(ErrorOf(R"({"op":"submit","auction":"a","values":[1e3]})").code,
+            ApiErrorCode::kBadRequest);  // in range but not written as an integer
   EXPECT_EQ(ErrorOf(R"({"op":"submit","auction":"a","values":[1],"tasks":"x"})").code,
             ApiErrorCode::kBadRequest);
   EXPECT_EQ(ErrorOf(R"({"op":"submit","auction":"a","values":[1],"tasks":[""]})").code,

@@ -172,6 +172,7 @@ TEST(ViewResultTest, StatesAndExitCodes) {
   EXPECT_FALSE(ViewResult(json::parse(R"({"auction":"a","state":7})")).ok());
   const json j = ResultJson(json::parse(R"({"ok":true,"auction":"a","state":"pending"})"));
   EXPECT_TRUE(j.contains("task") && j["task"].is_null());
+  EXPECT_EQ(j["ok"], true);  // the same object as the socket's
 }
 
 TEST(FormatStatusTest, OddShapesGiveAnErrorNotACrash) {
