@@ -48,8 +48,12 @@ TEST(ParseTaskNamesTest, NamesAndErrors) {
   ASSERT_TRUE(names.ok());
   EXPECT_EQ(*names, (std::vector<std::string>{"ride-1", "ride 2", "r3"}));
   EXPECT_FALSE(ParseTaskNames("a,,b").ok());
-  EXPECT_FALSE(ParseTaskNames(std::string(65, 'n')).ok());
+  // The API's rule (auction_names.h): 1 to 256 bytes without control characters, UTF-8 welcome.
+  EXPECT_TRUE(ParseTaskNames(std::string(256, 'n')).ok());
+  EXPECT_FALSE(ParseTaskNames(std::string(257, 'n')).ok());
   EXPECT_FALSE(ParseTaskNames("a\tb").ok());
+  EXPECT_FALSE(ParseTaskNames("a\x7f").ok());
+  EXPECT_TRUE(ParseTaskNames("Gare du Nord,K\xc3\xb6ln Hbf").ok());
 }
 
 TEST(ValidateAuctionIdTest, TheApiRule) {
