@@ -613,6 +613,8 @@ TEST(Reconnect, DialerRetriesUntilThePeerIsUpAndAfterItRestarts) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
     EXPECT_TRUE(a.mesh->WaitAllUp(until)) << "round " << round;
     EXPECT_TRUE(b.mesh->WaitAllUp(until)) << "round " << round;
+    // The refused connects (round 0) and the lost link (round 1) are history once it is up.
+    EXPECT_EQ(a.mesh->Links()[1].last_error, "") << "round " << round;
     b.mesh->Stop();  // p01 goes away; the next round starts a new p01 on the same port
     b.io->Stop();
     const auto down = std::chrono::steady_clock::now() + std::chrono::seconds(5);

@@ -163,7 +163,10 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
       // Up for IsUp, WaitAllUp and Links only once the listener knows: a caller that waited
       // for the link and then receives through the listener's transport finds it up there too.
       std::lock_guard<std::mutex> lock(mu_);
-      if (peers_[p].link == link) peers_[p].info.up = true;
+      if (peers_[p].link == link) {
+        peers_[p].info.up = true;
+        peers_[p].info.last_error.clear();  // an error from before this link is not its own
+      }
     }
     log_->info("peer {}: link up ({} {}, TLS handshake {:.1f} ms)", fleet_[p],
                link->role() == PeerLink::Role::kDialer ? "dialed" : "accepted from",

@@ -87,7 +87,7 @@ struct LinkInfo {
   uint64_t links_established = 0;
   uint64_t bytes_sent = 0;      // current link
   uint64_t bytes_received = 0;  // current link
-  std::string last_error;       // why the last link or attempt ended
+  std::string last_error;       // why the last link or attempt ended; empty while up
 };
 
 class PeerMesh {
