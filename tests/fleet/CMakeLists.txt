@@ -39,3 +39,6 @@ set_tests_properties(fleet.solve_3_0_3 fleet.solve_5_0_5 fleet.solve_6_1_6 fleet
 add_test(NAME fleet.solve_10_0_10 COMMAND ${FLEET} solve 10 0 10)
 set_tests_properties(fleet.solve_10_0_10 PROPERTIES TIMEOUT 1800 PASS_REGULAR_EXPRESSION "PASS"
                      LABELS long RUN_SERIAL TRUE)
+# A scenario that cannot run here (e.g. fleet.group without root) exits 77: a skip, never a pass.
+get_property(fleet_tests DIRECTORY PROPERTY TESTS)
+set_tests_properties(${fleet_tests} PROPERTIES SKIP_RETURN_CODE 77)

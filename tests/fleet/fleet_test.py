@@ -56,6 +56,13 @@ class Fail(Exception):
     pass
 
 
+class Skip(Exception):
+    """The scenario cannot run here (e.g. it needs root): exit SKIP_EXIT, not a pass."""
+
+
+SKIP_EXIT = 77
+
+
 def check(cond, msg):
     if not cond:
         raise Fail(msg)
@@ -576,8 +583,7 @@ def scenario_api(tmp):
 
 def scenario_group(tmp):
     if os.geteuid() != 0:
-        print("SKIP: needs root to drop privileges")
-        return
+        raise Skip("needs root to drop privileges")
     import grp
     fleet = Fleet(tmp, 3, 0)
     try:
@@ -960,6 +966,10 @@ def main():
     tmp = tempfile.mkdtemp(prefix="privauction-fleet-")
     try:
         SCENARIOS[name](tmp, *args)
+    except Skip as e:
+        # Reported as a skip (ctest SKIP_RETURN_CODE, tests/fleet/CMakeLists.txt), never a pass.
+        print(f"SKIP: {e}")
+        sys.exit(SKIP_EXIT)
     except Fail as e:
         print(f"FAIL: {e}")
         for log in sorted(os.listdir(os.path.join(tmp, "fleet"))) if os.path.isdir(
