@@ -9,6 +9,7 @@
 #include <cstring>
 #include <utility>
 
+#include "privauctiond/api_protocol.h"  // kApiVersion
 #include "privauctiond/fleet_pki.h"  // WipeSecret
 
 namespace privauctiond::ctl {
@@ -137,6 +138,13 @@ Result<nlohmann::json> ApiClient::Call(const nlohmann::json& request,
   if (parsed.is_discarded() || !parsed.is_object()) {
     return Status::DataLoss("privauctiond on " + path_ + " sent a response that is not a JSON "
                             "object");
+  }
+  // A daemon of another API version (doc/api.md, "Versions"); one without the field predates
+  // versions and speaks API 1.
+  if (const auto api = parsed.find("api"); api != parsed.end() && *api != kApiVersion) {
+    return Status::FailedPrecondition("privauctiond on " + path_ + " speaks API " + api->dump() +
+                                      "; this privauctionctl speaks API " +
+                                      std::to_string(kApiVersion));
   }
   return parsed;
 }

@@ -34,6 +34,7 @@ const char* ApiErrorName(ApiErrorCode code) {
     case ApiErrorCode::kBusy: return "busy";
     case ApiErrorCode::kShuttingDown: return "shutting_down";
     case ApiErrorCode::kTimeout: return "timeout";
+    case ApiErrorCode::kUnsupportedApi: return "unsupported_api";
   }
   return "bad_request";
 }
@@ -185,6 +186,15 @@ std::variant<ApiRequest, ApiError> ParseRequest(std::string_view line) {
   Json request = Json::parse(line.begin(), line.end(), nullptr, /*allow_exceptions=*/false);
   if (request.is_discarded()) return Bad("the request is not valid JSON");
   if (!request.is_object()) return Bad("the request must be a JSON object");
+  if (const auto api = request.find("api"); api != request.end() && !api->is_null()) {
+    if (!api->is_number_integer()) return Bad("field \"api\" must be an integer");
+    if (api->is_number_unsigned() ? api->get<uint64_t>() != kApiVersion
+                                  : api->get<int64_t>() != kApiVersion) {
+      return ApiError{ApiErrorCode::kUnsupportedApi,
+                      "this daemon speaks API " + std::to_string(kApiVersion) +
+                          "; the request is for API " + api->dump()};
+    }
+  }
   const auto op = request.find("op");
   if (op == request.end()) return Bad("missing field \"op\"");
   if (!op->is_string()) return Bad("field \"op\" must be a string");
@@ -203,15 +213,19 @@ std::variant<ApiRequest, ApiError> ParseRequest(std::string_view line) {
 
 std::string EncodeError(const ApiError& error) {
   return Line({{"ok", false},
+               {"api", kApiVersion},
                {"error", {{"code", ApiErrorName(error.code)}, {"message", error.message}}}});
 }
 
 std::string EncodeAck(std::string_view auction, std::string_view state) {
-  return Line({{"ok", true}, {"auction", auction}, {"state", state}});
+  return Line({{"ok", true}, {"api", kApiVersion}, {"auction", auction}, {"state", state}});
 }
 
 std::string EncodeResult(std::string_view auction, const AuctionResult& result) {
-  OrderedJson j = {{"ok", true}, {"auction", auction}, {"state", AuctionStateName(result.state)}};
+  OrderedJson j = {{"ok", true},
+                   {"api", kApiVersion},
+                   {"auction", auction},
+                   {"state", AuctionStateName(result.state)}};
   if (result.state == AuctionResult::State::kAssigned && result.task.has_value()) {
     j["task"] = *result.task;
     if (!result.task_name.empty()) j["task_name"] = result.task_name;
@@ -249,6 +263,7 @@ std::string EncodeStatus(const ServiceStatus& status, std::string_view version) 
     if (!l.reason.empty()) last["reason"] = l.reason;
   }
   OrderedJson j = {{"ok", true},
+                   {"api", kApiVersion},
                    {"version", version},
                    {"peer", status.committee.empty()
                                 ? OrderedJson{{"id", status.self_id},

@@ -175,6 +175,8 @@ RESULTS = {
            "reason": "peer robot-03 lost: link down (heartbeat timeout) at step 120"},
     "er": {"ok": False, "error": {"code": "unknown_auction", "message": "no auction er here"}},
     "odd": {"ok": True, "auction": "odd", "state": "exploded"},
+    "v1": {"ok": True, "api": 1, "auction": "v1", "state": "pending", "task": None},
+    "v2": {"ok": True, "api": 2, "auction": "v2", "state": "pending", "task": None},
 }
 STATUS = {
     "ok": True, "version": "0.1.0", "peer": {"id": "robot-01", "role": "robot"},
@@ -223,7 +225,8 @@ def case_api(tmp):
 
 
 def api_results(path, fake):
-    want = {"as": 0, "un": 0, "pe": 4, "ab": 3, "er": 1, "odd": 1, "notjson": 1, "hangup": 1}
+    want = {"as": 0, "un": 0, "pe": 4, "ab": 3, "er": 1, "odd": 1, "notjson": 1, "hangup": 1,
+            "v1": 4, "v2": 1}
     for auction, code in want.items():
         r = run(["result", "--auction", auction, "--socket", path])
         check(r.returncode == code, f"result {auction}: exit {r.returncode}, want {code} "
@@ -241,6 +244,9 @@ def api_results(path, fake):
             check(d.get("ok") is True, f"result --json {auction}: no ok, unlike the socket: {d}")
     r = run(["result", "--auction", "as", "--socket", path])
     check(r.stdout.strip() == "auction as: assigned task 2 (ride-2)", f"assigned: {r.stdout!r}")
+    r = run(["result", "--auction", "v2", "--socket", path])
+    check(f"privauctiond on {path} speaks API 2; this privauctionctl speaks API 1" in r.stderr,
+          f"another API version: {r.stderr.strip()!r}")
     r = run(["result", "--auction", "ab", "--socket", path])
     check("aborted: peer robot-03 lost" in r.stdout, f"aborted: {r.stdout!r}")
     r = run(["result", "--auction", "er", "--socket", path])

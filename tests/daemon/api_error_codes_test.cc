@@ -22,14 +22,14 @@ const std::vector<ApiErrorCode> kAllCodes = {
     ApiErrorCode::kAlreadySubmitted,
     ApiErrorCode::kAuctionRunning,   ApiErrorCode::kAuctionFinished, ApiErrorCode::kNotARobot,
     ApiErrorCode::kUnknownAuction,   ApiErrorCode::kBusy,            ApiErrorCode::kShuttingDown,
-    ApiErrorCode::kTimeout,
+    ApiErrorCode::kTimeout,          ApiErrorCode::kUnsupportedApi,
 };
 
 TEST(ApiErrorCodesTest, TimeoutIsACode) {
   EXPECT_STREQ(ApiErrorName(ApiErrorCode::kTimeout), "timeout");
   EXPECT_EQ(EncodeError({ApiErrorCode::kTimeout, "idle for 60 s (no request); closing the "
                                                  "connection"}),
-            "{\"ok\":false,\"error\":{\"code\":\"timeout\",\"message\":\"idle for 60 s (no "
+            "{\"ok\":false,\"api\":1,\"error\":{\"code\":\"timeout\",\"message\":\"idle for 60 s (no "
             "request); closing the connection\"}}\n");
 }
 

@@ -82,6 +82,23 @@ TEST(ApiProtocolTest, OtherOps) {
   EXPECT_TRUE(std::holds_alternative<StatusRequest>(r));
 }
 
+// doc/api.md, "Versions": a request may name the API it was written for; another is refused.
+TEST(ApiProtocolTest, ApiVersions) {
+  EXPECT_TRUE(std::holds_alternative<StatusRequest>(RequestOf(R"({"op":"status","api":1})")));
+  EXPECT_TRUE(std::holds_alternative<StatusRequest>(RequestOf(R"({"op":"status","api":null})")));
+  for (const char* other : {"2", "0", "-1", "18446744073709551615"}) {
+    const ApiError e = ErrorOf(std::string(R"({"op":"status","api":)") + other + "}");
+    EXPECT_EQ(e.code, ApiErrorCode::kUnsupportedApi) << other;
+    EXPECT_EQ(e.message, std::string("this daemon speaks API 1; the request is for API ") + other);
+  }
+  EXPECT_EQ(ErrorOf(R"({"op":"status","api":"1"})").code, ApiErrorCode::kBadRequest);
+  EXPECT_EQ(ErrorOf(R"({"op":"status","api":1.5})").code, ApiErrorCode::kBadRequest);
+  // Checked before the op: a client of another version learns that first.
+  EXPECT_EQ(ErrorOf(R"({"op":"watch","api":2})").code, ApiErrorCode::kUnsupportedApi);
+  EXPECT_NE(EncodeError({ApiErrorCode::kUnsupportedApi, "x"}).find("\"api\":1"),
+            std::string::npos);
+}
+
 TEST(ApiProtocolTest, Errors) {
   EXPECT_EQ(ErrorOf("").code, ApiErrorCode::kBadRequest);
   EXPECT_EQ(ErrorOf("not json").code, ApiErrorCode::kBadRequest);
@@ -143,23 +160,23 @@ TEST(ApiProtocolTest, AuctionIds) {
 }
 
 TEST(ApiProtocolTest, EncodeResponses) {
-  EXPECT_EQ(EncodeAck("a1", "accepted"), "{\"ok\":true,\"auction\":\"a1\",\"state\":\"accepted\"}\n");
+  EXPECT_EQ(EncodeAck("a1", "accepted"), "{\"ok\":true,\"api\":1,\"auction\":\"a1\",\"state\":\"accepted\"}\n");
   EXPECT_EQ(EncodeError({ApiErrorCode::kOutOfRange, "value 3 of 5 is outside"}),
-            "{\"ok\":false,\"error\":{\"code\":\"out_of_range\",\"message\":\"value 3 of 5 is "
+            "{\"ok\":false,\"api\":1,\"error\":{\"code\":\"out_of_range\",\"message\":\"value 3 of 5 is "
             "outside\"}}\n");
   AuctionResult r;
-  EXPECT_EQ(EncodeResult("a1", r), "{\"ok\":true,\"auction\":\"a1\",\"state\":\"pending\",\"task\":null}\n");
+  EXPECT_EQ(EncodeResult("a1", r), "{\"ok\":true,\"api\":1,\"auction\":\"a1\",\"state\":\"pending\",\"task\":null}\n");
   r.state = AuctionResult::State::kAssigned;
   r.task = 2;
   r.task_name = "ride-2";
   EXPECT_EQ(EncodeResult("a1", r),
-            "{\"ok\":true,\"auction\":\"a1\",\"state\":\"assigned\",\"task\":2,\"task_name\":\"ride-2\"}\n");
+            "{\"ok\":true,\"api\":1,\"auction\":\"a1\",\"state\":\"assigned\",\"task\":2,\"task_name\":\"ride-2\"}\n");
   r = {};
   r.state = AuctionResult::State::kUnassigned;
-  EXPECT_EQ(EncodeResult("a1", r), "{\"ok\":true,\"auction\":\"a1\",\"state\":\"unassigned\",\"task\":null}\n");
+  EXPECT_EQ(EncodeResult("a1", r), "{\"ok\":true,\"api\":1,\"auction\":\"a1\",\"state\":\"unassigned\",\"task\":null}\n");
   r.state = AuctionResult::State::kAborted;
   r.reason = "peer robot-03 lost";
-  EXPECT_EQ(EncodeResult("a1", r), "{\"ok\":true,\"auction\":\"a1\",\"state\":\"aborted\",\"task\":null,"
+  EXPECT_EQ(EncodeResult("a1", r), "{\"ok\":true,\"api\":1,\"auction\":\"a1\",\"state\":\"aborted\",\"task\":null,"
                                    "\"reason\":\"peer robot-03 lost\"}\n");
   // Not valid UTF-8 (a task name from elsewhere): replaced, never a throw.
   EXPECT_NO_THROW(EncodeError({ApiErrorCode::kBadRequest, "\xff\xfe"}));
@@ -209,7 +226,7 @@ TEST(ApiProtocolTest, EncodeStatus) {
   EXPECT_EQ(j["last_auction"]["prf_bytes"], 456000);
   EXPECT_EQ(j["last_auction"]["prg_bytes"], 7890);
   EXPECT_FALSE(j["last_auction"].contains("reason"));
-  EXPECT_EQ(line.rfind("{\"ok\":true,\"version\"", 0), 0u) << line;
+  EXPECT_EQ(line.rfind("{\"ok\":true,\"api\":1,\"version\"", 0), 0u) << line;
 
   ServiceStatus empty;
   const Json e = Json::parse(EncodeStatus(empty, "x"));

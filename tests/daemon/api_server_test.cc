@@ -232,7 +232,7 @@ TEST_F(ApiServerTest, SubmitResultStatusWithdraw) {
   Client c(config_.socket);
   ASSERT_TRUE(c.connected());
   Json j = c.Ask(R"({"op":"submit","auction":"a1","values":[31337,-4242,777]})");
-  EXPECT_EQ(j, Json::parse(R"({"ok":true,"auction":"a1","state":"accepted"})"));
+  EXPECT_EQ(j, Json::parse(R"({"ok":true,"api":1,"auction":"a1","state":"accepted"})"));
   ASSERT_EQ(service_.submits().size(), 1u);
   const SubmitRequest s = service_.submits()[0];
   EXPECT_EQ(s.values, (std::vector<int64_t>{31337, -4242, 777}));

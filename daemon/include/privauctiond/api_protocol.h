@@ -37,6 +37,9 @@ struct StatusRequest {};
 using ApiRequest = std::variant<SubmitRequest, WithdrawRequest, ResultRequest, StatusRequest>;
 
 inline constexpr double kMaxWaitSeconds = 3600;
+// The API version every response carries as "api" and a request may name (doc/api.md,
+// "Versions"): fields are only added within a version, never removed or changed in meaning.
+inline constexpr int kApiVersion = 1;
 
 // nullopt if `id` is a valid auction id (AuctionIdProblem); else kBadAuctionId saying why.
 std::optional<ApiError> ValidateAuctionId(std::string_view id);

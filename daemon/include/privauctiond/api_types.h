@@ -34,6 +34,8 @@ enum class ApiErrorCode {
   kShuttingDown,      // "shutting_down"
   kTimeout,           // "timeout": sent once, unprompted, before the server closes a connection
                       // whose request line stayed unfinished or that stayed idle
+  kUnsupportedApi,    // "unsupported_api": the request names an API version this daemon does
+                      // not speak (doc/api.md, "Versions")
 };
 const char* ApiErrorName(ApiErrorCode code);
 
