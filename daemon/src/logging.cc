@@ -10,6 +10,10 @@
 #include <spdlog/sinks/stdout_sinks.h>
 #include <sys/stat.h>
 #include <syslog.h>
+// Without this, sd-journal.h's sd_journal_sendv macro stamps every entry with CODE_FILE= and
+// CODE_LINE= of the sink's own call below; the caller's location, when spdlog has it, is sent
+// instead (JournalSink).
+#define SD_JOURNAL_SUPPRESS_LOCATION
 #include <systemd/sd-journal.h>
 
 namespace privauctiond {
@@ -130,6 +134,13 @@ class JournalSink final : public spdlog::sinks::base_sink<std::mutex> {
     if (!fields.auction.empty()) items.push_back("AUCTION_ID=" + fields.auction);
     if (!fields.peer.empty()) items.push_back("PEER_ID=" + fields.peer);
     if (!fields.round.empty()) items.push_back("ROUND=" + fields.round);
+    if (!msg.source.empty()) {  // the SPDLOG_LOGGER_* macros pass it; plain calls have none
+      items.push_back(std::string("CODE_FILE=") + msg.source.filename);
+      items.push_back("CODE_LINE=" + std::to_string(msg.source.line));
+      if (msg.source.funcname != nullptr) {
+        items.push_back(std::string("CODE_FUNC=") + msg.source.funcname);
+      }
+    }
     std::vector<struct iovec> iov;
     iov.reserve(items.size());
     for (std::string& item : items) iov.push_back({item.data(), item.size()});

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <spdlog/spdlog.h>  // SPDLOG_LOGGER_INFO
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -90,7 +91,13 @@ TEST(LoggingTest, JournalSinkSendsFields) {
   EXPECT_TRUE(sent[0].Has("PEER_ID=robot-02"));
   EXPECT_TRUE(sent[1].Has("MESSAGE=started"));
   EXPECT_TRUE(sent[1].Has("PRIORITY=6"));
-  EXPECT_EQ(sent[1].items.size(), 3u);  // no fields
+  EXPECT_EQ(sent[1].items.size(), 3u);  // no fields, and no code location of the sink's own
+  // The caller's location when the call has one (SPDLOG_LOGGER_* macros).
+  SPDLOG_LOGGER_INFO(*log, "located");
+  ASSERT_EQ(sent.size(), 3u);
+  EXPECT_TRUE(sent[2].Has("CODE_FILE=" + std::string(__FILE__))) << sent[2].items[3];
+  EXPECT_TRUE(sent[2].Has("CODE_LINE=" + std::to_string(__LINE__ - 3)));
+  sent.pop_back();
   // The level changes at run time.
   ASSERT_TRUE(SetLogLevel(**log, "debug").ok());
   (*log)->debug("now at debug");
