@@ -101,9 +101,8 @@ std::variant<ApiRequest, ApiError> ParseSubmit(Json& request) {
       s.values.push_back(static_cast<int64_t>(v.get<uint64_t>()));
     } else if (v.is_number_integer()) {
       s.values.push_back(v.get<int64_t>());
-    } else if (v.is_number_float() && std::isfinite(v.get<double>()) &&
-               std::floor(v.get<double>()) == v.get<double>() &&
-               std::fabs(v.get<double>()) >= 0x1p63) {
+    } else if (const double d = v.is_number_float() ? v.get<double>() : 0;
+               std::isfinite(d) && std::floor(d) == d && std::fabs(d) >= 0x1p63) {
       // An integer of 2^64 or more (or below -2^63) reaches here as a double.
       return ApiError{ApiErrorCode::kOutOfRange, where + " is outside the 64-bit range"};
     } else {

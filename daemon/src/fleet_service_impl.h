@@ -122,6 +122,10 @@ class FleetService final : public AuctionService, public net::MeshListener {
   };
   // ---- under mu_ ----
   void ChangedLocked() { change_pending_ = true; }
+  // Calls to run once the lock is released (Flush).
+  void DeferLocked(std::vector<std::function<void()>> calls) {
+    for (auto& call : calls) deferred_.push_back(std::move(call));
+  }
   // Ends the live auction `id`: its row wiped, the entry gone, the result kept in results_
   // and its waiters called (after the lock).
   void FinalizeLocked(const std::string& id, AuctionResult r);

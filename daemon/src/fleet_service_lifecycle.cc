@@ -250,7 +250,7 @@ std::set<std::string> FleetService::KnownWaitingIdsLocked() const {
 // ---------------------------------------------------------------- results
 
 void FleetService::ResolveWaitersLocked(const std::string& id, const AuctionResult& r) {
-  for (auto& call : results_.waiters().Resolve(id, r)) deferred_.push_back(std::move(call));
+  DeferLocked(results_.waiters().Resolve(id, r));
 }
 
 void FleetService::FinalizeLocked(const std::string& id, AuctionResult r) {
@@ -260,9 +260,7 @@ void FleetService::FinalizeLocked(const std::string& id, AuctionResult r) {
     entries_.erase(it);
   }
   used_ids_.Remember(id);
-  for (auto& call : results_.Put(id, std::move(r), Clock::now())) {
-    deferred_.push_back(std::move(call));
-  }
+  DeferLocked(results_.Put(id, std::move(r), Clock::now()));
   ChangedLocked();
 }
 

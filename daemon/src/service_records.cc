@@ -31,8 +31,7 @@ const AuctionResult* ResultStore::Find(const std::string& auction) const {
 
 std::vector<std::function<void()>> ResultStore::Put(const std::string& auction,
                                                     AuctionResult result, Clock::time_point now) {
-  auto [it, fresh] = results_.emplace(auction, Final{std::move(result), now});
-  (void)fresh;
+  const auto it = results_.emplace(auction, Final{std::move(result), now}).first;
   return waiters_.Resolve(auction, it->second.result);
 }
 
