@@ -17,6 +17,7 @@ add_library(privauctiond_lib STATIC
   src/daemon_args.cc
   src/service_records.cc
   src/setup_check.cc
+  src/start_plan.cc
   src/start_rules.cc
   src/fleet_service.cc
   src/fleet_service_lifecycle.cc

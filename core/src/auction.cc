@@ -214,6 +214,7 @@ Result<std::optional<int>> OutputTasks(Engine& e, int n, int m, const internal::
       per_client.push_back(task[r]);
     }
   }
+  e.BeginOutputs();  // from here on a failure is final (Engine::outputs_begun)
   if (!clients.empty()) {
     PA_RETURN_IF_ERROR(
         e.SendClientOutputs(clients, per_client, {f.FromInt(iterations)}, "assignment"));

@@ -656,8 +656,13 @@ Status Engine::SendClientOutputs(const std::vector<int>& clients,
     SecureWipe(v.data(), v.size() * sizeof(Fp));
     stats_.bytes_sent += frame.size();
     ++stats_.messages_sent;
+    // A client that cannot be reached loses its output; the session goes on for the others
+    // (its output shares are worth nothing without every member's).
     Status s = transport_.Send(clients[k], options_.session, kClientOutputStep, std::move(frame));
-    if (!s.ok()) return Fail(s, clients[k]);
+    if (!s.ok()) {
+      ++stats_.outputs_dropped;
+      continue;
+    }
     reveals_.push_back(RevealRecord{std::string(label), clients[k], per_client[k].size()});
   }
   return Status::Ok();

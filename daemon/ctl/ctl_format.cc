@@ -15,7 +15,23 @@ std::string Str(const json& obj, const char* key, const std::string& fallback = 
   return it != obj.end() && it->is_string() ? it->get<std::string>() : fallback;
 }
 
-// "a7 (5 tasks, value_bits 9)" plus ", not ready: robot-03, robot-04" when someone is not ready.
+// "robot-01, robot-02" of a list of strings.
+std::string List(const json& list) {
+  std::string out;
+  if (!list.is_array()) return out;
+  for (size_t i = 0; i < list.size(); ++i) {
+    out += (i == 0 ? "" : ", ") + (list[i].is_string() ? list[i].get<std::string>() : "?");
+  }
+  return out;
+}
+
+bool NonEmptyList(const json& a, const char* key) {
+  const auto it = a.find(key);
+  return it != a.end() && it->is_array() && !it->empty();
+}
+
+// "a7 (5 tasks, value_bits 9)" plus ", not ready: robot-03, robot-04" when someone is not ready,
+// the absent robots, and for the running one whom it runs among and its attempt.
 std::string AuctionLine(const json& a) {
   std::string line = Str(a, "id", "?");
   if (const auto tasks = a.find("tasks"); tasks != a.end() && tasks->is_number_integer()) {
@@ -32,6 +48,16 @@ std::string AuctionLine(const json& a) {
     for (size_t i = 0; i < nr->size(); ++i) {
       line += (i == 0 ? " " : ", ") + ((*nr)[i].is_string() ? (*nr)[i].get<std::string>() : "?");
     }
+  }
+  if (NonEmptyList(a, "absent")) line += ", absent " + List(a["absent"]);
+  if (NonEmptyList(a, "participants")) {
+    line += ", among " + List(a["participants"]);
+    if (a.value("threshold", json()).is_number_integer()) {
+      line += " (t = " + std::to_string(a["threshold"].get<int64_t>()) + ")";
+    }
+  }
+  if (a.value("attempt", json()).is_number_integer() && a["attempt"].get<int64_t>() > 1) {
+    line += ", attempt " + std::to_string(a["attempt"].get<int64_t>());
   }
   if (Str(a, "stage", "") == "setup") line += ", setting up";
   if (const auto w = a.find("waiting_for"); w != a.end() && w->is_object()) {
@@ -69,6 +95,15 @@ std::string LastAuctionLine(const json& last) {
     if (const auto prf = last.value("prf_bytes", 0ULL); prf > 0) {
       out << ", " << Amount(prf) << " of PRF output";
     }
+  }
+  if (NonEmptyList(last, "participants")) {
+    out << ", among " << last["participants"].size() << " peers";
+    if (last.value("threshold", json()).is_number_integer()) {
+      out << " (t = " << last["threshold"].get<int64_t>() << ")";
+    }
+  }
+  if (last.value("attempts", json()).is_number_integer() && last["attempts"].get<int64_t>() > 1) {
+    out << ", " << last["attempts"].get<int64_t>() << " attempts";
   }
   if (const std::string reason = Str(last, "reason"); !reason.empty()) out << " (" << reason << ")";
   return out.str();
@@ -128,13 +163,19 @@ Result<ResultView> ViewResult(const json& r) {
   if (state == "aborted") {
     return ResultView{auction + ": aborted: " + Str(r, "reason", "no reason given"), kExitAborted};
   }
+  if (state == "missed") {
+    return ResultView{auction + ": missed: " + Str(r, "reason", "no reason given") +
+                          "; submit again under a new id",
+                      kExitMissed};
+  }
   return Status::DataLoss("the daemon sent a result without a known state");
 }
 
 json ResultJson(const json& r) {
   json out = r;  // the socket's answer, "ok" included, like submit --json and status --json
   if (!out.contains("task") || !out["task"].is_number_integer()) out["task"] = nullptr;
-  if (Str(r, "state") == "aborted" && !out.contains("reason")) out["reason"] = "";
+  const std::string state = Str(r, "state");
+  if ((state == "aborted" || state == "missed") && !out.contains("reason")) out["reason"] = "";
   return out;
 }
 
@@ -147,6 +188,14 @@ Result<std::string> FormatStatus(const json& s) {
         << (committee.empty() ? "" : ", committee " + committee) << "), privauctiond "
         << Str(s, "version", "?") << "\n";
     PrintPeers(s.value("peers", json::array()), out);
+    if (const json q = s.value("quorum", json()); q.is_object()) {
+      if (committee.empty()) {
+        out << "quorum: " << q.value("robots", 0) << " of " << q.value("of", 0) << " robots";
+      } else {
+        out << "quorum: every committee member";
+      }
+      out << "; gathering window " << q.value("gather_ms", 0) << " ms\n";
+    }
     const json running = s.value("running", json());
     out << "running: " << (running.is_object() ? AuctionLine(running) : "none") << "\n";
     PrintAuctions("queued", s.value("queued", json::array()), out);

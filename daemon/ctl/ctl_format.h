@@ -18,6 +18,7 @@ inline constexpr int kExitFailure = 1;  // daemon unreachable, error response, I
 inline constexpr int kExitUsage = 2;
 inline constexpr int kExitAborted = 3;  // result: the auction aborted
 inline constexpr int kExitPending = 4;  // result: still pending
+inline constexpr int kExitMissed = 5;   // result: the auction ran without this robot
 
 // A result response: the line to print ("auction a1: assigned task 2 (ride-2)") and the exit
 // code of its state (0 assigned or unassigned, 3 aborted, 4 pending). DataLoss if the response

@@ -35,6 +35,7 @@ const char* ApiErrorName(ApiErrorCode code) {
     case ApiErrorCode::kShuttingDown: return "shutting_down";
     case ApiErrorCode::kTimeout: return "timeout";
     case ApiErrorCode::kUnsupportedApi: return "unsupported_api";
+    case ApiErrorCode::kAuctionMissed: return "auction_missed";
   }
   return "bad_request";
 }
@@ -53,6 +54,7 @@ const char* AuctionStateName(AuctionResult::State state) {
     case AuctionResult::State::kAssigned: return "assigned";
     case AuctionResult::State::kUnassigned: return "unassigned";
     case AuctionResult::State::kAborted: return "aborted";
+    case AuctionResult::State::kMissed: return "missed";
   }
   return "pending";
 }
@@ -155,7 +157,16 @@ OrderedJson SummaryJson(const AuctionSummary& s) {
   j["value_range"] = s.value_bits > 0 ? "given" : "derived";
   if (s.value_bits > 0) j["value_bits"] = s.value_bits;
   j["not_ready"] = s.not_ready;
-  if (!s.stage.empty()) j["stage"] = s.stage;
+  if (s.stage.empty()) {  // waiting or queued
+    j["absent"] = s.absent;
+    j["ready"] = s.ready;
+  } else {
+    j["stage"] = s.stage;
+    j["participants"] = s.participants;
+    j["threshold"] = s.threshold;
+    j["attempt"] = s.attempt;
+  }
+  if (!s.retries.empty()) j["retries"] = s.retries;
   if (s.waiting_for) {
     const PeerWait& w = *s.waiting_for;
     j["waiting_for"] = {{"peer", w.peer},
@@ -231,7 +242,12 @@ std::string EncodeResult(std::string_view auction, const AuctionResult& result) 
   } else {
     j["task"] = nullptr;
   }
-  if (result.state == AuctionResult::State::kAborted) j["reason"] = result.reason;
+  if (result.state == AuctionResult::State::kAborted ||
+      result.state == AuctionResult::State::kMissed) {
+    j["reason"] = result.reason;
+  }
+  if (!result.participants.empty()) j["participants"] = result.participants;
+  if (result.attempts > 0) j["attempts"] = result.attempts;
   return Line(j);
 }
 
@@ -258,7 +274,10 @@ std::string EncodeStatus(const ServiceStatus& status, std::string_view version) 
             {"bytes_sent", l.bytes_sent},
             {"prf_bytes", l.prf_bytes},
             {"prg_bytes", l.prg_bytes},
-            {"duration_ms", l.duration_ms}};
+            {"duration_ms", l.duration_ms},
+            {"participants", l.participants},
+            {"threshold", l.threshold},
+            {"attempts", l.attempts}};
     if (!l.reason.empty()) last["reason"] = l.reason;
   }
   OrderedJson j = {{"ok", true},
@@ -271,6 +290,9 @@ std::string EncodeStatus(const ServiceStatus& status, std::string_view version) 
                                               {"role", PeerRoleName(status.role)},
                                               {"committee", status.committee}}},
                    {"peers", std::move(peers)},
+                   {"quorum", {{"robots", status.quorum},
+                               {"of", status.registered_robots},
+                               {"gather_ms", status.gather_ms}}},
                    {"running", status.running ? SummaryJson(*status.running) : OrderedJson(nullptr)},
                    {"queued", std::move(queued)},
                    {"waiting", std::move(waiting)},

@@ -155,6 +155,13 @@ std::string FleetAbortReason(const Status& s, const PartyOrder& order, int self_
 
 namespace {
 
+// A failure another run could avoid: a peer lost or stuck (not a refusal, a malformed frame or
+// the iteration cap, which would only come back).
+bool LostOrStuck(const Status& s) {
+  const StatusCode c = s.abort_info() ? s.abort_info()->cause : s.code();
+  return c == StatusCode::kUnavailable || c == StatusCode::kDeadlineExceeded;
+}
+
 // Committee mode, a robot outside the committee: deal the row to the members, wait for the task.
 AuctionRunReport RunAsClient(OrderedTransport& transport, const PartyOrder& order,
                              const AuctionConfig& config, const TimeoutConfig& timeouts,
@@ -188,8 +195,14 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
                                  const std::function<void()>& set_up) {
   AuctionRunReport rep;
   const auto t0 = std::chrono::steady_clock::now();
+  bool outputs_begun = false;
   auto fail = [&](const Status& s) {
     rep.status = s;
+    // A helper has no output of its own: whether it began sending shares does not matter (a
+    // robot's output needs every party's shares, so if any robot may retry, none has one).
+    const int self = transport.self();
+    const bool helper = self >= 0 && self < order.parties() && order.roles[self] == PeerRole::kHelper;
+    rep.retryable = (helper || !outputs_begun) && LostOrStuck(s);
     if (s.abort_info()) rep.culprit_core = s.abort_info()->culprit;
     const int reporter = s.abort_info() ? s.abort_info()->reporter : -1;
     const std::string link = rep.culprit_core >= 0 && rep.culprit_core != transport.self() &&
@@ -260,6 +273,7 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
     s = out.status();
   }
   if (s.ok()) s = engine.Finish();
+  outputs_begun = engine.outputs_begun();
   const privauction::EngineStats stats = engine.stats();
   rep.rounds = stats.rounds;
   rep.bytes_sent = stats.bytes_sent;

@@ -343,6 +343,8 @@ void ReadAuction(Section s, AuctionConfig& a) {
   if (auto v = s.Int("max_iterations", 1, 1000000)) a.max_iterations = static_cast<int>(*v);
   if (auto v = s.Int("fixed_iterations", 0, 1000000)) a.fixed_iterations = static_cast<int>(*v);
   if (auto v = s.Int("max_tasks", 1, 256)) a.max_tasks = static_cast<int>(*v);
+  if (auto v = s.Int("quorum", 0, kMaxFleetPeers)) a.quorum = static_cast<int>(*v);
+  if (auto v = s.Int("gather_ms", 0, 600000)) a.gather = std::chrono::milliseconds(*v);
   using privauction::ArgmaxMethod;
   using privauction::Relay;
   using privauction::SquareOpening;
@@ -471,9 +473,32 @@ void CheckFleet(const toml::table& root, const DaemonConfig& c, Errors& errors) 
                          std::any_of(c.peers.begin(), c.peers.end(),
                                      [](const PeerEntry& p) { return p.role == PeerRole::kRobot; });
   if (!any_robot) errors.Add(where, "peers", "the fleet has no robot; an auction needs one");
+  if (n > static_cast<size_t>(kMaxFleetPeers)) {
+    errors.Add(where, "peers", "the fleet has " + std::to_string(n) + " peers; at most " +
+                                   std::to_string(kMaxFleetPeers) + " are supported");
+  }
+  const int robots = static_cast<int>(
+      (c.role == PeerRole::kRobot ? 1 : 0) +
+      std::count_if(c.peers.begin(), c.peers.end(),
+                    [](const PeerEntry& p) { return p.role == PeerRole::kRobot; }));
+  const int majority = robots / 2 + 1;
+  if (c.auction.quorum != 0 && (c.auction.quorum < majority || c.auction.quorum > robots)) {
+    const toml::node* auction = root.get("auction");
+    errors.Add(auction ? auction->source() : where, "auction.quorum",
+               "is " + std::to_string(c.auction.quorum) + "; with " + std::to_string(robots) +
+                   " registered robots it must be 0 (a strict majority, " +
+                   std::to_string(majority) + ") or " + std::to_string(majority) + ".." +
+                   std::to_string(robots) +
+                   " (less than a majority would let two halves of a split fleet both run "
+                   "one auction)");
+  }
 }
 
 }  // namespace
+
+int QuorumOf(const AuctionConfig& a, int registered_robots) {
+  return a.quorum > 0 ? a.quorum : registered_robots / 2 + 1;
+}
 
 std::vector<std::string> UnlinkedPeers(const DaemonConfig& c) {
   const auto& committee = c.auction.committee;

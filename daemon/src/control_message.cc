@@ -97,6 +97,14 @@ class Reader {
     }
     return b;
   }
+  int Attempt(const char* field) {
+    const int a = U8(field);
+    if (error_.empty() && a >= kMaxAttempts) {
+      Fail(std::string(field) + " is " + std::to_string(a) + ", above " +
+           std::to_string(kMaxAttempts - 1));
+    }
+    return a;
+  }
   void Fail(std::string why) {
     if (error_.empty()) error_ = std::move(why);
   }
@@ -138,6 +146,7 @@ Bytes EncodeControl(const ControlMessage& message) {
             PutU16(out, static_cast<uint16_t>(e.tasks));
             out.push_back(static_cast<uint8_t>(e.value_bits));
             PutHash(out, e.task_hash);
+            out.push_back(static_cast<uint8_t>(e.attempt));
           }
         } else if constexpr (std::is_same_v<T, StartMessage>) {
           out.push_back(kStartKind);
@@ -146,6 +155,8 @@ Bytes EncodeControl(const ControlMessage& message) {
           PutU16(out, static_cast<uint16_t>(m.tasks));
           out.push_back(static_cast<uint8_t>(m.value_bits));
           PutHash(out, m.task_hash);
+          out.push_back(static_cast<uint8_t>(m.attempt));
+          privauction::PutU64(out, m.participants);
         } else {
           out.push_back(kDeclineKind);
           PutId(out, m.auction);
@@ -171,6 +182,7 @@ Result<ControlMessage> DecodeControl(const Bytes& payload) {
         e.tasks = r.Tasks("tasks");
         e.value_bits = r.ValueBits("value bits");
         e.task_hash = r.Hash("task hash");
+        e.attempt = r.Attempt("attempt");
         m.entries.push_back(std::move(e));
       }
       out = std::move(m);
@@ -183,7 +195,10 @@ Result<ControlMessage> DecodeControl(const Bytes& payload) {
       m.tasks = r.Tasks("tasks");
       m.value_bits = r.ValueBits("value bits");
       m.task_hash = r.Hash("task hash");
+      m.attempt = r.Attempt("attempt");
+      m.participants = r.U64("participants");
       if (m.session == 0) r.Fail("session is 0");
+      if (m.participants == 0) r.Fail("participants is empty");
       out = std::move(m);
       break;
     }

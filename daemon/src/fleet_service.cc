@@ -12,6 +12,18 @@
 namespace privauctiond {
 namespace fleet_detail {
 
+namespace {
+AuctionSummary Summary(const std::string& id, int tasks, std::vector<std::string> not_ready,
+                       int value_bits) {
+  AuctionSummary s;
+  s.id = id;
+  s.tasks = tasks;
+  s.not_ready = std::move(not_ready);
+  s.value_bits = value_bits;
+  return s;
+}
+}  // namespace
+
 FleetService::FleetService(asio::io_context& io, net::PeerMesh& mesh, const DaemonConfig& config,
                            std::shared_ptr<spdlog::logger> log)
     : io_(io),
@@ -21,13 +33,14 @@ FleetService::FleetService(asio::io_context& io, net::PeerMesh& mesh, const Daem
       mesh_roles_(RolesOf(mesh, config)),
       order_(PartyOrder::Make(mesh.fleet(), mesh_roles_, config.auction.committee)),
       self_(mesh.self_index()),
-      coordinator_(order_.committee.empty() ? 0 : order_.to_mesh[order_.committee[0]]),
       client_(!order_.member(order_.to_core[mesh.self_index()])),
       robot_(config.role == PeerRole::kRobot),
       transport_(mesh, net::TlsTransport::kDefaultMaxParkedBytesPerPeer, /*attach=*/false),
       tick_(io),
       timeouts_(config.timeouts),
-      readiness_(mesh.fleet(), mesh_roles_, mesh.self_index()) {
+      readiness_(mesh.fleet(), mesh_roles_, mesh.self_index()),
+      registered_robots_(order_.robots),
+      quorum_(QuorumOf(config.auction, order_.robots)) {
   if (client_) {
     std::vector<bool> unseen(mesh.parties());
     for (int p = 0; p < mesh.parties(); ++p) unseen[p] = p != self_ && !mesh.Linked(p);
@@ -70,6 +83,10 @@ std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
       return Error(ApiErrorCode::kAlreadySubmitted, "auction " + id + ": already submitted");
     }
     return Error(ApiErrorCode::kAuctionRunning, "auction " + id + " has started");
+  }
+  if (auto rec = started_.find(id); rec != started_.end() && !InSet(rec->second.participants, self_)) {
+    return Error(ApiErrorCode::kAuctionMissed, MissedReason(id, rec->second) +
+                                                   "; submit again under a new id");
   }
   const int bits = request.value_bits ? *request.value_bits
                    : config_.auction.value_range == ValueRange::kDerived
@@ -201,20 +218,38 @@ ServiceStatus FleetService::Status() const {
     if (!order_.committee.empty()) ps.committee = order_.member(order_.to_core[p]) ? 1 : 0;
     st.peers.push_back(std::move(ps));
   }
+  st.quorum = order_.committee.empty() ? quorum_ : static_cast<int>(order_.committee.size());
+  st.registered_robots = registered_robots_;
+  st.gather_ms = config_.auction.gather.count();
   if (running_) {
     const Entry& e = entries_.at(*running_);
-    st.running = AuctionSummary{*running_, e.tasks, {}, {}, {}, e.value_bits};
+    st.running = Summary(*running_, e.tasks, {}, e.value_bits);
+    st.running->participants = ParticipantIds(mesh_.fleet(), e.participants);
+    // Committee mode: every member takes part (PlanStart), and only they compute.
+    const int parties = order_.committee.empty()
+                            ? static_cast<int>(st.running->participants.size())
+                            : static_cast<int>(order_.committee.size());
+    st.running->threshold = (parties - 1) / 2;
+    st.running->attempt = e.attempt + 1;
+    st.running->retries = e.retries;
     std::optional<PeerWait> w = CurrentWait();
     if (w && w->waited_s >= 1) st.running->waiting_for = std::move(w);
     st.running->stage = in_setup_ ? "setup" : "auction";
   }
   for (const auto& job : jobs_) {
-    st.queued.push_back(AuctionSummary{job.auction, job.tasks, {}, {}, {}, job.value_bits});
+    st.queued.push_back(Summary(job.auction, job.tasks, {}, job.value_bits));
   }
   for (const auto& id : KnownWaitingIdsLocked()) {
     const std::optional<ReadyEntry> ref = ReferenceLocked(id);
     if (!ref) continue;
-    AuctionSummary s{id, ref->tasks, NotReadyLocked(*ref), {}, {}, ref->value_bits};
+    AuctionSummary s = Summary(id, ref->tasks, NotReadyLocked(*ref), ref->value_bits);
+    for (int p = 0; p < mesh_.parties(); ++p) {
+      if (mesh_roles_[p] == PeerRole::kRobot && p != self_ && mesh_.Linked(p) && !links[p].up) {
+        s.absent.push_back(mesh_.fleet()[p]);
+      }
+    }
+    s.ready = registered_robots_ - static_cast<int>(s.not_ready.size());
+    if (auto e = entries_.find(id); e != entries_.end()) s.retries = e->second.retries;
     (s.not_ready.empty() ? st.queued : st.waiting).push_back(std::move(s));
   }
   st.last = last_;

@@ -37,6 +37,7 @@
 #include "privauctiond/party_order.h"
 #include "privauctiond/readiness.h"
 #include "privauctiond/service_records.h"
+#include "privauctiond/start_plan.h"
 #include "privauctiond/start_rules.h"
 
 namespace privauctiond::fleet_detail {
@@ -51,6 +52,7 @@ inline constexpr auto kWaitLogEvery = std::chrono::seconds(30);
 inline constexpr size_t kMaxWaiting = 64;  // waiting submissions of one robot (busy beyond)
 inline constexpr size_t kMaxRememberedIds = 100000;
 inline constexpr size_t kMaxDeclines = 64;
+inline constexpr size_t kMaxStartRecords = 1024;  // starts remembered (missed robots, retries)
 
 inline std::string Join(const std::vector<std::string>& v) {
   std::string out;
@@ -119,7 +121,16 @@ class FleetService final : public AuctionService, public net::MeshListener {
     Phase phase = Phase::kWaiting;
     Clock::time_point deadline;  // robot: submit timeout
     uint64_t session = 0;
+    int attempt = 0;                   // failed runs before this one (ReadyEntry::attempt)
+    uint64_t participants = 0;         // starting or running: whom it runs among
+    std::vector<std::string> retries;  // what ended each earlier attempt
+    // A later attempt started without this robot while its own run was still on: the run's
+    // failure is final as kMissed (the text is the reason).
+    std::string missed;
   };
+  // The last start this daemon heard of for an id (any daemon's; public): told again to a
+  // robot it left out that still announces the id (it was away when the start went out).
+  using StartRecord = StartMessage;
   // ---- under mu_ ----
   void ChangedLocked() { change_pending_ = true; }
   // Calls to run once the lock is released (Flush).
@@ -135,7 +146,6 @@ class FleetService final : public AuctionService, public net::MeshListener {
   ReadyMessage ReadySetLocked() const;
   ReadySet OwnSetLocked() const;
   void BroadcastReadyLocked() { BroadcastControlLocked(ReadySetLocked()); }
-  bool AllLinksUp() const;  // every link this daemon keeps
   // What `id` waits with (task list, value range): readiness_.Reference with our own set.
   std::optional<ReadyEntry> ReferenceLocked(const std::string& id) const {
     return readiness_.Reference(id, OwnSetLocked());
@@ -145,6 +155,20 @@ class FleetService final : public AuctionService, public net::MeshListener {
   }
   std::set<std::string> KnownWaitingIdsLocked() const;
   void MaybeStartLocked();
+  // This daemon starts auctions: it computes (a member, in committee mode) and no computing
+  // peer with a smaller id is linked.
+  bool CoordinatorLocked() const;
+  bool Live(int peer) const { return peer == self_ || transport_.LinkUp(peer); }
+  bool Computes(int peer) const { return order_.member(order_.to_core[peer]); }
+  StartFacts FactsLocked(const std::string& id, const ReadyEntry& ref, Clock::time_point now);
+  void RecordStartLocked(const StartMessage& st);
+  // A start that leaves this robot out: a waiting submission ends as missed.
+  void LeftOutLocked(const StartMessage& st);
+  std::string MissedReason(const std::string& id, const StartRecord& rec) const;
+  // After a failed run: back to waiting at the next attempt (true), or false if it is final.
+  bool RetryLocked(AuctionJob& job, const AuctionRunReport& rep);
+  // The party order of one auction: its participants only.
+  PartyOrder OrderOf(const AuctionJob& job) const;
   void HandleStartLocked(int from, const StartMessage& st);
   void HandleDeclineLocked(int from, const DeclineMessage& d);
   void HandleReadyLocked(int from, const ReadyMessage& r);
@@ -160,7 +184,7 @@ class FleetService final : public AuctionService, public net::MeshListener {
   void LogLongWait();
   std::optional<PeerWait> CurrentWait() const;
   void WorkerLoop();
-  std::string LinkError(int core) const;
+  std::string LinkError(const PartyOrder& order, int core) const;
 
   asio::io_context& io_;
   net::PeerMesh& mesh_;
@@ -169,9 +193,6 @@ class FleetService final : public AuctionService, public net::MeshListener {
   const std::vector<PeerRole> mesh_roles_;
   const PartyOrder order_;
   const int self_;  // mesh index
-  // The peer that starts auctions: the least id of the fleet, or of the committee (committee
-  // mode), so that it hears every robot's readiness.
-  const int coordinator_;
   const bool client_;  // committee mode, and this daemon is not a member
   const bool robot_;
   net::TlsTransport transport_;
@@ -184,6 +205,12 @@ class FleetService final : public AuctionService, public net::MeshListener {
   std::map<std::string, Entry> entries_;
   ReadinessTable readiness_;
   std::deque<AuctionJob> jobs_;                                 // started, not yet on the worker
+  const int registered_robots_;
+  const int quorum_;
+  // Coordinator: when each waiting id (at its attempt) was first seen, for the gathering window.
+  std::map<std::string, std::pair<int, Clock::time_point>> gather_;
+  std::map<std::string, StartRecord> started_;
+  std::deque<std::string> started_order_;  // oldest first, for the bound
   std::optional<std::string> running_;
   uint64_t running_session_ = 0;
   OrderedTransport* running_transport_ = nullptr;

@@ -59,14 +59,10 @@ void FleetService::OnLinkState(int peer, bool up) {
       SendControlLocked(peer, ReadySetLocked());
       for (const DeclineMessage& d : own_declines_) SendControlLocked(peer, d);
     } else {
-      readiness_.ClearPeer(peer);  // it says again what it is ready for when it is back
-      // Committee mode: a member hears from a client only at the input and the output.
-      if (!client_ && !order_.member(order_.to_core[peer]) && running_transport_ != nullptr &&
-          !in_setup_) {
-        log_->warn("auction {}: committee client {} lost mid-auction; aborting it",
-                   running_ ? *running_ : std::string("?"), mesh_.fleet()[peer]);
-        running_transport_->PeerLost(order_.to_core[peer]);
-      }
+      // It says again what it is ready for when it is back. Committee mode: a client lost
+      // after it dealt its row ends nothing; the members finish and its output is dropped
+      // (Engine::SendClientOutputs).
+      readiness_.ClearPeer(peer);
     }
     MaybeStartLocked();
     ChangedLocked();
@@ -76,34 +72,75 @@ void FleetService::OnLinkState(int peer, bool up) {
 
 void FleetService::HandleReadyLocked(int from, const ReadyMessage& r) {
   readiness_.SetPeer(from, r);
+  if (mesh_roles_[from] == PeerRole::kRobot && Computes(self_)) {
+    for (const ReadyEntry& e : r.entries) {
+      auto rec = started_.find(e.auction);
+      if (rec != started_.end() && rec->second.attempt >= e.attempt &&
+          !InSet(rec->second.participants, from) && InSet(rec->second.participants, self_)) {
+        SendControlLocked(from, rec->second);  // it missed that start: it ends as missed
+      }
+    }
+  }
   MaybeStartLocked();
   ChangedLocked();
 }
 
 void FleetService::HandleStartLocked(int from, const StartMessage& st) {
-  if (from != coordinator_) {
-    log_->warn("peer {}: sent a start for auction {} but is not the coordinator ({})",
-               mesh_.fleet()[from], st.auction, mesh_.fleet()[coordinator_]);
+  const int n = mesh_.parties();
+  const std::string& sender = mesh_.fleet()[from];
+  // Any computing peer may start (the least live one does): two that both think they
+  // coordinate cannot both run an id, since each start needs the quorum and a robot takes one
+  // start per id at a time (doc/daemon.md, "Participants").
+  std::string bad;
+  if (!Computes(from)) bad = "it does not compute";
+  if (bad.empty() && n < 64 && (st.participants >> n) != 0) bad = "it names unknown participants";
+  if (bad.empty() && !InSet(st.participants, from)) bad = "it leaves out its sender";
+  int robots_in = 0;
+  bool members_in = true;
+  for (int p = 0; p < n && bad.empty(); ++p) {
+    if (InSet(st.participants, p) && mesh_roles_[p] == PeerRole::kRobot) ++robots_in;
+    if (!order_.committee.empty() && Computes(p) && !InSet(st.participants, p)) members_in = false;
+  }
+  if (bad.empty() && (order_.committee.empty() ? robots_in < quorum_ : !members_in)) {
+    bad = order_.committee.empty()
+              ? std::to_string(robots_in) + " robots take part, below the quorum of " +
+                    std::to_string(quorum_)
+              : "it leaves out a committee member";
+  }
+  if (!bad.empty()) {
+    log_->warn("peer {}: sent a start for auction {} that this daemon ignores: {}", sender,
+               st.auction, bad);
+    return;
+  }
+  RecordStartLocked(st);
+  if (!InSet(st.participants, self_)) {
+    LeftOutLocked(st);
     return;
   }
   if (declines_.Declined(st.session, nullptr)) return;  // a robot already declined it
-  std::string down;  // a link of this daemon that is down: set-up could not reach that peer
-  for (int i = 0; i < mesh_.parties(); ++i) {
-    if (i != mesh_.self_index() && mesh_.Linked(i) && !mesh_.IsUp(i) && down.empty()) {
+  std::string down;  // a participant's link that is down: set-up could not reach that peer
+  for (int i = 0; i < n; ++i) {
+    if (i != self_ && InSet(st.participants, i) && mesh_.Linked(i) && !mesh_.IsUp(i) &&
+        down.empty()) {
       down = mesh_.fleet()[i];
     }
   }
   StartView here;
   here.ended = results_.Find(st.auction) != nullptr || used_ids_.Contains(st.auction);
-  if (auto it = entries_.find(st.auction); it != entries_.end()) {
+  auto found = entries_.find(st.auction);
+  if (found != entries_.end()) {
     here.live = true;
-    here.waiting = it->second.phase == Phase::kWaiting;
-    here.tasks = it->second.tasks;
-    here.task_hash = it->second.hash;
-    here.value_bits = it->second.value_bits;
+    here.waiting = found->second.phase == Phase::kWaiting;
+    here.tasks = found->second.tasks;
+    here.task_hash = found->second.hash;
+    here.value_bits = found->second.value_bits;
   }
-  const std::string why = StartRefusal(st, here, robot_, shutting_down_, down,
-                                       config_.auction.value_bits);
+  std::string why = StartRefusal(st, here, robot_, shutting_down_, down,
+                                 config_.auction.value_bits);
+  if (why.empty() && robot_ && found->second.attempt != st.attempt) {
+    why = "it is at attempt " + std::to_string(found->second.attempt + 1) + " here, not " +
+          std::to_string(st.attempt + 1);
+  }
   if (!why.empty()) {
     log_->info("auction {}: declining the start of session {:016x}: {}", st.auction, st.session,
                why);
@@ -113,21 +150,57 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
     BroadcastControlLocked(own_declines_.back());
     return;
   }
+  Entry& e = entries_[st.auction];
   if (!robot_) {
-    Entry& e = entries_[st.auction];
     e.tasks = st.tasks;
     e.value_bits = st.value_bits;
     e.hash = st.task_hash;
+    e.attempt = st.attempt;
   }
-  Entry& e = entries_[st.auction];
   e.phase = Phase::kStarting;
   e.session = st.session;
-  jobs_.push_back(AuctionJob{st.auction, st.session, st.tasks, st.value_bits, st.task_hash,
-                             std::move(e.row)});
+  e.participants = st.participants;
+  AuctionJob job{st.auction, st.session, st.tasks, st.value_bits, st.task_hash, std::move(e.row)};
+  job.attempt = st.attempt;
+  job.participants = st.participants;
+  jobs_.push_back(std::move(job));
   e.row.clear();
   cv_.notify_all();
   BroadcastReadyLocked();
   ChangedLocked();
+}
+
+void FleetService::RecordStartLocked(const StartMessage& st) {
+  const bool fresh = started_.insert_or_assign(st.auction, st).second;
+  if (fresh) started_order_.push_back(st.auction);
+  while (started_order_.size() > kMaxStartRecords) {
+    started_.erase(started_order_.front());
+    started_order_.pop_front();
+  }
+}
+
+std::string FleetService::MissedReason(const std::string& id, const StartRecord& rec) const {
+  return "auction " + id + " started without this robot (attempt " +
+         std::to_string(rec.attempt + 1) + ", among " +
+         Join(ParticipantIds(mesh_.fleet(), rec.participants)) + ")";
+}
+
+void FleetService::LeftOutLocked(const StartMessage& st) {
+  auto it = entries_.find(st.auction);
+  if (!robot_ || it == entries_.end()) return;
+  const std::string why = MissedReason(st.auction, st);
+  if (it->second.phase != Phase::kWaiting) {
+    it->second.missed = why;  // its own run fails; then it is final (CompleteLocked)
+    return;
+  }
+  log_->warn("{}", why);
+  AuctionResult r;
+  r.state = AuctionResult::State::kMissed;
+  r.reason = why;
+  r.participants = ParticipantIds(mesh_.fleet(), st.participants);
+  r.attempts = it->second.attempt;
+  FinalizeLocked(st.auction, std::move(r));
+  BroadcastReadyLocked();
 }
 
 void FleetService::HandleDeclineLocked(int from, const DeclineMessage& d) {
@@ -170,22 +243,79 @@ void FleetService::RestoreLocked(AuctionJob& job) {
   ChangedLocked();
 }
 
+bool FleetService::CoordinatorLocked() const {
+  if (!Computes(self_)) return false;
+  for (int p = 0; p < self_; ++p) {  // mesh order is id order
+    if (Computes(p) && mesh_.Linked(p) && transport_.LinkUp(p)) return false;
+  }
+  return true;
+}
+
+StartFacts FleetService::FactsLocked(const std::string& id, const ReadyEntry& ref,
+                                     Clock::time_point now) {
+  const int n = mesh_.parties();
+  const ReadySet own = OwnSetLocked();
+  auto entry_of = [&](int p) -> const ReadyEntry* {
+    if (p != self_) return readiness_.Of(p, id);
+    auto it = own.find(id);
+    return it == own.end() ? nullptr : &it->second;
+  };
+  StartFacts f;
+  f.ids = mesh_.fleet();
+  for (int p = 0; p < n; ++p) {
+    const ReadyEntry* e = mesh_roles_[p] == PeerRole::kRobot ? entry_of(p) : nullptr;
+    if (e != nullptr && SameList(*e, ref)) f.attempt = std::max(f.attempt, e->attempt);
+  }
+  for (int p = 0; p < n; ++p) {
+    const bool robot = mesh_roles_[p] == PeerRole::kRobot;
+    const ReadyEntry* e = robot ? entry_of(p) : nullptr;
+    f.robot.push_back(robot);
+    if (!order_.committee.empty()) f.member.push_back(Computes(p));
+    f.live.push_back(Live(p) && (p == self_ || mesh_.Linked(p)));
+    f.ready.push_back(e != nullptr && SameList(*e, ref) && e->attempt == f.attempt);
+  }
+  auto& seen = gather_[id];
+  if (seen.second == Clock::time_point{} || seen.first != f.attempt) seen = {f.attempt, now};
+  f.window_over = now - seen.second >= config_.auction.gather;
+  if (auto rec = started_.find(id); f.attempt > 0 && rec != started_.end() &&
+                                    rec->second.attempt == f.attempt - 1) {
+    f.previous = SetBits(rec->second.participants, n);
+  }
+  f.quorum = quorum_;
+  return f;
+}
+
 void FleetService::MaybeStartLocked() {
-  if (self_ != coordinator_ || shutting_down_ || running_ || !jobs_.empty()) return;
+  if (shutting_down_ || !Computes(self_)) return;
+  const auto now = Clock::now();
+  const std::set<std::string> ids = KnownWaitingIdsLocked();
+  std::vector<std::pair<std::string, StartFacts>> facts;
+  for (const auto& id : ids) {  // every computing peer keeps the windows: it may coordinate next
+    if (const std::optional<ReadyEntry> ref = ReferenceLocked(id)) {
+      facts.emplace_back(id, FactsLocked(id, *ref, now));
+    }
+  }
+  std::erase_if(gather_, [&](const auto& g) { return ids.count(g.first) == 0; });
+  if (running_ || !jobs_.empty() || !CoordinatorLocked()) return;
   for (const auto& [id, e] : entries_) {
     if (e.phase == Phase::kStarting || e.phase == Phase::kRunning) return;
   }
-  if (!AllLinksUp()) return;
-  for (const auto& id : KnownWaitingIdsLocked()) {  // in id order: the documented start order
+  for (const auto& [id, f] : facts) {  // in id order: the documented start order
+    const StartPlan plan = PlanStart(f);
+    if (!plan.start) continue;
     const std::optional<ReadyEntry> ref = ReferenceLocked(id);
-    if (!ref || !NotReadyLocked(*ref).empty()) continue;
     const uint64_t session = NewSessionId();
     if (session == 0) {
       log_->error("auction {}: the system CSPRNG failed; cannot draw a session id", id);
       return;
     }
-    log_->info("auction {}: every robot is ready; starting it as session {:016x}", id, session);
-    const StartMessage st{id, session, ref->tasks, ref->value_bits, ref->task_hash};
+    const std::vector<std::string> among = ParticipantIds(mesh_.fleet(), plan.participants);
+    log_->info("auction {}: starting it as session {:016x}{} among {} ({} peers)", id, session,
+               f.attempt > 0 ? " (attempt " + std::to_string(f.attempt + 1) + ")" : "",
+               Join(among), among.size());
+    StartMessage st{id, session, ref->tasks, ref->value_bits, ref->task_hash};
+    st.attempt = f.attempt;
+    st.participants = plan.participants;
     BroadcastControlLocked(st);
     HandleStartLocked(self_, st);
     return;
@@ -198,7 +328,7 @@ ReadyMessage FleetService::ReadySetLocked() const {
   ReadyMessage m;
   for (const auto& [id, e] : entries_) {
     if (robot_ && e.phase == Phase::kWaiting) {
-      m.entries.push_back(ReadyEntry{id, e.tasks, e.value_bits, e.hash});
+      m.entries.push_back(ReadyEntry{id, e.tasks, e.value_bits, e.hash, e.attempt});
     }
   }
   return m;
@@ -215,15 +345,6 @@ void FleetService::BroadcastControlLocked(const ControlMessage& m) {
   for (int p = 0; p < mesh_.parties(); ++p) {
     if (p != self_ && mesh_.Linked(p)) SendControlLocked(p, m);
   }
-}
-
-bool FleetService::AllLinksUp() const {
-  // The transport's view, not the mesh's: a peer's readiness can arrive on its link before the
-  // link change reaches the transport, and an auction started then would find the link lost.
-  for (int p = 0; p < mesh_.parties(); ++p) {
-    if (p != self_ && mesh_.Linked(p) && !transport_.LinkUp(p)) return false;
-  }
-  return true;
 }
 
 ReadySet FleetService::OwnSetLocked() const {
@@ -269,8 +390,41 @@ void FleetService::ExpireLocked(Clock::time_point now) {
                   static_cast<size_t>(std::max(0, config_.results.keep_count)));
 }
 
-void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) {
+bool FleetService::RetryLocked(AuctionJob& job, const AuctionRunReport& rep) {
   auto it = entries_.find(job.auction);
+  if (!rep.retryable || shutting_down_ || it == entries_.end() || !it->second.missed.empty()) {
+    return false;
+  }
+  Entry& e = it->second;
+  const std::string what = "attempt " + std::to_string(job.attempt + 1) + ": " + rep.reason;
+  if (job.attempt + 1 >= kMaxAttempts) {
+    log_->warn("auction {}: {}; that was the last of {} attempts", job.auction, what,
+               kMaxAttempts);
+    return false;
+  }
+  log_->warn("auction {}: {}; no output was given anywhere, so it runs again among the "
+             "survivors (attempt {})",
+             job.auction, what, job.attempt + 2);
+  if (!robot_) {
+    entries_.erase(it);  // a helper takes the next attempt's start afresh
+  } else {
+    e.retries.push_back(what);
+    e.phase = Phase::kWaiting;
+    e.session = 0;
+    e.participants = 0;
+    e.attempt = job.attempt + 1;
+    e.row = std::move(job.row);
+    job.row.clear();
+    // Time for the survivors to gather again, even when the submit timeout is near.
+    e.deadline = std::max(e.deadline,
+                          Clock::now() + config_.auction.gather + std::chrono::seconds(5));
+  }
+  BroadcastReadyLocked();
+  ChangedLocked();
+  return true;
+}
+
+void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) {
   std::string who;
   if (rep.setup_failed && declines_.Declined(job.session, &who) && !shutting_down_) {
     log_->info("auction {}: start of session {:016x} cancelled ({} declined it); waiting again",
@@ -278,19 +432,34 @@ void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) 
     RestoreLocked(job);
     return;
   }
+  if (!rep.status.ok() && RetryLocked(job, rep)) return;
+  auto it = entries_.find(job.auction);
+  const PartyOrder order = OrderOf(job);
   AuctionResult r;
-  LastAuction last{job.auction, "finished", rep.iterations, rep.rounds, rep.bytes_sent,
-                   rep.duration_ms, {}};
+  r.participants = ParticipantIds(mesh_.fleet(), job.participants);
+  r.attempts = job.attempt + 1;
+  LastAuction last;
+  last.id = job.auction;
+  last.state = "finished";
+  last.iterations = rep.iterations;
+  last.rounds = rep.rounds;
+  last.bytes_sent = rep.bytes_sent;
+  last.duration_ms = rep.duration_ms;
   last.value_bits = rep.value_bits;
   last.prf_bytes = rep.prf_bytes;
   last.prg_bytes = rep.prg_bytes;
+  last.participants = ParticipantIds(mesh_.fleet(), job.participants);
+  const int computing = order.committee.empty() ? order.parties()
+                                                : static_cast<int>(order.committee.size());
+  last.threshold = (computing - 1) / 2;
+  last.attempts = job.attempt + 1;
   if (rep.status.ok()) {
-    const Entry& e = it->second;
     if (rep.task) {
       r.state = AuctionResult::State::kAssigned;
       r.task = *rep.task;
-      if (*rep.task >= 0 && static_cast<size_t>(*rep.task) < e.names.size()) {
-        r.task_name = e.names[*rep.task];
+      if (it != entries_.end() && *rep.task >= 0 &&
+          static_cast<size_t>(*rep.task) < it->second.names.size()) {
+        r.task_name = it->second.names[*rep.task];
       }
     } else {
       r.state = AuctionResult::State::kUnassigned;  // also every helper's result
@@ -301,9 +470,17 @@ void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) 
                                  (job.value_bits == kDerivedValueBits ? " (derived)" : "")
                            : " at the range the committee derived";
     log_->info("auction {}: finished ({} iterations{}, {} rounds, {} bytes sent, {:.1f} ms; {}; "
-               "prf {} bytes, prg {} bytes)",
+               "prf {} bytes, prg {} bytes; among {} peers, t = {}{})",
                job.auction, rep.iterations, range, rep.rounds, rep.bytes_sent, rep.duration_ms,
-               rep.variants, rep.prf_bytes, rep.prg_bytes);
+               rep.variants, rep.prf_bytes, rep.prg_bytes, last.participants.size(),
+               last.threshold,
+               job.attempt > 0 ? ", attempt " + std::to_string(job.attempt + 1) : "");
+  } else if (it != entries_.end() && !it->second.missed.empty() && !shutting_down_) {
+    r.state = AuctionResult::State::kMissed;
+    r.reason = it->second.missed;
+    last.state = "missed";
+    last.reason = r.reason;
+    log_->warn("{}", r.reason);
   } else {
     r.state = AuctionResult::State::kAborted;
     r.reason = shutting_down_ ? "daemon stopping" : rep.reason;
@@ -311,19 +488,24 @@ void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) 
     last.reason = r.reason;
     const auto& info = rep.status.abort_info();
     auto id = [&](int core) {
-      return core >= 0 && core < static_cast<int>(order_.ids.size()) ? order_.ids[core]
-                                                                     : std::string("none");
+      return core >= 0 && core < order.parties() ? order.ids[core] : std::string("none");
     };
     log_->warn("auction {}: aborted: {} (cause {}, culprit {}, reported by {}; {} rounds, "
-               "{:.1f} ms)",
+               "{:.1f} ms{})",
                job.auction, r.reason,
                info ? privauction::StatusCodeName(info->cause)
                     : privauction::StatusCodeName(rep.status.code()),
-               id(rep.culprit_core), id(info ? info->reporter : -1), rep.rounds, rep.duration_ms);
+               id(rep.culprit_core), id(info ? info->reporter : -1), rep.rounds, rep.duration_ms,
+               rep.retryable ? "" : "; final: outputs may have begun, or not a lost peer");
   }
   WipeRow(job.row);
   last_ = last;
   if (it != entries_.end()) FinalizeLocked(job.auction, r);
+}
+
+PartyOrder FleetService::OrderOf(const AuctionJob& job) const {
+  return PartyOrder::Among(mesh_.fleet(), mesh_roles_, config_.auction.committee,
+                           SetBits(job.participants, mesh_.parties()));
 }
 
 // ---------------------------------------------------------------- threads
@@ -374,13 +556,18 @@ void FleetService::Tick() {
       }
       AuctionResult r;
       r.state = AuctionResult::State::kAborted;
-      r.reason = "submit timeout (" + std::to_string(timeouts_.submit.count()) +
-                 " s): robots never ready: " +
+      r.reason = "submit timeout (" + std::to_string(timeouts_.submit.count()) + " s; " +
+                 (order_.committee.empty()
+                      ? "quorum " + std::to_string(quorum_) + " of " +
+                            std::to_string(registered_robots_) + " robots"
+                      : "every committee member needed") +
+                 "): robots never ready: " +
                  (missing.empty() && client_
                       ? "not known here (a committee client hears only the committee; see "
                         "privauctionctl status on a member)"
                       : Join(missing)) +
                  clash;
+      for (const auto& earlier : e.retries) r.reason += "; " + earlier;
       log_->warn("auction {}: aborted: {}", id, r.reason);
       timed_out.emplace_back(id, std::move(r));
     }
@@ -410,9 +597,9 @@ void FleetService::LogLongWait() {
   log_->info("auction {}: {}", auction, DescribeWait(*w));
 }
 
-std::string FleetService::LinkError(int core) const {
-  if (core < 0 || core >= static_cast<int>(order_.to_mesh.size())) return std::string();
-  const int mesh_index = order_.to_mesh[core];
+std::string FleetService::LinkError(const PartyOrder& order, int core) const {
+  if (core < 0 || core >= static_cast<int>(order.to_mesh.size())) return std::string();
+  const int mesh_index = order.to_mesh[core];
   const auto links = mesh_.Links();
   return mesh_index >= 0 && mesh_index < static_cast<int>(links.size())
              ? links[mesh_index].last_error
@@ -434,18 +621,25 @@ void FleetService::WorkerLoop() {
     it->second.phase = Phase::kRunning;
     running_ = job.auction;
     running_session_ = job.session;
-    OrderedTransport ordered(transport_, order_, job.session, stash_);
+    const PartyOrder order = OrderOf(job);
+    OrderedTransport ordered(transport_, order, job.session, stash_);
     running_transport_ = &ordered;
     in_setup_ = true;
     const TimeoutConfig timeouts = timeouts_;
     ChangedLocked();
     lock.unlock();
     Flush();
-    log_->info("auction {}: started (session {:016x}; {} robots, {} helpers, {} tasks)",
-               job.auction, job.session, order_.robots, order_.helpers, job.tasks);
+    const int computing = order.committee.empty() ? order.parties()
+                                                  : static_cast<int>(order.committee.size());
+    log_->info("auction {}: started (session {:016x}{}; {} robots, {} helpers, {} tasks; "
+               "private against any {} of the {} computing peers; among {})",
+               job.auction, job.session,
+               job.attempt > 0 ? ", attempt " + std::to_string(job.attempt + 1) : "",
+               order.robots, order.helpers, job.tasks, (computing - 1) / 2, computing,
+               Join(order.ids));
     const AuctionRunReport rep =
-        RunFleetAuction(ordered, order_, config_.auction, timeouts, job, in_setup_,
-                        [this](int core) { return LinkError(core); },
+        RunFleetAuction(ordered, order, config_.auction, timeouts, job, in_setup_,
+                        [this, &order](int core) { return LinkError(order, core); },
                         [&] { log_->debug("auction {}: session set up", job.auction); });
     lock.lock();
     running_transport_ = nullptr;

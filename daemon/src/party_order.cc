@@ -20,10 +20,21 @@ constexpr auto kSlice = std::chrono::milliseconds(50);
 PartyOrder PartyOrder::Make(const std::vector<std::string>& mesh_ids,
                             const std::vector<PeerRole>& mesh_roles,
                             const std::vector<std::string>& committee) {
+  return Among(mesh_ids, mesh_roles, committee, std::vector<bool>(mesh_ids.size(), true));
+}
+
+PartyOrder PartyOrder::Among(const std::vector<std::string>& mesh_ids,
+                             const std::vector<PeerRole>& mesh_roles,
+                             const std::vector<std::string>& committee,
+                             const std::vector<bool>& participant) {
   PartyOrder o;
   const int n = static_cast<int>(mesh_ids.size());
   std::vector<int> robots, helpers;
-  for (int i = 0; i < n; ++i) (mesh_roles[i] == PeerRole::kRobot ? robots : helpers).push_back(i);
+  for (int i = 0; i < n; ++i) {
+    if (i < static_cast<int>(participant.size()) && participant[i]) {
+      (mesh_roles[i] == PeerRole::kRobot ? robots : helpers).push_back(i);
+    }
+  }
   auto by_id = [&](int a, int b) { return mesh_ids[a] < mesh_ids[b]; };
   std::sort(robots.begin(), robots.end(), by_id);
   std::sort(helpers.begin(), helpers.end(), by_id);
@@ -32,7 +43,7 @@ PartyOrder PartyOrder::Make(const std::vector<std::string>& mesh_ids,
   o.to_mesh = robots;
   o.to_mesh.insert(o.to_mesh.end(), helpers.begin(), helpers.end());
   o.to_core.assign(n, -1);
-  for (int c = 0; c < n; ++c) {
+  for (int c = 0; c < static_cast<int>(o.to_mesh.size()); ++c) {
     o.to_core[o.to_mesh[c]] = c;
     o.ids.push_back(mesh_ids[o.to_mesh[c]]);
     o.roles.push_back(mesh_roles[o.to_mesh[c]]);
@@ -87,11 +98,6 @@ Result<Bytes> OrderedTransport::Receive(int from, uint64_t session, uint64_t ste
                                                     privauction::StatusCode::kUnavailable,
                                                     self()});
     }
-    if (const int lost = lost_.load(); lost >= 0 && step != net::kSetupStep) {
-      return Status::Aborted(privauction::AbortInfo{session_, step, lost,
-                                                    privauction::StatusCode::kUnavailable,
-                                                    self()});
-    }
     const auto slice_end = std::min(deadline, Clock::now() + kSlice);
     Result<Bytes> r = base_.Receive(mesh_from, session, step, slice_end);
     if (!r.ok()) {
@@ -122,10 +128,14 @@ void OrderedTransport::SendAbort(uint64_t session, const Bytes& encoded_abort) {
 std::vector<std::pair<int, Bytes>> OrderedTransport::CollectAborts(uint64_t session,
                                                                    Clock::time_point until) {
   auto aborts = base_.CollectAborts(session, until);
-  for (auto& [sender, payload] : aborts) {
-    if (sender >= 0 && sender < parties()) sender = order_.to_core[sender];
+  std::vector<std::pair<int, Bytes>> out;
+  for (auto& [sender, payload] : aborts) {  // a peer outside the participants is not heard
+    if (sender >= 0 && sender < static_cast<int>(order_.to_core.size()) &&
+        order_.to_core[sender] >= 0) {
+      out.emplace_back(order_.to_core[sender], std::move(payload));
+    }
   }
-  return aborts;
+  return out;
 }
 
 void OrderedTransport::EndSession(uint64_t session) { base_.EndSession(session); }

@@ -3,11 +3,7 @@
 namespace privauctiond {
 
 namespace {
-// The same task list and value range (the auction id is the key it was found under).
-bool Same(const ReadyEntry& e, const ReadyEntry& want) {
-  return e.tasks == want.tasks && e.task_hash == want.task_hash &&
-         e.value_bits == want.value_bits;
-}
+bool Same(const ReadyEntry& e, const ReadyEntry& want) { return SameList(e, want); }
 }  // namespace
 
 ReadinessTable::ReadinessTable(std::vector<std::string> ids, std::vector<PeerRole> roles,
@@ -42,6 +38,12 @@ std::optional<ReadyEntry> ReadinessTable::Reference(const std::string& auction,
     if (auto it = peers_[p].find(auction); it != peers_[p].end()) return it->second;
   }
   return std::nullopt;
+}
+
+const ReadyEntry* ReadinessTable::Of(int peer, const std::string& auction) const {
+  if (peer < 0 || peer >= static_cast<int>(peers_.size()) || peer == self_) return nullptr;
+  auto it = peers_[peer].find(auction);
+  return it == peers_[peer].end() ? nullptr : &it->second;
 }
 
 std::set<std::string> ReadinessTable::AnnouncedIds() const {

@@ -144,6 +144,11 @@ class Runner {
                                               payload.size());
   }
 
+  // Every peer of the fleet (a start's participants).
+  uint64_t AllParticipants() const {
+    return a_.parties >= 64 ? ~uint64_t{0} : (uint64_t{1} << a_.parties) - 1;
+  }
+
   void Attack(uint64_t session) {
     if (!Reconnect()) {
       rep_.attack = "refused";
@@ -169,7 +174,7 @@ class Runner {
       (void)peer_->WriteFrame(LinkFrameType::kControl, 0, 0,
                               privauctiond::EncodeControl(privauctiond::StartMessage{
                                   entry.auction, session, entry.tasks, entry.value_bits,
-                                  entry.task_hash}));
+                                  entry.task_hash, 0, AllParticipants()}));
     }
     auto setup = peer_->WaitFor(
         [](const LinkFrame& f) { return f.type == LinkFrameType::kSetup; }, 60s);
@@ -242,7 +247,8 @@ class Runner {
       return Frame(LinkFrameType::kControl, 0, 0,
                    privauctiond::EncodeControl(privauctiond::StartMessage{
                        "flood-" + std::to_string(i), 1 + u(1u << 30), 3, 16,
-                       std::string(privauctiond::kTaskHashChars, 'b')}));
+                       std::string(privauctiond::kTaskHashChars, 'b'),
+                       static_cast<int>(u(privauctiond::kMaxAttempts)), 1 + u(~uint64_t{0})}));
     });
     // One frame each that closes the link, then a reconnect.
     for (uint64_t i = 0; i < std::min<uint64_t>(n / 5000, 100) && TimeLeft(); ++i) {

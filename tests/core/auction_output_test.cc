@@ -205,5 +205,39 @@ TEST(AuctionSetup, DefaultKappaFitsTheFieldForDefaultShapes) {
   }
 }
 
+// The retry rule's mark (Engine::outputs_begun, doc/threat-model.md "Retries"): a clean run
+// passes it on every party; a party lost mid-auction (silent from step 10 on, as a crashed
+// process) leaves every party's run failed before it, so none may hold an output.
+TEST(AuctionOutput, OutputsBeginOnlyAfterEveryPartyReachedThem) {
+  const Values v = {{5, 1, 3}, {2, 8, 1}, {4, 4, 9}};
+  for (const bool fault : {false, true}) {
+    ClusterOptions o;
+    o.parties = 4;  // 3 robots + 1 helper
+    o.engine.receive_timeout = std::chrono::milliseconds(3000);
+    if (fault) {
+      o.faults.resize(4);
+      o.faults[1].drop_from_step = 10;
+      o.faults[1].silent = true;
+    }
+    std::mutex mu;
+    std::vector<int> begun(4, -1);
+    auto r = RunLocalCluster(Field::Mersenne127(), o, [&](PartyContext& ctx) -> Status {
+      Engine& e = ctx.engine();
+      const int me = e.self();
+      AuctionParams p;
+      p.ell = 8;
+      auto out = RunAuction(e, AuctionShape{3, 3}, p, me < 3 ? v[me] : std::vector<int64_t>{});
+      std::lock_guard<std::mutex> lock(mu);
+      begun[me] = e.outputs_begun() ? 1 : 0;
+      return out.status();
+    });
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_EQ((*r)[k].status.ok(), !fault) << "party " << k;
+      EXPECT_EQ(begun[k], fault ? 0 : 1) << "party " << k << (fault ? " (fault)" : "");
+    }
+  }
+}
+
 }  // namespace
 }  // namespace privauction

@@ -188,9 +188,14 @@ TEST(ApiProtocolTest, EncodeStatus) {
   s.peers.push_back({"robot-02", PeerRole::kRobot, true, ""});
   s.peers.push_back({"helper-01", PeerRole::kHelper, false, "connection refused"});
   s.running = AuctionSummary{"a7", 5, {}, PeerWait{"robot-04", 303, 12.7, true, 301},
-                             "auction", 9};
-  s.waiting.push_back({"a9", 5, {"robot-03"}, {}, {}});
-  s.last = LastAuction{"a6", "finished", 9, 180, 1234567, 812.5, "", 456000, 7890, 8};
+                             "auction", 9, {}, 0, {"robot-01", "robot-02", "helper-01"}, 1, 2,
+                             {"attempt 1: peer robot-03 lost"}};
+  s.waiting.push_back({"a9", 5, {"robot-03"}, {}, {}, 0, {"robot-03"}, 2, {}, 0, 0, {}});
+  s.last = LastAuction{"a6", "finished", 9, 180, 1234567, 812.5, "", 456000, 7890, 8,
+                       {"robot-01", "robot-02", "helper-01"}, 1, 2};
+  s.quorum = 2;
+  s.registered_robots = 3;
+  s.gather_ms = 3000;
   const std::string line = EncodeStatus(s, "0.1.0");
   ASSERT_EQ(line.back(), '\n');
   EXPECT_EQ(line.find('\n'), line.size() - 1);
@@ -227,12 +232,27 @@ TEST(ApiProtocolTest, EncodeStatus) {
   EXPECT_EQ(j["last_auction"]["prg_bytes"], 7890);
   EXPECT_FALSE(j["last_auction"].contains("reason"));
   EXPECT_EQ(line.rfind("{\"ok\":true,\"api\":1,\"version\"", 0), 0u) << line;
+  // Participants, quorum and retries (issue 25).
+  EXPECT_EQ(j["quorum"]["robots"], 2);
+  EXPECT_EQ(j["quorum"]["of"], 3);
+  EXPECT_EQ(j["quorum"]["gather_ms"], 3000);
+  EXPECT_EQ(j["running"]["participants"].size(), 3u);
+  EXPECT_EQ(j["running"]["threshold"], 1);
+  EXPECT_EQ(j["running"]["attempt"], 2);
+  EXPECT_EQ(j["running"]["retries"][0], "attempt 1: peer robot-03 lost");
+  EXPECT_FALSE(j["running"].contains("absent"));
+  EXPECT_EQ(j["waiting"][0]["absent"][0], "robot-03");
+  EXPECT_EQ(j["waiting"][0]["ready"], 2);
+  EXPECT_FALSE(j["waiting"][0].contains("participants"));
+  EXPECT_EQ(j["last_auction"]["participants"][2], "helper-01");
+  EXPECT_EQ(j["last_auction"]["threshold"], 1);
+  EXPECT_EQ(j["last_auction"]["attempts"], 2);
 
   ServiceStatus empty;
   const Json e = Json::parse(EncodeStatus(empty, "x"));
   EXPECT_TRUE(e["running"].is_null());
   EXPECT_TRUE(e["last_auction"].is_null());
-  empty.last = LastAuction{"c1", "finished", 3, 40, 200, 9.0, "", 0, 0, 0};  // a client, derived
+  empty.last = LastAuction{"c1", "finished", 3, 40, 200, 9.0, "", 0, 0, 0, {}, 0, 0};  // a client
   EXPECT_TRUE(Json::parse(EncodeStatus(empty, "x"))["last_auction"]["value_bits"].is_null());
 }
 

@@ -39,6 +39,20 @@ std::string ErrorOf(const std::string& text) {
     EXPECT_NE(e.find(needle), std::string::npos) << "error: " << e; \
   } while (0)
 
+TEST(ConfigTest, QuorumAndGatheringWindow) {
+  auto c = ParseConfig(Minimal(), "test.conf");
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->auction.quorum, 0);
+  EXPECT_EQ(c->auction.gather, std::chrono::milliseconds(3000));
+  EXPECT_EQ(QuorumOf(c->auction, 2), 2);
+  EXPECT_EQ(QuorumOf(c->auction, 7), 4);
+  EXPECT_EQ(QuorumOf(c->auction, 8), 5);
+  auto d = ParseConfig(Minimal("[auction]\nquorum = 2\ngather_ms = 0\n"), "test.conf");
+  ASSERT_TRUE(d.ok()) << d.status().message();
+  EXPECT_EQ(QuorumOf(d->auction, 2), 2);
+  EXPECT_EQ(d->auction.gather, std::chrono::milliseconds(0));
+}
+
 TEST(ConfigTest, ShippedFileParses) {
   auto c = LoadConfig(PRIVAUCTION_SOURCE_DIR "/etc/privauctiond.conf");
   ASSERT_TRUE(c.ok()) << c.status().message();
@@ -225,6 +239,12 @@ TEST(ConfigTest, BadValues) {
   EXPECT_ERROR(Minimal("[auction]\nvalue_range = \"tight\"\n"),
                "auction.value_range: must be one of derived | ceiling, got \"tight\"");
   EXPECT_ERROR(Minimal("[auction]\nprf = 1\n"), "auction.prf: must be a string");
+  // Two robots: a quorum below the majority (2) could split the fleet, above 2 never starts.
+  EXPECT_ERROR(Minimal("[auction]\nquorum = 1\n"),
+               "auction.quorum: is 1; with 2 registered robots it must be 0 (a strict majority, "
+               "2) or 2..2");
+  EXPECT_ERROR(Minimal("[auction]\nquorum = 3\n"), "auction.quorum: is 3");
+  EXPECT_ERROR(Minimal("[auction]\ngather_ms = -1\n"), "auction.gather_ms: must be in");
   EXPECT_ERROR(Minimal("[auction]\nlink_mbit = 0\n"),
                "auction.link_mbit: must be in [0.001, 1e+06], got 0");
   EXPECT_ERROR(Minimal("[auction]\nlink_rtt_ms = -1.5\n"),

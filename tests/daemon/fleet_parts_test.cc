@@ -18,6 +18,7 @@
 #include "privauctiond/party_order.h"
 #include "privauctiond/readiness.h"
 #include "privauctiond/service_records.h"
+#include "privauctiond/start_plan.h"
 #include "privauctiond/start_rules.h"
 #include "privauctiond/submission_check.h"
 
@@ -30,8 +31,9 @@ const std::string kHashA(64, 'a');
 const std::string kHashB = std::string(63, 'b') + "0";
 
 TEST(ControlMessage, RoundTrips) {
-  const ReadyMessage ready{{ReadyEntry{"a1", 3, 9, kHashA},
-                            ReadyEntry{std::string(64, 'Z'), 65535, kMaxValueBits, kHashB}}};
+  const ReadyMessage ready{{ReadyEntry{"a1", 3, 9, kHashA, 0},
+                            ReadyEntry{std::string(64, 'Z'), 65535, kMaxValueBits, kHashB,
+                                       kMaxAttempts - 1}}};
   auto r = DecodeControl(EncodeControl(ready));
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   ASSERT_TRUE(std::holds_alternative<ReadyMessage>(*r));
@@ -41,7 +43,8 @@ TEST(ControlMessage, RoundTrips) {
   ASSERT_TRUE(empty.ok());
   EXPECT_TRUE(std::get<ReadyMessage>(*empty).entries.empty());
 
-  const StartMessage start{"job-7.x_y", 0x0123456789abcdefULL, 5, kMinValueBits, kHashB};
+  const StartMessage start{"job-7.x_y", 0x0123456789abcdefULL, 5, kMinValueBits, kHashB, 3,
+                           0x8000000000000005ULL};
   auto s = DecodeControl(EncodeControl(start));
   ASSERT_TRUE(s.ok()) << s.status().ToString();
   const auto& gs = std::get<StartMessage>(*s);
@@ -50,6 +53,8 @@ TEST(ControlMessage, RoundTrips) {
   EXPECT_EQ(gs.tasks, 5);
   EXPECT_EQ(gs.value_bits, kMinValueBits);
   EXPECT_EQ(gs.task_hash, kHashB);
+  EXPECT_EQ(gs.attempt, 3);
+  EXPECT_EQ(gs.participants, 0x8000000000000005ULL);
 
   auto d = DecodeControl(EncodeControl(DeclineMessage{"a1", 42}));
   ASSERT_TRUE(d.ok());
@@ -67,7 +72,7 @@ void ExpectDataLoss(const Bytes& b, const std::string& needle) {
 TEST(ControlMessage, RefusesEveryMalformedField) {
   ExpectDataLoss({}, "truncated at kind");
   ExpectDataLoss({9}, "unknown kind 9");
-  Bytes start = EncodeControl(StartMessage{"a1", 7, 3, 16, kHashA});
+  Bytes start = EncodeControl(StartMessage{"a1", 7, 3, 16, kHashA, 0, 1});
   for (size_t cut = 1; cut < start.size(); ++cut) {
     ExpectDataLoss(Bytes(start.begin(), start.begin() + static_cast<std::ptrdiff_t>(cut)),
                    "truncated");
@@ -75,23 +80,29 @@ TEST(ControlMessage, RefusesEveryMalformedField) {
   Bytes trailing = start;
   trailing.push_back(0);
   ExpectDataLoss(trailing, "trailing bytes");
-  ExpectDataLoss(EncodeControl(StartMessage{"a1", 0, 3, 16, kHashA}), "session is 0");
-  ExpectDataLoss(EncodeControl(StartMessage{"a b", 7, 3, 16, kHashA}), "not a valid auction id");
-  ExpectDataLoss(EncodeControl(StartMessage{"", 7, 3, 16, kHashA}), "not a valid auction id");
-  ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 0, 16, kHashA}), "tasks is 0");
-  ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 3, 16, std::string(64, 'A')}), "lowercase hex");
+  ExpectDataLoss(EncodeControl(StartMessage{"a1", 0, 3, 16, kHashA, 0, 1}), "session is 0");
+  ExpectDataLoss(EncodeControl(StartMessage{"a b", 7, 3, 16, kHashA, 0, 1}), "not a valid auction id");
+  ExpectDataLoss(EncodeControl(StartMessage{"", 7, 3, 16, kHashA, 0, 1}), "not a valid auction id");
+  ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 0, 16, kHashA, 0, 1}), "tasks is 0");
+  ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 3, 16, std::string(64, 'A'), 0, 1}), "lowercase hex");
   ExpectDataLoss(EncodeControl(ReadyMessage{{ReadyEntry{"a\n", 1, 16, kHashA}}}),
                  "not a valid auction id");
   // A value range outside 2..40 and not 0 (derived), in a start and in a ready entry.
   for (int bits : {1, kMaxValueBits + 1, 255}) {
     const std::string what = "value bits is outside 2..40 and not 0 (derived)";
-    ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 3, bits, kHashA}), what);
+    ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 3, bits, kHashA, 0, 1}), what);
     ExpectDataLoss(EncodeControl(ReadyMessage{{ReadyEntry{"a1", 3, bits, kHashA}}}), what);
   }
-  const StartMessage derived{"a1", 7, 3, kDerivedValueBits, kHashA};
+  const StartMessage derived{"a1", 7, 3, kDerivedValueBits, kHashA, 0, 1};
   auto d = DecodeControl(EncodeControl(derived));
   ASSERT_TRUE(d.ok()) << d.status().ToString();
   EXPECT_EQ(std::get<StartMessage>(*d).value_bits, kDerivedValueBits);
+  ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 3, 16, kHashA, 0, 0}),
+                 "participants is empty");
+  ExpectDataLoss(EncodeControl(StartMessage{"a1", 7, 3, 16, kHashA, kMaxAttempts, 1}),
+                 "attempt is 8, above 7");
+  ExpectDataLoss(EncodeControl(ReadyMessage{{ReadyEntry{"a1", 3, 16, kHashA, 200}}}),
+                 "attempt is 200, above 7");
   Bytes many = {1, 0x01, 0x04};  // 1025 entries announced
   ExpectDataLoss(many, "more than 1024 entries");
 }
@@ -458,6 +469,105 @@ TEST(ServiceRecords, ResultWaitersResolveOnlyTheirAuctionOnce) {
 }
 
 // The rule for taking a start (start_rules.h), every reason on its own.
+// Five robots r0..r4 and one helper h (mesh order: h, r0, .., r4), quorum 3.
+StartFacts FiveRobotsAndAHelper() {
+  StartFacts f;
+  f.ids = {"h", "r0", "r1", "r2", "r3", "r4"};
+  f.robot = {false, true, true, true, true, true};
+  f.live.assign(6, true);
+  f.ready = {false, true, true, true, true, true};
+  f.quorum = 3;
+  return f;
+}
+
+TEST(StartPlan, EveryRobotReadyStartsAtOnceWithTheLinkedHelpers) {
+  StartFacts f = FiveRobotsAndAHelper();
+  StartPlan p = PlanStart(f);
+  EXPECT_TRUE(p.start);
+  EXPECT_EQ(p.participants, 0b111111u);
+  f.live[0] = false;  // the helper is off: the robots alone
+  p = PlanStart(f);
+  EXPECT_TRUE(p.start);
+  EXPECT_EQ(p.participants, 0b111110u);
+  EXPECT_EQ(ParticipantIds(f.ids, p.participants),
+            (std::vector<std::string>{"r0", "r1", "r2", "r3", "r4"}));
+}
+
+TEST(StartPlan, AbsentRobotsWaitForTheWindowThenTheQuorumStarts) {
+  StartFacts f = FiveRobotsAndAHelper();
+  f.live[2] = f.ready[2] = false;  // r1 off
+  f.ready[5] = false;              // r4 linked, not ready
+  StartPlan p = PlanStart(f);
+  EXPECT_FALSE(p.start);
+  EXPECT_EQ(p.waiting, "gathering: 3 of 5 robots ready");
+  f.window_over = true;
+  p = PlanStart(f);
+  EXPECT_TRUE(p.start);
+  EXPECT_EQ(ParticipantIds(f.ids, p.participants),
+            (std::vector<std::string>{"h", "r0", "r2", "r3"}));
+  f.ready[4] = false;  // 2 of 5: below the quorum, however long it waits
+  p = PlanStart(f);
+  EXPECT_FALSE(p.start);
+  EXPECT_EQ(p.waiting, "below quorum: 2 of 5 robots ready, quorum 3");
+}
+
+TEST(StartPlan, ARetryGoesAsSoonAsEveryLinkedSurvivorIsBack) {
+  StartFacts f = FiveRobotsAndAHelper();
+  f.attempt = 1;
+  f.previous = {true, true, true, true, true, false};  // r4 was not in attempt 1
+  f.live[3] = f.ready[3] = false;                     // r2 was lost
+  f.ready[5] = false;
+  StartPlan p = PlanStart(f);
+  EXPECT_TRUE(p.start) << p.waiting;
+  EXPECT_EQ(ParticipantIds(f.ids, p.participants),
+            (std::vector<std::string>{"h", "r0", "r1", "r3"}));
+  f.ready[4] = false;  // r3 still linked but not back yet: wait (for the window)
+  EXPECT_FALSE(PlanStart(f).start);
+  f.window_over = true;  // r3 is stuck: two robots alone are below the quorum
+  p = PlanStart(f);
+  EXPECT_FALSE(p.start);
+  EXPECT_EQ(p.waiting, "below quorum: 2 of 5 robots ready, quorum 3");
+  f.quorum = 2;  // with a quorum of 2 (a fleet of 3) the window's end lets them go
+  p = PlanStart(f);
+  EXPECT_TRUE(p.start);
+  EXPECT_EQ(ParticipantIds(f.ids, p.participants), (std::vector<std::string>{"h", "r0", "r1"}));
+}
+
+TEST(StartPlan, FewerThanThreeComputingPeersNeverStart) {
+  StartFacts f;
+  f.ids = {"r0", "r1", "r2"};
+  f.robot = {true, true, true};
+  f.live = {true, true, false};
+  f.ready = {true, true, false};
+  f.quorum = 2;
+  f.window_over = true;
+  const StartPlan p = PlanStart(f);
+  EXPECT_FALSE(p.start);
+  EXPECT_NE(p.waiting.find("only 2 computing peers"), std::string::npos) << p.waiting;
+}
+
+TEST(StartPlan, CommitteeModeNeedsEveryMemberAndAnyNumberOfClients) {
+  StartFacts f;
+  f.ids = {"h0", "h1", "r0", "r1", "r2", "r3"};
+  f.robot = {false, false, true, true, true, true};
+  f.member = {true, true, true, false, false, false};  // committee h0, h1, r0
+  f.live.assign(6, true);
+  f.ready = {false, false, true, true, false, false};
+  f.quorum = 3;  // counts robots outside committee mode only
+  f.window_over = true;
+  StartPlan p = PlanStart(f);
+  EXPECT_TRUE(p.start) << p.waiting;
+  EXPECT_EQ(ParticipantIds(f.ids, p.participants),
+            (std::vector<std::string>{"h0", "h1", "r0", "r1"}));
+  f.live[1] = false;
+  p = PlanStart(f);
+  EXPECT_FALSE(p.start);
+  EXPECT_EQ(p.waiting, "committee member h1 is not linked");
+  f.live[1] = true;
+  f.ready[2] = false;  // a member robot that has not submitted
+  EXPECT_EQ(PlanStart(f).waiting, "committee member r0 is not ready");
+}
+
 TEST(StartRules, EveryReasonToDecline) {
   const StartMessage st{"a1", 7, 3, 9, kHashA};
   StartView waiting;
@@ -494,7 +604,7 @@ TEST(StartRules, EveryReasonToDecline) {
             "it has already started or ended here");
   EXPECT_EQ(StartRefusal(st, StartView{}, false, false, "", 8),
             "value_bits 9 is above this fleet's 8");
-  const StartMessage derived{"a1", 7, 3, kDerivedValueBits, kHashA};
+  const StartMessage derived{"a1", 7, 3, kDerivedValueBits, kHashA, 0, 1};
   EXPECT_EQ(StartRefusal(derived, StartView{}, false, false, "", 8), "");
 }
 

@@ -213,6 +213,7 @@ const char* StateName(State s) {
     case State::kAssigned: return "assigned";
     case State::kUnassigned: return "unassigned";
     case State::kAborted: return "aborted";
+    case State::kMissed: return "missed";
   }
   return "?";
 }
@@ -721,7 +722,7 @@ TEST(FleetServiceTest, RobotsThatDisagreeOnValueBitsAreNamedAtTheTimeout) {
   ASSERT_TRUE(WaitUntil([&] { return f.service(0).Status().waiting.size() == 1; }));
   // The coordinator (r00) starts it with another range: r01 declines, naming both.
   EXPECT_TRUE(f.mesh(0).Send(1, control(0, EncodeControl(StartMessage{"split", 77, 3, 10,
-                                                                      hash}))));
+                                                                      hash, 0, 0b111}))));
   EXPECT_TRUE(f.log.WaitFor({"[r01]", "declining the start of session",
                              "another value range (value_bits 10, here 9)"}))
       << f.log.Dump();
@@ -791,10 +792,38 @@ TEST(FleetServiceTest, TwoAuctionsQueueAndFinishInIdOrder) {
   if (std::getenv("FLEET_TEST_LOG")) std::printf("%s", f.log.Dump().c_str());
 }
 
-TEST(FleetServiceTest, APeerKilledMidAuctionAbortsEverySurvivorAndTheNextAuctionSucceeds) {
+// Checks that the robots `who` (indices into f) got distinct tasks that are an exact optimum of
+// their own rows (v[k] is robot k's row, by robot position).
+void ExpectOptimalAmong(ServiceFleet& f, const std::string& auction, const Values& v,
+                        const std::vector<int>& who, int attempts) {
+  Values rows;
+  privauction::i128 total = 0;
+  std::set<int> used;
+  for (int k : who) {
+    const AuctionResult r = WaitFinal(f.service(f.robots()[k]), auction, std::chrono::seconds(60));
+    EXPECT_TRUE(r.state == State::kAssigned || r.state == State::kUnassigned)
+        << f.id(f.robots()[k]) << ": " << StateName(r.state) << " " << r.reason;
+    EXPECT_EQ(r.attempts, attempts) << f.id(f.robots()[k]);
+    EXPECT_EQ(r.participants.size(), who.size()) << f.id(f.robots()[k]);
+    if (r.state == State::kAssigned && r.task) {
+      EXPECT_TRUE(used.insert(*r.task).second) << "task " << *r.task << " assigned twice";
+      total += v[k][*r.task];
+    }
+    rows.push_back(v[k]);
+  }
+  EXPECT_EQ(static_cast<int>(used.size()),
+            std::min<int>(static_cast<int>(v[0].size()), static_cast<int>(who.size())));
+  EXPECT_TRUE(total == Optimum(rows)) << "not an exact optimum over the participants' rows";
+}
+
+// A robot killed mid-auction, before any output: the survivors run the same id again among
+// themselves (a fresh session), and every survivor reads one final optimal result over the
+// survivors' rows; nobody reads aborted. The journal and the status show the attempt.
+TEST(FleetServiceTest, APeerKilledMidAuctionIsRetriedAmongTheSurvivors) {
   FleetOptions o;
   o.robots = 4;
   o.timeouts = ShortTimeouts();
+  o.auction.gather = std::chrono::milliseconds(500);
   ServiceFleet f(o);
   const int victim = f.index_of("r02");
   const Values v = RandomValues(9, 4, 5);
@@ -805,37 +834,20 @@ TEST(FleetServiceTest, APeerKilledMidAuctionAbortsEverySurvivorAndTheNextAuction
     ASSERT_TRUE(f.log.WaitFor({"[" + f.id(i) + "]", "auction doomed: session set up"}, 60000))
         << f.log.Dump();
   }
-  std::mutex mu;
-  std::vector<Clock::time_point> ended(4);
-  for (int i = 0; i < 4; ++i) {
-    if (i == victim) continue;
-    f.service(i).OnFinal("doomed", [&, i](const AuctionResult&) {
-      std::lock_guard<std::mutex> lock(mu);
-      ended[i] = Clock::now();
-    });
-  }
   const auto t0 = Clock::now();
   f.Kill(victim);
-  for (int i = 0; i < 4; ++i) {
-    if (i == victim) continue;
-    const AuctionResult r = WaitFinal(f.service(i), "doomed", std::chrono::seconds(30));
-    EXPECT_EQ(r.state, State::kAborted) << f.id(i) << " " << StateName(r.state);
-    EXPECT_NE(r.reason.find("r02"), std::string::npos) << f.id(i) << ": " << r.reason;
-    std::lock_guard<std::mutex> lock(mu);
-    std::printf("[ figures ] %s: aborted %.0f ms after the kill: %s\n", f.id(i).c_str(),
-                std::chrono::duration<double, std::milli>(ended[i] - t0).count(),
-                r.reason.c_str());
-    const ServiceStatus st = f.service(i).Status();
-    ASSERT_TRUE(st.last.has_value());
-    EXPECT_EQ(st.last->state, "aborted");
-    // The status shows the dead link.
-    for (const auto& p : st.peers) {
-      if (p.id == "r02") {
-        EXPECT_FALSE(p.link_up);
-      }
-    }
-  }
-  EXPECT_TRUE(f.log.WaitFor({"[r00]", "doomed: aborted", "culprit r02"})) << f.log.Dump();
+  ExpectOptimalAmong(f, "doomed", v, {0, 1, 3}, 2);
+  std::printf("[ figures ] survivors' results %.0f ms after the kill\n",
+              std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  EXPECT_TRUE(f.log.WaitFor({"[r00]", "doomed: attempt 1: ", "r02", "runs again among the survivors"}))
+      << f.log.Dump();
+  EXPECT_TRUE(f.log.WaitFor({"[r00]", "doomed: finished (", "among 3 peers, t = 1, attempt 2"}))
+      << f.log.Dump();
+  const ServiceStatus st = f.service(0).Status();
+  ASSERT_TRUE(st.last.has_value());
+  EXPECT_EQ(st.last->state, "finished");
+  EXPECT_EQ(st.last->attempts, 2);
+  EXPECT_EQ(st.last->participants, (std::vector<std::string>{"r00", "r01", "r03"}));
   // The id is final everywhere that knows it.
   EXPECT_EQ(Submit(f.service(0), "doomed", v[0]), ApiErrorCode::kAuctionFinished);
   // The peer restarts (remembering nothing) and the next auction succeeds.
@@ -843,6 +855,66 @@ TEST(FleetServiceTest, APeerKilledMidAuctionAbortsEverySurvivorAndTheNextAuction
   ASSERT_TRUE(f.WaitLinked()) << f.log.Dump();
   const Values w = RandomValues(10, 4, 4);
   RunAndCheck(f, "after", w);
+}
+
+// Robots that are off: after the gathering window the auction runs among the robots present
+// (a quorum: 3 of 5), each result optimal over their rows, and the status named the absent
+// ones while it gathered. A robot that comes back and submits the id it missed is told so.
+TEST(FleetServiceTest, AbsentRobotsAreLeftOutAfterTheGatheringWindow) {
+  FleetOptions o;
+  o.robots = 5;
+  o.timeouts = ShortTimeouts();
+  o.auction.gather = std::chrono::milliseconds(1500);
+  ServiceFleet f(o);
+  f.Kill(f.index_of("r00"));  // the least id: the next one coordinates
+  f.Kill(f.index_of("r03"));
+  const Values v = RandomValues(21, 5, 6);
+  const auto t0 = Clock::now();
+  for (int k : {1, 2, 4}) EXPECT_EQ(Submit(f.service(k), "present", v[k]), std::nullopt);
+  ASSERT_TRUE(WaitUntil([&] {
+    const ServiceStatus st = f.service(1).Status();
+    return !st.waiting.empty() && st.waiting[0].absent.size() == 2;
+  })) << f.log.Dump();
+  {
+    const ServiceStatus st = f.service(1).Status();
+    EXPECT_EQ(st.waiting[0].absent, (std::vector<std::string>{"r00", "r03"}));
+    EXPECT_EQ(st.quorum, 3);
+    EXPECT_EQ(st.registered_robots, 5);
+  }
+  ExpectOptimalAmong(f, "present", v, {1, 2, 4}, 1);
+  const double waited = std::chrono::duration<double>(Clock::now() - t0).count();
+  EXPECT_GE(waited, 1.4);  // the gathering window, at least
+  EXPECT_TRUE(f.log.WaitFor({"[r01]", "present: starting it as session", "among r01, r02, r04"}))
+      << f.log.Dump();
+  EXPECT_TRUE(f.log.WaitFor({"[r02]", "present: started", "private against any 1 of the 3"}))
+      << f.log.Dump();
+  // r03 comes back: the id it missed is refused with the participants; a new id includes it.
+  f.Restart(f.index_of("r03"));
+  ASSERT_TRUE(WaitUntil([&] { return f.mesh(f.index_of("r03")).IsUp(f.index_of("r01")); }));
+  // It hears of the start only if it was up then; it was not, so a fresh id is what it gets.
+  const Values w = RandomValues(22, 5, 3);
+  for (int k : {1, 2, 3, 4}) EXPECT_EQ(Submit(f.service(k), "back", w[k]), std::nullopt);
+  ExpectOptimalAmong(f, "back", w, {1, 2, 3, 4}, 1);
+}
+
+// Below the quorum (2 of 5 robots): the auction never starts; the status says why, and the
+// submit timeout ends it naming the quorum.
+TEST(FleetServiceTest, BelowTheQuorumTheSubmitTimeoutNamesIt) {
+  FleetOptions o;
+  o.robots = 5;
+  o.timeouts = ShortTimeouts();
+  o.timeouts.submit = std::chrono::seconds(3);
+  o.auction.gather = std::chrono::milliseconds(300);
+  ServiceFleet f(o);
+  for (const char* id : {"r00", "r01", "r02"}) f.Kill(f.index_of(id));
+  const Values v = RandomValues(23, 5, 3);
+  for (int k : {3, 4}) EXPECT_EQ(Submit(f.service(k), "few", v[k]), std::nullopt);
+  for (int k : {3, 4}) {
+    const AuctionResult r = WaitFinal(f.service(k), "few", std::chrono::seconds(20));
+    EXPECT_EQ(r.state, State::kAborted) << StateName(r.state);
+    EXPECT_NE(r.reason.find("quorum 3 of 5 robots"), std::string::npos) << r.reason;
+    EXPECT_NE(r.reason.find("robots never ready: r00, r01, r02"), std::string::npos) << r.reason;
+  }
 }
 
 TEST(FleetServiceTest, ResultsAreKeptForKeepCountAndIdsStayFinal) {
@@ -864,7 +936,8 @@ TEST(FleetServiceTest, ResultsAreKeptForKeepCountAndIdsStayFinal) {
 }
 
 // Bad control frames from a peer: a malformed one closes that link as out of protocol (it comes
-// back), a start from a peer that is not the coordinator is ignored; the fleet keeps working.
+// back); a start below the quorum, or one that leaves out its sender, is ignored; a start of an
+// auction nobody submitted is declined; the fleet keeps working.
 TEST(FleetServiceTest, BadControlFramesCloseTheLinkAndChangeNothing) {
   FleetOptions o;
   o.timeouts = ShortTimeouts();
@@ -879,17 +952,30 @@ TEST(FleetServiceTest, BadControlFramesCloseTheLinkAndChangeNothing) {
       << f.log.Dump();
   ASSERT_TRUE(f.WaitLinked());
   ASSERT_TRUE(WaitUntil([&] { return f.mesh(2).IsUp(1); }));
-  // r02 claims to start an auction nobody submitted: ignored (it is not the coordinator).
+  const std::string hash(64, 'a');
   EXPECT_TRUE(f.mesh(2).Send(1, control(2, EncodeControl(StartMessage{
-                                               "forged", 99, 3, 16, std::string(64, 'a')}))));
-  EXPECT_TRUE(f.log.WaitFor({"[r01]", "r02", "not the coordinator"})) << f.log.Dump();
+                                               "forged", 99, 3, 16, hash, 0, 0b100}))));
+  EXPECT_TRUE(f.log.WaitFor({"[r01]", "peer r02: sent a start for auction forged",
+                             "1 robots take part, below the quorum of 2"}))
+      << f.log.Dump();
+  EXPECT_TRUE(f.mesh(2).Send(1, control(2, EncodeControl(StartMessage{
+                                               "forged", 98, 3, 16, hash, 0, 0b011}))));
+  EXPECT_TRUE(f.log.WaitFor({"[r01]", "forged", "it leaves out its sender"})) << f.log.Dump();
+  EXPECT_TRUE(f.mesh(2).Send(1, control(2, EncodeControl(StartMessage{
+                                               "forged", 97, 3, 16, hash, 0, 0b111}))));
+  EXPECT_TRUE(f.log.WaitFor({"[r01]", "forged: declining the start of session", "no submission"}))
+      << f.log.Dump();
   EXPECT_TRUE(std::holds_alternative<ApiError>(f.service(1).Result("forged")));
   RunAndCheck(f, "still-fine", RandomValues(15, 3, 3));
 }
 
+// Three robots, one stops mid-auction: its own clients read "daemon stopping"; the other two
+// cannot run it again (3 computing peers are needed) and their submit timeout ends it, naming
+// the attempt that r01 ended.
 TEST(FleetServiceTest, ShutdownMidAuctionTellsItsClientsAndThePeers) {
   FleetOptions o;
   o.timeouts = ShortTimeouts();
+  o.timeouts.submit = std::chrono::seconds(4);
   ServiceFleet f(o);
   const Values v = RandomValues(11, 3, 4);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(Submit(f.service(i), "stop", v[i]), std::nullopt);

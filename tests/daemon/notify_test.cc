@@ -118,12 +118,19 @@ TEST(SystemdStatusLineTest, LinksAndAuctions) {
   ServiceStatus s;
   s.peers = {{"robot-02", PeerRole::kRobot, true, ""}, {"helper-01", PeerRole::kHelper, false, ""}};
   EXPECT_EQ(SystemdStatusLine(s), "1/2 peers linked; idle");
-  s.waiting.push_back({"a17", 3, {"robot-02", "robot-03"}, {}, {}});
+  auto summary = [](std::string id, std::vector<std::string> not_ready) {
+    AuctionSummary a;
+    a.id = std::move(id);
+    a.tasks = 3;
+    a.not_ready = std::move(not_ready);
+    return a;
+  };
+  s.waiting.push_back(summary("a17", {"robot-02", "robot-03"}));
   EXPECT_EQ(SystemdStatusLine(s), "1/2 peers linked; auction a17: waiting for robot-02, robot-03");
-  s.waiting.push_back({"a18", 3, {"robot-02"}, {}, {}});
+  s.waiting.push_back(summary("a18", {"robot-02"}));
   EXPECT_EQ(SystemdStatusLine(s),
             "1/2 peers linked; auction a17: waiting for robot-02, robot-03 (+1 more)");
-  s.running = AuctionSummary{"a16", 3, {}, {}, {}};
+  s.running = summary("a16", {});
   EXPECT_EQ(SystemdStatusLine(s), "1/2 peers linked; auction a16 running (+2 more)");
 }
 

@@ -42,3 +42,18 @@ set_tests_properties(fleet.solve_10_0_10 PROPERTIES TIMEOUT 1800 PASS_REGULAR_EX
 # A scenario that cannot run here (e.g. fleet.group without root) exits 77: a skip, never a pass.
 get_property(fleet_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${fleet_tests} PROPERTIES SKIP_RETURN_CODE 77)
+# Robots that come and go (issue 25): absent robots, below the quorum, a split fleet, and a churn
+# soak (short here; scripts/test --long runs 200 auctions).
+set(CHURN ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/churn_test.py
+    $<TARGET_FILE:privauctiond> $<TARGET_FILE:privauctionctl>)
+foreach(scenario absent quorum split)
+  add_test(NAME fleet.${scenario} COMMAND ${CHURN} ${scenario})
+  set_tests_properties(fleet.${scenario} PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS"
+                       SKIP_RETURN_CODE 77)
+endforeach()
+add_test(NAME fleet.churn_short COMMAND ${CHURN} churn 12)
+set_tests_properties(fleet.churn_short PROPERTIES TIMEOUT 900 PASS_REGULAR_EXPRESSION "PASS"
+                     SKIP_RETURN_CODE 77)
+add_test(NAME fleet.churn COMMAND ${CHURN} churn 200)
+set_tests_properties(fleet.churn PROPERTIES TIMEOUT 3600 PASS_REGULAR_EXPRESSION "PASS"
+                     LABELS long RUN_SERIAL TRUE SKIP_RETURN_CODE 77)

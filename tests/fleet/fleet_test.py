@@ -8,11 +8,15 @@ Scenarios (each one ctest test, see CMakeLists.txt):
                               over all assignments, independent of the daemon)
   waiting                     a robot that never submits keeps the auction waiting; every
                               daemon's status names it
-  kill                        a daemon killed mid-auction: every other robot reads `aborted`
-                              naming it; after it restarts the next auction succeeds
+  kill                        a daemon killed mid-auction: the others run it again among
+                              themselves and every other robot reads its optimal result (over
+                              the survivors' rows); after it restarts the next auction succeeds
   stop                        a daemon stopped (SIGSTOP) mid-auction: status and the journal
-                              say the others wait for it; they abort at dead-after naming it;
-                              after SIGCONT the next auction succeeds
+                              say the others wait for it; at dead-after they run it again
+                              without it; after SIGCONT it reads `missed` for that auction and
+                              the next auction succeeds
+  committee_lost WHO          a committee client killed after dealing its row: the others get
+                              optimal tasks; a member killed: every survivor aborts naming it
   unprovisioned               certificates not provisioned (a fresh install) or a broken config:
                               --check and a start exit 78, naming what is missing
   api                         malformed, oversized, out-of-order and 10^5 fuzzed requests get
@@ -387,6 +391,22 @@ def scenario_waiting(tmp):
         fleet.cleanup()
 
 
+def survivors_optimal(fleet, auction, values, victim, wait=180):
+    """Every robot but `victim` reads a final optimal result of `auction` over the survivors'
+    rows, run again among them (2 attempts); never aborted."""
+    survivors = [r for r in fleet.robots() if r[0] != victim]
+    rows = [row for (pid, _, _), row in zip(fleet.robots(), values) if pid != victim]
+    res = {}
+    for pid, _, sock in survivors:
+        rc, d = ctl_json(sock, "result", "--auction", auction, "--wait", str(wait),
+                         timeout=wait + 30)
+        check(d.get("state") in ("assigned", "unassigned"), f"{pid}: {d}")
+        check(d.get("attempts") == 2 and victim not in d.get("participants", [victim]),
+              f"{pid}: attempts {d.get('attempts')}, participants {d.get('participants')}")
+        res[pid] = (rc, d)
+    check_optimal(rows, res)
+
+
 def scenario_kill(tmp):
     # Fixed-iteration mode keeps the auction running long enough to kill a daemon inside it.
     fleet = Fleet(tmp, 3, 1, extra_auction={"fixed_iterations": "400"})
@@ -399,14 +419,17 @@ def scenario_kill(tmp):
         victim = fleet.robots()[2][0]
         t_kill = time.monotonic()
         fleet.kill(victim)
-        check_aborted_naming(fleet.robots()[:2], "k1", victim)
+        survivors_optimal(fleet, "k1", values, victim)
         elapsed = time.monotonic() - t_kill
-        # The kernel closes a killed daemon's connections: seen at once, long before dead-after.
-        check(elapsed < 10, f"the abort took {elapsed:.1f} s after the kill")
-        print(f"abort seen by every survivor {elapsed:.1f} s after the kill")
+        print(f"k1 run again among the survivors: every survivor's optimal result {elapsed:.1f} s "
+              "after the kill")
+        logs = open(fleet.logs[fleet.robots()[0][0]], errors="replace").read()
+        check(re.search(rf"auction k1: attempt 1: .*{victim}.*runs again among the survivors",
+                        logs), "the journal does not say which attempt ended and whom it lost")
         fleet.start(victim)
         wait_for(lambda: ctl("status", "--socket", fleet.peer(victim)[2]).returncode == 0, 30,
                  "restarted daemon never answered")
+        time.sleep(1)
         submit_all(fleet, "k2", values)
         check_optimal(values, results(fleet, "k2", wait=240))
         fleet.stop_all()
@@ -416,8 +439,8 @@ def scenario_kill(tmp):
 
 def scenario_stop(tmp):
     """SIGSTOP of a daemon mid-auction (TCP stays open, nothing is sent): while the others wait,
-    status and the journal say for whom; they abort at dead-after naming it; after SIGCONT it
-    reconnects and the next auction succeeds."""
+    status and the journal say for whom; at dead-after they run it again without it, optimally;
+    after SIGCONT it reads `missed` for that auction and the next auction succeeds."""
     dead_after = 15
     # progress_ms stays at its default (300 s): the continued daemon's wait in s1 must end
     # because its peers send their aborts of s1 again when its links come back (the first ones
@@ -451,15 +474,15 @@ def scenario_stop(tmp):
         text = ctl("status", "--socket", waiter[0]).stdout
         check(f"waiting for {victim} for " in text and "(alive" in text,
               f"privauctionctl status does not say whom it waits for:\n{text}")
-        check_aborted_naming(fleet.robots()[:2], "s1", victim)
+        survivors_optimal(fleet, "s1", values, victim, wait=120)
         elapsed = time.monotonic() - t_stop
-        check(0.8 * dead_after <= elapsed <= dead_after + 5,
-              f"the abort came {elapsed:.1f} s after SIGSTOP; dead-after is {dead_after} s")
+        check(0.8 * dead_after <= elapsed <= dead_after + 15,
+              f"the results came {elapsed:.1f} s after SIGSTOP; dead-after is {dead_after} s")
         logs = "".join(open(fleet.logs[name], errors="replace").read()
                        for name, _, _ in fleet.peers if name != victim)
         check(re.search(rf"auction s1: step \d+: waiting for {victim} for 1\d s \(alive", logs),
               "the journal has no line saying whom the auction waits for")
-        print(f"abort seen by every survivor {elapsed:.1f} s after SIGSTOP "
+        print(f"every survivor's result of the retry {elapsed:.1f} s after SIGSTOP "
               f"(dead_after_ms = {dead_after * 1000})")
         fleet.procs[victim].send_signal(signal.SIGCONT)
         wait_for(lambda: ctl("status", "--socket", fleet.peer(victim)[2]).returncode == 0, 30,
@@ -468,11 +491,11 @@ def scenario_stop(tmp):
         rc, d = ctl_json(fleet.peer(victim)[2], "result", "--auction", "s1", "--wait", "30",
                          timeout=60)
         took = time.monotonic() - t_cont
-        check(rc == 3 and d["state"] == "aborted",
-              f"{victim}: s1 after SIGCONT: exit {rc}, state {d.get('state')}")
+        check(rc == 5 and d["state"] == "missed" and "started without this robot" in d["reason"],
+              f"{victim}: s1 after SIGCONT: exit {rc}, {d}")
         check(took < 20, f"{victim} ended s1 {took:.1f} s after SIGCONT (its peers' aborts "
                          "should reach it when its links come back)")
-        print(f"{victim} ended s1 as aborted {took:.1f} s after SIGCONT")
+        print(f"{victim} ended s1 as missed {took:.1f} s after SIGCONT")
         submit_all(fleet, "s2", values)
         check_optimal(values, results(fleet, "s2", wait=240))
         fleet.stop_all()
@@ -820,13 +843,15 @@ def scenario_committee(tmp, robots, helpers, tasks, committee):
 
 
 def scenario_committee_lost(tmp, who):
-    """A committee client (or member) killed mid-auction: every survivor ends the auction as
-    aborted, the reason naming it, within seconds. The progress bound is short (2 s) and the
-    auction long, so a client's one long wait for its task must not be taken for a stuck
-    member either."""
+    """A committee client killed mid-auction, after it dealt its row: the members finish and
+    every other robot reads its optimal task (the lost client's output is dropped). A member
+    killed: the committee cannot compute without it, and every survivor ends the auction at its
+    submit timeout, the reason naming it. The progress bound is short (2 s) and the auction
+    long, so a client's one long wait for its task must not be taken for a stuck member."""
     # 1500 iterations: over 5 s at the derived 8 bits, so the auction is still running at the kill.
+    submit_s = 30
     fleet = Fleet(tmp, 5, 1, extra_auction={"fixed_iterations": "1500"},
-                  timeouts={"progress_ms": "2000"}, committee=3)
+                  timeouts={"progress_ms": "2000", "submit_s": str(submit_s)}, committee=3)
     try:
         members = committee_members(fleet)
         fleet.start_all()
@@ -841,10 +866,34 @@ def scenario_committee_lost(tmp, who):
                   else members[-1])
         t_kill = time.monotonic()
         fleet.kill(victim)
-        check_aborted_naming([r for r in fleet.robots() if r[0] != victim], "cl1", victim)
-        elapsed = time.monotonic() - t_kill
-        check(elapsed < 15, f"the abort took {elapsed:.1f} s after the kill")
-        print(f"{who} {victim} killed: every survivor aborted, naming it, within {elapsed:.1f} s")
+        others = [r for r in fleet.robots() if r[0] != victim]
+        if who == "client":
+            # Optimal over all five rows (the victim's was dealt): some task of the victim's
+            # completes the survivors' tasks to an optimum.
+            res = {pid: ctl_json(sock, "result", "--auction", "cl1", "--wait", "120", timeout=150)
+                   for pid, _, sock in others}
+            taken, total = set(), 0
+            for i, (pid, _, _) in enumerate(fleet.robots()):
+                if pid == victim:
+                    continue
+                rc, d = res[pid]
+                check(d["state"] in ("assigned", "unassigned"), f"{pid}: {d}")
+                if d["state"] == "assigned":
+                    check(d["task"] not in taken, f"task {d['task']} given twice")
+                    taken.add(d["task"])
+                    total += values[i][d["task"]]
+            vi = [p for p, _, _ in fleet.robots()].index(victim)
+            best = max([total] + [total + values[vi][t] for t in range(4) if t not in taken])
+            check(best == optimum(values), "the survivors' tasks are not part of an optimum")
+            elapsed = time.monotonic() - t_kill
+            print(f"client {victim} killed after dealing its row: every other robot's optimal "
+                  f"task {elapsed:.1f} s after the kill")
+        else:
+            check_aborted_naming(others, "cl1", victim)
+            elapsed = time.monotonic() - t_kill
+            check(elapsed < submit_s + 20, f"the abort took {elapsed:.1f} s after the kill")
+            print(f"member {victim} killed: every survivor aborted, naming it, {elapsed:.1f} s "
+                  f"after the kill (submit timeout {submit_s} s)")
         fleet.stop_all()
     finally:
         fleet.cleanup()
@@ -919,7 +968,22 @@ def scenario_hostile(tmp, mode, hostile, frames, streams):
         out = run("--script", "attack", *([] if committee else ["--coordinator"]), timeout=300)
         check(all(t["attack"] == "closed" for t in out["targets"]), f"attack: {out}")
         alive()
-        check_aborted_naming(honest_robots, "h1", attacker)
+        # The attacker's link is closed; the honest robots end h1 without it: aborted naming it,
+        # or (before any output, issue 25) run again among themselves, optimally.
+        rows = [row for (pid, _, _), row in zip(fleet.robots(), values) if pid != attacker]
+        res = {}
+        for pid, _, sock in honest_robots:
+            rc, d = ctl_json(sock, "result", "--auction", "h1", "--wait", "60", timeout=90)
+            res[pid] = (rc, d)
+        if all(d["state"] == "aborted" for _, d in res.values()):
+            check_aborted_naming(honest_robots, "h1", attacker)
+            print(f"h1 aborted naming {attacker}")
+        else:
+            for pid, (rc, d) in res.items():
+                check(d.get("attempts", 1) >= 2 and attacker not in d.get("participants", [attacker]),
+                      f"{pid}: {d}")
+            check_optimal(rows, res)
+            print(f"h1 run again without {attacker}: optimal among the honest robots")
         # 2. Floods and 3. random frame streams, reconnecting after every close.
         flood = run("--script", "flood", "--frames", frames, "--seed", "2")
         alive()

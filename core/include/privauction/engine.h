@@ -121,6 +121,8 @@ struct EngineStats {
   // Bytes drawn from the party's own Prg since the engine was made: its Shamir sharings
   // (inputs, reshares), the keys it deals at set-up, the random values it deals.
   uint64_t prg_bytes = 0;
+  // Committee mode: clients whose output could not be sent (SendClientOutputs).
+  uint64_t outputs_dropped = 0;
 };
 
 // Receivers and clients are transport indices (in all-robots mode the same as party indices).
@@ -194,7 +196,8 @@ class Engine {
   Result<std::vector<Shares>> ReceiveClientInputs(const std::vector<int>& clients, size_t count);
   // Sends this party's shares per_client[k], then `public_values`, to clients[k] at
   // kClientOutputStep; logged as a reveal of per_client[k] to that client. Only the client can
-  // reconstruct (it gets all C shares); no round.
+  // reconstruct (it gets all C shares); no round. A client the transport cannot reach (its link
+  // down) loses its output and is counted in EngineStats::outputs_dropped; the others go on.
   Status SendClientOutputs(const std::vector<int>& clients, const std::vector<Shares>& per_client,
                            const std::vector<Fp>& public_values, std::string_view label);
 
@@ -235,6 +238,15 @@ class Engine {
   const std::vector<RevealRecord>& reveals() const { return reveals_; }
   // The sticky abort, if the session has aborted.
   const std::optional<Status>& aborted() const { return aborted_; }
+
+  // The point of no return of a session's private outputs. Every receiver of an output
+  // (OpenToEach, a committee client) reconstructs it from the shares of *all* computing
+  // parties, so while one party has not called BeginOutputs no output can exist anywhere. A
+  // party whose session fails before it began outputs therefore knows that nobody got one, and
+  // the session may be run again (doc/threat-model.md, "Retries"); after, it may not. The
+  // auction calls it just before it sends its first output share.
+  void BeginOutputs() { outputs_begun_ = true; }
+  bool outputs_begun() const { return outputs_begun_; }
 
  private:
   // One round: send out[j] to every j in send_to, receive `expected[j]` elements from every j in
@@ -305,6 +317,7 @@ class Engine {
   EngineStats stats_;
   std::vector<RevealRecord> reveals_;
   std::optional<Status> aborted_;
+  bool outputs_begun_ = false;
 };
 
 }  // namespace privauction

@@ -36,6 +36,8 @@ enum class ApiErrorCode {
                       // whose request line stayed unfinished or that stayed idle
   kUnsupportedApi,    // "unsupported_api": the request names an API version this daemon does
                       // not speak (doc/api.md, "Versions")
+  kAuctionMissed,     // "auction_missed": the auction started without this robot; submit
+                      // again under a new id
 };
 const char* ApiErrorName(ApiErrorCode code);
 
@@ -46,13 +48,18 @@ struct ApiError {
 
 // A robot's own result of one auction.
 struct AuctionResult {
-  enum class State { kPending, kAssigned, kUnassigned, kAborted };
+  // kMissed: the auction started (or was run again) among robots this one was not among.
+  enum class State { kPending, kAssigned, kUnassigned, kAborted, kMissed };
   State state = State::kPending;
   std::optional<int> task;  // kAssigned: index into the task list
   std::string task_name;    // kAssigned and the task list had names
-  std::string reason;       // kAborted: what happened, naming the peer (public)
+  std::string reason;       // kAborted, kMissed: what happened, naming the peer (public)
+  // The peer ids the auction ran among (its last attempt): kAssigned, kUnassigned, kMissed.
+  std::vector<std::string> participants;
+  int attempts = 0;  // runs of the auction this daemon took part in (a retry is one more)
 };
-const char* AuctionStateName(AuctionResult::State state);  // pending|assigned|unassigned|aborted
+// pending|assigned|unassigned|aborted|missed
+const char* AuctionStateName(AuctionResult::State state);
 
 struct PeerStatus {
   std::string id;
@@ -83,6 +90,17 @@ struct AuctionSummary {
   // The auction's range (public, chosen by the robots' software); 0 (kDerivedValueBits): derived
   // on shares when it runs.
   int value_bits = 0;
+  // Waiting: registered robots whose link is down here (they cannot take part now), and the
+  // robots ready for it (this one included) against the quorum.
+  std::vector<std::string> absent;
+  int ready = 0;
+  // Running: the peers it runs among, the collusion threshold among them, and the attempt
+  // (1 for the first run; one more per retry).
+  std::vector<std::string> participants;
+  int threshold = 0;
+  int attempt = 0;
+  // Earlier attempts of this auction and what ended each ("attempt 1: peer robot-03 lost ...").
+  std::vector<std::string> retries;
 };
 
 struct LastAuction {
@@ -96,6 +114,9 @@ struct LastAuction {
   uint64_t prf_bytes = 0;  // this daemon's PRF keystream (EngineStats::prf_bytes)
   uint64_t prg_bytes = 0;  // drawn from its DRBG (EngineStats::prg_bytes)
   int value_bits = 0;      // the range it ran at (derived or given); 0: not known here
+  std::vector<std::string> participants;  // the peers of its last attempt
+  int threshold = 0;                      // t among them
+  int attempts = 0;                       // runs, retries included
 };
 
 struct ServiceStatus {
@@ -107,6 +128,10 @@ struct ServiceStatus {
   std::vector<AuctionSummary> queued;   // every robot ready, in start order
   std::vector<AuctionSummary> waiting;  // some robot not ready yet
   std::optional<LastAuction> last;
+  // Robots an auction needs (doc/daemon.md, "Participants"): committee mode counts members.
+  int quorum = 0;
+  int registered_robots = 0;
+  int64_t gather_ms = 0;
 };
 
 }  // namespace privauctiond

@@ -32,6 +32,8 @@ struct AuctionJob {
   int value_bits = 0;  // the auction's range (the core's ell); kDerivedValueBits: derived
   std::string task_hash;
   std::vector<int64_t> row;  // robot: its own row; helper: empty
+  int attempt = 0;
+  uint64_t participants = 0;  // mesh indices (StartMessage::participants)
 };
 
 // The core's parameters for `job`: AuctionParamsFor(config) with ell = the job's value_bits.
@@ -51,6 +53,10 @@ struct AuctionRunReport {
   std::string variants;         // what ran, as in the session proposal ("relay=...,...")
   std::string reason;           // !ok: public, names the peer and what happened
   int culprit_core = -1;        // !ok and an agreed abort: the blamed party (core index)
+  // !ok: no output can exist anywhere (this party had not begun sending output shares, or, a
+  // committee client, had none) and a peer was lost or stuck, so the auction may run again
+  // (doc/threat-model.md, "Retries"). A helper may always run again after a lost or stuck peer.
+  bool retryable = false;
 };
 
 

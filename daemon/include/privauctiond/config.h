@@ -39,6 +39,10 @@ struct PeerEntry {
 enum class ValueRange { kDerived, kCeiling };
 
 // [auction]: fixed fleet-wide, part of every session set-up proposal.
+// A fleet has at most this many peers (Shamir over at most 64 parties; the participants of a
+// start travel as a 64-bit set).
+inline constexpr int kMaxFleetPeers = 64;
+
 struct AuctionConfig {
   privauction::AuctionAlgorithm algorithm = privauction::AuctionAlgorithm::kBertsekas;
   int value_bits = 16;  // ell: a valuation is an integer in [-2^(ell-1), 2^(ell-1))
@@ -65,7 +69,19 @@ struct AuctionConfig {
   // robots and/or helpers, at least 3) that compute; the robots outside only deal their rows to
   // them and receive their own tasks, and keep links to them alone. Empty: every peer computes.
   std::vector<std::string> committee;
+  // Participants (doc/daemon.md, "Participants"): an auction runs among the robots ready for
+  // it and linked, with the linked helpers, when at least `quorum` robots take part (0: a
+  // strict majority of the registered robots; never less than that, so two halves of a split
+  // fleet cannot both run one id). Committee mode: every member must take part instead, and
+  // clients may be any number. The start waits up to gather_ms after the id is first seen for
+  // every registered robot, then starts with those present.
+  int quorum = 0;
+  std::chrono::milliseconds gather{3000};
 };
+
+// The robots an auction of this fleet needs: [auction] quorum, or a strict majority of the
+// registered robots.
+int QuorumOf(const AuctionConfig& a, int registered_robots);
 
 // [timeouts]
 struct TimeoutConfig {

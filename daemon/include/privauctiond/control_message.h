@@ -6,7 +6,8 @@
 //   ready   = the sender's whole ready set (state, not a delta): every auction id it is waiting
 //             to run, with its task count, value range (value_bits) and task-list hash. Sent on
 //             every change and to a peer whose link comes up.
-//   start   = from the coordinator (the fleet's least peer id): run `auction` now as `session`.
+//   start   = from the coordinator (the least id among the live peers, or live members): run
+//             `auction` now as `session`, attempt `attempt`, among `participants` only.
 //   decline = the sender cannot run a start it received (withdrawn, timed out, another task
 //             list or value range); the set-up of that session fails everywhere and the auction
 //             waits again.
@@ -43,8 +44,15 @@ struct ReadyEntry {
   int tasks = 0;
   int value_bits = 0;     // the auction's range: values in [-2^(b-1), 2^(b-1)); 0: derived
   std::string task_hash;  // kTaskHashChars lowercase hex
+  // Runs of this auction that failed before any output, so far (doc/daemon.md, "Retries"):
+  // 0 for a fresh submission. Not part of the auction's identity (Same in readiness.cc).
+  int attempt = 0;
   friend bool operator==(const ReadyEntry&, const ReadyEntry&) = default;
 };
+
+// Retries of one auction id stop here: its next failure is final.
+inline constexpr int kMaxAttempts = 8;
+
 
 struct ReadyMessage {
   std::vector<ReadyEntry> entries;
@@ -56,6 +64,8 @@ struct StartMessage {
   int tasks = 0;
   int value_bits = 0;
   std::string task_hash;
+  int attempt = 0;             // 0 .. kMaxAttempts - 1
+  uint64_t participants = 0;   // bit i: mesh index i (the fleet's sorted ids) takes part
 };
 
 struct DeclineMessage {

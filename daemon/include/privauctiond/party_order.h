@@ -44,6 +44,14 @@ struct PartyOrder {
   static PartyOrder Make(const std::vector<std::string>& mesh_ids,
                          const std::vector<PeerRole>& mesh_roles,
                          const std::vector<std::string>& committee = {});
+  // The order of one auction's participants (doc/daemon.md, "Participants"): as Make, over
+  // the mesh indices with participant[i] set only; to_core is -1 for every other peer, and a
+  // committee member outside the participants is no member of this order.
+  static PartyOrder Among(const std::vector<std::string>& mesh_ids,
+                          const std::vector<PeerRole>& mesh_roles,
+                          const std::vector<std::string>& committee,
+                          const std::vector<bool>& participant);
+  int parties() const { return static_cast<int>(ids.size()); }
   bool member(int core) const {
     return committee.empty() ||
            std::find(committee.begin(), committee.end(), core) != committee.end();
@@ -70,8 +78,9 @@ class OrderedTransport final : public privauction::Transport {
   OrderedTransport(privauction::Transport& base, const PartyOrder& order, uint64_t session,
                    ProposalStash& stash);
 
+  // The participants only: this daemon must be one (order.to_core[base.self()] >= 0).
   int self() const override { return order_.to_core[base_.self()]; }
-  int parties() const override { return base_.parties(); }
+  int parties() const override { return order_.parties(); }
   privauction::Status Send(int to, uint64_t session, uint64_t step,
                            privauction::Bytes payload) override;
   privauction::Result<privauction::Bytes> Receive(
@@ -86,14 +95,6 @@ class OrderedTransport final : public privauction::Transport {
   // cause Unavailable. Any thread; idempotent.
   void Cancel() { cancelled_ = true; }
   bool cancelled() const { return cancelled_.load(); }
-  // Committee mode, on a member: the link to client `core` went down mid-auction. The members
-  // never receive from a client after its input, so nothing else would notice before the
-  // outputs; every receive from now on returns Aborted blamed on that client (cause
-  // Unavailable), which the engine floods as the session's abort. Any thread; the first wins.
-  void PeerLost(int core) {
-    int none = -1;
-    lost_.compare_exchange_strong(none, core);
-  }
 
  private:
   privauction::Transport& base_;
@@ -101,7 +102,6 @@ class OrderedTransport final : public privauction::Transport {
   uint64_t session_;
   ProposalStash& stash_;
   std::atomic<bool> cancelled_{false};
-  std::atomic<int> lost_{-1};
 };
 
 }  // namespace privauctiond

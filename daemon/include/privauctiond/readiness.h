@@ -20,6 +20,11 @@ namespace privauctiond {
 
 using ReadySet = std::map<std::string, ReadyEntry>;  // by auction id
 
+// The same task list and value range (the attempt aside).
+inline bool SameList(const ReadyEntry& a, const ReadyEntry& b) {
+  return a.tasks == b.tasks && a.task_hash == b.task_hash && a.value_bits == b.value_bits;
+}
+
 class ReadinessTable {
  public:
   // `ids` is the mesh's sorted fleet, `roles` one per id, `self` this daemon's mesh index.
@@ -38,6 +43,8 @@ class ReadinessTable {
   // The task list and value range `auction` waits with: this robot's own, else the first
   // robot's (mesh order) that announced it; nullopt if nobody did.
   std::optional<ReadyEntry> Reference(const std::string& auction, const ReadySet& own) const;
+  // What robot peer `peer` announced for `auction`, if anything (not this daemon).
+  const ReadyEntry* Of(int peer, const std::string& auction) const;
   // Every id some robot peer announced.
   std::set<std::string> AnnouncedIds() const;
   // The first robot peer that announced `want.auction` with another task list or value_bits,
