@@ -30,6 +30,7 @@ import random
 import re
 import shutil
 import signal
+import socket
 import statistics
 import sys
 import tempfile
@@ -151,8 +152,12 @@ def scenario_quorum(tmp):
 
 
 def isolate(fleet, side_a, side_b):
-    """Rewrites each config so that it dials the other side at a port nobody listens on."""
-    dead = ft.free_base_port(1)
+    """Rewrites each config so that it dials the other side at a port nobody listens on: one
+    bound here (and never listened on) for as long as the returned socket lives, so that no
+    daemon, of this fleet or another test's, can take it."""
+    blocker = socket.socket()
+    blocker.bind(("127.0.0.1", 0))
+    dead = blocker.getsockname()[1]
     for group, other in ((side_a, side_b), (side_b, side_a)):
         for pid in group:
             path = fleet.peer(pid)[1]
@@ -161,6 +166,7 @@ def isolate(fleet, side_a, side_b):
                 text = re.sub(rf'(id = "{re.escape(o)}"\nrole = "\w+"\naddress = )"[^"]*"',
                               rf'\1"127.0.0.1:{dead}"', text)
             open(path, "w").write(text)
+    return blocker
 
 
 def scenario_split(tmp):
@@ -168,7 +174,7 @@ def scenario_split(tmp):
     side_a = ["helper-01", "robot-01", "robot-02", "robot-03", "robot-04"]
     side_b = ["helper-02", "robot-05", "robot-06", "robot-07"]
     try:
-        isolate(fleet, side_a, side_b)
+        blocker = isolate(fleet, side_a, side_b)  # noqa: F841 (held until the end)
         fleet.start_all()
         rows = ft.ride_share(7, 7, 61)
         robots = fleet.robots()
@@ -357,7 +363,10 @@ def main():
                               .readlines()[-15:]))
         sys.exit(1)
     finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        if os.environ.get("PRIVAUCTION_KEEP_TMP"):  # for a look at the daemons' logs
+            print(f"kept {tmp}")
+        else:
+            shutil.rmtree(tmp, ignore_errors=True)
     print("PASS")
 
 

@@ -237,6 +237,24 @@ def wait_for(pred, seconds, msg):
     raise Fail(msg)
 
 
+def wait_all_linked(fleet, seconds=60):
+    """Waits until every running daemon's status shows every link it keeps up (after a restart
+    the peers' dial back-off can take seconds: an auction submitted before would run without
+    the restarted robot after the gathering window, and it would read `missed`)."""
+    def linked():
+        for pid, _, sock in fleet.peers:
+            if pid not in fleet.procs:
+                continue
+            r = ctl("status", "--socket", sock, "--json")
+            if r.returncode != 0:
+                return False
+            st = json.loads(r.stdout)
+            if any(p["link"] == "down" and p["id"] in fleet.procs for p in st["peers"]):
+                return False
+        return True
+    wait_for(linked, seconds, "the daemons did not all link up again")
+
+
 def wait_running(sock, auction):
     """Waits (at most 30 s) until the daemon at `sock` says `auction` is running past its set-up
     (during set-up a peer can still decline the session and send it back to waiting)."""
@@ -430,6 +448,7 @@ def scenario_kill(tmp):
         wait_for(lambda: ctl("status", "--socket", fleet.peer(victim)[2]).returncode == 0, 30,
                  "restarted daemon never answered")
         time.sleep(1)
+        wait_all_linked(fleet)
         submit_all(fleet, "k2", values)
         check_optimal(values, results(fleet, "k2", wait=240))
         fleet.stop_all()
@@ -496,6 +515,7 @@ def scenario_stop(tmp):
         check(took < 20, f"{victim} ended s1 {took:.1f} s after SIGCONT (its peers' aborts "
                          "should reach it when its links come back)")
         print(f"{victim} ended s1 as missed {took:.1f} s after SIGCONT")
+        wait_all_linked(fleet)
         submit_all(fleet, "s2", values)
         check_optimal(values, results(fleet, "s2", wait=240))
         fleet.stop_all()
@@ -1011,6 +1031,7 @@ def scenario_hostile(tmp, mode, hostile, frames, streams):
                  f"{attacker} did not come back")
         values = ride_share(robots, 4, 29)
         time.sleep(1)
+        wait_all_linked(fleet)
         submit_all(fleet, "h2", values)
         check_optimal(values, results(fleet, "h2"))
         fleet.stop_all()
