@@ -189,10 +189,11 @@ Result<std::string> FormatStatus(const json& s) {
         << Str(s, "version", "?") << "\n";
     PrintPeers(s.value("peers", json::array()), out);
     if (const json q = s.value("quorum", json()); q.is_object()) {
-      if (committee.empty()) {
-        out << "quorum: " << q.value("robots", 0) << " of " << q.value("of", 0) << " robots";
+      if (q.contains("members")) {
+        out << "quorum: " << q.value("members", 0) << " of " << q.value("of_members", 0)
+            << " committee members";
       } else {
-        out << "quorum: every committee member";
+        out << "quorum: " << q.value("robots", 0) << " of " << q.value("of", 0) << " robots";
       }
       out << "; gathering window " << q.value("gather_ms", 0) << " ms\n";
     }

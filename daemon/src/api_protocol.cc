@@ -290,9 +290,13 @@ std::string EncodeStatus(const ServiceStatus& status, std::string_view version) 
                                               {"role", PeerRoleName(status.role)},
                                               {"committee", status.committee}}},
                    {"peers", std::move(peers)},
-                   {"quorum", {{"robots", status.quorum},
-                               {"of", status.registered_robots},
-                               {"gather_ms", status.gather_ms}}},
+                   {"quorum", status.committee_members > 0
+                                  ? OrderedJson{{"members", status.committee_quorum},
+                                                {"of_members", status.committee_members},
+                                                {"gather_ms", status.gather_ms}}
+                                  : OrderedJson{{"robots", status.quorum},
+                                                {"of", status.registered_robots},
+                                                {"gather_ms", status.gather_ms}}},
                    {"running", status.running ? SummaryJson(*status.running) : OrderedJson(nullptr)},
                    {"queued", std::move(queued)},
                    {"waiting", std::move(waiting)},

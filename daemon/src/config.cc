@@ -345,6 +345,9 @@ void ReadAuction(Section s, AuctionConfig& a) {
   if (auto v = s.Int("max_tasks", 1, 256)) a.max_tasks = static_cast<int>(*v);
   if (auto v = s.Int("quorum", 0, kMaxFleetPeers)) a.quorum = static_cast<int>(*v);
   if (auto v = s.Int("gather_ms", 0, 600000)) a.gather = std::chrono::milliseconds(*v);
+  if (auto v = s.Int("committee_quorum", 0, kMaxFleetPeers)) {
+    a.committee_quorum = static_cast<int>(*v);
+  }
   using privauction::ArgmaxMethod;
   using privauction::Relay;
   using privauction::SquareOpening;
@@ -415,6 +418,15 @@ void CheckCommittee(const toml::table& root, const DaemonConfig& c, Errors& erro
     errors.Add(where, "auction.committee",
                "a committee needs at least 3 members (t = floor((C - 1) / 2) >= 1), got " +
                    std::to_string(seen.size()));
+  }
+  const int members = static_cast<int>(seen.size());
+  const int q = c.auction.committee_quorum, least = std::max(3, members / 2 + 1);
+  if (q != 0 && (q < least || q > members)) {
+    errors.Add(where, "auction.committee_quorum",
+               "is " + std::to_string(q) + "; with " + std::to_string(members) +
+                   " members it must be 0 (every member) or " + std::to_string(least) + ".." +
+                   std::to_string(members) +
+                   " (a strict majority of the members and at least 3)");
   }
 }
 
@@ -498,6 +510,10 @@ void CheckFleet(const toml::table& root, const DaemonConfig& c, Errors& errors) 
 
 int QuorumOf(const AuctionConfig& a, int registered_robots) {
   return a.quorum > 0 ? a.quorum : registered_robots / 2 + 1;
+}
+
+int CommitteeQuorumOf(const AuctionConfig& a) {
+  return a.committee_quorum > 0 ? a.committee_quorum : static_cast<int>(a.committee.size());
 }
 
 std::vector<std::string> UnlinkedPeers(const DaemonConfig& c) {

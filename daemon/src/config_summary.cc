@@ -31,7 +31,8 @@ bool SameAuction(const AuctionConfig& a, const AuctionConfig& b) {
          a.variants.argmax == b.variants.argmax && a.variants.squares == b.variants.squares &&
          a.prf == b.prf &&
          a.link.rtt_ms == b.link.rtt_ms && a.link.mbit == b.link.mbit &&
-         a.committee == b.committee && a.quorum == b.quorum && a.gather == b.gather;
+         a.committee == b.committee && a.quorum == b.quorum && a.gather == b.gather &&
+         a.committee_quorum == b.committee_quorum;
 }
 
 // Every [api] key: the server copies its configuration when it binds the socket.

@@ -40,7 +40,8 @@ FleetService::FleetService(asio::io_context& io, net::PeerMesh& mesh, const Daem
       timeouts_(config.timeouts),
       readiness_(mesh.fleet(), mesh_roles_, mesh.self_index()),
       registered_robots_(order_.robots),
-      quorum_(QuorumOf(config.auction, order_.robots)) {
+      quorum_(QuorumOf(config.auction, order_.robots)),
+      committee_quorum_(CommitteeQuorumOf(config.auction)) {
   if (client_) {
     std::vector<bool> unseen(mesh.parties());
     for (int p = 0; p < mesh.parties(); ++p) unseen[p] = p != self_ && !mesh.Linked(p);
@@ -218,17 +219,21 @@ ServiceStatus FleetService::Status() const {
     if (!order_.committee.empty()) ps.committee = order_.member(order_.to_core[p]) ? 1 : 0;
     st.peers.push_back(std::move(ps));
   }
-  st.quorum = order_.committee.empty() ? quorum_ : static_cast<int>(order_.committee.size());
+  st.quorum = quorum_;
+  st.committee_quorum = committee_quorum_;
+  st.committee_members = static_cast<int>(order_.committee.size());
   st.registered_robots = registered_robots_;
   st.gather_ms = config_.auction.gather.count();
   if (running_) {
     const Entry& e = entries_.at(*running_);
     st.running = Summary(*running_, e.tasks, {}, e.value_bits);
     st.running->participants = ParticipantIds(mesh_.fleet(), e.participants);
-    // Committee mode: every member takes part (PlanStart), and only they compute.
-    const int parties = order_.committee.empty()
-                            ? static_cast<int>(st.running->participants.size())
-                            : static_cast<int>(order_.committee.size());
+    // Committee mode: only the members among the participants compute.
+    const PartyOrder among = PartyOrder::Among(mesh_.fleet(), mesh_roles_,
+                                               config_.auction.committee,
+                                               SetBits(e.participants, mesh_.parties()));
+    const int parties = order_.committee.empty() ? among.parties()
+                                                 : static_cast<int>(among.committee.size());
     st.running->threshold = (parties - 1) / 2;
     st.running->attempt = e.attempt + 1;
     st.running->retries = e.retries;

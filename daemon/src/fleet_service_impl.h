@@ -207,6 +207,7 @@ class FleetService final : public AuctionService, public net::MeshListener {
   std::deque<AuctionJob> jobs_;                                 // started, not yet on the worker
   const int registered_robots_;
   const int quorum_;
+  const int committee_quorum_;  // committee mode: members needed
   // Coordinator: when each waiting id (at its attempt) was first seen, for the gathering window.
   std::map<std::string, std::pair<int, Clock::time_point>> gather_;
   std::map<std::string, StartRecord> started_;

@@ -95,17 +95,18 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
   if (!Computes(from)) bad = "it does not compute";
   if (bad.empty() && n < 64 && (st.participants >> n) != 0) bad = "it names unknown participants";
   if (bad.empty() && !InSet(st.participants, from)) bad = "it leaves out its sender";
-  int robots_in = 0;
-  bool members_in = true;
+  int robots_in = 0, members_in = 0;
   for (int p = 0; p < n && bad.empty(); ++p) {
     if (InSet(st.participants, p) && mesh_roles_[p] == PeerRole::kRobot) ++robots_in;
-    if (!order_.committee.empty() && Computes(p) && !InSet(st.participants, p)) members_in = false;
+    if (!order_.committee.empty() && Computes(p) && InSet(st.participants, p)) ++members_in;
   }
-  if (bad.empty() && (order_.committee.empty() ? robots_in < quorum_ : !members_in)) {
-    bad = order_.committee.empty()
-              ? std::to_string(robots_in) + " robots take part, below the quorum of " +
-                    std::to_string(quorum_)
-              : "it leaves out a committee member";
+  if (bad.empty() && order_.committee.empty() && robots_in < quorum_) {
+    bad = std::to_string(robots_in) + " robots take part, below the quorum of " +
+          std::to_string(quorum_);
+  }
+  if (bad.empty() && !order_.committee.empty() && members_in < committee_quorum_) {
+    bad = std::to_string(members_in) + " committee members take part, below the " +
+          std::to_string(committee_quorum_) + " needed";
   }
   if (!bad.empty()) {
     log_->warn("peer {}: sent a start for auction {} that this daemon ignores: {}", sender,
@@ -281,7 +282,7 @@ StartFacts FleetService::FactsLocked(const std::string& id, const ReadyEntry& re
                                     rec->second.attempt == f.attempt - 1) {
     f.previous = SetBits(rec->second.participants, n);
   }
-  f.quorum = quorum_;
+  f.quorum = order_.committee.empty() ? quorum_ : committee_quorum_;
   return f;
 }
 
@@ -310,9 +311,16 @@ void FleetService::MaybeStartLocked() {
       return;
     }
     const std::vector<std::string> among = ParticipantIds(mesh_.fleet(), plan.participants);
-    log_->info("auction {}: starting it as session {:016x}{} among {} ({} peers)", id, session,
-               f.attempt > 0 ? " (attempt " + std::to_string(f.attempt + 1) + ")" : "",
-               Join(among), among.size());
+    std::vector<std::string> left_out;  // robots only: a helper is never waited for
+    for (int p = 0; p < mesh_.parties(); ++p) {
+      if (f.robot[p] && !InSet(plan.participants, p)) {
+        left_out.push_back(f.ids[p] + (f.live[p] ? " (not ready)" : " (link down)"));
+      }
+    }
+    log_->info("auction {}: starting it as session {:016x}{} among {} ({} peers){}", id,
+               session, f.attempt > 0 ? " (attempt " + std::to_string(f.attempt + 1) + ")" : "",
+               Join(among), among.size(),
+               left_out.empty() ? "" : "; left out: " + Join(left_out));
     StartMessage st{id, session, ref->tasks, ref->value_bits, ref->task_hash};
     st.attempt = f.attempt;
     st.participants = plan.participants;
@@ -560,7 +568,9 @@ void FleetService::Tick() {
                  (order_.committee.empty()
                       ? "quorum " + std::to_string(quorum_) + " of " +
                             std::to_string(registered_robots_) + " robots"
-                      : "every committee member needed") +
+                      : std::to_string(committee_quorum_) + " of " +
+                            std::to_string(order_.committee.size()) +
+                            " committee members needed") +
                  "): robots never ready: " +
                  (missing.empty() && client_
                       ? "not known here (a committee client hears only the committee; see "

@@ -12,15 +12,16 @@ StartPlan PlanStart(const StartFacts& f) {
   StartPlan plan;
   const size_t n = f.ids.size();
   const bool committee = !f.member.empty();
-  int robots = 0, ready = 0, computing = 0;
+  int robots = 0, ready = 0, computing = 0, members = 0;
   uint64_t set = 0;
+  std::string missing_member;
   for (size_t i = 0; i < n && i < 64; ++i) {
     if (f.robot[i]) ++robots;
+    if (committee && f.member[i]) ++members;
     const bool in = f.live[i] && (f.robot[i] ? f.ready[i] : true);
-    if (committee && f.member[i] && !in) {
-      plan.waiting = std::string("committee member ") + f.ids[i] +
-                     (f.live[i] ? " is not ready" : " is not linked");
-      return plan;
+    if (committee && f.member[i] && !in && missing_member.empty()) {
+      missing_member = std::string("committee member ") + f.ids[i] +
+                       (f.live[i] ? " is not ready" : " is not linked");
     }
     if (!in) continue;
     set |= uint64_t{1} << i;
@@ -28,8 +29,17 @@ StartPlan PlanStart(const StartFacts& f) {
     if (Member(f, i)) ++computing;
   }
   const std::string count =
-      std::to_string(ready) + " of " + std::to_string(robots) + " robots ready";
-  bool go = ready == robots;
+      std::to_string(ready) + " of " + std::to_string(robots) + " robots ready" +
+      (committee ? ", " + std::to_string(computing) + " of " + std::to_string(members) +
+                       " members"
+                 : "");
+  if (committee && computing < f.quorum) {  // a committee computes with enough members only
+    plan.waiting = missing_member + " (" + std::to_string(computing) + " of " +
+                   std::to_string(members) + " members, " + std::to_string(f.quorum) +
+                   " needed)";
+    return plan;
+  }
+  bool go = ready == robots && (!committee || computing == members);
   if (!go && f.attempt > 0 && !f.previous.empty()) {
     // A retry: every survivor of the attempt before that is still linked is back.
     go = true;

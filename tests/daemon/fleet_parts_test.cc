@@ -553,7 +553,7 @@ TEST(StartPlan, CommitteeModeNeedsEveryMemberAndAnyNumberOfClients) {
   f.member = {true, true, true, false, false, false};  // committee h0, h1, r0
   f.live.assign(6, true);
   f.ready = {false, false, true, true, false, false};
-  f.quorum = 3;  // counts robots outside committee mode only
+  f.quorum = 3;  // committee mode: the members needed (every one of the 3)
   f.window_over = true;
   StartPlan p = PlanStart(f);
   EXPECT_TRUE(p.start) << p.waiting;
@@ -562,10 +562,33 @@ TEST(StartPlan, CommitteeModeNeedsEveryMemberAndAnyNumberOfClients) {
   f.live[1] = false;
   p = PlanStart(f);
   EXPECT_FALSE(p.start);
-  EXPECT_EQ(p.waiting, "committee member h1 is not linked");
+  EXPECT_EQ(p.waiting, "committee member h1 is not linked (2 of 3 members, 3 needed)");
   f.live[1] = true;
   f.ready[2] = false;  // a member robot that has not submitted
-  EXPECT_EQ(PlanStart(f).waiting, "committee member r0 is not ready");
+  EXPECT_EQ(PlanStart(f).waiting, "committee member r0 is not ready (2 of 3 members, 3 needed)");
+}
+
+// A committee that lists more members than it needs (committee_quorum 3 of 5): one member
+// off, it waits for the window and then computes with the other four.
+TEST(StartPlan, ACommitteeQuorumComputesWithAMemberOff) {
+  StartFacts f;
+  f.ids = {"h0", "h1", "h2", "h3", "h4", "r0", "r1"};
+  f.robot = {false, false, false, false, false, true, true};
+  f.member = {true, true, true, true, true, false, false};
+  f.live = {true, true, false, true, true, true, true};
+  f.ready = {false, false, false, false, false, true, true};
+  f.quorum = 3;
+  StartPlan p = PlanStart(f);
+  EXPECT_FALSE(p.start);
+  EXPECT_EQ(p.waiting, "gathering: 2 of 2 robots ready, 4 of 5 members") << "waits for h2";
+  f.window_over = true;
+  p = PlanStart(f);
+  EXPECT_TRUE(p.start) << p.waiting;
+  EXPECT_EQ(ParticipantIds(f.ids, p.participants),
+            (std::vector<std::string>{"h0", "h1", "h3", "h4", "r0", "r1"}));
+  f.live[3] = f.live[4] = false;  // two of five: below the three needed
+  EXPECT_EQ(PlanStart(f).waiting,
+            "committee member h2 is not linked (2 of 5 members, 3 needed)");
 }
 
 TEST(StartRules, EveryReasonToDecline) {

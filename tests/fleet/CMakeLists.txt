@@ -46,7 +46,7 @@ set_tests_properties(${fleet_tests} PROPERTIES SKIP_RETURN_CODE 77)
 # soak (short here; scripts/test --long runs 200 auctions).
 set(CHURN ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/churn_test.py
     $<TARGET_FILE:privauctiond> $<TARGET_FILE:privauctionctl>)
-foreach(scenario absent quorum split)
+foreach(scenario absent quorum split committee_quorum)
   add_test(NAME fleet.${scenario} COMMAND ${CHURN} ${scenario})
   set_tests_properties(fleet.${scenario} PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS"
                        SKIP_RETURN_CODE 77)

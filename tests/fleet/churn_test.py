@@ -14,6 +14,9 @@ Scenarios (each one ctest test, see CMakeLists.txt):
               3 + 1: each side's configs point at dead ports for the other side), every robot
               submitting the same id: it runs on the majority side only (optimal over its rows),
               the minority ends aborted naming the quorum, and no minority daemon starts it
+  committee_quorum
+              a committee of 4 members that needs 3: a member killed mid-auction, the other
+              three run it again and every robot (clients too) reads its optimal task
   churn COUNT 7 robots + 1 helper; a driver submits COUNT consecutive auctions as robot
               software would while a bounded chaos loop SIGKILLs, SIGSTOPs (then SIGCONTs) and
               restarts random robots, at most 2 of 7 away at a time. Every auction ends final
@@ -115,6 +118,8 @@ def scenario_absent(tmp):
                         r"robot-02, robot-03, robot-04, robot-06, robot-07", logs),
               "helper-01 (the least live id) did not coordinate, or its journal does not say "
               "whom it started a1 among")
+        check("left out: robot-01 (link down), robot-05 (link down)" in logs,
+              "the journal does not say whom a1 left out and why")
         # The least id of the fleet stops too: robot-02 coordinates, the 5 robots run alone.
         fleet.kill("helper-01")
         rows = ft.ride_share(5, 6, 50)
@@ -191,6 +196,32 @@ def scenario_split(tmp):
                   f"{pid} (minority side) started s1")
         print("split 5 + 4: s1 ran on the majority side only; the minority ended it at its "
               "submit timeout naming the quorum")
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
+def scenario_committee_quorum(tmp):
+    """A committee of 4 that needs 3 (committee_quorum): a member killed mid-auction, the other
+    three members run it again and every robot, clients included, reads its optimal task."""
+    fleet = ft.Fleet(tmp, 5, 2, committee=4,
+                     extra_auction={"committee_quorum": "3", "fixed_iterations": "600"})
+    try:
+        members = ft.committee_members(fleet)
+        fleet.start_all()
+        rows = ft.ride_share(5, 4, 71)
+        robots = fleet.robots()
+        submit_rows(robots, "cq1", rows)
+        ft.wait_running(fleet.peer(members[0])[2], "cq1")
+        victim = next(m for m in members if m.startswith("helper-") and m != members[0])
+        t0 = time.monotonic()
+        fleet.kill(victim)
+        res = results_of(robots, "cq1")
+        check_among(rows, res, sorted(p[0] for p in fleet.peers if p[0] != victim))
+        for pid, (_, d) in res.items():
+            check(d.get("attempts") == 2, f"{pid}: {d}")
+        print(f"committee {members}, member {victim} killed: the other 3 ran it again; every "
+              f"robot's optimal task {time.monotonic() - t0:.1f} s after the kill")
         fleet.stop_all()
     finally:
         fleet.cleanup()
@@ -345,7 +376,7 @@ def scenario_churn(tmp, count):
 
 
 SCENARIOS = {"absent": scenario_absent, "quorum": scenario_quorum, "split": scenario_split,
-             "churn": scenario_churn}
+             "committee_quorum": scenario_committee_quorum, "churn": scenario_churn}
 
 
 def main():

@@ -132,6 +132,8 @@ struct ServiceStatus {
   int quorum = 0;
   int registered_robots = 0;
   int64_t gather_ms = 0;
+  int committee_quorum = 0;   // committee mode: members needed, of committee_members
+  int committee_members = 0;  // 0: no committee
 };
 
 }  // namespace privauctiond

@@ -77,11 +77,17 @@ struct AuctionConfig {
   // every registered robot, then starts with those present.
   int quorum = 0;
   std::chrono::milliseconds gather{3000};
+  // Committee mode: the members an auction needs (0: every member). A committee may list more
+  // members than it needs, so that it still computes with one off; never less than a strict
+  // majority of the members, nor less than 3.
+  int committee_quorum = 0;
 };
 
 // The robots an auction of this fleet needs: [auction] quorum, or a strict majority of the
 // registered robots.
 int QuorumOf(const AuctionConfig& a, int registered_robots);
+// Committee mode: the members an auction needs ([auction] committee_quorum, or every member).
+int CommitteeQuorumOf(const AuctionConfig& a);
 
 // [timeouts]
 struct TimeoutConfig {

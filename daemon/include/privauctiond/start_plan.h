@@ -20,7 +20,7 @@ struct StartFacts {
   std::vector<bool> previous;
   int attempt = 0;
   bool window_over = false;  // the gathering window of this id and attempt has passed
-  int quorum = 1;            // robots needed (no committee)
+  int quorum = 1;            // robots needed (no committee); committee mode: members needed
 };
 
 struct StartPlan {
