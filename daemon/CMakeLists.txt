@@ -21,6 +21,7 @@ add_library(privauctiond_lib STATIC
   src/start_rules.cc
   src/fleet_service.cc
   src/fleet_service_lifecycle.cc
+  src/fleet_service_start.cc
   src/logging.cc
   src/notify.cc
   src/party_order.cc

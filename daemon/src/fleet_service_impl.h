@@ -1,6 +1,7 @@
 // Internals of the fleet's AuctionService (fleet_service.h): the FleetService class, shared by
-// fleet_service.cc (construction, the API, shutdown) and fleet_service_lifecycle.cc (the mesh
-// side: readiness, starts and declines; results; the tick and the worker). Not installed.
+// fleet_service.cc (construction, the API, shutdown), fleet_service_start.cc (the coordinator,
+// starts, missed) and fleet_service_lifecycle.cc (the mesh side: readiness and declines;
+// results and retries; the tick and the worker). Not installed.
 //
 // Locking: one mutex guards all state. Mesh callbacks (io threads), API calls (any thread), the
 // tick timer (io) and the worker take it briefly; nothing blocks under it (mesh sends only
