@@ -166,8 +166,12 @@ class FleetService final : public AuctionService, public net::MeshListener {
   // A start that leaves this robot out: a waiting submission ends as missed.
   void LeftOutLocked(const StartMessage& st);
   std::string MissedReason(const std::string& id, const StartRecord& rec) const;
-  // After a failed run: back to waiting at the next attempt (true), or false if it is final.
-  bool RetryLocked(AuctionJob& job, const AuctionRunReport& rep);
+  // After a failed run: back to waiting at the next attempt (true), or false if it is final
+  // (then `final_note` may say why a lost peer did not lead to a retry).
+  bool RetryLocked(AuctionJob& job, const AuctionRunReport& rep, std::string* final_note);
+  // Why the linked peers cannot run an auction now (below a quorum, fewer than 3 computing),
+  // or "".
+  std::string BelowQuorumLocked() const;
   // The party order of one auction: its participants only.
   PartyOrder OrderOf(const AuctionJob& job) const;
   void HandleStartLocked(int from, const StartMessage& st);

@@ -193,7 +193,32 @@ void FleetService::ExpireLocked(Clock::time_point now) {
                   static_cast<size_t>(std::max(0, config_.results.keep_count)));
 }
 
-bool FleetService::RetryLocked(AuctionJob& job, const AuctionRunReport& rep) {
+std::string FleetService::BelowQuorumLocked() const {
+  int robots = 0, members = 0, computing = 0;
+  for (int p = 0; p < mesh_.parties(); ++p) {
+    if (!Live(p) || (p != self_ && !mesh_.Linked(p))) continue;
+    robots += mesh_roles_[p] == PeerRole::kRobot ? 1 : 0;
+    members += !order_.committee.empty() && Computes(p) ? 1 : 0;
+    computing += Computes(p) ? 1 : 0;
+  }
+  if (order_.committee.empty() && robots < quorum_) {
+    return "below the quorum: " + std::to_string(robots) + " of " +
+           std::to_string(registered_robots_) + " robots linked, quorum " +
+           std::to_string(quorum_);
+  }
+  if (!order_.committee.empty() && members < committee_quorum_) {
+    return "below the quorum: " + std::to_string(members) + " of " +
+           std::to_string(order_.committee.size()) + " committee members linked, " +
+           std::to_string(committee_quorum_) + " needed";
+  }
+  if (order_.committee.empty() && computing < 3) {
+    return "only " + std::to_string(computing) + " computing peers linked (3 are needed)";
+  }
+  return "";
+}
+
+bool FleetService::RetryLocked(AuctionJob& job, const AuctionRunReport& rep,
+                               std::string* final_note) {
   auto it = entries_.find(job.auction);
   if (!rep.retryable || shutting_down_ || it == entries_.end() || !it->second.missed.empty()) {
     return false;
@@ -203,6 +228,13 @@ bool FleetService::RetryLocked(AuctionJob& job, const AuctionRunReport& rep) {
   if (job.attempt + 1 >= kMaxAttempts) {
     log_->warn("auction {}: {}; that was the last of {} attempts", job.auction, what,
                kMaxAttempts);
+    *final_note = "; the last of " + std::to_string(kMaxAttempts) + " attempts";
+    return false;
+  }
+  // The survivors cannot run it again now: final (its robots submit again under a new id).
+  if (const std::string below = BelowQuorumLocked(); !below.empty()) {
+    *final_note = "; not run again: " + below;
+    for (const auto& earlier : e.retries) *final_note += "; " + earlier;
     return false;
   }
   log_->warn("auction {}: {}; no output was given anywhere, so it runs again among the "
@@ -235,7 +267,8 @@ void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) 
     RestoreLocked(job);
     return;
   }
-  if (!rep.status.ok() && RetryLocked(job, rep)) return;
+  std::string final_note;  // why a run that could have been retried was not
+  if (!rep.status.ok() && RetryLocked(job, rep, &final_note)) return;
   auto it = entries_.find(job.auction);
   const PartyOrder order = OrderOf(job);
   AuctionResult r;
@@ -286,7 +319,7 @@ void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) 
     log_->warn("{}", r.reason);
   } else {
     r.state = AuctionResult::State::kAborted;
-    r.reason = shutting_down_ ? "daemon stopping" : rep.reason;
+    r.reason = shutting_down_ ? "daemon stopping" : rep.reason + final_note;
     last.state = "aborted";
     last.reason = r.reason;
     const auto& info = rep.status.abort_info();

@@ -897,6 +897,35 @@ TEST(FleetServiceTest, AbsentRobotsAreLeftOutAfterTheGatheringWindow) {
   ExpectOptimalAmong(f, "back", w, {1, 2, 3, 4}, 1);
 }
 
+// A loss that leaves fewer robots linked than the quorum: no retry, the survivors' result is
+// final at once, naming the lost robot and the quorum.
+TEST(FleetServiceTest, ALossBelowTheQuorumIsFinalAtOnce) {
+  FleetOptions o;
+  o.robots = 5;
+  o.timeouts = ShortTimeouts();
+  o.auction.gather = std::chrono::milliseconds(300);
+  ServiceFleet f(o);
+  f.Kill(f.index_of("r00"));
+  f.Kill(f.index_of("r01"));
+  const Values v = RandomValues(24, 5, 4);
+  for (int k : {2, 3, 4}) EXPECT_EQ(Submit(f.service(k), "thin", v[k]), std::nullopt);
+  for (int k : {2, 3, 4}) {
+    ASSERT_TRUE(f.log.WaitFor({"[" + f.id(k) + "]", "auction thin: session set up"}, 60000))
+        << f.log.Dump();
+  }
+  const auto t0 = Clock::now();
+  f.Kill(f.index_of("r03"));
+  for (int k : {2, 4}) {
+    const AuctionResult r = WaitFinal(f.service(k), "thin", std::chrono::seconds(20));
+    EXPECT_EQ(r.state, State::kAborted) << StateName(r.state);
+    EXPECT_NE(r.reason.find("r03"), std::string::npos) << r.reason;
+    EXPECT_NE(r.reason.find("not run again: below the quorum: 2 of 5 robots linked, quorum 3"),
+              std::string::npos)
+        << r.reason;
+  }
+  EXPECT_LT(Clock::now() - t0, std::chrono::seconds(10));
+}
+
 // Below the quorum (2 of 5 robots): the auction never starts; the status says why, and the
 // submit timeout ends it naming the quorum.
 TEST(FleetServiceTest, BelowTheQuorumTheSubmitTimeoutNamesIt) {

@@ -865,8 +865,8 @@ def scenario_committee(tmp, robots, helpers, tasks, committee):
 def scenario_committee_lost(tmp, who):
     """A committee client killed mid-auction, after it dealt its row: the members finish and
     every other robot reads its optimal task (the lost client's output is dropped). A member
-    killed: the committee cannot compute without it, and every survivor ends the auction at its
-    submit timeout, the reason naming it. The progress bound is short (2 s) and the auction
+    killed: the committee (every member needed) cannot compute without it, so every survivor
+    ends the auction at once, the reason naming it and the quorum. The progress bound is short (2 s) and the auction
     long, so a client's one long wait for its task must not be taken for a stuck member."""
     # 1500 iterations: over 5 s at the derived 8 bits, so the auction is still running at the kill.
     submit_s = 30
@@ -911,7 +911,11 @@ def scenario_committee_lost(tmp, who):
         else:
             check_aborted_naming(others, "cl1", victim)
             elapsed = time.monotonic() - t_kill
-            check(elapsed < submit_s + 20, f"the abort took {elapsed:.1f} s after the kill")
+            check(elapsed < 15, f"the abort took {elapsed:.1f} s after the kill")
+            for pid, _, sock in others:
+                _, d = ctl_json(sock, "result", "--auction", "cl1")
+                check("not run again: below the quorum: 2 of 3 committee members linked"
+                      in d.get("reason", ""), f"{pid}: {d}")
             print(f"member {victim} killed: every survivor aborted, naming it, {elapsed:.1f} s "
                   f"after the kill (submit timeout {submit_s} s)")
         fleet.stop_all()
