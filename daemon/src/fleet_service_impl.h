@@ -161,7 +161,9 @@ class FleetService final : public AuctionService, public net::MeshListener {
   bool CoordinatorLocked() const;
   bool Live(int peer) const { return peer == self_ || transport_.LinkUp(peer); }
   bool Computes(int peer) const { return order_.member(order_.to_core[peer]); }
-  StartFacts FactsLocked(const std::string& id, const ReadyEntry& ref, Clock::time_point now);
+  // `own`: OwnSetLocked(), made once by the caller for every id.
+  StartFacts FactsLocked(const std::string& id, const ReadyEntry& ref, const ReadySet& own,
+                         Clock::time_point now);
   void RecordStartLocked(const StartMessage& st);
   // A start that leaves this robot out: a waiting submission ends as missed.
   void LeftOutLocked(const StartMessage& st);

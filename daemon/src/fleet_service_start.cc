@@ -15,9 +15,8 @@ bool FleetService::CoordinatorLocked() const {
 }
 
 StartFacts FleetService::FactsLocked(const std::string& id, const ReadyEntry& ref,
-                                     Clock::time_point now) {
+                                     const ReadySet& own, Clock::time_point now) {
   const int n = mesh_.parties();
-  const ReadySet own = OwnSetLocked();
   auto entry_of = [&](int p) -> const ReadyEntry* {
     if (p != self_) return readiness_.Of(p, id);
     auto it = own.find(id);
@@ -52,10 +51,11 @@ void FleetService::MaybeStartLocked() {
   if (shutting_down_ || !Computes(self_)) return;
   const auto now = Clock::now();
   const std::set<std::string> ids = KnownWaitingIdsLocked();
+  const ReadySet own = OwnSetLocked();
   std::vector<std::pair<std::string, StartFacts>> facts;
   for (const auto& id : ids) {  // every computing peer keeps the windows: it may coordinate next
-    if (const std::optional<ReadyEntry> ref = ReferenceLocked(id)) {
-      facts.emplace_back(id, FactsLocked(id, *ref, now));
+    if (const std::optional<ReadyEntry> ref = readiness_.Reference(id, own)) {
+      facts.emplace_back(id, FactsLocked(id, *ref, own, now));
     }
   }
   std::erase_if(gather_, [&](const auto& g) { return ids.count(g.first) == 0; });
@@ -66,7 +66,7 @@ void FleetService::MaybeStartLocked() {
   for (const auto& [id, f] : facts) {  // in id order: the documented start order
     const StartPlan plan = PlanStart(f);
     if (!plan.start) continue;
-    const std::optional<ReadyEntry> ref = ReferenceLocked(id);
+    const std::optional<ReadyEntry> ref = readiness_.Reference(id, own);
     const uint64_t session = NewSessionId();
     if (session == 0) {
       log_->error("auction {}: the system CSPRNG failed; cannot draw a session id", id);

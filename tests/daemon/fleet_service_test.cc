@@ -792,6 +792,17 @@ TEST(FleetServiceTest, TwoAuctionsQueueAndFinishInIdOrder) {
   if (std::getenv("FLEET_TEST_LOG")) std::printf("%s", f.log.Dump().c_str());
 }
 
+// Waits (up to a minute each) until the daemons `who` (indices into f) have set up `auction`'s
+// session, so that a kill after it lands mid-auction, not in set-up.
+bool AllSetUp(ServiceFleet& f, const std::string& auction, const std::vector<int>& who) {
+  for (int i : who) {
+    if (!f.log.WaitFor({"[" + f.id(i) + "]", "auction " + auction + ": session set up"}, 60000)) {
+      return false;
+    }
+  }
+  return true;
+}
+
 // Checks that the robots `who` (indices into f) got distinct tasks that are an exact optimum of
 // their own rows (v[k] is robot k's row, by robot position).
 void ExpectOptimalAmong(ServiceFleet& f, const std::string& auction, const Values& v,
@@ -830,10 +841,7 @@ TEST(FleetServiceTest, APeerKilledMidAuctionIsRetriedAmongTheSurvivors) {
   for (int i = 0; i < 4; ++i) EXPECT_EQ(Submit(f.service(i), "doomed", v[i]), std::nullopt);
   // Mid-auction: once every party has set up the session (on a slow run, e.g. under qemu, the
   // set-up alone takes longer than a fixed sleep, and a kill there is a set-up failure).
-  for (int i = 0; i < 4; ++i) {
-    ASSERT_TRUE(f.log.WaitFor({"[" + f.id(i) + "]", "auction doomed: session set up"}, 60000))
-        << f.log.Dump();
-  }
+  ASSERT_TRUE(AllSetUp(f, "doomed", {0, 1, 2, 3})) << f.log.Dump();
   const auto t0 = Clock::now();
   f.Kill(victim);
   ExpectOptimalAmong(f, "doomed", v, {0, 1, 3}, 2);
@@ -909,10 +917,7 @@ TEST(FleetServiceTest, ALossBelowTheQuorumIsFinalAtOnce) {
   f.Kill(f.index_of("r01"));
   const Values v = RandomValues(24, 5, 4);
   for (int k : {2, 3, 4}) EXPECT_EQ(Submit(f.service(k), "thin", v[k]), std::nullopt);
-  for (int k : {2, 3, 4}) {
-    ASSERT_TRUE(f.log.WaitFor({"[" + f.id(k) + "]", "auction thin: session set up"}, 60000))
-        << f.log.Dump();
-  }
+  ASSERT_TRUE(AllSetUp(f, "thin", {2, 3, 4})) << f.log.Dump();
   const auto t0 = Clock::now();
   f.Kill(f.index_of("r03"));
   for (int k : {2, 4}) {

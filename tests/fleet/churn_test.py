@@ -31,12 +31,10 @@ Valuations are test data generated here; they are never printed.
 import os
 import random
 import re
-import shutil
 import signal
 import socket
 import statistics
 import sys
-import tempfile
 import threading
 import time
 
@@ -379,27 +377,5 @@ SCENARIOS = {"absent": scenario_absent, "quorum": scenario_quorum, "split": scen
              "committee_quorum": scenario_committee_quorum, "churn": scenario_churn}
 
 
-def main():
-    name, args = sys.argv[3], sys.argv[4:]
-    tmp = tempfile.mkdtemp(prefix="privauction-churn-")
-    try:
-        SCENARIOS[name](tmp, *args)
-    except Fail as e:
-        print(f"FAIL: {e}")
-        fleet_dir = os.path.join(tmp, "fleet")
-        for log in sorted(os.listdir(fleet_dir)) if os.path.isdir(fleet_dir) else []:
-            if log.endswith(".log"):
-                print(f"--- {log} (last lines)")
-                print("".join(open(os.path.join(fleet_dir, log), errors="replace")
-                              .readlines()[-15:]))
-        sys.exit(1)
-    finally:
-        if os.environ.get("PRIVAUCTION_KEEP_TMP"):  # for a look at the daemons' logs
-            print(f"kept {tmp}")
-        else:
-            shutil.rmtree(tmp, ignore_errors=True)
-    print("PASS")
-
-
 if __name__ == "__main__":
-    main()
+    ft.main(SCENARIOS, "privauction-churn-")

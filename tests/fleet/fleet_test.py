@@ -1050,11 +1050,15 @@ SCENARIOS = {"solve": scenario_solve, "hostile": scenario_hostile, "committee": 
              "secrets": scenario_secrets, "range": scenario_range}
 
 
-def main():
+def main(scenarios=None, prefix="privauction-fleet-"):
+    """Runs the scenario argv names from `scenarios` (this file's by default; churn_test.py
+    passes its own) in a fresh temporary directory, printing PASS, SKIP or FAIL with the tail
+    of every daemon's log."""
+    scenarios = scenarios or SCENARIOS
     name, args = sys.argv[3], sys.argv[4:]
-    tmp = tempfile.mkdtemp(prefix="privauction-fleet-")
+    tmp = tempfile.mkdtemp(prefix=prefix)
     try:
-        SCENARIOS[name](tmp, *args)
+        scenarios[name](tmp, *args)
     except Skip as e:
         # Reported as a skip (ctest SKIP_RETURN_CODE, tests/fleet/CMakeLists.txt), never a pass.
         print(f"SKIP: {e}")
@@ -1069,7 +1073,10 @@ def main():
                               .readlines()[-15:]))
         sys.exit(1)
     finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        if os.environ.get("PRIVAUCTION_KEEP_TMP"):  # for a look at the daemons' logs
+            print(f"kept {tmp}")
+        else:
+            shutil.rmtree(tmp, ignore_errors=True)
     print("PASS")
 
 
