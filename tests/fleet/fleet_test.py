@@ -73,10 +73,17 @@ def check(cond, msg):
 
 
 def free_base_port(count):
-    """A base port P such that P..P+count are free on 127.0.0.1 (probed, bounded tries)."""
+    """A base port P such that P..P+count are free on 127.0.0.1 (probed, bounded tries), below
+    the kernel's ephemeral range (32768 and up by default): a port in it can be taken as the
+    source port of another daemon's outgoing connection before its own daemon listens."""
     rng = random.Random(os.getpid() ^ int(time.time()))
+    try:
+        low = int(open("/proc/sys/net/ipv4/ip_local_port_range").read().split()[0])
+    except (OSError, ValueError, IndexError):
+        low = 32768
+    top = max(10000 + count + 2, min(low, 32768))
     for _ in range(200):
-        base = rng.randrange(20000, 60000 - count - 1)
+        base = rng.randrange(10000, top - count - 1)
         socks = []
         try:
             for k in range(count + 1):
