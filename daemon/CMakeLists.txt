@@ -11,6 +11,7 @@ add_library(privauctiond_lib STATIC
   src/api_protocol.cc
   src/api_server.cc
   src/auction_run.cc
+  src/auction_worker.cc
   src/config.cc
   src/config_summary.cc
   src/control_message.cc

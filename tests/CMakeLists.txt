@@ -42,6 +42,8 @@ privauction_test(api_error_codes_test daemon/api_error_codes_test.cc privauction
 target_compile_definitions(api_error_codes_test
                            PRIVATE PRIVAUCTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 privauction_test(fleet_parts_test daemon/fleet_parts_test.cc privauctiond_lib privauction_testkit)
+# The worker thread and its queue alone (issue 25).
+privauction_test(auction_worker_test daemon/auction_worker_test.cc privauctiond_lib)
 privauction_test(fleet_service_test daemon/fleet_service_test.cc privauctiond_lib privauction_testkit)
 add_subdirectory(sim)
 add_subdirectory(ctl)

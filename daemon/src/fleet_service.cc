@@ -41,7 +41,8 @@ FleetService::FleetService(asio::io_context& io, net::PeerMesh& mesh, const Daem
       readiness_(mesh.fleet(), mesh_roles_, mesh.self_index()),
       registered_robots_(order_.robots),
       quorum_(QuorumOf(config.auction, order_.robots)),
-      committee_quorum_(CommitteeQuorumOf(config.auction)) {
+      committee_quorum_(CommitteeQuorumOf(config.auction)),
+      worker_([this](AuctionJob& job) { RunJob(job); }) {
   if (client_) {
     std::vector<bool> unseen(mesh.parties());
     for (int p = 0; p < mesh.parties(); ++p) unseen[p] = p != self_ && !mesh.Linked(p);
@@ -49,7 +50,6 @@ FleetService::FleetService(asio::io_context& io, net::PeerMesh& mesh, const Daem
   }
   mesh_.SetListener(this);
   transport_.SetProgressBound(timeouts_.progress);
-  worker_ = std::thread([this] { WorkerLoop(); });
   asio::post(io_, [this] { ArmTick(); });
 }
 
@@ -241,7 +241,7 @@ ServiceStatus FleetService::Status() const {
     if (w && w->waited_s >= 1) st.running->waiting_for = std::move(w);
     st.running->stage = in_setup_ ? "setup" : "auction";
   }
-  for (const auto& job : jobs_) {
+  for (const auto& job : worker_.Queued()) {
     st.queued.push_back(Summary(job.auction, job.tasks, {}, job.value_bits));
   }
   for (const auto& id : KnownWaitingIdsLocked()) {
@@ -292,8 +292,7 @@ void FleetService::Shutdown() {
       AuctionResult stopping;
       stopping.state = AuctionResult::State::kAborted;
       stopping.reason = "daemon stopping";
-      for (auto& job : jobs_) WipeRow(job.row);
-      jobs_.clear();
+      worker_.Clear();
       const bool holding = !entries_.empty() || results_.size() > 0;
       std::vector<std::string> ending;
       for (const auto& [id, e] : entries_) {
@@ -305,11 +304,9 @@ void FleetService::Shutdown() {
       ChangedLocked();
       if (holding) log_->info("auction service stopping");
     }
-    worker_stop_ = true;
   }
-  cv_.notify_all();
   Flush();
-  if (worker_.joinable()) worker_.join();
+  worker_.Stop();
   Flush();
 }
 

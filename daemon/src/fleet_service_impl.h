@@ -1,7 +1,8 @@
 // Internals of the fleet's AuctionService (fleet_service.h): the FleetService class, shared by
 // fleet_service.cc (construction, the API, shutdown), fleet_service_start.cc (the coordinator,
 // starts, missed) and fleet_service_lifecycle.cc (the mesh side: readiness and declines;
-// results and retries; the tick and the worker). Not installed.
+// results and retries; the tick and what the worker runs). The worker thread and its queue are
+// AuctionWorker (auction_worker.h). Not installed.
 //
 // Locking: one mutex guards all state. Mesh callbacks (io threads), API calls (any thread), the
 // tick timer (io) and the worker take it briefly; nothing blocks under it (mesh sends only
@@ -12,7 +13,6 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <condition_variable>
 #include <deque>
 #include <functional>
 #include <map>
@@ -21,7 +21,6 @@
 #include <optional>
 #include <set>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <boost/asio/io_context.hpp>
@@ -32,6 +31,7 @@
 #include "privauction/random.h"
 #include "privauctiond/auction_run.h"
 #include "privauctiond/auction_service.h"
+#include "privauctiond/auction_worker.h"
 #include "privauctiond/control_message.h"
 #include "privauctiond/net/peer_mesh.h"
 #include "privauctiond/net/tls_transport.h"
@@ -190,7 +190,8 @@ class FleetService final : public AuctionService, public net::MeshListener {
   // Logs a wait of the running auction that has lasted kWaitLogAfter, then every kWaitLogEvery.
   void LogLongWait();
   std::optional<PeerWait> CurrentWait() const;
-  void WorkerLoop();
+  // One started auction, on the worker thread: set-up, the MPC core, then CompleteLocked.
+  void RunJob(AuctionJob& job);
   std::string LinkError(const PartyOrder& order, int core) const;
 
   asio::io_context& io_;
@@ -207,11 +208,9 @@ class FleetService final : public AuctionService, public net::MeshListener {
   asio::steady_timer tick_;
 
   mutable std::mutex mu_;
-  std::condition_variable cv_;
   TimeoutConfig timeouts_;
   std::map<std::string, Entry> entries_;
   ReadinessTable readiness_;
-  std::deque<AuctionJob> jobs_;                                 // started, not yet on the worker
   const int registered_robots_;
   const int quorum_;
   const int committee_quorum_;  // committee mode: members needed
@@ -239,8 +238,8 @@ class FleetService final : public AuctionService, public net::MeshListener {
   std::vector<std::function<void()>> deferred_;
   std::optional<LastAuction> last_;
   bool shutting_down_ = false;
-  bool worker_stop_ = false;
-  std::thread worker_;
+  // Last: started first in the constructor, stopped first (it calls RunJob).
+  AuctionWorker worker_;
 };
 
 

@@ -1,6 +1,6 @@
 // The fleet's AuctionService, its moving parts: control messages from the mesh (readiness,
 // declines; starts are in fleet_service_start.cc), results, retries and their expiry, the tick
-// and the worker thread (fleet_service_impl.h; doc/daemon.md "Auction lifecycle").
+// and what the worker thread runs (fleet_service_impl.h; doc/daemon.md "Auction lifecycle").
 #include <boost/asio/post.hpp>
 
 #include "fleet_service_impl.h"
@@ -98,13 +98,9 @@ void FleetService::HandleDeclineLocked(int from, const DeclineMessage& d) {
   if (running_session_ == d.session && in_setup_ && running_transport_ != nullptr) {
     running_transport_->Cancel();  // the set-up cannot succeed; end it now
   }
-  for (auto it = jobs_.begin(); it != jobs_.end();) {
-    if (it->session == d.session) {
-      RestoreLocked(*it);
-      it = jobs_.erase(it);
-    } else {
-      ++it;
-    }
+  for (AuctionJob& job :
+       worker_.Take([&](const AuctionJob& j) { return j.session == d.session; })) {
+    RestoreLocked(job);
   }
 }
 
@@ -444,52 +440,49 @@ std::string FleetService::LinkError(const PartyOrder& order, int core) const {
              : std::string();
 }
 
-void FleetService::WorkerLoop() {
+void FleetService::RunJob(AuctionJob& job) {
   std::unique_lock<std::mutex> lock(mu_);
-  while (true) {
-    cv_.wait(lock, [&] { return worker_stop_ || !jobs_.empty(); });
-    if (jobs_.empty()) return;
-    AuctionJob job = std::move(jobs_.front());
-    jobs_.pop_front();
-    auto it = entries_.find(job.auction);
-    if (it == entries_.end()) {
-      WipeRow(job.row);
-      continue;
-    }
-    it->second.phase = Phase::kRunning;
-    running_ = job.auction;
-    running_session_ = job.session;
-    const PartyOrder order = OrderOf(job);
-    OrderedTransport ordered(transport_, order, job.session, stash_);
-    running_transport_ = &ordered;
-    in_setup_ = true;
-    const TimeoutConfig timeouts = timeouts_;
-    ChangedLocked();
+  auto it = entries_.find(job.auction);
+  if (it == entries_.end()) return;  // ended while queued (the worker wipes the row)
+  if (declines_.Declined(job.session, nullptr)) {
+    // Declined after the worker took it from its queue, before it got here.
+    RestoreLocked(job);
     lock.unlock();
     Flush();
-    const int computing = order.committee.empty() ? order.parties()
-                                                  : static_cast<int>(order.committee.size());
-    log_->info("auction {}: started (session {:016x}{}; {} robots, {} helpers, {} tasks; "
-               "private against any {} of the {} computing peers; among {})",
-               job.auction, job.session,
-               job.attempt > 0 ? ", attempt " + std::to_string(job.attempt + 1) : "",
-               order.robots, order.helpers, job.tasks, (computing - 1) / 2, computing,
-               Join(order.ids));
-    const AuctionRunReport rep =
-        RunFleetAuction(ordered, order, config_.auction, timeouts, job, in_setup_,
-                        [this, &order](int core) { return LinkError(order, core); },
-                        [&] { log_->debug("auction {}: session set up", job.auction); });
-    lock.lock();
-    running_transport_ = nullptr;
-    running_.reset();
-    running_session_ = 0;
-    CompleteLocked(job, rep);
-    MaybeStartLocked();
-    lock.unlock();
-    Flush();
-    ReturnFreeMemory();
-    lock.lock();
+    return;
   }
+  it->second.phase = Phase::kRunning;
+  running_ = job.auction;
+  running_session_ = job.session;
+  const PartyOrder order = OrderOf(job);
+  OrderedTransport ordered(transport_, order, job.session, stash_);
+  running_transport_ = &ordered;
+  in_setup_ = true;
+  const TimeoutConfig timeouts = timeouts_;
+  ChangedLocked();
+  lock.unlock();
+  Flush();
+  const int computing = order.committee.empty() ? order.parties()
+                                                : static_cast<int>(order.committee.size());
+  log_->info("auction {}: started (session {:016x}{}; {} robots, {} helpers, {} tasks; "
+             "private against any {} of the {} computing peers; among {})",
+             job.auction, job.session,
+             job.attempt > 0 ? ", attempt " + std::to_string(job.attempt + 1) : "",
+             order.robots, order.helpers, job.tasks, (computing - 1) / 2, computing,
+             Join(order.ids));
+  const AuctionRunReport rep =
+      RunFleetAuction(ordered, order, config_.auction, timeouts, job, in_setup_,
+                      [this, &order](int core) { return LinkError(order, core); },
+                      [&] { log_->debug("auction {}: session set up", job.auction); });
+  lock.lock();
+  running_transport_ = nullptr;
+  running_.reset();
+  running_session_ = 0;
+  CompleteLocked(job, rep);
+  MaybeStartLocked();
+  lock.unlock();
+  Flush();
+  ReturnFreeMemory();
 }
 
 }  // namespace privauctiond::fleet_detail

@@ -59,7 +59,7 @@ void FleetService::MaybeStartLocked() {
     }
   }
   std::erase_if(gather_, [&](const auto& g) { return ids.count(g.first) == 0; });
-  if (running_ || !jobs_.empty() || !CoordinatorLocked()) return;
+  if (running_ || worker_.queued() > 0 || !CoordinatorLocked()) return;
   for (const auto& [id, e] : entries_) {
     if (e.phase == Phase::kStarting || e.phase == Phase::kRunning) return;
   }
@@ -171,9 +171,8 @@ void FleetService::HandleStartLocked(int from, const StartMessage& st) {
   AuctionJob job{st.auction, st.session, st.tasks, st.value_bits, st.task_hash, std::move(e.row)};
   job.attempt = st.attempt;
   job.participants = st.participants;
-  jobs_.push_back(std::move(job));
+  worker_.Push(std::move(job));
   e.row.clear();
-  cv_.notify_all();
   BroadcastReadyLocked();
   ChangedLocked();
 }
