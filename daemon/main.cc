@@ -7,9 +7,13 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
 #include <thread>
+
+#include <syslog.h>
+#include <unistd.h>
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/signal_set.hpp>
@@ -104,11 +108,30 @@ void Stop(asio::io_context& io, Notifier& notifier, ApiServer& api, AuctionServi
 // what to provision. 1 for anything else (a port in use, ...), which systemd restarts.
 constexpr int kExitConfig = 78;
 
+// Lines on stderr before the logger exists, each "privauctiond: LINE". When stderr is the
+// journal (under the unit), each line starts with "<P>", which journald takes as its priority
+// (SyslogLevelPrefix=, on by default), so that `journalctl -p warning` shows what stopped a
+// start; on a terminal the lines are plain.
+void Say(int priority, const std::string& text) {
+  const bool journal = FdIsJournalStream(std::getenv("JOURNAL_STREAM"), 2);
+  const std::string prefix = journal ? "<" + std::to_string(priority) + ">" : "";
+  size_t begin = 0;
+  while (begin <= text.size()) {
+    size_t end = text.find('\n', begin);
+    if (end == std::string::npos) end = text.size();
+    if (end > begin) {
+      std::fprintf(stderr, "%sprivauctiond: %.*s\n", prefix.c_str(),
+                   static_cast<int>(end - begin), text.data() + begin);
+    }
+    begin = end + 1;
+  }
+}
+
 int Fatal(Notifier* notifier, spdlog::logger* log, const std::string& what, int code = 1) {
   if (log != nullptr) {
     log->critical("{}", what);
   } else {
-    std::fprintf(stderr, "privauctiond: %s\n", what.c_str());
+    Say(LOG_ERR, what);
   }
   if (notifier != nullptr) notifier->Fatal(what, EINVAL);
   return code;
@@ -116,16 +139,13 @@ int Fatal(Notifier* notifier, spdlog::logger* log, const std::string& what, int 
 
 // The problems of CheckSetup, one line each, then what to do about them: for files that do not
 // exist yet, the provisioning commands of this peer.
+// The problems at priority err, the provisioning steps at notice.
 int NotProvisioned(const DaemonConfig& config, const std::vector<std::string>& problems) {
-  for (const std::string& p : problems) std::fprintf(stderr, "privauctiond: %s\n", p.c_str());
-  std::fprintf(stderr,
-               "privauctiond: %s is not usable as it is: provision this peer's certificate and "
-               "key from the fleet CA (privauctionctl cert request / cert sign; README, "
-               "\"Provisioning a fleet\") and name them in [tls]\n",
-               config.path.c_str());
-  for (const std::string& s : ProvisioningSteps(config)) {
-    std::fprintf(stderr, "privauctiond: %s\n", s.c_str());
-  }
+  for (const std::string& p : problems) Say(LOG_ERR, p);
+  Say(LOG_ERR, config.path + " is not usable as it is: provision this peer's certificate and "
+                             "key from the fleet CA (privauctionctl cert request / cert sign; "
+                             "README, \"Provision a fleet\") and name them in [tls]");
+  for (const std::string& s : ProvisioningSteps(config)) Say(LOG_NOTICE, s);
   return kExitConfig;
 }
 
@@ -133,9 +153,12 @@ int Run(const DaemonArgs& args) {
   Result<DaemonConfig> loaded = LoadConfig(args.config_path);
   if (!loaded.ok()) return Fatal(nullptr, nullptr, loaded.status().message(), kExitConfig);
   DaemonConfig config = std::move(*loaded);
-  if (const std::vector<std::string> problems = CheckSetup(config); !problems.empty()) {
-    return NotProvisioned(config, problems);
+  std::vector<std::string> problems = CheckSetup(config);
+  if (args.check && ::geteuid() == 0) {
+    // Root reads every file; the daemon under the unit reads as its own user.
+    for (std::string& p : CheckUserAccess(config, kDaemonUser)) problems.push_back(std::move(p));
   }
+  if (!problems.empty()) return NotProvisioned(config, problems);
   if (args.check) {
     std::printf("%s: configuration, certificate and key are usable\n", config.path.c_str());
     return 0;

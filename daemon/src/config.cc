@@ -473,6 +473,10 @@ void CheckFleet(const toml::table& root, const DaemonConfig& c, Errors& errors) 
   const toml::node* peer = root.get("peer");
   const toml::source_region where =
       peers ? peers->source() : (peer ? peer->source() : toml::source_region{});
+  // A [[peers]] entry with an error of its own is reported already and missing from c.peers:
+  // the fleet's size and roles are not known, and a hint from the rest would be wrong.
+  const toml::array* entries = peers ? peers->as_array() : nullptr;
+  if (peers != nullptr && (entries == nullptr || entries->size() != c.peers.size())) return;
   const size_t n = 1 + c.peers.size();
   if (n < 3) {
     errors.Add(where, "peers",

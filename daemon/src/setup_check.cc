@@ -5,6 +5,8 @@
 #include <cerrno>
 #include <cstdio>
 #include <ctime>
+#include <optional>
+#include <utility>
 
 #include <grp.h>
 #include <pwd.h>
@@ -193,6 +195,86 @@ std::vector<std::string> CheckSetup(const DaemonConfig& config) {
   if (!c.key_pem.empty()) OPENSSL_cleanse(c.key_pem.data(), c.key_pem.size());
   if (!config.api.group.empty() && ::getgrnam(config.api.group.c_str()) == nullptr) {
     problems.push_back("api.group \"" + config.api.group + "\": no such group");
+  }
+  return problems;
+}
+
+namespace {
+
+// A user's identity for a permission check: uid, primary and supplementary groups.
+struct UserIds {
+  uid_t uid = 0;
+  std::vector<gid_t> groups;
+};
+
+std::optional<UserIds> IdsOf(const std::string& user) {
+  const struct passwd* pw = ::getpwnam(user.c_str());
+  if (pw == nullptr) return std::nullopt;
+  UserIds ids;
+  ids.uid = pw->pw_uid;
+  int n = 64;
+  std::vector<gid_t> groups(n);
+  if (::getgrouplist(user.c_str(), pw->pw_gid, groups.data(), &n) < 0) {
+    groups.resize(n);
+    if (::getgrouplist(user.c_str(), pw->pw_gid, groups.data(), &n) < 0) n = 0;
+  }
+  groups.resize(std::max(n, 0));
+  groups.push_back(pw->pw_gid);
+  ids.groups = std::move(groups);
+  return ids;
+}
+
+// The mode bit (0400 owner, 0040 group, 0004 other, scaled by `want`: 4 read, 1 search) that
+// applies to `ids` for `st`.
+bool Grants(const struct stat& st, const UserIds& ids, unsigned want) {
+  if (st.st_uid == ids.uid) return (st.st_mode & (want << 6)) != 0;
+  if (std::find(ids.groups.begin(), ids.groups.end(), st.st_gid) != ids.groups.end()) {
+    return (st.st_mode & (want << 3)) != 0;
+  }
+  return (st.st_mode & want) != 0;
+}
+
+std::string OwnerText(const struct stat& st) {
+  const struct passwd* pw = ::getpwuid(st.st_uid);
+  char mode[8];
+  std::snprintf(mode, sizeof(mode), "%04o", static_cast<unsigned>(st.st_mode & 07777));
+  return (pw != nullptr ? std::string(pw->pw_name) : std::to_string(st.st_uid)) + ":" +
+         GroupName(st.st_gid) + " " + mode;
+}
+
+// "" when `ids` may reach and read `path`; else why not, naming the file or directory.
+std::string ReadBlocker(const std::string& path, const UserIds& ids, const std::string& user) {
+  std::string dir;
+  for (size_t slash = path.find('/', 1); slash != std::string::npos;
+       slash = path.find('/', slash + 1)) {
+    dir = path.substr(0, slash);
+    struct stat st {};
+    if (::stat(dir.c_str(), &st) == 0 && !Grants(st, ids, 1)) {
+      return "user " + user + " may not enter directory " + dir + " (" + OwnerText(st) + ")";
+    }
+  }
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return "";  // missing: the read check says so
+  if (Grants(st, ids, 4)) return "";
+  return "user " + user + " may not read it (" + OwnerText(st) + "); chgrp " + user + " " +
+         path + " && chmod 0640 " + path;
+}
+
+}  // namespace
+
+std::vector<std::string> CheckUserAccess(const DaemonConfig& config, const std::string& user) {
+  const std::optional<UserIds> ids = IdsOf(user);
+  if (!ids) return {};
+  std::vector<std::string> problems;
+  const std::pair<const char*, const std::string*> files[] = {{"configuration", &config.path},
+                                                              {"tls.ca", &config.ca_path},
+                                                              {"tls.certificate", &config.cert_path},
+                                                              {"tls.key", &config.key_path}};
+  for (const auto& [what, path] : files) {
+    if (path->empty() || path->front() != '/') continue;  // relative: not the packaged layout
+    if (std::string why = ReadBlocker(*path, *ids, user); !why.empty()) {
+      problems.push_back(std::string(what) + " " + *path + ": " + why);
+    }
   }
   return problems;
 }

@@ -310,6 +310,19 @@ TEST(ConfigTest, TooSmallFleetSaysAddAHelper) {
   EXPECT_ERROR(helpers, "the fleet has no robot");
 }
 
+// A [[peers]] entry with an error of its own is not counted as missing: no "add a helper" hint
+// for a fleet of three whose one id is bad (issue 26).
+TEST(ConfigTest, ABadPeerEntryGetsNoFleetSizeHint) {
+  std::string bad_id = Minimal();
+  bad_id.replace(bad_id.find("id = \"helper-01\""), 16, "id = \"helper_01\"");
+  EXPECT_ERROR(bad_id, "test.conf:11: peers[1].id: peer id 'helper_01' may contain only");
+  EXPECT_EQ(ErrorOf(bad_id).find("the fleet has"), std::string::npos) << ErrorOf(bad_id);
+  const std::string duplicate = Minimal("[[peers]]\nid = \"robot-02\"\naddress = \"h:1\"\n");
+  EXPECT_EQ(ErrorOf(duplicate).find("the fleet has"), std::string::npos);
+  const std::string not_tables = "peers = 3\n[peer]\nid = \"robot-01\"\n";
+  EXPECT_EQ(ErrorOf(not_tables).find("the fleet has"), std::string::npos);
+}
+
 TEST(ConfigTest, Committee) {
   const std::string four = Minimal("[[peers]]\nid = \"robot-03\"\naddress = \"h:1\"\n");
   auto c = ParseConfig(four + "[auction]\ncommittee = [\"helper-01\", \"robot-01\", \"robot-02\"]\n",

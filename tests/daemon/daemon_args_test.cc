@@ -311,6 +311,43 @@ TEST_F(CheckSetupTest, KeyReadableByTheDaemonsOwnGroupOnly) {
       << Join(problems);
 }
 
+// Issue 26: --check as root reads every file; CheckUserAccess asks whether the daemon's user
+// could, by the mode bits of each file and of the directories above it. User nobody stands in
+// for the packaged user privauctiond.
+TEST_F(CheckSetupTest, UserAccessFollowsTheModeBitsOfFilesAndDirectories) {
+  const struct passwd* nobody = ::getpwnam("nobody");
+  if (nobody == nullptr || ::geteuid() == nobody->pw_uid) GTEST_SKIP() << "needs user nobody";
+  ASSERT_EQ(::chmod(dir_.c_str(), 0700), 0);  // mkdtemp's mode: nobody may not enter it
+  auto problems = CheckUserAccess(config_, "nobody");
+  EXPECT_EQ(problems.size(), 3u) << Join(problems);
+  EXPECT_TRUE(Mentions(problems, "tls.key " + config_.key_path + ": user nobody may not enter "
+                                 "directory " + dir_ + " ("))
+      << Join(problems);
+  ASSERT_EQ(::chmod(dir_.c_str(), 0755), 0);
+  ASSERT_EQ(::chmod(config_.ca_path.c_str(), 0644), 0);
+  ASSERT_EQ(::chmod(config_.cert_path.c_str(), 0644), 0);
+  ASSERT_EQ(::chmod(config_.key_path.c_str(), 0600), 0);
+  problems = CheckUserAccess(config_, "nobody");
+  ASSERT_EQ(problems.size(), 1u) << Join(problems);
+  EXPECT_TRUE(Mentions(problems, "tls.key " + config_.key_path + ": user nobody may not read it"))
+      << Join(problems);
+  EXPECT_TRUE(Mentions(problems, " 0600); chgrp nobody " + config_.key_path + " && chmod 0640 " +
+                                     config_.key_path))
+      << Join(problems);
+  ASSERT_EQ(::chmod(config_.key_path.c_str(), 0604), 0);  // others may read: so may nobody
+  EXPECT_TRUE(CheckUserAccess(config_, "nobody").empty());
+  if (::geteuid() == 0) {  // its owner may read it; so may its group, at 0640
+    ASSERT_EQ(::chown(config_.key_path.c_str(), nobody->pw_uid, static_cast<gid_t>(-1)), 0);
+    EXPECT_TRUE(CheckUserAccess(config_, "nobody").empty())
+        << Join(CheckUserAccess(config_, "nobody"));
+    ASSERT_EQ(::chown(config_.key_path.c_str(), 0, nobody->pw_gid), 0);
+    ASSERT_EQ(::chmod(config_.key_path.c_str(), 0640), 0);
+    EXPECT_TRUE(CheckUserAccess(config_, "nobody").empty())
+        << Join(CheckUserAccess(config_, "nobody"));
+  }
+  EXPECT_TRUE(CheckUserAccess(config_, "no-such-user-here").empty());
+}
+
 // Issue 23: SAN matching was ASCII case-insensitive (X509_check_host).
 TEST_F(CheckSetupTest, CertificateNamingTheIdInUpperCaseIsRefused) {
   privauction::testkit::IssueOptions o;

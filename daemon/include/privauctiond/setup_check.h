@@ -18,6 +18,17 @@ namespace privauctiond {
 // the file or key concerned.
 std::vector<std::string> CheckSetup(const DaemonConfig& config);
 
+// The packaged unit's user (User=privauctiond).
+inline constexpr const char* kDaemonUser = "privauctiond";
+
+// For --check as root: whether `user` (its uid, primary group and supplementary groups, by the
+// mode bits of each file and of every directory above it) may read the configuration, the CA,
+// the certificate and the key, as the daemon under the unit will. Root reads everything, so a
+// check as root would otherwise call a key "usable" that the daemon cannot open. One sentence
+// per file it may not read, with the chgrp/chmod to fix it; empty when it may read all, or
+// when `user` does not exist (not the packaged layout).
+std::vector<std::string> CheckUserAccess(const DaemonConfig& config, const std::string& user);
+
 // For a peer whose key, certificate or CA file does not exist yet (a fresh install): what to
 // run where to provision it, one line each, with its peer id and the paths of [tls] filled in
 // (the CA's directory is written CA_DIR); for a key this user may not read (made by root, not
