@@ -481,6 +481,7 @@ Result<Matrix> RunBertsekasOpenEnded(Ctx& c, const BertsekasShape& b, PrepSupply
       // One iteration's material at a time: the auction may stop after any iteration.
       PA_RETURN_IF_ERROR(prep.Ensure(1));
       ++it;
+      c.Began(it);
       PA_ASSIGN_OR_RETURN(auto step, BertsekasIteration(c, b, prep, s, eps));
       s = std::move(step.first);
       PA_ASSIGN_OR_RETURN(std::vector<Fp> done, e.Open({step.second}, "done"));
@@ -507,6 +508,7 @@ Result<Matrix> RunBertsekasFixed(Ctx& c, const BertsekasShape& b, PrepSupply& pr
   Fp finished = f.Zero();
   for (int it = 0; it < fixed; ++it) {
     PA_RETURN_IF_ERROR(prep.Ensure(fixed - it));
+    c.Began(it + 1);
     Fp eps = f.Zero();
     for (int k = 0; k < K; ++k) eps = f.Add(eps, f.Mul(ph[k], eps_v[k]));
     PA_ASSIGN_OR_RETURN(auto step, BertsekasIteration(c, b, prep, s, eps));

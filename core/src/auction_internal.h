@@ -67,6 +67,11 @@ struct Ctx {
   // auction R x C, scaled by R + 1.
   Matrix V;
   BertsekasTuning tuning;  // bertsekas: p.bertsekas resolved for the shape (no kAuto left)
+
+  // Iteration `it` (1-based) has begun: AuctionParams::progress_iterations.
+  void Began(int it) const {
+    if (p.progress_iterations != nullptr) p.progress_iterations->store(it, std::memory_order_relaxed);
+  }
 };
 
 // The maxima of a batch of vectors as one-hot positions (ties to the lowest index), the

@@ -206,6 +206,7 @@ Result<Matrix> RunPaper(Ctx& c, int* iterations,
                                          " reached");
       }
       PA_RETURN_IF_ERROR(prep.Ensure(c.p.max_iterations - it));
+      c.Began(it + 1);
       bool matched = false;
       PA_ASSIGN_OR_RETURN(PaperStep step, PaperIteration(c, prep, prices, true, &matched, revealed_noise));
       if (matched) {
@@ -224,6 +225,7 @@ Result<Matrix> RunPaper(Ctx& c, int* iterations,
   Fp finished = f.Zero();
   for (int it = 0; it < fixed; ++it) {
     PA_RETURN_IF_ERROR(prep.Ensure(fixed - it));
+    c.Began(it + 1);
     bool unused = false;
     PA_ASSIGN_OR_RETURN(PaperStep step, PaperIteration(c, prep, prices, false, &unused, revealed_noise));
     PA_ASSIGN_OR_RETURN(Shares nm, e.Mul({f.Sub(f.One(), finished)}, {step.match}));

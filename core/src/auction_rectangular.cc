@@ -355,6 +355,7 @@ Result<Matrix> RunOpenEnded(Ctx& c, const RectShape& b, PrepSupply& prep, RectSt
       if (it >= c.p.max_iterations) return cap_reached();
       PA_RETURN_IF_ERROR(prep.Ensure(1));
       ++it;
+      c.Began(it);
       PA_ASSIGN_OR_RETURN(auto step, RectIteration(c, b, prep, s, eps));
       s = std::move(step.first);
       PA_ASSIGN_OR_RETURN(std::vector<Fp> done, e.Open({step.second}, "done"));
@@ -380,6 +381,7 @@ Result<Matrix> RunOpenEnded(Ctx& c, const RectShape& b, PrepSupply& prep, RectSt
     if (it >= c.p.max_iterations) return cap_reached();
     PA_RETURN_IF_ERROR(clean.Ensure(1));
     ++it;
+    c.Began(it);
     PA_ASSIGN_OR_RETURN(bool done, CleanUpIteration(c, b, clean, st));
     if (done) break;
   }
@@ -403,6 +405,7 @@ Result<Matrix> RunRectangular(Ctx& c, int rows, int cols, int* iterations) {
   // it needs no freezing: it runs `fixed` iterations and opens only the last [done].
   for (int it = 0; it < fixed; ++it) {
     PA_RETURN_IF_ERROR(prep.Ensure(fixed - it));
+    c.Began(it + 1);
     PA_ASSIGN_OR_RETURN(auto step, RectIteration(c, b, prep, s, f.One()));
     s = std::move(step.first);
     if (it + 1 < fixed) continue;

@@ -5,6 +5,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <utility>
@@ -133,6 +134,15 @@ Result<nlohmann::json> ApiClient::Call(const nlohmann::json& request,
   const Status sent = SendLine(line, deadline);
   privauctiond::WipeSecret(line);
   PA_RETURN_IF_ERROR(sent);
+  return NextUntil(deadline);
+}
+
+Result<nlohmann::json> ApiClient::Next(std::chrono::milliseconds timeout) {
+  if (fd_ < 0) return Status::FailedPrecondition("the API client was moved from");
+  return NextUntil(Clock::now() + std::max(timeout, std::chrono::milliseconds(0)));
+}
+
+Result<nlohmann::json> ApiClient::NextUntil(std::chrono::steady_clock::time_point deadline) {
   PA_ASSIGN_OR_RETURN(std::string response, ReadLine(deadline));
   nlohmann::json parsed = nlohmann::json::parse(response, nullptr, /*allow_exceptions=*/false);
   if (parsed.is_discarded() || !parsed.is_object()) {

@@ -40,11 +40,15 @@ class ApiClient {
   // `timeout` for it in all.
   privauction::Result<nlohmann::json> Call(const nlohmann::json& request,
                                            std::chrono::milliseconds timeout);
+  // The next response line, parsed, waiting at most `timeout` (a watch's events: doc/api.md,
+  // "Watch"). The same checks and errors as Call.
+  privauction::Result<nlohmann::json> Next(std::chrono::milliseconds timeout);
 
  private:
   ApiClient(int fd, std::string path) : fd_(fd), path_(std::move(path)) {}
   privauction::Status SendLine(std::string& line, std::chrono::steady_clock::time_point deadline);
   privauction::Result<std::string> ReadLine(std::chrono::steady_clock::time_point deadline);
+  privauction::Result<nlohmann::json> NextUntil(std::chrono::steady_clock::time_point deadline);
 
   int fd_ = -1;
   std::string path_;

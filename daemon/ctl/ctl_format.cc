@@ -30,6 +30,50 @@ bool NonEmptyList(const json& a, const char* key) {
   return it != a.end() && it->is_array() && !it->empty();
 }
 
+// A few hundred bytes (a committee client's traffic) in bytes, the rest in MB.
+std::string Amount(unsigned long long bytes) {
+  char text[48];
+  if (bytes > 0 && bytes < 100000) {
+    std::snprintf(text, sizeof(text), "%llu bytes", bytes);
+  } else {
+    std::snprintf(text, sizeof(text), "%.1f MB", static_cast<double>(bytes) / 1e6);
+  }
+  return text;
+}
+
+unsigned long long Count(const json& obj, const char* key) {
+  const auto it = obj.find(key);
+  return it != obj.end() && it->is_number_unsigned() ? it->get<unsigned long long>()
+         : it != obj.end() && it->is_number_integer() && it->get<int64_t>() > 0
+             ? static_cast<unsigned long long>(it->get<int64_t>())
+             : 0;
+}
+
+// "; 12.3 s, iteration 5 (at most 10000), step 420, 1.2 MB sent; per iteration 84 rounds,
+// 0.3 MB" of a running auction's progress.
+std::string ProgressText(const json& p) {
+  if (!p.is_object()) return "";
+  char head[64];
+  const double elapsed = p.value("elapsed_s", json()).is_number() ? p["elapsed_s"].get<double>() : 0;
+  std::snprintf(head, sizeof(head), "; %.1f s", elapsed);
+  std::string out = head;
+  if (Count(p, "iterations") > 0) {
+    out += ", iteration " + std::to_string(Count(p, "iterations"));
+    if (Count(p, "fixed_iterations") > 0) {
+      out += " of " + std::to_string(Count(p, "fixed_iterations"));
+    } else if (Count(p, "max_iterations") > 0) {
+      out += " (at most " + std::to_string(Count(p, "max_iterations")) + ")";
+    }
+  }
+  if (Count(p, "step") > 0) out += ", step " + std::to_string(Count(p, "step"));
+  if (Count(p, "bytes_sent") > 0) out += ", " + Amount(Count(p, "bytes_sent")) + " sent";
+  if (Count(p, "rounds_per_iteration") > 0) {
+    out += "; per iteration " + std::to_string(Count(p, "rounds_per_iteration")) + " rounds, " +
+           Amount(Count(p, "bytes_per_iteration"));
+  }
+  return out;
+}
+
 // "a7 (5 tasks, value_bits 9)" plus ", not ready: robot-03, robot-04" when someone is not ready,
 // the absent robots, and for the running one whom it runs among and its attempt.
 std::string AuctionLine(const json& a) {
@@ -60,22 +104,13 @@ std::string AuctionLine(const json& a) {
     line += ", attempt " + std::to_string(a["attempt"].get<int64_t>());
   }
   if (Str(a, "stage", "") == "setup") line += ", setting up";
+  if (const auto p = a.find("progress"); p != a.end()) line += ProgressText(*p);
   if (const auto w = a.find("waiting_for"); w != a.end() && w->is_object()) {
     line += "; " + Str(*w, "text", "waiting");
   }
   return line;
 }
 
-// A few hundred bytes (a committee client's traffic) in bytes, the rest in MB.
-std::string Amount(unsigned long long bytes) {
-  char text[48];
-  if (bytes > 0 && bytes < 100000) {
-    std::snprintf(text, sizeof(text), "%llu bytes", bytes);
-  } else {
-    std::snprintf(text, sizeof(text), "%.1f MB", static_cast<double>(bytes) / 1e6);
-  }
-  return text;
-}
 
 std::string LastAuctionLine(const json& last) {
   std::ostringstream out;
@@ -213,6 +248,27 @@ std::string FormatError(const json& r) {
   const json err = r.value("error", json::object());
   if (!err.is_object()) return "the daemon refused the request";
   return Str(err, "code", "error") + ": " + Str(err, "message", "no message");
+}
+
+Result<ResultView> ViewEvent(const json& e) {
+  const std::string kind = Str(e, "event");
+  const std::string auction = "auction " + Str(e, "auction", "?");
+  if (kind == "result") return ViewResult(e);
+  if (kind == "submitted") {
+    return ResultView{auction + ": submitted (" + std::to_string(Count(e, "tasks")) + " tasks)",
+                      kExitOk};
+  }
+  if (kind == "started") {
+    std::string line = auction + ": started (attempt " + std::to_string(Count(e, "attempt"));
+    if (NonEmptyList(e, "participants")) line += ", among " + List(e["participants"]);
+    return ResultView{line + ")", kExitOk};
+  }
+  if (kind == "retried") {
+    return ResultView{auction + ": attempt " + std::to_string(Count(e, "attempt")) +
+                          " ended: " + Str(e, "reason", "?") + "; it runs again",
+                      kExitOk};
+  }
+  return Status::DataLoss("the daemon sent an event of unknown kind \"" + kind + "\"");
 }
 
 }  // namespace privauctiond::ctl

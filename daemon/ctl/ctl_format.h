@@ -33,6 +33,11 @@ privauction::Result<ResultView> ViewResult(const nlohmann::json& response);
 // included) with at least auction, state, task (index or null) and, when aborted, reason.
 nlohmann::json ResultJson(const nlohmann::json& response);
 
+// One watch event (doc/api.md, "Watch") as a line for people: "auction a1: submitted (3 tasks)",
+// "auction a1: started (attempt 1, among robot-01, robot-02, robot-03)", "auction a1: attempt 1
+// ended: REASON", and for a result the line of `result` (ViewResult; its exit code with it).
+privauction::Result<ResultView> ViewEvent(const nlohmann::json& event);
+
 // The status object as several lines for people (peers with link state, running, queued and
 // waiting auctions with who is not ready, the last auction's figures).
 privauction::Result<std::string> FormatStatus(const nlohmann::json& status);

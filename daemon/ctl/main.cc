@@ -3,6 +3,7 @@
 //   privauctionctl submit   --auction ID --values v1,v2,...|- [--tasks NAME,...] [--value-bits B]
 //   privauctionctl withdraw --auction ID
 //   privauctionctl result   --auction ID [--wait SECONDS] [--json]
+//   privauctionctl watch    [--auction ID] [--for SECONDS] [--json]
 //   privauctionctl status   [--json] [--config FILE]
 //   privauctionctl fleet-init --dir DIR --robots N [--helpers H] [--committee C] [--base-port P]
 //                             [--json]
@@ -201,6 +202,48 @@ int RunResult(const AuctionOptions& o) {
   return view->exit_code;
 }
 
+struct WatchOptions {
+  ApiOptions api;
+  std::string auction;  // empty: every auction
+  int for_s = 0;        // 0: until the daemon closes the stream (or, with --auction, its result)
+};
+
+// Streams events, one line each (or the JSON objects). With --auction it ends after that
+// auction's result, with `result`'s exit code; with --for after that many seconds (exit 0, or
+// 4 if the auction watched is still pending).
+int RunWatch(const WatchOptions& o) {
+  json request = {{"op", "watch"}};
+  if (!o.auction.empty()) request["auction"] = o.auction;
+  Result<ApiClient> client = ApiClient::Connect(o.api.socket);
+  if (!client.ok()) return Fail("watch", client.status().message());
+  Result<json> first = client->Call(request, kCallTimeout);
+  if (!first.ok()) return Fail("watch", first.status().message());
+  if (!first->value("ok", false)) return Refused("watch", o.api, *first);
+  const auto until = o.for_s > 0 ? std::chrono::steady_clock::now() + std::chrono::seconds(o.for_s)
+                                 : std::chrono::steady_clock::time_point::max();
+  while (true) {
+    const auto left = until == std::chrono::steady_clock::time_point::max()
+                          ? std::chrono::milliseconds(std::chrono::hours(24))
+                          : std::chrono::duration_cast<std::chrono::milliseconds>(
+                                until - std::chrono::steady_clock::now());
+    if (left.count() <= 0) return o.auction.empty() ? kExitOk : kExitPending;
+    Result<json> event = client->Next(left);
+    if (!event.ok()) {
+      if (event.status().code() == privauction::StatusCode::kDeadlineExceeded) continue;
+      return Fail("watch", event.status().message());
+    }
+    if (!event->value("ok", false)) return Refused("watch", o.api, *event);
+    Result<ResultView> view = ViewEvent(*event);
+    if (!view.ok()) return Fail("watch", view.status().message());
+    if (o.api.json) {
+      std::cout << event->dump() << std::endl;
+    } else {
+      std::cout << view->line << std::endl;
+    }
+    if (!o.auction.empty() && event->value("event", "") == "result") return view->exit_code;
+  }
+}
+
 struct StatusOptions {
   ApiOptions api;
   std::string config;  // for the diagnosis; empty: the default config for the default socket
@@ -350,6 +393,7 @@ struct Cli {
   SubmitOptions submit;
   AuctionOptions withdraw;
   AuctionOptions result;
+  WatchOptions watch;
   StatusOptions status;
   FleetInitCli fleet;
   CertOptions cert;
@@ -383,6 +427,15 @@ void AddApiCommands(CLI::App& app, Cli& c) {
       ->capture_default_str();
   AddApiOptions(result, c.result.api);
 
+  CLI::App* watch = app.add_subcommand(
+      "watch", "this robot's auction events as they happen (submitted, started, retried, "
+               "result); with --auction, until its result (exit codes as result)");
+  watch->add_option("--auction", c.watch.auction, "only this auction, until its result")
+      ->check(CheckAuctionId);
+  watch->add_option("--for", c.watch.for_s, "stop after SECONDS (exit 0; 4 if --auction is "
+                                             "still pending)")
+      ->check(CLI::Range(1, 86400));
+  AddApiOptions(watch, c.watch.api);
   CLI::App* status = app.add_subcommand("status", "peers, links, auctions, last auction's figures");
   AddApiOptions(status, c.status.api);
   status->add_option("--config", c.status.config,
@@ -456,6 +509,7 @@ int Dispatch(const CLI::App& app, const Cli& c) {
   if (command == "withdraw") return RunWithdraw(c.withdraw);
   if (command == "result") return RunResult(c.result);
   if (command == "status") return RunStatus(c.status);
+  if (command == "watch") return RunWatch(c.watch);
   if (command == "fleet-init") return RunFleetInit(c.fleet);
   if (command == "cert init-ca") return RunInitCa(c.cert);
   if (command == "cert request") return RunRequest(c.cert);
@@ -490,7 +544,8 @@ int Main(int argc, char** argv) {
     }
     return Usage(CommandName(app), reason);
   }
-  for (ApiOptions* o : {&cli.submit.api, &cli.withdraw.api, &cli.result.api, &cli.status.api}) {
+  for (ApiOptions* o :
+       {&cli.submit.api, &cli.withdraw.api, &cli.result.api, &cli.watch.api, &cli.status.api}) {
     TakeGlobal(cli.global, *o);
   }
   return Dispatch(app, cli);

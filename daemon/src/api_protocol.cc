@@ -59,6 +59,16 @@ const char* AuctionStateName(AuctionResult::State state) {
   return "pending";
 }
 
+const char* AuctionEventName(AuctionEvent::Kind kind) {
+  switch (kind) {
+    case AuctionEvent::Kind::kSubmitted: return "submitted";
+    case AuctionEvent::Kind::kStarted: return "started";
+    case AuctionEvent::Kind::kRetried: return "retried";
+    case AuctionEvent::Kind::kResult: return "result";
+  }
+  return "result";
+}
+
 namespace {
 
 ApiError Bad(std::string message) { return {ApiErrorCode::kBadRequest, std::move(message)}; }
@@ -165,6 +175,17 @@ OrderedJson SummaryJson(const AuctionSummary& s) {
     j["participants"] = s.participants;
     j["threshold"] = s.threshold;
     j["attempt"] = s.attempt;
+    const RunningProgress& p = s.progress;
+    OrderedJson progress = {{"elapsed_s", std::round(p.elapsed_s * 10) / 10},
+                            {"iterations", p.iterations},
+                            {"step", p.step},
+                            {"bytes_sent", p.bytes_sent}};
+    if (p.rounds_per_iteration > 0) {
+      progress["rounds_per_iteration"] = p.rounds_per_iteration;
+      progress["bytes_per_iteration"] = p.bytes_per_iteration;
+    }
+    progress[p.fixed ? "fixed_iterations" : "max_iterations"] = p.max_iterations;
+    j["progress"] = std::move(progress);
   }
   if (!s.retries.empty()) j["retries"] = s.retries;
   if (s.waiting_for) {
@@ -217,8 +238,17 @@ std::variant<ApiRequest, ApiError> ParseRequest(std::string_view line) {
     return ApiRequest(std::move(w));
   }
   if (name == "status") return ApiRequest(StatusRequest{});
+  if (name == "watch") {
+    WatchRequest w;
+    if (const auto a = request.find("auction"); a != request.end() && !a->is_null()) {
+      std::string id;
+      if (auto error = AuctionField(request, &id)) return *error;
+      w.auction = std::move(id);
+    }
+    return ApiRequest(std::move(w));
+  }
   return ApiError{ApiErrorCode::kUnknownOp,
-                  "unknown op (expected submit, withdraw, result or status)"};
+                  "unknown op (expected submit, withdraw, result, status or watch)"};
 }
 
 std::string EncodeError(const ApiError& error) {
@@ -231,11 +261,11 @@ std::string EncodeAck(std::string_view auction, std::string_view state) {
   return Line({{"ok", true}, {"api", kApiVersion}, {"auction", auction}, {"state", state}});
 }
 
-std::string EncodeResult(std::string_view auction, const AuctionResult& result) {
-  OrderedJson j = {{"ok", true},
-                   {"api", kApiVersion},
-                   {"auction", auction},
-                   {"state", AuctionStateName(result.state)}};
+namespace {
+
+// The fields of a result after "auction": state, task, reason, participants, attempts.
+void ResultFields(const AuctionResult& result, OrderedJson& j) {
+  j["state"] = AuctionStateName(result.state);
   if (result.state == AuctionResult::State::kAssigned && result.task.has_value()) {
     j["task"] = *result.task;
     if (!result.task_name.empty()) j["task_name"] = result.task_name;
@@ -248,6 +278,44 @@ std::string EncodeResult(std::string_view auction, const AuctionResult& result) 
   }
   if (!result.participants.empty()) j["participants"] = result.participants;
   if (result.attempts > 0) j["attempts"] = result.attempts;
+}
+
+}  // namespace
+
+std::string EncodeResult(std::string_view auction, const AuctionResult& result) {
+  OrderedJson j = {{"ok", true}, {"api", kApiVersion}, {"auction", auction}};
+  ResultFields(result, j);
+  return Line(j);
+}
+
+std::string EncodeWatching(const std::optional<std::string>& auction) {
+  OrderedJson j = {{"ok", true}, {"api", kApiVersion}, {"watching", true}};
+  if (auction) j["auction"] = *auction;
+  return Line(j);
+}
+
+std::string EncodeEvent(const AuctionEvent& e) {
+  OrderedJson j = {{"ok", true},
+                   {"api", kApiVersion},
+                   {"event", AuctionEventName(e.kind)},
+                   {"auction", e.auction}};
+  switch (e.kind) {
+    case AuctionEvent::Kind::kSubmitted:
+      j["tasks"] = e.tasks;
+      break;
+    case AuctionEvent::Kind::kStarted:
+      j["tasks"] = e.tasks;
+      j["attempt"] = e.attempt;
+      j["participants"] = e.participants;
+      break;
+    case AuctionEvent::Kind::kRetried:
+      j["attempt"] = e.attempt;
+      j["reason"] = e.reason;
+      break;
+    case AuctionEvent::Kind::kResult:
+      ResultFields(e.result, j);
+      break;
+  }
   return Line(j);
 }
 

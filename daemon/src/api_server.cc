@@ -58,6 +58,8 @@ using Clock = std::chrono::steady_clock;
 
 constexpr size_t kMaxQueuedLines = 16;     // read pauses beyond this many unhandled lines
 constexpr size_t kMaxQueuedWrites = 16;    // ... or this many unsent responses
+// A watcher that leaves this many events unread is closed (it reads too slowly).
+constexpr size_t kMaxWatchBacklog = 256;
 constexpr auto kAcceptRetry = std::chrono::milliseconds(100);
 
 }  // namespace
@@ -182,6 +184,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void Handle(const std::string& line);
   void HandleResult(const ResultRequest& request);
   void FinishHeld(const AuctionResult& result);
+  void HandleWatch(const WatchRequest& request);
+  void OnEvent(const AuctionEvent& event);
+  void EndWatch();
   void Respond(std::string response);
   void Write();
   void DoClose();
@@ -210,6 +215,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::string held_auction_;
   uint64_t held_handle_ = 0;  // OnFinal handle of the held result
   uint64_t generation_ = 0;   // bumps whenever a held result ends; stale callbacks see it
+  // A watch (busy_ too: no other request is handled while it runs).
+  bool watching_ = false;
+  uint64_t watch_handle_ = 0;
+  std::optional<std::string> watch_auction_;
   std::deque<std::string> writes_;
   bool writing_ = false;
   bool closed_ = false;
@@ -383,6 +392,8 @@ void Connection::Handle(const std::string& line) {
     }
   } else if (auto* result = std::get_if<ResultRequest>(&request)) {
     HandleResult(*result);
+  } else if (auto* watch = std::get_if<WatchRequest>(&request)) {
+    HandleWatch(*watch);
   } else {
     Respond(EncodeStatus(service.Status(), server_->version()));
   }
@@ -447,6 +458,61 @@ void Connection::FinishHeld(const AuctionResult& result) {
   MaybeRead();
 }
 
+// Registers first, then answers "watching" and, for one auction that is final already, its
+// result event at once (an event that raced with the registration is dropped by EndWatch).
+void Connection::HandleWatch(const WatchRequest& request) {
+  AuctionService& service = server_->service();
+  busy_ = true;
+  watching_ = true;
+  watch_auction_ = request.auction;
+  std::weak_ptr<Connection> weak = weak_from_this();
+  watch_handle_ = service.Watch([weak](const AuctionEvent& e) {
+    if (auto self = weak.lock()) {
+      asio::post(self->strand_, [self, e] { self->OnEvent(e); });
+    }
+  });
+  LogWith(server_->log(), spdlog::level::debug,
+          request.auction ? LogFields::Auction(*request.auction) : LogFields{},
+          "api: {}: watching {}", Who(client_), request.auction ? "one auction" : "every auction");
+  Respond(EncodeWatching(request.auction));
+  if (request.auction) {
+    std::variant<AuctionResult, ApiError> now = service.Result(*request.auction);
+    if (auto* r = std::get_if<AuctionResult>(&now); r && r->state != AuctionResult::State::kPending) {
+      AuctionEvent e;
+      e.kind = AuctionEvent::Kind::kResult;
+      e.auction = *request.auction;
+      e.result = *r;
+      OnEvent(e);
+    }
+  }
+  ArmDeadline();
+}
+
+void Connection::OnEvent(const AuctionEvent& event) {
+  if (!watching_ || closed_) return;
+  if (watch_auction_ && event.auction != *watch_auction_) return;
+  if (writes_.size() >= kMaxWatchBacklog) {
+    server_->log().info("api: {}: watch closed: {} events unread", Who(client_), writes_.size());
+    DoClose();
+    return;
+  }
+  Respond(EncodeEvent(event));
+  if (watch_auction_ && event.kind == AuctionEvent::Kind::kResult) EndWatch();
+}
+
+// A watch of one auction ends after its result; the connection takes requests again.
+void Connection::EndWatch() {
+  server_->service().CancelWatch(watch_handle_);
+  watch_handle_ = 0;
+  watching_ = false;
+  watch_auction_.reset();
+  busy_ = false;
+  last_activity_ = Clock::now();
+  if (!partial_.empty() || discarding_) line_started_ = last_activity_;
+  ProcessNext();
+  MaybeRead();
+}
+
 void Connection::Respond(std::string response) {
   if (closed_) return;
   writes_.push_back(std::move(response));
@@ -476,8 +542,13 @@ void Connection::Write() {
 void Connection::DoClose() {
   if (closed_) return;
   closed_ = true;
-  if (busy_) {
+  if (watching_) {
+    server_->service().CancelWatch(watch_handle_);
+    watching_ = false;
+  } else if (busy_) {
     server_->service().CancelOnFinal(held_handle_);
+  }
+  if (busy_) {
     busy_ = false;
     ++generation_;
   }

@@ -121,36 +121,24 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
   return p;
 }
 
-std::string FleetAbortReason(const Status& s, const PartyOrder& order, int self_core,
-                             const std::string& culprit_link_error) {
+std::string FleetAbortReason(const Status& s, const PartyOrder& order) {
   const auto& info = s.abort_info();
   if (!info) return s.message();  // set-up refusals, the iteration cap, ...: already public
   const int n = static_cast<int>(order.ids.size());
   const int c = info->culprit, r = info->reporter;
   const bool known_c = c >= 0 && c < n, known_r = r >= 0 && r < n;  // range-checked on arrival
-  const std::string at = " at step " + std::to_string(info->step);
-  // What this daemon saw itself is stated as a fact; what another party reports, including
-  // whom it blames, is its claim and is shown as one (any peer can send an abort naming
-  // anyone: doc/threat-model.md, "Hostile peers").
-  if (!known_r || r == self_core) {
-    if (!known_c) {
-      return std::string("aborted (") + privauction::StatusCodeName(info->cause) + ")" + at;
-    }
-    if (c == self_core) return "this daemon (" + order.ids[c] + ") " + WhatHappened(info->cause) + at;
-    std::string reason = "peer " + order.ids[c] + " " + WhatHappened(info->cause) + at;
-    if (info->cause == StatusCode::kUnavailable && !culprit_link_error.empty()) {
-      reason += " (link: " + culprit_link_error + ")";
-    }
-    return reason;
+  // Only the agreed abort and the public order go in: every party that agreed on it writes the
+  // same text, whoever saw the event first. The reporter is always named: whom it blames is its
+  // claim (any peer can send an abort naming anyone: doc/threat-model.md, "Hostile peers").
+  const std::string at = "aborted at step " + std::to_string(info->step) + ": ";
+  if (!known_r) {
+    return known_c ? at + order.ids[c] + " " + WhatHappened(info->cause)
+                   : at + privauction::StatusCodeName(info->cause);
   }
-  const std::string who = order.ids[r];
-  if (!known_c) {
-    return "aborted" + at + ": " + who + " reports " +
-           privauction::StatusCodeName(info->cause);
-  }
-  if (c == r) return "aborted" + at + ": " + who + " reports that it " + WhatHappened(info->cause);
-  const std::string whom = c == self_core ? "this daemon (" + order.ids[c] + ")" : order.ids[c];
-  return "aborted" + at + ": " + who + " reports " + whom + " " + WhatHappened(info->cause);
+  const std::string& who = order.ids[r];
+  if (!known_c) return at + who + " reports " + privauction::StatusCodeName(info->cause);
+  if (c == r) return at + who + " reports that it " + WhatHappened(info->cause);
+  return at + who + " reports " + order.ids[c] + " " + WhatHappened(info->cause);
 }
 
 namespace {
@@ -190,7 +178,7 @@ AuctionRunReport RunAsClient(OrderedTransport& transport, const PartyOrder& orde
 
 AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& order,
                                  const AuctionConfig& config, const TimeoutConfig& timeouts,
-                                 const AuctionJob& job, std::atomic<bool>& in_setup,
+                                 const AuctionJob& job, RunProgress& progress,
                                  const std::function<std::string(int)>& link_error,
                                  const std::function<void()>& set_up) {
   AuctionRunReport rep;
@@ -205,16 +193,18 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
     rep.retryable = (helper || !outputs_begun) && LostOrStuck(s);
     if (s.abort_info()) rep.culprit_core = s.abort_info()->culprit;
     const int reporter = s.abort_info() ? s.abort_info()->reporter : -1;
-    const std::string link = rep.culprit_core >= 0 && rep.culprit_core != transport.self() &&
-                                     (reporter < 0 || reporter == transport.self())
-                                 ? link_error(rep.culprit_core)
-                                 : std::string();
-    rep.reason = FleetAbortReason(s, order, transport.self(), link);
+    // What this daemon's own link to the culprit says, for its journal only (not the agreed
+    // reason): only when this daemon reported the loss itself.
+    if (rep.culprit_core >= 0 && rep.culprit_core != transport.self() &&
+        reporter == transport.self()) {
+      rep.culprit_link_error = link_error(rep.culprit_core);
+    }
+    rep.reason = FleetAbortReason(s, order);
     rep.duration_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return rep;
   };
-  in_setup = true;
+  progress.Reset();
   auto variants = FleetVariants(order, config, job);
   if (!variants.ok()) {
     rep.setup_failed = true;
@@ -222,6 +212,13 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
   }
   // Committee mode: a client exchanges proposals with the members only (its only links).
   const bool client = !order.member(transport.self());
+  if (!client && AuctionParamsFor(config).algorithm == privauction::AuctionAlgorithm::kBertsekas) {
+    const int computing = order.committee.empty() ? order.parties()
+                                                  : static_cast<int>(order.committee.size());
+    progress.rounds_per_iteration = variants->per_iteration.rounds;
+    progress.bytes_per_iteration =
+        variants->per_iteration.bytes_total / static_cast<uint64_t>(std::max(1, computing));
+  }
   int setup_culprit = -1;
   Status s = net::AgreeOnSession(transport, FleetProposal(order, config, job, *variants),
                                  t0 + timeouts.setup, client ? order.committee : std::vector<int>{},
@@ -236,7 +233,7 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
     rep.setup_failed = true;
     return fail(s);
   }
-  in_setup = false;
+  progress.in_setup = false;
   const int parties = order.committee.empty() ? transport.parties()
                                               : static_cast<int>(order.committee.size());
   auto shamir = privauction::Shamir::Create(privauction::Field::Mersenne127(), parties,
@@ -267,6 +264,7 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
     if (set_up) set_up();
     AuctionParams params = JobParams(config, job);
     params.variants = variants->variants;
+    params.progress_iterations = &progress.iterations;
     auto out = privauction::RunAuction(engine, privauction::AuctionShape{order.robots, job.tasks},
                                        params, job.row);
     if (out.ok()) outcome = std::move(out).value();
@@ -279,7 +277,8 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
   rep.bytes_sent = stats.bytes_sent;
   rep.prf_bytes = stats.prf_bytes;
   rep.prg_bytes = stats.prg_bytes;
-  rep.iterations = outcome.iterations;
+  // A failed run's count is how far it got (the outcome is the finished run's).
+  rep.iterations = s.ok() ? outcome.iterations : progress.iterations.load();
   rep.value_bits = outcome.value_bits;
   if (!s.ok()) return fail(s);
   rep.task = outcome.task;

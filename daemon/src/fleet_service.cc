@@ -124,6 +124,11 @@ std::optional<ApiError> FleetService::Submit(SubmitRequest request) {
   e.deadline = Clock::now() + timeouts_.submit;
   log_->info("auction {}: submission accepted ({} tasks, value_bits {}; client pid {} uid {})",
              id, m, ValueBitsText(bits), request.client.pid, request.client.uid);
+  AuctionEvent submitted;
+  submitted.kind = AuctionEvent::Kind::kSubmitted;
+  submitted.auction = id;
+  submitted.tasks = m;
+  EmitLocked(submitted);
   BroadcastReadyLocked();
   MaybeStartLocked();
   ChangedLocked();
@@ -205,6 +210,18 @@ void FleetService::CancelOnFinal(uint64_t handle) {
   results_.waiters().Cancel(handle);
 }
 
+uint64_t FleetService::Watch(std::function<void(const AuctionEvent&)> on_event) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const uint64_t handle = next_watch_++;
+  watchers_[handle] = std::move(on_event);
+  return handle;
+}
+
+void FleetService::CancelWatch(uint64_t handle) {
+  std::lock_guard<std::mutex> lock(mu_);
+  watchers_.erase(handle);
+}
+
 ServiceStatus FleetService::Status() const {
   const std::vector<net::LinkInfo> links = mesh_.Links();
   std::lock_guard<std::mutex> lock(mu_);
@@ -239,7 +256,19 @@ ServiceStatus FleetService::Status() const {
     st.running->retries = e.retries;
     std::optional<PeerWait> w = CurrentWait();
     if (w && w->waited_s >= 1) st.running->waiting_for = std::move(w);
-    st.running->stage = in_setup_ ? "setup" : "auction";
+    st.running->stage = progress_.in_setup ? "setup" : "auction";
+    RunningProgress& pr = st.running->progress;
+    pr.elapsed_s = std::chrono::duration<double>(Clock::now() - running_since_).count();
+    pr.iterations = progress_.iterations.load();
+    pr.rounds_per_iteration = progress_.rounds_per_iteration.load();
+    pr.bytes_per_iteration = progress_.bytes_per_iteration.load();
+    if (running_transport_ != nullptr) {
+      pr.step = running_transport_->last_step();
+      pr.bytes_sent = running_transport_->bytes_sent();
+    }
+    pr.max_iterations = config_.auction.fixed_iterations > 0 ? config_.auction.fixed_iterations
+                                                             : config_.auction.max_iterations;
+    pr.fixed = config_.auction.fixed_iterations > 0;
   }
   for (const auto& job : worker_.Queued()) {
     st.queued.push_back(Summary(job.auction, job.tasks, {}, job.value_bits));

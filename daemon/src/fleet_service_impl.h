@@ -102,6 +102,8 @@ class FleetService final : public AuctionService, public net::MeshListener {
   uint64_t OnFinal(const std::string& auction,
                    std::function<void(const AuctionResult&)> done) override;
   void CancelOnFinal(uint64_t handle) override;
+  uint64_t Watch(std::function<void(const AuctionEvent&)> on_event) override;
+  void CancelWatch(uint64_t handle) override;
   ServiceStatus Status() const override;
   void SetChangeCallback(std::function<void()> changed) override;
   void UpdateTimeouts(const TimeoutConfig& timeouts) override;
@@ -142,6 +144,8 @@ class FleetService final : public AuctionService, public net::MeshListener {
   // and its waiters called (after the lock).
   void FinalizeLocked(const std::string& id, AuctionResult r);
   void ResolveWaitersLocked(const std::string& id, const AuctionResult& r);
+  // Tells every watcher of `e` (after the lock; Flush keeps the order).
+  void EmitLocked(const AuctionEvent& e);
   void SendControlLocked(int peer, const ControlMessage& m);
   void BroadcastControlLocked(const ControlMessage& m);
   ReadyMessage ReadySetLocked() const;
@@ -193,6 +197,9 @@ class FleetService final : public AuctionService, public net::MeshListener {
   // One started auction, on the worker thread: set-up, the MPC core, then CompleteLocked.
   void RunJob(AuctionJob& job);
   std::string LinkError(const PartyOrder& order, int core) const;
+  // Once the session is set up: the auction's shape and the cost model's exact figures of one
+  // iteration (progress_), and with fixed iterations the totals.
+  void LogSetUp(const AuctionJob& job) const;
 
   asio::io_context& io_;
   net::PeerMesh& mesh_;
@@ -221,7 +228,8 @@ class FleetService final : public AuctionService, public net::MeshListener {
   std::optional<std::string> running_;
   uint64_t running_session_ = 0;
   OrderedTransport* running_transport_ = nullptr;
-  std::atomic<bool> in_setup_{false};
+  RunProgress progress_;                // the running auction's (RunFleetAuction writes it)
+  Clock::time_point running_since_{};  // when the running auction's attempt began here
   DeclineLog declines_{kMaxDeclines};
   UsedIds used_ids_{kMaxRememberedIds};
   // This daemon's latest declines, sent again to a peer whose link comes up: a decline sent
@@ -230,6 +238,11 @@ class FleetService final : public AuctionService, public net::MeshListener {
   std::deque<DeclineMessage> own_declines_;
   static constexpr size_t kMaxOwnDeclines = 16;
   ResultStore results_;
+  std::map<uint64_t, std::function<void(const AuctionEvent&)>> watchers_;
+  uint64_t next_watch_ = 1;
+  // Held while deferred calls run, so that two threads' Flush never interleave: the calls (and
+  // so watch events) run in the order they were deferred under mu_.
+  std::recursive_mutex flush_mu_;  // recursive: a deferred call may itself flush
   std::function<void()> changed_;
   // The last wait logged (step, peer) and when (io thread only).
   std::pair<uint64_t, std::string> wait_logged_;

@@ -17,6 +17,13 @@ namespace privauctiond::fleet_detail {
 
 namespace {
 
+// "; this daemon's link to it: ERROR" when this daemon saw the culprit's loss itself (journal
+// only: the agreed reason is the same on every party).
+std::string LinkNote(const AuctionRunReport& rep) {
+  return rep.culprit_link_error.empty() ? std::string()
+                                        : "; this daemon's link to it: " + rep.culprit_link_error;
+}
+
 // After an auction (finished or aborted): gives the heap's free memory back to the system.
 // Without it glibc keeps the auction's peak (its share vectors and parked frames, freed by now)
 // in the arenas of the worker and io threads, and an idle daemon stays at that size until the
@@ -95,7 +102,7 @@ void FleetService::HandleDeclineLocked(int from, const DeclineMessage& d) {
     }
   }
   declines_.Record(d.session, who);
-  if (running_session_ == d.session && in_setup_ && running_transport_ != nullptr) {
+  if (running_session_ == d.session && progress_.in_setup && running_transport_ != nullptr) {
     running_transport_->Cancel();  // the set-up cannot succeed; end it now
   }
   for (AuctionJob& job :
@@ -171,6 +178,17 @@ std::set<std::string> FleetService::KnownWaitingIdsLocked() const {
 
 void FleetService::ResolveWaitersLocked(const std::string& id, const AuctionResult& r) {
   DeferLocked(results_.waiters().Resolve(id, r));
+  AuctionEvent e;
+  e.kind = AuctionEvent::Kind::kResult;
+  e.auction = id;
+  e.result = r;
+  EmitLocked(e);
+}
+
+void FleetService::EmitLocked(const AuctionEvent& e) {
+  for (const auto& [handle, on_event] : watchers_) {
+    deferred_.push_back([on_event, e] { on_event(e); });
+  }
 }
 
 void FleetService::FinalizeLocked(const std::string& id, AuctionResult r) {
@@ -180,6 +198,11 @@ void FleetService::FinalizeLocked(const std::string& id, AuctionResult r) {
     entries_.erase(it);
   }
   used_ids_.Remember(id);
+  AuctionEvent e;
+  e.kind = AuctionEvent::Kind::kResult;
+  e.auction = id;
+  e.result = r;
+  EmitLocked(e);
   DeferLocked(results_.Put(id, std::move(r), Clock::now()));
   ChangedLocked();
 }
@@ -233,9 +256,15 @@ bool FleetService::RetryLocked(AuctionJob& job, const AuctionRunReport& rep,
     for (const auto& earlier : e.retries) *final_note += "; " + earlier;
     return false;
   }
-  log_->warn("auction {}: {}; no output was given anywhere, so it runs again among the "
+  log_->warn("auction {}: {}{}; no output was given anywhere, so it runs again among the "
              "survivors (attempt {})",
-             job.auction, what, job.attempt + 2);
+             job.auction, what, LinkNote(rep), job.attempt + 2);
+  AuctionEvent retried;
+  retried.kind = AuctionEvent::Kind::kRetried;
+  retried.auction = job.auction;
+  retried.attempt = job.attempt + 1;
+  retried.reason = rep.reason;
+  EmitLocked(retried);
   if (!robot_) {
     entries_.erase(it);  // a helper takes the next attempt's start afresh
   } else {
@@ -322,12 +351,13 @@ void FleetService::CompleteLocked(AuctionJob& job, const AuctionRunReport& rep) 
     auto id = [&](int core) {
       return core >= 0 && core < order.parties() ? order.ids[core] : std::string("none");
     };
-    log_->warn("auction {}: aborted: {} (cause {}, culprit {}, reported by {}; {} rounds, "
-               "{:.1f} ms{})",
+    log_->warn("auction {}: aborted: {} (cause {}, culprit {}, reported by {}{}; {} iterations, "
+               "{} rounds, {} bytes sent, {:.1f} ms{})",
                job.auction, r.reason,
                info ? privauction::StatusCodeName(info->cause)
                     : privauction::StatusCodeName(rep.status.code()),
-               id(rep.culprit_core), id(info ? info->reporter : -1), rep.rounds, rep.duration_ms,
+               id(rep.culprit_core), id(info ? info->reporter : -1), LinkNote(rep),
+               rep.iterations, rep.rounds, rep.bytes_sent, rep.duration_ms,
                rep.retryable ? "" : "; final: outputs may have begun, or not a lost peer");
   }
   WipeRow(job.row);
@@ -343,6 +373,7 @@ PartyOrder FleetService::OrderOf(const AuctionJob& job) const {
 // ---------------------------------------------------------------- threads
 
 void FleetService::Flush() {
+  std::lock_guard<std::recursive_mutex> serial(flush_mu_);
   std::vector<std::function<void()>> run;
   std::function<void()> changed;
   {
@@ -431,6 +462,25 @@ void FleetService::LogLongWait() {
   log_->info("auction {}: {}", auction, DescribeWait(*w));
 }
 
+void FleetService::LogSetUp(const AuctionJob& job) const {
+  const uint64_t rounds = progress_.rounds_per_iteration, bytes = progress_.bytes_per_iteration;
+  if (rounds == 0) {
+    log_->info("auction {}: session set up", job.auction);
+    return;
+  }
+  const int robots = PartyOrder::Among(mesh_.fleet(), mesh_roles_, config_.auction.committee,
+                                       SetBits(job.participants, mesh_.parties()))
+                         .robots;
+  const int fixed = config_.auction.fixed_iterations;
+  log_->info("auction {}: session set up; {} robots x {} tasks, per iteration {} rounds and "
+             "{:.2f} MB per computing peer (cost model){}",
+             job.auction, robots, job.tasks, rounds, static_cast<double>(bytes) / 1e6,
+             fixed > 0 ? fmt::format("; {} fixed iterations: about {} rounds, {:.1f} MB in all",
+                                     fixed, rounds * static_cast<uint64_t>(fixed),
+                                     static_cast<double>(bytes) * fixed / 1e6)
+                       : std::string("; the iteration count depends on the rows"));
+}
+
 std::string FleetService::LinkError(const PartyOrder& order, int core) const {
   if (core < 0 || core >= static_cast<int>(order.to_mesh.size())) return std::string();
   const int mesh_index = order.to_mesh[core];
@@ -457,8 +507,16 @@ void FleetService::RunJob(AuctionJob& job) {
   const PartyOrder order = OrderOf(job);
   OrderedTransport ordered(transport_, order, job.session, stash_);
   running_transport_ = &ordered;
-  in_setup_ = true;
+  progress_.Reset();
+  running_since_ = Clock::now();
   const TimeoutConfig timeouts = timeouts_;
+  AuctionEvent started;
+  started.kind = AuctionEvent::Kind::kStarted;
+  started.auction = job.auction;
+  started.tasks = job.tasks;
+  started.attempt = job.attempt + 1;
+  started.participants = ParticipantIds(mesh_.fleet(), job.participants);
+  EmitLocked(started);
   ChangedLocked();
   lock.unlock();
   Flush();
@@ -471,9 +529,9 @@ void FleetService::RunJob(AuctionJob& job) {
              order.robots, order.helpers, job.tasks, (computing - 1) / 2, computing,
              Join(order.ids));
   const AuctionRunReport rep =
-      RunFleetAuction(ordered, order, config_.auction, timeouts, job, in_setup_,
+      RunFleetAuction(ordered, order, config_.auction, timeouts, job, progress_,
                       [this, &order](int core) { return LinkError(order, core); },
-                      [&] { log_->debug("auction {}: session set up", job.auction); });
+                      [&] { LogSetUp(job); });
   lock.lock();
   running_transport_ = nullptr;
   running_.reset();

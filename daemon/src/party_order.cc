@@ -80,6 +80,10 @@ OrderedTransport::OrderedTransport(privauction::Transport& base, const PartyOrde
 
 Status OrderedTransport::Send(int to, uint64_t session, uint64_t step, Bytes payload) {
   if (to < 0 || to >= parties()) return Status::InvalidArgument("no such party " + std::to_string(to));
+  if (step != net::kSetupStep) {
+    last_step_.store(step, std::memory_order_relaxed);
+    bytes_sent_.fetch_add(payload.size(), std::memory_order_relaxed);
+  }
   return base_.Send(order_.to_mesh[to], session, step, std::move(payload));
 }
 

@@ -241,3 +241,58 @@ TEST(AuctionOutput, OutputsBeginOnlyAfterEveryPartyReachedThem) {
 
 }  // namespace
 }  // namespace privauction
+
+namespace privauction {
+namespace {
+
+// AuctionParams::progress_iterations: after a clean run it holds the outcome's iteration count
+// on every party; a run aborted mid-auction (a party silent from three quarters of the clean
+// run's rounds on, which is inside the iterations) still says how many iterations had begun,
+// at least one, and no more than the clean run took.
+TEST(AuctionProgress, TheCounterHoldsTheIterationsBegunAlsoAfterAnAbort) {
+  const Values v = {{5, 1, 3}, {2, 8, 1}, {4, 4, 9}};
+  int clean_iterations = 0;
+  uint64_t clean_rounds = 0;
+  for (const bool fault : {false, true}) {
+    ClusterOptions o;
+    o.parties = 4;
+    o.engine.receive_timeout = std::chrono::milliseconds(3000);
+    if (fault) {
+      ASSERT_GT(clean_rounds, 8u);
+      o.faults.resize(4);
+      o.faults[1].drop_from_step = clean_rounds * 3 / 4;
+      o.faults[1].silent = true;
+    }
+    std::mutex mu;
+    std::vector<int> counted(4, -1), outcome(4, -1);
+    auto r = RunLocalCluster(Field::Mersenne127(), o, [&](PartyContext& ctx) -> Status {
+      Engine& e = ctx.engine();
+      const int me = e.self();
+      std::atomic<int> progress{0};
+      AuctionParams p;
+      p.ell = 8;
+      p.progress_iterations = &progress;
+      auto out = RunAuction(e, AuctionShape{3, 3}, p, me < 3 ? v[me] : std::vector<int64_t>{});
+      std::lock_guard<std::mutex> lock(mu);
+      counted[me] = progress.load();
+      if (out.ok()) outcome[me] = out->iterations;
+      if (!fault) clean_rounds = e.stats().rounds;
+      return out.status();
+    });
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    for (int k = 0; k < 4; ++k) {
+      if (!fault) {
+        EXPECT_EQ(counted[k], outcome[k]) << "party " << k;
+        EXPECT_GE(outcome[k], 1);
+        clean_iterations = outcome[k];
+      } else {
+        EXPECT_FALSE((*r)[k].status.ok()) << "party " << k;
+        EXPECT_GE(counted[k], 1) << "party " << k;
+        EXPECT_LE(counted[k], clean_iterations) << "party " << k;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace privauction

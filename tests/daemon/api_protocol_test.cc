@@ -189,8 +189,9 @@ TEST(ApiProtocolTest, EncodeStatus) {
   s.peers.push_back({"helper-01", PeerRole::kHelper, false, "connection refused"});
   s.running = AuctionSummary{"a7", 5, {}, PeerWait{"robot-04", 303, 12.7, true, 301},
                              "auction", 9, {}, 0, {"robot-01", "robot-02", "helper-01"}, 1, 2,
-                             {"attempt 1: peer robot-03 lost"}};
-  s.waiting.push_back({"a9", 5, {"robot-03"}, {}, {}, 0, {"robot-03"}, 2, {}, 0, 0, {}});
+                             {"attempt 1: peer robot-03 lost"},
+                             RunningProgress{12.34, 5, 420, 1200000, 84, 300000, 10000, false}};
+  s.waiting.push_back({"a9", 5, {"robot-03"}, {}, {}, 0, {"robot-03"}, 2, {}, 0, 0, {}, {}});
   s.last = LastAuction{"a6", "finished", 9, 180, 1234567, 812.5, "", 456000, 7890, 8,
                        {"robot-01", "robot-02", "helper-01"}, 1, 2};
   s.quorum = 2;
@@ -222,6 +223,17 @@ TEST(ApiProtocolTest, EncodeStatus) {
   EXPECT_EQ(j["running"]["waiting_for"]["text"],
             "step 303: waiting for robot-04 for 12 s (alive, at step 301)");
   EXPECT_EQ(j["running"]["stage"], "auction");
+  // Progress (issue 26): elapsed, iterations, step and bytes so far, the exact per-iteration
+  // cost; waiting auctions have none.
+  EXPECT_EQ(j["running"]["progress"]["elapsed_s"], 12.3);
+  EXPECT_EQ(j["running"]["progress"]["iterations"], 5);
+  EXPECT_EQ(j["running"]["progress"]["step"], 420);
+  EXPECT_EQ(j["running"]["progress"]["bytes_sent"], 1200000);
+  EXPECT_EQ(j["running"]["progress"]["rounds_per_iteration"], 84);
+  EXPECT_EQ(j["running"]["progress"]["bytes_per_iteration"], 300000);
+  EXPECT_EQ(j["running"]["progress"]["max_iterations"], 10000);
+  EXPECT_FALSE(j["running"]["progress"].contains("fixed_iterations"));
+  EXPECT_FALSE(j["waiting"][0].contains("progress"));
   EXPECT_FALSE(j["waiting"][0].contains("waiting_for"));
   EXPECT_FALSE(j["waiting"][0].contains("stage"));
   EXPECT_TRUE(j["queued"].is_array());

@@ -70,6 +70,28 @@ class FakeService final : public AuctionService {
     std::lock_guard<std::mutex> lock(mu_);
     if (waiters_.erase(h)) ++cancelled_;
   }
+  uint64_t Watch(std::function<void(const AuctionEvent&)> on_event) override {
+    std::lock_guard<std::mutex> lock(mu_);
+    const uint64_t h = next_++;
+    watchers_[h] = std::move(on_event);
+    return h;
+  }
+  void CancelWatch(uint64_t h) override {
+    std::lock_guard<std::mutex> lock(mu_);
+    watchers_.erase(h);
+  }
+  void Emit(const AuctionEvent& e) {
+    std::vector<std::function<void(const AuctionEvent&)>> fire;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      for (auto& [h, f] : watchers_) fire.push_back(f);
+    }
+    for (auto& f : fire) f(e);
+  }
+  size_t watchers() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return watchers_.size();
+  }
   ServiceStatus Status() const override {
     ServiceStatus s;
     s.self_id = "robot-01";
@@ -94,6 +116,11 @@ class FakeService final : public AuctionService {
       }
     }
     for (auto& f : fire) f(r);
+    AuctionEvent e;
+    e.kind = AuctionEvent::Kind::kResult;
+    e.auction = a;
+    e.result = r;
+    Emit(e);
   }
   size_t waiters() const {
     std::lock_guard<std::mutex> lock(mu_);
@@ -113,6 +140,7 @@ class FakeService final : public AuctionService {
   std::map<std::string, AuctionResult> results_;
   std::map<uint64_t, std::pair<std::string, std::function<void(const AuctionResult&)>>> waiters_;
   std::vector<SubmitRequest> submits_;
+  std::map<uint64_t, std::function<void(const AuctionEvent&)>> watchers_;
   uint64_t next_ = 1;
   int cancelled_ = 0;
 };
@@ -336,6 +364,85 @@ TEST_F(ApiServerTest, HeldResultReleasedByFinalWithoutBlockingOthers) {
   std::printf("held result answered %.2f ms after OnFinal fired\n", ms);
   // Already final: OnFinal answers at once.
   EXPECT_EQ(c.Ask(R"({"op":"result","auction":"a1","wait":60})")["state"], "assigned");
+}
+
+// watch (issue 26): every event on one connection until the client goes; with an auction, that
+// auction's events until its result, then the connection takes requests again.
+TEST_F(ApiServerTest, WatchStreamsEventsUntilTheClientGoes) {
+  StartServer();
+  Client w(config_.socket);
+  Json j = w.Ask(R"({"op":"watch"})");
+  EXPECT_EQ(j["ok"], true);
+  EXPECT_EQ(j["watching"], true);
+  EXPECT_EQ(j["api"], 1);
+  ASSERT_TRUE(WaitUntil([&] { return service_.watchers() == 1; }));
+  AuctionEvent started;
+  started.kind = AuctionEvent::Kind::kStarted;
+  started.auction = "a1";
+  started.tasks = 3;
+  started.attempt = 1;
+  started.participants = {"robot-01", "robot-02", "robot-03"};
+  service_.Emit(started);
+  j = Json::parse(w.ReadLine(), nullptr, false);
+  EXPECT_EQ(j["event"], "started");
+  EXPECT_EQ(j["auction"], "a1");
+  EXPECT_EQ(j["attempt"], 1);
+  EXPECT_EQ(j["participants"].size(), 3u);
+  AuctionEvent retried;
+  retried.kind = AuctionEvent::Kind::kRetried;
+  retried.auction = "a1";
+  retried.attempt = 1;
+  retried.reason = "aborted at step 40: robot-01 reports robot-03 lost";
+  service_.Emit(retried);
+  j = Json::parse(w.ReadLine(), nullptr, false);
+  EXPECT_EQ(j["event"], "retried");
+  EXPECT_EQ(j["reason"], retried.reason);
+  AuctionResult r;
+  r.state = AuctionResult::State::kAssigned;
+  r.task = 2;
+  r.attempts = 2;
+  service_.Finalize("a1", r);
+  j = Json::parse(w.ReadLine(), nullptr, false);
+  EXPECT_EQ(j["event"], "result");
+  EXPECT_EQ(j["state"], "assigned");
+  EXPECT_EQ(j["task"], 2);
+  EXPECT_EQ(j["attempts"], 2);
+  w.Close();
+  EXPECT_TRUE(WaitUntil([&] { return service_.watchers() == 0; }));
+}
+
+TEST_F(ApiServerTest, WatchOfOneAuctionEndsAfterItsResult) {
+  StartServer();
+  Client w(config_.socket);
+  ASSERT_TRUE(w.Send("{\"op\":\"watch\",\"auction\":\"a2\"}\n{\"op\":\"status\"}\n"));
+  Json j = Json::parse(w.ReadLine(), nullptr, false);
+  EXPECT_EQ(j["watching"], true);
+  EXPECT_EQ(j["auction"], "a2");
+  ASSERT_TRUE(WaitUntil([&] { return service_.watchers() == 1; }));
+  AuctionEvent other;
+  other.kind = AuctionEvent::Kind::kSubmitted;
+  other.auction = "a3";
+  service_.Emit(other);  // not a2's: not sent
+  AuctionResult r;
+  r.state = AuctionResult::State::kAborted;
+  r.reason = "withdrawn";
+  service_.Finalize("a2", r);
+  j = Json::parse(w.ReadLine(), nullptr, false);
+  EXPECT_EQ(j["event"], "result");
+  EXPECT_EQ(j["auction"], "a2");
+  EXPECT_EQ(j["state"], "aborted");
+  // The status request queued behind the watch is answered after it ended.
+  j = Json::parse(w.ReadLine(), nullptr, false);
+  EXPECT_EQ(j["version"], "9.9.9");
+  EXPECT_TRUE(WaitUntil([&] { return service_.watchers() == 0; }));
+  // Already final: the watch answers its result at once and ends.
+  ASSERT_TRUE(w.Send("{\"op\":\"watch\",\"auction\":\"a2\"}\n"));
+  EXPECT_EQ(Json::parse(w.ReadLine(), nullptr, false)["watching"], true);
+  j = Json::parse(w.ReadLine(), nullptr, false);
+  EXPECT_EQ(j["event"], "result");
+  EXPECT_EQ(j["state"], "aborted");
+  EXPECT_EQ(w.Ask(R"({"op":"status"})")["version"], "9.9.9");
+  EXPECT_EQ(ErrorCode(w.Ask(R"({"op":"watch","auction":"bad id"})")), "bad_auction_id");
 }
 
 TEST_F(ApiServerTest, HeldResultTimesOutAsPending) {

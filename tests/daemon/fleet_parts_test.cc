@@ -174,33 +174,32 @@ PartyOrder Robots(int robots, int helpers) {
   return PartyOrder::Make(ids, roles);
 }
 
-// Blame (issue 23): what this daemon saw is a fact; another party's abort is its claim, and
-// names the party that reports it. Before, an abort naming robot-12 as culprit was reported
-// by every daemon as "peer robot-12 lost", whoever had sent it.
-TEST(FleetAbortReason, AClaimIsShownAsTheReportersClaim) {
+// Blame (issue 23): another party's abort is its claim and names the party that reports it.
+// Issue 26: one agreed abort gives one text on every party, whoever reported it (before, the
+// reporter wrote "peer robot-12 lost ... (link: ...)" with its own link's error, and the others
+// "robot-10 reports robot-12 lost").
+TEST(FleetAbortReason, TheSameTextOnEveryPartyWithTheReporterNamed) {
   using privauction::AbortInfo;
   using privauction::StatusCode;
   const PartyOrder o = Robots(4, 0);  // robot-10 .. robot-13
-  auto reason = [&](int culprit, int reporter, StatusCode cause, int self) {
+  auto reason = [&](int culprit, int reporter, StatusCode cause) {
     return FleetAbortReason(privauction::Status::Aborted(AbortInfo{9, 40, culprit, cause, reporter}),
-                            o, self, "peer closed the connection");
+                            o);
   };
-  EXPECT_EQ(reason(2, 1, StatusCode::kUnavailable, 0),
+  EXPECT_EQ(reason(2, 1, StatusCode::kUnavailable),
             "aborted at step 40: robot-11 reports robot-12 lost (link down or peer stopped)");
-  EXPECT_EQ(reason(1, 1, StatusCode::kDataLoss, 0),
+  EXPECT_EQ(reason(1, 1, StatusCode::kDataLoss),
             "aborted at step 40: robot-11 reports that it sent a malformed or inconsistent "
             "message");
-  EXPECT_EQ(reason(0, 3, StatusCode::kUnavailable, 0),
-            "aborted at step 40: robot-13 reports this daemon (robot-10) lost (link down or peer "
-            "stopped)");
-  EXPECT_EQ(reason(-1, 3, StatusCode::kDeadlineExceeded, 0),
+  EXPECT_EQ(reason(-1, 3, StatusCode::kDeadlineExceeded),
             "aborted at step 40: robot-13 reports DEADLINE_EXCEEDED");
-  // Its own observation, with the link's last error.
-  EXPECT_EQ(reason(2, 0, StatusCode::kUnavailable, 0),
-            "peer robot-12 lost (link down or peer stopped) at step 40 (link: peer closed the "
-            "connection)");
-  EXPECT_EQ(reason(0, 0, StatusCode::kInvalidArgument, 0),
-            "this daemon (robot-10) refused its input or the parameters at step 40");
+  EXPECT_EQ(reason(2, -1, StatusCode::kUnavailable),
+            "aborted at step 40: robot-12 lost (link down or peer stopped)");
+  EXPECT_EQ(reason(9, 7, StatusCode::kUnavailable), "aborted at step 40: UNAVAILABLE");
+  // Not an agreed abort: the status's own (public) message.
+  EXPECT_EQ(FleetAbortReason(privauction::Status::ResourceExhausted("iteration cap of 5 reached"),
+                             o),
+            "iteration cap of 5 reached");
 }
 
 // What the daemon runs: the cost model's choice on the configured link unless the config fixes

@@ -27,11 +27,12 @@ foreach(mode robots committee)
            $<TARGET_FILE:privauction-hostile> 1100000 20000)
   set_tests_properties(fleet.hostile_${mode} PROPERTIES TIMEOUT 900 PASS_REGULAR_EXPRESSION "PASS")
 endforeach()
-foreach(scenario waiting kill stop unprovisioned api group notify secrets range)
+foreach(scenario waiting kill kill_final stop unprovisioned api group notify secrets range
+         watch)
   add_test(NAME fleet.${scenario} COMMAND ${FLEET} ${scenario})
 endforeach()
 set_tests_properties(fleet.solve_3_0_3 fleet.solve_5_0_5 fleet.solve_6_1_6 fleet.solve_4_1_3
-                     fleet.waiting fleet.kill fleet.stop fleet.unprovisioned fleet.api
+                     fleet.waiting fleet.kill fleet.kill_final fleet.watch fleet.stop fleet.unprovisioned fleet.api
                      fleet.group fleet.notify fleet.secrets fleet.range
                      PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS")
 # Ten robots with the default configuration, each daemon with about a fifth of this 2-core

@@ -463,6 +463,108 @@ def scenario_kill(tmp):
         fleet.cleanup()
 
 
+def scenario_kill_final(tmp):
+    """Three robots, one SIGKILLed mid-auction: the two survivors cannot run it again (fewer than
+    3 computing), so it ends aborted, with one reason text on both (from the agreed abort, not
+    each daemon's own view), and last_auction's counters are how far it got (iterations and
+    rounds, not 0) (issue 26)."""
+    fleet = Fleet(tmp, 3, 0, extra_auction={"fixed_iterations": "400"})
+    try:
+        fleet.start_all()
+        values = ride_share(3, 3, 13)
+        submit_all(fleet, "f1", values)
+        first = fleet.robots()[0][2]
+        wait_running(first, "f1")
+        wait_for(lambda: ((ctl_json(first, "status")[1].get("running") or {}).get("progress") or {})
+                 .get("iterations", 0) >= 2, 60, "the running auction's progress never counted "
+                 "2 iterations")
+        _, st = ctl_json(first, "status")
+        p = st["running"]["progress"]
+        check(p["fixed_iterations"] == 400 and p["step"] > 0 and p["bytes_sent"] > 0 and
+              p["rounds_per_iteration"] > 0 and p["bytes_per_iteration"] > 0 and
+              p["elapsed_s"] >= 0, f"progress: {p}")
+        text = ctl("status", "--socket", first).stdout
+        check(re.search(r"running: f1 .*iteration \d+ of 400, step \d+, .* sent; per iteration "
+                        r"\d+ rounds", text), f"privauctionctl status shows no progress:\n{text}")
+        victim = fleet.robots()[2][0]
+        fleet.kill(victim)
+        reasons = {}
+        for pid, _, sock in fleet.robots():
+            if pid == victim:
+                continue
+            rc, d = ctl_json(sock, "result", "--auction", "f1", "--wait", "120", timeout=150)
+            check(rc == 3 and d.get("state") == "aborted", f"{pid}: exit {rc}, {d}")
+            reasons[pid] = d.get("reason", "")
+            _, st = ctl_json(sock, "status")
+            last = st.get("last_auction") or {}
+            check(last.get("id") == "f1" and last.get("state") == "aborted" and
+                  last.get("iterations", 0) >= 2 and last.get("rounds", 0) > 0 and
+                  last.get("bytes_sent", 0) > 0, f"{pid}: last_auction counters: {last}")
+        texts = set(reasons.values())
+        check(len(texts) == 1, f"the survivors give different reasons: {reasons}")
+        reason = texts.pop()
+        check(victim in reason and "not run again" in reason and "(link:" not in reason,
+              f"reason: {reason}")
+        print(f"one reason on both survivors: {reason}; last_auction counted "
+              f"{last['iterations']} iterations, {last['rounds']} rounds; status showed {p}")
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
+def scenario_watch(tmp):
+    """watch (issue 26) on real daemons: a watcher per robot sees submitted, started and result
+    in that order on one connection, the result the same as `result` answers; privauctionctl
+    watch --auction on a final auction prints its result and exits 0; --for ends a quiet watch."""
+    fleet = Fleet(tmp, 3, 0)
+    try:
+        fleet.start_all()
+        watchers = {}
+        for pid, _, sock in fleet.robots():
+            s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+            s.settimeout(60)
+            s.connect(sock)
+            s.sendall(b'{"op":"watch"}\n')
+            f = s.makefile("rb")
+            first = json.loads(f.readline())
+            check(first.get("ok") is True and first.get("watching") is True, f"{pid}: {first}")
+            watchers[pid] = (s, f)
+        values = ride_share(3, 3, 21)
+        submit_all(fleet, "w1", values)
+        res = results(fleet, "w1", wait=120)
+        check_optimal(values, res)
+        for pid, _, sock in fleet.robots():
+            s, f = watchers[pid]
+            events = []
+            while not events or events[-1].get("event") != "result":
+                line = f.readline()
+                check(line, f"{pid}: the watch ended before the result; got {events}")
+                events.append(json.loads(line))
+            kinds = [e["event"] for e in events]
+            check(kinds == ["submitted", "started", "result"], f"{pid}: events {kinds}")
+            check(all(e["auction"] == "w1" and e["ok"] is True and e["api"] == 1 for e in events),
+                  f"{pid}: {events}")
+            check(events[1]["attempt"] == 1 and len(events[1]["participants"]) == 3,
+                  f"{pid}: started: {events[1]}")
+            got = res[pid][1]
+            check(events[2]["state"] == got["state"] and events[2]["task"] == got["task"],
+                  f"{pid}: result event {events[2]}, result {got}")
+            s.close()
+        sock = fleet.robots()[0][2]
+        r = ctl("watch", "--auction", "w1", "--socket", sock, timeout=30)
+        check(r.returncode == 0 and r.stdout.startswith("auction w1: "),
+              f"watch --auction of a final auction: exit {r.returncode}, {r.stdout!r} {r.stderr!r}")
+        r = ctl("--socket", sock, "watch", "--for", "1", timeout=30)
+        check(r.returncode == 0 and r.stdout == "", f"watch --for 1: exit {r.returncode}, {r.stdout!r}")
+        r = ctl("watch", "--auction", "w9", "--for", "1", "--socket", sock, timeout=30)
+        check(r.returncode == 4, f"watch --auction of a pending id --for 1: exit {r.returncode}")
+        print("a watcher per robot saw submitted, started, result (the result's own); "
+              "privauctionctl watch --auction and --for end as documented")
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
 def scenario_stop(tmp):
     """SIGSTOP of a daemon mid-auction (TCP stays open, nothing is sent): while the others wait,
     status and the journal say for whom; at dead-after they run it again without it, optimally;
@@ -553,7 +655,25 @@ def scenario_unprovisioned(tmp):
                        timeout=30)
     check(r.returncode == 78 and conf in r.stderr, f"a broken config: exit {r.returncode}, "
                                                    f"{r.stderr.strip()}")
-    print("unprovisioned and broken configurations exit 78, naming what is missing")
+    # Under systemd stderr is the journal (JOURNAL_STREAM names its device and inode): every
+    # line carries its priority, "<3>" (err) for the problems, so that journalctl -p warning
+    # shows them; the provisioning steps are "<5>" (notice).
+    open(conf, "w").write(text)
+    with open(os.path.join(tmp, "stderr.txt"), "w+") as err:
+        st = os.fstat(err.fileno())
+        env = dict(os.environ, JOURNAL_STREAM=f"{st.st_dev}:{st.st_ino}")
+        r = subprocess.run([DAEMON, "--config", conf], stderr=err, stdout=subprocess.DEVNULL,
+                           env=env, timeout=30)
+        err.seek(0)
+        lines = err.read().splitlines()
+    check(r.returncode == 78, f"a start under the journal: exit {r.returncode}")
+    check(lines and all(re.match(r"^<[35]>privauctiond: ", l) for l in lines),
+          "a line without its priority prefix:\n" + "\n".join(lines))
+    check(any(l.startswith("<3>") and "tls.key" in l for l in lines), "no err line names tls.key")
+    check(any(l.startswith("<5>") and "cert request" in l for l in lines),
+          "the provisioning steps are not at notice")
+    print("unprovisioned and broken configurations exit 78, naming what is missing; under the "
+          "journal each line has its priority (err for problems)")
 
 
 def scenario_api(tmp):
@@ -1052,6 +1172,7 @@ def scenario_hostile(tmp, mode, hostile, frames, streams):
 
 SCENARIOS = {"solve": scenario_solve, "hostile": scenario_hostile, "committee": scenario_committee,
              "committee_lost": scenario_committee_lost, "waiting": scenario_waiting, "kill": scenario_kill,
+             "kill_final": scenario_kill_final, "watch": scenario_watch,
              "stop": scenario_stop, "unprovisioned": scenario_unprovisioned,
              "api": scenario_api, "group": scenario_group, "notify": scenario_notify,
              "secrets": scenario_secrets, "range": scenario_range}

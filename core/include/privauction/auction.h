@@ -12,6 +12,7 @@
 // committee members compute (t < C / 2) and the robots outside it are clients (RunAuctionClient).
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -76,6 +77,10 @@ struct AuctionParams {
   int max_iterations = 10000;
   int fixed_iterations = 0;  // > 0: run exactly this many iterations, open no done bits
   ProtocolVariants variants;
+  // Not a parameter but an observer (no proposal or comparison reads it): when set, the auction
+  // stores in it the iterations it has begun, so that another thread can show progress while it
+  // runs and a failed auction still reports how far it got. The caller owns the counter.
+  std::atomic<int>* progress_iterations = nullptr;
   // Test hooks, LevelDB style: for tests and privauction-sim only, never set from any
   // configuration. A session between daemons refuses parameters with any hook set
   // (HasTestHooks; privauctiond::net::RefuseTestHooks at session set-up).

@@ -32,9 +32,15 @@ struct ResultRequest {
   std::chrono::milliseconds wait{0};  // 0: answer now
 };
 struct StatusRequest {};
+// Streams this daemon's auction events on the connection until the client closes it (or the
+// daemon stops); `auction` set: that auction's only, ending after its result.
+struct WatchRequest {
+  std::optional<std::string> auction;
+};
 
 // SubmitRequest (auction_service.h) comes back with `client` unset: the server fills it in.
-using ApiRequest = std::variant<SubmitRequest, WithdrawRequest, ResultRequest, StatusRequest>;
+using ApiRequest =
+    std::variant<SubmitRequest, WithdrawRequest, ResultRequest, StatusRequest, WatchRequest>;
 
 inline constexpr double kMaxWaitSeconds = 3600;
 // The API version every response carries as "api" and a request may name (doc/api.md,
@@ -53,5 +59,10 @@ std::string EncodeError(const ApiError& error);
 std::string EncodeAck(std::string_view auction, std::string_view state);
 std::string EncodeResult(std::string_view auction, const AuctionResult& result);
 std::string EncodeStatus(const ServiceStatus& status, std::string_view version);
+// {"ok":true,"api":1,"watching":true[,"auction":ID]}: a watch has begun.
+std::string EncodeWatching(const std::optional<std::string>& auction);
+// {"ok":true,"api":1,"event":KIND,"auction":ID,...}; a result event carries the fields of
+// EncodeResult.
+std::string EncodeEvent(const AuctionEvent& event);
 
 }  // namespace privauctiond

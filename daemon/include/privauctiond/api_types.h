@@ -61,6 +61,21 @@ struct AuctionResult {
 // pending|assigned|unassigned|aborted|missed
 const char* AuctionStateName(AuctionResult::State state);
 
+// One event of this robot's auctions, for `watch` (doc/api.md, "Watch"). Only what this robot
+// may know: its own submissions, the public progress of its auctions, its own result.
+struct AuctionEvent {
+  enum class Kind { kSubmitted, kStarted, kRetried, kResult };
+  Kind kind = Kind::kSubmitted;
+  std::string auction;
+  int tasks = 0;                          // submitted, started
+  int attempt = 0;                        // started: this attempt; retried: the one that ended
+  std::vector<std::string> participants;  // started
+  std::string reason;                     // retried: what ended the attempt
+  AuctionResult result;                   // result: the final result, as `result` answers
+};
+// submitted|started|retried|result
+const char* AuctionEventName(AuctionEvent::Kind kind);
+
 struct PeerStatus {
   std::string id;
   PeerRole role = PeerRole::kRobot;
@@ -80,6 +95,21 @@ struct PeerWait {
 };
 // "step 303: waiting for robot-04 for 12 s (alive, at step 301)"
 std::string DescribeWait(const PeerWait& w);
+
+// How far the running auction has got here (status; doc/api.md "status"). The per-iteration
+// figures are the cost model's exact ones for the variants it runs (0: not known, e.g. the
+// paper's algorithm or a committee client); the iteration count itself depends on the rows, so
+// the total is known in advance only with fixed iterations.
+struct RunningProgress {
+  double elapsed_s = 0;  // since this attempt began here (set-up included)
+  int iterations = 0;    // begun
+  uint64_t step = 0;     // the engine's step of the last frame sent (one per round)
+  uint64_t bytes_sent = 0;
+  uint64_t rounds_per_iteration = 0;
+  uint64_t bytes_per_iteration = 0;  // this party's
+  int max_iterations = 0;            // the cap, or the fixed count
+  bool fixed = false;                // fixed_iterations: max_iterations is the exact count
+};
 
 struct AuctionSummary {
   std::string id;
@@ -101,6 +131,7 @@ struct AuctionSummary {
   int attempt = 0;
   // Earlier attempts of this auction and what ended each ("attempt 1: peer robot-03 lost ...").
   std::vector<std::string> retries;
+  RunningProgress progress;  // the running auction only
 };
 
 struct LastAuction {

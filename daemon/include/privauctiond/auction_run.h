@@ -53,6 +53,9 @@ struct AuctionRunReport {
   std::string variants;         // what ran, as in the session proposal ("relay=...,...")
   std::string reason;           // !ok: public, names the peer and what happened
   int culprit_core = -1;        // !ok and an agreed abort: the blamed party (core index)
+  // !ok, and this daemon reported the culprit lost itself: its own link's last error to the
+  // culprit (for its journal; not in `reason`, which every party shares).
+  std::string culprit_link_error;
   // !ok: no output can exist anywhere (this party had not begun sending output shares, or, a
   // committee client, had none) and a peer was lost or stuck, so the auction may run again
   // (doc/threat-model.md, "Retries"). A helper may always run again after a lost or stuck peer.
@@ -73,20 +76,39 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
                                    const AuctionJob& job,
                                    const privauction::VariantChoice& variants);
 
+// How far a running auction has got: written by RunFleetAuction on the worker thread, read by
+// status on any thread. The per-iteration figures are the cost model's exact ones for the
+// variants chosen (cost_model.h, EstimateIteration), this party's share of the bytes; 0 until
+// known, and 0 for the paper's algorithm and for a committee client, which do not iterate here.
+struct RunProgress {
+  std::atomic<bool> in_setup{false};
+  std::atomic<int> iterations{0};  // begun so far (AuctionParams::progress_iterations)
+  std::atomic<uint64_t> rounds_per_iteration{0};
+  std::atomic<uint64_t> bytes_per_iteration{0};
+
+  void Reset() {
+    in_setup = true;
+    iterations = 0;
+    rounds_per_iteration = 0;
+    bytes_per_iteration = 0;
+  }
+};
+
 // Runs `job` over `transport` (the ordered transport of job.session). `link_error(core index)`
-// gives the mesh's last link error of that peer, for the reason of an abort. `in_setup` is true
-// until set-up has succeeded. `set_up`, if given, is called (on this thread) once the session
+// gives the mesh's last link error of that peer, for the journal of an abort this daemon
+// reported. `progress` is reset, then shows set-up (in_setup until set-up has succeeded) and
+// the iterations. `set_up`, if given, is called (on this thread) once the session
 // is set up (proposals agreed, PRSS keys agreed) and the auction proper begins.
 AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& order,
                                  const AuctionConfig& config, const TimeoutConfig& timeouts,
-                                 const AuctionJob& job, std::atomic<bool>& in_setup,
+                                 const AuctionJob& job, RunProgress& progress,
                                  const std::function<std::string(int)>& link_error,
                                  const std::function<void()>& set_up = {});
 
-// The public reason of a failed auction. What this daemon saw itself is a fact (`peer ID lost
-// ... at step N`); what another party reported is its claim, named as one (`aborted at step N:
-// ID reports ID2 lost ...`). Indices outside the order are not named.
-std::string FleetAbortReason(const privauction::Status& s, const PartyOrder& order, int self_core,
-                             const std::string& culprit_link_error);
+// The public reason of a failed auction: for an agreed abort, the same text on every party that
+// agreed on it (`aborted at step N: ID reports ID2 lost (link down or peer stopped)`; the
+// reporter is named, whom it blames is its claim), from the abort and the order alone; else the
+// status's message. Indices outside the order are not named.
+std::string FleetAbortReason(const privauction::Status& s, const PartyOrder& order);
 
 }  // namespace privauctiond

@@ -60,6 +60,11 @@ class AuctionService {
   virtual uint64_t OnFinal(const std::string& auction,
                            std::function<void(const AuctionResult&)> done) = 0;
   virtual void CancelOnFinal(uint64_t handle) = 0;
+  // Calls `on_event` for every event of this daemon's auctions from now on (submitted, started,
+  // retried, result), in the order they happened, until CancelWatch. Returns its handle (never
+  // 0). The callback runs on a service or io thread, with no service lock held.
+  virtual uint64_t Watch(std::function<void(const AuctionEvent&)> on_event) = 0;
+  virtual void CancelWatch(uint64_t handle) = 0;
   virtual ServiceStatus Status() const = 0;
   // Called (not too often, from any thread) whenever links, queue or the running auction
   // change, e.g. to refresh systemd's STATUS=.

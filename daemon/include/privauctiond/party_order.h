@@ -96,12 +96,19 @@ class OrderedTransport final : public privauction::Transport {
   void Cancel() { cancelled_ = true; }
   bool cancelled() const { return cancelled_.load(); }
 
+  // For progress (any thread): the step of the last data frame sent after set-up, and the
+  // payload bytes of those frames.
+  uint64_t last_step() const { return last_step_.load(std::memory_order_relaxed); }
+  uint64_t bytes_sent() const { return bytes_sent_.load(std::memory_order_relaxed); }
+
  private:
   privauction::Transport& base_;
   const PartyOrder& order_;
   uint64_t session_;
   ProposalStash& stash_;
   std::atomic<bool> cancelled_{false};
+  std::atomic<uint64_t> last_step_{0};
+  std::atomic<uint64_t> bytes_sent_{0};
 };
 
 }  // namespace privauctiond
