@@ -48,3 +48,9 @@ privauction_test(fleet_service_test daemon/fleet_service_test.cc privauctiond_li
 add_subdirectory(sim)
 add_subdirectory(ctl)
 add_subdirectory(fleet)
+# Every "see doc/X.md, "Heading"" in the code, scripts and units names a heading that exists.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME docs.hint_headings
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_headings.py
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.hint_headings PROPERTIES PASS_REGULAR_EXPRESSION "PASS" TIMEOUT 60)
