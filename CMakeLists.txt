@@ -61,6 +61,7 @@ find_package(spdlog 1.10 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(daemon)
+add_subdirectory(client)
 add_subdirectory(testkit)
 add_subdirectory(tools)
 

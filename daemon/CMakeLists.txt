@@ -54,7 +54,8 @@ add_library(privauctionctl_lib STATIC
   ctl/fleet_init.cc
   ctl/values.cc)
 target_include_directories(privauctionctl_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/ctl)
-target_link_libraries(privauctionctl_lib PUBLIC privauctiond_pki nlohmann_json::nlohmann_json)
+target_link_libraries(privauctionctl_lib PUBLIC privauctiond_pki privauction_client_static
+                      nlohmann_json::nlohmann_json)
 target_compile_definitions(privauctionctl_lib PRIVATE
   PRIVAUCTIOND_INSTALLED_DAEMON="${CMAKE_INSTALL_FULL_SBINDIR}/privauctiond")
 add_executable(privauctionctl ctl/main.cc)

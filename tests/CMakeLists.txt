@@ -44,6 +44,8 @@ target_compile_definitions(api_error_codes_test
 privauction_test(fleet_parts_test daemon/fleet_parts_test.cc privauctiond_lib privauction_testkit)
 # The worker thread and its queue alone (issue 25).
 privauction_test(auction_worker_test daemon/auction_worker_test.cc privauctiond_lib)
+# libprivauction-client alone (the library robot software links).
+privauction_test(client_test client/client_test.cc privauction_client)
 privauction_test(fleet_service_test daemon/fleet_service_test.cc privauctiond_lib privauction_testkit)
 add_subdirectory(sim)
 add_subdirectory(ctl)
@@ -54,3 +56,9 @@ add_test(NAME docs.hint_headings
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_headings.py
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs.hint_headings PROPERTIES PASS_REGULAR_EXPRESSION "PASS" TIMEOUT 60)
+# The Python client alone (against a scripted stand-in for the daemon).
+add_test(NAME python.client
+         COMMAND ${Python3_EXECUTABLE} -m unittest -v test_privauction
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+set_tests_properties(python.client PROPERTIES TIMEOUT 120
+                     ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/client/python")

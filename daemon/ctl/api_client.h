@@ -1,12 +1,13 @@
-// ApiClient: one connection to the local API of privauctiond (doc/api.md): a Unix stream
-// socket carrying one JSON request line and one JSON response line at a time. The client of
-// privauctionctl; any robot program may use it the same way.
+// ApiClient: one connection to the local API of privauctiond (doc/api.md), for privauctionctl:
+// libprivauction-client's Connection (privauction/client.h, the library robot software links
+// too) with its exceptions turned into Status.
 //
 // Errors come back as Status: Unavailable when the daemon cannot be reached ("cannot connect to
 // PATH: No such file or directory (is privauctiond running?)") or closes the connection,
 // DeadlineExceeded when no answer arrives in time, DataLoss for a response that is not one JSON
-// object or is longer than kMaxResponseBytes. A response with "ok": false is a successful Call
-// (the caller reads the error object). Nothing throws.
+// object or is longer than kMaxResponseBytes, FailedPrecondition for a daemon of another API
+// version. A response with "ok": false is a successful Call (the caller reads the error
+// object). Nothing throws.
 //
 // Threading: one ApiClient per thread; Call blocks the calling thread (poll with a deadline).
 // Secrets: a request may carry a robot's values; Call wipes its encoded copy after sending and
@@ -18,23 +19,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include "privauction/client.h"
 #include "privauction/status.h"
 
 namespace privauctiond::ctl {
 
 class ApiClient {
  public:
-  static constexpr size_t kMaxResponseBytes = 4 << 20;
+  static constexpr size_t kMaxResponseBytes = privauction::client::kMaxResponseBytes;
 
   // Connects to the socket at `path`. InvalidArgument if the path does not fit a Unix socket
   // address; Unavailable (with the reason and a hint) if nothing accepts there.
   static privauction::Result<ApiClient> Connect(const std::string& path);
-
-  ApiClient(ApiClient&& other) noexcept;
-  ApiClient& operator=(ApiClient&& other) noexcept;
-  ApiClient(const ApiClient&) = delete;
-  ApiClient& operator=(const ApiClient&) = delete;
-  ~ApiClient();
 
   // Sends `request` as one line and returns the next response line, parsed, waiting at most
   // `timeout` for it in all.
@@ -45,14 +41,10 @@ class ApiClient {
   privauction::Result<nlohmann::json> Next(std::chrono::milliseconds timeout);
 
  private:
-  ApiClient(int fd, std::string path) : fd_(fd), path_(std::move(path)) {}
-  privauction::Status SendLine(std::string& line, std::chrono::steady_clock::time_point deadline);
-  privauction::Result<std::string> ReadLine(std::chrono::steady_clock::time_point deadline);
-  privauction::Result<nlohmann::json> NextUntil(std::chrono::steady_clock::time_point deadline);
+  explicit ApiClient(privauction::client::Connection connection)
+      : connection_(std::move(connection)) {}
 
-  int fd_ = -1;
-  std::string path_;
-  std::string buffer_;  // bytes received after the last response line
+  privauction::client::Connection connection_;
 };
 
 }  // namespace privauctiond::ctl

@@ -28,11 +28,11 @@ foreach(mode robots committee)
   set_tests_properties(fleet.hostile_${mode} PROPERTIES TIMEOUT 900 PASS_REGULAR_EXPRESSION "PASS")
 endforeach()
 foreach(scenario waiting kill kill_final stop unprovisioned api group notify secrets range
-         watch)
+         watch python_client cpp_client)
   add_test(NAME fleet.${scenario} COMMAND ${FLEET} ${scenario})
 endforeach()
 set_tests_properties(fleet.solve_3_0_3 fleet.solve_5_0_5 fleet.solve_6_1_6 fleet.solve_4_1_3
-                     fleet.waiting fleet.kill fleet.kill_final fleet.watch fleet.stop fleet.unprovisioned fleet.api
+                     fleet.waiting fleet.kill fleet.kill_final fleet.watch fleet.python_client fleet.cpp_client fleet.stop fleet.unprovisioned fleet.api
                      fleet.group fleet.notify fleet.secrets fleet.range
                      PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS")
 # Ten robots with the default configuration, each daemon with about a fifth of this 2-core
@@ -58,3 +58,5 @@ set_tests_properties(fleet.churn_short PROPERTIES TIMEOUT 900 PASS_REGULAR_EXPRE
 add_test(NAME fleet.churn COMMAND ${CHURN} churn 200)
 set_tests_properties(fleet.churn PROPERTIES TIMEOUT 3600 PASS_REGULAR_EXPRESSION "PASS"
                      LABELS long RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+set_tests_properties(fleet.cpp_client PROPERTIES ENVIRONMENT
+                     "PRIVAUCTION_EXAMPLE_ROBOT=$<TARGET_FILE:privauction-example-robot>")

@@ -565,6 +565,121 @@ def scenario_watch(tmp):
         fleet.cleanup()
 
 
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+
+
+def scenario_python_client(tmp):
+    """The Python client (client/python/privauction) against real daemons: submit with
+    ride_share_row, watch and result give every robot its optimal ride; the daemon's refusal of
+    another API version comes back as privauction.UnsupportedApi; then the example robot
+    program, examples/python/robot.py, on every robot at once (issue 26)."""
+    sys.path.insert(0, os.path.join(ROOT, "client", "python"))
+    import privauction
+    fleet = Fleet(tmp, 3, 0)
+    try:
+        fleet.start_all()
+        rng = random.Random(31)
+        rides = [(rng.uniform(0, 100), rng.uniform(0, 100)) for _ in range(4)]
+        robots = [(rng.uniform(0, 100), rng.uniform(0, 100)) for _ in range(3)]
+        rows = [privauction.ride_share_row(p, rides, 10, 150.0) for p in robots]
+        watcher = privauction.Client(fleet.robots()[0][2], timeout=30)
+        events = watcher.watch("p1", timeout=120)  # registered before the submits
+        for (pid, _, sock), row in zip(fleet.robots(), rows):
+            with privauction.Client(sock) as c:
+                c.submit("p1", row, tasks=[f"ride-{i}" for i in range(4)], value_bits=10)
+        got = {}
+        for pid, _, sock in fleet.robots():
+            with privauction.Client(sock) as c:
+                r = c.result("p1", wait=120)
+            check(r.state in ("assigned", "unassigned"), f"{pid}: {r}")
+            got[pid] = (0, {"state": r.state, "task": r.task, "auction": "p1"})
+        check_optimal(rows, got)
+        rest = [e.kind for e in events]
+        check(rest == ["submitted", "started", "result"], f"watch events: {rest}")
+        watcher.close()
+        with privauction.Client(fleet.robots()[0][2]) as c:
+            try:
+                c._call({"op": "status", "api": 2})
+                raise Fail("a request for API 2 was answered")
+            except privauction.UnsupportedApi as e:
+                check(e.code == "unsupported_api", f"{e}")
+            try:
+                c.result("never-submitted")
+                raise Fail("result of an unknown auction was answered")
+            except privauction.UnknownAuction:
+                pass
+        # The example program, on every robot at once.
+        example = os.path.join(ROOT, "examples", "python", "robot.py")
+        env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "client", "python"))
+        spec = ":".join(f"{x:.1f},{y:.1f}" for x, y in rides)
+        procs = [subprocess.Popen([sys.executable, example, "--auction", "p2", "--position",
+                                   f"{p[0]:.1f},{p[1]:.1f}", "--rides", spec, "--socket", sock,
+                                   "--wait", "120"], stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True, env=env)
+                 for p, (_, _, sock) in zip(robots, fleet.robots())]
+        outs = [p.communicate(timeout=180) for p in procs]
+        for p, (out, err) in zip(procs, outs):
+            check(p.returncode == 0 and (out.startswith("ride ") or out.startswith("no ride")),
+                  f"robot.py: exit {p.returncode}, {out!r} {err!r}")
+        # Its rows: ride_share_row at its defaults (12 bits, 150), of the rides as it parsed them.
+        parsed = [tuple(float(v) for v in p.split(",")) for p in spec.split(":")]
+        rows2 = [privauction.ride_share_row((float(f"{p[0]:.1f}"), float(f"{p[1]:.1f}")), parsed,
+                                            12, 150.0) for p in robots]
+        res2 = {}
+        for (pid, _, _), (out, _) in zip(fleet.robots(), outs):
+            task = int(out.split()[1]) if out.startswith("ride ") else None
+            res2[pid] = (0, {"state": "assigned" if task is not None else "unassigned",
+                             "task": task, "auction": "p2"})
+        check_optimal(rows2, res2)
+        print(f"python client: optimal rides for 3 robots, watch {rest}, "
+              f"UnsupportedApi for API 2; examples/python/robot.py: {[o.strip() for o, _ in outs]}")
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
+def scenario_cpp_client(tmp):
+    """The C++ client's example robot program (examples/cpp/robot.cc, on libprivauction-client)
+    on every robot of a real fleet at once: every robot's ride is the optimum over the rows
+    that the Python module computes for the same positions (the two valuation helpers agree);
+    it exits 1 naming the socket when no daemon listens (issue 26)."""
+    sys.path.insert(0, os.path.join(ROOT, "client", "python"))
+    import privauction
+    example = os.environ.get("PRIVAUCTION_EXAMPLE_ROBOT", "")
+    check(os.access(example, os.X_OK), f"no example robot program at {example!r}")
+    fleet = Fleet(tmp, 3, 0)
+    try:
+        fleet.start_all()
+        rng = random.Random(41)
+        rides = [(round(rng.uniform(0, 100), 1), round(rng.uniform(0, 100), 1)) for _ in range(5)]
+        robots = [(round(rng.uniform(0, 100), 1), round(rng.uniform(0, 100), 1)) for _ in range(3)]
+        spec = ":".join(f"{x},{y}" for x, y in rides)
+        procs = [subprocess.Popen([example, "--auction", "c1", "--position", f"{p[0]},{p[1]}",
+                                   "--rides", spec, "--socket", sock, "--wait", "120"],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                 for p, (_, _, sock) in zip(robots, fleet.robots())]
+        outs = [p.communicate(timeout=180) for p in procs]
+        res = {}
+        for p, (pid, _, _), (out, err) in zip(procs, fleet.robots(), outs):
+            check(p.returncode == 0 and (out.startswith("ride ") or out.startswith("no ride")),
+                  f"{pid}: robot: exit {p.returncode}, {out!r} {err!r}")
+            task = int(out.split()[1]) if out.startswith("ride ") else None
+            res[pid] = (0, {"state": "assigned" if task is not None else "unassigned",
+                            "task": task, "auction": "c1"})
+        rows = [privauction.ride_share_row(p, rides, 12, 150.0) for p in robots]
+        check_optimal(rows, res)
+        r = subprocess.run([example, "--auction", "c2", "--position", "1,1", "--rides", "2,2",
+                            "--socket", os.path.join(tmp, "nothing.sock")],
+                           capture_output=True, text=True, timeout=30)
+        check(r.returncode == 1 and "cannot connect to" in r.stderr, f"no daemon: {r.returncode} "
+              f"{r.stderr!r}")
+        print(f"examples/cpp/robot (libprivauction-client): {[o.strip() for o, _ in outs]}, the "
+              "optimum over the Python helper's rows; exit 1 without a daemon")
+        fleet.stop_all()
+    finally:
+        fleet.cleanup()
+
+
 def scenario_stop(tmp):
     """SIGSTOP of a daemon mid-auction (TCP stays open, nothing is sent): while the others wait,
     status and the journal say for whom; at dead-after they run it again without it, optimally;
@@ -1173,6 +1288,7 @@ def scenario_hostile(tmp, mode, hostile, frames, streams):
 SCENARIOS = {"solve": scenario_solve, "hostile": scenario_hostile, "committee": scenario_committee,
              "committee_lost": scenario_committee_lost, "waiting": scenario_waiting, "kill": scenario_kill,
              "kill_final": scenario_kill_final, "watch": scenario_watch,
+             "python_client": scenario_python_client, "cpp_client": scenario_cpp_client,
              "stop": scenario_stop, "unprovisioned": scenario_unprovisioned,
              "api": scenario_api, "group": scenario_group, "notify": scenario_notify,
              "secrets": scenario_secrets, "range": scenario_range}
