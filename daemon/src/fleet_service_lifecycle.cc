@@ -468,9 +468,7 @@ void FleetService::LogSetUp(const AuctionJob& job) const {
     log_->info("auction {}: session set up", job.auction);
     return;
   }
-  const int robots = PartyOrder::Among(mesh_.fleet(), mesh_roles_, config_.auction.committee,
-                                       SetBits(job.participants, mesh_.parties()))
-                         .robots;
+  const int robots = OrderOf(job).robots;
   const int fixed = config_.auction.fixed_iterations;
   log_->info("auction {}: session set up; {} robots x {} tasks, per iteration {} rounds and "
              "{:.2f} MB per computing peer (cost model){}",

@@ -237,12 +237,17 @@ json Client::Call(const json& request, std::chrono::milliseconds timeout) {
 void Client::Submit(const std::string& auction, const std::vector<int64_t>& values,
                     const SubmitOptions& options) {
   json request = {{"op", "submit"}, {"auction", auction}, {"values", values}};
+  // The encoded line is wiped by Connection::Call; the json object's own integers are zeroed
+  // here, also when the call throws.
+  struct ZeroValues {
+    json& values;
+    ~ZeroValues() {
+      for (auto& v : values) v = 0;
+    }
+  } zero{request["values"]};
   if (!options.tasks.empty()) request["tasks"] = options.tasks;
   if (options.value_bits) request["value_bits"] = *options.value_bits;
   Call(request, timeout_);
-  // The values in `request` are wiped with its encoded line (Connection::Call); the json
-  // object's own integers go with it here.
-  for (auto& v : request["values"]) v = 0;
 }
 
 void Client::Withdraw(const std::string& auction) {
