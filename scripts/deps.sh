@@ -39,3 +39,21 @@ ensure_cross_packages() {
     libsystemd-dev libbenchmark-dev libtomlplusplus-dev libboost-dev pkgconf)
   ensure_packages "crossbuild-essential-$arch" qemu-user-static "${libs[@]/%/:$arch}"
 }
+
+# The first archive URI for bookworm in the machine's apt sources (deb822 or one-line form).
+apt_mirror() {
+  local f uri
+  for f in /etc/apt/sources.list.d/*.sources; do
+    [ -e "$f" ] || continue
+    uri=$(awk 'BEGIN{RS="";FS="\n"} /Suites:[^\n]*bookworm( |$|\n)/ && /Types:[^\n]*deb( |$|\n)/ {
+            for (i = 1; i <= NF; i++) if ($i ~ /^URIs:/) { sub(/^URIs:[ \t]*/, "", $i); split($i, u, " "); print u[1]; exit } }' "$f")
+    [ -n "$uri" ] && { echo "$uri"; return; }
+  done
+  for f in /etc/apt/sources.list /etc/apt/sources.list.d/*.list; do
+    [ -e "$f" ] || continue
+    uri=$(awk '$1 == "deb" && $3 == "bookworm" { print $2; exit }' "$f")
+    [ -n "$uri" ] && { echo "$uri"; return; }
+  done
+  echo "no bookworm archive in /etc/apt/sources*" >&2
+  return 1
+}
