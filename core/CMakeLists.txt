@@ -14,6 +14,7 @@ add_library(privauction_core STATIC
   src/cost_model.cc
   src/determinant.cc
   src/engine.cc
+  src/engine_verify.cc
   src/faulty_transport.cc
   src/field.cc
   src/in_memory_transport.cc

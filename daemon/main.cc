@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <memory>
 #include <string>
 #include <thread>
@@ -149,6 +150,33 @@ int NotProvisioned(const DaemonConfig& config, const std::vector<std::string>& p
   return kExitConfig;
 }
 
+#ifdef PRIVAUCTIOND_TEST_CHEAT_BUILD
+// PRIVAUCTION_TEST_CHEAT = "PHASE:ROUND:DELTA" (PHASE input|mul|reshare|open|bits|output); unset:
+// no cheat.
+Status TestCheatFromEnvironment(privauction::TestCheat* cheat) {
+  const char* env = std::getenv("PRIVAUCTION_TEST_CHEAT");
+  if (env == nullptr) return Status::Ok();
+  const std::string text(env);
+  const size_t a = text.find(':'), b = text.find(':', a + 1);
+  const std::map<std::string, privauction::CheatPhase> phases = {
+      {"input", privauction::CheatPhase::kInput}, {"mul", privauction::CheatPhase::kMul},
+      {"reshare", privauction::CheatPhase::kReshare}, {"open", privauction::CheatPhase::kOpen},
+      {"bits", privauction::CheatPhase::kBits}, {"output", privauction::CheatPhase::kOutput}};
+  auto it = a == std::string::npos ? phases.end() : phases.find(text.substr(0, a));
+  if (it == phases.end() || b == std::string::npos) {
+    return Status::InvalidArgument("PRIVAUCTION_TEST_CHEAT must be PHASE:ROUND:DELTA");
+  }
+  cheat->phase = it->second;
+  try {
+    cheat->occurrence = std::stoull(text.substr(a + 1, b - a - 1));
+    cheat->delta = std::stoull(text.substr(b + 1));
+  } catch (const std::exception&) {
+    return Status::InvalidArgument("PRIVAUCTION_TEST_CHEAT: ROUND and DELTA must be numbers");
+  }
+  return Status::Ok();
+}
+#endif
+
 int Run(const DaemonArgs& args) {
   Result<DaemonConfig> loaded = LoadConfig(args.config_path);
   if (!loaded.ok()) return Fatal(nullptr, nullptr, loaded.status().message(), kExitConfig);
@@ -175,7 +203,19 @@ int Run(const DaemonArgs& args) {
   if (!tls.ok()) return Fatal(&notifier, log.get(), tls.status().message());
   auto mesh = net::PeerMesh::Create(io, MeshOptionsFor(config), *tls, log);
   if (!mesh.ok()) return Fatal(&notifier, log.get(), mesh.status().message());
-  std::unique_ptr<AuctionService> service = MakeFleetService(io, **mesh, config, log);
+  DaemonTestHooks test_hooks;
+#ifdef PRIVAUCTIOND_TEST_CHEAT_BUILD
+  // The test-only binary privauctiond-test-cheat (tests/fleet): never installed, never built
+  // into the package; PRIVAUCTION_TEST_CHEAT="PHASE:ROUND:DELTA" makes this daemon cheat.
+  if (Status s = TestCheatFromEnvironment(&test_hooks.cheat); !s.ok()) {
+    return Fatal(&notifier, log.get(), s.message());
+  }
+  log->warn("TEST BUILD: this daemon cheats ({}) - never deploy it",
+               std::getenv("PRIVAUCTION_TEST_CHEAT") ? std::getenv("PRIVAUCTION_TEST_CHEAT")
+                                                      : "no cheat set");
+#endif
+  std::unique_ptr<AuctionService> service =
+      MakeFleetService(io, **mesh, config, log, test_hooks);
   if (Status s = (*mesh)->Listen(); !s.ok()) return Fatal(&notifier, log.get(), s.message());
   auto api = OpenApi(io, *service, config, log);
   if (!api.ok()) return Fatal(&notifier, log.get(), api.status().message());

@@ -10,6 +10,7 @@ endfunction()
 
 foreach(t auction_output_test auction_plain_test auction_test build_config_test determinant_test
           committee_test engine_test field_test iteration_cost_test link_model_test mailbox_test
+          malicious_auction_test malicious_test
           relay_test
           protocols_test prss_test random_test row_wipe_test seeded_sharing_test shamir_test
           value_bits_test)

@@ -14,6 +14,10 @@
 //                       [--link-rtt-ms R] [--link-mbit B]
 //                       [--relay auto|all-to-all|king] [--argmax auto|all-pairs|tournament]
 //                       [--squares auto|reduced|direct] [--committee C | --committee-ids I,...]
+//                       [--security semi-honest|malicious]
+//                       [--test-cheat-party P --test-cheat-at input|mul|reshare|open|bits|output
+//                        [--test-cheat-occurrence K] [--test-cheat-delta D]
+//                        [--test-cheat-element E] [--test-cheat-victim V]]   (test hook)
 //                       --json
 //                       (the JSON's modelled_s and bytes_total: doc/protocols.md, "Traffic")
 //
@@ -31,6 +35,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -104,7 +109,12 @@ struct AuctionArgs {
   std::string rectangular = "auto";
   std::string mean_start = "on", match = "exact", sz_entries = "small", randomness = "auto";
   std::string transport = "memory", relay = "auto", argmax = "auto", squares = "auto";
-  std::string prf = "aes";
+  std::string prf = "aes", security = "semi-honest";
+  // Test hook: one party cheats (privauction_sim's --test-cheat-*).
+  int test_cheat_party = -1;
+  std::string test_cheat_at = "mul";
+  uint64_t test_cheat_occurrence = 0, test_cheat_delta = 1, test_cheat_element = 0;
+  int test_cheat_victim = -1;
   int helpers = 0, k = 1, max_iterations = 10000, fixed_iterations = 0, ell_ceiling = 16;
   std::string ell;  // BITS or "derived"
   int64_t epsilon = 1, theta = 6;
@@ -173,6 +183,27 @@ void AddAuctionOptions(CLI::App* app, AuctionArgs* a) {
   app->add_option("--squares", a->squares,
                   "bertsekas: auto, reduced or direct")
       ->check(CLI::IsMember({"auto", "reduced", "direct"}));
+  app->add_option("--security", a->security,
+                  "semi-honest (default) or malicious: security with abort against t < N/2 "
+                  "cheating parties (in-memory transport, bertsekas)")
+      ->check(CLI::IsMember({"semi-honest", "malicious"}));
+  app->add_option("--test-cheat-party", a->test_cheat_party,
+                  "test hook: this party cheats once (in-memory transport); the report says "
+                  "what the honest parties got")
+      ->check(NumberRange(0, 300));
+  app->add_option("--test-cheat-at", a->test_cheat_at,
+                  "test hook: the phase: input, mul, reshare, open, bits or output")
+      ->check(CLI::IsMember({"input", "mul", "reshare", "open", "bits", "output"}));
+  app->add_option("--test-cheat-occurrence", a->test_cheat_occurrence,
+                  "test hook: the cheat's round among that phase's rounds (from 0)");
+  app->add_option("--test-cheat-delta", a->test_cheat_delta, "test hook: the error added")
+      ->check(NumberRange(uint64_t{1}, ~uint64_t{0}));
+  app->add_option("--test-cheat-element", a->test_cheat_element,
+                  "test hook: which element of the round (mod its count)");
+  app->add_option("--test-cheat-victim", a->test_cheat_victim,
+                  "test hook: the one receiver of the error (-1: all, and a consistent product "
+                  "error)")
+      ->check(NumberRange(-1, 300));
   app->add_flag("--json", a->json, "print one JSON object (the only output format)")->required();
 }
 
@@ -254,6 +285,24 @@ privauction::sim::AuctionRunOptions ToAuctionOptions(const AuctionArgs& a) {
   o.relay = a.relay;
   o.argmax = a.argmax;
   o.squares = a.squares;
+  o.security = a.security == "malicious" ? privauction::Security::kMalicious
+                                         : privauction::Security::kSemiHonest;
+  o.test_cheat_party = a.test_cheat_party;
+  if (a.test_cheat_party >= 0) {
+    using privauction::CheatPhase;
+    const std::map<std::string, CheatPhase> phases = {
+        {"input", CheatPhase::kInput}, {"mul", CheatPhase::kMul},   {"reshare", CheatPhase::kReshare},
+        {"open", CheatPhase::kOpen},   {"bits", CheatPhase::kBits}, {"output", CheatPhase::kOutput}};
+    o.test_cheat.phase = phases.at(a.test_cheat_at);
+    o.test_cheat.occurrence = a.test_cheat_occurrence;
+    o.test_cheat.delta = a.test_cheat_delta;
+    o.test_cheat.element = a.test_cheat_element;
+    o.test_cheat.victim = a.test_cheat_victim;
+    if (o.transport != "memory") throw UsageError{"--test-cheat-party needs the in-memory transport"};
+  }
+  if (o.security == privauction::Security::kMalicious && o.transport != "memory") {
+    throw UsageError{"--security malicious runs on the in-memory transport only (this revision)"};
+  }
   o.link = privauction::LinkModel{a.link_rtt_ms, a.link_mbit};
   if (const Status s = privauction::CheckLinkModel(o.link); !s.ok()) {
     throw UsageError{"--link-rtt-ms/--link-mbit: " + s.message()};
@@ -360,6 +409,11 @@ int RunParty(PartyArgs& a, const AuctionArgs& auction) {
     a.p.peers.push_back({entry.substr(0, eq), "127.0.0.1", ParsePort("--peers", entry.substr(eq + 1))});
   }
   a.p.auction = ToAuctionOptions(auction);
+  if (a.p.auction.security == privauction::Security::kMalicious ||
+      a.p.auction.test_cheat_party >= 0) {
+    throw UsageError{"party: --security malicious and --test-cheat-* are for the in-memory "
+                     "auction only (this revision)"};
+  }
   auto r = privauction::sim::RunParty(a.p);
   if (!r.ok()) {
     std::fprintf(stderr, "privauction-sim: %s\n", r.status().message().c_str());
@@ -423,6 +477,7 @@ int main(int argc, char** argv) {
     }
     if (app.got_subcommand("auction")) {
       const privauction::sim::AuctionRunOptions o = ToAuctionOptions(auction);
+      if (o.test_cheat_party >= 0) return Report(privauction::sim::RunAuctionSim(o), "no_wrong_task");
       return Report(privauction::sim::RunAuctionSim(o),
                     o.check_reference && !o.plan_only ? "reference_match" : nullptr);
     }

@@ -208,6 +208,14 @@ Status ResolveVariants(const AuctionRunOptions& o, int parties, bool prss, Aucti
   if (o.relay != "auto" && !(request.relay = RelayFromName(o.relay))) {
     return Status::InvalidArgument("--relay must be auto, all-to-all or king");
   }
+  if (engine->security == Security::kMalicious) {
+    // Malicious security checks openings against all N shares, which the king relay does not
+    // give every party (doc/threat-model.md, "Malicious security").
+    if (request.relay && *request.relay != Relay::kAllToAll) {
+      return Status::InvalidArgument("--security malicious needs --relay all-to-all (or auto)");
+    }
+    request.relay = Relay::kAllToAll;
+  }
   if (o.argmax != "auto" && !(request.argmax = ArgmaxFromName(o.argmax))) {
     return Status::InvalidArgument("--argmax must be auto, all-pairs or tournament");
   }
@@ -360,19 +368,26 @@ void AddTraffic(const AuctionRunOptions& o, const std::vector<PartyOutcome>& out
 
 // The range the run used and its schedule: a derived range is checked against the plaintext
 // rule (BitsForValues) and the reference runs at the plaintext one.
-void AddReference(const AuctionRunOptions& o, const AuctionParams& params, SimResults& res,
-                  nlohmann::json& j) {
+// The plaintext reference run of the same auction (same schedule and tuning).
+Result<PlainAuctionResult> ReferenceRun(const AuctionRunOptions& o, const AuctionParams& params,
+                                        const SimResults& res) {
   const int n = static_cast<int>(o.values.size());
   const int m = static_cast<int>(o.values[0].size());
   const int ell = params.derive_ell ? BitsForValues(o.values) : params.ell;
   const std::vector<int64_t> schedule =
       params.derive_ell ? BertsekasSchedule(o, n, m, ell) : params.epsilon_scaled;
-  Result<PlainAuctionResult> ref =
-      params.algorithm == AuctionAlgorithm::kBertsekas
-          ? PlainBertsekasWithSchedule(o.values, ell, schedule, params.max_iterations,
-                                       params.bertsekas)
-          : PlainPaper(o.values, ell, res.perturbation, params.perturbation_bits,
-                       params.epsilon, params.max_iterations);
+  return params.algorithm == AuctionAlgorithm::kBertsekas
+             ? PlainBertsekasWithSchedule(o.values, ell, schedule, params.max_iterations,
+                                          params.bertsekas)
+             : PlainPaper(o.values, ell, res.perturbation, params.perturbation_bits,
+                          params.epsilon, params.max_iterations);
+}
+
+void AddReference(const AuctionRunOptions& o, const AuctionParams& params, SimResults& res,
+                  nlohmann::json& j) {
+  const int n = static_cast<int>(o.values.size());
+  const int ell = params.derive_ell ? BitsForValues(o.values) : params.ell;
+  Result<PlainAuctionResult> ref = ReferenceRun(o, params, res);
   // In fixed-iteration mode the run lasts the public count; the assignment must still agree.
   bool match = ref.ok() && (params.fixed_iterations > 0 || ref->iterations == res.iterations) &&
                res.value_bits == ell;
@@ -393,6 +408,41 @@ void AddReference(const AuctionRunOptions& o, const AuctionParams& params, SimRe
   j["total_value"] = total;
 }
 
+// The test hook's report: what every honest party got while party test_cheat_party cheated.
+// An honest robot with a task other than the reference's is a cheat that went undetected.
+nlohmann::json CheatReport(const AuctionRunOptions& o, const AuctionParams& params,
+                           const SimResults& res, const std::vector<PartyOutcome>& outs) {
+  const int n = static_cast<int>(o.values.size());
+  const Result<PlainAuctionResult> ref = ReferenceRun(o, params, res);
+  int honest = 0, aborted = 0, integrity = 0, wrong = 0, right = 0;
+  std::string example;
+  for (size_t i = 0; i < outs.size(); ++i) {
+    if (static_cast<int>(i) == o.test_cheat_party) continue;
+    ++honest;
+    const Status& s = outs[i].status;
+    if (!s.ok()) {
+      ++aborted;
+      if (s.abort_info() && s.abort_info()->cause == StatusCode::kIntegrity) ++integrity;
+      if (example.empty()) example = s.message();
+      continue;
+    }
+    if (static_cast<int>(i) >= n) continue;  // a helper has no task
+    const int want = ref.ok() ? ref->assignment[i] : -2;
+    const auto& got = res.tasks[i];
+    const bool same = (want < 0 && !got) || (want >= 0 && got && *got == want);
+    (same ? right : wrong) += 1;
+  }
+  const auto& cheater = outs[static_cast<size_t>(o.test_cheat_party)];
+  return {{"party", o.test_cheat_party},
+          {"applied", cheater.total_stats.test_cheats > 0},
+          {"honest_parties", honest},
+          {"honest_aborted", aborted},
+          {"honest_integrity_aborts", integrity},
+          {"honest_right_tasks", right},
+          {"honest_wrong_tasks", wrong},
+          {"abort", example}};
+}
+
 }  // namespace
 
 Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
@@ -409,6 +459,15 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   copts.seed = o.seed;
   copts.engine.randomness = o.randomness;
   copts.engine.prf = o.prf;
+  copts.engine.security = o.security;
+  if (o.test_cheat_party >= 0) {
+    if (o.test_cheat_party >= n + o.helpers) {
+      return Status::InvalidArgument("--test-cheat-party must name a party (0.." +
+                                     std::to_string(n + o.helpers - 1) + ")");
+    }
+    copts.test_hooks.cheat_party = o.test_cheat_party;
+    copts.test_hooks.cheat = o.test_cheat;
+  }
   copts.engine.session = o.seed;
   copts.engine.receive_timeout = std::chrono::milliseconds(120000);
   nlohmann::json variants;
@@ -456,6 +515,13 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
         outs, RunOverLoopbackTls(o, copts, params, n, m, body, client_body, &tls_report));
   } else {
     return Status::InvalidArgument("transport must be memory or tls");
+  }
+  if (o.test_cheat_party >= 0) {
+    nlohmann::json report = CheatReport(o, params, res, outs);
+    return nlohmann::json{{"test_cheat", report},
+                          {"security", o.security == Security::kMalicious ? "malicious"
+                                                                           : "semi-honest"},
+                          {"no_wrong_task", report["honest_wrong_tasks"] == 0}};
   }
   for (const auto& out : outs) {
     if (!out.status.ok()) return out.status;

@@ -41,6 +41,12 @@ struct AuctionRunOptions {
   std::string relay = "auto";    // auto, all-to-all, king
   std::string argmax = "auto";   // auto, all-pairs, tournament
   std::string squares = "auto";  // auto, reduced, direct
+  // Malicious security (engine.h, Security): the in-memory transport only in this revision.
+  Security security = Security::kSemiHonest;
+  // Test hook: party test_cheat_party (-1: none) cheats as test_cheat says (engine.h,
+  // TestCheat); the report then says what the honest parties got ("test_cheat").
+  int test_cheat_party = -1;
+  TestCheat test_cheat;
   // Committee mode (committee.h): the party indices (robots 0..n-1, then helpers) that compute,
   // ascending; the robots outside are clients. Empty: every party computes. Over TLS a client
   // links to the members only, as in the daemon.

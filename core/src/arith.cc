@@ -29,13 +29,12 @@ Result<Shares> Select(Engine& e, const Shares& cond, const Shares& x, const Shar
 Result<Shares> InnerProducts(Engine& e, const std::vector<Shares>& a,
                              const std::vector<Shares>& b) {
   if (a.size() != b.size()) return Status::InvalidArgument("InnerProducts: sizes differ");
-  const Field& f = e.field();
-  Shares local(a.size(), f.Zero());
+  ProductSums local = e.Sums(a.size());
   for (size_t i = 0; i < a.size(); ++i) {
     if (a[i].size() != b[i].size()) return Status::InvalidArgument("InnerProducts: sizes differ");
-    for (size_t k = 0; k < a[i].size(); ++k) local[i] = f.Add(local[i], f.Mul(a[i][k], b[i][k]));
+    for (size_t k = 0; k < a[i].size(); ++k) local.Add(i, a[i][k], b[i][k]);
   }
-  return e.Reshare(local);
+  return e.ReshareSums(local);
 }
 
 }  // namespace privauction

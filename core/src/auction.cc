@@ -113,6 +113,11 @@ Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const Aucti
     return Status::InvalidArgument("perturbation bits must be in [0, 32]");
   }
   if (p.sz_trials < 1 || p.sz_trials > 64) return Status::InvalidArgument("k must be in [1, 64]");
+  if (e.security() == Security::kMalicious && p.algorithm != AuctionAlgorithm::kBertsekas) {
+    return Status::InvalidArgument(
+        "malicious security covers the Bertsekas auction only (the paper's auction reshares "
+        "products the engine cannot verify)");
+  }
   if (p.algorithm == AuctionAlgorithm::kBertsekas) {
     PA_RETURN_IF_ERROR(ValidateBertsekasTuning(p.bertsekas));
     if (p.epsilon_scaled.empty()) {
@@ -167,6 +172,9 @@ Result<std::vector<Shares>> InputRows(Engine& e, int n, size_t per_robot,
   if (!clients.empty()) {
     PA_ASSIGN_OR_RETURN(client_rows, e.ReceiveClientInputs(clients, per_robot));
   }
+  // Malicious security: every dealt row is checked to lie on degree-t polynomials before the
+  // auction computes on it (no rounds in semi-honest mode).
+  PA_RETURN_IF_ERROR(e.Verify("input dealing"));
   std::vector<Shares> rows(n);
   for (int k = 0; k < e.parties(); ++k) {
     if (e.endpoint(k) < n) rows[e.endpoint(k)] = std::move(member_rows[k]);
@@ -214,6 +222,7 @@ Result<std::optional<int>> OutputTasks(Engine& e, int n, int m, const internal::
       per_client.push_back(task[r]);
     }
   }
+  e.SetPhase("outputs");
   e.BeginOutputs();  // from here on a failure is final (Engine::outputs_begun)
   if (!clients.empty()) {
     PA_RETURN_IF_ERROR(
@@ -224,7 +233,9 @@ Result<std::optional<int>> OutputTasks(Engine& e, int n, int m, const internal::
   }
   if (mine.empty()) return std::optional<int>();
   const i128 j = f.ToSigned(mine[0]);
-  if (j < 0 || j > m) return Status::Internal("assignment out of range");
+  // Only a deviating party can cause this (in malicious mode Verify has caught it before):
+  // end the session so that the others do not wait for this party's confirmation.
+  if (j < 0 || j > m) return e.Abort(Status::Internal("assignment out of range"));
   return j < m ? std::optional<int>(static_cast<int>(j)) : std::nullopt;
 }
 

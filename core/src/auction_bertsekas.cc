@@ -68,13 +68,13 @@ Status StartSweep(Ctx& c, const BertsekasShape& b, PrepSupply& prep, BertsekasSt
   if (b.tournament) {
     s.profits = rows.best;
   } else {
-    Shares local(M, f.Zero());
+    ProductSums local = e.Sums(M);
     for (int i = 0; i < M; ++i) {
       for (int j = 0; j < M; ++j) {
-        local[i] = f.Add(local[i], f.Mul(rows.best_onehot[i * M + j], u[i][j]));
+        local.Add(i, rows.best_onehot[i * M + j], u[i][j]);
       }
     }
-    PA_ASSIGN_OR_RETURN(s.profits, e.Reshare(local));
+    PA_ASSIGN_OR_RETURN(s.profits, e.ReshareSums(local));
   }
   Matrix r(M, Shares(M));  // r[j][i] = V[i][j] - pi_i
   for (int j = 0; j < M; ++j) {
@@ -85,13 +85,13 @@ Status StartSweep(Ctx& c, const BertsekasShape& b, PrepSupply& prep, BertsekasSt
     s.prices = cols.second;
     return Status::Ok();
   }
-  Shares local2(M, f.Zero());
+  ProductSums local2 = e.Sums(M);
   for (int j = 0; j < M; ++j) {
     for (int i = 0; i < M; ++i) {
-      local2[j] = f.Add(local2[j], f.Mul(cols.second_onehot[j * M + i], r[j][i]));
+      local2.Add(j, cols.second_onehot[j * M + i], r[j][i]);
     }
   }
-  PA_ASSIGN_OR_RETURN(s.prices, e.Reshare(local2));
+  PA_ASSIGN_OR_RETURN(s.prices, e.ReshareSums(local2));
   return Status::Ok();
 }
 
@@ -175,39 +175,37 @@ struct BestValues {
 // and, with reverse iterations, the tasks' task-major at [MM, 2 MM).
 Result<BestValues> ValuesAtBest(Ctx& c, const BertsekasShape& b, const BertsekasState& s,
                                 const IterationInputs& in, const Maxima& mx) {
-  const Field& f = c.f;
   const int M = c.M;
   const size_t MM = static_cast<size_t>(M) * M;
   const Shares& best = mx.best_onehot;
   const Shares& second = mx.second_onehot;
   const size_t fwd_len = 3 * M + MM;
-  Shares local(b.reverse ? fwd_len + 2 * M + MM + 1 : 2 * M + MM, f.Zero());
+  ProductSums local = c.e.Sums(b.reverse ? fwd_len + 2 * M + MM + 1 : 2 * M + MM);
   const size_t o_w1 = 2 * M + MM;  // only with reverse
   for (int i = 0; i < M; ++i) {
     for (int j = 0; j < M; ++j) {
       const Fp a = best[i * M + j];
-      local[i] = f.Add(local[i], f.Mul(a, c.V[i][j]));
-      local[2 * M + i * M + j] = f.Mul(a, in.bidding[i]);
+      local.Add(i, a, c.V[i][j]);
+      local.Add(2 * M + i * M + j, a, in.bidding[i]);
       if (b.tournament) continue;  // w2 and w1 come from the tournament
-      local[M + i] = f.Add(local[M + i], f.Mul(second[i * M + j], in.u[i][j]));
-      if (b.reverse) local[o_w1 + i] = f.Add(local[o_w1 + i], f.Mul(a, in.u[i][j]));
+      local.Add(M + i, second[i * M + j], in.u[i][j]);
+      if (b.reverse) local.Add(o_w1 + i, a, in.u[i][j]);
     }
   }
   if (b.reverse) {
     for (int j = 0; j < M; ++j) {
       for (int i = 0; i < M; ++i) {
         const Fp cj = best[MM + j * M + i];
-        local[fwd_len + j] = f.Add(local[fwd_len + j], f.Mul(cj, c.V[i][j]));
+        local.Add(fwd_len + j, cj, c.V[i][j]);
         if (!b.tournament) {
-          local[fwd_len + M + j] =
-              f.Add(local[fwd_len + M + j], f.Mul(second[MM + j * M + i], in.r[j][i]));
+          local.Add(fwd_len + M + j, second[MM + j * M + i], in.r[j][i]);
         }
-        local[fwd_len + 2 * M + j * M + i] = f.Mul(cj, in.offering[j]);
+        local.Add(fwd_len + 2 * M + j * M + i, cj, in.offering[j]);
       }
     }
-    local.back() = f.Mul(s.forward, mx.sr_extra[0]);
+    local.Add(local.outputs() - 1, s.forward, mx.sr_extra[0]);
   }
-  PA_ASSIGN_OR_RETURN(Shares r1, c.e.Reshare(local));
+  PA_ASSIGN_OR_RETURN(Shares r1, c.e.ReshareSums(local));
   BestValues v;
   v.x = Slice(r1, 0, M);
   v.w2 = b.tournament ? Slice(mx.second, 0, M) : Slice(r1, M, M);
@@ -322,17 +320,17 @@ Result<Candidates> NewStates(Ctx& c, const BertsekasShape& b, const BertsekasSta
   const size_t MM = static_cast<size_t>(M) * M;
   const Shares& win = cmx.best_onehot;
   const size_t fsize = 2 * MM + (b.reverse ? 2 * M : M);
-  Shares local3(b.reverse ? 2 * fsize : fsize, f.Zero());
+  ProductSums local3 = c.e.Sums(b.reverse ? 2 * fsize : fsize);
   const size_t o_fp = 2 * MM;         // forward prices
   const size_t o_fpi = 2 * MM + M;    // forward profit sums (reverse on)
   for (int j = 0; j < M; ++j) {
     const Fp has = f.Sub(f.One(), none[j]);
     for (int i = 0; i < M; ++i) {
       const Fp w = win[j * M + i];
-      local3[i * M + j] = f.Mul(w, v.beta[i * M + j]);
-      local3[MM + i * M + j] = f.Mul(has, s.owner[i][j]);
-      if (!b.tournament) local3[o_fp + j] = f.Add(local3[o_fp + j], f.Mul(w, bids.cols[j][i]));
-      if (b.reverse) local3[o_fpi + i] = f.Add(local3[o_fpi + i], f.Mul(w, bids.Z[i * M + j]));
+      local3.Add(i * M + j, w, v.beta[i * M + j]);
+      local3.Add(MM + i * M + j, has, s.owner[i][j]);
+      if (!b.tournament) local3.Add(o_fp + j, w, bids.cols[j][i]);
+      if (b.reverse) local3.Add(o_fpi + i, w, bids.Z[i * M + j]);
     }
   }
   const size_t base = fsize;
@@ -341,17 +339,16 @@ Result<Candidates> NewStates(Ctx& c, const BertsekasShape& b, const BertsekasSta
       const Fp has = f.Sub(f.One(), none[M + i]);
       for (int j = 0; j < M; ++j) {
         const Fp a = win[MM + i * M + j];
-        local3[base + i * M + j] = f.Mul(a, v.gamma[j * M + i]);
-        local3[base + MM + i * M + j] = f.Mul(has, s.owner[i][j]);
-        local3[base + o_fp + j] = f.Add(local3[base + o_fp + j], f.Mul(a, bids.Zr[j * M + i]));
+        local3.Add(base + i * M + j, a, v.gamma[j * M + i]);
+        local3.Add(base + MM + i * M + j, has, s.owner[i][j]);
+        local3.Add(base + o_fp + j, a, bids.Zr[j * M + i]);
         if (!b.tournament) {
-          local3[base + o_fpi + i] =
-              f.Add(local3[base + o_fpi + i], f.Mul(a, bids.offers[i][j]));
+          local3.Add(base + o_fpi + i, a, bids.offers[i][j]);
         }
       }
     }
   }
-  PA_ASSIGN_OR_RETURN(Shares r3, c.e.Reshare(local3));
+  PA_ASSIGN_OR_RETURN(Shares r3, c.e.ReshareSums(local3));
   Candidates out{{Shares(M), s.profits, Matrix(M, Shares(M)), f.One(), f.Zero()}, {}};
   BertsekasState& fw = out.forward;
   for (int i = 0; i < M; ++i) {
@@ -479,6 +476,7 @@ Result<Matrix> RunBertsekasOpenEnded(Ctx& c, const BertsekasShape& b, PrepSupply
                                          std::to_string(c.p.max_iterations) + " reached");
       }
       // One iteration's material at a time: the auction may stop after any iteration.
+      c.Preparing(it + 1);
       PA_RETURN_IF_ERROR(prep.Ensure(1));
       ++it;
       c.Began(it);
@@ -507,6 +505,7 @@ Result<Matrix> RunBertsekasFixed(Ctx& c, const BertsekasShape& b, PrepSupply& pr
   ph[0] = f.One();
   Fp finished = f.Zero();
   for (int it = 0; it < fixed; ++it) {
+    c.Preparing(it + 1);
     PA_RETURN_IF_ERROR(prep.Ensure(fixed - it));
     c.Began(it + 1);
     Fp eps = f.Zero();

@@ -71,7 +71,10 @@ struct Ctx {
   // Iteration `it` (1-based) has begun: AuctionParams::progress_iterations.
   void Began(int it) const {
     if (p.progress_iterations != nullptr) p.progress_iterations->store(it, std::memory_order_relaxed);
+    e.SetPhase("iteration " + std::to_string(it));
   }
+  // Iteration `it`'s material is being prepared (names the phase of integrity failures).
+  void Preparing(int it) const { e.SetPhase("iteration " + std::to_string(it)); }
 };
 
 // The maxima of a batch of vectors as one-hot positions (ties to the lowest index), the

@@ -61,18 +61,18 @@ Result<RectBest> BestItems(Ctx& c, const RectShape& b, const RectState& s, const
   const Field& f = c.f;
   const int R = b.R, C = b.C;
   const size_t RC = static_cast<size_t>(R) * C;
-  Shares local(2 * R + RC, f.Zero());
+  ProductSums local = c.e.Sums(2 * R + RC);
   for (int r = 0; r < R; ++r) {
     Fp bidding = f.One();
     for (int k = 0; k < C; ++k) bidding = f.Sub(bidding, s.owner[r][k]);
     for (int k = 0; k < C; ++k) {
       const Fp a = mx.best_onehot[r * C + k];
-      local[r] = f.Add(local[r], f.Mul(a, c.V[r][k]));
-      local[2 * R + r * C + k] = f.Mul(a, bidding);
-      if (!b.tournament) local[R + r] = f.Add(local[R + r], f.Mul(mx.second_onehot[r * C + k], u[r][k]));
+      local.Add(r, a, c.V[r][k]);
+      local.Add(2 * R + r * C + k, a, bidding);
+      if (!b.tournament) local.Add(R + r, mx.second_onehot[r * C + k], u[r][k]);
     }
   }
-  PA_ASSIGN_OR_RETURN(Shares r1, c.e.Reshare(local));
+  PA_ASSIGN_OR_RETURN(Shares r1, c.e.ReshareSums(local));
   RectBest out;
   out.x = Part(r1, 0, R);
   out.w2 = b.tournament ? mx.second : Part(r1, R, R);
@@ -119,17 +119,17 @@ Result<std::pair<RectState, Fp>> RectIteration(Ctx& c, const RectShape& b, PrepS
                                              count_minus_one, &none));
   // Round 3: owner' = win beta + owner - has owner; price'_c = sum_r win_cr B_cr (all pairs;
   // the tournament gives the maximum).
-  Shares local(2 * RC + C, f.Zero());
+  ProductSums local = e.Sums(2 * RC + C);
   for (int k = 0; k < C; ++k) {
     const Fp has = f.Sub(f.One(), none[k]);
     for (int r = 0; r < R; ++r) {
       const Fp w = cmx.best_onehot[k * R + r];
-      local[r * C + k] = f.Mul(w, best.beta[r * C + k]);
-      local[RC + r * C + k] = f.Mul(has, s.owner[r][k]);
-      if (!b.tournament) local[2 * RC + k] = f.Add(local[2 * RC + k], f.Mul(w, cols[k][r]));
+      local.Add(r * C + k, w, best.beta[r * C + k]);
+      local.Add(RC + r * C + k, has, s.owner[r][k]);
+      if (!b.tournament) local.Add(2 * RC + k, w, cols[k][r]);
     }
   }
-  PA_ASSIGN_OR_RETURN(Shares r3, e.Reshare(local));
+  PA_ASSIGN_OR_RETURN(Shares r3, e.ReshareSums(local));
   RectState next{Shares(C), Matrix(R, Shares(C))};
   Fp unassigned = f.FromInt(R);
   for (int r = 0; r < R; ++r) {
@@ -152,18 +152,17 @@ Result<std::pair<Shares, Shares>> MaxValues(Ctx& c, const RectShape& b,
                                             const std::vector<Shares>& vectors, const Maxima& mx,
                                             bool need_second) {
   if (b.tournament) return std::make_pair(mx.best, need_second ? mx.second : Shares{});
-  const Field& f = c.f;
   const size_t K = vectors.size(), L = vectors.empty() ? 0 : vectors[0].size();
-  Shares local((need_second ? 2 : 1) * K, f.Zero());
+  ProductSums local = c.e.Sums((need_second ? 2 : 1) * K);
   for (size_t k = 0; k < K; ++k) {
     for (size_t l = 0; l < L; ++l) {
-      local[k] = f.Add(local[k], f.Mul(mx.best_onehot[k * L + l], vectors[k][l]));
+      local.Add(k, mx.best_onehot[k * L + l], vectors[k][l]);
       if (need_second) {
-        local[K + k] = f.Add(local[K + k], f.Mul(mx.second_onehot[k * L + l], vectors[k][l]));
+        local.Add(K + k, mx.second_onehot[k * L + l], vectors[k][l]);
       }
     }
   }
-  PA_ASSIGN_OR_RETURN(Shares r, c.e.Reshare(local));
+  PA_ASSIGN_OR_RETURN(Shares r, c.e.ReshareSums(local));
   return std::make_pair(Part(r, 0, K), need_second ? Part(r, K, K) : Shares{});
 }
 
@@ -187,16 +186,16 @@ Result<CleanUpState> StartCleanUp(Ctx& c, const RectShape& b, PrepSupply& prep, 
   }
   PA_ASSIGN_OR_RETURN(Maxima mx, FindMaxima(c.e, b.tournament, b.D, c.diff_bits, prep, key, false));
   // One round: the profits, and (all pairs) the least key's value.
-  Shares local(R + (b.tournament ? 0 : 1), f.Zero());
+  ProductSums local = c.e.Sums(R + (b.tournament ? 0 : 1));
   for (int r = 0; r < R; ++r) {
     for (int k = 0; k < C; ++k) {
-      local[r] = f.Add(local[r], f.Mul(s.owner[r][k], f.Sub(c.V[r][k], s.prices[k])));
+      local.Add(r, s.owner[r][k], f.Sub(c.V[r][k], s.prices[k]));
     }
   }
   if (!b.tournament) {
-    for (int k = 0; k < C; ++k) local[R] = f.Add(local[R], f.Mul(mx.best_onehot[k], key[0][k]));
+    for (int k = 0; k < C; ++k) local.Add(R, mx.best_onehot[k], key[0][k]);
   }
-  PA_ASSIGN_OR_RETURN(Shares r1, c.e.Reshare(local));
+  PA_ASSIGN_OR_RETURN(Shares r1, c.e.ReshareSums(local));
   CleanUpState out{std::move(s), Part(r1, 0, R), f.Neg(b.tournament ? mx.best[0] : r1[R])};
   return out;
 }
@@ -297,18 +296,18 @@ Result<bool> CleanUpIteration(Ctx& c, const RectShape& b, PrepSupply& prep, Clea
                                              offers_minus_one, &none));
   // owner' = acc + owner - has owner, acc_rj = win_rj gamma_jr; price'_j = p_j + drop change +
   // sum_r win_rj Zr_jr; profit'_r = the best offer (or the profit).
-  Shares local(2 * RC + C + (b.tournament ? 0 : R), f.Zero());
+  ProductSums local = e.Sums(2 * RC + C + (b.tournament ? 0 : R));
   for (int r = 0; r < R; ++r) {
     const Fp has = f.Sub(f.One(), none[r]);
     for (int k = 0; k < C; ++k) {
       const Fp w = rmx.best_onehot[r * C + k];
-      local[r * C + k] = f.Mul(w, m5[k * R + r]);
-      local[RC + r * C + k] = f.Mul(has, s.owner[r][k]);
-      local[2 * RC + k] = f.Add(local[2 * RC + k], f.Mul(w, m6[2 * (k * R + r) + 1]));
-      if (!b.tournament) local[2 * RC + C + r] = f.Add(local[2 * RC + C + r], f.Mul(w, rows[r][k]));
+      local.Add(r * C + k, w, m5[k * R + r]);
+      local.Add(RC + r * C + k, has, s.owner[r][k]);
+      local.Add(2 * RC + k, w, m6[2 * (k * R + r) + 1]);
+      if (!b.tournament) local.Add(2 * RC + C + r, w, rows[r][k]);
     }
   }
-  PA_ASSIGN_OR_RETURN(Shares r7, e.Reshare(local));
+  PA_ASSIGN_OR_RETURN(Shares r7, e.ReshareSums(local));
   for (int r = 0; r < R; ++r) {
     for (int k = 0; k < C; ++k) {
       s.owner[r][k] = f.Sub(f.Add(r7[r * C + k], s.owner[r][k]), r7[RC + r * C + k]);
@@ -353,6 +352,7 @@ Result<Matrix> RunOpenEnded(Ctx& c, const RectShape& b, PrepSupply& prep, RectSt
   auto phase = [&](Fp eps, int quick) -> Result<bool> {
     for (int k = 0; quick == 0 || k < quick; ++k) {
       if (it >= c.p.max_iterations) return cap_reached();
+      c.Preparing(it + 1);
       PA_RETURN_IF_ERROR(prep.Ensure(1));
       ++it;
       c.Began(it);
@@ -379,6 +379,7 @@ Result<Matrix> RunOpenEnded(Ctx& c, const RectShape& b, PrepSupply& prep, RectSt
   WipeOnExit wipe(st.profits);
   while (true) {
     if (it >= c.p.max_iterations) return cap_reached();
+    c.Preparing(it + 1);
     PA_RETURN_IF_ERROR(clean.Ensure(1));
     ++it;
     c.Began(it);
@@ -404,6 +405,7 @@ Result<Matrix> RunRectangular(Ctx& c, int rows, int cols, int* iterations) {
   // is a fixed point of the iteration (nobody bids, no item changes hands, no price moves), so
   // it needs no freezing: it runs `fixed` iterations and opens only the last [done].
   for (int it = 0; it < fixed; ++it) {
+    c.Preparing(it + 1);
     PA_RETURN_IF_ERROR(prep.Ensure(fixed - it));
     c.Began(it + 1);
     PA_ASSIGN_OR_RETURN(auto step, RectIteration(c, b, prep, s, f.One()));

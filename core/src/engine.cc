@@ -82,6 +82,7 @@ EngineStats Engine::stats() const {
     }
   }
   s.prg_bytes = rng_.bytes_drawn() - prg_base_;
+  s.test_cheat_rounds = cheat_seen_;
   return s;
 }
 
@@ -106,7 +107,8 @@ Status Engine::Fail(const Status& local, int culprit) {
   }
   const AbortInfo agreed = AgreeAbort(transport_, mine, peers, options_.abort_grace);
   transport_.EndSession(options_.session);
-  aborted_ = Status::Aborted(agreed);
+  const bool integrity_here = agreed.cause == StatusCode::kIntegrity && agreed.step == step_;
+  aborted_ = Status::Aborted(agreed, integrity_here ? std::string_view(phase_) : std::string_view());
   return *aborted_;
 }
 
@@ -167,6 +169,14 @@ Result<std::vector<std::vector<Fp>>> Engine::Exchange(const std::vector<std::vec
 Status Engine::Setup() {
   if (setup_done_) return Status::FailedPrecondition("engine set-up already done");
   PA_RETURN_IF_ERROR(CheckParties());
+  if (options_.security == Security::kMalicious) {
+    if (!use_prss_ || options_.relay != Relay::kAllToAll || !options_.check_openings ||
+        !options_.committee.empty()) {
+      return Status::InvalidArgument(
+          "malicious security needs PRSS randomness, the all-to-all relay, checked openings "
+          "and all-robots mode (this engine revision verifies nothing else)");
+    }
+  }
   setup_done_ = true;
   const int n = parties(), t = threshold(), me = self();
   std::map<PartySet, Prg::Seed> prss_keys;
@@ -224,6 +234,15 @@ Status Engine::Setup() {
   prss_keys.clear();  // moved from; Prss::Create wiped its copy
   if (!prss.ok()) return Fail(prss.status(), -1);
   prss_.emplace(std::move(prss).value());
+  if (options_.security == Security::kMalicious) {
+    // A dealer that sent different PRSS keys to two holders would make every random sharing
+    // inconsistent: one checked opening of a random value shows it (the step's round).
+    phase_ = "set-up (PRSS keys)";
+    PA_ASSIGN_OR_RETURN(FusedResult probe, Round({}, PrssRandom(1), {}));
+    (void)probe;
+    phase_.clear();
+    mac_key_ = PrssRandom(1)[0];
+  }
   return Status::Ok();
 }
 
@@ -284,6 +303,13 @@ Result<std::vector<Shares>> Engine::Input(const std::vector<size_t>& counts,
     return Status::InvalidArgument("input counts do not match the party list");
   }
   std::vector<std::vector<Fp>> out = shamir_.ShareEach(mine, rng_);
+  if (!mine.empty() && CheatNow(CheatPhase::kInput)) {
+    // To one receiver (the same error to all would only change this party's own input).
+    const int victim = options_.test_cheat.victim >= 0 && options_.test_cheat.victim != me
+                           ? options_.test_cheat.victim
+                           : (me + 1) % n;
+    ApplyCheat(out[victim], 0, mine.size());
+  }
   PartySet senders = 0;
   for (int j = 0; j < n; ++j) {
     if (counts[j] > 0) senders |= Bit(j);
@@ -298,6 +324,7 @@ Result<std::vector<Shares>> Engine::Input(const std::vector<size_t>& counts,
     } else if (counts[j] > 0) {
       result[j] = std::move((*in)[j]);
     }
+    RecordDealt(result[j]);
   }
   return result;
 }
@@ -357,6 +384,12 @@ Shares Engine::PrssRandom(size_t count) {
 
 Result<Engine::FusedResult> Engine::FusedRound(const Shares& local, const Shares& to_open,
                                                const Shares& local_to_open) {
+  PA_RETURN_IF_ERROR(CheckVerifiable(local, local_to_open, "FusedRound"));
+  return Round(local, to_open, local_to_open);
+}
+
+Result<Engine::FusedResult> Engine::Round(const Shares& local, const Shares& to_open,
+                                          const Shares& local_to_open) {
   if (aborted_) return *aborted_;
   if (options_.relay == Relay::kKing) return KingRound(local, to_open, local_to_open);
   return AllToAllRound(local, to_open, local_to_open);
@@ -371,13 +404,37 @@ Result<Engine::FusedResult> Engine::AllToAllRound(const Shares& local, const Sha
   const bool reshare = !local.empty();
   const size_t opens = to_open.size() + local_to_open.size();
   const bool i_reshare = reshare && me < resharers;
-  std::vector<std::vector<Fp>> out = ReshareOut(local);
+  // TestCheat: the products (kMul, or kReshare as the caller set) and the openings.
+  const CheatPhase product_phase = product_phase_;
+  product_phase_ = CheatPhase::kMul;
+  const CheatPhase open_phase = open_phase_;
+  open_phase_ = CheatPhase::kOpen;
+  const int victim = options_.test_cheat.victim;
+  const bool cheat_products = reshare && i_reshare && CheatNow(product_phase);
+  Shares cheated_local;
+  if (cheat_products && victim < 0) {
+    cheated_local = local;
+    ApplyCheat(cheated_local, 0, product_count_ > 0 ? product_count_ : local.size());
+  }
+  std::vector<std::vector<Fp>> out = ReshareOut(cheated_local.empty() ? local : cheated_local);
+  if (cheat_products && victim >= 0 && victim != me) {
+    ApplyCheat(out[victim], 0, product_count_ > 0 ? product_count_ : local.size());
+  }
+  product_count_ = 0;
   if (opens > 0) {
     Shares masked = local_to_open;
     if (!masked.empty()) masked = AddShares(field(), ZeroSharings(masked.size()), masked);
     for (auto& v : out) {
       v.insert(v.end(), to_open.begin(), to_open.end());
       v.insert(v.end(), masked.begin(), masked.end());
+    }
+    const bool cheat_open = !to_open.empty() && CheatNow(open_phase);
+    const bool cheat_bits = !local_to_open.empty() && CheatNow(CheatPhase::kBits);
+    for (int j = 0; j < n; ++j) {
+      if (j == me || (victim >= 0 && j != victim)) continue;
+      const size_t base = i_reshare ? local.size() : 0;
+      if (cheat_open) ApplyCheat(out[j], base, to_open.size());
+      if (cheat_bits) ApplyCheat(out[j], base + to_open.size(), local_to_open.size());
     }
   }
   const PartySet send_to = (i_reshare || opens > 0) ? AllParties(n) : 0;
@@ -507,17 +564,71 @@ Shares Engine::VandermondeExtract(const std::vector<std::vector<Fp>>& dealt,
 }
 
 Result<Shares> Engine::Reshare(const Shares& local) {
-  PA_ASSIGN_OR_RETURN(FusedResult r, FusedRound(local, {}));
+  PA_RETURN_IF_ERROR(CheckVerifiable(local, {}, "Reshare"));
+  PA_ASSIGN_OR_RETURN(FusedResult r, Round(local, {}, {}));
   return std::move(r.products);
 }
 
+// Malicious mode: the products' round also reduces [r a_k] (the MAC of each left factor, Chida
+// et al.'s [r x] made where it is needed), so Verify can test r * (a_k b_k) = (r a_k) * b_k.
 Result<Engine::FusedResult> Engine::MulAndOpenMasked(const Shares& a, const Shares& b,
                                                      const Shares& to_open) {
   if (a.size() != b.size()) return Status::InvalidArgument("Mul: operand sizes differ");
   const Field& f = field();
-  Shares prod(a.size());
-  for (size_t k = 0; k < a.size(); ++k) prod[k] = f.Mul(a[k], b[k]);
-  return FusedRound(prod, to_open);
+  const size_t P = a.size();
+  const bool verify = options_.security == Security::kMalicious;
+  Shares prod(verify ? 2 * P : P);
+  for (size_t k = 0; k < P; ++k) prod[k] = f.Mul(a[k], b[k]);
+  if (verify) {
+    for (size_t k = 0; k < P; ++k) prod[P + k] = f.Mul(mac_key_, a[k]);
+  }
+  product_count_ = P;
+  PA_ASSIGN_OR_RETURN(FusedResult r, Round(prod, to_open, {}));
+  if (verify) {
+    const Shares rx(r.products.begin() + static_cast<std::ptrdiff_t>(P), r.products.end());
+    r.products.resize(P);
+    RecordProducts(rx, b, r.products);
+    if (pending_checks() > kMaxPendingChecks) PA_RETURN_IF_ERROR(Verify(phase_));
+  }
+  return r;
+}
+
+Result<std::vector<Fp>> Engine::OpenProducts(const Shares& a, const Shares& b) {
+  PA_ASSIGN_OR_RETURN(FusedResult r, MulAndOpenProducts({}, {}, a, b));
+  return std::move(r.opened_products);
+}
+
+// Reduced: [a_k b_k], then (malicious) [r a_k] and [r c_k]; opened: c_k d_k at degree 2t.
+Result<Engine::FusedResult> Engine::MulAndOpenProducts(const Shares& a, const Shares& b,
+                                                       const Shares& c, const Shares& d) {
+  if (a.size() != b.size() || c.size() != d.size()) {
+    return Status::InvalidArgument("MulAndOpenProducts: operand sizes differ");
+  }
+  const Field& f = field();
+  const size_t P = a.size(), Q = c.size();
+  const bool verify = options_.security == Security::kMalicious;
+  Shares local(verify ? 2 * P + Q : P), to_open(Q);
+  for (size_t k = 0; k < P; ++k) local[k] = f.Mul(a[k], b[k]);
+  for (size_t k = 0; k < Q; ++k) to_open[k] = f.Mul(c[k], d[k]);
+  if (verify) {
+    for (size_t k = 0; k < P; ++k) local[P + k] = f.Mul(mac_key_, a[k]);
+    for (size_t k = 0; k < Q; ++k) local[2 * P + k] = f.Mul(mac_key_, c[k]);
+  }
+  product_count_ = P;
+  PA_ASSIGN_OR_RETURN(FusedResult r, Round(local, {}, to_open));
+  if (verify) {
+    auto part = [&](size_t from, size_t n) {
+      return Shares(r.products.begin() + static_cast<std::ptrdiff_t>(from),
+                    r.products.begin() + static_cast<std::ptrdiff_t>(from + n));
+    };
+    const Shares ra = part(P, P), rc = part(2 * P, Q);
+    r.products.resize(P);
+    RecordProducts(ra, b, r.products);
+    // A public value q is its own sharing (every share q): the check is r q - (r c) d.
+    RecordProducts(rc, d, r.opened_products);
+    if (pending_checks() > kMaxPendingChecks) PA_RETURN_IF_ERROR(Verify(phase_));
+  }
+  return r;
 }
 
 Result<Shares> Engine::Mul(const Shares& a, const Shares& b) {
@@ -552,6 +663,10 @@ Result<std::vector<Fp>> Engine::ReconstructAt(const std::vector<std::vector<Fp>>
           predicted = f.Add(predicted, f.Mul(row[j], from_all[j][offset + k]));
         }
         if (!(predicted == from_all[i][offset + k])) {
+          if (options_.security == Security::kMalicious) {
+            return IntegrityFailure("the shares of an opened value are not on one degree-t "
+                                    "polynomial");
+          }
           return Fail(Status::DataLoss("opened shares are inconsistent"), -1);
         }
       }
@@ -566,6 +681,7 @@ Result<std::vector<Fp>> Engine::OpenMasked(const Shares& a) {
 }
 
 Result<std::vector<Fp>> Engine::Open(const Shares& a, std::string_view label) {
+  PA_RETURN_IF_ERROR(VerifyIfPending(label));
   PA_ASSIGN_OR_RETURN(std::vector<Fp> v, OpenMasked(a));
   reveals_.push_back(RevealRecord{std::string(label), -1, a.size()});
   return v;
@@ -574,8 +690,12 @@ Result<std::vector<Fp>> Engine::Open(const Shares& a, std::string_view label) {
 Result<std::vector<Fp>> Engine::OpenTo(int receiver, const Shares& a, std::string_view label) {
   const int n = parties(), me = self();
   if (receiver < 0 || receiver >= n) return Status::InvalidArgument("OpenTo: no such party");
+  PA_RETURN_IF_ERROR(VerifyIfPending(label));
   std::vector<std::vector<Fp>> out(n);
   out[receiver] = a;
+  if (me != receiver && !a.empty() && CheatNow(CheatPhase::kOutput)) {
+    ApplyCheat(out[receiver], 0, a.size());
+  }
   out[me] = a;
   const PartySet send_to = me == receiver ? 0 : Bit(receiver);
   const PartySet recv_from = me == receiver ? AllParties(n) : 0;
@@ -597,12 +717,19 @@ Result<std::vector<Fp>> Engine::OpenToEach(const std::vector<Shares>& per_receiv
   if (static_cast<int>(per_receiver.size()) != n) {
     return Status::InvalidArgument("OpenToEach: one entry per party expected");
   }
+  PA_RETURN_IF_ERROR(VerifyIfPending(label));
   std::vector<std::vector<Fp>> out(n);
   PartySet send_to = 0;
   for (int j = 0; j < n; ++j) {
     if (j != me && !per_receiver[j].empty()) {
       out[j] = per_receiver[j];
       send_to |= Bit(j);
+    }
+  }
+  if (send_to != 0 && CheatNow(CheatPhase::kOutput)) {
+    const int victim = options_.test_cheat.victim;
+    for (int j = 0; j < n; ++j) {
+      if ((send_to & Bit(j)) && (victim < 0 || j == victim)) ApplyCheat(out[j], 0, out[j].size());
     }
   }
   out[me] = per_receiver[me];
@@ -649,6 +776,7 @@ Status Engine::SendClientOutputs(const std::vector<int>& clients,
   if (per_client.size() != clients.size()) {
     return Status::InvalidArgument("SendClientOutputs: one entry per client expected");
   }
+  PA_RETURN_IF_ERROR(VerifyIfPending(label));
   for (size_t k = 0; k < clients.size(); ++k) {
     Shares v = per_client[k];
     v.insert(v.end(), public_values.begin(), public_values.end());

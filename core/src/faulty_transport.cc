@@ -6,6 +6,23 @@
 
 namespace privauction {
 
+void FaultyTransport::Cheat(int to, Bytes& payload) {
+  const size_t w = field_->byte_width();
+  if (payload.size() < 4 + w) return;
+  const size_t count = (payload.size() - 4) / w;
+  uint8_t* at = payload.data() + 4 + (plan_.test_cheat_element % count) * w;
+  Result<Fp> v = field_->Deserialize(at);
+  if (!v.ok()) return;
+  const Field& f = *field_;
+  Fp delta = f.FromU128(plan_.test_cheat_delta);
+  if (plan_.test_cheat_consistent) {
+    const Fp ratio = f.Mul(f.FromInt(to + 1), f.Inv(f.FromInt(inner_.self() + 1)));
+    delta = f.Mul(delta, f.Sub(f.One(), ratio));
+  }
+  f.Serialize(f.Add(*v, delta), at);
+  ++cheated_;
+}
+
 Status FaultyTransport::Send(int to, uint64_t session, uint64_t step, Bytes payload) {
   if (step == plan_.pause_at_step && !paused_) {
     paused_ = true;
@@ -31,6 +48,10 @@ Status FaultyTransport::Send(int to, uint64_t session, uint64_t step, Bytes payl
     payload.pop_back();
     payload[0] ^= 0x5a;
     ++corrupted_;
+  }
+  if (step == plan_.test_cheat_step && field_ != nullptr && to >= 0 && to < 64 &&
+      (plan_.test_cheat_to >> to) & 1) {
+    Cheat(to, payload);
   }
   return inner_.Send(to, session, step, std::move(payload));
 }

@@ -87,6 +87,10 @@ Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOp
     return Status::InvalidArgument(
         "test hook allow_t0 is set: a session with a set-up never runs with t = 0");
   }
+  if (before_setup && options.test_hooks.cheat_party >= 0) {
+    return Status::InvalidArgument("test hook cheat_party is set: a session with a set-up has no "
+                                   "cheating party");
+  }
   const bool committee_mode = !options.committee.empty();
   if (committee_mode) {
     PA_RETURN_IF_ERROR(CheckCommittee(options.committee, n));
@@ -117,7 +121,7 @@ Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOp
   for (int i = 0; i < n; ++i) {
     Transport* tr = transports[i];
     if (!options.faults.empty()) {
-      faulty[i] = std::make_unique<FaultyTransport>(*tr, options.faults[i]);
+      faulty[i] = std::make_unique<FaultyTransport>(*tr, options.faults[i], &field);
       tr = faulty[i].get();
     }
     if (!is_member[i]) {
@@ -130,6 +134,7 @@ Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOp
       const auto t0 = std::chrono::steady_clock::now();
       EngineOptions eo = options.engine;
       eo.committee = options.committee;
+      eo.test_cheat = i == options.test_hooks.cheat_party ? options.test_hooks.cheat : TestCheat{};
       Engine engine(shamir, *tr, rngs[i], eo);
       PartyOutcome& out = outcomes[i];
       PartyContext ctx(engine);

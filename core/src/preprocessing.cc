@@ -134,15 +134,11 @@ class PowerChains {
 // The opened squares u = r^2, with the first power levels in the same rounds.
 Result<std::vector<Fp>> OpenSquares(Engine& e, SquareOpening squares, const Shares& r,
                                     PowerChains& chains) {
-  const Field& f = e.field();
   Shares lhs, rhs;
   chains.Operands(&lhs, &rhs);
   if (squares == SquareOpening::kDirect) {
     // One round: the local squares r_i^2 opened at degree 2t, with the first power level.
-    Shares local_squares(r.size()), local_level(lhs.size());
-    for (size_t k = 0; k < r.size(); ++k) local_squares[k] = f.Mul(r[k], r[k]);
-    for (size_t k = 0; k < lhs.size(); ++k) local_level[k] = f.Mul(lhs[k], rhs[k]);
-    PA_ASSIGN_OR_RETURN(Engine::FusedResult round_a, e.FusedRound(local_level, {}, local_squares));
+    PA_ASSIGN_OR_RETURN(Engine::FusedResult round_a, e.MulAndOpenProducts(lhs, rhs, r, r));
     chains.Apply(round_a.products, 0);
     return std::move(round_a.opened_products);
   }
@@ -224,6 +220,9 @@ Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& mask_sh
     chains.Apply(prod, 0);
   }
   PA_ASSIGN_OR_RETURN(Shares bits, BitsFromSquares(e, r, opened));
+  // Malicious security: the squares behind the bits are checked before any mask made of them
+  // hides a value (doc/threat-model.md, "Malicious security"); no rounds in semi-honest mode.
+  PA_RETURN_IF_ERROR(e.Verify("preprocessing (random bits)"));
   Preprocessed out;
   out.masks = AssembleMasks(e.field(), mask_shapes, bits, random.second);
   out.powers = chains.Tuples(power_shapes);

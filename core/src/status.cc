@@ -14,6 +14,7 @@ const char* StatusCodeName(StatusCode code) {
     case StatusCode::kInternal: return "INTERNAL";
     case StatusCode::kUnavailable: return "UNAVAILABLE";
     case StatusCode::kResourceExhausted: return "RESOURCE_EXHAUSTED";
+    case StatusCode::kIntegrity: return "INTEGRITY";
   }
   return "UNKNOWN";
 }
@@ -24,14 +25,16 @@ const char* CauseText(StatusCode cause) {
     case StatusCode::kDeadlineExceeded: return "timeout";
     case StatusCode::kDataLoss: return "malformed frame";
     case StatusCode::kUnavailable: return "link lost";
+    case StatusCode::kIntegrity: return "integrity check failed";
     default: return StatusCodeName(cause);
   }
 }
 }  // namespace
 
-Status Status::Aborted(const AbortInfo& info) {
+Status Status::Aborted(const AbortInfo& info, std::string_view where) {
   std::string m = "session " + std::to_string(info.session) + " aborted at step " +
                   std::to_string(info.step) + ": " + CauseText(info.cause);
+  if (!where.empty()) m += " at " + std::string(where);
   if (info.culprit >= 0) m += " from party " + std::to_string(info.culprit);
   if (info.reporter >= 0 && info.reporter != info.culprit) {
     m += " (reported by party " + std::to_string(info.reporter) + ")";

@@ -85,7 +85,7 @@ Result<AbortInfo> DecodeAbort(const Bytes& payload, uint64_t session, int partie
     return Status::DataLoss("abort frame names reporter " + std::to_string(info.reporter) +
                             ", outside 0.." + std::to_string(parties - 1));
   }
-  if (cause == 0 || cause > static_cast<uint8_t>(StatusCode::kResourceExhausted)) {
+  if (cause == 0 || cause > static_cast<uint8_t>(StatusCode::kIntegrity)) {
     return Status::DataLoss("abort frame with unknown cause " + std::to_string(cause));
   }
   info.cause = static_cast<StatusCode>(cause);

@@ -37,6 +37,9 @@ std::string WhatHappened(StatusCode cause) {
              "ceiling passed";
     case StatusCode::kDataLoss: return "sent a malformed or inconsistent message";
     case StatusCode::kInvalidArgument: return "refused its input or the parameters";
+    case StatusCode::kIntegrity:
+      return "found that a party deviated from the protocol (malicious security's integrity "
+             "check)";
     default: return std::string("failed (") + privauction::StatusCodeName(cause) + ")";
   }
 }
@@ -64,9 +67,14 @@ privauction::Result<privauction::VariantChoice> FleetVariants(const PartyOrder& 
                                               : static_cast<int>(order.committee.size());
   const bool prss = privauction::Engine::WouldUsePrss(privauction::EngineOptions{}, parties,
                                                       (parties - 1) / 2);
+  privauction::VariantRequest request = config.variants;
+  // Malicious security checks every opening against all N shares (config.cc refuses king).
+  if (config.security == privauction::Security::kMalicious) {
+    request.relay = privauction::Relay::kAllToAll;
+  }
   return privauction::ResolveVariants(
       privauction::AuctionCostShape(params, order.robots, job.tasks, parties, prss), config.link,
-      config.variants);
+      request);
 }
 
 net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig& config,
@@ -116,6 +124,8 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
   add("task_count", std::to_string(m));
   add("randomness", "auto");
   add("prf", privauction::PrfKindName(config.prf));
+  add("security", config.security == privauction::Security::kMalicious ? "malicious"
+                                                                       : "semi-honest");
   add("variants", privauction::VariantsText(variants.relay, variants.variants));
   p.task_hash = job.task_hash;
   return p;
@@ -136,6 +146,19 @@ std::string FleetAbortReason(const Status& s, const PartyOrder& order) {
                    : at + privauction::StatusCodeName(info->cause);
   }
   const std::string& who = order.ids[r];
+  if (info->cause == StatusCode::kIntegrity && !known_c) {
+    // The engine's text names the phase, the same on every party at that step.
+    const std::string& m = s.message();
+    const std::string mark = "integrity check failed at ";
+    std::string where;
+    if (const size_t b = m.find(mark); b != std::string::npos) {
+      where = m.substr(b + mark.size(), m.find(" (reported", b) - b - mark.size());
+    }
+    return at + who + " reports that an integrity check failed" +
+           (where.empty() ? "" : " at " + where) +
+           ": a party deviated from the protocol (malicious security; the check does not say "
+           "which)";
+  }
   if (!known_c) return at + who + " reports " + privauction::StatusCodeName(info->cause);
   if (c == r) return at + who + " reports that it " + WhatHappened(info->cause);
   return at + who + " reports " + order.ids[c] + " " + WhatHappened(info->cause);
@@ -180,7 +203,8 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
                                  const AuctionConfig& config, const TimeoutConfig& timeouts,
                                  const AuctionJob& job, RunProgress& progress,
                                  const std::function<std::string(int)>& link_error,
-                                 const std::function<void()>& set_up) {
+                                 const std::function<void()>& set_up,
+                                 const privauction::TestCheat& test_cheat) {
   AuctionRunReport rep;
   const auto t0 = std::chrono::steady_clock::now();
   bool outputs_begun = false;
@@ -256,6 +280,8 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
   eo.receive_timeout = timeouts.receive;
   eo.relay = variants->relay;
   eo.prf = config.prf;
+  eo.security = config.security;
+  eo.test_cheat = test_cheat;  // a test hook: only the test-only daemon binary sets one
   eo.committee = order.committee;
   privauction::Engine engine(*shamir, transport, *rng, eo);
   s = engine.Setup();

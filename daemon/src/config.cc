@@ -17,6 +17,7 @@
 
 #include <toml++/toml.h>
 
+#include "privauction/engine.h"
 #include "privauctiond/net/tls_identity.h"
 
 namespace privauctiond {
@@ -371,6 +372,11 @@ void ReadAuction(Section s, AuctionConfig& a) {
                                        {"chacha20", PrfKind::kChaCha20}})) {
     a.prf = *v;
   }
+  using privauction::Security;
+  if (auto v = s.Enum<Security>("security", {{"semi-honest", Security::kSemiHonest},
+                                             {"malicious", Security::kMalicious}})) {
+    a.security = *v;
+  }
   if (auto v = s.Number("link_rtt_ms", 0, 10000)) a.link.rtt_ms = *v;
   if (auto v = s.Number("link_mbit", 0.001, 1e6)) a.link.mbit = *v;
   if (const toml::node* n = s.Get("committee", false)) {
@@ -392,6 +398,38 @@ void ReadAuction(Section s, AuctionConfig& a) {
     }
   }
   s.Finish();
+}
+
+// security = "malicious" covers what the engine verifies (doc/threat-model.md, "Malicious
+// security"): the bertsekas algorithm, the all-to-all relay, all-robots mode.
+void CheckSecurity(const toml::table& root, const DaemonConfig& c, Errors& errors) {
+  const AuctionConfig& a = c.auction;
+  if (a.security != privauction::Security::kMalicious) return;
+  const toml::node* auction = root.get("auction");
+  const toml::node* node = auction && auction->as_table() ? auction->as_table()->get("security")
+                                                          : nullptr;
+  const toml::source_region where = node ? node->source() : toml::source_region{};
+  if (a.algorithm != privauction::AuctionAlgorithm::kBertsekas) {
+    errors.Add(where, "auction.security",
+               "\"malicious\" covers algorithm = \"bertsekas\" only (the paper's auction "
+               "reshares products the engine cannot verify)");
+  }
+  if (a.variants.relay && *a.variants.relay != privauction::Relay::kAllToAll) {
+    errors.Add(where, "auction.security",
+               "\"malicious\" needs relay = \"all-to-all\" or \"auto\" (with the king relay "
+               "a party cannot check the shares of what it is told)");
+  }
+  if (!a.committee.empty()) {
+    errors.Add(where, "auction.security",
+               "\"malicious\" does not cover committee mode yet: remove auction.committee or "
+               "use \"semi-honest\"");
+  }
+  const int peers = 1 + static_cast<int>(c.peers.size());
+  if (!privauction::Engine::WouldUsePrss(privauction::EngineOptions{}, peers, (peers - 1) / 2)) {
+    errors.Add(where, "auction.security",
+               "\"malicious\" needs PRSS randomness, which a fleet of " + std::to_string(peers) +
+                   " peers does not use (at most 12 computing peers)");
+  }
 }
 
 // The committee names at least 3 distinct peers of this fleet.
@@ -570,6 +608,7 @@ Result<DaemonConfig> ParseConfig(std::string_view text, const std::string& path)
   ReadResults(Section(table("results"), "results", errors), c.results);
   ReadLog(Section(table("log"), "log", errors), c.log_level);
   CheckCommittee(root, c, errors);
+  CheckSecurity(root, c, errors);
   CheckFleet(root, c, errors);
   if (!errors.empty()) return errors.ToStatus();
   return c;

@@ -343,8 +343,11 @@ void FleetService::Shutdown() {
 
 std::unique_ptr<AuctionService> MakeFleetService(boost::asio::io_context& io, net::PeerMesh& mesh,
                                                  const DaemonConfig& config,
-                                                 std::shared_ptr<spdlog::logger> log) {
-  return std::make_unique<fleet_detail::FleetService>(io, mesh, config, std::move(log));
+                                                 std::shared_ptr<spdlog::logger> log,
+                                                 const DaemonTestHooks& test_hooks) {
+  auto service = std::make_unique<fleet_detail::FleetService>(io, mesh, config, std::move(log));
+  service->SetTestHooks(test_hooks);
+  return service;
 }
 
 }  // namespace privauctiond

@@ -33,6 +33,7 @@
 #include "privauctiond/auction_service.h"
 #include "privauctiond/auction_worker.h"
 #include "privauctiond/control_message.h"
+#include "privauctiond/fleet_service.h"
 #include "privauctiond/net/peer_mesh.h"
 #include "privauctiond/net/tls_transport.h"
 #include "privauctiond/party_order.h"
@@ -95,6 +96,8 @@ class FleetService final : public AuctionService, public net::MeshListener {
   FleetService(asio::io_context& io, net::PeerMesh& mesh, const DaemonConfig& config,
                std::shared_ptr<spdlog::logger> log);
   ~FleetService() override;
+  // MakeFleetService's test hooks (the test-only daemon binary); before the first auction.
+  void SetTestHooks(const DaemonTestHooks& hooks) { test_hooks_ = hooks; }
 
   std::optional<ApiError> Submit(SubmitRequest request) override;
   std::optional<ApiError> Withdraw(const std::string& auction) override;
@@ -204,6 +207,7 @@ class FleetService final : public AuctionService, public net::MeshListener {
   asio::io_context& io_;
   net::PeerMesh& mesh_;
   const DaemonConfig config_;
+  DaemonTestHooks test_hooks_;
   std::shared_ptr<spdlog::logger> log_;
   const std::vector<PeerRole> mesh_roles_;
   const PartyOrder order_;

@@ -351,6 +351,31 @@ TEST(ConfigTest, Committee) {
                "auction.committee: must be an array of peer ids");
 }
 
+TEST(ConfigTest, Security) {
+  auto semi = ParseConfig(Minimal(), "t.conf");
+  ASSERT_TRUE(semi.ok()) << semi.status().message();
+  EXPECT_EQ(semi->auction.security, privauction::Security::kSemiHonest);  // the default
+  auto mal = ParseConfig(Minimal("[auction]\nsecurity = \"malicious\"\n"), "t.conf");
+  ASSERT_TRUE(mal.ok()) << mal.status().message();
+  EXPECT_EQ(mal->auction.security, privauction::Security::kMalicious);
+  EXPECT_ERROR(Minimal("[auction]\nsecurity = \"paranoid\"\n"), "auction.security: must be one of");
+  EXPECT_ERROR(Minimal("[auction]\nsecurity = \"malicious\"\nrelay = \"king\"\n"),
+               "auction.security: \"malicious\" needs relay = \"all-to-all\" or \"auto\"");
+  EXPECT_ERROR(Minimal("[auction]\nsecurity = \"malicious\"\nalgorithm = \"paper\"\n"),
+               "auction.security: \"malicious\" covers algorithm = \"bertsekas\" only");
+  EXPECT_ERROR(Minimal("[auction]\nsecurity = \"malicious\"\n"
+                       "committee = [\"helper-01\", \"robot-01\", \"robot-02\"]\n"),
+               "auction.security: \"malicious\" does not cover committee mode yet");
+  std::string thirteen = Minimal();
+  for (int k = 3; k <= 12; ++k) {
+    thirteen += "[[peers]]\nid = \"robot-" + std::string(k < 10 ? "0" : "") + std::to_string(k) +
+                "\"\naddress = \"h:" + std::to_string(k) + "\"\n";
+  }
+  EXPECT_TRUE(ParseConfig(thirteen, "t.conf").ok());
+  EXPECT_ERROR(thirteen + "[auction]\nsecurity = \"malicious\"\n",
+               "a fleet of 13 peers does not use (at most 12 computing peers)");
+}
+
 TEST(ConfigTest, AllErrorsAreReported) {
   const std::string e = ErrorOf(Minimal("[auction]\nvalue_bits = 99\nkappa = 1\n[log]\nlevel = \"x\"\n"));
   EXPECT_NE(e.find("test.conf:15: auction.value_bits"), std::string::npos) << e;

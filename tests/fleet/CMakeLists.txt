@@ -27,12 +27,18 @@ foreach(mode robots committee)
            $<TARGET_FILE:privauction-hostile> 1100000 20000)
   set_tests_properties(fleet.hostile_${mode} PROPERTIES TIMEOUT 900 PASS_REGULAR_EXPRESSION "PASS")
 endforeach()
+# Issue 27: the daemon built with the cheat hook, a test-only binary (never installed or
+# packaged): PRIVAUCTION_TEST_CHEAT="PHASE:ROUND:DELTA" makes it deviate from the protocol.
+add_executable(privauctiond-test-cheat ${PROJECT_SOURCE_DIR}/daemon/main.cc)
+target_compile_definitions(privauctiond-test-cheat PRIVATE PRIVAUCTIOND_TEST_CHEAT_BUILD=1)
+target_link_libraries(privauctiond-test-cheat PRIVATE privauctiond_lib)
 foreach(scenario waiting kill kill_final stop unprovisioned api group notify secrets range
          watch python_client cpp_client)
   add_test(NAME fleet.${scenario} COMMAND ${FLEET} ${scenario})
 endforeach()
+add_test(NAME fleet.malicious COMMAND ${FLEET} malicious $<TARGET_FILE:privauctiond-test-cheat>)
 set_tests_properties(fleet.solve_3_0_3 fleet.solve_5_0_5 fleet.solve_6_1_6 fleet.solve_4_1_3
-                     fleet.waiting fleet.kill fleet.kill_final fleet.watch fleet.python_client fleet.cpp_client fleet.stop fleet.unprovisioned fleet.api
+                     fleet.waiting fleet.kill fleet.kill_final fleet.watch fleet.python_client fleet.cpp_client fleet.malicious fleet.stop fleet.unprovisioned fleet.api
                      fleet.group fleet.notify fleet.secrets fleet.range
                      PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS")
 # Ten robots with the default configuration, each daemon with about a fifth of this 2-core

@@ -157,11 +157,11 @@ class Fleet:
     def robots(self):
         return [p for p in self.peers if p[0].startswith("robot-")]
 
-    def start(self, pid, env=None):
+    def start(self, pid, env=None, daemon=None):
         _, cfg, sock = self.peer(pid)
         log = open(os.path.join(self.dir, pid + ".log"), "ab")
         self.logs[pid] = log.name
-        self.procs[pid] = subprocess.Popen([DAEMON, "--config", cfg], stdout=log,
+        self.procs[pid] = subprocess.Popen([daemon or DAEMON, "--config", cfg], stdout=log,
                                            stderr=subprocess.STDOUT, env=env)
 
     def start_all(self):
@@ -1285,7 +1285,85 @@ def scenario_hostile(tmp, mode, hostile, frames, streams):
         fleet.cleanup()
 
 
-SCENARIOS = {"solve": scenario_solve, "hostile": scenario_hostile, "committee": scenario_committee,
+def all_links_up(fleet):
+    for _, _, sock in fleet.peers:
+        _, st = ctl_json(sock, "status")
+        if any(p["link"] not in ("up", "none") for p in st.get("peers", [])):
+            return False
+    return True
+
+
+def scenario_malicious(tmp, cheat_daemon):
+    """Issue 27: five daemons with [auction] security = "malicious" run a 5 x 5 ride-share
+    auction optimally (every product verified, every opening checked against all shares), and
+    report it; robot-03 then runs the test-only daemon built with the cheat hook
+    (privauctiond-test-cheat), which adds an error to a product it reshares (the additive attack
+    no opening sees): every honest robot's auction aborts with the integrity error, none gets a
+    task; last, a fleet where one daemon stays "semi-honest" is refused at session set-up,
+    naming param.security, on every robot."""
+    fleet = Fleet(tmp, 5, 0, extra_auction={"security": '"malicious"'})
+    try:
+        fleet.start_all()
+        values = ride_share(5, 5, 2705)
+        t0 = time.monotonic()
+        submit_all(fleet, "mal-1", values)
+        res = results(fleet, "mal-1")
+        wall = time.monotonic() - t0
+        check_optimal(values, res)
+        _, st = ctl_json(fleet.peers[0][2], "status")
+        last = st.get("last_auction") or {}
+        check(last.get("id") == "mal-1" and last.get("state") == "finished",
+              f"status last_auction {last}")
+        log = open(fleet.logs["robot-01"], errors="replace").read()
+        check("relay=all-to-all" in log and "security malicious" in log,
+              "the journal names the all-to-all relay and malicious security")
+        print(f"5 robots, security = malicious: optimal, submit to last result {wall:.2f} s; "
+              f"{last.get('iterations')} iterations, {last.get('rounds')} rounds, "
+              f"{last.get('bytes_sent', 0) / 1e6:.2f} MB sent by {fleet.peers[0][0]}")
+        # robot-03 cheats: the test-only binary, a consistent error in its 6th product round.
+        pid, _, sock = fleet.peer("robot-03")
+        fleet.kill(pid, signal.SIGTERM)
+        env = dict(os.environ, PRIVAUCTION_TEST_CHEAT="mul:5:1000")
+        fleet.start(pid, env=env, daemon=cheat_daemon)
+        wait_for(lambda: ctl("status", "--socket", sock).returncode == 0, 30, "cheat restart")
+        wait_for(lambda: all_links_up(fleet), 30, "links after the restart")
+        submit_all(fleet, "mal-cheat", values)
+        res = results(fleet, "mal-cheat")
+        reasons = set()
+        for rpid, (rc, d) in res.items():
+            if rpid == "robot-03":
+                continue
+            check(d.get("state") == "aborted" and "integrity check failed" in d.get("reason", ""),
+                  f"{rpid}: the cheat must end in the integrity abort, got {d}")
+            check(d.get("task") is None, f"{rpid}: no task from a cheated auction")
+            reasons.add(d["reason"])
+        check(len(reasons) == 1, f"the honest robots' reasons differ: {reasons}")
+        print(f"robot-03 cheating (mul round 5, +1000): all 4 honest robots aborted: "
+              f"{reasons.pop()}")
+        fleet.kill(pid, signal.SIGTERM)
+        fleet.start(pid)
+        wait_for(lambda: ctl("status", "--socket", sock).returncode == 0, 30, "honest restart")
+        wait_for(lambda: all_links_up(fleet), 30, "links after the second restart")
+        # One daemon set back to semi-honest: a mixed fleet, refused by name.
+        pid, cfg, sock = fleet.peers[4]
+        fleet.kill(pid, signal.SIGTERM)
+        text = open(cfg).read()
+        open(cfg, "w").write(set_key(text, "auction", "security", '"semi-honest"'))
+        fleet.start(pid)
+        wait_for(lambda: ctl("status", "--socket", sock).returncode == 0, 30, "restart")
+        submit_all(fleet, "mal-2", values)
+        res = results(fleet, "mal-2")
+        for rpid, (rc, d) in res.items():
+            check(d.get("state") in ("aborted", "failed") and
+                  "param.security" in d.get("reason", ""),
+                  f"{rpid}: a mixed fleet must be refused naming param.security, got {d}")
+        print("a fleet with one semi-honest daemon: refused, naming param.security, on all 5")
+        print("PASS")
+    finally:
+        fleet.cleanup()
+
+
+SCENARIOS = {"malicious": scenario_malicious, "solve": scenario_solve, "hostile": scenario_hostile, "committee": scenario_committee,
              "committee_lost": scenario_committee_lost, "waiting": scenario_waiting, "kill": scenario_kill,
              "kill_final": scenario_kill_final, "watch": scenario_watch,
              "python_client": scenario_python_client, "cpp_client": scenario_cpp_client,

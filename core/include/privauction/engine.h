@@ -44,6 +44,34 @@ using Shares = std::vector<Fp>;
 // [a_k + b_k] for all k: local (sharing is linear). a and b have the same length.
 Shares AddShares(const Field& f, const Shares& a, const Shares& b);
 
+// Sums of products to reduce in one round (Engine::ReduceSums): output o is the sum of a * b
+// over the terms added to it, such as inner products. The local sums cost one reshare per
+// output whatever the number of terms; in malicious mode each term's left factor a also gets
+// its [r a] reduced (one more element per term) so that Verify can check the sum.
+class ProductSums {
+ public:
+  ProductSums(const Field& f, size_t outputs, bool keep_terms)
+      : f_(f), local_(outputs, f.Zero()), keep_terms_(keep_terms) {}
+  void Add(size_t out, Fp a, Fp b) {
+    local_[out] = f_.Add(local_[out], f_.Mul(a, b));
+    if (keep_terms_) {
+      out_.push_back(static_cast<uint32_t>(out));
+      a_.push_back(a);
+      b_.push_back(b);
+    }
+  }
+  size_t outputs() const { return local_.size(); }
+  size_t terms() const { return out_.size(); }
+
+ private:
+  friend class Engine;
+  const Field& f_;
+  Shares local_;
+  bool keep_terms_;
+  std::vector<uint32_t> out_;
+  Shares a_, b_;
+};
+
 // The revision of what the engine sends (set-up frames, seeded dealing, zero sharings, round
 // layouts). Session proposals carry it (`param.engine`), so that parties of different versions
 // refuse the session at set-up, naming the field, instead of failing inside the engine. Bump it
@@ -51,8 +79,9 @@ Shares AddShares(const Field& f, const Shares& a, const Shares& b);
 // degree-(N - 1) zero sharings, seeded interactive randomness. 3: abort frames carry their
 // reporter (wire.h, abort version 2). 4: the rectangular auction. 5: its quick phase, scaled
 // phases and reverse clean-up. 6: square auctions with forward iterations only compare 3 bits
-// fewer (BertsekasCompareBits).
-inline constexpr int kEngineRevision = 6;
+// fewer (BertsekasCompareBits). 7: malicious security (Security::kMalicious: the set-up probe,
+// Verify's rounds, abort cause 10 = kIntegrity).
+inline constexpr int kEngineRevision = 7;
 
 enum class RandomnessMode {
   kAuto,         // PRSS while each party holds at most prss_max_keys keys, else interactive
@@ -74,6 +103,43 @@ enum class Relay {
   // sharing of degree N - 1 from the pairwise keys (no communication); then
   // [xy]_t = (xy + r) - [r]_t.
   kKing,
+};
+
+// Which corruptions the engine withstands (doc/threat-model.md, "Malicious security").
+enum class Security {
+  // Up to t < N/2 parties that follow the protocol and pool what they see (the default).
+  kSemiHonest,
+  // Up to t < N/2 parties that deviate at will: security with abort. Every product is
+  // verified (Chida, Genkin, Hamada, Ikarashi, Kikuchi, Lindell, Nof, CRYPTO 2018: a secret
+  // key [r] and a random linear combination of r * z - (r x) * y over the products, zero-tested
+  // without opening r), every dealt input is checked to lie on one degree-t polynomial, and
+  // every opening is checked against all N shares. Verify runs the checks; Open, OpenTo,
+  // OpenToEach and SendClientOutputs run it first, so nothing is revealed from an unverified
+  // product. Products the engine cannot see the factors of (Reshare, FusedRound of local
+  // products) are refused. This revision needs PRSS and the all-to-all relay.
+  kMalicious,
+};
+
+// Test hook (tests and privauction-sim only; the daemon never sets it): this party cheats
+// once, at the `occurrence`-th round (from 0) of `phase` it takes part in, by adding `delta` to
+// element (`element` mod the count) of what it sends to `victim` (-1: to every receiver) or, for
+// the product phases with victim -1, of its local product before it reshares it (the additive
+// attack no opening sees). doc/threat-model.md, "Malicious security".
+enum class CheatPhase {
+  kNone,
+  kInput,    // the input round (to one receiver: an own row with inconsistent shares)
+  kMul,      // Mul / MulAndOpenMasked / MulAndOpenProducts products
+  kReshare,  // ReduceSums (inner products and other sums of products)
+  kOpen,     // degree-t openings (OpenMasked, Open, the checks' coin)
+  kBits,     // degree-2t openings (OpenProducts: the squares behind random bits)
+  kOutput,   // OpenTo / OpenToEach shares to their receiver
+};
+struct TestCheat {
+  CheatPhase phase = CheatPhase::kNone;
+  uint64_t occurrence = 0;
+  uint64_t element = 0;
+  uint64_t delta = 1;
+  int victim = -1;
 };
 
 struct EngineOptions {
@@ -106,6 +172,8 @@ struct EngineOptions {
   // engine's Prg is the caller's; make it of the same kind (Prg::FromSystem(kind)) so that
   // one cipher does all the work.
   PrfKind prf = PrfKind::kAes128;
+  Security security = Security::kSemiHonest;
+  TestCheat test_cheat;  // a test hook: see TestCheat
 };
 
 struct EngineStats {
@@ -123,6 +191,15 @@ struct EngineStats {
   uint64_t prg_bytes = 0;
   // Committee mode: clients whose output could not be sent (SendClientOutputs).
   uint64_t outputs_dropped = 0;
+  // Malicious security: checks run (Verify with something pending) and the products and
+  // dealt inputs they covered.
+  uint64_t verifications = 0;
+  uint64_t verified_products = 0;
+  uint64_t verified_inputs = 0;
+  // The test hook TestCheat: 1 once it has changed something this party sent, and the rounds
+  // of its phase this party has taken part in.
+  uint64_t test_cheats = 0;
+  uint64_t test_cheat_rounds = 0;
 };
 
 // Receivers and clients are transport indices (in all-robots mode the same as party indices).
@@ -188,6 +265,47 @@ class Engine {
                                  const Shares& local_to_open = {});
   // Mul and OpenMasked in one round.
   Result<FusedResult> MulAndOpenMasked(const Shares& a, const Shares& b, const Shares& to_open);
+  // A ProductSums for this engine (keeping the terms in malicious mode).
+  ProductSums Sums(size_t outputs) const {
+    return ProductSums(field(), outputs, options_.security == Security::kMalicious);
+  }
+  // The reduced sums, one round (with `to_open` opened masked in the same round, as
+  // MulAndOpenMasked). Verified like products in malicious mode.
+  Result<FusedResult> ReduceSums(const ProductSums& sums, const Shares& to_open = {});
+  Result<Shares> ReshareSums(const ProductSums& sums) {
+    PA_ASSIGN_OR_RETURN(FusedResult r, ReduceSums(sums));
+    return std::move(r.products);
+  }
+  // The values a_k * b_k, opened from their degree-2t local products re-randomised with a zero
+  // sharing (as FusedRound's local_to_open): one round. For statistically masked products
+  // only, such as the squares of random values behind random bits. Verified like a product in
+  // malicious mode.
+  Result<std::vector<Fp>> OpenProducts(const Shares& a, const Shares& b);
+  // Mul of (a, b) and OpenProducts of (c, d) in one round: `products` and `opened_products`.
+  Result<FusedResult> MulAndOpenProducts(const Shares& a, const Shares& b, const Shares& c,
+                                         const Shares& d);
+
+  // Malicious security (Security::kMalicious): checks every product made and every input dealt
+  // since the last Verify, three rounds (a public coin; the reduced random linear combination
+  // of the product checks, with the opening of a masked random combination of the inputs; the
+  // zero test of that combination times a random value). Fails the session with
+  // "integrity check failed at <phase>: ..." when a party deviated. A no-op (no rounds) in
+  // semi-honest mode or with nothing pending; every party must call it at the same points.
+  Status Verify(std::string_view phase);
+  // Names where the protocol is ("iteration 7"), for integrity failures: those found in
+  // openings say it, and Verify's own phase is said after it ("iteration 7, the reveal of
+  // done").
+  void SetPhase(std::string_view phase) {
+    context_ = phase;
+    phase_ = phase;
+  }
+  Security security() const { return options_.security; }
+  // Products and inputs waiting for Verify.
+  size_t pending_checks() const { return check_rx_.size() + check_dealt_.size(); }
+  // What a party keeps for one check: about 3 elements per product term, 1 per dealt share
+  // (16 bytes each). Past this many, Mul verifies on its own (at the same point on every party: the
+  // sizes are public), so a long phase cannot make the engine hold more.
+  static constexpr size_t kMaxPendingChecks = size_t{1} << 18;
 
   // Committee mode. The shares of `count` values from each of `clients` (transport indices of
   // clients), dealt by them at kClientInputStep (committee.h); logged as a client input each.
@@ -261,6 +379,28 @@ class Engine {
   // checked against every share when check_openings is on.
   Result<std::vector<Fp>> ReconstructAt(const std::vector<std::vector<Fp>>& from_all,
                                         size_t offset, size_t count, int d);
+  // FusedRound without the malicious-mode guard (the engine's own rounds).
+  Result<FusedResult> Round(const Shares& local, const Shares& to_open,
+                            const Shares& local_to_open);
+  // Malicious mode: refuses a round whose products the engine cannot verify.
+  Status CheckVerifiable(const Shares& local, const Shares& local_to_open, const char* what) const;
+  // Malicious mode: records products z_k = x_k * y_k for Verify, with [r x_k] and [y_k].
+  void RecordProducts(const Shares& rx, const Shares& y, const Shares& z);
+  // ... and sums z_o = sum of x_k y_k over the terms k with out[k] = o.
+  void RecordSums(const Shares& rx, const Shares& y, const std::vector<uint32_t>& out,
+                  const Shares& z);
+  void RecordDealt(const Shares& dealt);
+  Status VerifyIfPending(std::string_view phase);
+  // TestCheat: whether this round of `phase` is the one to cheat in (counts the rounds).
+  bool CheatNow(CheatPhase phase);
+  // Adds the cheat's delta to v[element mod size] (nothing when v is empty).
+  void ApplyCheat(std::vector<Fp>& v, size_t offset, size_t count);
+  // For TestCheat, about the next Round: the phase of its products and of its openings, and
+  // how many of its local values are products (the rest are their MACs; 0: all).
+  CheatPhase product_phase_ = CheatPhase::kMul;
+  CheatPhase open_phase_ = CheatPhase::kOpen;
+  size_t product_count_ = 0;
+  Status IntegrityFailure(std::string_view what);
   Result<FusedResult> AllToAllRound(const Shares& local, const Shares& to_open,
                                     const Shares& local_to_open);
   Result<FusedResult> KingRound(const Shares& local, const Shares& to_open,
@@ -316,6 +456,14 @@ class Engine {
   uint64_t step_ = 0;
   EngineStats stats_;
   std::vector<RevealRecord> reveals_;
+  // Malicious security: this party's share of the key [r] and the pending checks: output o
+  // contributes r * z_o, term k contributes -(r x_k) * y_k to output check_out_[k]; the dealt
+  // input shares to degree-check; the phase name.
+  Fp mac_key_{};
+  Shares check_rx_, check_y_, check_z_, check_dealt_;
+  std::vector<size_t> check_out_;
+  std::string context_, phase_;
+  uint64_t cheat_seen_ = 0;  // rounds of options_.test_cheat.phase so far
   std::optional<Status> aborted_;
   bool outputs_begun_ = false;
 };

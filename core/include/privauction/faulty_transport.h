@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <limits>
 
+#include "privauction/field.h"
 #include "privauction/transport.h"
 
 namespace privauction {
@@ -29,11 +30,25 @@ struct FaultPlan {
   // local computation would), then go on normally.
   uint64_t pause_at_step = kNever;
   std::chrono::milliseconds pause_for{0};
+  // Test hook: an actively cheating party (doc/threat-model.md, "Malicious security"). In
+  // every data frame of step test_cheat_step to a receiver in test_cheat_to, element
+  // (test_cheat_element mod the frame's count) gets test_cheat_delta added. To every receiver
+  // of a reshare that is a consistent sharing of a wrong product; to one, an inconsistent
+  // share. Needs the Field (FaultyTransport's third argument); daemons never make a plan.
+  uint64_t test_cheat_step = kNever;
+  uint64_t test_cheat_to = ~uint64_t{0};
+  uint64_t test_cheat_element = 0;
+  uint64_t test_cheat_delta = 1;
+  // Instead of the same error to each receiver j, delta * (1 - x_j / x_self) (Shamir points
+  // x_j = j + 1): a degree-1 polynomial that is 0 at the cheater's own share and delta at 0,
+  // so a reshare to everyone becomes a consistent sharing of a product off by delta.
+  bool test_cheat_consistent = false;
 };
 
 class FaultyTransport final : public Transport {
  public:
-  FaultyTransport(Transport& inner, FaultPlan plan) : inner_(inner), plan_(plan) {}
+  FaultyTransport(Transport& inner, FaultPlan plan, const Field* field = nullptr)
+      : inner_(inner), plan_(plan), field_(field) {}
 
   int self() const override { return inner_.self(); }
   int parties() const override { return inner_.parties(); }
@@ -54,11 +69,16 @@ class FaultyTransport final : public Transport {
   uint64_t dropped() const { return dropped_; }
   uint64_t corrupted() const { return corrupted_; }
   bool stalled() const { return stalled_; }
+  uint64_t cheated() const { return cheated_; }
 
  private:
+  void Cheat(int to, Bytes& payload);
+
   Transport& inner_;
   FaultPlan plan_;
+  const Field* field_;
   uint64_t dropped_ = 0;
+  uint64_t cheated_ = 0;
   uint64_t corrupted_ = 0;
   bool stalled_ = false;
   bool paused_ = false;

@@ -31,6 +31,10 @@ struct ClusterOptions {
   // with `before_setup`).
   struct TestHooks {
     bool allow_t0 = false;  // t = 0: every party sees every secret
+    // Party cheat_party (-1: none) runs with `cheat` (engine.h, TestCheat); every other party
+    // runs without one, whatever options.engine.test_cheat says.
+    int cheat_party = -1;
+    TestCheat cheat;
   };
   TestHooks test_hooks;
 };

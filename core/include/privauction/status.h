@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <variant>
 
@@ -26,6 +27,7 @@ enum class StatusCode {
   kInternal,
   kUnavailable,
   kResourceExhausted,  // e.g. an iteration cap was reached
+  kIntegrity,          // malicious security: a party was caught deviating from the protocol
 };
 
 const char* StatusCodeName(StatusCode code);
@@ -63,9 +65,11 @@ class [[nodiscard]] Status {
   static Status ResourceExhausted(std::string m) {
     return {StatusCode::kResourceExhausted, std::move(m)};
   }
+  static Status Integrity(std::string m) { return {StatusCode::kIntegrity, std::move(m)}; }
   // The agreed abort of a session; the message is derived from `info` so that every party's
-  // text is identical.
-  static Status Aborted(const AbortInfo& info);
+  // text is identical. `where`, if given, follows the cause ("integrity check failed at
+  // <where>"): the protocol phase of the abort's step, the same on every party at that step.
+  static Status Aborted(const AbortInfo& info, std::string_view where = {});
 
   bool ok() const { return code_ == StatusCode::kOk; }
   StatusCode code() const { return code_; }

@@ -103,7 +103,8 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
                                  const AuctionConfig& config, const TimeoutConfig& timeouts,
                                  const AuctionJob& job, RunProgress& progress,
                                  const std::function<std::string(int)>& link_error,
-                                 const std::function<void()>& set_up = {});
+                                 const std::function<void()>& set_up = {},
+                                 const privauction::TestCheat& test_cheat = {});
 
 // The public reason of a failed auction: for an agreed abort, the same text on every party that
 // agreed on it (`aborted at step N: ID reports ID2 lost (link down or peer stopped)`; the

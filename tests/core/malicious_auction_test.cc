@@ -1,0 +1,275 @@
+// The Bertsekas auction in malicious mode (Security::kMalicious), N parties in one process:
+// honest runs are optimal (checked against the Hungarian algorithm) at about twice the bytes;
+// and over randomised cheats by one party (TestCheat: random party, phase, round, receiver,
+// element and error) no honest robot ever receives a wrong task. The same cheats in
+// semi-honest mode deliver wrong tasks (the documented contrast). Shapes: square, more tasks
+// than robots (the rectangular auction), robots with a helper; variants: all-pairs and
+// tournament argmax, reduced and direct squares (the king relay is refused in malicious mode).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <mutex>
+#include <random>
+#include <tuple>
+
+#include "exact_solver.h"
+#include "privauction/auction.h"
+#include "privauction/local_cluster.h"
+
+namespace privauction {
+namespace {
+
+using Values = std::vector<std::vector<int64_t>>;
+
+struct Config {
+  int n, m, helpers;
+  ArgmaxMethod argmax;
+  SquareOpening squares;
+  Values values;
+};
+
+struct AuctionRun {
+  std::vector<Status> status;              // per party
+  std::vector<std::optional<int>> tasks;   // per robot
+  EngineStats cheater;                     // the cheating party's engine counters
+  EngineStats first;                       // party 0's
+};
+
+AuctionParams ParamsFor(const Config& c) {
+  AuctionParams p;
+  p.ell = 7;  // values in [0, 40]
+  p.max_iterations = 50;  // honest runs need at most about 30; a diverging cheat stops here
+  p.variants.argmax = c.argmax;
+  p.variants.squares = c.squares;
+  return p;
+}
+
+AuctionRun RunConfig(const Config& c, Security security, int cheat_party = -1, TestCheat cheat = {}) {
+  ClusterOptions o;
+  o.parties = c.n + c.helpers;
+  o.seed = 11;
+  o.engine.security = security;
+  o.engine.receive_timeout = std::chrono::milliseconds(20000);
+  o.engine.abort_grace = std::chrono::milliseconds(20);  // every detected cheat ends in an abort
+  o.test_hooks.cheat_party = cheat_party;
+  o.test_hooks.cheat = cheat;
+  const AuctionParams params = ParamsFor(c);
+  AuctionRun run;
+  run.tasks.resize(c.n);
+  std::mutex mu;
+  auto r = RunLocalCluster(Field::Mersenne127(), o, [&](PartyContext& ctx) -> Status {
+    Engine& e = ctx.engine();
+    const std::vector<int64_t> row = e.self() < c.n ? c.values[e.self()] : std::vector<int64_t>{};
+    PA_ASSIGN_OR_RETURN(AuctionOutcome out, RunAuction(e, AuctionShape{c.n, c.m}, params, row));
+    std::lock_guard<std::mutex> lock(mu);
+    if (e.self() < c.n) run.tasks[e.self()] = out.task;
+    return Status::Ok();
+  });
+  EXPECT_TRUE(r.ok()) << r.status().ToString();
+  if (!r.ok()) return run;
+  for (const auto& out : *r) run.status.push_back(out.status);
+  run.first = (*r)[0].total_stats;
+  if (cheat_party >= 0) run.cheater = (*r)[cheat_party].total_stats;
+  return run;
+}
+
+// The optimum by the Hungarian algorithm, the robots' rows padded with zero rows to square.
+int64_t Optimum(const Values& v) {
+  const size_t m = v[0].size();
+  testing_exact::Matrix a(m, std::vector<int64_t>(m, 0));
+  for (size_t i = 0; i < v.size(); ++i) a[i] = v[i];
+  std::vector<int> assignment;
+  return static_cast<int64_t>(testing_exact::HungarianMax(a, &assignment));
+}
+
+int64_t Total(const Values& v, const std::vector<std::optional<int>>& tasks) {
+  int64_t total = 0;
+  for (size_t i = 0; i < tasks.size(); ++i) {
+    if (tasks[i]) total += v[i][*tasks[i]];
+  }
+  return total;
+}
+
+std::vector<Config> Configs() {
+  std::mt19937_64 g(2712);
+  std::vector<Config> out;
+  const std::tuple<int, int, int> shapes[] = {{3, 3, 0}, {3, 5, 0}, {2, 4, 1}, {4, 4, 0}};
+  for (const auto& [n, m, h] : shapes) {
+    for (ArgmaxMethod argmax : {ArgmaxMethod::kAllPairs, ArgmaxMethod::kTournament}) {
+      for (SquareOpening squares : {SquareOpening::kReduced, SquareOpening::kDirect}) {
+        Values v(n, std::vector<int64_t>(m));
+        for (auto& row : v) {
+          for (auto& x : row) x = static_cast<int64_t>(g() % 41);
+        }
+        out.push_back(Config{n, m, h, argmax, squares, v});
+      }
+    }
+  }
+  return out;
+}
+
+TEST(MaliciousAuction, HonestRunsAreOptimalAtAboutTwiceTheBytes) {
+  for (const Config& c : Configs()) {
+    AuctionRun mal = RunConfig(c, Security::kMalicious);
+    AuctionRun semi = RunConfig(c, Security::kSemiHonest);
+    for (const Status& s : mal.status) ASSERT_TRUE(s.ok()) << s.ToString();
+    for (const Status& s : semi.status) ASSERT_TRUE(s.ok()) << s.ToString();
+    EXPECT_EQ(Total(c.values, mal.tasks), Optimum(c.values)) << c.n << "x" << c.m;
+    EXPECT_EQ(mal.tasks, semi.tasks);
+    EXPECT_GT(mal.first.verifications, 0u);
+    const double bytes = static_cast<double>(mal.first.bytes_sent) / semi.first.bytes_sent;
+    const double rounds = static_cast<double>(mal.first.rounds) / semi.first.rounds;
+    EXPECT_LT(bytes, 2.5) << c.n << "x" << c.m;
+    std::printf("%dx%d+%d %s %s: malicious/semi-honest bytes %.2f rounds %.2f\n", c.n, c.m,
+                c.helpers, c.argmax == ArgmaxMethod::kTournament ? "tournament" : "all-pairs",
+                c.squares == SquareOpening::kDirect ? "direct" : "reduced", bytes, rounds);
+  }
+}
+
+TEST(MaliciousAuction, RefusesThePaperAuctionAndTheKingRelay) {
+  Config c = Configs()[0];
+  ClusterOptions o;
+  o.parties = c.n;
+  o.engine.security = Security::kMalicious;
+  AuctionParams p = ParamsFor(c);
+  p.algorithm = AuctionAlgorithm::kPaper;
+  auto r = RunLocalCluster(Field::Mersenne127(), o, [&](PartyContext& ctx) -> Status {
+    return RunAuction(ctx.engine(), AuctionShape{c.n, c.m}, p, c.values[ctx.engine().self()])
+        .status();
+  });
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ((*r)[0].status.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE((*r)[0].status.message().find("Bertsekas auction only"), std::string::npos);
+  o.engine.relay = Relay::kKing;
+  auto king = RunLocalCluster(Field::Mersenne127(), o, [](PartyContext&) { return Status::Ok(); });
+  ASSERT_TRUE(king.ok());
+  EXPECT_EQ((*king)[0].status.code(), StatusCode::kInvalidArgument);
+}
+
+const CheatPhase kPhases[] = {CheatPhase::kInput, CheatPhase::kMul,  CheatPhase::kReshare,
+                              CheatPhase::kOpen,  CheatPhase::kBits, CheatPhase::kOutput};
+const char* PhaseName(CheatPhase p) {
+  switch (p) {
+    case CheatPhase::kInput: return "input";
+    case CheatPhase::kMul: return "mul";
+    case CheatPhase::kReshare: return "reshare";
+    case CheatPhase::kOpen: return "open";
+    case CheatPhase::kBits: return "bits";
+    case CheatPhase::kOutput: return "output";
+    case CheatPhase::kNone: break;
+  }
+  return "none";
+}
+
+int Trials() {
+  const char* env = std::getenv("PRIVAUCTION_CHEAT_TRIALS");
+#ifdef PRIVAUCTION_SANITIZE_BUILD
+  const int fallback = 150;  // the sanitizers make every run several times slower
+#else
+  const int fallback = 1000;
+#endif
+  return env != nullptr ? std::atoi(env) : fallback;
+}
+
+// >= 1000 randomised cheats (PRIVAUCTION_CHEAT_TRIALS; fewer under the sanitizers): 0 wrong
+// tasks delivered to honest robots in malicious mode; in semi-honest mode some are.
+TEST(MaliciousAuction, RandomisedCheatsNeverDeliverAWrongTask) {
+  const std::vector<Config> configs = Configs();
+  std::vector<std::vector<std::optional<int>>> baseline;
+  for (const Config& c : configs) baseline.push_back(RunConfig(c, Security::kSemiHonest).tasks);
+  // Rounds of each phase each party takes part in, per config (measured with a cheat that
+  // never fires).
+  std::map<std::tuple<size_t, int, int>, uint64_t> rounds_of;
+  auto rounds = [&](size_t k, int party, CheatPhase phase) {
+    auto key = std::make_tuple(k, party, static_cast<int>(phase));
+    auto it = rounds_of.find(key);
+    if (it != rounds_of.end()) return it->second;
+    TestCheat never;
+    never.phase = phase;
+    never.occurrence = ~uint64_t{0};
+    const uint64_t count = RunConfig(configs[k], Security::kMalicious, party, never).cheater.test_cheat_rounds;
+    rounds_of[key] = count;
+    return count;
+  };
+  std::mt19937_64 g(99);
+  const int trials = Trials();
+  int fired = 0, fired_harmless = 0, detected = 0, no_effect = 0, semi_runs = 0, semi_wrong = 0;
+  std::map<std::string, int> detected_by_phase;
+  for (int trial = 0; trial < trials; ++trial) {
+    const size_t k = g() % configs.size();
+    const Config& c = configs[k];
+    const int N = c.n + c.helpers;
+    const int party = static_cast<int>(g() % N);
+    const CheatPhase phase = kPhases[g() % 6];
+    const uint64_t available = rounds(k, party, phase);
+    if (available == 0) {
+      --trial;  // this party never takes part in that phase (a helper's input, a non-resharer)
+      continue;
+    }
+    TestCheat cheat;
+    cheat.phase = phase;
+    cheat.occurrence = g() % available;
+    cheat.element = g();
+    cheat.delta = 1 + g() % (~uint64_t{0} - 1);
+    cheat.victim = g() % 2 ? -1 : static_cast<int>(g() % N);
+    AuctionRun run = RunConfig(c, Security::kMalicious, party, cheat);
+    ASSERT_EQ(run.status.size(), static_cast<size_t>(N));
+    if (run.cheater.test_cheats > 0) ++fired;
+    int honest_ok = 0, honest_integrity = 0;
+    for (int i = 0; i < N; ++i) {
+      if (i == party) continue;
+      if (run.status[i].ok()) {
+        ++honest_ok;
+        if (i < c.n) {
+          ASSERT_EQ(run.tasks[i], baseline[k][i])
+              << "undetected: party " << party << " cheated at " << PhaseName(phase) << " round "
+              << cheat.occurrence << ", robot " << i << " got a wrong task";
+        }
+      } else {
+        const auto& info = run.status[i].abort_info();
+        if (info && info->cause == StatusCode::kIntegrity) {
+          ++honest_integrity;
+          EXPECT_NE(run.status[i].message().find("integrity check failed"), std::string::npos);
+        } else {
+          ADD_FAILURE() << "honest party " << i << " aborted for another reason: "
+                        << run.status[i].ToString() << " (cheat at " << PhaseName(phase) << ")";
+        }
+      }
+    }
+    if (honest_integrity > 0) {
+      ++detected;
+      ++detected_by_phase[PhaseName(phase)];
+    } else {
+      ++no_effect;
+    }
+    // A cheat can fire without effect: an error in the share of a party that never reshares
+    // nor opens that value (a non-resharer's share of a product) changes nothing anyone sees.
+    if (honest_integrity == 0 && run.cheater.test_cheats > 0) ++fired_harmless;
+    // The contrast, on the product cheats: the same error made small and consistent (the
+    // additive attack), in semi-honest mode.
+    if ((phase == CheatPhase::kMul || phase == CheatPhase::kReshare) && trial % 2 == 0) {
+      TestCheat small = cheat;
+      small.victim = -1;
+      small.delta = 1 + g() % 4;
+      AuctionRun semi = RunConfig(c, Security::kSemiHonest, party, small);
+      ++semi_runs;
+      bool wrong = false;
+      for (int i = 0; i < c.n; ++i) {
+        if (i != party && semi.status[i].ok() && semi.tasks[i] != baseline[k][i]) wrong = true;
+      }
+      if (wrong) ++semi_wrong;
+    }
+  }
+  EXPECT_GT(detected, trials / 2);
+  EXPECT_GT(semi_wrong, 0);
+  std::printf("auction cheats: %d trials, %d fired (%d of them without effect), %d detected "
+              "(integrity abort), %d without effect, 0 wrong tasks; semi-honest contrast: %d of "
+              "%d runs delivered a wrong task undetected\n",
+              trials, fired, fired_harmless, detected, no_effect, semi_wrong, semi_runs);
+  for (const auto& [name, count] : detected_by_phase) std::printf("  detected at %s: %d\n", name.c_str(), count);
+}
+
+}  // namespace
+}  // namespace privauction
