@@ -263,12 +263,52 @@ TEST(MaliciousAuction, RandomisedCheatsNeverDeliverAWrongTask) {
     }
   }
   EXPECT_GT(detected, trials / 2);
-  EXPECT_GT(semi_wrong, 0);
   std::printf("auction cheats: %d trials, %d fired (%d of them without effect), %d detected "
               "(integrity abort), %d without effect, 0 wrong tasks; semi-honest contrast: %d of "
               "%d runs delivered a wrong task undetected\n",
               trials, fired, fired_harmless, detected, no_effect, semi_wrong, semi_runs);
   for (const auto& [name, count] : detected_by_phase) std::printf("  detected at %s: %d\n", name.c_str(), count);
+}
+
+// The documented contrast: a small consistent error in one reshared sum (the additive attack)
+// that gives honest robots a wrong task in semi-honest mode, undetected, and is caught in
+// malicious mode. Searched for over the sums' rounds of the first configurations (bounded).
+TEST(MaliciousAuction, TheAdditiveAttackThatWorksInSemiHonestModeIsCaught) {
+  const std::vector<Config> configs = Configs();
+  for (size_t k = 0; k < 8; ++k) {
+    const Config& c = configs[k];
+    const std::vector<std::optional<int>> right = RunConfig(c, Security::kSemiHonest).tasks;
+    for (CheatPhase phase : {CheatPhase::kReshare, CheatPhase::kMul}) {
+      for (uint64_t round = 0; round < 40; ++round) {
+        for (uint64_t delta : {1, 2}) {
+          TestCheat cheat;
+          cheat.phase = phase;
+          cheat.occurrence = round;
+          cheat.delta = delta;
+          AuctionRun semi = RunConfig(c, Security::kSemiHonest, 0, cheat);
+          bool wrong = false;
+          for (int i = 1; i < c.n; ++i) {
+            if (semi.status[i].ok() && semi.tasks[i] != right[i]) wrong = true;
+          }
+          if (!wrong) continue;
+          std::printf("%dx%d: party 0 adds %llu to %s round %llu: semi-honest gives honest "
+                      "robots wrong tasks, undetected\n",
+                      c.n, c.m, static_cast<unsigned long long>(delta), PhaseName(phase),
+                      static_cast<unsigned long long>(round));
+          AuctionRun mal = RunConfig(c, Security::kMalicious, 0, cheat);
+          for (int i = 1; i < c.n + c.helpers; ++i) {
+            ASSERT_FALSE(mal.status[i].ok()) << "malicious mode missed the attack";
+            ASSERT_TRUE(mal.status[i].abort_info() &&
+                        mal.status[i].abort_info()->cause == StatusCode::kIntegrity)
+                << mal.status[i].ToString();
+          }
+          std::printf("  malicious mode: %s\n", mal.status[1].message().c_str());
+          return;
+        }
+      }
+    }
+  }
+  FAIL() << "no additive attack changed a task in semi-honest mode";
 }
 
 }  // namespace
