@@ -165,6 +165,9 @@ const char* PhaseName(CheatPhase p) {
 
 int Trials() {
   const char* env = std::getenv("PRIVAUCTION_CHEAT_TRIALS");
+  // scripts/test-cross scales the auction tests down under qemu (PRIVAUCTION_AUCTION_SCALE).
+  const char* scale = std::getenv("PRIVAUCTION_AUCTION_SCALE");
+  if (env == nullptr && scale != nullptr && std::atof(scale) < 1) return 150;
 #ifdef PRIVAUCTION_SANITIZE_BUILD
   const int fallback = 150;  // the sanitizers make every run several times slower
 #else
@@ -173,7 +176,7 @@ int Trials() {
   return env != nullptr ? std::atoi(env) : fallback;
 }
 
-// >= 1000 randomised cheats (PRIVAUCTION_CHEAT_TRIALS; fewer under the sanitizers): 0 wrong
+// >= 1000 randomised cheats (PRIVAUCTION_CHEAT_TRIALS; 150 under the sanitizers and qemu): 0 wrong
 // tasks delivered to honest robots in malicious mode; in semi-honest mode some are.
 TEST(MaliciousAuction, RandomisedCheatsNeverDeliverAWrongTask) {
   const std::vector<Config> configs = Configs();
@@ -278,7 +281,7 @@ TEST(MaliciousAuction, TheAdditiveAttackThatWorksInSemiHonestModeIsCaught) {
   for (size_t k = 0; k < 8; ++k) {
     const Config& c = configs[k];
     const std::vector<std::optional<int>> right = RunConfig(c, Security::kSemiHonest).tasks;
-    for (CheatPhase phase : {CheatPhase::kReshare, CheatPhase::kMul}) {
+    for (CheatPhase phase : {CheatPhase::kMul, CheatPhase::kReshare}) {
       for (uint64_t round = 0; round < 40; ++round) {
         for (uint64_t delta : {1, 2}) {
           TestCheat cheat;
