@@ -443,6 +443,18 @@ nlohmann::json CheatReport(const AuctionRunOptions& o, const AuctionParams& para
           {"abort", example}};
 }
 
+// The test hook: party o.test_cheat_party (one of `parties`) cheats as o.test_cheat says.
+Status SetTestCheat(const AuctionRunOptions& o, int parties, ClusterOptions* copts) {
+  if (o.test_cheat_party < 0) return Status::Ok();
+  if (o.test_cheat_party >= parties) {
+    return Status::InvalidArgument("--test-cheat-party must name a party (0.." +
+                                   std::to_string(parties - 1) + ")");
+  }
+  copts->test_hooks.cheat_party = o.test_cheat_party;
+  copts->test_hooks.cheat = o.test_cheat;
+  return Status::Ok();
+}
+
 }  // namespace
 
 Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
@@ -460,14 +472,7 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   copts.engine.randomness = o.randomness;
   copts.engine.prf = o.prf;
   copts.engine.security = o.security;
-  if (o.test_cheat_party >= 0) {
-    if (o.test_cheat_party >= n + o.helpers) {
-      return Status::InvalidArgument("--test-cheat-party must name a party (0.." +
-                                     std::to_string(n + o.helpers - 1) + ")");
-    }
-    copts.test_hooks.cheat_party = o.test_cheat_party;
-    copts.test_hooks.cheat = o.test_cheat;
-  }
+  PA_RETURN_IF_ERROR(SetTestCheat(o, copts.parties, &copts));
   copts.engine.session = o.seed;
   copts.engine.receive_timeout = std::chrono::milliseconds(120000);
   nlohmann::json variants;
