@@ -151,7 +151,7 @@ int NotProvisioned(const DaemonConfig& config, const std::vector<std::string>& p
 }
 
 #ifdef PRIVAUCTIOND_TEST_CHEAT_BUILD
-// PRIVAUCTION_TEST_CHEAT = "PHASE:ROUND:DELTA" (PHASE input|mul|reshare|open|bits|output); unset:
+// PRIVAUCTION_TEST_CHEAT = "PHASE:ROUND:DELTA" (PHASE input|mul|reshare|king|open|bits|output); unset:
 // no cheat.
 Status TestCheatFromEnvironment(privauction::TestCheat* cheat) {
   const char* env = std::getenv("PRIVAUCTION_TEST_CHEAT");
@@ -161,7 +161,8 @@ Status TestCheatFromEnvironment(privauction::TestCheat* cheat) {
   const std::map<std::string, privauction::CheatPhase> phases = {
       {"input", privauction::CheatPhase::kInput}, {"mul", privauction::CheatPhase::kMul},
       {"reshare", privauction::CheatPhase::kReshare}, {"open", privauction::CheatPhase::kOpen},
-      {"bits", privauction::CheatPhase::kBits}, {"output", privauction::CheatPhase::kOutput}};
+      {"bits", privauction::CheatPhase::kBits}, {"output", privauction::CheatPhase::kOutput},
+      {"king", privauction::CheatPhase::kKing}};
   auto it = a == std::string::npos ? phases.end() : phases.find(text.substr(0, a));
   if (it == phases.end() || b == std::string::npos) {
     return Status::InvalidArgument("PRIVAUCTION_TEST_CHEAT must be PHASE:ROUND:DELTA");

@@ -15,7 +15,7 @@
 //                       [--relay auto|all-to-all|king] [--argmax auto|all-pairs|tournament]
 //                       [--squares auto|reduced|direct] [--committee C | --committee-ids I,...]
 //                       [--security semi-honest|malicious]
-//                       [--test-cheat-party P --test-cheat-at input|mul|reshare|open|bits|output
+//                       [--test-cheat-party P --test-cheat-at input|mul|reshare|king|open|bits|output
 //                        [--test-cheat-occurrence K] [--test-cheat-delta D]
 //                        [--test-cheat-element E] [--test-cheat-victim V]]   (test hook)
 //                       --json
@@ -292,7 +292,8 @@ privauction::sim::AuctionRunOptions ToAuctionOptions(const AuctionArgs& a) {
     using privauction::CheatPhase;
     const std::map<std::string, CheatPhase> phases = {
         {"input", CheatPhase::kInput}, {"mul", CheatPhase::kMul},   {"reshare", CheatPhase::kReshare},
-        {"open", CheatPhase::kOpen},   {"bits", CheatPhase::kBits}, {"output", CheatPhase::kOutput}};
+        {"open", CheatPhase::kOpen},   {"bits", CheatPhase::kBits}, {"output", CheatPhase::kOutput},
+        {"king", CheatPhase::kKing}};
     o.test_cheat.phase = phases.at(a.test_cheat_at);
     o.test_cheat.occurrence = a.test_cheat_occurrence;
     o.test_cheat.delta = a.test_cheat_delta;

@@ -208,14 +208,6 @@ Status ResolveVariants(const AuctionRunOptions& o, int parties, bool prss, Aucti
   if (o.relay != "auto" && !(request.relay = RelayFromName(o.relay))) {
     return Status::InvalidArgument("--relay must be auto, all-to-all or king");
   }
-  if (engine->security == Security::kMalicious) {
-    // Malicious security checks openings against all N shares, which the king relay does not
-    // give every party (doc/threat-model.md, "Malicious security").
-    if (request.relay && *request.relay != Relay::kAllToAll) {
-      return Status::InvalidArgument("--security malicious needs --relay all-to-all (or auto)");
-    }
-    request.relay = Relay::kAllToAll;
-  }
   if (o.argmax != "auto" && !(request.argmax = ArgmaxFromName(o.argmax))) {
     return Status::InvalidArgument("--argmax must be auto, all-pairs or tournament");
   }

@@ -170,11 +170,10 @@ Status Engine::Setup() {
   if (setup_done_) return Status::FailedPrecondition("engine set-up already done");
   PA_RETURN_IF_ERROR(CheckParties());
   if (options_.security == Security::kMalicious) {
-    if (!use_prss_ || options_.relay != Relay::kAllToAll || !options_.check_openings ||
-        !options_.committee.empty()) {
+    if (!use_prss_ || !options_.check_openings || !options_.committee.empty()) {
       return Status::InvalidArgument(
-          "malicious security needs PRSS randomness, the all-to-all relay, checked openings "
-          "and all-robots mode (this engine revision verifies nothing else)");
+          "malicious security needs PRSS randomness, checked openings and all-robots mode "
+          "(this engine revision verifies nothing else)");
     }
   }
   setup_done_ = true;
@@ -238,7 +237,7 @@ Status Engine::Setup() {
     // A dealer that sent different PRSS keys to two holders would make every random sharing
     // inconsistent: one checked opening of a random value shows it (the step's round).
     phase_ = "set-up (PRSS keys)";
-    PA_ASSIGN_OR_RETURN(FusedResult probe, Round({}, PrssRandom(1), {}));
+    PA_ASSIGN_OR_RETURN(FusedResult probe, AllToAllRound({}, PrssRandom(1), {}));
     (void)probe;
     phase_.clear();
     mac_key_ = PrssRandom(1)[0];
@@ -391,6 +390,14 @@ Result<Engine::FusedResult> Engine::FusedRound(const Shares& local, const Shares
 Result<Engine::FusedResult> Engine::Round(const Shares& local, const Shares& to_open,
                                           const Shares& local_to_open) {
   if (aborted_) return *aborted_;
+  if (options_.security == Security::kMalicious && setup_done_) {
+    return CheckedRound(local, to_open, local_to_open);
+  }
+  return RelayRound(local, to_open, local_to_open);
+}
+
+Result<Engine::FusedResult> Engine::RelayRound(const Shares& local, const Shares& to_open,
+                                               const Shares& local_to_open) {
   if (options_.relay == Relay::kKing) return KingRound(local, to_open, local_to_open);
   return AllToAllRound(local, to_open, local_to_open);
 }
@@ -485,6 +492,17 @@ Result<Engine::FusedResult> Engine::KingRound(const Shares& local, const Shares&
     for (size_t k = 0; k < Q; ++k) masked[P + O + k] = field().Add(local_to_open[k], z[P + k]);
   }
   std::copy(to_open.begin(), to_open.end(), masked.begin() + P);
+  // TestCheat (as in AllToAllRound): the products before they are masked, the shares to open,
+  // the degree-2t values; and, as king, what it sends back (kKing).
+  const CheatPhase product_phase = product_phase_;
+  product_phase_ = CheatPhase::kMul;
+  const CheatPhase open_phase = open_phase_;
+  open_phase_ = CheatPhase::kOpen;
+  const size_t cheat_products = product_count_ > 0 ? product_count_ : P;
+  product_count_ = 0;
+  if (P > 0 && CheatNow(product_phase)) ApplyCheat(masked, 0, cheat_products);
+  if (O > 0 && CheatNow(open_phase)) ApplyCheat(masked, P, O);
+  if (Q > 0 && CheatNow(CheatPhase::kBits)) ApplyCheat(masked, P + O, Q);
   const uint64_t rotation = king_rotation_;
   king_rotation_ = (king_rotation_ + total) % static_cast<uint64_t>(n);
   auto king = [&](size_t g) { return static_cast<int>((g + rotation) % n); };
@@ -521,19 +539,31 @@ Result<Engine::FusedResult> Engine::KingRound(const Shares& local, const Shares&
 
   // Hop 2.
   std::vector<std::vector<Fp>> out2(n, values);
+  if (mine[me] > 0 && CheatNow(CheatPhase::kKing)) {
+    const int victim = options_.test_cheat.victim;
+    for (int j = 0; j < n; ++j) {
+      if (j != me && (victim < 0 || j == victim)) ApplyCheat(out2[j], 0, values.size());
+    }
+  }
   PA_ASSIGN_OR_RETURN(auto from_kings,
                       Exchange(out2, mine[me] > 0 ? AllParties(n) : 0, kings, mine));
   std::vector<size_t> next(n, 0);
   result.products.resize(P);
   result.opened.resize(O);
   result.opened_products.resize(Q);
+  const bool verify = options_.security == Security::kMalicious;
   for (size_t g = 0; g < total; ++g) {
     const int k = king(g);
     const Fp v = from_kings[k][next[k]++];
+    if (verify) check_king_.push_back(v);
     if (g < P) {
       result.products[g] = field().Sub(v, r_t[g]);
     } else if (g < P + O) {
       result.opened[g - P] = v;
+      if (verify) {
+        check_open_x_.push_back(to_open[g - P]);
+        check_open_v_.push_back(v);
+      }
     } else {
       result.opened_products[g - P - O] = v;
     }
@@ -682,7 +712,16 @@ Result<std::vector<Fp>> Engine::OpenMasked(const Shares& a) {
 
 Result<std::vector<Fp>> Engine::Open(const Shares& a, std::string_view label) {
   PA_RETURN_IF_ERROR(VerifyIfPending(label));
-  PA_ASSIGN_OR_RETURN(std::vector<Fp> v, OpenMasked(a));
+  std::vector<Fp> v;
+  if (options_.security == Security::kMalicious) {
+    // Every party checks every share of a reveal itself, whatever the relay: the control flow
+    // follows these values, and no king is trusted with them.
+    if (aborted_) return *aborted_;
+    PA_ASSIGN_OR_RETURN(FusedResult r, AllToAllRound({}, a, {}));
+    v = std::move(r.opened);
+  } else {
+    PA_ASSIGN_OR_RETURN(v, OpenMasked(a));
+  }
   reveals_.push_back(RevealRecord{std::string(label), -1, a.size()});
   return v;
 }

@@ -19,6 +19,8 @@
 // shares are not on one degree-t polynomial makes the opened shares inconsistent except with
 // probability about 1 / p. Openings are checked against all N shares (N >= 2t + 1: the N - t
 // honest shares fix the polynomial), so every opened value is right or the session aborts.
+// When the checks run: CheckedRound below, and the callers of Verify (engine.cc, auction.cc,
+// preprocessing.cc).
 #include <string>
 
 #include "privauction/engine.h"
@@ -105,50 +107,141 @@ Status Engine::VerifyIfPending(std::string_view phase) {
   return Verify(std::string("the reveal of ") + std::string(phase));
 }
 
+// Malicious mode, outside Verify's own rounds. Before a round that opens anything (masked
+// values, degree-2t values), the products recorded before the latest product round are
+// checked: an error in those may have been multiplied by a secret since (d * w), and a
+// statistically masked opening of a value carrying d * w would show w. The latest product
+// round's own errors are constants the deviating party chose, so opening a value they touch
+// shows it nothing it did not know; they are checked at the next opening after another product
+// round, or by Verify. A round that reduces products also opens a fresh coin for that check,
+// covering everything recorded before it: the errors it covers were fixed before the coin was
+// drawn.
+Result<Engine::FusedResult> Engine::CheckedRound(const Shares& local, const Shares& to_open,
+                                                 const Shares& local_to_open) {
+  if ((!to_open.empty() || !local_to_open.empty()) && older_pending_) {
+    // With the king relay no coin rode on the product rounds: Verify opens one.
+    PA_RETURN_IF_ERROR(options_.relay == Relay::kKing
+                           ? Verify("the check before a masked opening")
+                           : CheckCovered("the check before a masked opening"));
+  }
+  if (local.empty()) return RelayRound(local, to_open, local_to_open);
+  older_pending_ = pending_checks() > 0;
+  // The coin must reach every party from every party (a king could pick it), so it rides on
+  // all-to-all rounds only.
+  if (options_.relay == Relay::kKing || !HasUncovered()) {
+    return RelayRound(local, to_open, local_to_open);
+  }
+  Shares open = to_open;
+  open.push_back(PrssRandom(1)[0]);
+  ++stats_.random_elements;
+  const size_t z = check_z_.size(), rx = check_rx_.size(), dealt = check_dealt_.size();
+  PA_ASSIGN_OR_RETURN(FusedResult r, RelayRound(local, open, local_to_open));
+  coin_ = r.opened.back();
+  r.opened.pop_back();
+  covered_z_ = z;
+  covered_rx_ = rx;
+  covered_dealt_ = dealt;
+  return r;
+}
+
 Status Engine::Verify(std::string_view phase) {
   if (aborted_) return *aborted_;
   if (options_.security != Security::kMalicious || pending_checks() == 0) return Status::Ok();
   if (!setup_done_) return Status::FailedPrecondition("Verify before Setup");
+  if (HasUncovered()) {
+    // A coin of its own, drawn after everything pending was made.
+    phase_ = context_.empty() ? std::string(phase) : context_ + ", " + std::string(phase);
+    Result<FusedResult> coin = AllToAllRound({}, PrssRandom(1), {});
+    ++stats_.random_elements;
+    if (!coin.ok()) return coin.status();
+    coin_ = coin->opened[0];
+    covered_z_ = check_z_.size();
+    covered_rx_ = check_rx_.size();
+    covered_dealt_ = check_dealt_.size();
+  }
+  return CheckCovered(phase);
+}
+
+namespace {
+
+// Drops the first `count` elements of v, wiped.
+void DropFront(Shares& v, size_t count) {
+  SecureWipe(v.data(), count * sizeof(Fp));
+  v.erase(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(count));
+}
+
+}  // namespace
+
+// The check of the covered prefix of the pending products and inputs, with coin_ as rho, and
+// (king relay, where every check has a coin of its own) of everything the kings sent back.
+// Round 1: reduce T; open the masked combination of the dealt inputs, the combination
+// E = sum_j w_j ([x_j] - v_j) of the openings made through kings (0 when every king sent the
+// value its shares give), and each party's D = sum_j w_j v_j over the values kings sent it,
+// as a constant sharing (every share the same when every party got the same values). Output
+// o has weight rho^(o+1): T = sum_o rho^(o+1) (sum of its terms' (r x_k) y_k - r z_o).
+// Round 2: the zero test of s T. Both rounds are all-to-all, whatever the relay.
+Status Engine::CheckCovered(std::string_view phase) {
+  if (aborted_) return *aborted_;
+  const size_t products = covered_z_, terms = covered_rx_, inputs = covered_dealt_;
+  const size_t kings = check_king_.size(), opens = check_open_x_.size();
+  if (products == 0 && inputs == 0 && kings == 0) return Status::Ok();
   phase_ = context_.empty() ? std::string(phase) : context_ + ", " + std::string(phase);
   const Field& f = field();
-  const Shares fresh = PrssRandom(3);  // the coin, the inputs' mask, the zero test's factor
-  stats_.random_elements += 3;
-
-  // Round 1: the public coin.
-  PA_ASSIGN_OR_RETURN(FusedResult coin, Round({}, {fresh[0]}, {}));
-  const Fp rho = coin.opened[0];
-
-  // Round 2: reduce T; open the masked combination of the dealt inputs. Output o has weight
-  // rho^(o+1): T = sum_o rho^(o+1) (sum of its terms' (r x_k) y_k - r z_o).
-  Fp weight = f.One(), t_local = f.Zero(), dealt = fresh[1];
-  Shares alpha(check_z_.size());
-  for (size_t o = 0; o < check_z_.size(); ++o) {
+  const Shares fresh = PrssRandom(2);  // the inputs' mask, the zero test's factor
+  stats_.random_elements += 2;
+  const Fp rho = coin_;
+  Fp weight = f.One(), t_local = f.Zero(), dealt = fresh[0], e = f.Zero(), d = f.Zero();
+  Shares alpha(products);
+  for (size_t o = 0; o < products; ++o) {
     weight = f.Mul(weight, rho);
     alpha[o] = weight;
     t_local = f.Sub(t_local, f.Mul(weight, f.Mul(mac_key_, check_z_[o])));
   }
-  for (size_t k = 0; k < check_rx_.size(); ++k) {
+  for (size_t k = 0; k < terms; ++k) {
     t_local = f.Add(t_local, f.Mul(alpha[check_out_[k]], f.Mul(check_rx_[k], check_y_[k])));
   }
-  for (const Fp& v : check_dealt_) {
+  for (size_t i = 0; i < inputs; ++i) {
     weight = f.Mul(weight, rho);
-    dealt = f.Add(dealt, f.Mul(weight, v));
+    dealt = f.Add(dealt, f.Mul(weight, check_dealt_[i]));
   }
-  const size_t products = check_z_.size(), inputs = check_dealt_.size();
-  for (Shares* v : {&check_rx_, &check_y_, &check_z_, &check_dealt_, &alpha}) {
-    SecureWipe(v->data(), v->size() * sizeof(Fp));
-    v->clear();
+  for (size_t j = 0; j < opens; ++j) {
+    weight = f.Mul(weight, rho);
+    e = f.Add(e, f.Mul(weight, f.Sub(check_open_x_[j], check_open_v_[j])));
   }
-  check_out_.clear();
+  for (size_t j = 0; j < kings; ++j) {
+    weight = f.Mul(weight, rho);
+    d = f.Add(d, f.Mul(weight, check_king_[j]));
+  }
+  // Drop what is checked; the later entries' outputs move down by `products`.
+  DropFront(check_z_, products);
+  DropFront(check_rx_, terms);
+  DropFront(check_y_, terms);
+  DropFront(check_dealt_, inputs);
+  DropFront(alpha, alpha.size());
+  DropFront(check_king_, kings);
+  DropFront(check_open_x_, opens);
+  DropFront(check_open_v_, opens);
+  check_out_.erase(check_out_.begin(), check_out_.begin() + static_cast<std::ptrdiff_t>(terms));
+  for (size_t& o : check_out_) o -= products;
+  covered_z_ = covered_rx_ = covered_dealt_ = 0;
+  older_pending_ = false;
+  Shares to_open;
+  if (inputs > 0) to_open.push_back(dealt);
+  if (opens > 0) to_open.push_back(e);
+  if (kings > 0) to_open.push_back(d);
   PA_ASSIGN_OR_RETURN(FusedResult reduced,
-                      Round(products > 0 ? Shares{t_local} : Shares{},
-                            inputs > 0 ? Shares{dealt} : Shares{}, {}));
-  // (An inconsistent opening of the inputs' combination fails inside Round, naming the phase.)
-
-  // Round 3: the zero test of T.
+                      AllToAllRound(products > 0 ? Shares{t_local} : Shares{}, to_open, {}));
+  // (An inconsistent opening fails inside the round, naming the phase: a dealt input off its
+  // polynomial, or parties that got different values from a king.)
+  if (opens > 0 && !(reduced.opened[inputs > 0 ? 1 : 0] == f.Zero())) {
+    return IntegrityFailure("a king sent back a value its shares do not give");
+  }
+  if (kings > 0 && !(reduced.opened.back() == d)) {
+    return IntegrityFailure("a king sent different values to different parties");
+  }
   if (products > 0) {
-    const Shares st{f.Mul(fresh[2], reduced.products[0])};
-    PA_ASSIGN_OR_RETURN(FusedResult zero, Round({}, {}, st));
+    PA_ASSIGN_OR_RETURN(FusedResult zero,
+                        AllToAllRound({}, {}, Shares{f.Mul(fresh[1], reduced.products[0])}));
     if (!(zero.opened_products[0] == f.Zero())) {
       return IntegrityFailure("a product or its reshare was altered");
     }

@@ -68,10 +68,6 @@ privauction::Result<privauction::VariantChoice> FleetVariants(const PartyOrder& 
   const bool prss = privauction::Engine::WouldUsePrss(privauction::EngineOptions{}, parties,
                                                       (parties - 1) / 2);
   privauction::VariantRequest request = config.variants;
-  // Malicious security checks every opening against all N shares (config.cc refuses king).
-  if (config.security == privauction::Security::kMalicious) {
-    request.relay = privauction::Relay::kAllToAll;
-  }
   return privauction::ResolveVariants(
       privauction::AuctionCostShape(params, order.robots, job.tasks, parties, prss), config.link,
       request);

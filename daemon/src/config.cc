@@ -414,11 +414,6 @@ void CheckSecurity(const toml::table& root, const DaemonConfig& c, Errors& error
                "\"malicious\" covers algorithm = \"bertsekas\" only (the paper's auction "
                "reshares products the engine cannot verify)");
   }
-  if (a.variants.relay && *a.variants.relay != privauction::Relay::kAllToAll) {
-    errors.Add(where, "auction.security",
-               "\"malicious\" needs relay = \"all-to-all\" or \"auto\" (with the king relay "
-               "a party cannot check the shares of what it is told)");
-  }
   if (!a.committee.empty()) {
     errors.Add(where, "auction.security",
                "\"malicious\" does not cover committee mode yet: remove auction.committee or "

@@ -4,7 +4,7 @@
 // element and error) no honest robot ever receives a wrong task. The same cheats in
 // semi-honest mode deliver wrong tasks (the documented contrast). Shapes: square, more tasks
 // than robots (the rectangular auction), robots with a helper; variants: all-pairs and
-// tournament argmax, reduced and direct squares (the king relay is refused in malicious mode).
+// tournament argmax, reduced and direct squares, both relays (all-to-all and the king).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -27,6 +27,7 @@ struct Config {
   int n, m, helpers;
   ArgmaxMethod argmax;
   SquareOpening squares;
+  Relay relay;
   Values values;
 };
 
@@ -51,6 +52,7 @@ AuctionRun RunConfig(const Config& c, Security security, int cheat_party = -1, T
   o.parties = c.n + c.helpers;
   o.seed = 11;
   o.engine.security = security;
+  o.engine.relay = c.relay;
   o.engine.receive_timeout = std::chrono::milliseconds(20000);
   o.engine.abort_grace = std::chrono::milliseconds(20);  // every detected cheat ends in an abort
   o.test_hooks.cheat_party = cheat_party;
@@ -103,7 +105,9 @@ std::vector<Config> Configs() {
         for (auto& row : v) {
           for (auto& x : row) x = static_cast<int64_t>(g() % 41);
         }
-        out.push_back(Config{n, m, h, argmax, squares, v});
+        for (Relay relay : {Relay::kAllToAll, Relay::kKing}) {
+          out.push_back(Config{n, m, h, argmax, squares, relay, v});
+        }
       }
     }
   }
@@ -122,13 +126,14 @@ TEST(MaliciousAuction, HonestRunsAreOptimalAtAboutTwiceTheBytes) {
     const double bytes = static_cast<double>(mal.first.bytes_sent) / semi.first.bytes_sent;
     const double rounds = static_cast<double>(mal.first.rounds) / semi.first.rounds;
     EXPECT_LT(bytes, 2.5) << c.n << "x" << c.m;
-    std::printf("%dx%d+%d %s %s: malicious/semi-honest bytes %.2f rounds %.2f\n", c.n, c.m,
+    std::printf("%dx%d+%d %s %s %s: malicious/semi-honest bytes %.2f rounds %.2f\n", c.n, c.m,
                 c.helpers, c.argmax == ArgmaxMethod::kTournament ? "tournament" : "all-pairs",
-                c.squares == SquareOpening::kDirect ? "direct" : "reduced", bytes, rounds);
+                c.squares == SquareOpening::kDirect ? "direct" : "reduced",
+                c.relay == Relay::kKing ? "king" : "all-to-all", bytes, rounds);
   }
 }
 
-TEST(MaliciousAuction, RefusesThePaperAuctionAndTheKingRelay) {
+TEST(MaliciousAuction, RefusesThePaperAuctionAndRandomnessWithoutPrss) {
   Config c = Configs()[0];
   ClusterOptions o;
   o.parties = c.n;
@@ -142,14 +147,17 @@ TEST(MaliciousAuction, RefusesThePaperAuctionAndTheKingRelay) {
   ASSERT_TRUE(r.ok());
   EXPECT_EQ((*r)[0].status.code(), StatusCode::kInvalidArgument);
   EXPECT_NE((*r)[0].status.message().find("Bertsekas auction only"), std::string::npos);
-  o.engine.relay = Relay::kKing;
-  auto king = RunLocalCluster(Field::Mersenne127(), o, [](PartyContext&) { return Status::Ok(); });
-  ASSERT_TRUE(king.ok());
-  EXPECT_EQ((*king)[0].status.code(), StatusCode::kInvalidArgument);
+  o.engine.randomness = RandomnessMode::kInteractive;
+  auto interactive =
+      RunLocalCluster(Field::Mersenne127(), o, [](PartyContext&) { return Status::Ok(); });
+  ASSERT_TRUE(interactive.ok());
+  EXPECT_EQ((*interactive)[0].status.code(), StatusCode::kInvalidArgument);
 }
 
+// kKing has no rounds in the all-to-all configurations: drawn there, the trial is drawn again.
 const CheatPhase kPhases[] = {CheatPhase::kInput, CheatPhase::kMul,  CheatPhase::kReshare,
-                              CheatPhase::kOpen,  CheatPhase::kBits, CheatPhase::kOutput};
+                              CheatPhase::kKing,  CheatPhase::kOpen, CheatPhase::kBits,
+                              CheatPhase::kOutput};
 const char* PhaseName(CheatPhase p) {
   switch (p) {
     case CheatPhase::kInput: return "input";
@@ -158,6 +166,7 @@ const char* PhaseName(CheatPhase p) {
     case CheatPhase::kOpen: return "open";
     case CheatPhase::kBits: return "bits";
     case CheatPhase::kOutput: return "output";
+    case CheatPhase::kKing: return "king";
     case CheatPhase::kNone: break;
   }
   return "none";
@@ -205,7 +214,7 @@ TEST(MaliciousAuction, RandomisedCheatsNeverDeliverAWrongTask) {
     const Config& c = configs[k];
     const int N = c.n + c.helpers;
     const int party = static_cast<int>(g() % N);
-    const CheatPhase phase = kPhases[g() % 6];
+    const CheatPhase phase = kPhases[g() % std::size(kPhases)];
     const uint64_t available = rounds(k, party, phase);
     if (available == 0) {
       --trial;  // this party never takes part in that phase (a helper's input, a non-resharer)

@@ -36,11 +36,12 @@ std::vector<int64_t> Expected(int n) {
 using Body = std::function<Result<std::vector<Fp>>(Engine&)>;
 
 CheatRun RunWith(int n, Security security, const std::vector<FaultPlan>& faults,
-                 const Body& body) {
+                 const Body& body, Relay relay = Relay::kAllToAll) {
   ClusterOptions o;
   o.parties = n;
   o.seed = 7;
   o.engine.security = security;
+  o.engine.relay = relay;
   o.engine.receive_timeout = std::chrono::milliseconds(5000);
   o.faults = faults;
   CheatRun run;
@@ -58,7 +59,8 @@ CheatRun RunWith(int n, Security security, const std::vector<FaultPlan>& faults,
   return run;
 }
 
-CheatRun RunBody(int n, Security security, const std::vector<FaultPlan>& faults) {
+CheatRun RunBody(int n, Security security, const std::vector<FaultPlan>& faults,
+                 Relay relay = Relay::kAllToAll) {
   return RunWith(n, security, faults, [n](Engine& e) -> Result<std::vector<Fp>> {
     const int me = e.self();
     std::vector<size_t> counts(n, 2);
@@ -78,7 +80,7 @@ CheatRun RunBody(int n, Security security, const std::vector<FaultPlan>& faults)
     Shares both = z;
     both.insert(both.end(), w.begin(), w.end());
     return e.Open(both, "products");
-  });
+  }, relay);
 }
 
 // Comparisons: party i inputs a_i = 7 i - 10 and b_i = 3 - 2 i; the body opens [a_i < b_i]
@@ -115,20 +117,24 @@ TEST(MaliciousEngine, HonestRunsGiveTheRightValuesAndVerifyEverything) {
       ASSERT_TRUE(run.outcomes[i].status.ok()) << run.outcomes[i].status.ToString();
       EXPECT_EQ(run.outputs[i], Expected(n));
       const EngineStats& s = run.outcomes[i].total_stats;
-      EXPECT_EQ(s.verifications, 1u);
+      // Before the squares' opening (the inputs and z, older than w's round), before the masked
+      // opening (w, older than the squares' round), and before the reveal (the squares).
+      EXPECT_EQ(s.verifications, 3u);
       EXPECT_EQ(s.verified_products, static_cast<uint64_t>(3 * n));  // z, w, the squares
       EXPECT_EQ(s.verified_inputs, static_cast<uint64_t>(2 * n));
     }
   }
 }
 
-TEST(MaliciousEngine, CostsThreeRoundsPerCheckAndTwiceTheProductBytes) {
+TEST(MaliciousEngine, CostsTwoOrThreeRoundsPerCheckAndTwiceTheProductBytes) {
   const int n = 5;
   CheatRun semi = RunBody(n, Security::kSemiHonest, {});
   CheatRun mal = RunBody(n, Security::kMalicious, {});
   ASSERT_TRUE(semi.outcomes[0].status.ok() && mal.outcomes[0].status.ok());
-  // Set-up's PRSS probe and the check's three rounds; the products share their rounds.
-  EXPECT_EQ(mal.outcomes[0].total_stats.rounds, semi.outcomes[0].total_stats.rounds + 4);
+  // Set-up's PRSS probe; two rounds for each check before an opening (their coins rode on the
+  // product rounds before); three for the reveal's check (a coin of its own, as the squares'
+  // round was the last). The products share their rounds.
+  EXPECT_EQ(mal.outcomes[0].total_stats.rounds, semi.outcomes[0].total_stats.rounds + 8);
   EXPECT_GT(mal.outcomes[0].total_stats.bytes_sent, semi.outcomes[0].total_stats.bytes_sent);
 }
 
@@ -148,10 +154,10 @@ TEST(MaliciousEngine, RefusesWhatItCannotVerify) {
   });
   ASSERT_TRUE(r.ok());
   for (const auto& out : *r) EXPECT_TRUE(out.status.ok()) << out.status.ToString();
-  o.engine.relay = Relay::kKing;
-  auto king = RunLocalCluster(kField, o, [](PartyContext&) { return Status::Ok(); });
-  ASSERT_TRUE(king.ok());
-  EXPECT_EQ((*king)[0].status.code(), StatusCode::kInvalidArgument);
+  o.engine.randomness = RandomnessMode::kInteractive;
+  auto interactive = RunLocalCluster(kField, o, [](PartyContext&) { return Status::Ok(); });
+  ASSERT_TRUE(interactive.ok());
+  EXPECT_EQ((*interactive)[0].status.code(), StatusCode::kInvalidArgument);
 }
 
 // What one cheat did to the honest parties.
@@ -216,7 +222,7 @@ TEST(MaliciousEngine, MaliciousModeCatchesTheSameCheat) {
   CheatRun run = RunBody(n, Security::kMalicious, faults);
   Verdict v = Judge(run, 0, n, Expected(n));
   EXPECT_EQ(v.detected, n - 1) << v.example;
-  EXPECT_NE(v.example.find("integrity check failed at the reveal of products"), std::string::npos)
+  EXPECT_NE(v.example.find("integrity check failed at the check before a masked opening"), std::string::npos)
       << v.example;
 }
 
@@ -278,6 +284,36 @@ TEST(MaliciousEngine, RandomisedCheatsAreNeverUndetected) {
               runs, detected_runs, no_effect_runs, semi_wrong_runs);
 }
 
+// The same through the king relay: a king that sends back a wrong value, to one party or to
+// all, is caught too (the check of what kings sent: every party's values the same, and each
+// opening matching its shares), as is every other deviation. Honest runs are right.
+TEST(MaliciousEngine, RandomisedCheatsThroughKingsAreNeverUndetected) {
+  std::mt19937_64 gen(20261225);
+  int runs = 0, detected_runs = 0;
+  for (int n : {3, 5, 7}) {
+    CheatRun honest = RunBody(n, Security::kMalicious, {}, Relay::kKing);
+    ASSERT_TRUE(honest.outcomes[0].status.ok()) << honest.outcomes[0].status.ToString();
+    ASSERT_EQ(honest.outputs[0], Expected(n));
+    const uint64_t rounds = honest.outcomes[0].total_stats.rounds;
+    for (int trial = 0; trial < 40; ++trial) {
+      const int cheater = static_cast<int>(gen() % n);
+      const uint64_t step = 2 + gen() % (rounds - 1);  // after set-up
+      const bool everyone = step != kMaliciousInputStep && gen() % 2;
+      const uint64_t to = everyone ? ~uint64_t{0} : uint64_t{1} << (gen() % n);
+      std::vector<FaultPlan> faults(n);
+      faults[cheater] = Cheat(step, to, gen() % 64, 1 + gen() % 1000000007, everyone && gen() % 2);
+      CheatRun run = RunBody(n, Security::kMalicious, faults, Relay::kKing);
+      Verdict v = Judge(run, cheater, n, Expected(n));
+      ++runs;
+      EXPECT_EQ(v.wrong, 0) << "n " << n << " cheater " << cheater << " step " << step;
+      EXPECT_EQ(v.other_abort, 0) << v.example;
+      if (v.detected > 0) ++detected_runs;
+    }
+  }
+  EXPECT_GT(detected_runs, runs / 2);
+  std::printf("king relay: %d cheats, %d detected, 0 undetected\n", runs, detected_runs);
+}
+
 // The comparison protocol (masks from random bits, a masked opening, the carry tree) under
 // randomised cheats, with both ways of opening the squares behind the bits.
 TEST(MaliciousEngine, RandomisedCheatsInComparisonsAreNeverUndetected) {
@@ -288,7 +324,10 @@ TEST(MaliciousEngine, RandomisedCheatsInComparisonsAreNeverUndetected) {
       CheatRun honest = RunCompare(n, Security::kMalicious, {}, squares);
       ASSERT_TRUE(honest.outcomes[0].status.ok()) << honest.outcomes[0].status.ToString();
       ASSERT_EQ(honest.outputs[0], ExpectedLess(n));
-      EXPECT_EQ(honest.outcomes[0].total_stats.verifications, 2u);  // preprocessing, reveal
+      // Preprocessing and the reveal; with reduced squares also the inputs, before the squares'
+      // opening (the squares' own product round came after the inputs).
+      EXPECT_EQ(honest.outcomes[0].total_stats.verifications,
+                squares == SquareOpening::kReduced ? 3u : 2u);
       const uint64_t rounds = honest.outcomes[0].total_stats.rounds;
       for (int trial = 0; trial < 30; ++trial) {
         const int cheater = static_cast<int>(gen() % n);

@@ -359,8 +359,10 @@ TEST(ConfigTest, Security) {
   ASSERT_TRUE(mal.ok()) << mal.status().message();
   EXPECT_EQ(mal->auction.security, privauction::Security::kMalicious);
   EXPECT_ERROR(Minimal("[auction]\nsecurity = \"paranoid\"\n"), "auction.security: must be one of");
-  EXPECT_ERROR(Minimal("[auction]\nsecurity = \"malicious\"\nrelay = \"king\"\n"),
-               "auction.security: \"malicious\" needs relay = \"all-to-all\" or \"auto\"");
+  // Both relays are covered (the king's second hop is checked).
+  EXPECT_TRUE(ParseConfig(Minimal("[auction]\nsecurity = \"malicious\"\nrelay = \"king\"\n"),
+                          "t.conf")
+                  .ok());
   EXPECT_ERROR(Minimal("[auction]\nsecurity = \"malicious\"\nalgorithm = \"paper\"\n"),
                "auction.security: \"malicious\" covers algorithm = \"bertsekas\" only");
   EXPECT_ERROR(Minimal("[auction]\nsecurity = \"malicious\"\n"

@@ -1298,8 +1298,8 @@ def scenario_malicious(tmp, cheat_daemon):
     auction optimally (every product verified, every opening checked against all shares), and
     report it; robot-03 then runs the test-only daemon built with the cheat hook
     (privauctiond-test-cheat), which adds an error to a product it reshares (the additive attack
-    no opening sees): every honest robot's auction aborts with the integrity error, none gets a
-    task; last, a fleet where one daemon stays "semi-honest" is refused at session set-up,
+    no opening sees), and then, as a king, to what it sends back: each time every honest
+    robot's auction aborts with the integrity error, none gets a task; last, a fleet where one daemon stays "semi-honest" is refused at session set-up,
     naming param.security, on every robot."""
     fleet = Fleet(tmp, 5, 0, extra_auction={"security": '"malicious"'})
     try:
@@ -1315,31 +1315,35 @@ def scenario_malicious(tmp, cheat_daemon):
         check(last.get("id") == "mal-1" and last.get("state") == "finished",
               f"status last_auction {last}")
         log = open(fleet.logs["robot-01"], errors="replace").read()
-        check("relay=all-to-all" in log and "security malicious" in log,
-              "the journal names the all-to-all relay and malicious security")
+        # At 5 peers the cost model picks the king relay, which malicious mode covers.
+        check("relay=king" in log and "security malicious" in log,
+              "the journal names the king relay and malicious security")
         print(f"5 robots, security = malicious: optimal, submit to last result {wall:.2f} s; "
               f"{last.get('iterations')} iterations, {last.get('rounds')} rounds, "
               f"{last.get('bytes_sent', 0) / 1e6:.2f} MB sent by {fleet.peers[0][0]}")
-        # robot-03 cheats: the test-only binary, a consistent error in its 6th product round.
+        # robot-03 cheats: the test-only binary, with a consistent error in its 6th product
+        # round (the additive attack), then as a king that alters what it sends back in its
+        # 4th king round.
         pid, _, sock = fleet.peer("robot-03")
-        fleet.kill(pid, signal.SIGTERM)
-        env = dict(os.environ, PRIVAUCTION_TEST_CHEAT="mul:5:1000")
-        fleet.start(pid, env=env, daemon=cheat_daemon)
-        wait_for(lambda: ctl("status", "--socket", sock).returncode == 0, 30, "cheat restart")
-        wait_for(lambda: all_links_up(fleet), 30, "links after the restart")
-        submit_all(fleet, "mal-cheat", values)
-        res = results(fleet, "mal-cheat")
-        reasons = set()
-        for rpid, (rc, d) in res.items():
-            if rpid == "robot-03":
-                continue
-            check(d.get("state") == "aborted" and "integrity check failed" in d.get("reason", ""),
-                  f"{rpid}: the cheat must end in the integrity abort, got {d}")
-            check(d.get("task") is None, f"{rpid}: no task from a cheated auction")
-            reasons.add(d["reason"])
-        check(len(reasons) == 1, f"the honest robots' reasons differ: {reasons}")
-        print(f"robot-03 cheating (mul round 5, +1000): all 4 honest robots aborted: "
-              f"{reasons.pop()}")
+        for n, cheat in enumerate(("mul:5:1000", "king:3:1000")):
+            fleet.kill(pid, signal.SIGTERM)
+            env = dict(os.environ, PRIVAUCTION_TEST_CHEAT=cheat)
+            fleet.start(pid, env=env, daemon=cheat_daemon)
+            wait_for(lambda: ctl("status", "--socket", sock).returncode == 0, 30, "cheat restart")
+            wait_for(lambda: all_links_up(fleet), 30, "links after the restart")
+            submit_all(fleet, f"mal-cheat-{n}", values)
+            res = results(fleet, f"mal-cheat-{n}")
+            reasons = set()
+            for rpid, (rc, d) in res.items():
+                if rpid == "robot-03":
+                    continue
+                check(d.get("state") == "aborted" and
+                      "integrity check failed" in d.get("reason", ""),
+                      f"{rpid}: the cheat {cheat} must end in the integrity abort, got {d}")
+                check(d.get("task") is None, f"{rpid}: no task from a cheated auction")
+                reasons.add(d["reason"])
+            check(len(reasons) == 1, f"the honest robots' reasons differ: {reasons}")
+            print(f"robot-03 cheating ({cheat}): all 4 honest robots aborted: {reasons.pop()}")
         fleet.kill(pid, signal.SIGTERM)
         fleet.start(pid)
         wait_for(lambda: ctl("status", "--socket", sock).returncode == 0, 30, "honest restart")

@@ -115,8 +115,11 @@ enum class Security {
   // without opening r), every dealt input is checked to lie on one degree-t polynomial, and
   // every opening is checked against all N shares. Verify runs the checks; Open, OpenTo,
   // OpenToEach and SendClientOutputs run it first, so nothing is revealed from an unverified
-  // product. Products the engine cannot see the factors of (Reshare, FusedRound of local
-  // products) are refused. This revision needs PRSS and the all-to-all relay.
+  // product, and every round that opens a masked value first checks the products older than
+  // the latest product round (a statistical mask does not hide an error times a secret).
+  // Products the engine cannot see the factors of (Reshare, FusedRound of local products) are
+  // refused. With the king relay, what kings send back is checked too (every
+  // party must have got the same values, and each opening must match its shares). Needs PRSS.
   kMalicious,
 };
 
@@ -133,6 +136,7 @@ enum class CheatPhase {
   kOpen,     // degree-t openings (OpenMasked, Open, the checks' coin)
   kBits,     // degree-2t openings (OpenProducts: the squares behind random bits)
   kOutput,   // OpenTo / OpenToEach shares to their receiver
+  kKing,     // the king relay's second hop: the values a king sends back
 };
 struct TestCheat {
   CheatPhase phase = CheatPhase::kNone;
@@ -286,9 +290,10 @@ class Engine {
                                          const Shares& d);
 
   // Malicious security (Security::kMalicious): checks every product made and every input dealt
-  // since the last Verify, three rounds (a public coin; the reduced random linear combination
-  // of the product checks, with the opening of a masked random combination of the inputs; the
-  // zero test of that combination times a random value). Fails the session with
+  // and not yet checked, two or three rounds (a public coin, unless the latest product round
+  // opened one after everything pending; the reduced random linear combination of the product
+  // checks, with the opening of a masked random combination of the inputs; the zero test of
+  // that combination times a random value). Fails the session with
   // "integrity check failed at <phase>: ..." when a party deviated. A no-op (no rounds) in
   // semi-honest mode or with nothing pending; every party must call it at the same points.
   Status Verify(std::string_view phase);
@@ -301,7 +306,9 @@ class Engine {
   }
   Security security() const { return options_.security; }
   // Products and inputs waiting for Verify.
-  size_t pending_checks() const { return check_rx_.size() + check_dealt_.size(); }
+  size_t pending_checks() const {
+    return check_rx_.size() + check_dealt_.size() + check_king_.size() + check_open_x_.size();
+  }
   // What a party keeps for one check: about 3 elements per product term, 1 per dealt share
   // (16 bytes each). Past this many, Mul verifies on its own (at the same point on every party: the
   // sizes are public), so a long phase cannot make the engine hold more.
@@ -379,9 +386,22 @@ class Engine {
   // checked against every share when check_openings is on.
   Result<std::vector<Fp>> ReconstructAt(const std::vector<std::vector<Fp>>& from_all,
                                         size_t offset, size_t count, int d);
-  // FusedRound without the malicious-mode guard (the engine's own rounds).
+  // FusedRound without the malicious-mode guard (the engine's own rounds). In malicious mode
+  // it first checks what an opening needs checked, and a round that reduces products also
+  // opens the coin of the next check (CheckedRound). The checks' own rounds are AllToAllRound.
   Result<FusedResult> Round(const Shares& local, const Shares& to_open,
                             const Shares& local_to_open);
+  Result<FusedResult> RelayRound(const Shares& local, const Shares& to_open,
+                                 const Shares& local_to_open);
+  Result<FusedResult> CheckedRound(const Shares& local, const Shares& to_open,
+                                   const Shares& local_to_open);
+  // Malicious mode: checks the products and inputs the last coin covers (those recorded before
+  // the latest round that reduced products), two rounds; a no-op when it covers nothing.
+  Status CheckCovered(std::string_view phase);
+  bool HasUncovered() const {
+    return check_z_.size() > covered_z_ || check_dealt_.size() > covered_dealt_ ||
+           !check_king_.empty() || !check_open_x_.empty();
+  }
   // Malicious mode: refuses a round whose products the engine cannot verify.
   Status CheckVerifiable(const Shares& local, const Shares& local_to_open, const char* what) const;
   // Malicious mode: records products z_k = x_k * y_k for Verify, with [r x_k] and [y_k].
@@ -462,6 +482,16 @@ class Engine {
   Fp mac_key_{};
   Shares check_rx_, check_y_, check_z_, check_dealt_;
   std::vector<size_t> check_out_;
+  // The king relay: every value this party got in a second hop (its parties must have got the
+  // same), and each degree-t opening made through a king with this party's share of it.
+  Shares check_king_, check_open_x_, check_open_v_;
+  // Entries were recorded before the latest round that reduced products: an opening must check
+  // them first (CheckedRound).
+  bool older_pending_ = false;
+  // The coin opened in the latest round that reduced products, and how many of the pending
+  // outputs, terms and dealt shares it covers (all recorded before that round).
+  Fp coin_{};
+  size_t covered_z_ = 0, covered_rx_ = 0, covered_dealt_ = 0;
   std::string context_, phase_;
   uint64_t cheat_seen_ = 0;  // rounds of options_.test_cheat.phase so far
   std::optional<Status> aborted_;
