@@ -192,8 +192,8 @@ void AddAuctionOptions(CLI::App* app, AuctionArgs* a) {
                   "what the honest parties got")
       ->check(NumberRange(0, 300));
   app->add_option("--test-cheat-at", a->test_cheat_at,
-                  "test hook: the phase: input, mul, reshare, open, bits or output")
-      ->check(CLI::IsMember({"input", "mul", "reshare", "open", "bits", "output"}));
+                  "test hook: the phase: input, mul, reshare, king, open, bits or output")
+      ->check(CLI::IsMember({"input", "mul", "reshare", "king", "open", "bits", "output"}));
   app->add_option("--test-cheat-occurrence", a->test_cheat_occurrence,
                   "test hook: the cheat's round among that phase's rounds (from 0)");
   app->add_option("--test-cheat-delta", a->test_cheat_delta, "test hook: the error added")

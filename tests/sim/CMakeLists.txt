@@ -264,6 +264,12 @@ add_test(NAME sim.020_four_party_processes_with_defaults
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_kill.py ${SIM} defaults 4)
 add_test(NAME sim.021_ten_party_processes_with_defaults
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_kill.py ${SIM} defaults 10)
+# Issue 27: the cheating-party test hook at every phase, both relays, malicious mode: no wrong
+# task, and every cheat that changed something ends in the integrity abort on every honest party.
+add_test(NAME sim.050_test_cheat_every_phase
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_cheat.py ${SIM}
+                 ${INPUTS}/five_robots.json)
+set_tests_properties(sim.050_test_cheat_every_phase PROPERTIES PASS_REGULAR_EXPRESSION "PASS")
 set_tests_properties(sim.020_four_party_processes_with_defaults PROPERTIES TIMEOUT 300)
 set_tests_properties(sim.021_ten_party_processes_with_defaults PROPERTIES TIMEOUT 1800
                      LABELS long RUN_SERIAL TRUE)
