@@ -480,7 +480,7 @@ void FleetService::LogSetUp(const AuctionJob& job) const {
                                      static_cast<double>(bytes) * fixed / 1e6)
                        : std::string("; the iteration count depends on the rows"),
              malicious ? "; security malicious: these are semi-honest figures, expect about "
-                         "twice the bytes and 1.1 to 1.3 times the rounds"
+                         "twice the bytes and 1.2 to 1.7 times the rounds"
                        : "");
 }
 
