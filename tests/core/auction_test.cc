@@ -535,6 +535,12 @@ TEST(Auction, RectangularInstancesGiveNoTaskToExtraRobots) {
 // tasks than robots and (transposed) more robots than tasks; the one-phase fixed-iteration mode
 // gives the same optimum.
 TEST(Auction, RectangularPriceWarTakesTheScaledPath) {
+  // Under qemu (scripts/test-cross sets PRIVAUCTION_AUCTION_SCALE below 1) this test took 460 s
+  // on armhf: there it runs one variant per relay and argmax (all-pairs all-to-all, tournament
+  // king) for the wide instance and the second alone for the tall one, and not the
+  // fixed-iteration mode (natively it runs everything).
+  const char* scale = std::getenv("PRIVAUCTION_AUCTION_SCALE");
+  const bool reduced = scale != nullptr && std::atof(scale) < 1;
   const Values wide = {{900, 900, 3, 0}, {900, 900, 5, 0}, {900, 900, 2, 1}};
   Values tall(4, std::vector<int64_t>(3));
   for (int i = 0; i < 4; ++i) {
@@ -549,6 +555,7 @@ TEST(Auction, RectangularPriceWarTakesTheScaledPath) {
     ASSERT_GT(ref->phase_iterations.size(), 1u);  // past the quick phase
     ASSERT_GE(ref->reverse_iterations, 1);
     for (int variant = 0; variant < 4; ++variant) {
+      if (reduced && variant != 3 && (n == 4 || variant != 0)) continue;
       AuctionParams q = p;
       q.variants.argmax = (variant & 1) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
       const Relay relay = (variant & 2) ? Relay::kKing : Relay::kAllToAll;
@@ -563,6 +570,7 @@ TEST(Auction, RectangularPriceWarTakesTheScaledPath) {
       for (const RevealRecord& r : run.reveals) done += r.label == "done" ? r.count : 0;
       EXPECT_EQ(done, static_cast<uint64_t>(ref->iterations));  // one done bit per iteration
     }
+    if (reduced) continue;  // the fixed-iteration run is most of the time (hundreds of iterations)
     auto one = PlainRectangularOnePhase(v, p.ell, 100000);
     ASSERT_TRUE(one.ok());
     p.fixed_iterations = one->iterations;

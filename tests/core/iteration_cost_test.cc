@@ -6,6 +6,8 @@
 // without reverse iterations.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+
 #include <random>
 #include <string>
 
@@ -15,6 +17,14 @@
 
 namespace privauction {
 namespace {
+
+// Under qemu (scripts/test-cross sets PRIVAUCTION_AUCTION_SCALE below 1; the 7-party shapes
+// took minutes each on armhf) the tests run the variants k = 0, 4, 8, 12 and 15 of 16: both
+// relays, argmax methods, square openings and randomness modes, not every combination.
+bool SkipVariantUnderQemu(int k) {
+  const char* scale = std::getenv("PRIVAUCTION_AUCTION_SCALE");
+  return scale != nullptr && std::atof(scale) < 1 && k % 4 != 0 && k != 15;
+}
 
 using Values = std::vector<std::vector<int64_t>>;
 
@@ -92,6 +102,7 @@ TEST_P(IterationCostTest, OneIterationEqualsTheFormula) {
     const Values v = SlowInstance(M, M, p, 3, 1000 * N + M);
     ASSERT_FALSE(v.empty());
     for (int k = 0; k < 16; ++k) {
+      if (SkipVariantUnderQemu(k)) continue;
       const Relay relay = (k & 1) ? Relay::kKing : Relay::kAllToAll;
       p.variants.argmax = (k & 2) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
       p.variants.squares = (k & 4) ? SquareOpening::kDirect : SquareOpening::kReduced;
@@ -156,6 +167,7 @@ TEST_P(RectangularCostTest, OneIterationEqualsTheFormula) {
   const Values v = SlowInstance(c.n, c.m, p, 3, 100 * c.parties + 10 * c.n + c.m);
   ASSERT_FALSE(v.empty()) << "no instance needs more than 3 iterations";
   for (int k = 0; k < 16; ++k) {
+    if (SkipVariantUnderQemu(k)) continue;
     const RectVariant var = SetRectVariant(k, c, &p);
     const Relay relay = var.relay;
     const RandomnessMode randomness = var.randomness;
@@ -216,6 +228,7 @@ TEST_P(CleanUpCostTest, OneCleanUpIterationEqualsTheFormula) {
   const Values v = CleanUpInstance(c.n, c.m, 7 * c.parties + 100 * c.n + c.m, &before);
   ASSERT_FALSE(v.empty()) << "no instance with a clean-up of 3 iterations";
   for (int k = 0; k < 16; ++k) {
+    if (SkipVariantUnderQemu(k)) continue;
     const RectVariant var = SetRectVariant(k, c, &p);
     const Relay relay = var.relay;
     const RandomnessMode randomness = var.randomness;

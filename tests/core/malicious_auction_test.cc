@@ -176,7 +176,9 @@ int Trials() {
   const char* env = std::getenv("PRIVAUCTION_CHEAT_TRIALS");
   // scripts/test-cross scales the auction tests down under qemu (PRIVAUCTION_AUCTION_SCALE).
   const char* scale = std::getenv("PRIVAUCTION_AUCTION_SCALE");
-  if (env == nullptr && scale != nullptr && std::atof(scale) < 1) return 150;
+  // (60: at 150 the armhf stage spent 100 s here, most of it counting each configuration's
+  // rounds per phase.)
+  if (env == nullptr && scale != nullptr && std::atof(scale) < 1) return 60;
 #ifdef PRIVAUCTION_SANITIZE_BUILD
   const int fallback = 150;  // the sanitizers make every run several times slower
 #else
@@ -185,8 +187,9 @@ int Trials() {
   return env != nullptr ? std::atoi(env) : fallback;
 }
 
-// >= 1000 randomised cheats (PRIVAUCTION_CHEAT_TRIALS; 150 under the sanitizers and qemu): 0 wrong
-// tasks delivered to honest robots in malicious mode; in semi-honest mode some are.
+// >= 1000 randomised cheats (PRIVAUCTION_CHEAT_TRIALS; 150 under the sanitizers, 60 under
+// qemu): 0 wrong tasks delivered to honest robots in malicious mode; in semi-honest mode some
+// are.
 TEST(MaliciousAuction, RandomisedCheatsNeverDeliverAWrongTask) {
   const std::vector<Config> configs = Configs();
   std::vector<std::vector<std::optional<int>>> baseline;
