@@ -214,7 +214,7 @@ Status ResolveVariants(const AuctionRunOptions& o, int parties, bool prss, Aucti
   if (o.squares != "auto" && !(request.squares = SquaresFromName(o.squares))) {
     return Status::InvalidArgument("--squares must be auto, reduced or direct");
   }
-  const CostShape shape = AuctionCostShape(*params, n, m, parties, prss);
+  const CostShape shape = AuctionCostShape(*params, n, m, parties, prss, o.security);
   const VariantChoice choice = privauction::ResolveVariants(shape, o.link, request);
   engine->relay = choice.relay;
   params->variants = choice.variants;
@@ -474,7 +474,7 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
     return nlohmann::json{{"plan_only", true}, {"robots", n},          {"tasks", m},
                           {"helpers", o.helpers}, {"parties", n + o.helpers},
                           {"committee", o.committee}, {"threshold", (C - 1) / 2},
-                          {"variants", variants}};
+                          {"security", SecurityName(o.security)}, {"variants", variants}};
   }
   SimResults res;
   res.tasks.resize(n);
@@ -516,8 +516,7 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   if (o.test_cheat_party >= 0) {
     nlohmann::json report = CheatReport(o, params, res, outs);
     return nlohmann::json{{"test_cheat", report},
-                          {"security", o.security == Security::kMalicious ? "malicious"
-                                                                           : "semi-honest"},
+                          {"security", SecurityName(o.security)},
                           {"no_wrong_task", report["honest_wrong_tasks"] == 0}};
   }
   for (const auto& out : outs) {

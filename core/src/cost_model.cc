@@ -51,7 +51,8 @@ VariantChoice ChooseVariants(const CostShape& s, const LinkModel& link) {
   return best;
 }
 
-CostShape AuctionCostShape(const AuctionParams& params, int n, int m, int parties, bool prss) {
+CostShape AuctionCostShape(const AuctionParams& params, int n, int m, int parties, bool prss,
+                           Security security) {
   const int M = std::max(n, m);
   CostShape shape;
   shape.parties = parties;
@@ -66,6 +67,7 @@ CostShape AuctionCostShape(const AuctionParams& params, int n, int m, int partie
   }
   shape.diff_bits = AuctionDiffBits(params, n, m);
   shape.prss = prss;
+  shape.security = security;
   return shape;
 }
 
@@ -103,6 +105,9 @@ std::string VariantsText(Relay relay, const ProtocolVariants& v) {
 std::string RelayName(Relay r) { return r == Relay::kKing ? "king" : "all-to-all"; }
 std::string ArgmaxName(ArgmaxMethod a) {
   return a == ArgmaxMethod::kTournament ? "tournament" : "all-pairs";
+}
+std::string SecurityName(Security s) {
+  return s == Security::kMalicious ? "malicious" : "semi-honest";
 }
 std::string SquaresName(SquareOpening s) { return s == SquareOpening::kDirect ? "direct" : "reduced"; }
 

@@ -32,6 +32,10 @@
 //  8. the opening of [done]: (0, 1, 0).
 // Rounds, frames and bytes are the sums over these rounds of FusedRoundCost and, without PRSS,
 // InteractiveRandomCost.
+//
+// Malicious mode (CostShape::security): a product round also reduces each product's MAC, a
+// round of sums (Sums below) one MAC per term, and the checks' rounds are counted by replaying
+// the engine's check state on counts (CheckState; doc/protocols.md, "Malicious mode").
 #include <algorithm>
 #include <vector>
 
@@ -42,6 +46,23 @@ namespace privauction {
 
 namespace {
 
+// Malicious mode (Security::kMalicious): what the engine holds for its checks, in counts,
+// mirroring engine_verify.cc (CheckedRound, Verify, CheckCovered) so that the rounds its checks
+// add, and the coin riding on a product round, are counted exactly. A steady-state iteration
+// starts with nothing pending: the reveal of [done] before it ran Verify.
+struct CheckState {
+  size_t z = 0, rx = 0;             // recorded outputs and terms (check_z_, check_rx_)
+  size_t covered_z = 0, covered_rx = 0;
+  size_t king = 0, king_opens = 0;  // values kings sent back; degree-t openings through kings
+  bool older_pending = false;
+  size_t pending() const { return rx + king + king_opens; }
+  bool uncovered() const { return z > covered_z || king > 0 || king_opens > 0; }
+  void Cover() {
+    covered_z = z;
+    covered_rx = rx;
+  }
+};
+
 // Adds up the rounds of one iteration.
 struct IterationCounter {
   Relay relay;
@@ -49,14 +70,96 @@ struct IterationCounter {
   int n, t;
   size_t w;
   int mask_bits;  // m = b - 1
+  bool malicious = false;
   RoundCost total;
+  CheckState check;
 
+  static IterationCounter For(const CostShape& s, Relay relay) {
+    IterationCounter c{relay, s.prss, s.parties, s.threshold, s.element_bytes, s.diff_bits - 1,
+                       s.security == Security::kMalicious, {}, {}};
+    return c;
+  }
+
+  // A multiplication round (Mul, MulAndOpenMasked, MulAndOpenProducts, OpenMasked): `products`
+  // products reduced, `opens` degree-t and `product_opens` degree-2t values opened. In
+  // malicious mode every product and degree-2t opening also reduces the MAC of its left factor.
   void Round(size_t products, size_t opens, size_t product_opens = 0) {
-    total += FusedRoundCost(relay, prss, n, t, RoundShape{products, opens, product_opens}, w);
+    if (!malicious) return RelayRound(products, opens, product_opens);
+    EngineRound(2 * products + product_opens, opens, product_opens);
+    Record(products + product_opens, products + product_opens);
+  }
+  // ReduceSums: `outputs` sums of `terms` products in all (malicious: one MAC per term).
+  void Sums(size_t outputs, size_t terms) {
+    if (!malicious) return RelayRound(outputs, 0);
+    EngineRound(outputs + terms, 0, 0);
+    Record(outputs, terms);
+  }
+  // Engine::Open (the reveal of [done]): malicious mode checks everything first and opens
+  // all-to-all, whatever the relay.
+  void Open(size_t count) {
+    if (!malicious) return RelayRound(0, count);
+    Verify();
+    AllToAll(0, count, 0);
+  }
+  void Verify() {
+    if (!malicious || check.pending() == 0) return;
+    if (check.uncovered()) {  // a coin of its own
+      AllToAll(0, 1, 0);
+      check.Cover();
+    }
+    CheckCovered();
   }
   void Random(size_t elements, size_t integers) {
     if (!prss) total += InteractiveRandomCost(n, t, elements, integers, w);
   }
+
+ private:
+  void RelayRound(size_t products, size_t opens, size_t product_opens = 0) {
+    total += FusedRoundCost(relay, prss, n, t, RoundShape{products, opens, product_opens}, w);
+    if (malicious && relay == Relay::kKing) {
+      check.king += products + opens + product_opens;
+      check.king_opens += opens;
+    }
+  }
+  void AllToAll(size_t products, size_t opens, size_t product_opens) {
+    total += FusedRoundCost(Relay::kAllToAll, prss, n, t,
+                            RoundShape{products, opens, product_opens}, w);
+  }
+  // Engine::CheckedRound with `local` local values.
+  void EngineRound(size_t local, size_t opens, size_t product_opens) {
+    const bool king = relay == Relay::kKing;
+    if (opens + product_opens > 0 && check.older_pending) {
+      if (king) {
+        Verify();
+      } else {
+        CheckCovered();
+      }
+    }
+    if (local == 0) return RelayRound(0, opens, product_opens);
+    check.older_pending = check.pending() > 0;
+    if (king || !check.uncovered()) return RelayRound(local, opens, product_opens);
+    RelayRound(local, opens + 1, product_opens);  // the coin rides along
+    check.Cover();
+  }
+  void Record(size_t outputs, size_t terms) {
+    check.z += outputs;
+    check.rx += terms;
+    if (check.pending() > Engine::kMaxPendingChecks) Verify();
+  }
+  // Engine::CheckCovered: the reduction of T with the kings' checks opened, then the zero test.
+  void CheckCovered() {
+    const size_t products = check.covered_z, kings = check.king, opens = check.king_opens;
+    if (products == 0 && kings == 0) return;
+    AllToAll(products > 0 ? 1 : 0, (opens > 0 ? 1 : 0) + (kings > 0 ? 1 : 0), 0);
+    if (products > 0) AllToAll(0, 0, 1);
+    check.z -= products;
+    check.rx -= check.covered_rx;
+    check.covered_z = check.covered_rx = 0;
+    check.king = check.king_opens = 0;
+    check.older_pending = false;
+  }
+
+ public:
   // PrepSupply::Ensure(1): `comparisons` masks of mask_bits random bits and a random integer,
   // power tuples of degree `degree` for `inputs` small-range values, the squares of the bits.
   void Preprocessing(size_t comparisons, size_t inputs, size_t degree, SquareOpening squares) {
@@ -72,6 +175,7 @@ struct IterationCounter {
       h = 4;
     }
     for (; h < degree; h *= 2) Round(level(h), 0);
+    Verify();  // malicious mode: the squares behind the bits, before any mask hides a value
   }
   // LessThanZero: the masked opening, then BitLessThanPublic's carry tree.
   void Ltz(size_t count) {
@@ -105,7 +209,7 @@ struct IterationCounter {
       Ltz(vectors * comparisons + (extra_done ? 0 : extra));
       extra_done = true;
       Round(vectors * products, 0);
-      if (inner > 0) Round(vectors * inner, 0);
+      if (inner > 0) Sums(vectors * inner, 4 * vectors * inner);  // runner-up inner products
       leaf = std::move(next_leaf);
       width = std::move(next_width);
     }
@@ -138,7 +242,8 @@ RoundCost RectangularIterationCost(const CostShape& s, IterationCounter c, bool 
     c.Ltz(R * (C * (C - 1) / 2));
     c.Round(0, RC);
   }
-  c.Round(2 * R + RC, 0);
+  const size_t picks = tournament ? 2 : 3;  // terms per (row, item) of rounds 1 and 3
+  c.Sums(2 * R + RC, picks * RC);
   c.Round(RC, 0);
   if (tournament) {
     c.Tournament(C, R, false, C);
@@ -146,9 +251,9 @@ RoundCost RectangularIterationCost(const CostShape& s, IterationCounter c, bool 
     c.Ltz(C * (R * (R - 1) / 2) + C);
     c.Round(0, RC);
   }
-  c.Round(2 * RC + C, 0);
+  c.Sums(2 * RC + C, picks * RC);
   c.Round(0, 1);
-  c.Round(0, 1);
+  c.Open(1);
   return c.total;
 }
 
@@ -179,7 +284,7 @@ size_t CleanUpComparisons(size_t R, size_t C, bool tournament) {
 //  9. best offer of R bidders with R "no offer" tests: all pairs LTZ(R C (C - 1) / 2 + R),
 //     (0, R C, 0); tournament with the tests in the first level;
 // 10. owners, prices and (all pairs) profits: (2 R C + C (+ R), 0, 0).
-RoundCost CleanUpIterationCost(const CostShape& s, IterationCounter c, bool tournament,
+RoundCost CleanUpIterationCost(const CostShape& s, IterationCounter& c, bool tournament,
                                SquareOpening squares) {
   const size_t R = static_cast<size_t>(s.rows), C = static_cast<size_t>(s.cols), RC = R * C;
   c.Preprocessing(CleanUpComparisons(R, C, tournament), tournament ? 1 : 3 * RC + C,
@@ -189,11 +294,11 @@ RoundCost CleanUpIterationCost(const CostShape& s, IterationCounter c, bool tour
   } else {
     c.Ltz(C * (R * (R - 1) / 2) + C);
     c.Round(0, RC);
-    c.Round(2 * C, 0);
+    c.Sums(2 * C, 2 * RC);
   }
   c.Round(C, 0);
   c.Ltz(2 * C + 1);
-  c.Round(0, 1);
+  c.Open(1);
   c.Round(2 * C, 0);
   c.Round(RC + C, 0);
   c.Round(2 * RC, 0);
@@ -203,7 +308,7 @@ RoundCost CleanUpIterationCost(const CostShape& s, IterationCounter c, bool tour
     c.Ltz(R * (C * (C - 1) / 2) + R);
     c.Round(0, RC);
   }
-  c.Round(2 * RC + C + (tournament ? 0 : R), 0);
+  c.Sums(2 * RC + C + (tournament ? 0 : R), (tournament ? 3 : 4) * RC);
   return c.total;
 }
 
@@ -211,13 +316,19 @@ RoundCost CleanUpIterationCost(const CostShape& s, IterationCounter c, bool tour
 
 RoundCost RectangularCleanUpIterationCost(const CostShape& s, Relay relay,
                                           const ProtocolVariants& v) {
-  IterationCounter c{relay, s.prss, s.parties, s.threshold, s.element_bytes, s.diff_bits - 1, {}};
   if (s.rows == 0) return RoundCost{};
-  return CleanUpIterationCost(s, c, v.argmax == ArgmaxMethod::kTournament, v.squares);
+  // Malicious mode: an iteration starts with the checks the one before left pending (its last
+  // round reduces products), so the steady state is the second iteration of two.
+  IterationCounter c = IterationCounter::For(s, relay);
+  const bool tournament = v.argmax == ArgmaxMethod::kTournament;
+  CleanUpIterationCost(s, c, tournament, v.squares);
+  c.total = RoundCost{};
+  CleanUpIterationCost(s, c, tournament, v.squares);
+  return c.total;
 }
 
 RoundCost BertsekasIterationCost(const CostShape& s, Relay relay, const ProtocolVariants& v) {
-  IterationCounter c{relay, s.prss, s.parties, s.threshold, s.element_bytes, s.diff_bits - 1, {}};
+  IterationCounter c = IterationCounter::For(s, relay);
   if (s.rows > 0) {
     return RectangularIterationCost(s, c, v.argmax == ArgmaxMethod::kTournament, v.squares);
   }
@@ -241,7 +352,9 @@ RoundCost BertsekasIterationCost(const CostShape& s, Relay relay, const Protocol
     c.Round(0, V * M + (s.reverse ? 1 : 0));
   }
   // 3, 4. Rounds 1 and 2.
-  c.Round(s.reverse ? 5 * M + 2 * MM + 1 : 2 * M + MM, 0);
+  const size_t all_pairs = tournament ? 0 : 1, rev = s.reverse ? 1 : 0;
+  c.Sums(s.reverse ? 5 * M + 2 * MM + 1 : 2 * M + MM,
+         MM * (2 + all_pairs * (1 + rev)) + rev * (MM * (2 + all_pairs) + 1));
   c.Round(s.reverse ? 4 * MM + M : MM, 0);
   // 5. Best bid (and offer) with the "no bid" tests.
   if (tournament) {
@@ -251,7 +364,7 @@ RoundCost BertsekasIterationCost(const CostShape& s, Relay relay, const Protocol
     c.Round(0, V * M);
   }
   // 6. Round 3; 7. the end-of-iteration tests; 8. the opening of [done].
-  c.Round(S * (2 * MM + S * M), 0);
+  c.Sums(S * (2 * MM + S * M), MM * (2 + all_pairs + rev) + rev * MM * (3 + all_pairs));
   if (s.reverse) {
     c.Round(MM + 2 * M, 0);
     c.Round(0, 2);
@@ -259,7 +372,7 @@ RoundCost BertsekasIterationCost(const CostShape& s, Relay relay, const Protocol
   } else {
     c.Round(0, 1);
   }
-  c.Round(0, 1);
+  c.Open(1);
   return c.total;
 }
 

@@ -69,7 +69,9 @@ privauction::Result<privauction::VariantChoice> FleetVariants(const PartyOrder& 
                                                       (parties - 1) / 2);
   privauction::VariantRequest request = config.variants;
   return privauction::ResolveVariants(
-      privauction::AuctionCostShape(params, order.robots, job.tasks, parties, prss), config.link,
+      privauction::AuctionCostShape(params, order.robots, job.tasks, parties, prss,
+                                    config.security),
+      config.link,
       request);
 }
 
@@ -120,8 +122,7 @@ net::SessionProposal FleetProposal(const PartyOrder& order, const AuctionConfig&
   add("task_count", std::to_string(m));
   add("randomness", "auto");
   add("prf", privauction::PrfKindName(config.prf));
-  add("security", config.security == privauction::Security::kMalicious ? "malicious"
-                                                                       : "semi-honest");
+  add("security", privauction::SecurityName(config.security));
   add("variants", privauction::VariantsText(variants.relay, variants.variants));
   p.task_hash = job.task_hash;
   return p;

@@ -470,18 +470,16 @@ void FleetService::LogSetUp(const AuctionJob& job) const {
   }
   const int robots = OrderOf(job).robots;
   const int fixed = config_.auction.fixed_iterations;
-  // The cost model counts the semi-honest protocol (doc/threat-model.md, "Malicious security").
+  // The cost model counts the checks of malicious mode too (iteration_cost.cc).
   const bool malicious = config_.auction.security == privauction::Security::kMalicious;
   log_->info("auction {}: session set up; {} robots x {} tasks, per iteration {} rounds and "
-             "{:.2f} MB per computing peer (cost model){}{}",
+             "{:.2f} MB per computing peer (cost model{}){}",
              job.auction, robots, job.tasks, rounds, static_cast<double>(bytes) / 1e6,
+             malicious ? ", security malicious" : "",
              fixed > 0 ? fmt::format("; {} fixed iterations: about {} rounds, {:.1f} MB in all",
                                      fixed, rounds * static_cast<uint64_t>(fixed),
                                      static_cast<double>(bytes) * fixed / 1e6)
-                       : std::string("; the iteration count depends on the rows"),
-             malicious ? "; security malicious: these are semi-honest figures, expect about "
-                         "twice the bytes and 1.2 to 1.7 times the rounds"
-                       : "");
+                       : std::string("; the iteration count depends on the rows"));
 }
 
 std::string FleetService::LinkError(const PartyOrder& order, int core) const {

@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
-
+#include <optional>
 #include <random>
 #include <string>
 
@@ -35,13 +35,14 @@ struct Counters {
 };
 
 Counters RunCapped(const Values& v, int parties, AuctionParams p, int cap, Relay relay,
-                   RandomnessMode randomness) {
+                   RandomnessMode randomness, Security security = Security::kSemiHonest) {
   const int n = static_cast<int>(v.size()), m = static_cast<int>(v[0].size());
   p.max_iterations = cap;
   ClusterOptions o;
   o.parties = parties;
   o.engine.relay = relay;
   o.engine.randomness = randomness;
+  o.engine.security = security;
   o.engine.receive_timeout = std::chrono::milliseconds(60000);
   auto r = RunLocalCluster(Field::Mersenne127(), o, [&](PartyContext& ctx) -> Status {
     Engine& e = ctx.engine();
@@ -243,6 +244,113 @@ TEST_P(CleanUpCostTest, OneCleanUpIterationEqualsTheFormula) {
     EXPECT_EQ(measured.rounds, formula.rounds) << name;
     EXPECT_EQ(measured.messages, formula.messages) << name;
     EXPECT_EQ(measured.bytes, formula.bytes) << name;
+  }
+}
+
+// Malicious mode (Security::kMalicious, PRSS): the MACs' reductions and the checks' rounds
+// (CheckedRound, Verify) against the engine, for both relays, argmax methods and square
+// openings (variant k in [0, 8)); under qemu k = 0 and 7 only.
+struct MaliciousVariant {
+  Relay relay;
+  std::string name;
+};
+std::optional<MaliciousVariant> SetMaliciousVariant(int k, const std::string& shape,
+                                                    AuctionParams* p) {
+  const char* scale = std::getenv("PRIVAUCTION_AUCTION_SCALE");
+  if (scale != nullptr && std::atof(scale) < 1 && k != 0 && k != 7) return std::nullopt;
+  const Relay relay = (k & 1) ? Relay::kKing : Relay::kAllToAll;
+  p->variants.argmax = (k & 2) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
+  p->variants.squares = (k & 4) ? SquareOpening::kDirect : SquareOpening::kReduced;
+  return MaliciousVariant{relay, shape + " malicious " + VariantsText(relay, p->variants)};
+}
+
+void ExpectEqualCost(const RoundCost& measured, const RoundCost& formula,
+                     const std::string& name) {
+  EXPECT_EQ(measured.rounds, formula.rounds) << name;
+  EXPECT_EQ(measured.messages, formula.messages) << name;
+  EXPECT_EQ(measured.bytes, formula.bytes) << name;
+}
+
+TEST_P(IterationCostTest, MaliciousIterationEqualsTheFormula) {
+  const int N = GetParam().parties, M = GetParam().M;
+  for (int reverse_after : {0, 12}) {
+    AuctionParams p;
+    p.ell = 10;
+    p.bertsekas.reverse_after = reverse_after;
+    p.bertsekas.start_sweeps = 1;
+    const Values v = SlowInstance(M, M, p, 3, 1000 * N + M);
+    ASSERT_FALSE(v.empty());
+    for (int k = 0; k < 8; ++k) {
+      const auto var = SetMaliciousVariant(
+          k, "N=" + std::to_string(N) + " M=" + std::to_string(M) + " reverse_after=" +
+                 std::to_string(reverse_after), &p);
+      if (!var) continue;
+      const Counters one =
+          RunCapped(v, N, p, 1, var->relay, RandomnessMode::kPrss, Security::kMalicious);
+      const Counters two =
+          RunCapped(v, N, p, 2, var->relay, RandomnessMode::kPrss, Security::kMalicious);
+      ASSERT_EQ(one.status.code(), StatusCode::kResourceExhausted) << var->name
+                                                                   << one.status.ToString();
+      ASSERT_EQ(two.status.code(), StatusCode::kResourceExhausted) << var->name;
+      const CostShape shape = AuctionCostShape(p, M, M, N, true, Security::kMalicious);
+      const RoundCost formula = BertsekasIterationCost(shape, var->relay, p.variants);
+      ExpectEqualCost(Minus(two.cost, one.cost), formula, var->name);
+      // The checks cost something: more than the semi-honest iteration, on every count.
+      const RoundCost semi =
+          BertsekasIterationCost(AuctionCostShape(p, M, M, N, true), var->relay, p.variants);
+      EXPECT_GT(formula.rounds, semi.rounds) << var->name;
+      EXPECT_GT(formula.bytes, semi.bytes) << var->name;
+    }
+  }
+}
+
+TEST_P(RectangularCostTest, MaliciousIterationEqualsTheFormula) {
+  const RectCase c = GetParam();
+  AuctionParams p;
+  p.ell = 10;
+  const Values v = SlowInstance(c.n, c.m, p, 3, 100 * c.parties + 10 * c.n + c.m);
+  ASSERT_FALSE(v.empty());
+  for (int k = 0; k < 8; ++k) {
+    const auto var = SetMaliciousVariant(
+        k, "N=" + std::to_string(c.parties) + " " + std::to_string(c.n) + "x" +
+               std::to_string(c.m), &p);
+    if (!var) continue;
+    const Counters one =
+        RunCapped(v, c.parties, p, 1, var->relay, RandomnessMode::kPrss, Security::kMalicious);
+    const Counters two =
+        RunCapped(v, c.parties, p, 2, var->relay, RandomnessMode::kPrss, Security::kMalicious);
+    ASSERT_EQ(one.status.code(), StatusCode::kResourceExhausted) << var->name
+                                                                 << one.status.ToString();
+    ASSERT_EQ(two.status.code(), StatusCode::kResourceExhausted) << var->name;
+    const CostShape shape = AuctionCostShape(p, c.n, c.m, c.parties, true, Security::kMalicious);
+    ASSERT_GT(shape.rows, 0) << var->name;
+    ExpectEqualCost(Minus(two.cost, one.cost),
+                    BertsekasIterationCost(shape, var->relay, p.variants), var->name);
+  }
+}
+
+TEST_P(CleanUpCostTest, MaliciousCleanUpIterationEqualsTheFormula) {
+  const RectCase c = GetParam();
+  AuctionParams p;
+  p.ell = 10;
+  int before = 0;
+  const Values v = CleanUpInstance(c.n, c.m, 7 * c.parties + 100 * c.n + c.m, &before);
+  ASSERT_FALSE(v.empty());
+  for (int k = 0; k < 8; ++k) {
+    const auto var = SetMaliciousVariant(
+        k, "N=" + std::to_string(c.parties) + " " + std::to_string(c.n) + "x" +
+               std::to_string(c.m) + " clean-up", &p);
+    if (!var) continue;
+    const Counters one = RunCapped(v, c.parties, p, before + 1, var->relay,
+                                   RandomnessMode::kPrss, Security::kMalicious);
+    const Counters two = RunCapped(v, c.parties, p, before + 2, var->relay,
+                                   RandomnessMode::kPrss, Security::kMalicious);
+    ASSERT_EQ(one.status.code(), StatusCode::kResourceExhausted) << var->name
+                                                                 << one.status.ToString();
+    ASSERT_EQ(two.status.code(), StatusCode::kResourceExhausted) << var->name;
+    const CostShape shape = AuctionCostShape(p, c.n, c.m, c.parties, true, Security::kMalicious);
+    ExpectEqualCost(Minus(two.cost, one.cost),
+                    RectangularCleanUpIterationCost(shape, var->relay, p.variants), var->name);
   }
 }
 

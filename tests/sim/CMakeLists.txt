@@ -270,6 +270,12 @@ add_test(NAME sim.050_test_cheat_every_phase
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_cheat.py ${SIM}
                  ${INPUTS}/five_robots.json)
 set_tests_properties(sim.050_test_cheat_every_phase PROPERTIES PASS_REGULAR_EXPRESSION "PASS")
+# The plan prices malicious mode exactly too (its checks' rounds and MACs), above semi-honest.
+add_test(NAME sim.051_plan_only_prices_malicious_mode
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_plan_security.py ${SIM}
+                 ${INPUTS}/five_robots.json)
+set_tests_properties(sim.051_plan_only_prices_malicious_mode PROPERTIES
+                     PASS_REGULAR_EXPRESSION "PASS")
 set_tests_properties(sim.020_four_party_processes_with_defaults PROPERTIES TIMEOUT 300)
 set_tests_properties(sim.021_ten_party_processes_with_defaults PROPERTIES TIMEOUT 1800
                      LABELS long RUN_SERIAL TRUE)

@@ -32,6 +32,8 @@ struct CostShape {
   int reverse_after = 0;  // T (with reverse on): the power tuples have degree D = max(M, T)
   int diff_bits = 20;  // AuctionDiffBits
   bool prss = true;    // the engine will use PRSS (Engine::uses_prss)
+  // Malicious mode adds the MACs' reductions and the checks' rounds (iteration_cost.cc).
+  Security security = Security::kSemiHonest;
   size_t element_bytes = 16;
 };
 
@@ -75,7 +77,8 @@ VariantChoice ChooseVariants(const CostShape& shape, const LinkModel& link);
 
 // The public shape of a bertsekas auction of n robots and m tasks among `parties` parties, as
 // the cost model sees it (the tuning resolved as the auction will resolve it).
-CostShape AuctionCostShape(const AuctionParams& params, int n, int m, int parties, bool prss);
+CostShape AuctionCostShape(const AuctionParams& params, int n, int m, int parties, bool prss,
+                           Security security = Security::kSemiHonest);
 
 // What a caller asks for: each choice fixed, or nullopt for the cost model's choice ("auto").
 struct VariantRequest {
@@ -96,6 +99,7 @@ VariantChoice ResolveVariants(const CostShape& shape, const LinkModel& link,
 std::string RelayName(Relay r);
 std::string ArgmaxName(ArgmaxMethod a);
 std::string SquaresName(SquareOpening s);
+std::string SecurityName(Security s);  // "semi-honest" / "malicious"
 std::optional<Relay> RelayFromName(std::string_view name);
 std::optional<ArgmaxMethod> ArgmaxFromName(std::string_view name);
 std::optional<SquareOpening> SquaresFromName(std::string_view name);
