@@ -158,16 +158,12 @@ Status TestCheatFromEnvironment(privauction::TestCheat* cheat) {
   if (env == nullptr) return Status::Ok();
   const std::string text(env);
   const size_t a = text.find(':'), b = text.find(':', a + 1);
-  const std::map<std::string, privauction::CheatPhase> phases = {
-      {"input", privauction::CheatPhase::kInput}, {"mul", privauction::CheatPhase::kMul},
-      {"reshare", privauction::CheatPhase::kReshare}, {"open", privauction::CheatPhase::kOpen},
-      {"bits", privauction::CheatPhase::kBits}, {"output", privauction::CheatPhase::kOutput},
-      {"king", privauction::CheatPhase::kKing}};
-  auto it = a == std::string::npos ? phases.end() : phases.find(text.substr(0, a));
-  if (it == phases.end() || b == std::string::npos) {
+  const std::optional<privauction::CheatPhase> phase =
+      a == std::string::npos ? std::nullopt : privauction::CheatPhaseFromName(text.substr(0, a));
+  if (!phase || b == std::string::npos) {
     return Status::InvalidArgument("PRIVAUCTION_TEST_CHEAT must be PHASE:ROUND:DELTA");
   }
-  cheat->phase = it->second;
+  cheat->phase = *phase;
   try {
     cheat->occurrence = std::stoull(text.substr(a + 1, b - a - 1));
     cheat->delta = std::stoull(text.substr(b + 1));

@@ -185,15 +185,16 @@ void AddAuctionOptions(CLI::App* app, AuctionArgs* a) {
       ->check(CLI::IsMember({"auto", "reduced", "direct"}));
   app->add_option("--security", a->security,
                   "semi-honest (default) or malicious: security with abort against t < N/2 "
-                  "cheating parties (in-memory transport, bertsekas)")
+                  "cheating parties (in-memory transport; paper: --match exact)")
       ->check(CLI::IsMember({"semi-honest", "malicious"}));
   app->add_option("--test-cheat-party", a->test_cheat_party,
                   "test hook: this party cheats once (in-memory transport); the report says "
                   "what the honest parties got")
       ->check(NumberRange(0, 300));
   app->add_option("--test-cheat-at", a->test_cheat_at,
-                  "test hook: the phase: input, mul, reshare, king, open, bits or output")
-      ->check(CLI::IsMember({"input", "mul", "reshare", "king", "open", "bits", "output"}));
+                  "test hook: the phase: input, mul, reshare, king, open, bits, match or output")
+      ->check(CLI::IsMember({"input", "mul", "reshare", "king", "open", "bits", "match",
+                             "output"}));
   app->add_option("--test-cheat-occurrence", a->test_cheat_occurrence,
                   "test hook: the cheat's round among that phase's rounds (from 0)");
   app->add_option("--test-cheat-delta", a->test_cheat_delta, "test hook: the error added")
@@ -289,12 +290,7 @@ privauction::sim::AuctionRunOptions ToAuctionOptions(const AuctionArgs& a) {
                                          : privauction::Security::kSemiHonest;
   o.test_cheat_party = a.test_cheat_party;
   if (a.test_cheat_party >= 0) {
-    using privauction::CheatPhase;
-    const std::map<std::string, CheatPhase> phases = {
-        {"input", CheatPhase::kInput}, {"mul", CheatPhase::kMul},   {"reshare", CheatPhase::kReshare},
-        {"open", CheatPhase::kOpen},   {"bits", CheatPhase::kBits}, {"output", CheatPhase::kOutput},
-        {"king", CheatPhase::kKing}};
-    o.test_cheat.phase = phases.at(a.test_cheat_at);
+    o.test_cheat.phase = *privauction::CheatPhaseFromName(a.test_cheat_at);
     o.test_cheat.occurrence = a.test_cheat_occurrence;
     o.test_cheat.delta = a.test_cheat_delta;
     o.test_cheat.element = a.test_cheat_element;

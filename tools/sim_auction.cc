@@ -269,6 +269,11 @@ Status CheckAndChooseVariants(const AuctionRunOptions& o, int n, int m, ClusterO
   PA_RETURN_IF_ERROR(CheckAuctionSetup(probe, AuctionShape{n, m}, *params));
   if (params->algorithm == AuctionAlgorithm::kBertsekas) {
     PA_RETURN_IF_ERROR(ResolveVariants(o, C, probe.uses_prss(), params, &copts->engine, variants));
+  } else if (o.relay != "auto") {
+    // The paper's auction has no cost model: the relay is all-to-all unless one is named.
+    const std::optional<Relay> relay = RelayFromName(o.relay);
+    if (!relay) return Status::InvalidArgument("--relay must be auto, all-to-all or king");
+    copts->engine.relay = *relay;
   }
   return Status::Ok();
 }
@@ -318,6 +323,28 @@ void AddReveals(const std::vector<PartyOutcome>& outs, nlohmann::json& j) {
 
 // Rounds, messages and bytes (doc/protocols.md, "Traffic"); in committee mode also split by
 // kind of party.
+// Per phase (Engine::PhaseCosts, in order): the most rounds any member ran in it, the bytes all
+// members sent in it, and its modelled time on o.link.
+nlohmann::json PhaseTraffic(const AuctionRunOptions& o, const std::vector<PartyOutcome>& outs) {
+  std::vector<std::string> order;
+  std::map<std::string, std::pair<uint64_t, uint64_t>> by;  // rounds, bytes
+  for (const auto& out : outs) {
+    for (const PhaseCost& c : out.phases) {
+      if (!by.count(c.phase)) order.push_back(c.phase);
+      auto& [rounds, bytes] = by[c.phase];
+      rounds = std::max(rounds, c.rounds);
+      bytes += c.bytes_sent;
+    }
+  }
+  nlohmann::json phases = nlohmann::json::array();
+  for (const std::string& name : order) {
+    const auto& [rounds, bytes] = by[name];
+    phases.push_back({{"phase", name}, {"rounds", rounds}, {"bytes_total", bytes},
+                      {"modelled_s", ModelledSeconds(o.link, rounds, bytes)}});
+  }
+  return phases;
+}
+
 void AddTraffic(const AuctionRunOptions& o, const std::vector<PartyOutcome>& outs, int iterations,
                 nlohmann::json& j) {
   uint64_t rounds = 0, messages = 0, bytes = 0, bytes_total = 0;
@@ -356,6 +383,7 @@ void AddTraffic(const AuctionRunOptions& o, const std::vector<PartyOutcome>& out
   j["modelled_s"] = ModelledSeconds(o.link, rounds, bytes_total);
   j["wall_ms"] = ms;
   j["rounds_per_iteration"] = iterations > 0 ? static_cast<double>(rounds) / iterations : 0.0;
+  j["phases"] = PhaseTraffic(o, outs);
 }
 
 // The range the run used and its schedule: a derived range is checked against the plaintext

@@ -113,10 +113,11 @@ Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const Aucti
     return Status::InvalidArgument("perturbation bits must be in [0, 32]");
   }
   if (p.sz_trials < 1 || p.sz_trials > 64) return Status::InvalidArgument("k must be in [1, 64]");
-  if (e.security() == Security::kMalicious && p.algorithm != AuctionAlgorithm::kBertsekas) {
+  if (e.security() == Security::kMalicious && p.algorithm == AuctionAlgorithm::kPaper &&
+      p.match != MatchTest::kExact) {
     return Status::InvalidArgument(
-        "malicious security covers the Bertsekas auction only (the paper's auction reshares "
-        "products the engine cannot verify)");
+        "malicious security covers the paper's auction with the exact match test only (the "
+        "Schwartz-Zippel determinant test reshares products the engine cannot verify)");
   }
   if (p.algorithm == AuctionAlgorithm::kBertsekas) {
     PA_RETURN_IF_ERROR(ValidateBertsekasTuning(p.bertsekas));
@@ -167,6 +168,7 @@ Result<std::vector<Shares>> InputRows(Engine& e, int n, size_t per_robot,
       clients.push_back(r);
     }
   }
+  e.SetCostPhase("input");
   PA_ASSIGN_OR_RETURN(std::vector<Shares> member_rows, e.Input(counts, mine));
   std::vector<Shares> client_rows;
   if (!clients.empty()) {
@@ -223,6 +225,7 @@ Result<std::optional<int>> OutputTasks(Engine& e, int n, int m, const internal::
     }
   }
   e.SetPhase("outputs");
+  e.SetCostPhase("outputs");
   e.BeginOutputs();  // from here on a failure is final (Engine::outputs_begun)
   if (!clients.empty()) {
     PA_RETURN_IF_ERROR(

@@ -101,6 +101,7 @@ Result<BertsekasState> BertsekasStart(Ctx& c, const BertsekasShape& b, PrepSuppl
   const int M = c.M;
   BertsekasState s{Shares(M, f.Zero()), Shares(M, f.Zero()), Matrix(M, Shares(M, f.Zero())),
                    f.One(), f.Zero()};
+  c.e.SetCostPhase("start");
   if (c.tuning.mean_start) {
     const Fp inv_m = f.Inv(f.FromInt(M));  // exact: every column sum is a multiple of M
     for (int j = 0; j < M; ++j) {
@@ -110,6 +111,7 @@ Result<BertsekasState> BertsekasStart(Ctx& c, const BertsekasShape& b, PrepSuppl
     }
   }
   for (int k = 0; k < c.tuning.start_sweeps; ++k) {
+    c.e.SetPhase("start sweep " + std::to_string(k + 1));  // names an integrity failure
     PA_RETURN_IF_ERROR(StartSweep(c, b, prep, s));
   }
   return s;

@@ -72,9 +72,13 @@ struct Ctx {
   void Began(int it) const {
     if (p.progress_iterations != nullptr) p.progress_iterations->store(it, std::memory_order_relaxed);
     e.SetPhase("iteration " + std::to_string(it));
+    e.SetCostPhase("iterations");
   }
   // Iteration `it`'s material is being prepared (names the phase of integrity failures).
-  void Preparing(int it) const { e.SetPhase("iteration " + std::to_string(it)); }
+  void Preparing(int it) const {
+    e.SetPhase("iteration " + std::to_string(it));
+    e.SetCostPhase("preprocessing");
+  }
 };
 
 // The maxima of a batch of vectors as one-hot positions (ties to the lowest index), the

@@ -75,18 +75,18 @@ Result<PaperBids> PaperBid(Ctx& c, PrepSupply& prep, const Shares& prices, const
   b.a = ind[0];
   const Shares& sec = M >= 2 ? ind[1] : ind[0];  // the runner-up key
   b.count.assign(M, f.Zero());
-  Shares local(2 * M, f.Zero());  // utilities at the top two keys (degree 2t)
+  ProductSums local = e.Sums(2 * M);  // utilities at the top two keys
   for (int i = 0; i < M; ++i) {
     for (int j = 0; j < M; ++j) {
       b.count[j] = f.Add(b.count[j], b.a[i * M + j]);
-      local[i] = f.Add(local[i], f.Mul(b.a[i * M + j], u[i][j]));
-      local[M + i] = f.Add(local[M + i], f.Mul(sec[i * M + j], u[i][j]));
+      local.Add(i, b.a[i * M + j], u[i][j]);
+      local.Add(M + i, sec[i * M + j], u[i][j]);
     }
   }
   // One round: the top-two utilities, fused with the opening for [C_j == 0].
   PA_ASSIGN_OR_RETURN(SmallRangeEval empty_eval,
                       SmallRangeEval::Begin(f, b.count, prep.powers()));
-  PA_ASSIGN_OR_RETURN(Engine::FusedResult r1, e.FusedRound(local, empty_eval.masked()));
+  PA_ASSIGN_OR_RETURN(Engine::FusedResult r1, e.ReduceSums(local, empty_eval.masked()));
   b.empty = empty_eval.Finish(r1.opened, {IndicatorTable(f, M, 0)})[0];
   b.delta.resize(M);
   for (int i = 0; i < M; ++i) {
@@ -151,11 +151,10 @@ Result<Shares> PaperRaisePrices(Ctx& c, PrepSupply& prep, const Shares& prices,
                                      {IndicatorTable(f, M, M - 1), IndicatorTable(f, M, 0)}));
   const Fp any_small = f.Sub(f.One(), sr[1][M]);
   // Round A: min = sum onehot * delta; g_j = gt_j * any_small.
-  Fp min_local = f.Zero();
-  for (int i = 0; i < M; ++i) min_local = f.Add(min_local, f.Mul(sr[0][i], b.delta[i]));
-  Shares local_a = {min_local};
-  for (int j = 0; j < M; ++j) local_a.push_back(f.Mul(lt[M + j], any_small));
-  PA_ASSIGN_OR_RETURN(Shares ra_out, e.Reshare(local_a));
+  ProductSums local_a = e.Sums(1 + M);
+  for (int i = 0; i < M; ++i) local_a.Add(0, sr[0][i], b.delta[i]);
+  for (int j = 0; j < M; ++j) local_a.Add(1 + j, lt[M + j], any_small);
+  PA_ASSIGN_OR_RETURN(Shares ra_out, e.ReshareSums(local_a));
   const Fp min_delta = ra_out[0];
   // Round B: p_j += gt_j * min - g_j * min + g_j * eps.
   Shares la, ra;

@@ -34,7 +34,8 @@ CommitteeClient::CommitteeClient(const Shamir& shamir, Transport& transport, Prg
       committee_(std::move(committee)),
       options_(options) {}
 
-Status CommitteeClient::Fail(const Status& local, int culprit, uint64_t step) {
+Status CommitteeClient::Fail(const Status& local, int culprit, uint64_t step,
+                             std::string_view where) {
   if (aborted_) return *aborted_;
   AbortInfo mine;
   if (local.abort_info()) {
@@ -44,7 +45,8 @@ Status CommitteeClient::Fail(const Status& local, int culprit, uint64_t step) {
   }
   const AbortInfo agreed = AgreeAbort(transport_, mine, committee_, options_.abort_grace);
   transport_.EndSession(options_.session);
-  aborted_ = Status::Aborted(agreed);
+  const bool mine_agreed = agreed.reporter == self() && agreed.cause == local.code();
+  aborted_ = Status::Aborted(agreed, mine_agreed ? where : std::string_view());
   return *aborted_;
 }
 
@@ -64,6 +66,15 @@ Status CommitteeClient::SendInputs(const std::vector<Fp>& values) {
   const uint64_t drawn = rng_.bytes_drawn();
   std::vector<std::vector<Fp>> out = shamir_.ShareEach(values, rng_);
   stats_.prg_bytes += rng_.bytes_drawn() - drawn;
+  const TestCheat& cheat = options_.test_cheat;
+  if (cheat.phase == CheatPhase::kInput && !values.empty()) ++stats_.test_cheat_rounds;
+  if (cheat.phase == CheatPhase::kInput && cheat.occurrence == 0 && !values.empty()) {
+    // To one member (the same error to all would only change this client's own input).
+    const int victim = cheat.victim >= 0 && cheat.victim < C ? cheat.victim : 0;
+    Fp& x = out[victim][cheat.element % values.size()];
+    x = field().Add(x, field().FromU128(cheat.delta));
+    stats_.test_cheats = 1;
+  }
   Status result = Status::Ok();
   for (int j = 0; j < C; ++j) {
     Bytes frame = EncodeElements(field(), out[j]);
@@ -115,8 +126,12 @@ Result<std::vector<Fp>> CommitteeClient::Combine(const std::vector<std::vector<F
       for (int j = 0; j <= t; ++j) predicted = f.Add(predicted, f.Mul(ext[i - t - 1][j], in[j][k]));
       if (!(predicted == in[i][k])) {
         SecureWipe(out.data(), out.size() * sizeof(Fp));
-        return Fail(Status::DataLoss("the committee's output shares are inconsistent"), -1,
-                    kClientOutputStep);
+        // With C >= 2t + 1 members the honest shares fix the polynomial: a member deviated.
+        return Fail(options_.security == Security::kMalicious
+                        ? Status::Integrity("the shares of this client's output are not on one "
+                                            "degree-t polynomial")
+                        : Status::DataLoss("the committee's output shares are inconsistent"),
+                    -1, kClientOutputStep, "outputs, this client's check of its shares");
       }
     }
   }

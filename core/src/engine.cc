@@ -86,6 +86,30 @@ EngineStats Engine::stats() const {
   return s;
 }
 
+namespace {
+void AddCost(PhaseCost& c, const EngineStats& now, const EngineStats& start) {
+  c.rounds += now.rounds - start.rounds;
+  c.messages_sent += now.messages_sent - start.messages_sent;
+  c.bytes_sent += now.bytes_sent - start.bytes_sent;
+}
+}  // namespace
+
+void Engine::SetCostPhase(std::string_view phase) {
+  if (phase_costs_[cost_phase_].phase == phase) return;
+  AddCost(phase_costs_[cost_phase_], stats_, cost_phase_start_);
+  cost_phase_start_ = stats_;
+  for (cost_phase_ = 0; cost_phase_ < phase_costs_.size(); ++cost_phase_) {
+    if (phase_costs_[cost_phase_].phase == phase) return;
+  }
+  phase_costs_.push_back(PhaseCost{std::string(phase)});
+}
+
+std::vector<PhaseCost> Engine::PhaseCosts() const {
+  std::vector<PhaseCost> out = phase_costs_;
+  AddCost(out[cost_phase_], stats_, cost_phase_start_);
+  return out;
+}
+
 Status Engine::Fail(const Status& local, int culprit) {
   if (aborted_) return *aborted_;
   AbortInfo mine;
@@ -170,10 +194,10 @@ Status Engine::Setup() {
   if (setup_done_) return Status::FailedPrecondition("engine set-up already done");
   PA_RETURN_IF_ERROR(CheckParties());
   if (options_.security == Security::kMalicious) {
-    if (!use_prss_ || !options_.check_openings || !options_.committee.empty()) {
+    if (!use_prss_ || !options_.check_openings) {
       return Status::InvalidArgument(
-          "malicious security needs PRSS randomness, checked openings and all-robots mode "
-          "(this engine revision verifies nothing else)");
+          "malicious security needs PRSS randomness and checked openings (this engine "
+          "revision verifies nothing else)");
     }
   }
   setup_done_ = true;
@@ -304,9 +328,8 @@ Result<std::vector<Shares>> Engine::Input(const std::vector<size_t>& counts,
   std::vector<std::vector<Fp>> out = shamir_.ShareEach(mine, rng_);
   if (!mine.empty() && CheatNow(CheatPhase::kInput)) {
     // To one receiver (the same error to all would only change this party's own input).
-    const int victim = options_.test_cheat.victim >= 0 && options_.test_cheat.victim != me
-                           ? options_.test_cheat.victim
-                           : (me + 1) % n;
+    const int v = options_.test_cheat.victim;
+    const int victim = v >= 0 && v < n && v != me ? v : (me + 1) % n;
     ApplyCheat(out[victim], 0, mine.size());
   }
   PartySet senders = 0;
@@ -424,7 +447,7 @@ Result<Engine::FusedResult> Engine::AllToAllRound(const Shares& local, const Sha
     ApplyCheat(cheated_local, 0, product_count_ > 0 ? product_count_ : local.size());
   }
   std::vector<std::vector<Fp>> out = ReshareOut(cheated_local.empty() ? local : cheated_local);
-  if (cheat_products && victim >= 0 && victim != me) {
+  if (cheat_products && victim >= 0 && victim < n && victim != me) {
     ApplyCheat(out[victim], 0, product_count_ > 0 ? product_count_ : local.size());
   }
   product_count_ = 0;
@@ -717,9 +740,16 @@ Result<std::vector<Fp>> Engine::Open(const Shares& a, std::string_view label) {
     // Every party checks every share of a reveal itself, whatever the relay: the control flow
     // follows these values, and no king is trusted with them.
     if (aborted_) return *aborted_;
-    PA_ASSIGN_OR_RETURN(FusedResult r, AllToAllRound({}, a, {}));
-    v = std::move(r.opened);
+    open_phase_ = CheatPhase::kMatch;
+    // An inconsistent share names the reveal ("iteration 7, the reveal of done").
+    phase_ = (context_.empty() ? std::string() : context_ + ", ") + "the reveal of " +
+             std::string(label);
+    Result<FusedResult> r = AllToAllRound({}, a, {});
+    phase_ = context_;
+    if (!r.ok()) return r.status();
+    v = std::move(r->opened);
   } else {
+    open_phase_ = CheatPhase::kMatch;
     PA_ASSIGN_OR_RETURN(v, OpenMasked(a));
   }
   reveals_.push_back(RevealRecord{std::string(label), -1, a.size()});
@@ -803,6 +833,9 @@ Result<std::vector<Shares>> Engine::ReceiveClientInputs(const std::vector<int>& 
     SecureWipe(r->data(), r->size());
     if (!d.ok()) return Fail(d.status(), c);
     rows.push_back(std::move(d).value());
+    // Malicious mode: a client's shares are checked to lie on degree-t polynomials, as every
+    // dealt input (Verify's masked combination, opened against all members' shares).
+    RecordDealt(rows.back());
     reveals_.push_back(RevealRecord{"client input", c, count, true});
   }
   return rows;
@@ -816,8 +849,12 @@ Status Engine::SendClientOutputs(const std::vector<int>& clients,
     return Status::InvalidArgument("SendClientOutputs: one entry per client expected");
   }
   PA_RETURN_IF_ERROR(VerifyIfPending(label));
+  // TestCheat kOutput: to every client, or to the client whose transport index is the victim.
+  const bool cheat = !clients.empty() && CheatNow(CheatPhase::kOutput);
   for (size_t k = 0; k < clients.size(); ++k) {
     Shares v = per_client[k];
+    const int victim = options_.test_cheat.victim;
+    if (cheat && (victim < 0 || victim == clients[k])) ApplyCheat(v, 0, per_client[k].size());
     v.insert(v.end(), public_values.begin(), public_values.end());
     Bytes frame = EncodeElements(field(), v);
     SecureWipe(v.data(), v.size() * sizeof(Fp));

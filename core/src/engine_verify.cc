@@ -22,6 +22,7 @@
 // When the checks run: CheckedRound below, and the callers of Verify (engine.cc, auction.cc,
 // preprocessing.cc).
 #include <string>
+#include <utility>
 
 #include "privauction/engine.h"
 
@@ -81,6 +82,27 @@ Result<Engine::FusedResult> Engine::ReduceSums(const ProductSums& sums, const Sh
 void Engine::RecordDealt(const Shares& dealt) {
   if (options_.security != Security::kMalicious) return;
   check_dealt_.insert(check_dealt_.end(), dealt.begin(), dealt.end());
+}
+
+namespace {
+constexpr std::pair<CheatPhase, const char*> kCheatPhaseNames[] = {
+    {CheatPhase::kInput, "input"}, {CheatPhase::kMul, "mul"},   {CheatPhase::kReshare, "reshare"},
+    {CheatPhase::kOpen, "open"},   {CheatPhase::kBits, "bits"}, {CheatPhase::kOutput, "output"},
+    {CheatPhase::kKing, "king"},   {CheatPhase::kMatch, "match"}};
+}  // namespace
+
+const char* CheatPhaseName(CheatPhase phase) {
+  for (const auto& [p, name] : kCheatPhaseNames) {
+    if (p == phase) return name;
+  }
+  return "none";
+}
+
+std::optional<CheatPhase> CheatPhaseFromName(std::string_view name) {
+  for (const auto& [p, n] : kCheatPhaseNames) {
+    if (name == n) return p;
+  }
+  return std::nullopt;
 }
 
 // The agreed abort carries the cause only (every party's text is the same); `what` is for

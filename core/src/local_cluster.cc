@@ -41,6 +41,8 @@ void RunClient(const Shamir& shamir, const ClusterOptions& options, Transport& t
   co.session = options.engine.session;
   co.output_timeout = options.client_output_timeout;
   co.abort_grace = options.engine.abort_grace;
+  co.security = options.engine.security;
+  if (tr.self() == options.test_hooks.cheat_party) co.test_cheat = options.test_hooks.cheat;
   CommitteeClient client(shamir, tr, rng, options.committee, co);
   out.status = body(client);
   out.total_stats = out.op_stats = client.stats();
@@ -148,6 +150,7 @@ Result<std::vector<PartyOutcome>> RunParties(const Field& field, const ClusterOp
       out.total_stats = engine.stats();
       out.total_ms = MsSince(t0);
       out.reveals = engine.reveals();
+      out.phases = engine.PhaseCosts();
       out.uses_prss = engine.uses_prss();
     });
   }

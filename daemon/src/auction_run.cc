@@ -179,6 +179,7 @@ AuctionRunReport RunAsClient(OrderedTransport& transport, const PartyOrder& orde
   privauction::ClientOptions co;
   co.session = job.session;
   co.output_timeout = timeouts.receive;
+  co.security = config.security;
   privauction::CommitteeClient client(shamir, transport, rng, order.committee, co);
   if (set_up) set_up();
   auto out = privauction::RunAuctionClient(client, privauction::AuctionShape{order.robots, job.tasks},

@@ -401,7 +401,8 @@ void ReadAuction(Section s, AuctionConfig& a) {
 }
 
 // security = "malicious" covers what the engine verifies (doc/threat-model.md, "Malicious
-// security"): the bertsekas algorithm, the all-to-all relay, all-robots mode.
+// security"): both algorithms (the paper's with the exact match test), both relays, both
+// modes (all robots, committee), PRSS among the computing peers.
 void CheckSecurity(const toml::table& root, const DaemonConfig& c, Errors& errors) {
   const AuctionConfig& a = c.auction;
   if (a.security != privauction::Security::kMalicious) return;
@@ -409,21 +410,20 @@ void CheckSecurity(const toml::table& root, const DaemonConfig& c, Errors& error
   const toml::node* node = auction && auction->as_table() ? auction->as_table()->get("security")
                                                           : nullptr;
   const toml::source_region where = node ? node->source() : toml::source_region{};
-  if (a.algorithm != privauction::AuctionAlgorithm::kBertsekas) {
+  if (a.algorithm == privauction::AuctionAlgorithm::kPaper &&
+      a.match != privauction::MatchTest::kExact) {
     errors.Add(where, "auction.security",
-               "\"malicious\" covers algorithm = \"bertsekas\" only (the paper's auction "
-               "reshares products the engine cannot verify)");
+               "\"malicious\" covers the paper's auction with match = \"exact\" only (the "
+               "Schwartz-Zippel determinant test reshares products the engine cannot verify)");
   }
-  if (!a.committee.empty()) {
-    errors.Add(where, "auction.security",
-               "\"malicious\" does not cover committee mode yet: remove auction.committee or "
-               "use \"semi-honest\"");
-  }
-  const int peers = 1 + static_cast<int>(c.peers.size());
+  // PRSS among the computing peers: the committee's members, or every peer.
+  const int peers = a.committee.empty() ? 1 + static_cast<int>(c.peers.size())
+                                        : static_cast<int>(a.committee.size());
   if (!privauction::Engine::WouldUsePrss(privauction::EngineOptions{}, peers, (peers - 1) / 2)) {
     errors.Add(where, "auction.security",
-               "\"malicious\" needs PRSS randomness, which a fleet of " + std::to_string(peers) +
-                   " peers does not use (at most 12 computing peers)");
+               "\"malicious\" needs PRSS randomness, which " +
+                   std::string(a.committee.empty() ? "a fleet" : "a committee") + " of " +
+                   std::to_string(peers) + " peers does not use (at most 12 computing peers)");
   }
 }
 

@@ -1,10 +1,11 @@
-// The Bertsekas auction in malicious mode (Security::kMalicious), N parties in one process:
+// The auctions in malicious mode (Security::kMalicious), N parties in one process:
 // honest runs are optimal (checked against the Hungarian algorithm) at about twice the bytes;
 // and over randomised cheats by one party (TestCheat: random party, phase, round, receiver,
 // element and error) no honest robot ever receives a wrong task. The same cheats in
 // semi-honest mode deliver wrong tasks (the documented contrast). Shapes: square, more tasks
 // than robots (the rectangular auction), robots with a helper; variants: all-pairs and
-// tournament argmax, reduced and direct squares, both relays (all-to-all and the king).
+// tournament argmax, reduced and direct squares, both relays (all-to-all and the king); and the
+// paper's auction with its exact match test (3 x 3 and 3 x 4, both relays).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -16,6 +17,7 @@
 
 #include "exact_solver.h"
 #include "privauction/auction.h"
+#include "privauction/committee.h"
 #include "privauction/local_cluster.h"
 
 namespace privauction {
@@ -29,6 +31,8 @@ struct Config {
   SquareOpening squares;
   Relay relay;
   Values values;
+  AuctionAlgorithm algorithm = AuctionAlgorithm::kBertsekas;
+  std::vector<int> committee = {};  // committee mode: the members; the other robots are clients
 };
 
 struct AuctionRun {
@@ -44,6 +48,8 @@ AuctionParams ParamsFor(const Config& c) {
   p.max_iterations = 50;  // honest runs need at most about 30; a diverging cheat stops here
   p.variants.argmax = c.argmax;
   p.variants.squares = c.squares;
+  p.algorithm = c.algorithm;  // the paper's auction with its exact match test (the default)
+  if (c.algorithm == AuctionAlgorithm::kPaper) p.max_iterations = 400;
   return p;
 }
 
@@ -57,18 +63,32 @@ AuctionRun RunConfig(const Config& c, Security security, int cheat_party = -1, T
   o.engine.abort_grace = std::chrono::milliseconds(20);  // every detected cheat ends in an abort
   o.test_hooks.cheat_party = cheat_party;
   o.test_hooks.cheat = cheat;
+  o.committee = c.committee;
   const AuctionParams params = ParamsFor(c);
   AuctionRun run;
   run.tasks.resize(c.n);
   std::mutex mu;
-  auto r = RunLocalCluster(Field::Mersenne127(), o, [&](PartyContext& ctx) -> Status {
-    Engine& e = ctx.engine();
-    const std::vector<int64_t> row = e.self() < c.n ? c.values[e.self()] : std::vector<int64_t>{};
-    PA_ASSIGN_OR_RETURN(AuctionOutcome out, RunAuction(e, AuctionShape{c.n, c.m}, params, row));
+  auto record = [&](int endpoint, const AuctionOutcome& out) {
     std::lock_guard<std::mutex> lock(mu);
-    if (e.self() < c.n) run.tasks[e.self()] = out.task;
-    return Status::Ok();
-  });
+    if (endpoint < c.n) run.tasks[endpoint] = out.task;
+  };
+  auto r = RunLocalCluster(
+      Field::Mersenne127(), o,
+      [&](PartyContext& ctx) -> Status {
+        Engine& e = ctx.engine();
+        const int me = e.endpoint(e.self());
+        const std::vector<int64_t> row = me < c.n ? c.values[me] : std::vector<int64_t>{};
+        PA_ASSIGN_OR_RETURN(AuctionOutcome out, RunAuction(e, AuctionShape{c.n, c.m}, params, row));
+        record(me, out);
+        return Status::Ok();
+      },
+      [&](CommitteeClient& client) -> Status {
+        PA_ASSIGN_OR_RETURN(AuctionOutcome out,
+                            RunAuctionClient(client, AuctionShape{c.n, c.m}, params,
+                                             c.values[client.self()]));
+        record(client.self(), out);
+        return Status::Ok();
+      });
   EXPECT_TRUE(r.ok()) << r.status().ToString();
   if (!r.ok()) return run;
   for (const auto& out : *r) run.status.push_back(out.status);
@@ -114,6 +134,99 @@ std::vector<Config> Configs() {
   return out;
 }
 
+// The paper's auction (exact match test), square and padded, on both relays.
+std::vector<Config> PaperConfigs() {
+  std::mt19937_64 g(4711);
+  std::vector<Config> out;
+  const std::pair<int, int> shapes[] = {{3, 3}, {3, 4}};
+  for (const auto& [n, m] : shapes) {
+    Values v(n, std::vector<int64_t>(m));
+    for (auto& row : v) {
+      for (auto& x : row) x = static_cast<int64_t>(g() % 41);
+    }
+    for (Relay relay : {Relay::kAllToAll, Relay::kKing}) {
+      out.push_back(Config{n, m, 0, ArgmaxMethod::kAllPairs, SquareOpening::kDirect, relay, v,
+                           AuctionAlgorithm::kPaper});
+    }
+  }
+  return out;
+}
+
+// Committee mode: 4 robots and a helper, a committee of 3 (two robots and the helper), so
+// robots 1 and 3 are clients that deal their rows and receive their tasks; both relays.
+std::vector<Config> CommitteeConfigs() {
+  std::mt19937_64 g(1234);
+  std::vector<Config> out;
+  Values v(4, std::vector<int64_t>(4));
+  for (auto& row : v) {
+    for (auto& x : row) x = static_cast<int64_t>(g() % 41);
+  }
+  for (Relay relay : {Relay::kAllToAll, Relay::kKing}) {
+    out.push_back(Config{4, 4, 1, ArgmaxMethod::kTournament, SquareOpening::kDirect, relay, v,
+                         AuctionAlgorithm::kBertsekas, {0, 2, 4}});
+  }
+  return out;
+}
+
+std::vector<Config> AllConfigs() {
+  std::vector<Config> all = Configs();
+  for (Config& c : PaperConfigs()) all.push_back(std::move(c));
+  for (Config& c : CommitteeConfigs()) all.push_back(std::move(c));
+  return all;
+}
+
+TEST(MaliciousAuction, CommitteeModeIsOptimalAndTheClientsRowsAreChecked) {
+  for (const Config& c : CommitteeConfigs()) {
+    AuctionRun mal = RunConfig(c, Security::kMalicious);
+    for (const Status& s : mal.status) ASSERT_TRUE(s.ok()) << s.ToString();
+    EXPECT_EQ(Total(c.values, mal.tasks), Optimum(c.values));
+    EXPECT_EQ(mal.tasks, RunConfig(c, Security::kSemiHonest).tasks);
+    EXPECT_GT(mal.first.verified_inputs, 0u);
+    // Client 1 deals member 2 (endpoint 4, the helper) a share off the polynomial: every member
+    // aborts at input dealing, and the clients hear of it.
+    TestCheat cheat;
+    cheat.phase = CheatPhase::kInput;
+    cheat.victim = 2;
+    cheat.delta = 77;
+    AuctionRun bad = RunConfig(c, Security::kMalicious, 1, cheat);
+    for (int i : {0, 2, 3, 4}) {
+      ASSERT_FALSE(bad.status[i].ok()) << i;
+      ASSERT_TRUE(bad.status[i].abort_info().has_value()) << bad.status[i].ToString();
+      EXPECT_EQ(bad.status[i].abort_info()->cause, StatusCode::kIntegrity)
+          << bad.status[i].ToString();
+    }
+    EXPECT_NE(bad.status[0].message().find("input dealing"), std::string::npos)
+        << bad.status[0].message();
+    // Member 0 sends client 3 a wrong output share: the client finds its shares off one
+    // polynomial and reports the integrity failure; it gets no task.
+    TestCheat out;
+    out.phase = CheatPhase::kOutput;
+    out.victim = 3;
+    out.delta = 5;
+    AuctionRun lie = RunConfig(c, Security::kMalicious, 0, out);
+    ASSERT_FALSE(lie.status[3].ok());
+    EXPECT_EQ(lie.status[3].abort_info()->cause, StatusCode::kIntegrity) << lie.status[3].ToString();
+    EXPECT_FALSE(lie.tasks[3].has_value());
+  }
+}
+
+// The paper's auction is epsilon-optimal (within n epsilon of the optimum, epsilon = 1), with
+// random tie-breaking noise, so malicious and semi-honest runs may pick different optimal tasks.
+TEST(MaliciousAuction, ThePaperAuctionWithTheExactMatchTestRunsVerified) {
+  for (const Config& c : PaperConfigs()) {
+    AuctionRun mal = RunConfig(c, Security::kMalicious);
+    for (const Status& s : mal.status) ASSERT_TRUE(s.ok()) << s.ToString();
+    std::vector<bool> taken(c.m, false);
+    for (const auto& t : mal.tasks) {
+      ASSERT_TRUE(t.has_value());
+      ASSERT_FALSE(taken[*t]) << "two robots got task " << *t;
+      taken[*t] = true;
+    }
+    EXPECT_GE(Total(c.values, mal.tasks), Optimum(c.values) - c.n) << c.n << "x" << c.m;
+    EXPECT_GT(mal.first.verifications, 0u);
+  }
+}
+
 TEST(MaliciousAuction, HonestRunsAreOptimalAtAboutTwiceTheBytes) {
   for (const Config& c : Configs()) {
     AuctionRun mal = RunConfig(c, Security::kMalicious);
@@ -133,20 +246,21 @@ TEST(MaliciousAuction, HonestRunsAreOptimalAtAboutTwiceTheBytes) {
   }
 }
 
-TEST(MaliciousAuction, RefusesThePaperAuctionAndRandomnessWithoutPrss) {
+TEST(MaliciousAuction, RefusesTheDeterminantMatchTestAndRandomnessWithoutPrss) {
   Config c = Configs()[0];
   ClusterOptions o;
   o.parties = c.n;
   o.engine.security = Security::kMalicious;
   AuctionParams p = ParamsFor(c);
   p.algorithm = AuctionAlgorithm::kPaper;
+  p.match = MatchTest::kSchwartzZippel;
   auto r = RunLocalCluster(Field::Mersenne127(), o, [&](PartyContext& ctx) -> Status {
     return RunAuction(ctx.engine(), AuctionShape{c.n, c.m}, p, c.values[ctx.engine().self()])
         .status();
   });
   ASSERT_TRUE(r.ok());
   EXPECT_EQ((*r)[0].status.code(), StatusCode::kInvalidArgument);
-  EXPECT_NE((*r)[0].status.message().find("Bertsekas auction only"), std::string::npos);
+  EXPECT_NE((*r)[0].status.message().find("exact match test only"), std::string::npos);
   o.engine.randomness = RandomnessMode::kInteractive;
   auto interactive =
       RunLocalCluster(Field::Mersenne127(), o, [](PartyContext&) { return Status::Ok(); });
@@ -157,20 +271,8 @@ TEST(MaliciousAuction, RefusesThePaperAuctionAndRandomnessWithoutPrss) {
 // kKing has no rounds in the all-to-all configurations: drawn there, the trial is drawn again.
 const CheatPhase kPhases[] = {CheatPhase::kInput, CheatPhase::kMul,  CheatPhase::kReshare,
                               CheatPhase::kKing,  CheatPhase::kOpen, CheatPhase::kBits,
-                              CheatPhase::kOutput};
-const char* PhaseName(CheatPhase p) {
-  switch (p) {
-    case CheatPhase::kInput: return "input";
-    case CheatPhase::kMul: return "mul";
-    case CheatPhase::kReshare: return "reshare";
-    case CheatPhase::kOpen: return "open";
-    case CheatPhase::kBits: return "bits";
-    case CheatPhase::kOutput: return "output";
-    case CheatPhase::kKing: return "king";
-    case CheatPhase::kNone: break;
-  }
-  return "none";
-}
+                              CheatPhase::kMatch, CheatPhase::kOutput};
+const char* PhaseName(CheatPhase p) { return CheatPhaseName(p); }
 
 int Trials() {
   const char* env = std::getenv("PRIVAUCTION_CHEAT_TRIALS");
@@ -191,9 +293,17 @@ int Trials() {
 // qemu): 0 wrong tasks delivered to honest robots in malicious mode; in semi-honest mode some
 // are.
 TEST(MaliciousAuction, RandomisedCheatsNeverDeliverAWrongTask) {
-  const std::vector<Config> configs = Configs();
-  std::vector<std::vector<std::optional<int>>> baseline;
-  for (const Config& c : configs) baseline.push_back(RunConfig(c, Security::kSemiHonest).tasks);
+  const std::vector<Config> configs = AllConfigs();
+  // What honest runs give: malicious mode (what a cheat must not change) and semi-honest mode
+  // (the contrast's reference). They are the same for the Bertsekas auction; the paper's
+  // auction breaks ties with random noise, which the modes draw differently.
+  std::vector<std::vector<std::optional<int>>> baseline, semi_baseline;
+  for (const Config& c : configs) {
+    semi_baseline.push_back(RunConfig(c, Security::kSemiHonest).tasks);
+    baseline.push_back(c.algorithm == AuctionAlgorithm::kPaper
+                           ? RunConfig(c, Security::kMalicious).tasks
+                           : semi_baseline.back());
+  }
   // Rounds of each phase each party takes part in, per config (measured with a cheat that
   // never fires).
   std::map<std::tuple<size_t, int, int>, uint64_t> rounds_of;
@@ -211,6 +321,7 @@ TEST(MaliciousAuction, RandomisedCheatsNeverDeliverAWrongTask) {
   std::mt19937_64 g(99);
   const int trials = Trials();
   int fired = 0, fired_harmless = 0, detected = 0, no_effect = 0, semi_runs = 0, semi_wrong = 0;
+  std::map<std::string, std::pair<int, int>> by_kind;  // trials, detected
   std::map<std::string, int> detected_by_phase;
   for (int trial = 0; trial < trials; ++trial) {
     const size_t k = g() % configs.size();
@@ -253,6 +364,11 @@ TEST(MaliciousAuction, RandomisedCheatsNeverDeliverAWrongTask) {
         }
       }
     }
+    auto& kind = by_kind[c.algorithm == AuctionAlgorithm::kPaper ? "the paper's auction"
+                         : c.committee.empty()                  ? "bertsekas, all robots"
+                                                                : "bertsekas, committee mode"];
+    ++kind.first;
+    kind.second += honest_integrity > 0 ? 1 : 0;
     if (honest_integrity > 0) {
       ++detected;
       ++detected_by_phase[PhaseName(phase)];
@@ -272,7 +388,9 @@ TEST(MaliciousAuction, RandomisedCheatsNeverDeliverAWrongTask) {
       ++semi_runs;
       bool wrong = false;
       for (int i = 0; i < c.n; ++i) {
-        if (i != party && semi.status[i].ok() && semi.tasks[i] != baseline[k][i]) wrong = true;
+        if (i != party && semi.status[i].ok() && semi.tasks[i] != semi_baseline[k][i]) {
+          wrong = true;
+        }
       }
       if (wrong) ++semi_wrong;
     }
@@ -283,6 +401,9 @@ TEST(MaliciousAuction, RandomisedCheatsNeverDeliverAWrongTask) {
               "%d runs delivered a wrong task undetected\n",
               trials, fired, fired_harmless, detected, no_effect, semi_wrong, semi_runs);
   for (const auto& [name, count] : detected_by_phase) std::printf("  detected at %s: %d\n", name.c_str(), count);
+  for (const auto& [name, count] : by_kind) {
+    std::printf("  %s: %d trials, %d detected\n", name.c_str(), count.first, count.second);
+  }
 }
 
 // The documented contrast: a small consistent error in one reshared sum (the additive attack)

@@ -363,11 +363,18 @@ TEST(ConfigTest, Security) {
   EXPECT_TRUE(ParseConfig(Minimal("[auction]\nsecurity = \"malicious\"\nrelay = \"king\"\n"),
                           "t.conf")
                   .ok());
-  EXPECT_ERROR(Minimal("[auction]\nsecurity = \"malicious\"\nalgorithm = \"paper\"\n"),
-               "auction.security: \"malicious\" covers algorithm = \"bertsekas\" only");
-  EXPECT_ERROR(Minimal("[auction]\nsecurity = \"malicious\"\n"
-                       "committee = [\"helper-01\", \"robot-01\", \"robot-02\"]\n"),
-               "auction.security: \"malicious\" does not cover committee mode yet");
+  EXPECT_TRUE(ParseConfig(Minimal("[auction]\nsecurity = \"malicious\"\nalgorithm = \"paper\"\n"),
+                          "t.conf")
+                  .ok());
+  EXPECT_ERROR(Minimal("[auction]\nsecurity = \"malicious\"\nalgorithm = \"paper\"\n"
+                       "match = \"schwartz-zippel\"\n"),
+               "auction.security: \"malicious\" covers the paper's auction with match = "
+               "\"exact\" only");
+  // Committee mode is covered (the clients' rows are checked, the clients check their outputs).
+  EXPECT_TRUE(ParseConfig(Minimal("[auction]\nsecurity = \"malicious\"\n"
+                                  "committee = [\"helper-01\", \"robot-01\", \"robot-02\"]\n"),
+                          "t.conf")
+                  .ok());
   std::string thirteen = Minimal();
   for (int k = 3; k <= 12; ++k) {
     thirteen += "[[peers]]\nid = \"robot-" + std::string(k < 10 ? "0" : "") + std::to_string(k) +

@@ -15,6 +15,11 @@ foreach(shape "2 2 2 3" "7 0 5 3" "4 2 4 5" "12 0 8 3")
   add_test(NAME fleet.committee_${name} COMMAND ${FLEET} committee ${args})
   set_tests_properties(fleet.committee_${name} PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS")
 endforeach()
+# Malicious mode in committee mode (issue 27): the clients' rows checked, the clients checking
+# their output shares.
+add_test(NAME fleet.committee_malicious COMMAND ${FLEET} committee 5 1 6 3 malicious)
+set_tests_properties(fleet.committee_malicious PROPERTIES TIMEOUT 600
+                     PASS_REGULAR_EXPRESSION "PASS")
 foreach(who client member)
   add_test(NAME fleet.committee_lost_${who} COMMAND ${FLEET} committee_lost ${who})
   set_tests_properties(fleet.committee_lost_${who} PROPERTIES TIMEOUT 600
@@ -58,6 +63,10 @@ foreach(scenario absent quorum split committee_quorum)
   set_tests_properties(fleet.${scenario} PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS"
                        SKIP_RETURN_CODE 77)
 endforeach()
+# Robots missing in malicious mode: the auctions run among the present ones, verified.
+add_test(NAME fleet.absent_malicious COMMAND ${CHURN} absent malicious)
+set_tests_properties(fleet.absent_malicious PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS"
+                     SKIP_RETURN_CODE 77)
 add_test(NAME fleet.churn_short COMMAND ${CHURN} churn 12)
 set_tests_properties(fleet.churn_short PROPERTIES TIMEOUT 900 PASS_REGULAR_EXPRESSION "PASS"
                      SKIP_RETURN_CODE 77)

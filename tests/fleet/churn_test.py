@@ -4,7 +4,9 @@
 usage: churn_test.py PRIVAUCTIOND PRIVAUCTIONCTL SCENARIO [ARGS...]
 
 Scenarios (each one ctest test, see CMakeLists.txt):
-  absent      7 robots + 1 helper at the default config, robot-01 and robot-05 never started:
+  absent [SECURITY]
+              7 robots + 1 helper at the default config (and [auction] security = SECURITY,
+              default semi-honest), robot-01 and robot-05 never started:
               each auction runs among the 5 present (+ helper) after the gathering window, each
               result optimal over their rows; status names the absent; then the least id of the
               fleet (helper-01, the coordinator) stops too and robot-02 coordinates
@@ -78,8 +80,9 @@ def start_some(fleet, ids):
                  f"{pid}'s API socket never answered")
 
 
-def scenario_absent(tmp):
-    fleet = ft.Fleet(tmp, 7, 1)
+def scenario_absent(tmp, security="semi-honest"):
+    extra = {"security": f'"{security}"'} if security != "semi-honest" else None
+    fleet = ft.Fleet(tmp, 7, 1, extra_auction=extra)
     absent = ["robot-01", "robot-05"]
     try:
         present = [p for p in fleet.peers if p[0] not in absent]
@@ -109,8 +112,10 @@ def scenario_absent(tmp):
             last = st.get("last_auction") or {}
             check(last.get("threshold") == 2 and last.get("attempts") == 1,
                   f"last_auction {last}")
-            print(f"{auction}: 5 of 7 robots + helper, 9 tasks: optimal in {wall:.2f} s "
-                  f"(gathering window {st['quorum']['gather_ms']} ms)")
+            print(f"{auction}: 5 of 7 robots + helper, 9 tasks, security {security}: optimal in "
+                  f"{wall:.2f} s (gathering window {st['quorum']['gather_ms']} ms), "
+                  f"{last.get('rounds')} rounds, {last.get('bytes_sent', 0) / 1e6:.2f} MB sent "
+                  f"by {robots[0][0]}")
         logs = open(fleet.logs["helper-01"], errors="replace").read()
         check(re.search(r"auction a1: starting it as session [0-9a-f]+ among helper-01, "
                         r"robot-02, robot-03, robot-04, robot-06, robot-07", logs),

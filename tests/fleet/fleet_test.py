@@ -1060,12 +1060,13 @@ def committee_members(fleet):
     return json.loads("[" + m.group(1) + "]")
 
 
-def scenario_committee(tmp, robots, helpers, tasks, committee):
+def scenario_committee(tmp, robots, helpers, tasks, committee, security="semi-honest"):
     """Committee mode between real daemons: the optimum; every robot learns its own task; a
     client keeps links to the members only and says so in its status; members count every
-    peer as linked."""
+    peer as linked. SECURITY (default semi-honest) is [auction] security."""
     robots, helpers, tasks, committee = int(robots), int(helpers), int(tasks), int(committee)
-    fleet = Fleet(tmp, robots, helpers, committee=committee)
+    extra = {"security": f'"{security}"'} if security != "semi-honest" else None
+    fleet = Fleet(tmp, robots, helpers, committee=committee, extra_auction=extra)
     try:
         members = committee_members(fleet)
         check(len(members) == committee, f"committee {members}")
@@ -1093,8 +1094,12 @@ def scenario_committee(tmp, robots, helpers, tasks, committee):
         _, st = ctl_json(fleet.peer(members[0])[2], "status")
         last = st.get("last_auction") or {}
         print(f"committee of {committee} ({', '.join(members)}), {robots} robots, {helpers} "
-              f"helpers, {tasks} tasks: optimum in {wall:.2f} s, {last.get('iterations')} "
-              f"iterations, {last.get('bytes_sent', 0) / 1e6:.2f} MB sent by {members[0]}")
+              f"helpers, {tasks} tasks, security {security}: optimum in {wall:.2f} s, "
+              f"{last.get('iterations')} iterations, {last.get('rounds')} rounds, "
+              f"{last.get('bytes_sent', 0) / 1e6:.2f} MB sent by {members[0]}")
+        if security == "malicious":
+            log = open(fleet.logs[members[0]], errors="replace").read()
+            check("security malicious" in log, "the member's journal names malicious security")
         clients = [p for p in fleet.robots() if p[0] not in members]
         if clients:
             _, st = ctl_json(clients[0][2], "status")

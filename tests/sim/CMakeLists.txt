@@ -270,7 +270,8 @@ add_test(NAME sim.050_test_cheat_every_phase
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_cheat.py ${SIM}
                  ${INPUTS}/five_robots.json)
 set_tests_properties(sim.050_test_cheat_every_phase PROPERTIES PASS_REGULAR_EXPRESSION "PASS")
-# The plan prices malicious mode exactly too (its checks' rounds and MACs), above semi-honest.
+# The plan prices malicious mode exactly too (its checks' rounds and MACs), above semi-honest;
+# a run's split by phase adds up to its totals.
 add_test(NAME sim.051_plan_only_prices_malicious_mode
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_plan_security.py ${SIM}
                  ${INPUTS}/five_robots.json)

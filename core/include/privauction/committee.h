@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cstdint>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 #include "privauction/engine.h"
@@ -38,6 +39,12 @@ struct ClientOptions {
   // mesh a lost or stuck member ends the wait sooner (tls_transport.h); this is the ceiling.
   std::chrono::milliseconds output_timeout{3600000};
   std::chrono::milliseconds abort_grace{200};
+  // Malicious mode (engine.h, Security): the members verify the client's shares, and an
+  // inconsistent output sharing is an integrity failure (a member deviated), not DataLoss.
+  Security security = Security::kSemiHonest;
+  // Test hook (engine.h, TestCheat), never set by a daemon: phase kInput deals one member
+  // (victim, a member's index; else the first) a share off the polynomial.
+  TestCheat test_cheat;
 };
 
 // One client's side of a committee session. Thread affinity as Engine.
@@ -68,7 +75,8 @@ class CommitteeClient {
   const std::optional<Status>& aborted() const { return aborted_; }
 
  private:
-  Status Fail(const Status& local, int culprit, uint64_t step);
+  // `where` names this client's own integrity failure (its check of its output shares).
+  Status Fail(const Status& local, int culprit, uint64_t step, std::string_view where = {});
   Result<std::vector<Fp>> Combine(const std::vector<std::vector<Fp>>& in, size_t secret_count,
                                   size_t public_count);
 

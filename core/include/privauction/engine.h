@@ -80,8 +80,9 @@ class ProductSums {
 // reporter (wire.h, abort version 2). 4: the rectangular auction. 5: its quick phase, scaled
 // phases and reverse clean-up. 6: square auctions with forward iterations only compare 3 bits
 // fewer (BertsekasCompareBits). 7: malicious security (Security::kMalicious: the set-up probe,
-// Verify's rounds, abort cause 10 = kIntegrity).
-inline constexpr int kEngineRevision = 7;
+// Verify's rounds, abort cause 10 = kIntegrity). 8: malicious mode in committee mode (the
+// clients' rows join the input check) and in the paper's auction (its sums made by ProductSums).
+inline constexpr int kEngineRevision = 8;
 
 enum class RandomnessMode {
   kAuto,         // PRSS while each party holds at most prss_max_keys keys, else interactive
@@ -137,7 +138,12 @@ enum class CheatPhase {
   kBits,     // degree-2t openings (OpenProducts: the squares behind random bits)
   kOutput,   // OpenTo / OpenToEach shares to their receiver
   kKing,     // the king relay's second hop: the values a king sends back
+  kMatch,    // the reveals (Open): the match test's bit (paper), [done] and [finished]
+             // (bertsekas), the derived value range
 };
+// "input", "mul", "reshare", "open", "bits", "output", "king", "match" (the test hooks' names).
+const char* CheatPhaseName(CheatPhase phase);
+std::optional<CheatPhase> CheatPhaseFromName(std::string_view name);
 struct TestCheat {
   CheatPhase phase = CheatPhase::kNone;
   uint64_t occurrence = 0;
@@ -204,6 +210,15 @@ struct EngineStats {
   // of its phase this party has taken part in.
   uint64_t test_cheats = 0;
   uint64_t test_cheat_rounds = 0;
+};
+
+// What one named part of a session cost this party (Engine::SetCostPhase): for reports only,
+// the protocol never reads it.
+struct PhaseCost {
+  std::string phase;
+  uint64_t rounds = 0;
+  uint64_t messages_sent = 0;
+  uint64_t bytes_sent = 0;
 };
 
 // Receivers and clients are transport indices (in all-robots mode the same as party indices).
@@ -361,6 +376,11 @@ class Engine {
   // The counters so far (prf_bytes and prg_bytes read from the PRFs and the Prg).
   EngineStats stats() const;
   const std::vector<RevealRecord>& reveals() const { return reveals_; }
+  // Per-phase accounting: the rounds, frames and bytes from here on count toward `phase`
+  // ("set-up" until the first call; the auction names input, start, preprocessing, iterations,
+  // outputs). PhaseCosts lists every phase named so far, in first-use order.
+  void SetCostPhase(std::string_view phase);
+  std::vector<PhaseCost> PhaseCosts() const;
   // The sticky abort, if the session has aborted.
   const std::optional<Status>& aborted() const { return aborted_; }
 
@@ -476,6 +496,9 @@ class Engine {
   uint64_t step_ = 0;
   EngineStats stats_;
   std::vector<RevealRecord> reveals_;
+  std::vector<PhaseCost> phase_costs_{PhaseCost{"set-up"}};  // the last one is current
+  size_t cost_phase_ = 0;
+  EngineStats cost_phase_start_;
   // Malicious security: this party's share of the key [r] and the pending checks: output o
   // contributes r * z_o, term k contributes -(r x_k) * y_k to output check_out_[k]; the dealt
   // input shares to degree-check; the phase name.

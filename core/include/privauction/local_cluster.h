@@ -64,6 +64,7 @@ struct PartyOutcome {
   double op_ms = 0;
   double total_ms = 0;
   std::vector<RevealRecord> reveals;
+  std::vector<PhaseCost> phases;  // Engine::PhaseCosts (members only)
   bool uses_prss = false;
   bool client = false;  // committee mode: this endpoint ran the client body
 };
