@@ -1,5 +1,7 @@
 #include "privauction/status.h"
 
+#include "privauction/wire.h"
+
 namespace privauction {
 
 const char* StatusCodeName(StatusCode code) {
@@ -32,8 +34,8 @@ const char* CauseText(StatusCode cause) {
 }  // namespace
 
 Status Status::Aborted(const AbortInfo& info, std::string_view where) {
-  std::string m = "session " + std::to_string(info.session) + " aborted at step " +
-                  std::to_string(info.step) + ": " + CauseText(info.cause);
+  std::string m = "session " + std::to_string(info.session) + " aborted at " +
+                  StepText(info.step) + ": " + CauseText(info.cause);
   if (!where.empty()) m += " at " + std::string(where);
   if (info.culprit >= 0) m += " from party " + std::to_string(info.culprit);
   if (info.reporter >= 0 && info.reporter != info.culprit) {

@@ -5,6 +5,12 @@
 
 namespace privauction {
 
+std::string StepText(uint64_t step) {
+  if (step == kClientInputStep) return "the clients' input step";
+  if (step == kClientOutputStep) return "the clients' output step";
+  return "step " + std::to_string(step);
+}
+
 void PutU32(Bytes& out, uint32_t v) {
   for (int i = 0; i < 4; ++i) out.push_back(static_cast<uint8_t>(v >> (8 * i)));
 }

@@ -137,7 +137,7 @@ std::string FleetAbortReason(const Status& s, const PartyOrder& order) {
   // Only the agreed abort and the public order go in: every party that agreed on it writes the
   // same text, whoever saw the event first. The reporter is always named: whom it blames is its
   // claim (any peer can send an abort naming anyone: doc/threat-model.md, "Hostile peers").
-  const std::string at = "aborted at step " + std::to_string(info->step) + ": ";
+  const std::string at = "aborted at " + privauction::StepText(info->step) + ": ";
   if (!known_r) {
     return known_c ? at + order.ids[c] + " " + WhatHappened(info->cause)
                    : at + privauction::StatusCodeName(info->cause);
@@ -174,12 +174,14 @@ bool LostOrStuck(const Status& s) {
 AuctionRunReport RunAsClient(OrderedTransport& transport, const PartyOrder& order,
                              const AuctionConfig& config, const TimeoutConfig& timeouts,
                              const AuctionJob& job, const privauction::Shamir& shamir,
-                             privauction::Prg& rng, const std::function<void()>& set_up) {
+                             privauction::Prg& rng, const std::function<void()>& set_up,
+                             const privauction::TestCheat& test_cheat) {
   AuctionRunReport rep;
   privauction::ClientOptions co;
   co.session = job.session;
   co.output_timeout = timeouts.receive;
   co.security = config.security;
+  co.test_cheat = test_cheat;  // a test hook: only the test-only daemon binary sets one
   privauction::CommitteeClient client(shamir, transport, rng, order.committee, co);
   if (set_up) set_up();
   auto out = privauction::RunAuctionClient(client, privauction::AuctionShape{order.robots, job.tasks},
@@ -266,7 +268,7 @@ AuctionRunReport RunFleetAuction(OrderedTransport& transport, const PartyOrder& 
   rep.variants = privauction::VariantsText(variants->relay, variants->variants);
   if (client) {
     const std::string what = rep.variants;
-    rep = RunAsClient(transport, order, config, timeouts, job, *shamir, *rng, set_up);
+    rep = RunAsClient(transport, order, config, timeouts, job, *shamir, *rng, set_up, test_cheat);
     rep.variants = what;
     if (!rep.status.ok()) return fail(rep.status);
     rep.duration_ms =

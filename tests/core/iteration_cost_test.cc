@@ -93,13 +93,19 @@ struct Case {
 
 class IterationCostTest : public testing::TestWithParam<Case> {};
 
+// The square tests' parameters: one start sweep, reverse iterations after `reverse_after`.
+AuctionParams SquareParams(int reverse_after) {
+  AuctionParams p;
+  p.ell = 10;
+  p.bertsekas.reverse_after = reverse_after;
+  p.bertsekas.start_sweeps = 1;
+  return p;
+}
+
 TEST_P(IterationCostTest, OneIterationEqualsTheFormula) {
   const int N = GetParam().parties, M = GetParam().M;
   for (int reverse_after : {0, 12}) {
-    AuctionParams p;
-    p.ell = 10;
-    p.bertsekas.reverse_after = reverse_after;
-    p.bertsekas.start_sweeps = 1;
+    AuctionParams p = SquareParams(reverse_after);
     const Values v = SlowInstance(M, M, p, 3, 1000 * N + M);
     ASSERT_FALSE(v.empty());
     for (int k = 0; k < 16; ++k) {
@@ -274,10 +280,7 @@ void ExpectEqualCost(const RoundCost& measured, const RoundCost& formula,
 TEST_P(IterationCostTest, MaliciousIterationEqualsTheFormula) {
   const int N = GetParam().parties, M = GetParam().M;
   for (int reverse_after : {0, 12}) {
-    AuctionParams p;
-    p.ell = 10;
-    p.bertsekas.reverse_after = reverse_after;
-    p.bertsekas.start_sweeps = 1;
+    AuctionParams p = SquareParams(reverse_after);
     const Values v = SlowInstance(M, M, p, 3, 1000 * N + M);
     ASSERT_FALSE(v.empty());
     for (int k = 0; k < 8; ++k) {

@@ -15,11 +15,6 @@ foreach(shape "2 2 2 3" "7 0 5 3" "4 2 4 5" "12 0 8 3")
   add_test(NAME fleet.committee_${name} COMMAND ${FLEET} committee ${args})
   set_tests_properties(fleet.committee_${name} PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS")
 endforeach()
-# Malicious mode in committee mode (issue 27): the clients' rows checked, the clients checking
-# their output shares.
-add_test(NAME fleet.committee_malicious COMMAND ${FLEET} committee 5 1 6 3 malicious)
-set_tests_properties(fleet.committee_malicious PROPERTIES TIMEOUT 600
-                     PASS_REGULAR_EXPRESSION "PASS")
 foreach(who client member)
   add_test(NAME fleet.committee_lost_${who} COMMAND ${FLEET} committee_lost ${who})
   set_tests_properties(fleet.committee_lost_${who} PROPERTIES TIMEOUT 600
@@ -42,8 +37,12 @@ foreach(scenario waiting kill kill_final stop unprovisioned api group notify sec
   add_test(NAME fleet.${scenario} COMMAND ${FLEET} ${scenario})
 endforeach()
 add_test(NAME fleet.malicious COMMAND ${FLEET} malicious $<TARGET_FILE:privauctiond-test-cheat>)
+# ... in committee mode: a client that deals an inconsistent row, a member that lies to the
+# clients in their output shares.
+add_test(NAME fleet.malicious_committee
+         COMMAND ${FLEET} malicious_committee $<TARGET_FILE:privauctiond-test-cheat>)
 set_tests_properties(fleet.solve_3_0_3 fleet.solve_5_0_5 fleet.solve_6_1_6 fleet.solve_4_1_3
-                     fleet.waiting fleet.kill fleet.kill_final fleet.watch fleet.python_client fleet.cpp_client fleet.malicious fleet.stop fleet.unprovisioned fleet.api
+                     fleet.waiting fleet.kill fleet.kill_final fleet.watch fleet.python_client fleet.cpp_client fleet.malicious fleet.malicious_committee fleet.stop fleet.unprovisioned fleet.api
                      fleet.group fleet.notify fleet.secrets fleet.range
                      PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS")
 # Ten robots with the default configuration, each daemon with about a fifth of this 2-core

@@ -1372,7 +1372,63 @@ def scenario_malicious(tmp, cheat_daemon):
         fleet.cleanup()
 
 
-SCENARIOS = {"malicious": scenario_malicious, "solve": scenario_solve, "hostile": scenario_hostile, "committee": scenario_committee,
+def scenario_malicious_committee(tmp, cheat_daemon):
+    """Issue 27 in committee mode: 5 robots and a helper, a committee of 3 (robot-01, robot-02,
+    helper-01), security = "malicious". An honest auction is optimal. Then the client robot-03
+    runs the test-only cheat binary and deals one member a share off its row's polynomial
+    (input:0:1000): the members' input check catches it, every robot's auction aborts with the
+    integrity error, none gets a task. Then the member robot-02 does, lying in the output shares
+    it sends the clients (output:0:1000): each client's own check of its shares catches it, and
+    no client takes a task."""
+    fleet = Fleet(tmp, 5, 1, committee=3, extra_auction={"security": '"malicious"'})
+    try:
+        members = committee_members(fleet)
+        check(members == ["helper-01", "robot-01", "robot-02"] or
+              sorted(members) == ["helper-01", "robot-01", "robot-02"], f"committee {members}")
+        fleet.start_all()
+        values = ride_share(5, 6, 2712)
+        submit_all(fleet, "mc-1", values)
+        check_optimal(values, results(fleet, "mc-1"))
+        print("committee of 3, security = malicious: 5 x 6 optimal")
+        clients = [p for p, _, _ in fleet.robots() if p not in members]
+        for n, (who, cheat) in enumerate((("robot-03", "input:0:1000"),
+                                          ("robot-02", "output:0:1000"))):
+            pid, _, sock = fleet.peer(who)
+            fleet.kill(pid, signal.SIGTERM)
+            fleet.start(pid, env=dict(os.environ, PRIVAUCTION_TEST_CHEAT=cheat),
+                        daemon=cheat_daemon)
+            wait_for(lambda: ctl("status", "--socket", sock).returncode == 0, 30, "cheat restart")
+            wait_for(lambda: all_links_up(fleet), 30, "links after the restart")
+            submit_all(fleet, f"mc-cheat-{n}", values)
+            res = results(fleet, f"mc-cheat-{n}")
+            caught = 0
+            for rpid, (rc, d) in res.items():
+                if rpid == who:
+                    continue
+                if d.get("state") == "aborted":
+                    check("integrity check failed" in d.get("reason", ""),
+                          f"{rpid}: the cheat {cheat} must end in the integrity abort, got {d}")
+                    caught += 1
+                else:
+                    # Only a member can finish when a member lies to the clients: its own
+                    # task comes from the members' shares, which are right.
+                    check(cheat.startswith("output") and rpid in members,
+                          f"{rpid}: {d} after the cheat {cheat}")
+                if rpid in clients:
+                    check(d.get("task") is None, f"{rpid}: no task from a cheated auction")
+            check(caught >= len(clients) - (1 if who in clients else 0),
+                  f"only {caught} honest robots caught the cheat {cheat}")
+            print(f"{who} cheating ({cheat}): {caught} honest robots aborted with the integrity "
+                  f"error, no client took a task")
+            fleet.kill(pid, signal.SIGTERM)
+            fleet.start(pid)
+            wait_for(lambda: ctl("status", "--socket", sock).returncode == 0, 30, "restart")
+            wait_for(lambda: all_links_up(fleet), 30, "links after the restart")
+    finally:
+        fleet.cleanup()
+
+
+SCENARIOS = {"malicious": scenario_malicious, "malicious_committee": scenario_malicious_committee, "solve": scenario_solve, "hostile": scenario_hostile, "committee": scenario_committee,
              "committee_lost": scenario_committee_lost, "waiting": scenario_waiting, "kill": scenario_kill,
              "kill_final": scenario_kill_final, "watch": scenario_watch,
              "python_client": scenario_python_client, "cpp_client": scenario_cpp_client,

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "privauction/field.h"
@@ -27,6 +28,8 @@ Result<std::vector<Fp>> DecodeElements(const Field& f, const Bytes& payload, siz
 inline constexpr uint64_t kClientStepBase = uint64_t{1} << 63;
 inline constexpr uint64_t kClientInputStep = kClientStepBase + 1;   // client -> each member
 inline constexpr uint64_t kClientOutputStep = kClientStepBase + 2;  // member -> client
+// "step 17", or for the reserved steps "the clients' input step" / "the clients' output step".
+std::string StepText(uint64_t step);
 
 inline constexpr uint8_t kAbortVersion = 2;  // 2: the reporter field
 inline constexpr size_t kAbortPayloadBytes = 18;
