@@ -40,6 +40,7 @@ struct AuctionRun {
   std::vector<std::optional<int>> tasks;   // per robot
   EngineStats cheater;                     // the cheating party's engine counters
   EngineStats first;                       // party 0's
+  int iterations = 0;                      // endpoint 0's, when it finished
 };
 
 AuctionParams ParamsFor(const Config& c) {
@@ -53,7 +54,10 @@ AuctionParams ParamsFor(const Config& c) {
   return p;
 }
 
-AuctionRun RunConfig(const Config& c, Security security, int cheat_party = -1, TestCheat cheat = {}) {
+// `max_iterations` > 0 caps the run below ParamsFor's 50 (a search that expects most runs to
+// diverge stops them sooner).
+AuctionRun RunConfig(const Config& c, Security security, int cheat_party = -1, TestCheat cheat = {},
+                     int max_iterations = 0) {
   ClusterOptions o;
   o.parties = c.n + c.helpers;
   o.seed = 11;
@@ -64,13 +68,15 @@ AuctionRun RunConfig(const Config& c, Security security, int cheat_party = -1, T
   o.test_hooks.cheat_party = cheat_party;
   o.test_hooks.cheat = cheat;
   o.committee = c.committee;
-  const AuctionParams params = ParamsFor(c);
+  AuctionParams params = ParamsFor(c);
+  if (max_iterations > 0) params.max_iterations = max_iterations;
   AuctionRun run;
   run.tasks.resize(c.n);
   std::mutex mu;
   auto record = [&](int endpoint, const AuctionOutcome& out) {
     std::lock_guard<std::mutex> lock(mu);
     if (endpoint < c.n) run.tasks[endpoint] = out.task;
+    if (endpoint == 0) run.iterations = out.iterations;
   };
   auto r = RunLocalCluster(
       Field::Mersenne127(), o,
@@ -413,7 +419,11 @@ TEST(MaliciousAuction, TheAdditiveAttackThatWorksInSemiHonestModeIsCaught) {
   const std::vector<Config> configs = Configs();
   for (size_t k = 0; k < 8; ++k) {
     const Config& c = configs[k];
-    const std::vector<std::optional<int>> right = RunConfig(c, Security::kSemiHonest).tasks;
+    const AuctionRun honest = RunConfig(c, Security::kSemiHonest);
+    const std::vector<std::optional<int>>& right = honest.tasks;
+    // Most attempts diverge (a wrong comparison that never settles) and would run to the cap of
+    // 50 iterations; an attack that delivers wrong tasks ends like an honest run.
+    const int cap = 2 * honest.iterations + 4;
     for (CheatPhase phase : {CheatPhase::kMul, CheatPhase::kReshare}) {
       for (uint64_t round = 0; round < 40; ++round) {
         for (uint64_t delta : {1, 2}) {
@@ -421,7 +431,7 @@ TEST(MaliciousAuction, TheAdditiveAttackThatWorksInSemiHonestModeIsCaught) {
           cheat.phase = phase;
           cheat.occurrence = round;
           cheat.delta = delta;
-          AuctionRun semi = RunConfig(c, Security::kSemiHonest, 0, cheat);
+          AuctionRun semi = RunConfig(c, Security::kSemiHonest, 0, cheat, cap);
           bool wrong = false;
           for (int i = 1; i < c.n; ++i) {
             if (semi.status[i].ok() && semi.tasks[i] != right[i]) wrong = true;
