@@ -185,7 +185,7 @@ void AddAuctionOptions(CLI::App* app, AuctionArgs* a) {
       ->check(CLI::IsMember({"auto", "reduced", "direct"}));
   app->add_option("--security", a->security,
                   "semi-honest (default) or malicious: security with abort against t < N/2 "
-                  "cheating parties (in-memory transport; paper: --match exact)")
+                  "cheating parties (in-memory transport)")
       ->check(CLI::IsMember({"semi-honest", "malicious"}));
   app->add_option("--test-cheat-party", a->test_cheat_party,
                   "test hook: this party cheats once (in-memory transport); the report says "

@@ -113,12 +113,6 @@ Status CheckAuctionSetup(const Engine& e, const AuctionShape& shape, const Aucti
     return Status::InvalidArgument("perturbation bits must be in [0, 32]");
   }
   if (p.sz_trials < 1 || p.sz_trials > 64) return Status::InvalidArgument("k must be in [1, 64]");
-  if (e.security() == Security::kMalicious && p.algorithm == AuctionAlgorithm::kPaper &&
-      p.match != MatchTest::kExact) {
-    return Status::InvalidArgument(
-        "malicious security covers the paper's auction with the exact match test only (the "
-        "Schwartz-Zippel determinant test reshares products the engine cannot verify)");
-  }
   if (p.algorithm == AuctionAlgorithm::kBertsekas) {
     PA_RETURN_IF_ERROR(ValidateBertsekasTuning(p.bertsekas));
     if (p.epsilon_scaled.empty()) {
@@ -168,6 +162,7 @@ Result<std::vector<Shares>> InputRows(Engine& e, int n, size_t per_robot,
       clients.push_back(r);
     }
   }
+  e.SetPhase("input dealing");  // names an integrity failure, on every party
   e.SetCostPhase("input");
   PA_ASSIGN_OR_RETURN(std::vector<Shares> member_rows, e.Input(counts, mine));
   std::vector<Shares> client_rows;
@@ -176,7 +171,7 @@ Result<std::vector<Shares>> InputRows(Engine& e, int n, size_t per_robot,
   }
   // Malicious security: every dealt row is checked to lie on degree-t polynomials before the
   // auction computes on it (no rounds in semi-honest mode).
-  PA_RETURN_IF_ERROR(e.Verify("input dealing"));
+  PA_RETURN_IF_ERROR(e.Verify("the check of the rows"));
   std::vector<Shares> rows(n);
   for (int k = 0; k < e.parties(); ++k) {
     if (e.endpoint(k) < n) rows[e.endpoint(k)] = std::move(member_rows[k]);
@@ -304,24 +299,10 @@ Result<AuctionOutcome> RunOnRows(Engine& e, int n, int m, const AuctionParams& p
   return out;
 }
 
-}  // namespace
-
-Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const AuctionParams& p,
-                                  const std::vector<int64_t>& my_row) {
-  Status setup = CheckAuctionSetup(e, shape, p);
-  if (!setup.ok()) {
-    // Clients cannot check the engine's parameters; in committee mode they must hear of it.
-    if (e.committee_mode()) (void)e.Abort(setup);
-    return setup;
-  }
+// A member's auction on its checked row: deal, derive the range if asked, run, output.
+Result<AuctionOutcome> RunMember(Engine& e, int n, int m, bool robot, const AuctionParams& p,
+                                 const std::vector<int64_t>& my_row) {
   const Field& f = e.field();
-  const int n = shape.robots, m = shape.tasks;
-  const bool robot = e.endpoint(e.self()) < n;
-  Status own = CheckOwnRow(my_row, robot, m, p.ell);
-  if (!own.ok()) {
-    if (robot) (void)e.Abort(own);  // peers stop waiting for this robot's input
-    return own;
-  }
   // The row, every row's shares, the valuation matrix and the assignment's shares are wiped
   // on every way out (issue 23: a core dump after an auction held two of three row values).
   std::vector<Fp> mine;
@@ -343,11 +324,37 @@ Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const Au
       SecureWipe(&r.back(), sizeof(Fp));  // beyond the row's size once popped
       r.pop_back();
     }
+    e.SetPhase("the value range");
     PA_ASSIGN_OR_RETURN(derived.ell, DeriveValueBits(e, extents, p.ell, p.kappa));
     derived.derive_ell = false;
   }
   out.value_bits = derived.ell;
   return RunOnRows(e, n, m, derived, rows, A, std::move(out));
+}
+
+}  // namespace
+
+Result<AuctionOutcome> RunAuction(Engine& e, const AuctionShape& shape, const AuctionParams& p,
+                                  const std::vector<int64_t>& my_row) {
+  Status setup = CheckAuctionSetup(e, shape, p);
+  if (!setup.ok()) {
+    // Clients cannot check the engine's parameters; in committee mode they must hear of it.
+    if (e.committee_mode()) (void)e.Abort(setup);
+    return setup;
+  }
+  const int n = shape.robots, m = shape.tasks;
+  const bool robot = e.endpoint(e.self()) < n;
+  Status own = CheckOwnRow(my_row, robot, m, p.ell);
+  if (!own.ok()) {
+    if (robot) (void)e.Abort(own);  // peers stop waiting for this robot's input
+    return own;
+  }
+  Result<AuctionOutcome> r = RunMember(e, n, m, robot, p, my_row);
+  // A failure every member reaches at the same point and that is not an engine abort (the
+  // iteration cap, an unfinished fixed-iteration run, a rare random event of the determinant):
+  // in committee mode the clients must hear of it, or they would wait out their output timeout.
+  if (!r.ok() && !r.status().abort_info() && e.committee_mode()) (void)e.Abort(r.status());
+  return r;
 }
 
 Result<AuctionOutcome> RunAuctionClient(CommitteeClient& client, const AuctionShape& shape,

@@ -204,6 +204,7 @@ Result<Matrix> RunPaper(Ctx& c, int* iterations,
         return Status::ResourceExhausted("iteration cap of " + std::to_string(c.p.max_iterations) +
                                          " reached");
       }
+      c.Preparing(it + 1);
       PA_RETURN_IF_ERROR(prep.Ensure(c.p.max_iterations - it));
       c.Began(it + 1);
       bool matched = false;
@@ -223,6 +224,7 @@ Result<Matrix> RunPaper(Ctx& c, int* iterations,
   Matrix A(M, Shares(M, f.Zero()));
   Fp finished = f.Zero();
   for (int it = 0; it < fixed; ++it) {
+    c.Preparing(it + 1);
     PA_RETURN_IF_ERROR(prep.Ensure(fixed - it));
     c.Began(it + 1);
     bool unused = false;

@@ -39,15 +39,15 @@ class Trees {
     if (n_ == 0) width_ = 1;
   }
   bool done() const { return width_ <= 1; }
-  // Appends the local products of the next level to `local` (nothing once done).
-  void Emit(const Field& f, Shares* local) {
+  // Appends the products of the next level to `sums` as new outputs (nothing once done).
+  void Emit(ProductSums* sums) {
     pending_ = false;
     if (done()) return;
-    offset_ = local->size();
+    offset_ = sums->outputs();
     const size_t pairs = width_ / 2;
     for (size_t k = 0; k < n_; ++k) {
       for (size_t j = 0; j < pairs; ++j) {
-        local->push_back(f.Mul(v_[k * width_ + 2 * j], v_[k * width_ + 2 * j + 1]));
+        sums->Add(sums->NewOutput(), v_[k * width_ + 2 * j], v_[k * width_ + 2 * j + 1]);
       }
     }
     pending_ = true;
@@ -84,9 +84,9 @@ class SquareBits {
   size_t count() const { return r_.size(); }
   const Shares& r() const { return r_; }
 
-  void EmitSquares(const Field& f, Shares* local) {
-    offset_ = local->size();
-    for (const Fp& v : r_) local->push_back(f.Mul(v, v));
+  void EmitSquares(ProductSums* sums) {
+    offset_ = sums->outputs();
+    for (const Fp& v : r_) sums->Add(sums->NewOutput(), v, v);
   }
   void TakeSquares(const Shares& products) {
     squares_.assign(products.begin() + offset_, products.begin() + offset_ + count());
@@ -223,43 +223,50 @@ struct RoundOneLayout {
   size_t off_x = 0;
 };
 
-// Round 1's local products: R_q = L_q U_q, e_i = d_i w_i, and X = A o Y (kHadamard) or the
-// squares and A o r of the small bits (kSmallBits).
+// Round 1's products: R_q = L_q U_q, e_i = d_i w_i, and X = A o Y (kHadamard) or the
+// squares and A o r of the small bits (kSmallBits). The entries of U_q (and of A, for the small
+// bits) are left factors shared by several products: malicious mode reduces each one's MAC once.
 RoundOneLayout EmitRoundOne(const Field& f, const DetJob& job, const PointRandom& pr,
-                            size_t points, SquareBits& sq, Shares* local) {
+                            size_t points, SquareBits& sq, ProductSums* sums) {
   const std::vector<ShareMatrix>& a = *job.a;
   const size_t m = job.m;
+  std::vector<size_t> fu(points * m * m);  // factor handles of U_q, upper triangle
   for (size_t p = 0; p < points; ++p) {
+    size_t* u = fu.data() + p * m * m;
+    for (size_t i = 0; i < m; ++i) {
+      for (size_t j = i; j < m; ++j) u[i * m + j] = sums->Factor(pr.up[p][i * m + j]);
+    }
     for (size_t i = 0; i < m; ++i) {
       for (size_t j = 0; j < m; ++j) {
-        Fp s = i <= j ? pr.up[p][i * m + j] : f.Zero();  // the L[i][i] = 1 term
-        for (size_t k = 0; k < i && k <= j; ++k) {
-          s = f.Add(s, f.Mul(pr.lo[p][i * m + k], pr.up[p][k * m + j]));
-        }
-        local->push_back(s);
+        const size_t o = sums->NewOutput();
+        if (i <= j) sums->AddTerm(o, u[i * m + j], f.One());  // the L[i][i] = 1 term
+        for (size_t k = 0; k < i && k <= j; ++k) sums->AddTerm(o, u[k * m + j], pr.lo[p][i * m + k]);
       }
     }
   }
   RoundOneLayout at;
-  at.off_e = local->size();
+  at.off_e = sums->outputs();
   for (size_t p = 0; p < points; ++p) {
-    for (size_t i = 0; i < m; ++i) local->push_back(f.Mul(pr.up[p][i * m + i], pr.w[p * m + i]));
+    for (size_t i = 0; i < m; ++i) {
+      sums->AddTerm(sums->NewOutput(), fu[p * m * m + i * m + i], pr.w[p * m + i]);
+    }
   }
-  at.off_x = local->size();
+  at.off_x = sums->outputs();
   const size_t nb = static_cast<size_t>(job.small_bits);
   if (job.kind == EntryKind::kHadamard) {
     for (size_t b = 0; b < a.size(); ++b) {
       for (size_t i = 0; i < m; ++i) {
-        for (size_t j = 0; j < m; ++j) local->push_back(f.Mul(a[b][i][j], job.y[b][i][j]));
+        for (size_t j = 0; j < m; ++j) sums->Add(sums->NewOutput(), a[b][i][j], job.y[b][i][j]);
       }
     }
   } else if (job.kind == EntryKind::kSmallBits) {
-    sq.EmitSquares(f, local);
+    sq.EmitSquares(sums);
     for (size_t b = 0; b < a.size(); ++b) {
       for (size_t i = 0; i < m; ++i) {
         for (size_t j = 0; j < m; ++j) {
+          const size_t fa = sums->Factor(a[b][i][j]);
           for (size_t t = 0; t < nb; ++t) {
-            local->push_back(f.Mul(a[b][i][j], job.small_r[((b * m + i) * m + j) * nb + t]));
+            sums->AddTerm(sums->NewOutput(), fa, job.small_r[((b * m + i) * m + j) * nb + t]);
           }
         }
       }
@@ -276,10 +283,11 @@ Result<std::vector<Shares>> SmallBitMatrices(Engine& e, const DetJob& job, Squar
   const size_t m = job.m, mm = m * m, nb = static_cast<size_t>(job.small_bits);
   sq.TakeSquares(r1);
   const size_t off_ar = off_x + sq.count();
-  Shares open, local;
+  Shares open;
   sq.EmitOpen(&open);
-  tree.Emit(f, &local);
-  PA_ASSIGN_OR_RETURN(Engine::FusedResult r2, e.FusedRound(local, open));
+  ProductSums sums = e.Sums(0);
+  tree.Emit(&sums);
+  PA_ASSIGN_OR_RETURN(Engine::FusedResult r2, e.ReduceSums(sums, open));
   tree.Absorb(r2.products);
   std::vector<size_t> redone;
   PA_RETURN_IF_ERROR(sq.Finish(e, r2.opened, &redone));
@@ -405,46 +413,50 @@ Result<Shares> DeterminantCore(Engine& e, const DetJob& job, const Fp* rnd) {
   Trees tree = HelperTrees(job, pr, points);
 
   // Round 1 (and, for small bits, round 2).
-  Shares local;
   SquareBits sq(job.kind == EntryKind::kSmallBits ? job.small_r : Shares{});
-  const RoundOneLayout at = EmitRoundOne(f, job, pr, points, sq, &local);
-  tree.Emit(f, &local);
-  PA_ASSIGN_OR_RETURN(Engine::FusedResult r1, e.FusedRound(local, {}));
+  ProductSums s1 = e.Sums(0);
+  const RoundOneLayout at = EmitRoundOne(f, job, pr, points, sq, &s1);
+  tree.Emit(&s1);
+  PA_ASSIGN_OR_RETURN(Engine::FusedResult r1, e.ReduceSums(s1));
   tree.Absorb(r1.products);
   const Shares e_shares(r1.products.begin() + at.off_e,
                         r1.products.begin() + at.off_e + points * m);
   PA_ASSIGN_OR_RETURN(std::vector<Shares> x,
                       EntryMatrices(e, job, sq, tree, r1.products, at.off_x));
 
-  // M_q = R_q (X - lambda_q I) = R_q X - lambda_q R_q: one inner product of m + 1 terms per entry.
-  local.clear();
+  // M_q = R_q (X - lambda_q I) = R_q X - lambda_q R_q: one inner product of m + 1 terms per
+  // entry, the entries of R_q its left factors.
+  ProductSums s3 = e.Sums(0);
+  std::vector<size_t> fr(mm);
   for (size_t p = 0; p < points; ++p) {
     const Shares& rq = r1.products;  // R_q at offset p * mm
     const Shares& xb = x[p / m];
+    for (size_t k = 0; k < mm; ++k) fr[k] = s3.Factor(rq[p * mm + k]);
+    const Fp neg_lambda = f.Neg(pr.lambda[p]);
     for (size_t i = 0; i < m; ++i) {
       for (size_t j = 0; j < m; ++j) {
-        Fp s = f.Neg(f.Mul(pr.lambda[p], rq[p * mm + i * m + j]));
-        for (size_t k = 0; k < m; ++k) s = f.Add(s, f.Mul(rq[p * mm + i * m + k], xb[k * m + j]));
-        local.push_back(s);
+        const size_t o = s3.NewOutput();
+        s3.AddTerm(o, fr[i * m + j], neg_lambda);
+        for (size_t k = 0; k < m; ++k) s3.AddTerm(o, fr[i * m + k], xb[k * m + j]);
       }
     }
   }
-  tree.Emit(f, &local);
-  PA_ASSIGN_OR_RETURN(Engine::FusedResult r3, e.FusedRound(local, {}));
+  tree.Emit(&s3);
+  PA_ASSIGN_OR_RETURN(Engine::FusedResult r3, e.ReduceSums(s3));
   tree.Absorb(r3.products);
 
   // Open M_q, lambda_q and e (all independent of X, see the header).
   Shares open(r3.products.begin(), r3.products.begin() + points * mm);
   open.insert(open.end(), pr.lambda.begin(), pr.lambda.end());
   open.insert(open.end(), e_shares.begin(), e_shares.end());
-  local.clear();
-  tree.Emit(f, &local);
-  PA_ASSIGN_OR_RETURN(Engine::FusedResult r4, e.FusedRound(local, open));
+  ProductSums s4 = e.Sums(0);
+  tree.Emit(&s4);
+  PA_ASSIGN_OR_RETURN(Engine::FusedResult r4, e.ReduceSums(s4, open));
   tree.Absorb(r4.products);
   while (!tree.done()) {
-    local.clear();
-    tree.Emit(f, &local);
-    PA_ASSIGN_OR_RETURN(Shares prod, e.Reshare(local));
+    ProductSums level = e.Sums(0);
+    tree.Emit(&level);
+    PA_ASSIGN_OR_RETURN(Shares prod, e.ReshareSums(level));
     tree.Absorb(prod);
   }
   return InterpolateAtZero(f, job, r4.opened, tree.values());
@@ -566,9 +578,9 @@ Result<Shares> IsNonzeroShared(Engine& e, const Shares& x, int kappa) {
   // Round 1: reshare r^2; round 2: open r^2 (square trick for all n (K + m) bits).
   PA_ASSIGN_OR_RETURN(auto rnd, e.RandomElementsAndIntegers(n * per, n, kappa));
   SquareBits sq(std::move(rnd.first));
-  Shares local;
-  sq.EmitSquares(f, &local);
-  PA_ASSIGN_OR_RETURN(Shares squares, e.Reshare(local));
+  ProductSums sums = e.Sums(0);
+  sq.EmitSquares(&sums);
+  PA_ASSIGN_OR_RETURN(Shares squares, e.ReshareSums(sums));
   sq.TakeSquares(squares);
   Shares to_open;
   sq.EmitOpen(&to_open);

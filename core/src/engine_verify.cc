@@ -46,11 +46,14 @@ void Engine::RecordProducts(const Shares& rx, const Shares& y, const Shares& z) 
   check_z_.insert(check_z_.end(), z.begin(), z.end());
 }
 
-void Engine::RecordSums(const Shares& rx, const Shares& y, const std::vector<uint32_t>& out,
-                        const Shares& z) {
+// Each term gets its factor's [r a] (check_rx_ holds one per term, so the check below needs
+// no factor table).
+void Engine::RecordSums(const Shares& rx, const std::vector<uint32_t>& factor_of, const Shares& y,
+                        const std::vector<uint32_t>& out, const Shares& z) {
   const size_t base = check_z_.size();
   for (uint32_t o : out) check_out_.push_back(base + o);
-  check_rx_.insert(check_rx_.end(), rx.begin(), rx.end());
+  check_rx_.reserve(check_rx_.size() + factor_of.size());
+  for (uint32_t a : factor_of) check_rx_.push_back(rx[a]);
   check_y_.insert(check_y_.end(), y.begin(), y.end());
   check_z_.insert(check_z_.end(), z.begin(), z.end());
 }
@@ -61,10 +64,10 @@ Result<Engine::FusedResult> Engine::ReduceSums(const ProductSums& sums, const Sh
     return Status::InvalidArgument("ReduceSums: the sums were not made by this engine's Sums");
   }
   const Field& f = field();
-  const size_t P = sums.outputs(), K = sums.terms();
+  const size_t P = sums.outputs(), F = sums.factors();
   Shares local = sums.local_;
   if (verify) {
-    local.reserve(P + K);
+    local.reserve(P + F);
     for (const Fp& a : sums.a_) local.push_back(f.Mul(mac_key_, a));
   }
   product_phase_ = CheatPhase::kReshare;
@@ -73,7 +76,7 @@ Result<Engine::FusedResult> Engine::ReduceSums(const ProductSums& sums, const Sh
   if (verify) {
     const Shares ra(r.products.begin() + static_cast<std::ptrdiff_t>(P), r.products.end());
     r.products.resize(P);
-    RecordSums(ra, sums.b_, sums.out_, r.products);
+    RecordSums(ra, sums.factor_of_, sums.b_, sums.out_, r.products);
     if (pending_checks() > kMaxPendingChecks) PA_RETURN_IF_ERROR(Verify(phase_));
   }
   return r;

@@ -401,8 +401,8 @@ void ReadAuction(Section s, AuctionConfig& a) {
 }
 
 // security = "malicious" covers what the engine verifies (doc/threat-model.md, "Malicious
-// security"): both algorithms (the paper's with the exact match test), both relays, both
-// modes (all robots, committee), PRSS among the computing peers.
+// security"): both algorithms (the paper's with either match test), both relays, both modes
+// (all robots, committee); it needs PRSS among the computing peers.
 void CheckSecurity(const toml::table& root, const DaemonConfig& c, Errors& errors) {
   const AuctionConfig& a = c.auction;
   if (a.security != privauction::Security::kMalicious) return;
@@ -410,12 +410,6 @@ void CheckSecurity(const toml::table& root, const DaemonConfig& c, Errors& error
   const toml::node* node = auction && auction->as_table() ? auction->as_table()->get("security")
                                                           : nullptr;
   const toml::source_region where = node ? node->source() : toml::source_region{};
-  if (a.algorithm == privauction::AuctionAlgorithm::kPaper &&
-      a.match != privauction::MatchTest::kExact) {
-    errors.Add(where, "auction.security",
-               "\"malicious\" covers the paper's auction with match = \"exact\" only (the "
-               "Schwartz-Zippel determinant test reshares products the engine cannot verify)");
-  }
   // PRSS among the computing peers: the committee's members, or every peer.
   const int peers = a.committee.empty() ? 1 + static_cast<int>(c.peers.size())
                                         : static_cast<int>(a.committee.size());

@@ -272,6 +272,37 @@ TEST(CommitteeFaults, InvalidClientRowAbortsBeforeAnythingIsShared) {
   EXPECT_EQ(run.outcomes[2].total_stats.messages_sent, 0u);
 }
 
+// The members stop at the iteration cap (every member at the same point, no engine abort):
+// the clients hear of it at once, with the cause, instead of waiting out their output timeout
+// (RunSpec's receive timeout times 4, here 4 minutes: a client that waited would fail the
+// test's bound below).
+TEST(CommitteeFaults, TheMembersIterationCapReachesTheClients) {
+  const Values v = RandomValues(4, 5, 5, 0, 20);
+  RunSpec spec(5, 1, {0, 2, 5});
+  AuctionParams p;
+  p.ell = 6;
+  p.max_iterations = 1;
+  const auto t0 = std::chrono::steady_clock::now();
+  CommitteeRun run = RunCommittee(v, spec, p, 14);
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_EQ(run.statuses.size(), 6u);
+  // A member says so itself, or has heard another member's announcement first.
+  for (int member : {0, 2, 5}) {
+    const Status& st = run.statuses[member];
+    EXPECT_TRUE(st.code() == StatusCode::kResourceExhausted ||
+                (st.abort_info() && st.abort_info()->cause == StatusCode::kResourceExhausted))
+        << st.ToString();
+  }
+  for (int client : {1, 3, 4}) {
+    ASSERT_TRUE(run.statuses[client].abort_info().has_value()) << run.statuses[client].ToString();
+    EXPECT_EQ(run.statuses[client].abort_info()->cause, StatusCode::kResourceExhausted)
+        << run.statuses[client].ToString();
+    EXPECT_FALSE(run.tasks[client].has_value());
+  }
+  EXPECT_LT(secs, 60.0) << "the clients waited for outputs that never came";
+}
+
 TEST(CommitteeChecks, BadCommittees) {
   EXPECT_FALSE(CheckCommittee({0, 1}, 5).ok());
   EXPECT_FALSE(CheckCommittee({0, 2, 1}, 5).ok());

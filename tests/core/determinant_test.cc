@@ -3,7 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <functional>
+#include <map>
+#include <tuple>
 #include <numeric>
 #include <random>
 
@@ -563,6 +567,156 @@ TEST(SchwartzZippel, MatchBitPipelineLogsOnlyTheMatchReveal) {
       EXPECT_EQ(rev[1].label, "test-result");
     }
   }
+}
+
+// Malicious mode (Security::kMalicious): the determinants, the Schwartz-Zippel test and the
+// shared zero test make every product with ProductSums, so Verify covers them; an honest run
+// gives the same answers as in semi-honest mode.
+ClusterOptions MaliciousOptions(int n, Relay relay) {
+  ClusterOptions o;
+  o.parties = n;
+  o.seed = 5;
+  o.engine.security = Security::kMalicious;
+  o.engine.relay = relay;
+  o.engine.receive_timeout = std::chrono::milliseconds(20000);
+  o.engine.abort_grace = std::chrono::milliseconds(20);
+  return o;
+}
+
+// SZ (small entries, two trials; full-field entries, one), its shared zero test, and the
+// determinants, of `as`: opened as [SZ small..., SZ full..., nonzero..., det...].
+testkit::Op DeterminantPipeline(const std::vector<Matrix>& as, size_t m) {
+  return [&as, m](Engine& e, const Shares& s, PartyContext&) -> Result<Shares> {
+    const auto mats = Unflatten(s, as.size(), m);
+    PA_ASSIGN_OR_RETURN(Shares out, SchwartzZippelCombinedBatch(e, mats, SzOptions{2, false}));
+    PA_ASSIGN_OR_RETURN(Shares full, SchwartzZippelCombinedBatch(e, mats, SzOptions{1, true}));
+    PA_ASSIGN_OR_RETURN(Shares nonzero, IsNonzeroShared(e, out, 40));
+    PA_ASSIGN_OR_RETURN(Shares dets, SecureDeterminants(e, mats));
+    out.insert(out.end(), full.begin(), full.end());
+    out.insert(out.end(), nonzero.begin(), nonzero.end());
+    out.insert(out.end(), dets.begin(), dets.end());
+    return out;
+  };
+}
+
+// Whether `opened` is the pipeline's right answer for `as`.
+bool PipelineIsRight(const std::vector<Matrix>& as, const std::vector<bool>& is_perm,
+                     const std::vector<Fp>& opened) {
+  const size_t k = as.size();
+  if (opened.size() != 4 * k) return false;
+  for (size_t b = 0; b < k; ++b) {
+    if ((opened[b] == kField.Zero()) == is_perm[b]) return false;
+    if ((opened[k + b] == kField.Zero()) == is_perm[b]) return false;
+    if (!(opened[2 * k + b] == (is_perm[b] ? kField.One() : kField.Zero()))) return false;
+    if (!(opened[3 * k + b] == PlainDet(kField, as[b]))) return false;
+  }
+  return true;
+}
+
+TEST(MaliciousDeterminants, HonestRunsAreRightAndEveryProductIsVerified) {
+  std::mt19937_64 gen(53);
+  for (int n : {3, 5}) {
+    for (size_t m : {2, 3, 5}) {
+      if (n == 5 && m != 3) continue;
+      std::vector<bool> is_perm;
+      const std::vector<Matrix> as = OneHotMatrices(m, gen, &is_perm);
+      for (Relay relay : {Relay::kAllToAll, Relay::kKing}) {
+        ClusterOptions o = MaliciousOptions(n, relay);
+        RunResult mal = testkit::RunOpWith(kField, o, Flatten(as), DeterminantPipeline(as, m));
+        o.engine.security = Security::kSemiHonest;
+        RunResult semi = testkit::RunOpWith(kField, o, Flatten(as), DeterminantPipeline(as, m));
+        ExpectAllOk(mal);
+        ExpectAllOk(semi);
+        for (int party = 0; party < n; ++party) {
+          EXPECT_TRUE(PipelineIsRight(as, is_perm, mal.opened[party])) << n << " " << m << " " << party;
+        }
+        const EngineStats& st = mal.parties[0].total_stats;
+        EXPECT_GT(st.verifications, 0u);
+        // Every product of the pipeline is covered: at least the determinant's R_q, M_q, e and
+        // tree products of every matrix and point.
+        EXPECT_GE(st.verified_products, as.size() * m * (2 * m * m + m));
+        const EngineStats& base = semi.parties[0].total_stats;
+        std::printf("n=%d m=%zu %s: malicious/semi-honest bytes %.2f rounds %.2f\n", n, m,
+                    relay == Relay::kKing ? "king" : "all-to-all",
+                    static_cast<double>(st.bytes_sent) / base.bytes_sent,
+                    static_cast<double>(st.rounds) / base.rounds);
+      }
+    }
+  }
+}
+
+// One party adds an error to one element it sends in one round of a product, reshare, opening
+// or king phase (random party, round, element, receiver and error): every honest party either
+// gets the right answers or aborts with the integrity error. PRIVAUCTION_CHEAT_TRIALS sets
+// the count (default 400, 60 under the sanitizers or qemu).
+TEST(MaliciousDeterminants, RandomisedCheatsAreCaught) {
+  std::mt19937_64 gen(59);
+  const size_t m = 3;
+  std::vector<bool> is_perm;
+  std::vector<Matrix> as = OneHotMatrices(m, gen, &is_perm);
+  as.resize(3);
+  is_perm.resize(3);
+  const char* env = std::getenv("PRIVAUCTION_CHEAT_TRIALS");
+  const char* scale = std::getenv("PRIVAUCTION_AUCTION_SCALE");
+  int trials = 400;
+#ifdef PRIVAUCTION_SANITIZE_BUILD
+  trials = 60;
+#endif
+  if (scale != nullptr && std::atof(scale) < 1) trials = 60;
+  if (env != nullptr) trials = std::min(std::atoi(env), 1000);
+  const CheatPhase phases[] = {CheatPhase::kMul, CheatPhase::kReshare, CheatPhase::kOpen,
+                               CheatPhase::kKing, CheatPhase::kBits};
+  std::map<std::tuple<int, int, int>, uint64_t> rounds_of;  // (relay, party, phase)
+  int detected = 0, harmless = 0, fired = 0;
+  for (int trial = 0; trial < trials; ++trial) {
+    const Relay relay = gen() % 2 ? Relay::kKing : Relay::kAllToAll;
+    const int n = 3, party = static_cast<int>(gen() % n);
+    const CheatPhase phase = phases[gen() % std::size(phases)];
+    ClusterOptions o = MaliciousOptions(n, relay);
+    o.test_hooks.cheat_party = party;
+    const auto key = std::make_tuple(static_cast<int>(relay), party, static_cast<int>(phase));
+    if (rounds_of.count(key) == 0) {
+      o.test_hooks.cheat.phase = phase;
+      o.test_hooks.cheat.occurrence = ~uint64_t{0};
+      RunResult never = testkit::RunOpWith(kField, o, Flatten(as), DeterminantPipeline(as, m));
+      rounds_of[key] = never.parties[party].total_stats.test_cheat_rounds;
+    }
+    if (rounds_of[key] == 0) {
+      --trial;  // no such round here (kings only on the king relay)
+      continue;
+    }
+    TestCheat& c = o.test_hooks.cheat;
+    c.phase = phase;
+    c.occurrence = gen() % rounds_of[key];
+    c.element = gen();
+    c.delta = 1 + gen() % (~uint64_t{0} - 1);
+    c.victim = gen() % 2 ? -1 : static_cast<int>(gen() % n);
+    RunResult r = testkit::RunOpWith(kField, o, Flatten(as), DeterminantPipeline(as, m));
+    ASSERT_EQ(r.parties.size(), static_cast<size_t>(n));
+    if (r.parties[party].total_stats.test_cheats > 0) ++fired;
+    bool caught = false;
+    for (int i = 0; i < n; ++i) {
+      if (i == party) continue;
+      const Status& s = r.parties[i].status;
+      if (s.ok()) {
+        ASSERT_TRUE(PipelineIsRight(as, is_perm, r.opened[i]))
+            << "undetected: party " << party << " cheated at " << CheatPhaseName(phase)
+            << " round " << c.occurrence << "; party " << i << " opened a wrong answer";
+      } else {
+        ASSERT_TRUE(s.abort_info().has_value()) << s.ToString();
+        ASSERT_EQ(s.abort_info()->cause, StatusCode::kIntegrity) << s.ToString();
+        caught = true;
+      }
+    }
+    if (caught) {
+      ++detected;
+    } else if (r.parties[party].total_stats.test_cheats > 0) {
+      ++harmless;
+    }
+  }
+  EXPECT_GT(detected, trials / 2);
+  std::printf("determinant cheats: %d trials, %d fired, %d detected, %d fired without effect, "
+              "0 wrong answers\n", trials, fired, detected, harmless);
 }
 
 TEST(PublicDeterminant, AgreesWithPlainDet) {

@@ -5,7 +5,8 @@
 // semi-honest mode deliver wrong tasks (the documented contrast). Shapes: square, more tasks
 // than robots (the rectangular auction), robots with a helper; variants: all-pairs and
 // tournament argmax, reduced and direct squares, both relays (all-to-all and the king); and the
-// paper's auction with its exact match test (3 x 3 and 3 x 4, both relays).
+// paper's auction with its exact match test (3 x 3 and 3 x 4, both relays) and with the
+// Schwartz-Zippel determinant test (small and full-field entries, one trial and several).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -18,6 +19,7 @@
 #include "exact_solver.h"
 #include "privauction/auction.h"
 #include "privauction/committee.h"
+#include "privauction/determinant.h"
 #include "privauction/local_cluster.h"
 
 namespace privauction {
@@ -33,6 +35,8 @@ struct Config {
   Values values;
   AuctionAlgorithm algorithm = AuctionAlgorithm::kBertsekas;
   std::vector<int> committee = {};  // committee mode: the members; the other robots are clients
+  MatchTest match = MatchTest::kExact;  // the paper's auction
+  SzOptions sz = {};                    // with match = kSchwartzZippel
 };
 
 struct AuctionRun {
@@ -49,8 +53,11 @@ AuctionParams ParamsFor(const Config& c) {
   p.max_iterations = 50;  // honest runs need at most about 30; a diverging cheat stops here
   p.variants.argmax = c.argmax;
   p.variants.squares = c.squares;
-  p.algorithm = c.algorithm;  // the paper's auction with its exact match test (the default)
+  p.algorithm = c.algorithm;
   if (c.algorithm == AuctionAlgorithm::kPaper) p.max_iterations = 400;
+  p.match = c.match;
+  p.sz_trials = c.sz.trials;
+  p.sz_full_field = c.sz.full_field_entries;
   return p;
 }
 
@@ -65,6 +72,9 @@ AuctionRun RunConfig(const Config& c, Security security, int cheat_party = -1, T
   o.engine.relay = c.relay;
   o.engine.receive_timeout = std::chrono::milliseconds(20000);
   o.engine.abort_grace = std::chrono::milliseconds(20);  // every detected cheat ends in an abort
+  // Bounded, so that a client that never hears from the members fails the run instead of
+  // hanging it (the default is an hour).
+  o.client_output_timeout = std::chrono::milliseconds(60000);
   o.test_hooks.cheat_party = cheat_party;
   o.test_hooks.cheat = cheat;
   o.committee = c.committee;
@@ -140,7 +150,9 @@ std::vector<Config> Configs() {
   return out;
 }
 
-// The paper's auction (exact match test), square and padded, on both relays.
+// The paper's auction, square and padded, on both relays: the exact match test, then the
+// Schwartz-Zippel test with small entries (3 x 3: one trial; 3 x 4: two, scaled determinants)
+// and with full-field entries (one trial, 3 x 3 on the king relay, 3 x 4 all-to-all).
 std::vector<Config> PaperConfigs() {
   std::mt19937_64 g(4711);
   std::vector<Config> out;
@@ -154,6 +166,17 @@ std::vector<Config> PaperConfigs() {
       out.push_back(Config{n, m, 0, ArgmaxMethod::kAllPairs, SquareOpening::kDirect, relay, v,
                            AuctionAlgorithm::kPaper});
     }
+    for (Relay relay : {Relay::kAllToAll, Relay::kKing}) {
+      Config c = out.back();
+      c.relay = relay;
+      c.match = MatchTest::kSchwartzZippel;
+      c.sz = SzOptions{m == 3 ? 1 : 2, false};
+      out.push_back(c);
+    }
+    Config full = out.back();
+    full.relay = m == 3 ? Relay::kKing : Relay::kAllToAll;
+    full.sz = SzOptions{1, true};
+    out.push_back(full);
   }
   return out;
 }
@@ -218,10 +241,21 @@ TEST(MaliciousAuction, CommitteeModeIsOptimalAndTheClientsRowsAreChecked) {
 
 // The paper's auction is epsilon-optimal (within n epsilon of the optimum, epsilon = 1), with
 // random tie-breaking noise, so malicious and semi-honest runs may pick different optimal tasks.
-TEST(MaliciousAuction, ThePaperAuctionWithTheExactMatchTestRunsVerified) {
+TEST(MaliciousAuction, ThePaperAuctionRunsVerifiedWithEitherMatchTest) {
   for (const Config& c : PaperConfigs()) {
     AuctionRun mal = RunConfig(c, Security::kMalicious);
+    AuctionRun semi = RunConfig(c, Security::kSemiHonest);
     for (const Status& s : mal.status) ASSERT_TRUE(s.ok()) << s.ToString();
+    for (const Status& s : semi.status) ASSERT_TRUE(s.ok()) << s.ToString();
+    std::printf("paper %dx%d %s %s: %d/%d iterations, malicious/semi-honest bytes %.2f, rounds "
+                "%.2f (whole runs)\n",
+                c.n, c.m,
+                c.match == MatchTest::kExact ? "exact"
+                : c.sz.full_field_entries    ? "schwartz-zippel full-field"
+                                             : "schwartz-zippel small",
+                c.relay == Relay::kKing ? "king" : "all-to-all", mal.iterations, semi.iterations,
+                static_cast<double>(mal.first.bytes_sent) / semi.first.bytes_sent,
+                static_cast<double>(mal.first.rounds) / semi.first.rounds);
     std::vector<bool> taken(c.m, false);
     for (const auto& t : mal.tasks) {
       ASSERT_TRUE(t.has_value());
@@ -252,21 +286,10 @@ TEST(MaliciousAuction, HonestRunsAreOptimalAtAboutTwiceTheBytes) {
   }
 }
 
-TEST(MaliciousAuction, RefusesTheDeterminantMatchTestAndRandomnessWithoutPrss) {
-  Config c = Configs()[0];
+TEST(MaliciousAuction, RefusesRandomnessWithoutPrss) {
   ClusterOptions o;
-  o.parties = c.n;
+  o.parties = 3;
   o.engine.security = Security::kMalicious;
-  AuctionParams p = ParamsFor(c);
-  p.algorithm = AuctionAlgorithm::kPaper;
-  p.match = MatchTest::kSchwartzZippel;
-  auto r = RunLocalCluster(Field::Mersenne127(), o, [&](PartyContext& ctx) -> Status {
-    return RunAuction(ctx.engine(), AuctionShape{c.n, c.m}, p, c.values[ctx.engine().self()])
-        .status();
-  });
-  ASSERT_TRUE(r.ok());
-  EXPECT_EQ((*r)[0].status.code(), StatusCode::kInvalidArgument);
-  EXPECT_NE((*r)[0].status.message().find("exact match test only"), std::string::npos);
   o.engine.randomness = RandomnessMode::kInteractive;
   auto interactive =
       RunLocalCluster(Field::Mersenne127(), o, [](PartyContext&) { return Status::Ok(); });
@@ -370,9 +393,11 @@ TEST(MaliciousAuction, RandomisedCheatsNeverDeliverAWrongTask) {
         }
       }
     }
-    auto& kind = by_kind[c.algorithm == AuctionAlgorithm::kPaper ? "the paper's auction"
-                         : c.committee.empty()                  ? "bertsekas, all robots"
-                                                                : "bertsekas, committee mode"];
+    auto& kind = by_kind[c.algorithm != AuctionAlgorithm::kPaper
+                             ? (c.committee.empty() ? "bertsekas, all robots"
+                                                    : "bertsekas, committee mode")
+                             : (c.match == MatchTest::kExact ? "the paper's auction, exact match"
+                                                             : "the paper's auction, schwartz-zippel")];
     ++kind.first;
     kind.second += honest_integrity > 0 ? 1 : 0;
     if (honest_integrity > 0) {

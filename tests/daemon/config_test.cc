@@ -366,10 +366,11 @@ TEST(ConfigTest, Security) {
   EXPECT_TRUE(ParseConfig(Minimal("[auction]\nsecurity = \"malicious\"\nalgorithm = \"paper\"\n"),
                           "t.conf")
                   .ok());
-  EXPECT_ERROR(Minimal("[auction]\nsecurity = \"malicious\"\nalgorithm = \"paper\"\n"
-                       "match = \"schwartz-zippel\"\n"),
-               "auction.security: \"malicious\" covers the paper's auction with match = "
-               "\"exact\" only");
+  // So is the Schwartz-Zippel match test (its products are verified like every other).
+  EXPECT_TRUE(ParseConfig(Minimal("[auction]\nsecurity = \"malicious\"\nalgorithm = \"paper\"\n"
+                                  "match = \"schwartz-zippel\"\n"),
+                          "t.conf")
+                  .ok());
   // Committee mode is covered (the clients' rows are checked, the clients check their outputs).
   EXPECT_TRUE(ParseConfig(Minimal("[auction]\nsecurity = \"malicious\"\n"
                                   "committee = [\"helper-01\", \"robot-01\", \"robot-02\"]\n"),

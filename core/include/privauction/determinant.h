@@ -22,6 +22,13 @@
 //     d = h + r' with a (7 + kappa)-bit statistical mask (see IsNonzeroShared).
 // OpenIsNonzero is the one reveal here: it opens x_k * r_k under the caller's label.
 //
+// Malicious mode (Security::kMalicious, engine_verify.cc): every product here is made with
+// ProductSums (the entries of U_q, of R_q and of A are left factors shared by several terms,
+// their MACs reduced once each), so Verify covers them like any other product, and every
+// opening is checked against all N shares after the products before it (Engine::CheckedRound).
+// An additive error in R_q, X or a tree is caught before a value it touches is opened; the
+// reveal of OpenIsNonzero runs Verify first.
+//
 // Failure: the rare events that make a step unusable (lambda_q an eigenvalue of X, probability
 // <= M/p per point; a zero diagonal entry or helper, probability 2M/p per point; two equal
 // lambdas, probability ~M^2/p) are detected on public values, identically on every party, and

@@ -46,30 +46,56 @@ Shares AddShares(const Field& f, const Shares& a, const Shares& b);
 
 // Sums of products to reduce in one round (Engine::ReduceSums): output o is the sum of a * b
 // over the terms added to it, such as inner products. The local sums cost one reshare per
-// output whatever the number of terms; in malicious mode each term's left factor a also gets
-// its [r a] reduced (one more element per term) so that Verify can check the sum.
+// output whatever the number of terms; in malicious mode each left factor a also gets its
+// [r a] reduced (one more element per factor) so that Verify can check the sum. A left factor
+// that appears in several terms (a row of an inner product used for every column) is best
+// registered once with Factor and used with AddTerm: its [r a] is then reduced once.
 class ProductSums {
  public:
   ProductSums(const Field& f, size_t outputs, bool keep_terms)
       : f_(f), local_(outputs, f.Zero()), keep_terms_(keep_terms) {}
+  // Adds a * b to output `out` (a term with a left factor of its own).
   void Add(size_t out, Fp a, Fp b) {
     local_[out] = f_.Add(local_[out], f_.Mul(a, b));
     if (keep_terms_) {
-      out_.push_back(static_cast<uint32_t>(out));
+      factor_of_.push_back(static_cast<uint32_t>(a_.size()));
       a_.push_back(a);
+      out_.push_back(static_cast<uint32_t>(out));
+      b_.push_back(b);
+    }
+  }
+  // A new output (index returned), for sums built one after another.
+  size_t NewOutput() {
+    local_.push_back(f_.Zero());
+    return local_.size() - 1;
+  }
+  // Registers a left factor for AddTerm; returns its handle.
+  size_t Factor(Fp a) {
+    a_.push_back(a);
+    return a_.size() - 1;
+  }
+  // Adds a_factor * b to output `out`.
+  void AddTerm(size_t out, size_t factor, Fp b) {
+    local_[out] = f_.Add(local_[out], f_.Mul(a_[factor], b));
+    if (keep_terms_) {
+      factor_of_.push_back(static_cast<uint32_t>(factor));
+      out_.push_back(static_cast<uint32_t>(out));
       b_.push_back(b);
     }
   }
   size_t outputs() const { return local_.size(); }
   size_t terms() const { return out_.size(); }
+  // Left factors whose [r a] malicious mode reduces (0 in semi-honest mode).
+  size_t factors() const { return keep_terms_ ? a_.size() : 0; }
 
  private:
   friend class Engine;
   const Field& f_;
   Shares local_;
   bool keep_terms_;
-  std::vector<uint32_t> out_;
-  Shares a_, b_;
+  std::vector<uint32_t> out_, factor_of_;  // per term
+  Shares a_;                               // per factor
+  Shares b_;                               // per term
 };
 
 // The revision of what the engine sends (set-up frames, seeded dealing, zero sharings, round
@@ -82,7 +108,9 @@ class ProductSums {
 // fewer (BertsekasCompareBits). 7: malicious security (Security::kMalicious: the set-up probe,
 // Verify's rounds, abort cause 10 = kIntegrity). 8: malicious mode in committee mode (the
 // clients' rows join the input check) and in the paper's auction (its sums made by ProductSums).
-inline constexpr int kEngineRevision = 8;
+// 9: malicious mode in the Schwartz-Zippel match test (the determinant's products made by
+// ProductSums, each shared left factor's [r a] reduced once).
+inline constexpr int kEngineRevision = 9;
 
 enum class RandomnessMode {
   kAuto,         // PRSS while each party holds at most prss_max_keys keys, else interactive
@@ -427,8 +455,8 @@ class Engine {
   // Malicious mode: records products z_k = x_k * y_k for Verify, with [r x_k] and [y_k].
   void RecordProducts(const Shares& rx, const Shares& y, const Shares& z);
   // ... and sums z_o = sum of x_k y_k over the terms k with out[k] = o.
-  void RecordSums(const Shares& rx, const Shares& y, const std::vector<uint32_t>& out,
-                  const Shares& z);
+  void RecordSums(const Shares& rx, const std::vector<uint32_t>& factor_of, const Shares& y,
+                  const std::vector<uint32_t>& out, const Shares& z);
   void RecordDealt(const Shares& dealt);
   Status VerifyIfPending(std::string_view phase);
   // TestCheat: whether this round of `phase` is the one to cheat in (counts the rounds).

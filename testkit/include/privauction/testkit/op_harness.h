@@ -22,14 +22,10 @@ struct OpRun {
 // and returns shares to open under "test-result" (nothing is opened if empty).
 using Op = std::function<Result<Shares>(Engine&, const Shares&, PartyContext&)>;
 
-inline OpRun RunOp(const Field& field, int n, const std::vector<Fp>& inputs, const Op& op,
-                   RandomnessMode mode = RandomnessMode::kAuto, uint64_t seed = 7,
-                   std::chrono::milliseconds receive_timeout = std::chrono::milliseconds(30000)) {
-  ClusterOptions o;
-  o.parties = n;
-  o.seed = seed;
-  o.engine.randomness = mode;
-  o.engine.receive_timeout = receive_timeout;
+// With the cluster's options as given (security mode, relay, test hooks); o.parties parties.
+inline OpRun RunOpWith(const Field& field, const ClusterOptions& o, const std::vector<Fp>& inputs,
+                       const Op& op) {
+  const int n = o.parties;
   OpRun run;
   run.opened.resize(n);
   auto body = [&](PartyContext& ctx) -> Status {
@@ -47,6 +43,17 @@ inline OpRun RunOp(const Field& field, int n, const std::vector<Fp>& inputs, con
   EXPECT_TRUE(r.ok()) << r.status().ToString();
   if (r.ok()) run.parties = *r;
   return run;
+}
+
+inline OpRun RunOp(const Field& field, int n, const std::vector<Fp>& inputs, const Op& op,
+                   RandomnessMode mode = RandomnessMode::kAuto, uint64_t seed = 7,
+                   std::chrono::milliseconds receive_timeout = std::chrono::milliseconds(30000)) {
+  ClusterOptions o;
+  o.parties = n;
+  o.seed = seed;
+  o.engine.randomness = mode;
+  o.engine.receive_timeout = receive_timeout;
+  return RunOpWith(field, o, inputs, op);
 }
 
 inline void ExpectAllOk(const OpRun& r) {
