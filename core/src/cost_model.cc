@@ -68,6 +68,7 @@ CostShape AuctionCostShape(const AuctionParams& params, int n, int m, int partie
   shape.diff_bits = AuctionDiffBits(params, n, m);
   shape.prss = prss;
   shape.security = security;
+  shape.kappa = params.kappa;
   return shape;
 }
 

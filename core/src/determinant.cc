@@ -574,9 +574,13 @@ Result<Shares> IsNonzeroShared(Engine& e, const Shares& x, int kappa) {
   PA_RETURN_IF_ERROR(CheckMaskBound(e, m, kappa));
   if (x.empty()) return Shares{};
   const size_t n = x.size(), per = static_cast<size_t>(bits + m);
+  // Malicious mode without PRSS: r' from kappa more verified bits per instance
+  // (Engine::RandomIntegersFromBits); `stride` bits per instance.
+  const bool int_bits = e.RandomIntegersFromBits();
+  const size_t stride = per + (int_bits ? static_cast<size_t>(kappa) : 0);
 
   // Round 1: reshare r^2; round 2: open r^2 (square trick for all n (K + m) bits).
-  PA_ASSIGN_OR_RETURN(auto rnd, e.RandomElementsAndIntegers(n * per, n, kappa));
+  PA_ASSIGN_OR_RETURN(auto rnd, e.RandomElementsAndIntegers(n * stride, int_bits ? 0 : n, kappa));
   SquareBits sq(std::move(rnd.first));
   ProductSums sums = e.Sums(0);
   sq.EmitSquares(&sums);
@@ -587,13 +591,13 @@ Result<Shares> IsNonzeroShared(Engine& e, const Shares& x, int kappa) {
   PA_ASSIGN_OR_RETURN(std::vector<Fp> u, e.OpenMasked(to_open));
   std::vector<size_t> redone;
   PA_RETURN_IF_ERROR(sq.Finish(e, u, &redone));
-  const Shares& rb = sq.bits();  // instance k: K bits of r at k * per, then m bits of r'
+  const Shares& rb = sq.bits();  // at k * stride: K bits of r, m of r', then kappa (from bits)
 
   // Round 3: open c = x + r.
   Shares masked(n);
   for (size_t k = 0; k < n; ++k) {
     Fp v = x[k];
-    for (int i = 0; i < bits; ++i) v = f.Add(v, f.Mul(f.PowerOfTwo(i), rb[k * per + i]));
+    for (int i = 0; i < bits; ++i) v = f.Add(v, f.Mul(f.PowerOfTwo(i), rb[k * stride + i]));
     masked[k] = v;
   }
   PA_ASSIGN_OR_RETURN(std::vector<Fp> c, e.OpenMasked(masked));
@@ -601,12 +605,16 @@ Result<Shares> IsNonzeroShared(Engine& e, const Shares& x, int kappa) {
   // Round 4: open d = h + r', h = sum_i (c_i xor r_i) (linear: c is public).
   const Fp shift = f.PowerOfTwo(m);
   for (size_t k = 0; k < n; ++k) {
-    Fp v = f.Mul(shift, rnd.second[k]);
+    Fp high = int_bits ? f.Zero() : rnd.second[k];
+    for (int i = 0; int_bits && i < kappa; ++i) {
+      high = f.Add(high, f.Mul(f.PowerOfTwo(i), rb[k * stride + per + i]));
+    }
+    Fp v = f.Mul(shift, high);
     for (int i = 0; i < bits; ++i) {
-      const Fp r_i = rb[k * per + i];
+      const Fp r_i = rb[k * stride + i];
       v = f.Add(v, ((c[k].v >> i) & 1) != 0 ? f.Sub(f.One(), r_i) : r_i);
     }
-    for (int i = 0; i < m; ++i) v = f.Add(v, f.Mul(f.PowerOfTwo(i), rb[k * per + bits + i]));
+    for (int i = 0; i < m; ++i) v = f.Add(v, f.Mul(f.PowerOfTwo(i), rb[k * stride + bits + i]));
     masked[k] = v;
   }
   PA_ASSIGN_OR_RETURN(std::vector<Fp> d, e.OpenMasked(masked));
@@ -615,7 +623,7 @@ Result<Shares> IsNonzeroShared(Engine& e, const Shares& x, int kappa) {
   Shares same(n * static_cast<size_t>(m));
   for (size_t k = 0; k < n; ++k) {
     for (int i = 0; i < m; ++i) {
-      const Fp r_i = rb[k * per + bits + i];
+      const Fp r_i = rb[k * stride + bits + i];
       same[k * m + i] = ((d[k].v >> i) & 1) != 0 ? r_i : f.Sub(f.One(), r_i);
     }
   }

@@ -194,10 +194,9 @@ Status Engine::Setup() {
   if (setup_done_) return Status::FailedPrecondition("engine set-up already done");
   PA_RETURN_IF_ERROR(CheckParties());
   if (options_.security == Security::kMalicious) {
-    if (!use_prss_ || !options_.check_openings) {
+    if (!options_.check_openings) {
       return Status::InvalidArgument(
-          "malicious security needs PRSS randomness and checked openings (this engine "
-          "revision verifies nothing else)");
+          "malicious security needs checked openings (every opening against all N shares)");
     }
   }
   setup_done_ = true;
@@ -252,7 +251,8 @@ Status Engine::Setup() {
   deal_t_random_ = MakeSeededSharingMap(shamir_, me, t, false);
   deal_t_given_ = MakeSeededSharingMap(shamir_, me, t, true);
   zero_scale_ = field().Inv(shamir_.RecombinationVector()[me]);
-  if (!use_prss_) return Status::Ok();
+  if (!use_prss_) return options_.security == Security::kMalicious ? SetupInteractiveChecks()
+                                                                   : Status::Ok();
   Result<Prss> prss = Prss::Create(shamir_, me, std::move(prss_keys), options_.prf);
   prss_keys.clear();  // moved from; Prss::Create wiped its copy
   if (!prss.ok()) return Fail(prss.status(), -1);
@@ -267,6 +267,33 @@ Status Engine::Setup() {
     mac_key_ = PrssRandom(1)[0];
   }
   return Status::Ok();
+}
+
+// Malicious mode without PRSS, the set-up's second round (in place of the PRSS probe): the
+// MAC key [r] and the first check's coin and fresh values, as interactive random sharings. The
+// key is recorded as dealt, so the first check also tests that its honest shares lie on one
+// degree-t polynomial; the coin is checked when it is opened (against all N shares).
+Status Engine::SetupInteractiveChecks() {
+  phase_ = "set-up (the check's randomness)";
+  PA_ASSIGN_OR_RETURN(auto r, InteractiveElementsAndIntegers(4, 0, 1));
+  phase_.clear();
+  mac_key_ = r.first[0];
+  RecordDealt(Shares{mac_key_});
+  check_next_random_.assign(r.first.begin() + 1, r.first.end());
+  SecureWipe(r.first.data(), r.first.size() * sizeof(Fp));
+  return Status::Ok();
+}
+
+Fp Engine::NextCoinShare() {
+  if (use_prss_) return PrssRandom(1)[0];
+  // The successor triple rides on the round that opens this coin (AllToAllRound).
+  const Fp coin = check_next_random_[0];
+  SecureWipe(check_fresh_.data(), check_fresh_.size() * sizeof(Fp));
+  check_fresh_.assign(check_next_random_.begin() + 1, check_next_random_.end());
+  SecureWipe(check_next_random_.data(), check_next_random_.size() * sizeof(Fp));
+  check_next_random_.clear();
+  riding_deal_.emplace(DealOut(3, 0, 1, false));
+  return coin;
 }
 
 std::vector<Bytes> Engine::PrssKeyFrames(std::map<PartySet, Prg::Seed>* keys,
@@ -473,7 +500,34 @@ Result<Engine::FusedResult> Engine::AllToAllRound(const Shares& local, const Sha
   for (int j = 0; j < n; ++j) {
     expected[j] = ((reshare && j < resharers) ? local.size() : 0) + opens;
   }
-  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, send_to, recv_from, expected));
+  // Malicious mode without PRSS: the next check's randomness rides on the round that opens a
+  // coin (NextCoinShare), at the end of each frame; such a round sends to and hears from all.
+  std::optional<Dealing> deal = std::move(riding_deal_);
+  riding_deal_.reset();
+  if (deal) {
+    for (int j = 0; j < n; ++j) {
+      out[j].insert(out[j].end(), deal->out[j].begin(), deal->out[j].end());
+      expected[j] += deal->expected[j];
+    }
+  }
+  auto exchanged = Exchange(out, send_to, recv_from, expected);
+  for (auto& v : out) SecureWipe(v.data(), v.size() * sizeof(Fp));
+  if (!exchanged.ok()) {
+    if (deal) WipeDealing(*deal);
+    return exchanged.status();
+  }
+  auto& in = *exchanged;
+  if (deal) {
+    std::vector<std::vector<Fp>> dealt_in(n);
+    for (int j = 0; j < n; ++j) {
+      if (j == me || deal->expected[j] == 0) continue;
+      const auto tail = in[j].end() - static_cast<std::ptrdiff_t>(deal->expected[j]);
+      dealt_in[j].assign(tail, in[j].end());
+      SecureWipe(&*tail, deal->expected[j] * sizeof(Fp));
+      in[j].erase(tail, in[j].end());
+    }
+    check_next_random_ = DealIn(*deal, dealt_in).first;
+  }
   FusedResult result;
   if (reshare) result.products = ReshareCombine(in, local.size());
   if (opens > 0) {
@@ -775,6 +829,7 @@ Result<std::vector<Fp>> Engine::OpenTo(int receiver, const Shares& a, std::strin
 }
 
 int Engine::RandomIntegerSlackBits() const {
+  if (RandomIntegersFromBits()) return 0;
   const uint64_t summands = use_prss_ ? Prss::CoalitionCount(parties(), threshold())
                                       : static_cast<uint64_t>(threshold() + 1);
   return summands <= 1 ? 0 : 64 - std::countl_zero(summands - 1);
@@ -898,7 +953,17 @@ Result<std::pair<Shares, Shares>> Engine::RandomElementsAndIntegers(size_t eleme
     prss_counter_ += Prss::RandomCounters(integers);
     return std::make_pair(std::move(r), std::move(z));
   }
-  return InteractiveElementsAndIntegers(elements, integers, bits);
+  if (integers > 0 && RandomIntegersFromBits()) {
+    return Status::FailedPrecondition(
+        "random integers in malicious mode without PRSS are made from random bits "
+        "(Engine::RandomIntegersFromBits)");
+  }
+  PA_ASSIGN_OR_RETURN(auto both, InteractiveElementsAndIntegers(elements, integers, bits,
+                                                                /*cheat=*/true));
+  // Malicious mode: a dealer may deal off its polynomial; the sharings extracted are checked
+  // like dealt inputs (degree t on all N shares) before anything they touch is revealed.
+  RecordDealt(both.first);
+  return both;
 }
 
 // One round. Elements: every party deals B = ceil(elements / (N - t)) seeded sharings anchored
@@ -909,62 +974,96 @@ Result<std::pair<Shares, Shares>> Engine::RandomElementsAndIntegers(size_t eleme
 // frame to peer k > t holds its B element shares, then (from contributors) its integer shares.
 Result<std::pair<Shares, Shares>> Engine::InteractiveElementsAndIntegers(size_t elements,
                                                                          size_t integers,
-                                                                         int bits) {
+                                                                         int bits, bool cheat) {
+  Dealing d = DealOut(elements, integers, bits, cheat);
+  auto in = Exchange(d.out, d.send_to, d.recv_from, d.expected);
+  if (!in.ok()) {
+    WipeDealing(d);
+    return in.status();
+  }
+  return DealIn(d, *in);
+}
+
+Engine::Dealing Engine::DealOut(size_t elements, size_t integers, int bits, bool cheat) {
   const Field& f = field();
   const int n = parties(), t = threshold(), me = self();
   const size_t per = static_cast<size_t>(n - t);
-  const size_t B = (elements + per - 1) / per;
+  Dealing d;
+  d.elements = elements;
+  d.integers = integers;
+  d.B = (elements + per - 1) / per;
+  const size_t B = d.B;
   const uint64_t c = deal_counter_;
+  d.counter = c;
   deal_counter_ += B + integers;
   const size_t mine = B + (me <= t ? integers : 0);  // values this party deals
-  std::vector<std::vector<Fp>> out(n), seeded(t);
+  std::vector<std::vector<Fp>> seeded(t);
+  d.out.resize(n);
   for (int k = 1; k <= t; ++k) seeded[k - 1] = SeededTo(SeededPeer(me, k, n), c, mine);
-  for (int k = t + 1; k < n; ++k) out[SeededPeer(me, k, n)].resize(mine);
-  std::vector<Fp> dealt_me(mine), st(t), derived(n - t);
+  for (int k = t + 1; k < n; ++k) d.out[SeededPeer(me, k, n)].resize(mine);
+  d.dealt_me.resize(mine);
+  std::vector<Fp> st(t), derived(n - t);
   Prg::Seed raw;
   for (size_t v = 0; v < mine; ++v) {
     for (int k = 0; k < t; ++k) st[k] = seeded[k][v];
     if (v < B) {
-      dealt_me[v] = rng_.RandomElement(f);
-      ApplySeededSharing(f, *deal_t_random_, dealt_me[v], st.data(), derived.data());
+      d.dealt_me[v] = rng_.RandomElement(f);
+      ApplySeededSharing(f, *deal_t_random_, d.dealt_me[v], st.data(), derived.data());
     } else {
       rng_.Fill(raw.data(), raw.size());
       const Fp secret = f.FromU128(LoadLittleEndian128(raw.data()) &
                                    ((static_cast<u128>(1) << bits) - 1));
       ApplySeededSharing(f, *deal_t_given_, secret, st.data(), derived.data());
-      dealt_me[v] = derived[0];
+      d.dealt_me[v] = derived[0];
     }
-    for (int k = t + 1; k < n; ++k) out[SeededPeer(me, k, n)][v] = derived[k - t];
+    for (int k = t + 1; k < n; ++k) d.out[SeededPeer(me, k, n)][v] = derived[k - t];
   }
   SecureWipe(raw.data(), raw.size());
   for (auto* v : {&st, &derived}) SecureWipe(v->data(), v->size() * sizeof(Fp));
   for (auto& v : seeded) SecureWipe(v.data(), v.size() * sizeof(Fp));
-  PartySet send_to = 0, recv_from = 0;
-  std::vector<size_t> expected(n, 0);
+  // TestCheat (kBits, malicious mode's random sharings): one receiver's share off the dealt
+  // polynomial, so the honest shares of what the Vandermonde matrix extracts are inconsistent.
+  if (cheat && mine > 0 && CheatNow(CheatPhase::kBits)) {
+    const int v = options_.test_cheat.victim;
+    const int victim = v >= 0 && v < n && v != me ? v : SeededPeer(me, n - 1, n);
+    if (!d.out[victim].empty()) ApplyCheat(d.out[victim], 0, mine);
+  }
+  d.expected.assign(n, 0);
   for (int j = 0; j < n; ++j) {
     if (j == me) continue;
-    if (mine > 0 && SeededPosition(me, j, n) > t) send_to |= Bit(j);
-    if (SeededPosition(j, me, n) > t) expected[j] = B + (j <= t ? integers : 0);
-    if (expected[j] > 0) recv_from |= Bit(j);
+    if (mine > 0 && SeededPosition(me, j, n) > t) d.send_to |= Bit(j);
+    if (SeededPosition(j, me, n) > t) d.expected[j] = B + (j <= t ? integers : 0);
+    if (d.expected[j] > 0) d.recv_from |= Bit(j);
   }
-  PA_ASSIGN_OR_RETURN(auto in, Exchange(out, send_to, recv_from, expected));
-  for (auto& v : out) SecureWipe(v.data(), v.size() * sizeof(Fp));
+  return d;
+}
+
+void Engine::WipeDealing(Dealing& d) {
+  for (auto& v : d.out) SecureWipe(v.data(), v.size() * sizeof(Fp));
+  SecureWipe(d.dealt_me.data(), d.dealt_me.size() * sizeof(Fp));
+}
+
+std::pair<Shares, Shares> Engine::DealIn(Dealing& d, std::vector<std::vector<Fp>>& in) {
+  const Field& f = field();
+  const int n = parties(), t = threshold(), me = self();
+  const size_t B = d.B, integers = d.integers;
+  for (auto& v : d.out) SecureWipe(v.data(), v.size() * sizeof(Fp));
   std::vector<std::vector<Fp>> dealt(n);
-  for (int d = 0; d < n; ++d) {
-    const size_t count = B + (d <= t ? integers : 0);
-    if (d == me) {
-      dealt[d] = std::move(dealt_me);
-    } else if (SeededPosition(d, me, n) > t) {
-      dealt[d] = std::move(in[d]);
+  for (int j = 0; j < n; ++j) {
+    const size_t count = B + (j <= t ? integers : 0);
+    if (j == me) {
+      dealt[j] = std::move(d.dealt_me);
+    } else if (SeededPosition(j, me, n) > t) {
+      dealt[j] = std::move(in[j]);
     } else {
-      dealt[d] = SeededFrom(d, c, count);
+      dealt[j] = SeededFrom(j, d.counter, count);
     }
   }
   Shares z(integers, f.Zero());
-  for (int d = 0; d <= t; ++d) {
-    for (size_t k = 0; k < integers; ++k) z[k] = f.Add(z[k], dealt[d][B + k]);
+  for (int j = 0; j <= t; ++j) {
+    for (size_t k = 0; k < integers; ++k) z[k] = f.Add(z[k], dealt[j][B + k]);
   }
-  Shares r = VandermondeExtract(dealt, elements);
+  Shares r = VandermondeExtract(dealt, d.elements);
   for (auto& v : dealt) SecureWipe(v.data(), v.size() * sizeof(Fp));
   return std::make_pair(std::move(r), std::move(z));
 }

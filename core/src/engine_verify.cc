@@ -154,10 +154,12 @@ Result<Engine::FusedResult> Engine::CheckedRound(const Shares& local, const Shar
   // The coin must reach every party from every party (a king could pick it), so it rides on
   // all-to-all rounds only.
   if (options_.relay == Relay::kKing || !HasUncovered()) {
-    return RelayRound(local, to_open, local_to_open);
+    PA_ASSIGN_OR_RETURN(FusedResult r, RelayRound(local, to_open, local_to_open));
+    RecordResharedIfNeeded(r.products);
+    return r;
   }
   Shares open = to_open;
-  open.push_back(PrssRandom(1)[0]);
+  open.push_back(NextCoinShare());
   ++stats_.random_elements;
   const size_t z = check_z_.size(), rx = check_rx_.size(), dealt = check_dealt_.size();
   PA_ASSIGN_OR_RETURN(FusedResult r, RelayRound(local, open, local_to_open));
@@ -166,7 +168,20 @@ Result<Engine::FusedResult> Engine::CheckedRound(const Shares& local, const Shar
   covered_z_ = z;
   covered_rx_ = rx;
   covered_dealt_ = dealt;
+  RecordResharedIfNeeded(r.products);
   return r;
+}
+
+// All-to-all with N > 2t + 1 (an even number of parties, or a committee of that size): the
+// N - t honest parties hold more shares than a degree-t polynomial needs, so a resharer that
+// deals off its polynomial would leave them an inconsistent sharing, which is not a product
+// with an additive error (the form the check above is sound for). The reduced sharings are
+// therefore checked like dealt inputs (Lindell and Nof, CCS 2017: every sharing a party deals
+// is verified to be of degree t). With N = 2t + 1 any t + 1 honest shares are consistent, and
+// through a king the products are v - [r]_t for a public v and a consistent [r]_t.
+void Engine::RecordResharedIfNeeded(const Shares& products) {
+  if (options_.relay == Relay::kKing || parties() <= 2 * threshold() + 1) return;
+  RecordDealt(products);
 }
 
 Status Engine::Verify(std::string_view phase) {
@@ -176,7 +191,7 @@ Status Engine::Verify(std::string_view phase) {
   if (HasUncovered()) {
     // A coin of its own, drawn after everything pending was made.
     phase_ = context_.empty() ? std::string(phase) : context_ + ", " + std::string(phase);
-    Result<FusedResult> coin = AllToAllRound({}, PrssRandom(1), {});
+    Result<FusedResult> coin = AllToAllRound({}, Shares{NextCoinShare()}, {});
     ++stats_.random_elements;
     if (!coin.ok()) return coin.status();
     coin_ = coin->opened[0];
@@ -212,7 +227,17 @@ Status Engine::CheckCovered(std::string_view phase) {
   if (products == 0 && inputs == 0 && kings == 0) return Status::Ok();
   phase_ = context_.empty() ? std::string(phase) : context_ + ", " + std::string(phase);
   const Field& f = field();
-  const Shares fresh = PrssRandom(2);  // the inputs' mask, the zero test's factor
+  // The inputs' mask and the zero test's factor: PRSS, or the two dealt with the coin (before
+  // it was opened, so that a dealer's error in the mask was fixed before rho was known).
+  Shares fresh;
+  if (use_prss_) {
+    fresh = PrssRandom(2);
+  } else if (check_fresh_.size() == 2) {
+    fresh = std::move(check_fresh_);
+    check_fresh_.clear();
+  } else {
+    return Fail(Status::Internal("a check without its coin's fresh values"), -1);
+  }
   stats_.random_elements += 2;
   const Fp rho = coin_;
   Fp weight = f.One(), t_local = f.Zero(), dealt = fresh[0], e = f.Zero(), d = f.Zero();

@@ -53,13 +53,17 @@ namespace {
 struct CheckState {
   size_t z = 0, rx = 0;             // recorded outputs and terms (check_z_, check_rx_)
   size_t covered_z = 0, covered_rx = 0;
+  size_t dealt = 0, covered_dealt = 0;  // sharings checked for degree t (check_dealt_)
   size_t king = 0, king_opens = 0;  // values kings sent back; degree-t openings through kings
   bool older_pending = false;
-  size_t pending() const { return rx + king + king_opens; }
-  bool uncovered() const { return z > covered_z || king > 0 || king_opens > 0; }
+  size_t pending() const { return rx + dealt + king + king_opens; }
+  bool uncovered() const {
+    return z > covered_z || dealt > covered_dealt || king > 0 || king_opens > 0;
+  }
   void Cover() {
     covered_z = z;
     covered_rx = rx;
+    covered_dealt = dealt;
   }
 };
 
@@ -71,14 +75,21 @@ struct IterationCounter {
   size_t w;
   int mask_bits;  // m = b - 1
   bool malicious = false;
+  // Malicious mode without PRSS (Engine::RandomIntegersFromBits): a mask's high part is made
+  // of high_bits = kappa + 1 more random bits.
+  int high_bits = 0;
   RoundCost total;
   CheckState check;
 
   static IterationCounter For(const CostShape& s, Relay relay) {
+    const bool malicious = s.security == Security::kMalicious;
     IterationCounter c{relay, s.prss, s.parties, s.threshold, s.element_bytes, s.diff_bits - 1,
-                       s.security == Security::kMalicious, {}, {}};
+                       malicious, malicious && !s.prss ? s.kappa + 1 : 0, {}, {}};
     return c;
   }
+  // Even N (N > 2t + 1) with the all-to-all relay: every reduced sharing is checked too
+  // (Engine::RecordResharedIfNeeded).
+  bool RecordsReshares() const { return relay == Relay::kAllToAll && n > 2 * t + 1; }
 
   // A multiplication round (Mul, MulAndOpenMasked, MulAndOpenProducts, OpenMasked): `products`
   // products reduced, `opens` degree-t and `product_opens` degree-2t values opened. In
@@ -105,12 +116,16 @@ struct IterationCounter {
     if (!malicious || check.pending() == 0) return;
     if (check.uncovered()) {  // a coin of its own
       AllToAll(0, 1, 0);
+      CoinDeal();
       check.Cover();
     }
     CheckCovered();
   }
+  // Engine::RandomElementsAndIntegers (malicious mode records the elements as dealt).
   void Random(size_t elements, size_t integers) {
-    if (!prss) total += InteractiveRandomCost(n, t, elements, integers, w);
+    if (prss) return;
+    total += InteractiveRandomCost(n, t, elements, integers, w);
+    if (malicious) check.dealt += elements;
   }
 
  private:
@@ -119,7 +134,16 @@ struct IterationCounter {
     if (malicious && relay == Relay::kKing) {
       check.king += products + opens + product_opens;
       check.king_opens += opens;
+      if (!prss) check.dealt += products;  // the products' [r]_t, dealt (Engine::Random)
     }
+  }
+  // Without PRSS the next check's coin and fresh values ride on the coin's round: each party
+  // deals ceil(3 / (N - t)) seeded sharings, to its N - 1 - t peers past the seeded ones, in
+  // frames the round sends anyway.
+  void CoinDeal() {
+    if (prss) return;
+    const RoundCost deal = InteractiveRandomCost(n, t, 3, 0, w);
+    total.bytes += deal.bytes - 4 * deal.messages;
   }
   void AllToAll(size_t products, size_t opens, size_t product_opens) {
     total += FusedRoundCost(Relay::kAllToAll, prss, n, t,
@@ -137,9 +161,14 @@ struct IterationCounter {
     }
     if (local == 0) return RelayRound(0, opens, product_opens);
     check.older_pending = check.pending() > 0;
-    if (king || !check.uncovered()) return RelayRound(local, opens, product_opens);
-    RelayRound(local, opens + 1, product_opens);  // the coin rides along
-    check.Cover();
+    if (king || !check.uncovered()) {
+      RelayRound(local, opens, product_opens);
+    } else {
+      RelayRound(local, opens + 1, product_opens);  // the coin rides along
+      CoinDeal();
+      check.Cover();
+    }
+    if (RecordsReshares()) check.dealt += local;
   }
   void Record(size_t outputs, size_t terms) {
     check.z += outputs;
@@ -149,12 +178,15 @@ struct IterationCounter {
   // Engine::CheckCovered: the reduction of T with the kings' checks opened, then the zero test.
   void CheckCovered() {
     const size_t products = check.covered_z, kings = check.king, opens = check.king_opens;
-    if (products == 0 && kings == 0) return;
-    AllToAll(products > 0 ? 1 : 0, (opens > 0 ? 1 : 0) + (kings > 0 ? 1 : 0), 0);
+    const size_t inputs = check.covered_dealt;
+    if (products == 0 && inputs == 0 && kings == 0) return;
+    AllToAll(products > 0 ? 1 : 0,
+             (inputs > 0 ? 1 : 0) + (opens > 0 ? 1 : 0) + (kings > 0 ? 1 : 0), 0);
     if (products > 0) AllToAll(0, 0, 1);
     check.z -= products;
     check.rx -= check.covered_rx;
-    check.covered_z = check.covered_rx = 0;
+    check.dealt -= inputs;
+    check.covered_z = check.covered_rx = check.covered_dealt = 0;
     check.king = check.king_opens = 0;
     check.older_pending = false;
   }
@@ -163,8 +195,8 @@ struct IterationCounter {
   // PrepSupply::Ensure(1): `comparisons` masks of mask_bits random bits and a random integer,
   // power tuples of degree `degree` for `inputs` small-range values, the squares of the bits.
   void Preprocessing(size_t comparisons, size_t inputs, size_t degree, SquareOpening squares) {
-    const size_t bits = comparisons * static_cast<size_t>(mask_bits);
-    Random(bits + inputs, comparisons);
+    const size_t bits = comparisons * static_cast<size_t>(mask_bits + high_bits);
+    Random(bits + inputs, high_bits > 0 ? 0 : comparisons);
     auto level = [&](size_t h) { return h < degree ? inputs * std::min(h, degree - h) : 0; };
     size_t h = 2;
     if (squares == SquareOpening::kDirect) {

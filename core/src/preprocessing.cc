@@ -48,6 +48,7 @@ namespace {
 struct BatchCounts {
   size_t bits = 0;   // random bits (square trick), sum of count * low_bits
   size_t ints = 0;   // random high parts, one per mask
+  size_t int_bits = 0;  // bits for the high parts (Engine::RandomIntegersFromBits), else 0
   size_t rhos = 0;   // random bases of power tuples
   int high_bits = 1;
   int max_degree = 0;
@@ -72,6 +73,7 @@ Result<BatchCounts> CountShapes(Engine& e, const std::vector<MaskShape>& mask_sh
     n.max_degree = std::max(n.max_degree, s.degree);
   }
   if (high_bits != 0) n.high_bits = high_bits;
+  if (e.RandomIntegersFromBits()) n.int_bits = n.ints * static_cast<size_t>(n.high_bits);
   return n;
 }
 
@@ -174,6 +176,18 @@ Result<Shares> BitsFromSquares(Engine& e, const Shares& r, const std::vector<Fp>
   return bits;
 }
 
+// `count` integers of `width` bits each, sum_i 2^i b_i over bits[offset + k width + i].
+Shares IntegersFromBits(const Field& f, const Shares& bits, size_t offset, size_t count,
+                        int width) {
+  Shares out(count, f.Zero());
+  for (size_t k = 0; k < count; ++k) {
+    for (int i = 0; i < width; ++i) {
+      out[k] = f.Add(out[k], f.Mul(f.PowerOfTwo(i), bits[offset + k * width + i]));
+    }
+  }
+  return out;
+}
+
 // One MaskBatch per shape: low = sum_i 2^i b_i from its bits, full = low + 2^low_bits high.
 std::vector<MaskBatch> AssembleMasks(const Field& f, const std::vector<MaskShape>& shapes,
                                      const Shares& bits, const Shares& highs) {
@@ -208,10 +222,13 @@ Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& mask_sh
                                 const std::vector<PowerShape>& power_shapes,
                                 SquareOpening squares) {
   PA_ASSIGN_OR_RETURN(const BatchCounts n, CountShapes(e, mask_shapes, power_shapes));
-  PA_ASSIGN_OR_RETURN(auto random,
-                      e.RandomElementsAndIntegers(n.bits + n.rhos, n.ints, n.high_bits));
-  const Shares r(random.first.begin(), random.first.begin() + n.bits);
-  PowerChains chains(power_shapes, random.first.cbegin() + n.bits);
+  // With integers from bits, their bits come first-class from the same square trick.
+  const size_t all_bits = n.bits + n.int_bits;
+  PA_ASSIGN_OR_RETURN(auto random, e.RandomElementsAndIntegers(
+                                       all_bits + n.rhos, n.int_bits > 0 ? 0 : n.ints,
+                                       n.high_bits));
+  const Shares r(random.first.begin(), random.first.begin() + all_bits);
+  PowerChains chains(power_shapes, random.first.cbegin() + all_bits);
   PA_ASSIGN_OR_RETURN(std::vector<Fp> opened, OpenSquares(e, squares, r, chains));
   while (chains.have() < n.max_degree) {
     Shares lhs, rhs;
@@ -224,6 +241,7 @@ Result<Preprocessed> Preprocess(Engine& e, const std::vector<MaskShape>& mask_sh
   // hides a value (doc/threat-model.md, "Malicious security"); no rounds in semi-honest mode.
   PA_RETURN_IF_ERROR(e.Verify("preprocessing (random bits)"));
   Preprocessed out;
+  if (n.int_bits > 0) random.second = IntegersFromBits(e.field(), bits, n.bits, n.ints, n.high_bits);
   out.masks = AssembleMasks(e.field(), mask_shapes, bits, random.second);
   out.powers = chains.Tuples(power_shapes);
   return out;

@@ -400,27 +400,6 @@ void ReadAuction(Section s, AuctionConfig& a) {
   s.Finish();
 }
 
-// security = "malicious" covers what the engine verifies (doc/threat-model.md, "Malicious
-// security"): both algorithms (the paper's with either match test), both relays, both modes
-// (all robots, committee); it needs PRSS among the computing peers.
-void CheckSecurity(const toml::table& root, const DaemonConfig& c, Errors& errors) {
-  const AuctionConfig& a = c.auction;
-  if (a.security != privauction::Security::kMalicious) return;
-  const toml::node* auction = root.get("auction");
-  const toml::node* node = auction && auction->as_table() ? auction->as_table()->get("security")
-                                                          : nullptr;
-  const toml::source_region where = node ? node->source() : toml::source_region{};
-  // PRSS among the computing peers: the committee's members, or every peer.
-  const int peers = a.committee.empty() ? 1 + static_cast<int>(c.peers.size())
-                                        : static_cast<int>(a.committee.size());
-  if (!privauction::Engine::WouldUsePrss(privauction::EngineOptions{}, peers, (peers - 1) / 2)) {
-    errors.Add(where, "auction.security",
-               "\"malicious\" needs PRSS randomness, which " +
-                   std::string(a.committee.empty() ? "a fleet" : "a committee") + " of " +
-                   std::to_string(peers) + " peers does not use (at most 12 computing peers)");
-  }
-}
-
 // The committee names at least 3 distinct peers of this fleet.
 void CheckCommittee(const toml::table& root, const DaemonConfig& c, Errors& errors) {
   const auto& ids = c.auction.committee;
@@ -597,7 +576,6 @@ Result<DaemonConfig> ParseConfig(std::string_view text, const std::string& path)
   ReadResults(Section(table("results"), "results", errors), c.results);
   ReadLog(Section(table("log"), "log", errors), c.log_level);
   CheckCommittee(root, c, errors);
-  CheckSecurity(root, c, errors);
   CheckFleet(root, c, errors);
   if (!errors.empty()) return errors.ToStatus();
   return c;

@@ -259,15 +259,27 @@ TEST_P(CleanUpCostTest, OneCleanUpIterationEqualsTheFormula) {
 struct MaliciousVariant {
   Relay relay;
   std::string name;
+  RandomnessMode randomness = RandomnessMode::kPrss;
 };
+// k = 0..7: every relay, argmax method and square opening with PRSS; k = 8, 11, 13, 14: four
+// of them with interactive randomness (fleets past 12 computing peers), which cover each
+// relay, method and opening twice. Under qemu k = 0, 7 and 13.
+constexpr int kMaliciousVariants = 15;
 std::optional<MaliciousVariant> SetMaliciousVariant(int k, const std::string& shape,
                                                     AuctionParams* p) {
   const char* scale = std::getenv("PRIVAUCTION_AUCTION_SCALE");
-  if (scale != nullptr && std::atof(scale) < 1 && k != 0 && k != 7) return std::nullopt;
+  if (scale != nullptr && std::atof(scale) < 1 && k != 0 && k != 7 && k != 13) {
+    return std::nullopt;
+  }
+  if (k >= 8 && k != 8 && k != 11 && k != 13 && k != 14) return std::nullopt;
   const Relay relay = (k & 1) ? Relay::kKing : Relay::kAllToAll;
   p->variants.argmax = (k & 2) ? ArgmaxMethod::kTournament : ArgmaxMethod::kAllPairs;
   p->variants.squares = (k & 4) ? SquareOpening::kDirect : SquareOpening::kReduced;
-  return MaliciousVariant{relay, shape + " malicious " + VariantsText(relay, p->variants)};
+  const bool interactive = (k & 8) != 0;
+  return MaliciousVariant{relay,
+                          shape + " malicious " + VariantsText(relay, p->variants) +
+                              (interactive ? " interactive" : " prss"),
+                          interactive ? RandomnessMode::kInteractive : RandomnessMode::kPrss};
 }
 
 void ExpectEqualCost(const RoundCost& measured, const RoundCost& formula,
@@ -283,24 +295,25 @@ TEST_P(IterationCostTest, MaliciousIterationEqualsTheFormula) {
     AuctionParams p = SquareParams(reverse_after);
     const Values v = SlowInstance(M, M, p, 3, 1000 * N + M);
     ASSERT_FALSE(v.empty());
-    for (int k = 0; k < 8; ++k) {
+    for (int k = 0; k < kMaliciousVariants; ++k) {
       const auto var = SetMaliciousVariant(
           k, "N=" + std::to_string(N) + " M=" + std::to_string(M) + " reverse_after=" +
                  std::to_string(reverse_after), &p);
       if (!var) continue;
       const Counters one =
-          RunCapped(v, N, p, 1, var->relay, RandomnessMode::kPrss, Security::kMalicious);
+          RunCapped(v, N, p, 1, var->relay, var->randomness, Security::kMalicious);
       const Counters two =
-          RunCapped(v, N, p, 2, var->relay, RandomnessMode::kPrss, Security::kMalicious);
+          RunCapped(v, N, p, 2, var->relay, var->randomness, Security::kMalicious);
       ASSERT_EQ(one.status.code(), StatusCode::kResourceExhausted) << var->name
                                                                    << one.status.ToString();
       ASSERT_EQ(two.status.code(), StatusCode::kResourceExhausted) << var->name;
-      const CostShape shape = AuctionCostShape(p, M, M, N, true, Security::kMalicious);
+      const CostShape shape = AuctionCostShape(p, M, M, N, one.prss, Security::kMalicious);
+      ASSERT_EQ(one.prss, var->randomness == RandomnessMode::kPrss) << var->name;
       const RoundCost formula = BertsekasIterationCost(shape, var->relay, p.variants);
       ExpectEqualCost(Minus(two.cost, one.cost), formula, var->name);
       // The checks cost something: more than the semi-honest iteration, on every count.
       const RoundCost semi =
-          BertsekasIterationCost(AuctionCostShape(p, M, M, N, true), var->relay, p.variants);
+          BertsekasIterationCost(AuctionCostShape(p, M, M, N, one.prss), var->relay, p.variants);
       EXPECT_GT(formula.rounds, semi.rounds) << var->name;
       EXPECT_GT(formula.bytes, semi.bytes) << var->name;
     }
@@ -313,19 +326,20 @@ TEST_P(RectangularCostTest, MaliciousIterationEqualsTheFormula) {
   p.ell = 10;
   const Values v = SlowInstance(c.n, c.m, p, 3, 100 * c.parties + 10 * c.n + c.m);
   ASSERT_FALSE(v.empty());
-  for (int k = 0; k < 8; ++k) {
+  for (int k = 0; k < kMaliciousVariants; ++k) {
     const auto var = SetMaliciousVariant(
         k, "N=" + std::to_string(c.parties) + " " + std::to_string(c.n) + "x" +
                std::to_string(c.m), &p);
     if (!var) continue;
     const Counters one =
-        RunCapped(v, c.parties, p, 1, var->relay, RandomnessMode::kPrss, Security::kMalicious);
+        RunCapped(v, c.parties, p, 1, var->relay, var->randomness, Security::kMalicious);
     const Counters two =
-        RunCapped(v, c.parties, p, 2, var->relay, RandomnessMode::kPrss, Security::kMalicious);
+        RunCapped(v, c.parties, p, 2, var->relay, var->randomness, Security::kMalicious);
     ASSERT_EQ(one.status.code(), StatusCode::kResourceExhausted) << var->name
                                                                  << one.status.ToString();
     ASSERT_EQ(two.status.code(), StatusCode::kResourceExhausted) << var->name;
-    const CostShape shape = AuctionCostShape(p, c.n, c.m, c.parties, true, Security::kMalicious);
+    const CostShape shape =
+        AuctionCostShape(p, c.n, c.m, c.parties, one.prss, Security::kMalicious);
     ASSERT_GT(shape.rows, 0) << var->name;
     ExpectEqualCost(Minus(two.cost, one.cost),
                     BertsekasIterationCost(shape, var->relay, p.variants), var->name);
@@ -339,19 +353,20 @@ TEST_P(CleanUpCostTest, MaliciousCleanUpIterationEqualsTheFormula) {
   int before = 0;
   const Values v = CleanUpInstance(c.n, c.m, 7 * c.parties + 100 * c.n + c.m, &before);
   ASSERT_FALSE(v.empty());
-  for (int k = 0; k < 8; ++k) {
+  for (int k = 0; k < kMaliciousVariants; ++k) {
     const auto var = SetMaliciousVariant(
         k, "N=" + std::to_string(c.parties) + " " + std::to_string(c.n) + "x" +
                std::to_string(c.m) + " clean-up", &p);
     if (!var) continue;
     const Counters one = RunCapped(v, c.parties, p, before + 1, var->relay,
-                                   RandomnessMode::kPrss, Security::kMalicious);
+                                   var->randomness, Security::kMalicious);
     const Counters two = RunCapped(v, c.parties, p, before + 2, var->relay,
-                                   RandomnessMode::kPrss, Security::kMalicious);
+                                   var->randomness, Security::kMalicious);
     ASSERT_EQ(one.status.code(), StatusCode::kResourceExhausted) << var->name
                                                                  << one.status.ToString();
     ASSERT_EQ(two.status.code(), StatusCode::kResourceExhausted) << var->name;
-    const CostShape shape = AuctionCostShape(p, c.n, c.m, c.parties, true, Security::kMalicious);
+    const CostShape shape =
+        AuctionCostShape(p, c.n, c.m, c.parties, one.prss, Security::kMalicious);
     ExpectEqualCost(Minus(two.cost, one.cost),
                     RectangularCleanUpIterationCost(shape, var->relay, p.variants), var->name);
   }

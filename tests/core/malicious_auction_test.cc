@@ -37,6 +37,8 @@ struct Config {
   std::vector<int> committee = {};  // committee mode: the members; the other robots are clients
   MatchTest match = MatchTest::kExact;  // the paper's auction
   SzOptions sz = {};                    // with match = kSchwartzZippel
+  // kInteractive: the randomness of fleets past 12 computing peers (no PRSS), forced here.
+  RandomnessMode randomness = RandomnessMode::kAuto;
 };
 
 struct AuctionRun {
@@ -70,6 +72,7 @@ AuctionRun RunConfig(const Config& c, Security security, int cheat_party = -1, T
   o.seed = 11;
   o.engine.security = security;
   o.engine.relay = c.relay;
+  o.engine.randomness = c.randomness;
   o.engine.receive_timeout = std::chrono::milliseconds(20000);
   o.engine.abort_grace = std::chrono::milliseconds(20);  // every detected cheat ends in an abort
   // Bounded, so that a client that never hears from the members fails the run instead of
@@ -197,10 +200,34 @@ std::vector<Config> CommitteeConfigs() {
   return out;
 }
 
+// Interactive randomness (what a fleet of more than 12 computing peers uses): the random
+// sharings are dealt, recorded and checked, the check's coin and fresh values ride on the
+// coin rounds, and random integers are made from verified bits. Three and four parties (an
+// even count: the reduced sharings are checked too), both relays, the paper's auction with
+// full-field Schwartz-Zippel entries (IsNonzeroShared's integers) and committee mode.
+std::vector<Config> InteractiveConfigs() {
+  std::vector<Config> out;
+  const std::vector<Config> square = Configs();
+  // 3 x 3 all-pairs with reduced squares; 4 x 4 tournament with direct squares; both relays.
+  for (size_t k : {size_t{0}, size_t{1}, size_t{30}, size_t{31}}) {
+    Config c = square[k];
+    c.randomness = RandomnessMode::kInteractive;
+    out.push_back(c);
+  }
+  Config paper = PaperConfigs()[4];  // 3 x 3, full-field entries, the king relay
+  paper.randomness = RandomnessMode::kInteractive;
+  out.push_back(paper);
+  Config committee = CommitteeConfigs()[1];
+  committee.randomness = RandomnessMode::kInteractive;
+  out.push_back(committee);
+  return out;
+}
+
 std::vector<Config> AllConfigs() {
   std::vector<Config> all = Configs();
   for (Config& c : PaperConfigs()) all.push_back(std::move(c));
   for (Config& c : CommitteeConfigs()) all.push_back(std::move(c));
+  for (Config& c : InteractiveConfigs()) all.push_back(std::move(c));
   return all;
 }
 
@@ -286,15 +313,22 @@ TEST(MaliciousAuction, HonestRunsAreOptimalAtAboutTwiceTheBytes) {
   }
 }
 
-TEST(MaliciousAuction, RefusesRandomnessWithoutPrss) {
-  ClusterOptions o;
-  o.parties = 3;
-  o.engine.security = Security::kMalicious;
-  o.engine.randomness = RandomnessMode::kInteractive;
-  auto interactive =
-      RunLocalCluster(Field::Mersenne127(), o, [](PartyContext&) { return Status::Ok(); });
-  ASSERT_TRUE(interactive.ok());
-  EXPECT_EQ((*interactive)[0].status.code(), StatusCode::kInvalidArgument);
+// Past 12 computing peers the engine has no PRSS: the same auctions, verified, with interactive
+// randomness (forced here at 3 to 5 parties), give the semi-honest tasks (the paper's auction:
+// an epsilon-optimal assignment).
+TEST(MaliciousAuction, InteractiveRandomnessIsVerifiedToo) {
+  for (const Config& c : InteractiveConfigs()) {
+    AuctionRun mal = RunConfig(c, Security::kMalicious);
+    for (const Status& s : mal.status) ASSERT_TRUE(s.ok()) << s.ToString();
+    EXPECT_GT(mal.first.verifications, 0u);
+    EXPECT_GT(mal.first.verified_inputs, 0u);  // at least the MAC key and the random sharings
+    if (c.algorithm == AuctionAlgorithm::kPaper) {
+      EXPECT_GE(Total(c.values, mal.tasks), Optimum(c.values) - c.n);
+      continue;
+    }
+    EXPECT_EQ(Total(c.values, mal.tasks), Optimum(c.values)) << c.n << "x" << c.m;
+    EXPECT_EQ(mal.tasks, RunConfig(c, Security::kSemiHonest).tasks);
+  }
 }
 
 // kKing has no rounds in the all-to-all configurations: drawn there, the trial is drawn again.
@@ -393,7 +427,9 @@ TEST(MaliciousAuction, RandomisedCheatsNeverDeliverAWrongTask) {
         }
       }
     }
-    auto& kind = by_kind[c.algorithm != AuctionAlgorithm::kPaper
+    auto& kind = by_kind[c.randomness == RandomnessMode::kInteractive
+                             ? "interactive randomness"
+                         : c.algorithm != AuctionAlgorithm::kPaper
                              ? (c.committee.empty() ? "bertsekas, all robots"
                                                     : "bertsekas, committee mode")
                              : (c.match == MatchTest::kExact ? "the paper's auction, exact match"

@@ -36,12 +36,14 @@ std::vector<int64_t> Expected(int n) {
 using Body = std::function<Result<std::vector<Fp>>(Engine&)>;
 
 CheatRun RunWith(int n, Security security, const std::vector<FaultPlan>& faults,
-                 const Body& body, Relay relay = Relay::kAllToAll) {
+                 const Body& body, Relay relay = Relay::kAllToAll,
+                 RandomnessMode randomness = RandomnessMode::kAuto) {
   ClusterOptions o;
   o.parties = n;
   o.seed = 7;
   o.engine.security = security;
   o.engine.relay = relay;
+  o.engine.randomness = randomness;
   o.engine.receive_timeout = std::chrono::milliseconds(5000);
   o.faults = faults;
   CheatRun run;
@@ -60,7 +62,8 @@ CheatRun RunWith(int n, Security security, const std::vector<FaultPlan>& faults,
 }
 
 CheatRun RunBody(int n, Security security, const std::vector<FaultPlan>& faults,
-                 Relay relay = Relay::kAllToAll) {
+                 Relay relay = Relay::kAllToAll,
+                 RandomnessMode randomness = RandomnessMode::kAuto) {
   return RunWith(n, security, faults, [n](Engine& e) -> Result<std::vector<Fp>> {
     const int me = e.self();
     std::vector<size_t> counts(n, 2);
@@ -80,7 +83,7 @@ CheatRun RunBody(int n, Security security, const std::vector<FaultPlan>& faults,
     Shares both = z;
     both.insert(both.end(), w.begin(), w.end());
     return e.Open(both, "products");
-  }, relay);
+  }, relay, randomness);
 }
 
 // Comparisons: party i inputs a_i = 7 i - 10 and b_i = 3 - 2 i; the body opens [a_i < b_i]
@@ -92,7 +95,8 @@ std::vector<int64_t> ExpectedLess(int n) {
 }
 
 CheatRun RunCompare(int n, Security security, const std::vector<FaultPlan>& faults,
-                    SquareOpening squares) {
+                    SquareOpening squares, Relay relay = Relay::kAllToAll,
+                    RandomnessMode randomness = RandomnessMode::kAuto) {
   return RunWith(n, security, faults, [n, squares](Engine& e) -> Result<std::vector<Fp>> {
     const int me = e.self(), bits = 17, kappa = 40;
     std::vector<size_t> counts(n, 2);
@@ -106,7 +110,7 @@ CheatRun RunCompare(int n, Security security, const std::vector<FaultPlan>& faul
     for (int i = 0; i < n; ++i) diff.push_back(kField.Sub(in[i][0], in[i][1]));
     PA_ASSIGN_OR_RETURN(Shares less, LessThanZero(e, diff, bits, pool));
     return e.Open(less, "comparisons");
-  });
+  }, relay, randomness);
 }
 
 TEST(MaliciousEngine, HonestRunsGiveTheRightValuesAndVerifyEverything) {
@@ -154,10 +158,26 @@ TEST(MaliciousEngine, RefusesWhatItCannotVerify) {
   });
   ASSERT_TRUE(r.ok());
   for (const auto& out : *r) EXPECT_TRUE(out.status.ok()) << out.status.ToString();
+  // Openings that are not checked against all N shares cannot be verified.
+  o.engine.check_openings = false;
+  auto unchecked = RunLocalCluster(kField, o, [](PartyContext&) { return Status::Ok(); });
+  ASSERT_TRUE(unchecked.ok());
+  EXPECT_EQ((*unchecked)[0].status.code(), StatusCode::kInvalidArgument);
+  // Without PRSS a contributor's random integer could lie outside its range: RandomIntegers
+  // refuses, and the masks take their high parts from verified bits.
+  o.engine.check_openings = true;
   o.engine.randomness = RandomnessMode::kInteractive;
-  auto interactive = RunLocalCluster(kField, o, [](PartyContext&) { return Status::Ok(); });
+  auto interactive = RunLocalCluster(kField, o, [](PartyContext& ctx) -> Status {
+    Engine& e = ctx.engine();
+    if (!e.RandomIntegersFromBits()) return Status::Internal("integers should come from bits");
+    Result<Shares> ints = e.RandomIntegers(2, 40);
+    if (ints.ok() || ints.status().code() != StatusCode::kFailedPrecondition) {
+      return Status::Internal("interactive random integers were dealt in malicious mode");
+    }
+    return Status::Ok();
+  });
   ASSERT_TRUE(interactive.ok());
-  EXPECT_EQ((*interactive)[0].status.code(), StatusCode::kInvalidArgument);
+  for (const auto& out : *interactive) EXPECT_TRUE(out.status.ok()) << out.status.ToString();
 }
 
 // What one cheat did to the honest parties.
@@ -312,6 +332,62 @@ TEST(MaliciousEngine, RandomisedCheatsThroughKingsAreNeverUndetected) {
   }
   EXPECT_GT(detected_runs, runs / 2);
   std::printf("king relay: %d cheats, %d detected, 0 undetected\n", runs, detected_runs);
+}
+
+// Interactive randomness (fleets past 12 computing peers): the random sharings, the MAC key and
+// the check's coins and fresh values are dealt by the parties, so a cheater can also deal off
+// its polynomial, or garble the dealings riding on the coin rounds. Randomised frame cheats on
+// both bodies, both relays, 3, 4 (an even count: the reduced sharings are checked too) and 5
+// parties: never a wrong value.
+TEST(MaliciousEngine, RandomisedCheatsWithInteractiveRandomnessAreNeverUndetected) {
+  std::mt19937_64 gen(20261225);
+  int runs = 0, detected_runs = 0, semi_wrong_runs = 0;
+  for (int n : {3, 4, 5}) {
+    for (Relay relay : {Relay::kAllToAll, Relay::kKing}) {
+      for (bool compare : {false, true}) {
+        auto run_one = [&](Security security, const std::vector<FaultPlan>& faults) {
+          return compare ? RunCompare(n, security, faults, SquareOpening::kDirect, relay,
+                                      RandomnessMode::kInteractive)
+                         : RunBody(n, security, faults, relay, RandomnessMode::kInteractive);
+        };
+        const std::vector<int64_t> expected = compare ? ExpectedLess(n) : Expected(n);
+        CheatRun honest = run_one(Security::kMalicious, {});
+        ASSERT_TRUE(honest.outcomes[0].status.ok()) << honest.outcomes[0].status.ToString();
+        ASSERT_EQ(honest.outputs[0], expected);
+        EXPECT_FALSE(honest.outcomes[0].uses_prss);
+        const uint64_t rounds = honest.outcomes[0].total_stats.rounds;
+        for (int trial = 0; trial < 12; ++trial) {
+          const int cheater = static_cast<int>(gen() % n);
+          const uint64_t step = 2 + gen() % (rounds - 1);  // after the key exchange
+          const bool everyone = step != kMaliciousInputStep && gen() % 2;
+          const uint64_t to = everyone ? ~uint64_t{0} : uint64_t{1} << (gen() % n);
+          std::vector<FaultPlan> faults(n);
+          faults[cheater] = Cheat(step, to, gen() % 256, 1 + gen() % 1000000007,
+                                  everyone && gen() % 2);
+          CheatRun run = run_one(Security::kMalicious, faults);
+          Verdict v = Judge(run, cheater, n, expected);
+          ++runs;
+          EXPECT_EQ(v.wrong, 0) << "n " << n << " cheater " << cheater << " step " << step
+                                << (relay == Relay::kKing ? " king" : " all-to-all")
+                                << (compare ? " comparisons" : " products");
+          EXPECT_EQ(v.other_abort, 0) << v.example;
+          if (v.detected > 0) ++detected_runs;
+          if (step < kMaliciousInputStep) continue;
+          std::vector<FaultPlan> semi_faults(n);
+          semi_faults[cheater] = faults[cheater];
+          semi_faults[cheater].test_cheat_step = step - 1;
+          if (Judge(run_one(Security::kSemiHonest, semi_faults), cheater, n, expected).wrong > 0) {
+            ++semi_wrong_runs;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(detected_runs, runs / 2);
+  EXPECT_GT(semi_wrong_runs, 0);
+  std::printf("interactive randomness: %d cheats, %d detected, 0 undetected; semi-honest: %d "
+              "delivered wrong values\n",
+              runs, detected_runs, semi_wrong_runs);
 }
 
 // The comparison protocol (masks from random bits, a masked opening, the carry tree) under

@@ -382,8 +382,9 @@ TEST(ConfigTest, Security) {
                 "\"\naddress = \"h:" + std::to_string(k) + "\"\n";
   }
   EXPECT_TRUE(ParseConfig(thirteen, "t.conf").ok());
-  EXPECT_ERROR(thirteen + "[auction]\nsecurity = \"malicious\"\n",
-               "a fleet of 13 peers does not use (at most 12 computing peers)");
+  // Past 12 computing peers the engine's randomness is interactive, which malicious mode
+  // verifies too (engine revision 10).
+  EXPECT_TRUE(ParseConfig(thirteen + "[auction]\nsecurity = \"malicious\"\n", "t.conf").ok());
 }
 
 TEST(ConfigTest, AllErrorsAreReported) {

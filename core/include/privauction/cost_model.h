@@ -34,6 +34,7 @@ struct CostShape {
   bool prss = true;    // the engine will use PRSS (Engine::uses_prss)
   // Malicious mode adds the MACs' reductions and the checks' rounds (iteration_cost.cc).
   Security security = Security::kSemiHonest;
+  int kappa = 40;  // statistical security: malicious mode without PRSS makes masks from bits
   size_t element_bytes = 16;
 };
 

@@ -109,8 +109,11 @@ class ProductSums {
 // Verify's rounds, abort cause 10 = kIntegrity). 8: malicious mode in committee mode (the
 // clients' rows join the input check) and in the paper's auction (its sums made by ProductSums).
 // 9: malicious mode in the Schwartz-Zippel match test (the determinant's products made by
-// ProductSums, each shared left factor's [r a] reduced once).
-inline constexpr int kEngineRevision = 9;
+// ProductSums, each shared left factor's [r a] reduced once). 10: malicious mode without PRSS
+// (the set-up's dealing of the MAC key and the first check's randomness, the next check's
+// riding on each coin round, masks' high parts from bits) and, with N > 2t + 1 on the
+// all-to-all relay, the reduced sharings in the input check (one more opened element).
+inline constexpr int kEngineRevision = 10;
 
 enum class RandomnessMode {
   kAuto,         // PRSS while each party holds at most prss_max_keys keys, else interactive
@@ -391,8 +394,15 @@ class Engine {
   // Both at once: one round for both in interactive mode, none with PRSS.
   Result<std::pair<Shares, Shares>> RandomElementsAndIntegers(size_t elements, size_t integers,
                                                               int bits);
-  // ceil(log2(number of summands)) of RandomIntegers.
+  // ceil(log2(number of summands)) of RandomIntegers (0 when integers come from bits).
   int RandomIntegerSlackBits() const;
+  // Malicious mode without PRSS: a contributor to an interactive random integer could deal a
+  // value far outside [0, 2^bits) and make a masked opening wrap, and no check of sharings sees
+  // that. Then RandomIntegers refuses, and the callers (Preprocess, IsNonzeroShared) build each
+  // integer from verified random bits instead (sum_i 2^i b_i: Catrina and de Hoogh's PRandInt).
+  bool RandomIntegersFromBits() const {
+    return options_.security == Security::kMalicious && !use_prss_;
+  }
 
   // Ends the session with an abort blamed on this party (e.g. its own input was invalid), so
   // that peers stop waiting. Returns the agreed abort.
@@ -458,6 +468,7 @@ class Engine {
   void RecordSums(const Shares& rx, const std::vector<uint32_t>& factor_of, const Shares& y,
                   const std::vector<uint32_t>& out, const Shares& z);
   void RecordDealt(const Shares& dealt);
+  void RecordResharedIfNeeded(const Shares& products);
   Status VerifyIfPending(std::string_view phase);
   // TestCheat: whether this round of `phase` is the one to cheat in (counts the rounds).
   bool CheatNow(CheatPhase phase);
@@ -488,7 +499,23 @@ class Engine {
   Shares SeededFrom(int dealer, uint64_t counter, size_t count) const;
   Shares SeededTo(int peer, uint64_t counter, size_t count) const;
   Result<std::pair<Shares, Shares>> InteractiveElementsAndIntegers(size_t elements,
-                                                                   size_t integers, int bits);
+                                                                   size_t integers, int bits,
+                                                                   bool cheat = false);
+  // Interactive random sharings in two halves, so that a dealing can ride on another round
+  // (malicious mode: the next check's coin and fresh values ride on the round that opens the
+  // current coin). DealOut draws this party's dealing (frames in out, to send_to; expected[j]
+  // elements from each j in recv_from); DealIn extracts the sharings from what arrived.
+  struct Dealing {
+    uint64_t counter = 0;
+    size_t elements = 0, integers = 0, B = 0;
+    std::vector<std::vector<Fp>> out;
+    std::vector<Fp> dealt_me;
+    PartySet send_to = 0, recv_from = 0;
+    std::vector<size_t> expected;
+  };
+  Dealing DealOut(size_t elements, size_t integers, int bits, bool cheat);
+  std::pair<Shares, Shares> DealIn(Dealing& d, std::vector<std::vector<Fp>>& in);
+  void WipeDealing(Dealing& d);
   // Turns a failure into the session's agreed abort (see the header comment). `culprit` is a
   // transport index (Culprit maps a party), or -1.
   Status Fail(const Status& local, int culprit);
@@ -531,6 +558,16 @@ class Engine {
   // contributes r * z_o, term k contributes -(r x_k) * y_k to output check_out_[k]; the dealt
   // input shares to degree-check; the phase name.
   Fp mac_key_{};
+  // Without PRSS, the check's randomness comes from interactive sharings: the next check's
+  // coin and its two fresh values (the inputs' mask, the zero test's factor), dealt at set-up
+  // and then on the round that opens each coin (riding_deal_), so that both fresh values were
+  // fixed before their coin was opened; check_fresh_: the two of the latest coin.
+  Shares check_next_random_, check_fresh_;
+  std::optional<Dealing> riding_deal_;
+  // This party's share of the next check's coin (PRSS, or the interactive triple above, whose
+  // successor then rides on the coin's round).
+  Fp NextCoinShare();
+  Status SetupInteractiveChecks();
   Shares check_rx_, check_y_, check_z_, check_dealt_;
   std::vector<size_t> check_out_;
   // The king relay: every value this party got in a second hop (its parties must have got the

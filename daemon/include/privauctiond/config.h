@@ -66,9 +66,9 @@ struct AuctionConfig {
   privauction::PrfKind prf = privauction::PrfKind::kChaCha20;
   // Which corrupted peers the auction withstands (doc/threat-model.md, "Malicious security"):
   // "semi-honest" (the default), or "malicious": security with abort against a minority that
-  // deviates from the protocol, at about twice the bytes; needs the all-to-all relay, PRSS
-  // randomness (fleets up to 12 computing peers at the default prss_max_keys), the bertsekas
-  // algorithm and all-robots mode. In the session proposal (`param.security`): fleet-wide.
+  // deviates from the protocol, at about twice the bytes; every relay, algorithm, match test,
+  // randomness (PRSS up to 12 computing peers, interactive past that) and committee mode. In
+  // the session proposal (`param.security`): fleet-wide.
   privauction::Security security = privauction::Security::kSemiHonest;
   privauction::LinkModel link;
   // Committee mode (doc/daemon.md, "Committee mode"): the peer ids (this one or [[peers]],
