@@ -539,8 +539,13 @@ TEST(Auction, RectangularPriceWarTakesTheScaledPath) {
   // on armhf: there it runs one variant per relay and argmax (all-pairs all-to-all, tournament
   // king) for the wide instance and the second alone for the tall one, and not the
   // fixed-iteration mode (natively it runs everything).
-  const char* scale = std::getenv("PRIVAUCTION_AUCTION_SCALE");
+  // The same under the sanitizers (105 s there in full).
+  [[maybe_unused]] const char* scale = std::getenv("PRIVAUCTION_AUCTION_SCALE");
+#ifdef PRIVAUCTION_SANITIZE_BUILD
+  const bool reduced = true;
+#else
   const bool reduced = scale != nullptr && std::atof(scale) < 1;
+#endif
   const Values wide = {{900, 900, 3, 0}, {900, 900, 5, 0}, {900, 900, 2, 1}};
   Values tall(4, std::vector<int64_t>(3));
   for (int i = 0; i < 4; ++i) {

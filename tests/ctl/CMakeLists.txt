@@ -13,4 +13,4 @@ endforeach()
 add_test(NAME ctl.diagnose
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_ctl.py
                  $<TARGET_FILE:privauctionctl> diagnose $<TARGET_FILE:privauctiond>)
-set_tests_properties(ctl.diagnose PROPERTIES TIMEOUT 300)
+set_tests_properties(ctl.diagnose PROPERTIES TIMEOUT 300 LABELS native_only)  # (tests/fleet)

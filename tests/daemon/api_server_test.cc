@@ -2,6 +2,7 @@
 // AuctionService: framing, limits, held results, concurrency, file mode and group access.
 #include "privauctiond/api_server.h"
 
+#include <cctype>
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
@@ -255,6 +256,17 @@ class ApiServerTest : public ::testing::Test {
   std::unique_ptr<ApiServer> server_;
 };
 
+// Whether `text` holds `number` with no digit right before or after it.
+bool HasNumber(const std::string& text, const std::string& number) {
+  for (size_t at = text.find(number); at != std::string::npos; at = text.find(number, at + 1)) {
+    const bool digit_before = at > 0 && std::isdigit(static_cast<unsigned char>(text[at - 1]));
+    const size_t end = at + number.size();
+    const bool digit_after = end < text.size() && std::isdigit(static_cast<unsigned char>(text[end]));
+    if (!digit_before && !digit_after) return true;
+  }
+  return false;
+}
+
 TEST_F(ApiServerTest, SubmitResultStatusWithdraw) {
   StartServer();
   Client c(config_.socket);
@@ -269,7 +281,8 @@ TEST_F(ApiServerTest, SubmitResultStatusWithdraw) {
   EXPECT_TRUE(log_.WaitFor({"[auction=a1]", "submit of 3 values accepted",
                             "pid " + std::to_string(::getpid()), "uid "}));
   const std::string dump = log_.Dump();
-  for (const char* v : {"31337", "4242", "777"}) EXPECT_EQ(dump.find(v), std::string::npos) << dump;
+  // As whole numbers: the log names the client's pid, which may contain "777" (pid 23777).
+  for (const char* v : {"31337", "4242", "777"}) EXPECT_FALSE(HasNumber(dump, v)) << dump;
 
   j = c.Ask(R"({"op":"result","auction":"a1"})");
   EXPECT_EQ(j["state"], "pending");

@@ -21,10 +21,17 @@ foreach(who client member)
                        PASS_REGULAR_EXPRESSION "PASS")
 endforeach()
 # A hostile authenticated peer (issue 23): 1,100,000 flood frames and 20,000 random frame streams
-# per target daemon, all robots computing and as a committee client.
+# per target daemon, all robots computing and as a committee client. Under the sanitizers, which
+# look for memory errors rather than at the counts, 250,000 and 5,000 (the bounds on what a
+# daemon holds are the same).
+if(PRIVAUCTION_SANITIZE)
+  set(hostile_counts 250000 5000)
+else()
+  set(hostile_counts 1100000 20000)
+endif()
 foreach(mode robots committee)
   add_test(NAME fleet.hostile_${mode} COMMAND ${FLEET} hostile ${mode}
-           $<TARGET_FILE:privauction-hostile> 1100000 20000)
+           $<TARGET_FILE:privauction-hostile> ${hostile_counts})
   set_tests_properties(fleet.hostile_${mode} PROPERTIES TIMEOUT 900 PASS_REGULAR_EXPRESSION "PASS")
 endforeach()
 # Issue 27: the daemon built with the cheat hook, a test-only binary (never installed or
@@ -74,3 +81,9 @@ set_tests_properties(fleet.churn PROPERTIES TIMEOUT 3600 PASS_REGULAR_EXPRESSION
                      LABELS long RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
 set_tests_properties(fleet.cpp_client PROPERTIES ENVIRONMENT
                      "PRIVAUCTION_EXAMPLE_ROBOT=$<TARGET_FILE:privauction-example-robot>")
+# Scenarios that mostly wait (gathering windows, timeouts, restarts) and run code paths the
+# sanitized fleet tests above already cover: labelled `native_only`, so that scripts/test runs
+# them in the normal build only (its ASan stage runs -LE 'long|native_only').
+set_tests_properties(fleet.churn_short fleet.committee_lost_client fleet.stop fleet.split
+                     fleet.absent_malicious fleet.committee_12_0_8_3 fleet.committee_quorum
+                     PROPERTIES LABELS native_only)
