@@ -566,6 +566,7 @@ Result<nlohmann::json> RunAuctionSim(const AuctionRunOptions& o) {
   j["tasks"] = m;
   j["helpers"] = o.helpers;
   j["parties"] = n + o.helpers;
+  j["security"] = SecurityName(o.security);
   const int C = o.committee.empty() ? n + o.helpers : static_cast<int>(o.committee.size());
   j["threshold"] = (C - 1) / 2;
   if (!o.committee.empty()) {

@@ -1004,6 +1004,13 @@ Engine::Dealing Engine::DealOut(size_t elements, size_t integers, int bits, bool
   d.dealt_me.resize(mine);
   std::vector<Fp> st(t), derived(n - t);
   Prg::Seed raw;
+  // TestCheat (kBits with victim -1, a contributor of random integers): every integer it deals
+  // is shifted down by delta, a consistent sharing of a value outside [0, 2^bits): what
+  // malicious mode prevents by taking random integers from bits (RandomIntegersFromBits).
+  const bool cheat_now = cheat && mine > 0 && CheatNow(CheatPhase::kBits);
+  const bool cheat_integers =
+      cheat_now && integers > 0 && me <= t && options_.test_cheat.victim < 0;
+  if (cheat_integers) stats_.test_cheats = 1;
   for (size_t v = 0; v < mine; ++v) {
     for (int k = 0; k < t; ++k) st[k] = seeded[k][v];
     if (v < B) {
@@ -1011,8 +1018,9 @@ Engine::Dealing Engine::DealOut(size_t elements, size_t integers, int bits, bool
       ApplySeededSharing(f, *deal_t_random_, d.dealt_me[v], st.data(), derived.data());
     } else {
       rng_.Fill(raw.data(), raw.size());
-      const Fp secret = f.FromU128(LoadLittleEndian128(raw.data()) &
-                                   ((static_cast<u128>(1) << bits) - 1));
+      Fp secret = f.FromU128(LoadLittleEndian128(raw.data()) &
+                             ((static_cast<u128>(1) << bits) - 1));
+      if (cheat_integers) secret = f.Sub(secret, f.FromU128(options_.test_cheat.delta));
       ApplySeededSharing(f, *deal_t_given_, secret, st.data(), derived.data());
       d.dealt_me[v] = derived[0];
     }
@@ -1023,7 +1031,7 @@ Engine::Dealing Engine::DealOut(size_t elements, size_t integers, int bits, bool
   for (auto& v : seeded) SecureWipe(v.data(), v.size() * sizeof(Fp));
   // TestCheat (kBits, malicious mode's random sharings): one receiver's share off the dealt
   // polynomial, so the honest shares of what the Vandermonde matrix extracts are inconsistent.
-  if (cheat && mine > 0 && CheatNow(CheatPhase::kBits)) {
+  if (cheat_now && !cheat_integers) {
     const int v = options_.test_cheat.victim;
     const int victim = v >= 0 && v < n && v != me ? v : SeededPeer(me, n - 1, n);
     if (!d.out[victim].empty()) ApplyCheat(d.out[victim], 0, mine);

@@ -37,8 +37,10 @@ using Body = std::function<Result<std::vector<Fp>>(Engine&)>;
 
 CheatRun RunWith(int n, Security security, const std::vector<FaultPlan>& faults,
                  const Body& body, Relay relay = Relay::kAllToAll,
-                 RandomnessMode randomness = RandomnessMode::kAuto) {
+                 RandomnessMode randomness = RandomnessMode::kAuto,
+                 const ClusterOptions::TestHooks& hooks = {}) {
   ClusterOptions o;
+  o.test_hooks = hooks;
   o.parties = n;
   o.seed = 7;
   o.engine.security = security;
@@ -96,7 +98,8 @@ std::vector<int64_t> ExpectedLess(int n) {
 
 CheatRun RunCompare(int n, Security security, const std::vector<FaultPlan>& faults,
                     SquareOpening squares, Relay relay = Relay::kAllToAll,
-                    RandomnessMode randomness = RandomnessMode::kAuto) {
+                    RandomnessMode randomness = RandomnessMode::kAuto,
+                    const ClusterOptions::TestHooks& hooks = {}) {
   return RunWith(n, security, faults, [n, squares](Engine& e) -> Result<std::vector<Fp>> {
     const int me = e.self(), bits = 17, kappa = 40;
     std::vector<size_t> counts(n, 2);
@@ -110,7 +113,7 @@ CheatRun RunCompare(int n, Security security, const std::vector<FaultPlan>& faul
     for (int i = 0; i < n; ++i) diff.push_back(kField.Sub(in[i][0], in[i][1]));
     PA_ASSIGN_OR_RETURN(Shares less, LessThanZero(e, diff, bits, pool));
     return e.Open(less, "comparisons");
-  }, relay, randomness);
+  }, relay, randomness, hooks);
 }
 
 TEST(MaliciousEngine, HonestRunsGiveTheRightValuesAndVerifyEverything) {
@@ -388,6 +391,51 @@ TEST(MaliciousEngine, RandomisedCheatsWithInteractiveRandomnessAreNeverUndetecte
   std::printf("interactive randomness: %d cheats, %d detected, 0 undetected; semi-honest: %d "
               "delivered wrong values\n",
               runs, detected_runs, semi_wrong_runs);
+}
+
+// Why malicious mode without PRSS makes its masks' high parts from bits: a contributor of an
+// interactive random integer (parties 0..t) can deal a consistent sharing of a value outside
+// [0, 2^bits), here 2^62 below its integer, so that r = low + 2^low high is no longer the
+// integer its shared low bits say: with p = 2^127 - 1, r mod 2^low is one less, and every
+// comparison of x is one of x - 1. Here each party inputs a_i = b_i (x = 0, not less): the
+// honest parties get "less" for all of them, and no check of sharings could see it (the
+// sharing is consistent). In malicious mode no such integer is dealt: the same cheat can only
+// deal off the polynomial, which the check of the random sharings catches.
+TEST(MaliciousEngine, AnOutOfRangeRandomIntegerIsWhyMasksComeFromBits) {
+  const int n = 5;
+  ClusterOptions::TestHooks hooks;
+  hooks.cheat_party = 1;
+  hooks.cheat.phase = CheatPhase::kBits;
+  hooks.cheat.delta = uint64_t{1} << 62;
+  const Body equal = [n](Engine& e) -> Result<std::vector<Fp>> {
+    const int bits = 17, kappa = 40;
+    std::vector<size_t> counts(n, 1);
+    PA_ASSIGN_OR_RETURN(auto in, e.Input(counts, {kField.FromInt(5 + e.self())}));
+    PA_ASSIGN_OR_RETURN(Preprocessed pre,
+                        Preprocess(e, {MaskShape{static_cast<size_t>(n), bits - 1, kappa + 1}}, {},
+                                   SquareOpening::kDirect));
+    MaskPool pool(std::move(pre.masks[0]));
+    Shares zero;
+    for (int i = 0; i < n; ++i) zero.push_back(kField.Sub(in[i][0], in[i][0]));
+    PA_ASSIGN_OR_RETURN(Shares less, LessThanZero(e, zero, bits, pool));
+    return e.Open(less, "comparisons");
+  };
+  const std::vector<int64_t> right(n, 0);
+  CheatRun honest = RunWith(n, Security::kSemiHonest, {}, equal, Relay::kAllToAll,
+                            RandomnessMode::kInteractive);
+  ASSERT_EQ(honest.outputs[0], right);
+  CheatRun semi = RunWith(n, Security::kSemiHonest, {}, equal, Relay::kAllToAll,
+                          RandomnessMode::kInteractive, hooks);
+  ASSERT_EQ(semi.outcomes.size(), static_cast<size_t>(n));
+  EXPECT_EQ(semi.outcomes[1].total_stats.test_cheats, 1u);
+  const Verdict wrong = Judge(semi, 1, n, right);
+  EXPECT_EQ(wrong.wrong, n - 1) << "semi-honest: " << wrong.example;
+  EXPECT_EQ(semi.outputs[0], std::vector<int64_t>(n, 1));
+  CheatRun mal = RunWith(n, Security::kMalicious, {}, equal, Relay::kAllToAll,
+                         RandomnessMode::kInteractive, hooks);
+  const Verdict caught = Judge(mal, 1, n, right);
+  EXPECT_EQ(caught.wrong, 0);
+  EXPECT_EQ(caught.detected, n - 1) << caught.example;
 }
 
 // The comparison protocol (masks from random bits, a masked opening, the carry tree) under

@@ -277,6 +277,13 @@ add_test(NAME sim.051_plan_only_prices_malicious_mode
                  ${INPUTS}/five_robots.json)
 set_tests_properties(sim.051_plan_only_prices_malicious_mode PROPERTIES
                      PASS_REGULAR_EXPRESSION "PASS")
+# Past 12 computing parties (5 robots and 8 helpers: no PRSS) malicious mode runs, verified, and
+# gives the plaintext reference's assignment.
+add_test(NAME sim.052_malicious_thirteen_parties
+         COMMAND ${CHECK} "d['randomness'] == 'interactive'" "d['parties'] == 13"
+                 "d['reference_match'] is True" "d['security'] == 'malicious'"
+                 -- auction --input ${INPUTS}/five_robots.json --helpers 8 --security malicious
+                 --json)
 set_tests_properties(sim.020_four_party_processes_with_defaults PROPERTIES TIMEOUT 300)
 set_tests_properties(sim.021_ten_party_processes_with_defaults PROPERTIES TIMEOUT 1800
                      LABELS long RUN_SERIAL TRUE)
