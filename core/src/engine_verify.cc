@@ -158,6 +158,9 @@ Result<Engine::FusedResult> Engine::CheckedRound(const Shares& local, const Shar
     RecordResharedIfNeeded(r.products);
     return r;
   }
+  if (!use_prss_ && check_next_random_.size() != 3) {
+    return Fail(Status::Internal("the next check's randomness was not dealt"), -1);
+  }
   Shares open = to_open;
   open.push_back(NextCoinShare());
   ++stats_.random_elements;
@@ -191,6 +194,9 @@ Status Engine::Verify(std::string_view phase) {
   if (HasUncovered()) {
     // A coin of its own, drawn after everything pending was made.
     phase_ = context_.empty() ? std::string(phase) : context_ + ", " + std::string(phase);
+    if (!use_prss_ && check_next_random_.size() != 3) {
+      return Fail(Status::Internal("the next check's randomness was not dealt"), -1);
+    }
     Result<FusedResult> coin = AllToAllRound({}, Shares{NextCoinShare()}, {});
     ++stats_.random_elements;
     if (!coin.ok()) return coin.status();
