@@ -98,8 +98,7 @@ std::vector<int64_t> ExpectedLess(int n) {
 
 CheatRun RunCompare(int n, Security security, const std::vector<FaultPlan>& faults,
                     SquareOpening squares, Relay relay = Relay::kAllToAll,
-                    RandomnessMode randomness = RandomnessMode::kAuto,
-                    const ClusterOptions::TestHooks& hooks = {}) {
+                    RandomnessMode randomness = RandomnessMode::kAuto) {
   return RunWith(n, security, faults, [n, squares](Engine& e) -> Result<std::vector<Fp>> {
     const int me = e.self(), bits = 17, kappa = 40;
     std::vector<size_t> counts(n, 2);
@@ -113,7 +112,7 @@ CheatRun RunCompare(int n, Security security, const std::vector<FaultPlan>& faul
     for (int i = 0; i < n; ++i) diff.push_back(kField.Sub(in[i][0], in[i][1]));
     PA_ASSIGN_OR_RETURN(Shares less, LessThanZero(e, diff, bits, pool));
     return e.Open(less, "comparisons");
-  }, relay, randomness, hooks);
+  }, relay, randomness);
 }
 
 TEST(MaliciousEngine, HonestRunsGiveTheRightValuesAndVerifyEverything) {
@@ -214,6 +213,15 @@ Verdict Judge(const CheatRun& run, int cheater, int n,
   return v;
 }
 
+// The same cheat one step earlier: semi-honest mode has no set-up probe (or, without PRSS, no
+// dealing of the check's randomness), so its rounds are one behind.
+std::vector<FaultPlan> SemiHonestTwin(const std::vector<FaultPlan>& faults, int cheater) {
+  std::vector<FaultPlan> semi(faults.size());
+  semi[cheater] = faults[cheater];
+  semi[cheater].test_cheat_step -= 1;
+  return semi;
+}
+
 FaultPlan Cheat(uint64_t step, uint64_t to, uint64_t element, uint64_t delta,
                 bool consistent = false) {
   FaultPlan p;
@@ -292,9 +300,7 @@ TEST(MaliciousEngine, RandomisedCheatsAreNeverUndetected) {
       if (v.correct == n - 1) ++no_effect_runs;
       // The same cheat without the checks (one round less: no PRSS probe at set-up).
       if (step < kMaliciousInputStep) continue;
-      std::vector<FaultPlan> semi_faults(n);
-      semi_faults[cheater] = faults[cheater];
-      semi_faults[cheater].test_cheat_step = step - 1;
+      const std::vector<FaultPlan> semi_faults = SemiHonestTwin(faults, cheater);
       CheatRun semi = RunBody(n, Security::kSemiHonest, semi_faults);
       if (Judge(semi, cheater, n, Expected(n)).wrong > 0) ++semi_wrong_runs;
     }
@@ -376,9 +382,7 @@ TEST(MaliciousEngine, RandomisedCheatsWithInteractiveRandomnessAreNeverUndetecte
           EXPECT_EQ(v.other_abort, 0) << v.example;
           if (v.detected > 0) ++detected_runs;
           if (step < kMaliciousInputStep) continue;
-          std::vector<FaultPlan> semi_faults(n);
-          semi_faults[cheater] = faults[cheater];
-          semi_faults[cheater].test_cheat_step = step - 1;
+          const std::vector<FaultPlan> semi_faults = SemiHonestTwin(faults, cheater);
           if (Judge(run_one(Security::kSemiHonest, semi_faults), cheater, n, expected).wrong > 0) {
             ++semi_wrong_runs;
           }
@@ -467,9 +471,7 @@ TEST(MaliciousEngine, RandomisedCheatsInComparisonsAreNeverUndetected) {
         EXPECT_EQ(v.other_abort, 0) << v.example;
         if (v.detected > 0) ++detected_runs;
         if (step < kMaliciousInputStep) continue;
-        std::vector<FaultPlan> semi_faults(n);
-        semi_faults[cheater] = faults[cheater];
-        semi_faults[cheater].test_cheat_step = step - 1;
+        const std::vector<FaultPlan> semi_faults = SemiHonestTwin(faults, cheater);
         CheatRun semi = RunCompare(n, Security::kSemiHonest, semi_faults, squares);
         if (Judge(semi, cheater, n, ExpectedLess(n)).wrong > 0) ++semi_wrong_runs;
       }
