@@ -42,6 +42,7 @@ Result<std::unique_ptr<LoopbackFleet>> LoopbackFleet::Start(const LoopbackFleetO
     mo.timing = o.timing;
     mo.backoff_initial = std::chrono::milliseconds(20);
     mo.backoff_max = std::chrono::milliseconds(500);
+    mo.max_pending_per_address = o.max_pending_per_address;
     for (int j = 0; j < o.parties; ++j) {
       if (j == i) continue;
       mo.peers.push_back(privauctiond::net::PeerAddress{fleet->ids_[j], "127.0.0.1", 0});

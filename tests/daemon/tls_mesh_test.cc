@@ -2,6 +2,8 @@
 // peers with the wrong credentials or protocol are refused and logged; malformed and
 // out-of-protocol frames close only their link; a killed or silent party ends the auction on
 // every other party with the same abort; session set-up names the field that differs.
+#include <poll.h>
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -299,6 +301,22 @@ class OutsidePeer {
     return false;
   }
 
+  // True if the server closes the connection within `ms` (what arrives before the close is read
+  // and ignored). Polls: a blocking read with SO_RCVTIMEO does not time out under asio.
+  bool ClosesWithin(int ms) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+    std::array<uint8_t, 4096> buf;
+    while (true) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                            until - std::chrono::steady_clock::now()).count();
+      pollfd p{stream_->lowest_layer().native_handle(), POLLIN, 0};
+      if (left <= 0 || ::poll(&p, 1, static_cast<int>(left)) <= 0) return false;
+      boost::system::error_code ec;
+      (void)stream_->read_some(asio::buffer(buf), ec);
+      if (ec) return true;
+    }
+  }
+
   // Reads frames until a hello arrives (true) or the link fails.
   bool ReadHello() {
     FrameDecoder d;
@@ -563,6 +581,66 @@ TEST(HandshakeSlots, IdleConnectionsFromManyAddressesDoNotLockOutAPeer) {
   ExpectPeerLinksDespiteIdleConnections({"127.0.0.2", "127.0.0.3", "127.0.0.4", "127.0.0.5",
                                          "127.0.0.6", "127.0.0.7", "127.0.0.8", "127.0.0.9"},
                                         40, "127.0.0.10");
+}
+
+// Every party of a loopback fleet dials from 127.0.0.1, so the acceptor of many links sees more
+// connections from one address than it has slots for and closes the oldest. Before: the oldest
+// could be one whose certificate was verified and whose hello was out, so its dialer had it up
+// and lost it (sim.033 hung in CI on the frames sent over it). Now a verified connection holds
+// no slot: with one slot per address, every link of 8 parties is established once.
+TEST(HandshakeSlots, AVerifiedConnectionIsNeverClosedForASlot) {
+  for (int trial = 0; trial < 5; ++trial) {
+    CapturedLog log;
+    LoopbackFleetOptions o;
+    o.parties = 8;
+    o.max_pending_per_address = 1;
+    o.log = log.logger;
+    auto fleet = LoopbackFleet::Start(o);
+    ASSERT_TRUE(fleet.ok()) << fleet.status().ToString();
+    // Links a slot closed after their dialer had them up would come back later: give them time.
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    std::string flapped;
+    for (int i = 0; i < o.parties; ++i) {
+      const auto links = (*fleet)->mesh(i).Links();
+      for (int j = 0; j < o.parties; ++j) {
+        if (j == i || (links[j].up && links[j].links_established == 1)) continue;
+        flapped += " p" + std::to_string(i) + "-p" + std::to_string(j) + " (up " +
+                   std::to_string(links[j].up) + ", established " +
+                   std::to_string(links[j].links_established) + ")";
+      }
+    }
+    const std::string dump = log.Dump();
+    EXPECT_TRUE(flapped.empty() && dump.find("link down") == std::string::npos)
+        << "trial " << trial << ":" << flapped << "\nlog:\n" << dump;
+  }
+}
+
+// What an authenticated peer can make the acceptor hold when it opens connections and never
+// says hello: with verified connections out of the slots, one at a time (each accept releases
+// the verified ones before it, and the older of two from one peer is closed), not one per slot.
+TEST(HandshakeSlots, AVerifiedConnectionWithoutHelloIsReplacedByTheNextFromItsPeer) {
+  CapturedLog log;
+  LoopbackFleetOptions o;
+  o.parties = 2;
+  o.timing.handshake_timeout = std::chrono::milliseconds(30000);  // not what closes them here
+  o.timing.dead_after = std::chrono::milliseconds(30000);
+  o.log = log.logger;
+  auto fleet = LoopbackFleet::Start(o);
+  ASSERT_TRUE(fleet.ok()) << fleet.status().ToString();
+  std::vector<std::unique_ptr<OutsidePeer>> peers;
+  for (int i = 0; i < 4; ++i) {
+    peers.push_back(std::make_unique<OutsidePeer>(
+        OutsidePeer::Options{(*fleet)->credentials(0), false}));
+    ASSERT_FALSE(peers.back()->Connect((*fleet)->mesh(1).listen_port()));
+    ASSERT_TRUE(peers.back()->ReadHello()) << i;
+  }
+  EXPECT_TRUE(peers[0]->ClosesWithin(5000));
+  EXPECT_TRUE(peers[1]->ClosesWithin(5000));
+  EXPECT_FALSE(peers[2]->ClosesWithin(1000)) << "the newest verified one is held";
+  EXPECT_TRUE(log.WaitFor({"refused", "replaced by a newer connection from the same peer"}))
+      << log.Dump();
+  EXPECT_TRUE((*fleet)->mesh(0).IsUp(1));
+  EXPECT_TRUE((*fleet)->mesh(1).IsUp(0));
 }
 
 // ---------------------------------------------------------------- reconnects and queues

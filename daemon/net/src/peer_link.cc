@@ -96,6 +96,9 @@ void PeerLink::OnHandshake(const error_code& ec) {
   }
   handshake_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
                                                             started_).count();
+  // Before the hello goes out: once the peer can see this link up, the mesh must not take it
+  // for an unauthenticated connection (MeshOptions::max_pending_per_address).
+  authenticated_.store(true, std::memory_order_release);
   Bytes hello = EncodeLinkFrame(LinkFrameType::kHello, 0, 0, static_cast<uint32_t>(self_index_),
                                 reinterpret_cast<const uint8_t*>(self_id_.data()),
                                 self_id_.size());

@@ -140,8 +140,14 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
   }
 
   // ---- mesh strand ----
-  void OnLinkUp(const std::shared_ptr<PeerLink>& link) {
+  void ForgetHandshake(const std::shared_ptr<PeerLink>& link) {
     pending_.erase(link.get());
+    auto it = awaiting_hello_.find(link->peer());
+    if (it != awaiting_hello_.end() && it->second.link.lock() == link) awaiting_hello_.erase(it);
+  }
+
+  void OnLinkUp(const std::shared_ptr<PeerLink>& link) {
+    ForgetHandshake(link);
     const int p = link->peer();
     if (stopping_) {
       link->Close("mesh stopping");
@@ -175,7 +181,7 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
   }
 
   void OnLinkDown(const std::shared_ptr<PeerLink>& link, const std::string& reason) {
-    pending_.erase(link.get());
+    ForgetHandshake(link);
     std::string source;  // an accepted link's source address
     if (auto it = all_.find(link.get()); it != all_.end()) {
       source = std::move(it->second.source);
@@ -260,8 +266,11 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
   }
 
   // Closes the oldest pending handshake from `address` when that address has used its slots,
-  // then the oldest of all when every slot is taken (mesh strand).
+  // then the oldest of all when every slot is taken (mesh strand). Only unauthenticated
+  // connections hold slots: one whose certificate is verified may already be up on its
+  // dialer's side (its hello is out), and closing it would cut a link the peer counts on.
   void MakeRoomForHandshake(const std::string& address) {
+    ReleaseAuthenticatedHandshakes();
     auto evict_oldest = [&](bool same_address, const char* why) {
       auto oldest = pending_.end();
       for (auto it = pending_.begin(); it != pending_.end(); ++it) {
@@ -285,6 +294,36 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
       log_->debug("connection from {}: {} handshakes pending, closing the oldest", address,
                   pending_.size());
       evict_oldest(false, "handshake slot taken by a newer connection");
+    }
+  }
+
+  // Moves the pending connections whose certificate is verified out of the handshake slots
+  // (mesh strand). They wait for their hello, under the handshake deadline, at most one per
+  // peer: a newer one from the same peer closes the older, so an authenticated peer that
+  // opens connections and never says hello holds one at a time.
+  void ReleaseAuthenticatedHandshakes() {
+    for (auto it = pending_.begin(); it != pending_.end();) {
+      std::shared_ptr<PeerLink> link = it->second.link.lock();
+      if (link == nullptr) {
+        it = pending_.erase(it);
+        continue;
+      }
+      if (!link->authenticated()) {
+        ++it;
+        continue;
+      }
+      const int p = link->peer();
+      auto [held, fresh] = awaiting_hello_.try_emplace(p, link, it->second.serial);
+      if (!fresh) {
+        std::shared_ptr<PeerLink> older = held->second.link.lock();
+        if (older != nullptr && held->second.serial > it->second.serial) {
+          link->Close("replaced by a newer connection from the same peer");
+        } else {
+          held->second = AwaitingHello{link, it->second.serial};
+          if (older != nullptr) older->Close("replaced by a newer connection from the same peer");
+        }
+      }
+      it = pending_.erase(it);
     }
   }
 
@@ -411,7 +450,12 @@ class PeerMesh::Impl final : public LinkOwner, public std::enable_shared_from_th
     uint64_t serial = 0;  // acceptance order: lowest is oldest
     std::weak_ptr<PeerLink> link;
   };
-  std::map<PeerLink*, Pending> pending_;  // strand: accepted, not yet identified
+  std::map<PeerLink*, Pending> pending_;  // strand: accepted, not yet authenticated (slots)
+  struct AwaitingHello {
+    std::weak_ptr<PeerLink> link;
+    uint64_t serial = 0;
+  };
+  std::map<int, AwaitingHello> awaiting_hello_;  // strand: accepted, authenticated, by peer
   uint64_t pending_serial_ = 0;           // strand
   struct Started {
     std::weak_ptr<PeerLink> link;

@@ -29,6 +29,8 @@ struct LoopbackFleetOptions {
   std::string id_prefix = "p";
   privauctiond::net::LinkTiming timing;
   std::chrono::milliseconds connect_timeout{20000};
+  // MeshOptions::max_pending_per_address of every party (every party dials from 127.0.0.1).
+  int max_pending_per_address = privauctiond::net::MeshOptions{}.max_pending_per_address;
   std::optional<RelayOptions> relay;
   // Committee mode: the party indices of the committee. Two parties outside it keep no link
   // (MeshOptions::unlinked), as daemons do. Empty: the full mesh.

@@ -88,6 +88,9 @@ class PeerLink : public std::enable_shared_from_this<PeerLink> {
   uint64_t bytes_sent() const { return bytes_sent_.load(); }
   uint64_t bytes_received() const { return bytes_received_.load(); }
   bool up() const { return up_.load(); }
+  // True once the peer's certificate is verified and names it (peer() is set then; the hello
+  // exchange may still be under way). Any thread.
+  bool authenticated() const { return authenticated_.load(std::memory_order_acquire); }
   // True once the hello exchange completed (stays true after close).
   bool ever_up() const { return ever_up_.load(); }
 
@@ -126,6 +129,7 @@ class PeerLink : public std::enable_shared_from_this<PeerLink> {
   bool writing_ = false;
   bool hello_received_ = false;
   bool closed_ = false;  // strand only
+  std::atomic<bool> authenticated_{false};
   std::atomic<bool> up_{false};
   std::atomic<bool> ever_up_{false};
   std::atomic<bool> closing_{false};

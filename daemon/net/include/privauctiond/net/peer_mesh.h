@@ -51,10 +51,12 @@ struct MeshOptions {
   LinkTiming timing;
   std::chrono::milliseconds backoff_initial{100};
   std::chrono::milliseconds backoff_max{10000};
-  // Unauthenticated connections (accepted, handshake and hello not done) at once, in all and
+  // Unauthenticated connections (accepted, certificate not yet verified) at once, in all and
   // per source address. A new connection is always taken: when a bound is hit, the oldest
   // pending connection (of that address, or of all) is closed to make room, so idle connections
-  // from one address cannot lock every peer out; they cost each other their slots.
+  // from one address cannot lock every peer out; they cost each other their slots. A verified
+  // connection holds no slot (its dialer may have it up already); until its hello it keeps
+  // the handshake deadline, and a newer verified one from the same peer closes it.
   int max_pending_handshakes = 16;
   int max_pending_per_address = 4;
   // Refused connections (accepted, never authenticated), so that a flood of them cannot flood
