@@ -54,6 +54,15 @@ class ProductSums {
  public:
   ProductSums(const Field& f, size_t outputs, bool keep_terms)
       : f_(f), local_(outputs, f.Zero()), keep_terms_(keep_terms) {}
+  ProductSums(ProductSums&&) = default;
+  ProductSums(const ProductSums&) = delete;
+  ProductSums& operator=(const ProductSums&) = delete;
+  // The sums and factors are products of shares of secrets: wiped like them.
+  ~ProductSums() {
+    SecureWipe(local_);
+    SecureWipe(a_);
+    SecureWipe(b_);
+  }
   // Adds a * b to output `out` (a term with a left factor of its own).
   void Add(size_t out, Fp a, Fp b) {
     local_[out] = f_.Add(local_[out], f_.Mul(a, b));
