@@ -56,6 +56,19 @@ AuctionParams JobParams(const AuctionConfig& config, const AuctionJob& job) {
   return params;
 }
 
+namespace {
+int ComputingPeers(const PartyOrder& order) {
+  return order.committee.empty() ? static_cast<int>(order.ids.size())
+                                 : static_cast<int>(order.committee.size());
+}
+}  // namespace
+
+bool FleetUsesPrss(const PartyOrder& order) {
+  const int parties = ComputingPeers(order);
+  return privauction::Engine::WouldUsePrss(privauction::EngineOptions{}, parties,
+                                           (parties - 1) / 2);
+}
+
 privauction::Result<privauction::VariantChoice> FleetVariants(const PartyOrder& order,
                                                               const AuctionConfig& config,
                                                               const AuctionJob& job) {
@@ -63,13 +76,11 @@ privauction::Result<privauction::VariantChoice> FleetVariants(const PartyOrder& 
   if (params.algorithm != privauction::AuctionAlgorithm::kBertsekas) {
     return privauction::VariantChoice{};
   }
-  const int parties = order.committee.empty() ? static_cast<int>(order.ids.size())
-                                              : static_cast<int>(order.committee.size());
-  const bool prss = privauction::Engine::WouldUsePrss(privauction::EngineOptions{}, parties,
-                                                      (parties - 1) / 2);
+  const int parties = ComputingPeers(order);
   privauction::VariantRequest request = config.variants;
   return privauction::ResolveVariants(
-      privauction::AuctionCostShape(params, order.robots, job.tasks, parties, prss,
+      privauction::AuctionCostShape(params, order.robots, job.tasks, parties,
+                                    FleetUsesPrss(order),
                                     config.security),
       config.link,
       request);

@@ -472,10 +472,14 @@ void FleetService::LogSetUp(const AuctionJob& job) const {
   const int fixed = config_.auction.fixed_iterations;
   // The cost model counts the checks of malicious mode too (iteration_cost.cc).
   const bool malicious = config_.auction.security == privauction::Security::kMalicious;
+  // Past 12 computing peers the randomness is interactive, and malicious mode builds its masks
+  // from verified bits: an operator reading the figures should know why they grew.
+  const bool prss = FleetUsesPrss(OrderOf(job));
   log_->info("auction {}: session set up; {} robots x {} tasks, per iteration {} rounds and "
-             "{:.2f} MB per computing peer (cost model{}){}",
+             "{:.2f} MB per computing peer (cost model{}{}){}",
              job.auction, robots, job.tasks, rounds, static_cast<double>(bytes) / 1e6,
              malicious ? ", security malicious" : "",
+             prss ? "" : ", interactive randomness",
              fixed > 0 ? fmt::format("; {} fixed iterations: about {} rounds, {:.1f} MB in all",
                                      fixed, rounds * static_cast<uint64_t>(fixed),
                                      static_cast<double>(bytes) * fixed / 1e6)

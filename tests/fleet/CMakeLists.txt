@@ -48,8 +48,11 @@ add_test(NAME fleet.malicious COMMAND ${FLEET} malicious $<TARGET_FILE:privaucti
 # clients in their output shares.
 add_test(NAME fleet.malicious_committee
          COMMAND ${FLEET} malicious_committee $<TARGET_FILE:privauctiond-test-cheat>)
+# ... past 12 computing peers: 13 robots, no PRSS (interactive randomness, verified).
+add_test(NAME fleet.malicious_large
+         COMMAND ${FLEET} malicious_large $<TARGET_FILE:privauctiond-test-cheat>)
 set_tests_properties(fleet.solve_3_0_3 fleet.solve_5_0_5 fleet.solve_6_1_6 fleet.solve_4_1_3
-                     fleet.waiting fleet.kill fleet.kill_final fleet.watch fleet.python_client fleet.cpp_client fleet.malicious fleet.malicious_committee fleet.stop fleet.unprovisioned fleet.api
+                     fleet.waiting fleet.kill fleet.kill_final fleet.watch fleet.python_client fleet.cpp_client fleet.malicious fleet.malicious_committee fleet.malicious_large fleet.stop fleet.unprovisioned fleet.api
                      fleet.group fleet.notify fleet.secrets fleet.range
                      PROPERTIES TIMEOUT 600 PASS_REGULAR_EXPRESSION "PASS")
 # Ten robots with the default configuration, each daemon with about a fifth of this 2-core
@@ -86,4 +89,4 @@ set_tests_properties(fleet.cpp_client PROPERTIES ENVIRONMENT
 # them in the normal build only (its ASan stage runs -LE 'long|native_only').
 set_tests_properties(fleet.churn_short fleet.committee_lost_client fleet.stop fleet.split
                      fleet.absent_malicious fleet.committee_12_0_8_3 fleet.committee_quorum
-                     PROPERTIES LABELS native_only)
+                     fleet.malicious_large PROPERTIES LABELS native_only)

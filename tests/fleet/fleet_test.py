@@ -53,6 +53,8 @@ import tempfile
 import threading
 import time
 
+from hungarian import hungarian_max  # this directory: an exact solver sharing no code with ours
+
 DAEMON, CTL = sys.argv[1], sys.argv[2]
 
 
@@ -1298,6 +1300,28 @@ def all_links_up(fleet):
     return True
 
 
+def run_caught_cheat(fleet, who, cheat, cheat_daemon, auction, values):
+    """Restarts `who` as the test-only cheat daemon (PRIVAUCTION_TEST_CHEAT=cheat), runs
+    `auction` on every robot and checks that each honest robot's ends in the same integrity
+    abort with no task. Returns that reason; `who` stays the cheat daemon."""
+    pid, _, sock = fleet.peer(who)
+    fleet.kill(pid, signal.SIGTERM)
+    fleet.start(pid, env=dict(os.environ, PRIVAUCTION_TEST_CHEAT=cheat), daemon=cheat_daemon)
+    wait_for(lambda: ctl("status", "--socket", sock).returncode == 0, 30, "cheat restart")
+    wait_for(lambda: all_links_up(fleet), 60, "links after the restart")
+    submit_all(fleet, auction, values)
+    reasons = set()
+    for rpid, (rc, d) in results(fleet, auction).items():
+        if rpid == who:
+            continue
+        check(d.get("state") == "aborted" and "integrity check failed" in d.get("reason", ""),
+              f"{rpid}: the cheat {cheat} must end in the integrity abort, got {d}")
+        check(d.get("task") is None, f"{rpid}: no task from a cheated auction")
+        reasons.add(d["reason"])
+    check(len(reasons) == 1, f"the honest robots' reasons differ: {reasons}")
+    return reasons.pop()
+
+
 def scenario_malicious(tmp, cheat_daemon):
     """Issue 27: five daemons with [auction] security = "malicious" run a 5 x 5 ride-share
     auction optimally (every product verified, every opening checked against all shares), and
@@ -1329,26 +1353,11 @@ def scenario_malicious(tmp, cheat_daemon):
         # robot-03 cheats: the test-only binary, with a consistent error in its 6th product
         # round (the additive attack), then as a king that alters what it sends back in its
         # 4th king round.
-        pid, _, sock = fleet.peer("robot-03")
         for n, cheat in enumerate(("mul:5:1000", "king:3:1000")):
-            fleet.kill(pid, signal.SIGTERM)
-            env = dict(os.environ, PRIVAUCTION_TEST_CHEAT=cheat)
-            fleet.start(pid, env=env, daemon=cheat_daemon)
-            wait_for(lambda: ctl("status", "--socket", sock).returncode == 0, 30, "cheat restart")
-            wait_for(lambda: all_links_up(fleet), 30, "links after the restart")
-            submit_all(fleet, f"mal-cheat-{n}", values)
-            res = results(fleet, f"mal-cheat-{n}")
-            reasons = set()
-            for rpid, (rc, d) in res.items():
-                if rpid == "robot-03":
-                    continue
-                check(d.get("state") == "aborted" and
-                      "integrity check failed" in d.get("reason", ""),
-                      f"{rpid}: the cheat {cheat} must end in the integrity abort, got {d}")
-                check(d.get("task") is None, f"{rpid}: no task from a cheated auction")
-                reasons.add(d["reason"])
-            check(len(reasons) == 1, f"the honest robots' reasons differ: {reasons}")
-            print(f"robot-03 cheating ({cheat}): all 4 honest robots aborted: {reasons.pop()}")
+            reason = run_caught_cheat(fleet, "robot-03", cheat, cheat_daemon, f"mal-cheat-{n}",
+                                      values)
+            print(f"robot-03 cheating ({cheat}): all 4 honest robots aborted: {reason}")
+        pid, _, sock = fleet.peer("robot-03")
         fleet.kill(pid, signal.SIGTERM)
         fleet.start(pid)
         wait_for(lambda: ctl("status", "--socket", sock).returncode == 0, 30, "honest restart")
@@ -1368,6 +1377,41 @@ def scenario_malicious(tmp, cheat_daemon):
                   f"{rpid}: a mixed fleet must be refused naming param.security, got {d}")
         print("a fleet with one semi-honest daemon: refused, naming param.security, on all 5")
         print("PASS")
+    finally:
+        fleet.cleanup()
+
+
+def scenario_malicious_large(tmp, cheat_daemon):
+    """Issue 27 past 12 computing peers: 13 daemons with security = "malicious" have no PRSS, so
+    the randomness is interactive (every random sharing is recorded as dealt and checked, the
+    masks' high parts are made of verified bits). A 13 x 4 ride-share auction (9 robots get no
+    ride) runs optimally and the journal says why it costs more; then robot-07 runs the
+    test-only cheat daemon and deals a share off its polynomial in its first random-bit round
+    (bits:0:1000), then adds a consistent error to a product (mul:5:1000): each time every honest
+    robot's auction aborts with the integrity error and none gets a task."""
+    fleet = Fleet(tmp, 13, 0, extra_auction={"security": '"malicious"'})
+    try:
+        fleet.start_all()
+        wait_for(lambda: all_links_up(fleet), 60, "the 78 links of 13 daemons")
+        values = ride_share(13, 4, 2713)
+        t0 = time.monotonic()
+        submit_all(fleet, "big-1", values)
+        res = results(fleet, "big-1")
+        wall = time.monotonic() - t0
+        check_optimal(values, res, exact=hungarian_max)
+        _, st = ctl_json(fleet.peers[0][2], "status")
+        last = st.get("last_auction") or {}
+        log = open(fleet.logs["robot-01"], errors="replace").read()
+        check("security malicious, interactive randomness" in log,
+              "the journal names malicious security and interactive randomness")
+        print(f"13 robots x 4 rides, security = malicious, interactive randomness: optimal, "
+              f"submit to last result {wall:.2f} s; {last.get('iterations')} iterations, "
+              f"{last.get('rounds')} rounds, {last.get('bytes_sent', 0) / 1e6:.2f} MB sent by "
+              f"{fleet.peers[0][0]}")
+        for n, cheat in enumerate(("bits:0:1000", "mul:5:1000")):
+            reason = run_caught_cheat(fleet, "robot-07", cheat, cheat_daemon, f"big-cheat-{n}",
+                                      values)
+            print(f"robot-07 cheating ({cheat}): all 12 honest robots aborted: {reason}")
     finally:
         fleet.cleanup()
 
@@ -1428,7 +1472,7 @@ def scenario_malicious_committee(tmp, cheat_daemon):
         fleet.cleanup()
 
 
-SCENARIOS = {"malicious": scenario_malicious, "malicious_committee": scenario_malicious_committee, "solve": scenario_solve, "hostile": scenario_hostile, "committee": scenario_committee,
+SCENARIOS = {"malicious": scenario_malicious, "malicious_large": scenario_malicious_large, "malicious_committee": scenario_malicious_committee, "solve": scenario_solve, "hostile": scenario_hostile, "committee": scenario_committee,
              "committee_lost": scenario_committee_lost, "waiting": scenario_waiting, "kill": scenario_kill,
              "kill_final": scenario_kill_final, "watch": scenario_watch,
              "python_client": scenario_python_client, "cpp_client": scenario_cpp_client,

@@ -63,6 +63,10 @@ struct AuctionRunReport {
 };
 
 
+// Whether the engine of this fleet's computing peers (all of them, or the committee) uses PRSS
+// for its randomness: up to 12 computing peers; past that, interactive randomness.
+bool FleetUsesPrss(const PartyOrder& order);
+
 // The relay and protocol variants of `job` (bertsekas): those fixed in the config, the rest
 // chosen by the cost model from the public shape and the configured link. The paper's
 // algorithm runs with the defaults. InvalidArgument when the config asks for what this fleet
