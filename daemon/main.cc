@@ -229,6 +229,7 @@ int Run(const DaemonArgs& args) {
               member ? "member (links to every peer)"
                      : "client (deals its row to the members, links to them only)");
   }
+  if (const std::string note = SecurityCostNote(config); !note.empty()) log->info("{}", note);
   service->SetChangeCallback([&io, &notifier, s = service.get()] {
     asio::post(io, [&notifier, s] { notifier.Status(SystemdStatusLine(s->Status())); });
   });

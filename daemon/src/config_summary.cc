@@ -2,6 +2,8 @@
 
 #include <vector>
 
+#include "privauction/engine.h"
+
 namespace privauctiond {
 namespace {
 
@@ -29,7 +31,7 @@ bool SameAuction(const AuctionConfig& a, const AuctionConfig& b) {
          a.max_iterations == b.max_iterations && a.fixed_iterations == b.fixed_iterations &&
          a.max_tasks == b.max_tasks && a.variants.relay == b.variants.relay &&
          a.variants.argmax == b.variants.argmax && a.variants.squares == b.variants.squares &&
-         a.prf == b.prf &&
+         a.prf == b.prf && a.security == b.security &&
          a.link.rtt_ms == b.link.rtt_ms && a.link.mbit == b.link.mbit &&
          a.committee == b.committee && a.quorum == b.quorum && a.gather == b.gather &&
          a.committee_quorum == b.committee_quorum;
@@ -76,6 +78,24 @@ std::string RestartOnlyChanges(const DaemonConfig& a, const DaemonConfig& b) {
     changed.push_back("[results]");
   }
   return Join(changed, ", ");
+}
+
+std::string SecurityCostNote(const DaemonConfig& c) {
+  if (c.auction.security != privauction::Security::kMalicious) return "";
+  const bool committee = !c.auction.committee.empty();
+  const int computing = committee ? static_cast<int>(c.auction.committee.size())
+                                  : static_cast<int>(c.peers.size()) + 1;
+  if (privauction::Engine::WouldUsePrss(privauction::EngineOptions{}, computing,
+                                        (computing - 1) / 2)) {
+    return "";
+  }
+  return "security = malicious with " + std::to_string(computing) + " computing peers" +
+         (committee ? " (the committee)" : "") +
+         ": past 12 there is no PRSS, so each comparison's mask is made of kappa + 1 = " +
+         std::to_string(c.auction.kappa + 1) +
+         " more verified random bits, about 4 to 5 times the bytes of semi-honest mode "
+         "(doc/experiments.md); a committee of at most 12 members ([auction] committee) keeps "
+         "PRSS at about twice the bytes";
 }
 
 }  // namespace privauctiond

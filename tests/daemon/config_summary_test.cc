@@ -54,6 +54,13 @@ TEST(ConfigSummaryTest, AuctionKeysAndLinkTimingsNeedARestart) {
       {"[auction]\nargmax = \"tournament\"\n", "[auction]"},
       {"[auction]\nsquares = \"direct\"\n", "[auction]"},
       {"[auction]\nprf = \"aes\"\n", "[auction]"},
+      // Session 26: a reload that changed the security mode said nothing (and kept the old one).
+      {"[auction]\nsecurity = \"malicious\"\n", "[auction]"},
+      {"[auction]\nalgorithm = \"paper\"\n", "[auction]"},
+      {"[auction]\nmax_tasks = 10\n", "[auction]"},
+      {"[auction]\nquorum = 2\n", "[auction]"},
+      {"[auction]\ngather_ms = 1000\n", "[auction]"},
+      {"[auction]\nfixed_iterations = 40\n", "[auction]"},
       {"[auction]\nlink_rtt_ms = 20\n", "[auction]"},
       {"[auction]\nlink_mbit = 5\n", "[auction]"},
       {"[auction]\ncommittee = [\"robot-01\", \"robot-02\", \"helper-01\"]\n", "[auction]"},
@@ -78,6 +85,32 @@ TEST(ConfigSummaryTest, WhatAReloadAppliesIsNotReported) {
   for (const std::string& extra : applied) {
     EXPECT_EQ(RestartOnlyChanges(running, Parse(extra)), "") << extra;
   }
+}
+
+// Past 12 computing peers malicious mode has no PRSS and costs 4 to 5 times the bytes: the
+// journal says so at start-up, and what is cheaper; not at 12, not in semi-honest mode, not
+// with a committee of at most 12.
+TEST(ConfigSummaryTest, MaliciousModePastTwelveComputingPeersIsExplained) {
+  auto fleet = [](int robots, const std::string& auction) {
+    std::string text = "[peer]\nid = \"robot-01\"\n"
+                       "[tls]\nca = \"/c.pem\"\ncertificate = \"/r.pem\"\nkey = \"/r.key\"\n";
+    for (int i = 2; i <= robots; ++i) {
+      text += "[[peers]]\nid = \"robot-" + std::string(i < 10 ? "0" : "") + std::to_string(i) +
+              "\"\naddress = \"192.0.2." + std::to_string(i) + ":7300\"\n";
+    }
+    auto c = ParseConfig(text + "[auction]\n" + auction, "test.conf");
+    EXPECT_TRUE(c.ok()) << c.status().message();
+    return c.ok() ? *c : DaemonConfig{};
+  };
+  const std::string note = SecurityCostNote(fleet(13, "security = \"malicious\"\n"));
+  EXPECT_NE(note.find("13 computing peers: past 12 there is no PRSS"), std::string::npos) << note;
+  EXPECT_NE(note.find("kappa + 1 = 66"), std::string::npos) << note;
+  EXPECT_NE(note.find("[auction] committee"), std::string::npos) << note;
+  EXPECT_EQ(SecurityCostNote(fleet(12, "security = \"malicious\"\n")), "");
+  EXPECT_EQ(SecurityCostNote(fleet(13, "security = \"semi-honest\"\n")), "");
+  EXPECT_EQ(SecurityCostNote(fleet(13, "security = \"malicious\"\n"
+                                       "committee = [\"robot-01\", \"robot-02\", \"robot-03\"]\n")),
+            "");
 }
 
 }  // namespace

@@ -1404,6 +1404,9 @@ def scenario_malicious_large(tmp, cheat_daemon):
         log = open(fleet.logs["robot-01"], errors="replace").read()
         check("security malicious, interactive randomness" in log,
               "the journal names malicious security and interactive randomness")
+        check("13 computing peers: past 12 there is no PRSS" in log and
+              "[auction] committee" in log,
+              "the start-up journal says why malicious mode costs more here, and what is cheaper")
         print(f"13 robots x 4 rides, security = malicious, interactive randomness: optimal, "
               f"submit to last result {wall:.2f} s; {last.get('iterations')} iterations, "
               f"{last.get('rounds')} rounds, {last.get('bytes_sent', 0) / 1e6:.2f} MB sent by "

@@ -18,4 +18,9 @@ std::string FleetList(const DaemonConfig& config);
 // took at start (dead_after_ms, heartbeat_ms, handshake_ms).
 std::string RestartOnlyChanges(const DaemonConfig& current, const DaemonConfig& next);
 
+// For the start-up journal: why malicious mode costs this fleet more than twice the bytes, and
+// what is cheaper, when it has more computing peers (all peers, or the committee) than PRSS
+// serves (12); empty otherwise.
+std::string SecurityCostNote(const DaemonConfig& config);
+
 }  // namespace privauctiond
