@@ -22,6 +22,11 @@ using privauction::StatusCode;
 
 namespace {
 
+int ComputingPeers(const PartyOrder& order) {
+  return order.committee.empty() ? static_cast<int>(order.ids.size())
+                                 : static_cast<int>(order.committee.size());
+}
+
 std::string Join(const std::vector<std::string>& v) {
   std::string out;
   for (const auto& s : v) out += (out.empty() ? "" : ",") + s;
@@ -55,13 +60,6 @@ AuctionParams JobParams(const AuctionConfig& config, const AuctionJob& job) {
   }
   return params;
 }
-
-namespace {
-int ComputingPeers(const PartyOrder& order) {
-  return order.committee.empty() ? static_cast<int>(order.ids.size())
-                                 : static_cast<int>(order.committee.size());
-}
-}  // namespace
 
 bool FleetUsesPrss(const PartyOrder& order) {
   const int parties = ComputingPeers(order);

@@ -1322,6 +1322,24 @@ def run_caught_cheat(fleet, who, cheat, cheat_daemon, auction, values):
     return reasons.pop()
 
 
+def run_honest_malicious(fleet, auction, values, label, exact=None):
+    """One honest auction in a malicious-mode fleet: optimal, finished in status; prints its
+    figures under `label` and returns robot-01's journal for the caller's checks."""
+    t0 = time.monotonic()
+    submit_all(fleet, auction, values)
+    res = results(fleet, auction)
+    wall = time.monotonic() - t0
+    check_optimal(values, res, exact=exact)
+    _, st = ctl_json(fleet.peers[0][2], "status")
+    last = st.get("last_auction") or {}
+    check(last.get("id") == auction and last.get("state") == "finished",
+          f"status last_auction {last}")
+    print(f"{label}: optimal, submit to last result {wall:.2f} s; "
+          f"{last.get('iterations')} iterations, {last.get('rounds')} rounds, "
+          f"{last.get('bytes_sent', 0) / 1e6:.2f} MB sent by {fleet.peers[0][0]}")
+    return open(fleet.logs["robot-01"], errors="replace").read()
+
+
 def scenario_malicious(tmp, cheat_daemon):
     """Issue 27: five daemons with [auction] security = "malicious" run a 5 x 5 ride-share
     auction optimally (every product verified, every opening checked against all shares), and
@@ -1334,22 +1352,10 @@ def scenario_malicious(tmp, cheat_daemon):
     try:
         fleet.start_all()
         values = ride_share(5, 5, 2705)
-        t0 = time.monotonic()
-        submit_all(fleet, "mal-1", values)
-        res = results(fleet, "mal-1")
-        wall = time.monotonic() - t0
-        check_optimal(values, res)
-        _, st = ctl_json(fleet.peers[0][2], "status")
-        last = st.get("last_auction") or {}
-        check(last.get("id") == "mal-1" and last.get("state") == "finished",
-              f"status last_auction {last}")
-        log = open(fleet.logs["robot-01"], errors="replace").read()
+        log = run_honest_malicious(fleet, "mal-1", values, "5 robots, security = malicious")
         # At 5 peers the cost model picks the king relay, which malicious mode covers.
         check("relay=king" in log and "security malicious" in log,
               "the journal names the king relay and malicious security")
-        print(f"5 robots, security = malicious: optimal, submit to last result {wall:.2f} s; "
-              f"{last.get('iterations')} iterations, {last.get('rounds')} rounds, "
-              f"{last.get('bytes_sent', 0) / 1e6:.2f} MB sent by {fleet.peers[0][0]}")
         # robot-03 cheats: the test-only binary, with a consistent error in its 6th product
         # round (the additive attack), then as a king that alters what it sends back in its
         # 4th king round.
@@ -1394,23 +1400,14 @@ def scenario_malicious_large(tmp, cheat_daemon):
         fleet.start_all()
         wait_for(lambda: all_links_up(fleet), 60, "the 78 links of 13 daemons")
         values = ride_share(13, 4, 2713)
-        t0 = time.monotonic()
-        submit_all(fleet, "big-1", values)
-        res = results(fleet, "big-1")
-        wall = time.monotonic() - t0
-        check_optimal(values, res, exact=hungarian_max)
-        _, st = ctl_json(fleet.peers[0][2], "status")
-        last = st.get("last_auction") or {}
-        log = open(fleet.logs["robot-01"], errors="replace").read()
+        log = run_honest_malicious(
+            fleet, "big-1", values,
+            "13 robots x 4 rides, security = malicious, interactive randomness", hungarian_max)
         check("security malicious, interactive randomness" in log,
               "the journal names malicious security and interactive randomness")
         check("13 computing peers: past 12 there is no PRSS" in log and
               "[auction] committee" in log,
               "the start-up journal says why malicious mode costs more here, and what is cheaper")
-        print(f"13 robots x 4 rides, security = malicious, interactive randomness: optimal, "
-              f"submit to last result {wall:.2f} s; {last.get('iterations')} iterations, "
-              f"{last.get('rounds')} rounds, {last.get('bytes_sent', 0) / 1e6:.2f} MB sent by "
-              f"{fleet.peers[0][0]}")
         for n, cheat in enumerate(("bits:0:1000", "mul:5:1000")):
             reason = run_caught_cheat(fleet, "robot-07", cheat, cheat_daemon, f"big-cheat-{n}",
                                       values)
